@@ -1,0 +1,260 @@
+//! Refractive-index fields `n(x)` with exact gradients `∇n(x)`.
+//!
+//! An [`IndexField`] is one altitude model ([`Model`]) plus any number of localized 3D
+//! [`Bump`]s. Every field is parametric: [`IndexField::param_specs`] lists the parameters in the
+//! order the evaluation functions take them, with defaults and the bounds the solvers respect.
+//! Parameter values are always the *effective* ones that enter the model equations directly;
+//! [`ParamSpec::scale`] is only the optimizer's internal scaling (thesis ch. 5).
+//!
+//! # References
+//! - Choi 2017, Eq. 4.2 (APM temperature) and Eq. 4.3 (logistic approximation).
+//! - Berger et al. 1990, stacked constant-index layers.
+
+mod apm;
+mod bump;
+mod gradient;
+mod layered;
+mod logistic;
+mod profile;
+
+pub use apm::{Apm, Pressure};
+pub use bump::Bump;
+pub use layered::Layered;
+pub use profile::{Profile, ProfileError};
+
+use crate::real::Real;
+use nalgebra::Vector3;
+
+/// One parameter of a field: its name, default and bounds (effective values) and the factor
+/// by which the optimizer's internal variable is multiplied to give the effective value.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ParamSpec {
+    pub name: String,
+    pub default: f64,
+    pub lower: f64,
+    pub upper: f64,
+    pub scale: f64,
+}
+
+impl ParamSpec {
+    fn new(name: &str, default: f64, lower: f64, upper: f64, scale: f64) -> Self {
+        ParamSpec {
+            name: name.to_string(),
+            default,
+            lower,
+            upper,
+            scale,
+        }
+    }
+}
+
+/// The altitude-dependent part of a field.
+#[derive(Clone, Debug)]
+pub enum Model {
+    /// Thesis Eq. 4.3.
+    Logistic,
+    /// Thesis Eq. 4.2 through the ideal gas law and Gladstone–Dale.
+    Apm(Apm),
+    /// A tabulated profile, monotone-cubic interpolated.
+    Profile(Profile),
+    /// Berger 1990 constant-index layers.
+    Layered(Layered),
+    /// `n² = n0² + α·h`, the constant-gradient atmosphere with exact parabolic rays.
+    Gradient,
+}
+
+impl Model {
+    /// The model's name as written in scene files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Model::Logistic => "logistic",
+            Model::Apm(_) => "apm",
+            Model::Profile(_) => "profile",
+            Model::Layered(_) => "layered",
+            Model::Gradient => "gradient",
+        }
+    }
+}
+
+/// A refractive-index field: an altitude model plus localized 3D terms.
+#[derive(Clone, Debug)]
+pub struct IndexField {
+    pub model: Model,
+    pub bumps: Vec<Bump>,
+}
+
+/// A parameter vector that makes the field unphysical over the scene.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct FieldError {
+    /// The parameter most responsible, where one is.
+    pub param: Option<String>,
+    pub message: String,
+}
+
+impl IndexField {
+    /// A field of one altitude model and no bumps.
+    pub fn new(model: Model) -> Self {
+        IndexField {
+            model,
+            bumps: Vec::new(),
+        }
+    }
+
+    /// Parameters in evaluation order: the model's, then each bump's amplitude.
+    pub fn param_specs(&self) -> Vec<ParamSpec> {
+        let mut specs = match &self.model {
+            Model::Logistic => logistic::specs(),
+            Model::Apm(_) => apm::specs(),
+            Model::Profile(_) => Vec::new(),
+            Model::Layered(l) => l.specs(),
+            Model::Gradient => gradient::specs(),
+        };
+        specs.extend(self.bumps.iter().enumerate().map(|(i, b)| b.spec(i)));
+        specs
+    }
+
+    /// The default parameter vector.
+    pub fn default_params(&self) -> Vec<f64> {
+        self.param_specs().iter().map(|s| s.default).collect()
+    }
+
+    /// Whether `n` depends on altitude alone, so rays stay in their vertical plane.
+    pub fn is_stratified(&self) -> bool {
+        self.bumps.is_empty()
+    }
+
+    /// Interface heights where `n` jumps, for fields traced by Snell's law instead of the ODE.
+    pub fn interfaces(&self) -> Option<&[f64]> {
+        match &self.model {
+            Model::Layered(l) => Some(l.interfaces()),
+            _ => None,
+        }
+    }
+
+    fn model_param_count(&self) -> usize {
+        self.param_specs().len() - self.bumps.len()
+    }
+
+    /// `n(h)` and `dn/dh` of the altitude model alone.
+    pub fn altitude_index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
+        match &self.model {
+            Model::Logistic => logistic::index(p, h),
+            Model::Apm(a) => a.index(p, h),
+            Model::Profile(pr) => pr.index(h),
+            Model::Layered(l) => (l.index(p, h.val()), T::zero()),
+            Model::Gradient => gradient::index(p, h),
+        }
+    }
+
+    /// `n(x)` and `∇n(x)`.
+    pub fn index_and_gradient<T: Real>(&self, p: &[T], x: &Vector3<T>) -> (T, Vector3<T>) {
+        let (mut n, dndh) = self.altitude_index(p, x.y);
+        let mut grad = Vector3::new(T::zero(), dndh, T::zero());
+        let first = self.model_param_count();
+        for (b, amp) in self.bumps.iter().zip(&p[first..]) {
+            let (dn, g) = b.index_and_gradient(*amp, x);
+            n += dn;
+            grad += g;
+        }
+        (n, grad)
+    }
+
+    /// `n(x)`.
+    pub fn index<T: Real>(&self, p: &[T], x: &Vector3<T>) -> T {
+        self.index_and_gradient(p, x).0
+    }
+
+    /// Checks that `p` gives a finite, physical field for altitudes in `[h_lo, h_hi]`.
+    pub fn validate(&self, p: &[f64], h_lo: f64, h_hi: f64) -> Result<(), FieldError> {
+        let specs = self.param_specs();
+        if p.len() != specs.len() {
+            return Err(FieldError {
+                param: None,
+                message: format!("expected {} parameters, got {}", specs.len(), p.len()),
+            });
+        }
+        if let Some((s, v)) = specs.iter().zip(p).find(|(_, v)| !v.is_finite()) {
+            return Err(FieldError {
+                param: Some(s.name.clone()),
+                message: format!("parameter `{}` is not finite ({v})", s.name),
+            });
+        }
+        match &self.model {
+            Model::Logistic => logistic::validate(p),
+            Model::Apm(a) => a.validate(p, h_lo, h_hi),
+            Model::Gradient => gradient::validate(p, h_lo, h_hi),
+            Model::Profile(_) | Model::Layered(_) => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::real::{Dual, MAX_FREE};
+    use nalgebra::{Const, U1};
+
+    /// Central difference of `n` along each axis, compared with the analytic gradient.
+    pub fn check_gradient(field: &IndexField, p: &[f64], points: &[Vector3<f64>]) {
+        for x in points {
+            let (_, g) = field.index_and_gradient(p, x);
+            for axis in 0..3 {
+                let h = 1e-4;
+                let mut a = *x;
+                let mut b = *x;
+                a[axis] -= h;
+                b[axis] += h;
+                let fd = (field.index(p, &b) - field.index(p, &a)) / (2.0 * h);
+                let scale = g.norm().max(1e-9);
+                assert!(
+                    (fd - g[axis]).abs() <= 1e-5 * scale + 4.0 * f64::EPSILON / h,
+                    "{} axis {axis} at {x:?}: analytic {} vs fd {fd}",
+                    field.model.name(),
+                    g[axis]
+                );
+            }
+        }
+    }
+
+    /// Dual-number derivatives of `n` with respect to each parameter against central differences.
+    pub fn check_param_derivatives(field: &IndexField, p: &[f64], points: &[Vector3<f64>]) {
+        for x in points {
+            for block in (0..p.len()).collect::<Vec<_>>().chunks(MAX_FREE) {
+                let pd: Vec<Dual> = p
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| match block.iter().position(|&j| j == i) {
+                        Some(k) => Dual::from_re(v).derivative(k),
+                        None => Dual::from_re(v),
+                    })
+                    .collect();
+                let xd = x.map(Dual::from_re);
+                let n = field.index(&pd, &xd);
+                let eps = n.eps.unwrap_generic(Const::<MAX_FREE>, U1);
+                for (k, &i) in block.iter().enumerate() {
+                    let h = 1e-4 * p[i].abs().max(1e-3);
+                    let mut a = p.to_vec();
+                    let mut b = p.to_vec();
+                    a[i] -= h;
+                    b[i] += h;
+                    let fd = (field.index(&b, x) - field.index(&a, x)) / (2.0 * h);
+                    assert!(
+                        // n ≈ 1, so the difference quotient carries a round-off of about ε/h.
+                        (fd - eps[k]).abs() <= 1e-4 * fd.abs().max(eps[k].abs()) + 4.0 * f64::EPSILON / h,
+                        "d n / d {} at {x:?}: dual {} vs fd {fd}",
+                        field.param_specs()[i].name,
+                        eps[k]
+                    );
+                }
+            }
+        }
+    }
+
+    pub fn sample_points() -> Vec<Vector3<f64>> {
+        [0.05, 0.3, 1.0, 1.7, 3.0, 8.0, 10.5, 25.0, 120.0]
+            .iter()
+            .map(|&h| Vector3::new(3.0, h, 40.0))
+            .collect()
+    }
+}

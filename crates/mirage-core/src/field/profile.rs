@@ -1,0 +1,326 @@
+//! A measured or hand-made altitude profile, read from CSV and interpolated monotonically.
+//!
+//! The CSV has a header row naming `height_m` and either `n` or `temperature_k` (optionally
+//! with `pressure_pa`). Temperatures become `n` through Gladstone–Dale; without a pressure
+//! column the pressure is integrated hydrostatically from 101 325 Pa at `h = 0`. The nodes are
+//! joined by a piecewise cubic Hermite interpolant with Fritsch–Carlson slopes (PCHIP): C1, and
+//! monotone on every interval where the data is. Outside the data the profile continues
+//! linearly with its end slopes, which keeps it C1.
+//!
+//! # References
+//! - F. N. Fritsch, R. E. Carlson, "Monotone piecewise cubic interpolation", SIAM J. Numer.
+//!   Anal. 17(2), 1980.
+
+use super::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
+use crate::real::Real;
+use std::path::Path;
+
+/// A profile's nodes and their PCHIP slopes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Profile {
+    heights_m: Vec<f64>,
+    n: Vec<f64>,
+    slopes: Vec<f64>,
+}
+
+/// A CSV problem, located by file, line and column name.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}:{line}: field `{field}`: {message}")]
+pub struct ProfileError {
+    pub file: String,
+    pub line: u64,
+    pub field: String,
+    pub message: String,
+}
+
+impl Profile {
+    /// A profile through `(height_m, n)` nodes; heights must increase strictly.
+    pub fn from_nodes(heights_m: Vec<f64>, n: Vec<f64>) -> Result<Profile, String> {
+        if heights_m.len() < 2 || heights_m.len() != n.len() {
+            return Err("a profile needs at least two (height, n) nodes".into());
+        }
+        if let Some(w) = heights_m.windows(2).position(|w| !(w[1] > w[0])) {
+            return Err(format!(
+                "heights must increase strictly: node {} ({} m) follows {} m",
+                w + 1,
+                heights_m[w + 1],
+                heights_m[w]
+            ));
+        }
+        let slopes = pchip_slopes(&heights_m, &n);
+        Ok(Profile {
+            heights_m,
+            n,
+            slopes,
+        })
+    }
+
+    /// Reads a profile CSV; `file` names it in errors.
+    pub fn from_csv(text: &str, file: &str) -> Result<Profile, ProfileError> {
+        let err = |line: u64, field: &str, message: String| ProfileError {
+            file: file.to_string(),
+            line,
+            field: field.to_string(),
+            message,
+        };
+        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+        let headers = reader
+            .headers()
+            .map_err(|e| err(1, "header", e.to_string()))?
+            .clone();
+        let column = |name: &str| headers.iter().position(|h| h == name);
+        let known = ["height_m", "n", "temperature_k", "pressure_pa"];
+        if let Some(h) = headers.iter().find(|h| !known.contains(h)) {
+            return Err(err(1, h, format!("unknown column; expected {}", known.join(", "))));
+        }
+        let h_col = column("height_m").ok_or_else(|| err(1, "height_m", "missing column".into()))?;
+        let (n_col, t_col, p_col) = (column("n"), column("temperature_k"), column("pressure_pa"));
+        if n_col.is_some() == t_col.is_some() {
+            return Err(err(1, "n", "give exactly one of the columns `n` and `temperature_k`".into()));
+        }
+        if n_col.is_some() && p_col.is_some() {
+            return Err(err(1, "pressure_pa", "`pressure_pa` goes with `temperature_k`, not `n`".into()));
+        }
+        let mut rows: Vec<(u64, f64, f64, Option<f64>)> = Vec::new();
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let line = e.position().map_or(0, |p| p.line());
+                err(line, "row", e.to_string())
+            })?;
+            let line = record.position().map_or(0, |p| p.line());
+            let get = |col: usize, name: &str| -> Result<f64, ProfileError> {
+                let cell = record.get(col).unwrap_or("");
+                let v: f64 = cell
+                    .parse()
+                    .map_err(|_| err(line, name, format!("`{cell}` is not a number")))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(err(line, name, format!("{v} is not finite")))
+                }
+            };
+            let h = get(h_col, "height_m")?;
+            if let Some(&(prev_line, prev_h, _, _)) = rows.last() {
+                if !(h > prev_h) {
+                    return Err(err(
+                        line,
+                        "height_m",
+                        format!("heights must increase strictly; {h} m follows {prev_h} m on line {prev_line}"),
+                    ));
+                }
+            }
+            let value = match (n_col, t_col) {
+                (Some(c), _) => {
+                    let n = get(c, "n")?;
+                    if n <= 0.0 {
+                        return Err(err(line, "n", format!("refractive index {n} must be positive")));
+                    }
+                    n
+                }
+                (_, Some(c)) => {
+                    let t = get(c, "temperature_k")?;
+                    if t <= 0.0 {
+                        return Err(err(line, "temperature_k", format!("{t} K is not a temperature")));
+                    }
+                    t
+                }
+                _ => unreachable!("exactly one value column was checked above"),
+            };
+            let pressure = match p_col {
+                Some(c) => {
+                    let p = get(c, "pressure_pa")?;
+                    if p <= 0.0 {
+                        return Err(err(line, "pressure_pa", format!("{p} Pa is not a pressure")));
+                    }
+                    Some(p)
+                }
+                None => None,
+            };
+            rows.push((line, h, value, pressure));
+        }
+        if rows.len() < 2 {
+            return Err(err(1, "height_m", "a profile needs at least two data rows".into()));
+        }
+        let heights: Vec<f64> = rows.iter().map(|r| r.1).collect();
+        let n = if n_col.is_some() {
+            rows.iter().map(|r| r.2).collect()
+        } else {
+            let temps: Vec<f64> = rows.iter().map(|r| r.2).collect();
+            let pressures: Vec<f64> = match p_col {
+                Some(_) => rows.iter().filter_map(|r| r.3).collect(),
+                None => hydrostatic_pressures(&heights, &temps),
+            };
+            temps
+                .iter()
+                .zip(&pressures)
+                .map(|(t, p)| 1.0 + GLADSTONE_DALE_PER_PA_K * p / t)
+                .collect()
+        };
+        Profile::from_nodes(heights, n).map_err(|m| err(1, "height_m", m))
+    }
+
+    /// Reads a profile CSV file.
+    pub fn load(path: &Path) -> Result<Profile, ProfileError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ProfileError {
+            file: path.display().to_string(),
+            line: 0,
+            field: "profile".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Profile::from_csv(&text, &path.display().to_string())
+    }
+
+    /// `n(h)` and `dn/dh`.
+    pub fn index<T: Real>(&self, h: T) -> (T, T) {
+        let hs = &self.heights_m;
+        let last = hs.len() - 1;
+        let hv = h.val();
+        if hv <= hs[0] {
+            return (h * self.slopes[0] + (self.n[0] - self.slopes[0] * hs[0]), T::cst(self.slopes[0]));
+        }
+        if hv >= hs[last] {
+            let m = self.slopes[last];
+            return (h * m + (self.n[last] - m * hs[last]), T::cst(m));
+        }
+        let i = hs.partition_point(|&x| x <= hv) - 1;
+        let dh = hs[i + 1] - hs[i];
+        let t = (h - hs[i]) / dh;
+        let (y0, y1, m0, m1) = (self.n[i], self.n[i + 1], self.slopes[i] * dh, self.slopes[i + 1] * dh);
+        let t2 = t * t;
+        let t3 = t2 * t;
+        let n = (t3 * 2.0 - t2 * 3.0 + 1.0) * y0
+            + (t3 - t2 * 2.0 + t) * m0
+            + (t2 * 3.0 - t3 * 2.0) * y1
+            + (t3 - t2) * m1;
+        let dn = ((t2 * 6.0 - t * 6.0) * y0
+            + (t2 * 3.0 - t * 4.0 + 1.0) * m0
+            + (t * 6.0 - t2 * 6.0) * y1
+            + (t2 * 3.0 - t * 2.0) * m1)
+            / dh;
+        (n, dn)
+    }
+}
+
+/// Pressures at the nodes by integrating `dP/dh = −g·M·P/(R·T)` (trapezoid in `1/T`) from
+/// 101 325 Pa at `h = 0`, with the lowest node's temperature held below it.
+fn hydrostatic_pressures(heights: &[f64], temps: &[f64]) -> Vec<f64> {
+    let mut ln_p = P_REF_PA.ln() - G_M_OVER_R * heights[0] / temps[0];
+    let mut out = vec![ln_p.exp()];
+    for k in 1..heights.len() {
+        ln_p -= G_M_OVER_R * (heights[k] - heights[k - 1]) * 0.5 * (1.0 / temps[k] + 1.0 / temps[k - 1]);
+        out.push(ln_p.exp());
+    }
+    out
+}
+
+/// Fritsch–Carlson slopes with the shape-preserving three-point ends (as SciPy's PCHIP).
+fn pchip_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
+    let k = x.len();
+    let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+    let d: Vec<f64> = (0..k - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();
+    if k == 2 {
+        return vec![d[0], d[0]];
+    }
+    let mut m = vec![0.0; k];
+    for i in 1..k - 1 {
+        if d[i - 1] * d[i] > 0.0 {
+            let w1 = 2.0 * h[i] + h[i - 1];
+            let w2 = h[i] + 2.0 * h[i - 1];
+            m[i] = (w1 + w2) / (w1 / d[i - 1] + w2 / d[i]);
+        }
+    }
+    let end = |h0: f64, h1: f64, d0: f64, d1: f64| {
+        let m = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
+        if m.signum() != d0.signum() || d0 == 0.0 {
+            0.0
+        } else if d0.signum() != d1.signum() && m.abs() > 3.0 * d0.abs() {
+            3.0 * d0
+        } else {
+            m
+        }
+    };
+    m[0] = end(h[0], h[1], d[0], d[1]);
+    m[k - 1] = end(h[k - 2], h[k - 3], d[k - 2], d[k - 3]);
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{check_gradient, sample_points};
+    use super::super::{IndexField, Model};
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn csv_of(f: impl Fn(f64) -> f64, heights: &[f64]) -> String {
+        let mut s = String::from("height_m,n\n");
+        for h in heights {
+            s += &format!("{h},{}\n", f(*h));
+        }
+        s
+    }
+
+    #[test]
+    fn reproduces_a_cubic_between_nodes_closely_and_nodes_exactly() {
+        let f = |h: f64| 1.0003 - 2e-6 * h + 1e-9 * h * h;
+        let heights: Vec<f64> = (0..=40).map(|i| i as f64 * 5.0).collect();
+        let p = Profile::from_csv(&csv_of(f, &heights), "t.csv").unwrap();
+        for h in &heights {
+            assert!((p.index(*h).0 - f(*h)).abs() < 1e-15);
+        }
+        for i in 0..200 {
+            let h = i as f64 * 0.97;
+            assert!((p.index(h).0 - f(h)).abs() < 1e-11, "h={h}");
+        }
+    }
+
+    #[test]
+    fn is_monotone_where_the_data_is_and_c1() {
+        // A sharp step: a natural spline would overshoot, PCHIP must not.
+        let heights = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let n = [1.0, 1.0, 1.0, 1.001, 1.001, 1.001];
+        let p = Profile::from_nodes(heights.to_vec(), n.to_vec()).unwrap();
+        let mut prev = p.index(-1.0).0;
+        for i in 0..=700 {
+            let h = -1.0 + i as f64 * 0.01;
+            let v = p.index(h).0;
+            assert!(v >= prev - 1e-16 && (1.0 - 1e-16..=1.001 + 1e-16).contains(&v), "h={h}");
+            prev = v;
+        }
+        for knot in heights {
+            let (l, r) = (p.index(knot - 1e-9).1, p.index(knot + 1e-9).1);
+            assert!((l - r).abs() < 1e-6, "slope jumps at {knot}: {l} vs {r}");
+        }
+        let field = IndexField::new(Model::Profile(p));
+        let off_knots: Vec<_> = sample_points().iter().map(|x| x + Vector3::new(0.0, 0.37, 0.0)).collect();
+        check_gradient(&field, &[], &off_knots);
+    }
+
+    #[test]
+    fn temperature_profiles_become_gladstone_dale_indices() {
+        let text = "height_m,temperature_k,pressure_pa\n0,288.15,101325\n10,288.15,101325\n";
+        let p = Profile::from_csv(text, "t.csv").unwrap();
+        assert!((p.index(5.0f64).0 - 1.000_293).abs() < 1e-12);
+        // Without pressure: hydrostatic, so n falls with height even at constant T.
+        let p = Profile::from_csv("height_m,temperature_k\n0,288.15\n1000,288.15\n", "t.csv").unwrap();
+        let expected = 1.0 + 2.93e-4 * (-G_M_OVER_R * 1000.0 / 288.15).exp();
+        assert!((p.index(1000.0f64).0 - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_csv_names_the_line_and_field() {
+        let cases = [
+            ("height_m,n\n0,1.0003\n5,1.0002\n5,1.0001\n", 4, "height_m"),
+            ("height_m,n\n0,1.0003\n5,abc\n", 3, "n"),
+            ("height_m,n\n0,1.0003\n5,NaN\n", 3, "n"),
+            ("height_m,n,colour\n0,1,2\n", 1, "colour"),
+            ("height_m,temperature_k\n0,288\n1,-3\n", 3, "temperature_k"),
+            ("n\n1.0\n", 1, "height_m"),
+            ("height_m,n\n0,1.0003\n", 1, "height_m"),
+        ];
+        for (text, line, field) in cases {
+            let e = Profile::from_csv(text, "bad.csv").unwrap_err();
+            assert_eq!((e.line, e.field.as_str()), (line, field), "{text:?}: {e}");
+            assert!(e.to_string().starts_with(&format!("bad.csv:{line}:")));
+        }
+    }
+}

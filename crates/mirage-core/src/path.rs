@@ -1,0 +1,634 @@
+//! Light paths: the ray equation integrated from the camera (Ament et al. 2014, thesis §4.2),
+//!
+//! ```text
+//! dv/ds = ∇n(x),    dx/ds = v / n(x),    x(0) = x0,   v(0) = n(x0)·d̂
+//! ```
+//! With `|v0| = n(x0)` the invariant `|v| = n(x)` holds along the exact solution, so `s` is
+//! arc length and the samples' `s_m` are metres along the path. The thesis started with
+//! `|v0| = 1`, under which `|v|² − n²` is conserved instead; the path then bends with a
+//! curvature too small by the factor `n²/(n² + 1 − n0²)`, about 3·10⁻⁴ relative in air.
+//!
+//! Two integrators ([`Integrator`]): fixed-step classical RK4 as in the thesis, and adaptive
+//! Dormand–Prince 5(4) with error control. Layered fields have no smooth gradient; they are
+//! traced exactly, straight within each layer with Snell refraction or total internal
+//! reflection at every interface. A path stops at its length limit, on reaching the ground
+//! plane `y = 0` (when the scene has one), or on leaving the scene bounds; the stopping point
+//! is located within the last step and the path ends exactly there.
+//!
+//! # References
+//! - M. Ament, C. Bergmann, D. Weiskopf, "Refractive radiative transfer equation", ACM TOG
+//!   33(2), 2014.
+//! - J. R. Dormand, P. J. Prince, "A family of embedded Runge–Kutta formulae", J. Comp. Appl.
+//!   Math. 6(1), 1980.
+
+use crate::field::IndexField;
+use crate::real::{Real, cst3, re3};
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// An axis-aligned box the light may travel in.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bounds {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    /// How far `x` is outside the box along its worst axis (negative inside).
+    fn excess(&self, x: &Vector3<f64>) -> f64 {
+        (0..3)
+            .map(|i| (self.min[i] - x[i]).max(x[i] - self.max[i]))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Whether `x` lies inside the box (faces included).
+    pub fn contains(&self, x: &Vector3<f64>) -> bool {
+        self.excess(x) <= 0.0
+    }
+}
+
+/// The numerical scheme for smooth fields.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum Integrator {
+    /// Classical RK4 with a fixed step, as in the thesis.
+    Rk4 { step_m: f64, max_steps: usize },
+    /// Dormand–Prince 5(4) with local error per step below
+    /// `tolerance·(1 + |y_i|)` in every component of the state `y = (x, v)`.
+    DormandPrince {
+        tolerance: f64,
+        max_step_m: f64,
+        max_steps: usize,
+    },
+}
+
+impl Default for Integrator {
+    fn default() -> Self {
+        Integrator::DormandPrince {
+            tolerance: 1e-10,
+            max_step_m: 500.0,
+            max_steps: 100_000,
+        }
+    }
+}
+
+/// Everything a trace needs besides the field and its parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceSettings {
+    pub integrator: Integrator,
+    /// Longest path traced, metres of arc length.
+    pub s_max_m: f64,
+    /// Whether the plane `y = 0` stops light.
+    pub ground: bool,
+    pub bounds: Bounds,
+}
+
+impl Default for TraceSettings {
+    fn default() -> Self {
+        TraceSettings {
+            integrator: Integrator::default(),
+            s_max_m: 20_000.0,
+            ground: true,
+            bounds: Bounds {
+                min: [-20_000.0, -100.0, -20_000.0],
+                max: [20_000.0, 5_000.0, 20_000.0],
+            },
+        }
+    }
+}
+
+/// One point of a path: arc length, position, ray vector `v = n·dx/ds` and index there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathSample<T: Real> {
+    pub s_m: f64,
+    pub x: Vector3<T>,
+    pub v: Vector3<T>,
+    pub n: T,
+}
+
+impl<T: Real> PathSample<T> {
+    /// The unit tangent `dx/ds` (real part).
+    pub fn tangent(&self) -> Vector3<f64> {
+        re3(&self.v) / self.n.val()
+    }
+}
+
+/// Why a path ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stop {
+    /// Reached its length limit.
+    Length,
+    /// Hit the ground plane.
+    Ground,
+    /// Left the scene bounds.
+    Bounds,
+    /// Took the integrator's maximum number of steps.
+    StepLimit,
+}
+
+/// A sampled light path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightPath<T: Real> {
+    pub samples: Vec<PathSample<T>>,
+    pub stop: Stop,
+    /// Whether the path is smooth between samples (ODE) or straight (layered, Snell).
+    pub smooth: bool,
+}
+
+impl<T: Real> LightPath<T> {
+    /// The path's real positions.
+    pub fn points(&self) -> Vec<Vector3<f64>> {
+        self.samples.iter().map(|s| re3(&s.x)).collect()
+    }
+
+    /// The position at local parameter `tau ∈ [0, 1]` of segment `k`: the cubic Hermite
+    /// interpolant of the two samples' positions and tangents for smooth paths (the natural
+    /// continuous extension of the integrator), the chord for straight ones.
+    pub fn position_in_segment(&self, k: usize, tau: T) -> Vector3<T> {
+        let (a, b) = (&self.samples[k], &self.samples[k + 1]);
+        if !self.smooth {
+            return a.x + (b.x - a.x) * tau;
+        }
+        hermite(a, b, tau)
+    }
+}
+
+fn hermite<T: Real>(a: &PathSample<T>, b: &PathSample<T>, tau: T) -> Vector3<T> {
+    let ds = T::cst(b.s_m - a.s_m);
+    let (t2, t3) = (tau * tau, tau * tau * tau);
+    let h00 = t3 * 2.0 - t2 * 3.0 + 1.0;
+    let h10 = t3 - t2 * 2.0 + tau;
+    let h01 = t2 * 3.0 - t3 * 2.0;
+    let h11 = t3 - t2;
+    a.x * h00 + a.v * (h10 * ds / a.n) + b.x * h01 + b.v * (h11 * ds / b.n)
+}
+
+/// A trace that could not be completed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TraceError {
+    #[error("the light path became non-finite at s = {s_m:.3} m (the field is invalid there)")]
+    NonFinite { s_m: f64 },
+    #[error("the launch direction is zero or not finite")]
+    BadDirection,
+    #[error("the path starts outside the scene bounds or below the ground")]
+    StartsOutside,
+}
+
+type State<T> = SVector<T, 6>;
+
+fn state<T: Real>(x: &Vector3<T>, v: &Vector3<T>) -> State<T> {
+    State::from_fn(|i, _| if i < 3 { x[i] } else { v[i - 3] })
+}
+
+fn split<T: Real>(y: &State<T>) -> (Vector3<T>, Vector3<T>) {
+    (
+        Vector3::new(y[0], y[1], y[2]),
+        Vector3::new(y[3], y[4], y[5]),
+    )
+}
+
+/// The right-hand side `(v/n, ∇n)` and `n`.
+fn rate<T: Real>(field: &IndexField, p: &[T], y: &State<T>) -> (State<T>, T) {
+    let (x, v) = split(y);
+    let (n, g) = field.index_and_gradient(p, &x);
+    (state(&(v / n), &g), n)
+}
+
+fn sample<T: Real>(field: &IndexField, p: &[T], s_m: f64, y: &State<T>) -> PathSample<T> {
+    let (x, v) = split(y);
+    let n = field.index(p, &x);
+    PathSample { s_m, x, v, n }
+}
+
+fn finite<T: Real>(y: &State<T>) -> bool {
+    y.iter().all(|c| c.val().is_finite())
+}
+
+/// Traces the light path from `origin` toward `direction` (need not be normalized).
+pub fn trace<T: Real>(
+    field: &IndexField,
+    p: &[T],
+    origin: &Vector3<f64>,
+    direction: &Vector3<f64>,
+    settings: &TraceSettings,
+) -> Result<LightPath<T>, TraceError> {
+    let len = direction.norm();
+    if !(len > 0.0 && len.is_finite()) {
+        return Err(TraceError::BadDirection);
+    }
+    if !settings.bounds.contains(origin) || (settings.ground && origin.y < 0.0) {
+        return Err(TraceError::StartsOutside);
+    }
+    let d = direction / len;
+    match field.interfaces() {
+        Some(interfaces) => trace_layered(field, p, origin, &d, interfaces, settings),
+        None => trace_smooth(field, p, origin, &d, settings),
+    }
+}
+
+/// Where a step ended the path, if it did.
+fn event(settings: &TraceSettings, x: &Vector3<f64>) -> Option<Stop> {
+    if settings.ground && x.y < 0.0 {
+        Some(Stop::Ground)
+    } else if !settings.bounds.contains(x) {
+        Some(Stop::Bounds)
+    } else {
+        None
+    }
+}
+
+/// The fraction of the step from `a` to `b` at which `stop` happens, by bisection on the
+/// Hermite interpolant of the step.
+fn event_fraction<T: Real>(a: &PathSample<T>, b: &PathSample<T>, stop: Stop, settings: &TraceSettings) -> f64 {
+    let (ar, br) = (real_sample(a), real_sample(b));
+    let outside = |tau: f64| {
+        let x = hermite(&ar, &br, tau);
+        match stop {
+            Stop::Ground => x.y < 0.0,
+            _ => event(settings, &x).is_some(),
+        }
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if outside(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+fn real_sample<T: Real>(s: &PathSample<T>) -> PathSample<f64> {
+    PathSample {
+        s_m: s.s_m,
+        x: re3(&s.x),
+        v: re3(&s.v),
+        n: s.n.val(),
+    }
+}
+
+/// Dormand–Prince 5(4) tableau (the system is autonomous, so the nodes `c_i` are not needed).
+const DP_A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// Fifth-order weights minus fourth-order weights: the error estimate.
+const DP_E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+/// One step of the chosen scheme from `y` (with rate `k1` there); returns the new state and,
+/// for Dormand–Prince, the error norm relative to the tolerance and the rate at the new state.
+fn step<T: Real>(
+    field: &IndexField,
+    p: &[T],
+    y: &State<T>,
+    k1: &State<T>,
+    h: f64,
+    integrator: &Integrator,
+) -> (State<T>, f64, Option<State<T>>) {
+    match *integrator {
+        Integrator::Rk4 { .. } => {
+            let ht = T::cst(h);
+            let half = T::cst(h / 2.0);
+            let k2 = rate(field, p, &(y + k1 * half)).0;
+            let k3 = rate(field, p, &(y + k2 * half)).0;
+            let k4 = rate(field, p, &(y + k3 * ht)).0;
+            let y1 = y + (k1 + k2 * T::cst(2.0) + k3 * T::cst(2.0) + k4) * T::cst(h / 6.0);
+            (y1, 0.0, None)
+        }
+        Integrator::DormandPrince { tolerance, .. } => {
+            let mut k: [State<T>; 7] = [*k1; 7];
+            for i in 1..7 {
+                let mut yi = *y;
+                for (j, kj) in k.iter().enumerate().take(i) {
+                    if DP_A[i][j] != 0.0 {
+                        yi += kj * T::cst(h * DP_A[i][j]);
+                    }
+                }
+                if i == 6 {
+                    // FSAL: the seventh stage is the fifth-order solution itself.
+                    k[6] = rate(field, p, &yi).0;
+                    let err = (0..6)
+                        .map(|c| {
+                            let e: f64 = (0..7).map(|j| DP_E[j] * k[j][c].val()).sum::<f64>() * h;
+                            e.abs() / (tolerance * (1.0 + yi[c].val().abs()))
+                        })
+                        .fold(0.0, f64::max);
+                    return (yi, err, Some(k[6]));
+                }
+                k[i] = rate(field, p, &yi).0;
+            }
+            unreachable!("the loop returns at its seventh stage")
+        }
+    }
+}
+
+fn trace_smooth<T: Real>(
+    field: &IndexField,
+    p: &[T],
+    origin: &Vector3<f64>,
+    d: &Vector3<f64>,
+    settings: &TraceSettings,
+) -> Result<LightPath<T>, TraceError> {
+    let x0: Vector3<T> = cst3(origin);
+    let n0 = field.index(p, &x0);
+    let mut y = state(&x0, &(cst3::<T>(d) * n0));
+    let mut s = 0.0;
+    let mut samples = vec![sample(field, p, 0.0, &y)];
+    let (mut h, max_step, max_steps) = match settings.integrator {
+        Integrator::Rk4 { step_m, max_steps } => (step_m, step_m, max_steps),
+        Integrator::DormandPrince {
+            max_step_m,
+            max_steps,
+            ..
+        } => (max_step_m.min(1.0), max_step_m, max_steps),
+    };
+    let adaptive = matches!(settings.integrator, Integrator::DormandPrince { .. });
+    let mut k1 = rate(field, p, &y).0;
+    let mut taken = 0;
+    loop {
+        if taken >= max_steps {
+            return Ok(LightPath { samples, stop: Stop::StepLimit, smooth: true });
+        }
+        let remaining = settings.s_max_m - s;
+        let hs = h.min(remaining).min(max_step);
+        let (y1, err, k_next) = step(field, p, &y, &k1, hs, &settings.integrator);
+        if !finite(&y1) {
+            if adaptive && hs > 1e-6 {
+                h = hs * 0.2;
+                continue;
+            }
+            return Err(TraceError::NonFinite { s_m: s });
+        }
+        if adaptive && err > 1.0 {
+            h = hs * (0.9 * err.powf(-0.2)).max(0.2);
+            continue;
+        }
+        taken += 1;
+        let next = sample(field, p, s + hs, &y1);
+        if let Some(stop) = event(settings, &re3(&next.x)) {
+            let tau = event_fraction(samples.last().expect("paths start with a sample"), &next, stop, settings);
+            let (y_end, _, _) = step(field, p, &y, &k1, tau * hs, &settings.integrator);
+            samples.push(sample(field, p, s + tau * hs, &y_end));
+            return Ok(LightPath { samples, stop, smooth: true });
+        }
+        samples.push(next);
+        s += hs;
+        y = y1;
+        k1 = match k_next {
+            Some(k) => k,
+            None => rate(field, p, &y).0,
+        };
+        if remaining - hs <= 1e-9 {
+            return Ok(LightPath { samples, stop: Stop::Length, smooth: true });
+        }
+        if adaptive {
+            let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
+            h = hs * grow.clamp(0.2, 5.0);
+        }
+    }
+}
+
+/// Exact tracing through constant-index layers: straight segments, Snell refraction
+/// (`n1·cos e1 = n2·cos e2`, i.e. the horizontal part of `v` is kept) or total internal
+/// reflection (the vertical part of `v` flips) at each interface.
+fn trace_layered<T: Real>(
+    field: &IndexField,
+    p: &[T],
+    origin: &Vector3<f64>,
+    d: &Vector3<f64>,
+    interfaces: &[f64],
+    settings: &TraceSettings,
+) -> Result<LightPath<T>, TraceError> {
+    let mut layer = interfaces.partition_point(|&b| b <= origin.y);
+    let mut x: Vector3<T> = cst3(origin);
+    let mut n = field.index(p, &x);
+    let mut v = cst3::<T>(d) * n;
+    let mut s = 0.0;
+    let mut samples = vec![PathSample { s_m: 0.0, x, v, n }];
+    let max_steps = match settings.integrator {
+        Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => max_steps,
+    };
+    for _ in 0..max_steps {
+        let dir = v / n;
+        let (xr, dr) = (re3(&x), re3(&dir));
+        // Candidate ends of this straight run, as (distance, what happens there).
+        let mut best = (settings.s_max_m - s, Stop::Length, None::<usize>);
+        let mut consider = |t: f64, what: Stop, to: Option<usize>| {
+            if t >= 0.0 && t < best.0 {
+                best = (t, what, to);
+            }
+        };
+        if dr.y > 0.0 && layer < interfaces.len() {
+            consider((interfaces[layer] - xr.y) / dr.y, Stop::StepLimit, Some(layer + 1));
+        }
+        if dr.y < 0.0 {
+            if layer > 0 {
+                consider((interfaces[layer - 1] - xr.y) / dr.y, Stop::StepLimit, Some(layer - 1));
+            }
+            if settings.ground {
+                consider(-xr.y / dr.y, Stop::Ground, None);
+            }
+        }
+        for i in 0..3 {
+            if dr[i] != 0.0 {
+                let wall = if dr[i] > 0.0 { settings.bounds.max[i] } else { settings.bounds.min[i] };
+                consider((wall - xr[i]) / dr[i], Stop::Bounds, None);
+            }
+        }
+        let (t, what, to) = best;
+        // Distance as a function of the parameters where the end is a plane y = const.
+        let t_t = match (what, to) {
+            (Stop::Ground, _) => -x.y / dir.y,
+            (_, Some(next)) => {
+                let plane = interfaces[next.min(layer)];
+                (T::cst(plane) - x.y) / dir.y
+            }
+            _ => T::cst(t),
+        };
+        x += dir * t_t;
+        s += t;
+        match to {
+            Some(next) => {
+                let n2 = p[next];
+                let vh2 = v.x * v.x + v.z * v.z;
+                if vh2.val() < (n2 * n2).val() {
+                    let vy = (n2 * n2 - vh2).sqrt();
+                    v.y = if v.y.val() > 0.0 { vy } else { -vy };
+                    n = n2;
+                    layer = next;
+                } else {
+                    v.y = -v.y;
+                }
+                samples.push(PathSample { s_m: s, x, v, n });
+            }
+            None => {
+                samples.push(PathSample { s_m: s, x, v, n });
+                return Ok(LightPath { samples, stop: what, smooth: false });
+            }
+        }
+        if !x.iter().all(|c| c.val().is_finite()) {
+            return Err(TraceError::NonFinite { s_m: s });
+        }
+    }
+    Ok(LightPath { samples, stop: Stop::StepLimit, smooth: false })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::{Layered, Model};
+
+    fn open_sky() -> TraceSettings {
+        TraceSettings {
+            ground: false,
+            s_max_m: 12_000.0,
+            bounds: Bounds { min: [-1e5, -1e5, -1e5], max: [1e5, 1e5, 1e5] },
+            ..TraceSettings::default()
+        }
+    }
+
+    #[test]
+    fn constant_index_gives_a_straight_line() {
+        let field = IndexField::new(Model::Gradient);
+        let o = Vector3::new(1.0, 2.0, 3.0);
+        let d = Vector3::new(0.3, 0.1, 0.9).normalize();
+        for integrator in [Integrator::default(), Integrator::Rk4 { step_m: 50.0, max_steps: 1000 }] {
+            let settings = TraceSettings { integrator, ..open_sky() };
+            let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &d, &settings).unwrap();
+            assert_eq!(path.stop, Stop::Length);
+            for s in &path.samples {
+                let off = (s.x - o) - d * (s.x - o).dot(&d);
+                assert!(off.norm() < 1e-9, "{off:?}");
+                assert!(((s.x - o).norm() - s.s_m).abs() < 1e-8);
+            }
+        }
+    }
+
+    /// `n² = n0² + α·h`: the path must be the parabola `h = h0 + x·tanθ0 + α·x²/(4β²)`.
+    fn parabola_error(integrator: Integrator) -> f64 {
+        let field = IndexField::new(Model::Gradient);
+        let (n0, alpha, h0, theta) = (1.000_293, -6e-8, 2.0, 0.0012f64);
+        let o = Vector3::new(0.0, h0, 0.0);
+        let d = Vector3::new(0.0, theta.sin(), theta.cos());
+        let settings = TraceSettings { integrator, s_max_m: 10_050.0, ..open_sky() };
+        let path = trace::<f64>(&field, &[n0, alpha], &o, &d, &settings).unwrap();
+        let beta = (n0 * n0 + alpha * h0).sqrt() * theta.cos();
+        let exact = |x: f64| h0 + x * theta.tan() + alpha * x * x / (4.0 * beta * beta);
+        assert!(path.samples.last().unwrap().x.z > 10_000.0);
+        path.samples.iter().map(|s| (s.x.y - exact(s.x.z)).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn adaptive_path_in_a_constant_gradient_is_the_exact_parabola_to_1_mm_over_10_km() {
+        let err = parabola_error(Integrator::default());
+        assert!(err <= 1e-3, "height error {err} m");
+    }
+
+    #[test]
+    fn rk4_path_in_a_constant_gradient_is_the_exact_parabola() {
+        let err = parabola_error(Integrator::Rk4 { step_m: 10.0, max_steps: 2000 });
+        assert!(err <= 1e-3, "height error {err} m");
+    }
+
+    /// `n(h)·cos(elevation)` along a path, relative to its start.
+    fn invariant_drift(field: &IndexField, p: &[f64], settings: &TraceSettings, elevation: f64) -> f64 {
+        let o = Vector3::new(0.0, 1.7, 0.0);
+        let d = Vector3::new(0.2 * elevation.cos(), elevation.sin(), elevation.cos());
+        let path = trace::<f64>(field, p, &o, &d, settings).unwrap();
+        assert!(path.samples.len() > 3);
+        let inv = |s: &PathSample<f64>| {
+            let t = s.v.normalize();
+            field.index(p, &s.x) * (t.x * t.x + t.z * t.z).sqrt()
+        };
+        let i0 = inv(&path.samples[0]);
+        path.samples.iter().map(|s| ((inv(s) - i0) / i0).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn stratified_fields_conserve_n_cos_elevation() {
+        let logistic = IndexField::new(Model::Logistic);
+        let p = [1.0, 2.0, 3.0, 6.0, 100.0, 1.0, 0.3, 5e-4];
+        let apm = IndexField::new(Model::Apm(crate::field::Apm { pressure: crate::field::Pressure::Hydrostatic }));
+        let pa = [300.0, -0.0065, -3.0, 15.0, 2.0, 20.0, 0.0, 0.4];
+        let settings = TraceSettings { s_max_m: 3000.0, ..TraceSettings::default() };
+        for elevation in [-0.004, -0.001, 0.0, 0.003] {
+            for (f, p) in [(&logistic, &p[..]), (&apm, &pa[..])] {
+                let drift = invariant_drift(f, p, &settings, elevation);
+                assert!(drift < 1e-9, "{}: drift {drift}", f.model.name());
+            }
+        }
+    }
+
+    #[test]
+    fn inferior_mirage_ray_turns_up_before_the_ground() {
+        let field = IndexField::new(Model::Logistic);
+        let p = [1.0, 0.0, 8.0, 10.0, 100.0, 1.0, 0.2, 6e-4];
+        let o = Vector3::new(0.0, 1.5, 0.0);
+        let d = Vector3::new(0.0, -0.006, 1.0);
+        let path = trace::<f64>(&field, &p, &o, &d, &TraceSettings { s_max_m: 1500.0, ..Default::default() }).unwrap();
+        let lowest = path.samples.iter().map(|s| s.x.y).fold(f64::INFINITY, f64::min);
+        assert!(lowest > 0.0 && lowest < 1.0, "{lowest}");
+        assert_eq!(path.stop, Stop::Length);
+        assert!(path.samples.last().unwrap().x.y > 1.0);
+    }
+
+    #[test]
+    fn ground_and_bounds_stop_the_path_exactly_there() {
+        let field = IndexField::new(Model::Gradient);
+        let o = Vector3::new(0.0, 2.0, 0.0);
+        let down = Vector3::new(0.0, -0.01, 1.0);
+        let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &down, &TraceSettings::default()).unwrap();
+        assert_eq!(path.stop, Stop::Ground);
+        let end = path.samples.last().unwrap();
+        assert!(end.x.y.abs() < 1e-9 && (end.x.z - 200.0).abs() < 1e-6, "{:?}", end.x);
+        let settings = TraceSettings { bounds: Bounds { min: [-10.0, -10.0, -10.0], max: [10.0, 50.0, 123.0] }, ..Default::default() };
+        let up = Vector3::new(0.0, 0.01, 1.0);
+        let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &up, &settings).unwrap();
+        assert_eq!(path.stop, Stop::Bounds);
+        assert!((path.samples.last().unwrap().x.z - 123.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn layered_paths_obey_snell_and_total_internal_reflection() {
+        let layers = Layered::new(&[(0.0, 1.0002), (1.0, 1.0003)]).unwrap();
+        let field = IndexField::new(Model::Layered(layers));
+        let p = [1.0002, 1.0003];
+        let o = Vector3::new(0.0, 2.0, 0.0);
+        let settings = TraceSettings { s_max_m: 5000.0, ..TraceSettings::default() };
+        // Shallow ray: n1·cos e1 = 1.0003·cos(0.01) > 1.0002, so it reflects at h = 1 m.
+        let shallow = Vector3::new(0.0, -0.01, 1.0);
+        let path = trace::<f64>(&field, &p, &o, &shallow, &settings).unwrap();
+        assert!(path.samples.iter().all(|s| s.x.y >= 1.0 - 1e-9));
+        assert_eq!(path.stop, Stop::Length);
+        // Steep ray refracts into the lower layer, keeping n·cos(elevation).
+        let steep = Vector3::new(0.0, -0.05, 1.0);
+        let path = trace::<f64>(&field, &p, &o, &steep, &settings).unwrap();
+        assert_eq!(path.stop, Stop::Ground);
+        let inv = |s: &PathSample<f64>| {
+            let t = s.v / s.n;
+            s.n * (t.x * t.x + t.z * t.z).sqrt()
+        };
+        let i0 = inv(&path.samples[0]);
+        for s in &path.samples {
+            assert!((inv(s) - i0).abs() < 1e-14 && (s.v.norm() - s.n).abs() < 1e-14);
+        }
+        let (a, b) = (path.samples[1].tangent(), path.samples[0].tangent());
+        assert!(a.y > b.y, "refraction into the lower index bends the ray toward the horizontal");
+    }
+}

@@ -1,0 +1,85 @@
+//! The scalar type every physics function is generic over.
+//!
+//! Fields and the integrator are written once for a [`Real`]: plain `f64` when only values are
+//! needed (rendering, BOBYQA), or a forward-mode dual number [`Dual`] from `num-dual` when the
+//! Levenberg–Marquardt solver needs exact derivatives of a light path with respect to the field
+//! parameters. Step sizes and stopping decisions are always taken on the real part, so a dual
+//! trace differentiates the same discrete path that a plain trace computes.
+
+use nalgebra::Vector3;
+use num_dual::{DualNum, DualSVec64};
+
+/// Most free parameters one solve can differentiate at once.
+pub const MAX_FREE: usize = 8;
+
+/// A value with the derivatives with respect to up to [`MAX_FREE`] free parameters.
+pub type Dual = DualSVec64<MAX_FREE>;
+
+/// A scalar the physics can be evaluated in: `f64` or [`Dual`].
+pub trait Real:
+    DualNum<Primitive = f64>
+    + Copy
+    + nalgebra::Scalar
+    + nalgebra::ClosedAddAssign
+    + nalgebra::ClosedSubAssign
+    + nalgebra::ClosedMulAssign
+    + nalgebra::ClosedDivAssign
+    + num_traits::Zero
+{
+    /// The real part.
+    fn val(&self) -> f64 {
+        self.re()
+    }
+    /// A constant (zero derivative).
+    fn cst(x: f64) -> Self {
+        Self::from(x)
+    }
+}
+
+impl<T> Real for T where
+    T: DualNum<Primitive = f64>
+        + Copy
+        + nalgebra::Scalar
+        + nalgebra::ClosedAddAssign
+        + nalgebra::ClosedSubAssign
+        + nalgebra::ClosedMulAssign
+        + nalgebra::ClosedDivAssign
+        + num_traits::Zero
+{
+}
+
+/// The real part of a vector.
+pub fn re3<T: Real>(v: &Vector3<T>) -> Vector3<f64> {
+    v.map(|c| c.val())
+}
+
+/// A constant vector in any scalar.
+pub fn cst3<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
+    v.map(T::cst)
+}
+
+/// `1 / (1 + e^(-z))`, without overflow for large `|z|` in either the value or its derivatives.
+pub fn sigmoid<T: Real>(z: T) -> T {
+    if z.val() >= 0.0 {
+        (T::one() + (-z).exp()).recip()
+    } else {
+        let e = z.exp();
+        e / (T::one() + e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sigmoid_is_finite_and_symmetric_far_out() {
+        for z in [-800.0, -40.0, -1.0, 0.0, 1.0, 40.0, 800.0] {
+            let s: f64 = sigmoid(z);
+            assert!(s.is_finite());
+            assert!((s + sigmoid(-z) - 1.0).abs() < 1e-15);
+        }
+        let d = sigmoid(Dual::from_re(-800.0).derivative(0));
+        assert!(d.eps.unwrap_generic(nalgebra::Const::<MAX_FREE>, nalgebra::U1)[0].is_finite());
+    }
+}
