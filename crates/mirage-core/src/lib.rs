@@ -4,3 +4,4 @@ pub mod field;
 pub mod pairs;
 pub mod path;
 pub mod real;
+pub mod solver;

@@ -57,7 +57,11 @@ impl<T: Real> Closest<T> {
 pub fn point_segment_distance(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, f64) {
     let ab = b - a;
     let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     ((a + ab * t - p).norm(), t)
 }
 
@@ -66,7 +70,12 @@ pub fn closest_point<T: Real>(path: &LightPath<T>, target: &Vector3<f64>) -> Clo
     let pts = path.points();
     let last = pts.len() - 1;
     if last == 0 {
-        return Closest { point: path.samples[0].x, tangent: path.samples[0].tangent(), s_m: 0.0, at_end: true };
+        return Closest {
+            point: path.samples[0].x,
+            tangent: path.samples[0].tangent(),
+            s_m: 0.0,
+            at_end: true,
+        };
     }
     let (mut best_k, mut best_t, mut best_d) = (0, 0.0, f64::INFINITY);
     for k in 0..last {
@@ -75,14 +84,19 @@ pub fn closest_point<T: Real>(path: &LightPath<T>, target: &Vector3<f64>) -> Clo
             (best_k, best_t, best_d) = (k, t, d);
         }
     }
-    let (k, tau) = if path.smooth { refine(path, target, best_k, best_t) } else { (best_k, best_t) };
+    let (k, tau) = if path.smooth {
+        refine(path, target, best_k, best_t)
+    } else {
+        (best_k, best_t)
+    };
     let (a, b) = (&path.samples[k], &path.samples[k + 1]);
     let point = path.position_in_segment(k, T::cst(tau));
     let tangent = if path.smooth {
         let h = 1e-6;
         let lo = (tau - h).max(0.0);
         let hi = (tau + h).min(1.0);
-        let dx = re3(&path.position_in_segment(k, T::cst(hi))) - re3(&path.position_in_segment(k, T::cst(lo)));
+        let dx = re3(&path.position_in_segment(k, T::cst(hi)))
+            - re3(&path.position_in_segment(k, T::cst(lo)));
         dx.try_normalize(0.0).unwrap_or_else(|| a.tangent())
     } else {
         a.tangent()
@@ -99,7 +113,16 @@ pub fn closest_point<T: Real>(path: &LightPath<T>, target: &Vector3<f64>) -> Clo
 /// by golden-section search started from the chord's foot point.
 fn refine<T: Real>(path: &LightPath<T>, target: &Vector3<f64>, k: usize, t: f64) -> (usize, f64) {
     let real: LightPath<f64> = LightPath {
-        samples: path.samples.iter().map(|s| crate::path::PathSample { s_m: s.s_m, x: re3(&s.x), v: re3(&s.v), n: s.n.val() }).collect(),
+        samples: path
+            .samples
+            .iter()
+            .map(|s| crate::path::PathSample {
+                s_m: s.s_m,
+                x: re3(&s.x),
+                v: re3(&s.v),
+                n: s.n.val(),
+            })
+            .collect(),
         stop: path.stop,
         smooth: true,
     };
@@ -150,9 +173,17 @@ mod tests {
 
     #[test]
     fn segment_distance_is_exact_not_nearest_sample() {
-        let (d, t) = point_segment_distance(&Vector3::new(5.0, 1.0, 0.0), &Vector3::zeros(), &Vector3::new(10.0, 0.0, 0.0));
+        let (d, t) = point_segment_distance(
+            &Vector3::new(5.0, 1.0, 0.0),
+            &Vector3::zeros(),
+            &Vector3::new(10.0, 0.0, 0.0),
+        );
         assert_eq!((d, t), (1.0, 0.5));
-        let (d, t) = point_segment_distance(&Vector3::new(-3.0, 4.0, 0.0), &Vector3::zeros(), &Vector3::new(10.0, 0.0, 0.0));
+        let (d, t) = point_segment_distance(
+            &Vector3::new(-3.0, 4.0, 0.0),
+            &Vector3::zeros(),
+            &Vector3::new(10.0, 0.0, 0.0),
+        );
         assert_eq!((d, t), (5.0, 0.0));
     }
 
@@ -179,7 +210,11 @@ mod tests {
         let normal = Vector3::new(0.0, 1.0, -slope).normalize();
         let off = on_curve + normal * 0.3;
         let c = closest_point(&path, &off);
-        assert!((c.distance(&off) - 0.3).abs() < 2e-5, "{}", c.distance(&off));
+        assert!(
+            (c.distance(&off) - 0.3).abs() < 2e-5,
+            "{}",
+            c.distance(&off)
+        );
         assert!(!c.at_end);
     }
 }

@@ -240,7 +240,12 @@ fn event(settings: &TraceSettings, x: &Vector3<f64>) -> Option<Stop> {
 
 /// The fraction of the step from `a` to `b` at which `stop` happens, by bisection on the
 /// Hermite interpolant of the step.
-fn event_fraction<T: Real>(a: &PathSample<T>, b: &PathSample<T>, stop: Stop, settings: &TraceSettings) -> f64 {
+fn event_fraction<T: Real>(
+    a: &PathSample<T>,
+    b: &PathSample<T>,
+    stop: Stop,
+    settings: &TraceSettings,
+) -> f64 {
     let (ar, br) = (real_sample(a), real_sample(b));
     let outside = |tau: f64| {
         let x = hermite(&ar, &br, tau);
@@ -276,9 +281,30 @@ const DP_A: [[f64; 6]; 7] = [
     [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// Fifth-order weights minus fourth-order weights: the error estimate.
 const DP_E: [f64; 7] = [
@@ -363,7 +389,11 @@ fn trace_smooth<T: Real>(
     let mut taken = 0;
     loop {
         if taken >= max_steps {
-            return Ok(LightPath { samples, stop: Stop::StepLimit, smooth: true });
+            return Ok(LightPath {
+                samples,
+                stop: Stop::StepLimit,
+                smooth: true,
+            });
         }
         let remaining = settings.s_max_m - s;
         let hs = h.min(remaining).min(max_step);
@@ -382,10 +412,19 @@ fn trace_smooth<T: Real>(
         taken += 1;
         let next = sample(field, p, s + hs, &y1);
         if let Some(stop) = event(settings, &re3(&next.x)) {
-            let tau = event_fraction(samples.last().expect("paths start with a sample"), &next, stop, settings);
+            let tau = event_fraction(
+                samples.last().expect("paths start with a sample"),
+                &next,
+                stop,
+                settings,
+            );
             let (y_end, _, _) = step(field, p, &y, &k1, tau * hs, &settings.integrator);
             samples.push(sample(field, p, s + tau * hs, &y_end));
-            return Ok(LightPath { samples, stop, smooth: true });
+            return Ok(LightPath {
+                samples,
+                stop,
+                smooth: true,
+            });
         }
         samples.push(next);
         s += hs;
@@ -395,7 +434,11 @@ fn trace_smooth<T: Real>(
             None => rate(field, p, &y).0,
         };
         if remaining - hs <= 1e-9 {
-            return Ok(LightPath { samples, stop: Stop::Length, smooth: true });
+            return Ok(LightPath {
+                samples,
+                stop: Stop::Length,
+                smooth: true,
+            });
         }
         if adaptive {
             let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
@@ -422,7 +465,9 @@ fn trace_layered<T: Real>(
     let mut s = 0.0;
     let mut samples = vec![PathSample { s_m: 0.0, x, v, n }];
     let max_steps = match settings.integrator {
-        Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => max_steps,
+        Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => {
+            max_steps
+        }
     };
     for _ in 0..max_steps {
         let dir = v / n;
@@ -435,11 +480,19 @@ fn trace_layered<T: Real>(
             }
         };
         if dr.y > 0.0 && layer < interfaces.len() {
-            consider((interfaces[layer] - xr.y) / dr.y, Stop::StepLimit, Some(layer + 1));
+            consider(
+                (interfaces[layer] - xr.y) / dr.y,
+                Stop::StepLimit,
+                Some(layer + 1),
+            );
         }
         if dr.y < 0.0 {
             if layer > 0 {
-                consider((interfaces[layer - 1] - xr.y) / dr.y, Stop::StepLimit, Some(layer - 1));
+                consider(
+                    (interfaces[layer - 1] - xr.y) / dr.y,
+                    Stop::StepLimit,
+                    Some(layer - 1),
+                );
             }
             if settings.ground {
                 consider(-xr.y / dr.y, Stop::Ground, None);
@@ -447,7 +500,11 @@ fn trace_layered<T: Real>(
         }
         for i in 0..3 {
             if dr[i] != 0.0 {
-                let wall = if dr[i] > 0.0 { settings.bounds.max[i] } else { settings.bounds.min[i] };
+                let wall = if dr[i] > 0.0 {
+                    settings.bounds.max[i]
+                } else {
+                    settings.bounds.min[i]
+                };
                 consider((wall - xr[i]) / dr[i], Stop::Bounds, None);
             }
         }
@@ -479,14 +536,22 @@ fn trace_layered<T: Real>(
             }
             None => {
                 samples.push(PathSample { s_m: s, x, v, n });
-                return Ok(LightPath { samples, stop: what, smooth: false });
+                return Ok(LightPath {
+                    samples,
+                    stop: what,
+                    smooth: false,
+                });
             }
         }
         if !x.iter().all(|c| c.val().is_finite()) {
             return Err(TraceError::NonFinite { s_m: s });
         }
     }
-    Ok(LightPath { samples, stop: Stop::StepLimit, smooth: false })
+    Ok(LightPath {
+        samples,
+        stop: Stop::StepLimit,
+        smooth: false,
+    })
 }
 
 #[cfg(test)]
@@ -498,7 +563,10 @@ mod tests {
         TraceSettings {
             ground: false,
             s_max_m: 12_000.0,
-            bounds: Bounds { min: [-1e5, -1e5, -1e5], max: [1e5, 1e5, 1e5] },
+            bounds: Bounds {
+                min: [-1e5, -1e5, -1e5],
+                max: [1e5, 1e5, 1e5],
+            },
             ..TraceSettings::default()
         }
     }
@@ -508,8 +576,17 @@ mod tests {
         let field = IndexField::new(Model::Gradient);
         let o = Vector3::new(1.0, 2.0, 3.0);
         let d = Vector3::new(0.3, 0.1, 0.9).normalize();
-        for integrator in [Integrator::default(), Integrator::Rk4 { step_m: 50.0, max_steps: 1000 }] {
-            let settings = TraceSettings { integrator, ..open_sky() };
+        for integrator in [
+            Integrator::default(),
+            Integrator::Rk4 {
+                step_m: 50.0,
+                max_steps: 1000,
+            },
+        ] {
+            let settings = TraceSettings {
+                integrator,
+                ..open_sky()
+            };
             let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &d, &settings).unwrap();
             assert_eq!(path.stop, Stop::Length);
             for s in &path.samples {
@@ -526,12 +603,19 @@ mod tests {
         let (n0, alpha, h0, theta) = (1.000_293, -6e-8, 2.0, 0.0012f64);
         let o = Vector3::new(0.0, h0, 0.0);
         let d = Vector3::new(0.0, theta.sin(), theta.cos());
-        let settings = TraceSettings { integrator, s_max_m: 10_050.0, ..open_sky() };
+        let settings = TraceSettings {
+            integrator,
+            s_max_m: 10_050.0,
+            ..open_sky()
+        };
         let path = trace::<f64>(&field, &[n0, alpha], &o, &d, &settings).unwrap();
         let beta = (n0 * n0 + alpha * h0).sqrt() * theta.cos();
         let exact = |x: f64| h0 + x * theta.tan() + alpha * x * x / (4.0 * beta * beta);
         assert!(path.samples.last().unwrap().x.z > 10_000.0);
-        path.samples.iter().map(|s| (s.x.y - exact(s.x.z)).abs()).fold(0.0, f64::max)
+        path.samples
+            .iter()
+            .map(|s| (s.x.y - exact(s.x.z)).abs())
+            .fold(0.0, f64::max)
     }
 
     #[test]
@@ -542,12 +626,20 @@ mod tests {
 
     #[test]
     fn rk4_path_in_a_constant_gradient_is_the_exact_parabola() {
-        let err = parabola_error(Integrator::Rk4 { step_m: 10.0, max_steps: 2000 });
+        let err = parabola_error(Integrator::Rk4 {
+            step_m: 10.0,
+            max_steps: 2000,
+        });
         assert!(err <= 1e-3, "height error {err} m");
     }
 
     /// `n(h)·cos(elevation)` along a path, relative to its start.
-    fn invariant_drift(field: &IndexField, p: &[f64], settings: &TraceSettings, elevation: f64) -> f64 {
+    fn invariant_drift(
+        field: &IndexField,
+        p: &[f64],
+        settings: &TraceSettings,
+        elevation: f64,
+    ) -> f64 {
         let o = Vector3::new(0.0, 1.7, 0.0);
         let d = Vector3::new(0.2 * elevation.cos(), elevation.sin(), elevation.cos());
         let path = trace::<f64>(field, p, &o, &d, settings).unwrap();
@@ -557,16 +649,24 @@ mod tests {
             field.index(p, &s.x) * (t.x * t.x + t.z * t.z).sqrt()
         };
         let i0 = inv(&path.samples[0]);
-        path.samples.iter().map(|s| ((inv(s) - i0) / i0).abs()).fold(0.0, f64::max)
+        path.samples
+            .iter()
+            .map(|s| ((inv(s) - i0) / i0).abs())
+            .fold(0.0, f64::max)
     }
 
     #[test]
     fn stratified_fields_conserve_n_cos_elevation() {
         let logistic = IndexField::new(Model::Logistic);
         let p = [1.0, 2.0, 3.0, 6.0, 100.0, 1.0, 0.3, 5e-4];
-        let apm = IndexField::new(Model::Apm(crate::field::Apm { pressure: crate::field::Pressure::Hydrostatic }));
+        let apm = IndexField::new(Model::Apm(crate::field::Apm {
+            pressure: crate::field::Pressure::Hydrostatic,
+        }));
         let pa = [300.0, -0.0065, -3.0, 15.0, 2.0, 20.0, 0.0, 0.4];
-        let settings = TraceSettings { s_max_m: 3000.0, ..TraceSettings::default() };
+        let settings = TraceSettings {
+            s_max_m: 3000.0,
+            ..TraceSettings::default()
+        };
         for elevation in [-0.004, -0.001, 0.0, 0.003] {
             for (f, p) in [(&logistic, &p[..]), (&apm, &pa[..])] {
                 let drift = invariant_drift(f, p, &settings, elevation);
@@ -581,8 +681,22 @@ mod tests {
         let p = [1.0, 0.0, 8.0, 10.0, 100.0, 1.0, 0.2, 6e-4];
         let o = Vector3::new(0.0, 1.5, 0.0);
         let d = Vector3::new(0.0, -0.006, 1.0);
-        let path = trace::<f64>(&field, &p, &o, &d, &TraceSettings { s_max_m: 1500.0, ..Default::default() }).unwrap();
-        let lowest = path.samples.iter().map(|s| s.x.y).fold(f64::INFINITY, f64::min);
+        let path = trace::<f64>(
+            &field,
+            &p,
+            &o,
+            &d,
+            &TraceSettings {
+                s_max_m: 1500.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let lowest = path
+            .samples
+            .iter()
+            .map(|s| s.x.y)
+            .fold(f64::INFINITY, f64::min);
         assert!(lowest > 0.0 && lowest < 1.0, "{lowest}");
         assert_eq!(path.stop, Stop::Length);
         assert!(path.samples.last().unwrap().x.y > 1.0);
@@ -593,11 +707,22 @@ mod tests {
         let field = IndexField::new(Model::Gradient);
         let o = Vector3::new(0.0, 2.0, 0.0);
         let down = Vector3::new(0.0, -0.01, 1.0);
-        let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &down, &TraceSettings::default()).unwrap();
+        let path =
+            trace::<f64>(&field, &[1.0003, 0.0], &o, &down, &TraceSettings::default()).unwrap();
         assert_eq!(path.stop, Stop::Ground);
         let end = path.samples.last().unwrap();
-        assert!(end.x.y.abs() < 1e-9 && (end.x.z - 200.0).abs() < 1e-6, "{:?}", end.x);
-        let settings = TraceSettings { bounds: Bounds { min: [-10.0, -10.0, -10.0], max: [10.0, 50.0, 123.0] }, ..Default::default() };
+        assert!(
+            end.x.y.abs() < 1e-9 && (end.x.z - 200.0).abs() < 1e-6,
+            "{:?}",
+            end.x
+        );
+        let settings = TraceSettings {
+            bounds: Bounds {
+                min: [-10.0, -10.0, -10.0],
+                max: [10.0, 50.0, 123.0],
+            },
+            ..Default::default()
+        };
         let up = Vector3::new(0.0, 0.01, 1.0);
         let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &up, &settings).unwrap();
         assert_eq!(path.stop, Stop::Bounds);
@@ -610,7 +735,10 @@ mod tests {
         let field = IndexField::new(Model::Layered(layers));
         let p = [1.0002, 1.0003];
         let o = Vector3::new(0.0, 2.0, 0.0);
-        let settings = TraceSettings { s_max_m: 5000.0, ..TraceSettings::default() };
+        let settings = TraceSettings {
+            s_max_m: 5000.0,
+            ..TraceSettings::default()
+        };
         // Shallow ray: n1·cos e1 = 1.0003·cos(0.01) > 1.0002, so it reflects at h = 1 m.
         let shallow = Vector3::new(0.0, -0.01, 1.0);
         let path = trace::<f64>(&field, &p, &o, &shallow, &settings).unwrap();
@@ -629,6 +757,9 @@ mod tests {
             assert!((inv(s) - i0).abs() < 1e-14 && (s.v.norm() - s.n).abs() < 1e-14);
         }
         let (a, b) = (path.samples[1].tangent(), path.samples[0].tangent());
-        assert!(a.y > b.y, "refraction into the lower index bends the ray toward the horizontal");
+        assert!(
+            a.y > b.y,
+            "refraction into the lower index bends the ray toward the horizontal"
+        );
     }
 }

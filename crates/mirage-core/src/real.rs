@@ -80,6 +80,10 @@ mod tests {
             assert!((s + sigmoid(-z) - 1.0).abs() < 1e-15);
         }
         let d = sigmoid(Dual::from_re(-800.0).derivative(0));
-        assert!(d.eps.unwrap_generic(nalgebra::Const::<MAX_FREE>, nalgebra::U1)[0].is_finite());
+        assert!(
+            d.eps
+                .unwrap_generic(nalgebra::Const::<MAX_FREE>, nalgebra::U1)[0]
+                .is_finite()
+        );
     }
 }

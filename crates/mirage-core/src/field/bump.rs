@@ -15,7 +15,13 @@ pub struct Bump {
 
 impl Bump {
     pub(super) fn spec(&self, i: usize) -> ParamSpec {
-        ParamSpec::new(&format!("bump{i}_amplitude"), self.amplitude, -1e-3, 1e-3, 1e-5)
+        ParamSpec::new(
+            &format!("bump{i}_amplitude"),
+            self.amplitude,
+            -1e-3,
+            1e-3,
+            1e-5,
+        )
     }
 
     /// `Δn(x)` and `∇Δn(x)` for amplitude `a`.
@@ -47,10 +53,15 @@ mod tests {
         });
         let mut p = field.default_params();
         p[8] = 3e-5;
-        let pts: Vec<_> = [(0.0, 0.5, 28.0), (5.0, 2.0, 33.0), (2.0, 1.0, 30.0), (-1.0, 7.0, 40.0)]
-            .iter()
-            .map(|&(x, y, z)| Vector3::new(x, y, z))
-            .collect();
+        let pts: Vec<_> = [
+            (0.0, 0.5, 28.0),
+            (5.0, 2.0, 33.0),
+            (2.0, 1.0, 30.0),
+            (-1.0, 7.0, 40.0),
+        ]
+        .iter()
+        .map(|&(x, y, z)| Vector3::new(x, y, z))
+        .collect();
         check_gradient(&field, &p, &pts);
         check_param_derivatives(&field, &p, &pts);
         assert!(!field.is_stratified());

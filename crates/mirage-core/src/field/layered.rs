@@ -27,8 +27,15 @@ impl Layered {
         if let Some(w) = layers.windows(2).position(|w| !(w[1].0 > w[0].0)) {
             return Err(format!("layer {} base must be above layer {}'s", w + 1, w));
         }
-        if let Some((i, l)) = layers.iter().enumerate().find(|(_, l)| !(l.1 > 0.0) || !l.1.is_finite()) {
-            return Err(format!("layer {i} index {} must be positive and finite", l.1));
+        if let Some((i, l)) = layers
+            .iter()
+            .enumerate()
+            .find(|(_, l)| !(l.1 > 0.0) || !l.1.is_finite())
+        {
+            return Err(format!(
+                "layer {i} index {} must be positive and finite",
+                l.1
+            ));
         }
         Ok(Layered {
             bases_m: layers.iter().map(|l| l.0).collect(),

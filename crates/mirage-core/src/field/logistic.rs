@@ -12,18 +12,6 @@
 use super::{FieldError, ParamSpec};
 use crate::real::{Real, sigmoid};
 
-/// Parameter names in evaluation order.
-pub(crate) const NAMES: [&str; 8] = [
-    "n_bg",
-    "n_inv",
-    "n_hotspot",
-    "h_ciso",
-    "a_bg",
-    "a_inv",
-    "a_hotspot",
-    "k_s",
-];
-
 pub(super) fn specs() -> Vec<ParamSpec> {
     vec![
         ParamSpec::new("n_bg", 1.0, 0.0, 10.0, 1.0),

@@ -241,7 +241,8 @@ pub(crate) mod tests {
                     let fd = (field.index(&b, x) - field.index(&a, x)) / (2.0 * h);
                     assert!(
                         // n ≈ 1, so the difference quotient carries a round-off of about ε/h.
-                        (fd - eps[k]).abs() <= 1e-4 * fd.abs().max(eps[k].abs()) + 4.0 * f64::EPSILON / h,
+                        (fd - eps[k]).abs()
+                            <= 1e-4 * fd.abs().max(eps[k].abs()) + 4.0 * f64::EPSILON / h,
                         "d n / d {} at {x:?}: dual {} vs fd {fd}",
                         field.param_specs()[i].name,
                         eps[k]

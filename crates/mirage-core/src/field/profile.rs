@@ -63,7 +63,9 @@ impl Profile {
             field: field.to_string(),
             message,
         };
-        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
         let headers = reader
             .headers()
             .map_err(|e| err(1, "header", e.to_string()))?
@@ -71,15 +73,28 @@ impl Profile {
         let column = |name: &str| headers.iter().position(|h| h == name);
         let known = ["height_m", "n", "temperature_k", "pressure_pa"];
         if let Some(h) = headers.iter().find(|h| !known.contains(h)) {
-            return Err(err(1, h, format!("unknown column; expected {}", known.join(", "))));
+            return Err(err(
+                1,
+                h,
+                format!("unknown column; expected {}", known.join(", ")),
+            ));
         }
-        let h_col = column("height_m").ok_or_else(|| err(1, "height_m", "missing column".into()))?;
+        let h_col =
+            column("height_m").ok_or_else(|| err(1, "height_m", "missing column".into()))?;
         let (n_col, t_col, p_col) = (column("n"), column("temperature_k"), column("pressure_pa"));
         if n_col.is_some() == t_col.is_some() {
-            return Err(err(1, "n", "give exactly one of the columns `n` and `temperature_k`".into()));
+            return Err(err(
+                1,
+                "n",
+                "give exactly one of the columns `n` and `temperature_k`".into(),
+            ));
         }
         if n_col.is_some() && p_col.is_some() {
-            return Err(err(1, "pressure_pa", "`pressure_pa` goes with `temperature_k`, not `n`".into()));
+            return Err(err(
+                1,
+                "pressure_pa",
+                "`pressure_pa` goes with `temperature_k`, not `n`".into(),
+            ));
         }
         let mut rows: Vec<(u64, f64, f64, Option<f64>)> = Vec::new();
         for record in reader.records() {
@@ -105,7 +120,9 @@ impl Profile {
                     return Err(err(
                         line,
                         "height_m",
-                        format!("heights must increase strictly; {h} m follows {prev_h} m on line {prev_line}"),
+                        format!(
+                            "heights must increase strictly; {h} m follows {prev_h} m on line {prev_line}"
+                        ),
                     ));
                 }
             }
@@ -113,14 +130,22 @@ impl Profile {
                 (Some(c), _) => {
                     let n = get(c, "n")?;
                     if n <= 0.0 {
-                        return Err(err(line, "n", format!("refractive index {n} must be positive")));
+                        return Err(err(
+                            line,
+                            "n",
+                            format!("refractive index {n} must be positive"),
+                        ));
                     }
                     n
                 }
                 (_, Some(c)) => {
                     let t = get(c, "temperature_k")?;
                     if t <= 0.0 {
-                        return Err(err(line, "temperature_k", format!("{t} K is not a temperature")));
+                        return Err(err(
+                            line,
+                            "temperature_k",
+                            format!("{t} K is not a temperature"),
+                        ));
                     }
                     t
                 }
@@ -130,7 +155,11 @@ impl Profile {
                 Some(c) => {
                     let p = get(c, "pressure_pa")?;
                     if p <= 0.0 {
-                        return Err(err(line, "pressure_pa", format!("{p} Pa is not a pressure")));
+                        return Err(err(
+                            line,
+                            "pressure_pa",
+                            format!("{p} Pa is not a pressure"),
+                        ));
                     }
                     Some(p)
                 }
@@ -139,7 +168,11 @@ impl Profile {
             rows.push((line, h, value, pressure));
         }
         if rows.len() < 2 {
-            return Err(err(1, "height_m", "a profile needs at least two data rows".into()));
+            return Err(err(
+                1,
+                "height_m",
+                "a profile needs at least two data rows".into(),
+            ));
         }
         let heights: Vec<f64> = rows.iter().map(|r| r.1).collect();
         let n = if n_col.is_some() {
@@ -176,7 +209,10 @@ impl Profile {
         let last = hs.len() - 1;
         let hv = h.val();
         if hv <= hs[0] {
-            return (h * self.slopes[0] + (self.n[0] - self.slopes[0] * hs[0]), T::cst(self.slopes[0]));
+            return (
+                h * self.slopes[0] + (self.n[0] - self.slopes[0] * hs[0]),
+                T::cst(self.slopes[0]),
+            );
         }
         if hv >= hs[last] {
             let m = self.slopes[last];
@@ -185,7 +221,12 @@ impl Profile {
         let i = hs.partition_point(|&x| x <= hv) - 1;
         let dh = hs[i + 1] - hs[i];
         let t = (h - hs[i]) / dh;
-        let (y0, y1, m0, m1) = (self.n[i], self.n[i + 1], self.slopes[i] * dh, self.slopes[i + 1] * dh);
+        let (y0, y1, m0, m1) = (
+            self.n[i],
+            self.n[i + 1],
+            self.slopes[i] * dh,
+            self.slopes[i + 1] * dh,
+        );
         let t2 = t * t;
         let t3 = t2 * t;
         let n = (t3 * 2.0 - t2 * 3.0 + 1.0) * y0
@@ -207,7 +248,10 @@ fn hydrostatic_pressures(heights: &[f64], temps: &[f64]) -> Vec<f64> {
     let mut ln_p = P_REF_PA.ln() - G_M_OVER_R * heights[0] / temps[0];
     let mut out = vec![ln_p.exp()];
     for k in 1..heights.len() {
-        ln_p -= G_M_OVER_R * (heights[k] - heights[k - 1]) * 0.5 * (1.0 / temps[k] + 1.0 / temps[k - 1]);
+        ln_p -= G_M_OVER_R
+            * (heights[k] - heights[k - 1])
+            * 0.5
+            * (1.0 / temps[k] + 1.0 / temps[k - 1]);
         out.push(ln_p.exp());
     }
     out
@@ -283,7 +327,10 @@ mod tests {
         for i in 0..=700 {
             let h = -1.0 + i as f64 * 0.01;
             let v = p.index(h).0;
-            assert!(v >= prev - 1e-16 && (1.0 - 1e-16..=1.001 + 1e-16).contains(&v), "h={h}");
+            assert!(
+                v >= prev - 1e-16 && (1.0 - 1e-16..=1.001 + 1e-16).contains(&v),
+                "h={h}"
+            );
             prev = v;
         }
         for knot in heights {
@@ -291,7 +338,10 @@ mod tests {
             assert!((l - r).abs() < 1e-6, "slope jumps at {knot}: {l} vs {r}");
         }
         let field = IndexField::new(Model::Profile(p));
-        let off_knots: Vec<_> = sample_points().iter().map(|x| x + Vector3::new(0.0, 0.37, 0.0)).collect();
+        let off_knots: Vec<_> = sample_points()
+            .iter()
+            .map(|x| x + Vector3::new(0.0, 0.37, 0.0))
+            .collect();
         check_gradient(&field, &[], &off_knots);
     }
 
@@ -301,7 +351,8 @@ mod tests {
         let p = Profile::from_csv(text, "t.csv").unwrap();
         assert!((p.index(5.0f64).0 - 1.000_293).abs() < 1e-12);
         // Without pressure: hydrostatic, so n falls with height even at constant T.
-        let p = Profile::from_csv("height_m,temperature_k\n0,288.15\n1000,288.15\n", "t.csv").unwrap();
+        let p =
+            Profile::from_csv("height_m,temperature_k\n0,288.15\n1000,288.15\n", "t.csv").unwrap();
         let expected = 1.0 + 2.93e-4 * (-G_M_OVER_R * 1000.0 / 288.15).exp();
         assert!((p.index(1000.0f64).0 - expected).abs() < 1e-12);
     }

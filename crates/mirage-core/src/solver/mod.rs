@@ -1,0 +1,491 @@
+//! Finding field parameters for which every pair's light path passes through its source.
+//!
+//! A [`Problem`] holds the field, the camera position, the pairs and which parameters are free.
+//! Two solvers step over explicit state ([`Solver::step`]), so a GUI can run a few steps per
+//! frame, show progress and drop a solve when the user edits again:
+//! - [`Lm`]: Levenberg–Marquardt on the per-pair residual vectors, with the exact Jacobian of the
+//!   closest path point with respect to the parameters (forward-mode AD through the
+//!   integrator). The default: it reaches solvable targets to well under a millimetre.
+//! - [`Bobyqa`]: Powell's derivative-free BOBYQA with bounds, as in the thesis, on either the
+//!   thesis cost `Σ dist_i` (Eq. 4.1) or the smooth `Σ dist_i²`.
+//!
+//! Both warm start from any parameter vector, so re-solving after a small edit takes a few
+//! iterations.
+//!
+//! # References
+//! - M. J. D. Powell, "The BOBYQA algorithm for bound constrained optimization without
+//!   derivatives", Cambridge NA Report NA2009/06, 2009.
+//! - D. W. Marquardt, "An algorithm for least-squares estimation of nonlinear parameters",
+//!   SIAM J. Appl. Math. 11(2), 1963.
+
+mod bobyqa;
+mod lm;
+
+pub use self::bobyqa::Bobyqa;
+pub use self::lm::Lm;
+
+use crate::field::{FieldError, IndexField};
+use crate::pairs::{PointPair, closest_point};
+use crate::path::{LightPath, TraceError, TraceSettings, trace};
+use crate::real::{Dual, MAX_FREE, Real};
+use nalgebra::{Const, DMatrix, DVector, Matrix3, U1, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Which solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Levenberg–Marquardt with exact derivatives.
+    #[default]
+    Lm,
+    /// Derivative-free BOBYQA.
+    Bobyqa,
+}
+
+/// What BOBYQA minimizes (Levenberg–Marquardt always minimizes `Σ |r_i|²`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Cost {
+    /// `Σ dist_i²`: smooth at the solution.
+    #[default]
+    LeastSquares,
+    /// The thesis's `Σ dist_i` (Eq. 4.1), which has a corner at zero.
+    Thesis,
+}
+
+/// Solver settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolveOptions {
+    pub method: Method,
+    pub cost: Cost,
+    /// A solve is converged when every pair's distance is at most this (metres).
+    pub converge_m: f64,
+    /// A pair counts as met when its distance is at most this (metres).
+    pub tolerance_m: f64,
+    pub max_iterations: usize,
+    pub max_evaluations: usize,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            method: Method::Lm,
+            cost: Cost::LeastSquares,
+            converge_m: 1e-5,
+            tolerance_m: 1e-3,
+            max_iterations: 200,
+            max_evaluations: 4000,
+        }
+    }
+}
+
+/// Why a solve stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// Every pair is within `converge_m`.
+    Converged,
+    /// No further progress is possible from here: a (local) best fit that misses some pair.
+    Stalled,
+    MaxIterations,
+    MaxEvaluations,
+    /// There are no free parameters or no pairs.
+    NothingToSolve,
+    /// BOBYQA's interpolation model degenerated.
+    ModelDegenerate,
+}
+
+/// Where a solver stands.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SolveState {
+    /// Full effective parameter vector.
+    pub params: Vec<f64>,
+    /// Distance of each pair's path to its source (Eq. 4.1), metres.
+    pub distances_m: Vec<f64>,
+    /// Number of times the whole set of pair paths was traced.
+    pub evaluations: usize,
+    pub iterations: usize,
+}
+
+impl SolveState {
+    /// The thesis cost `Σ dist_i`.
+    pub fn cost_m(&self) -> f64 {
+        self.distances_m.iter().sum()
+    }
+
+    pub fn max_distance_m(&self) -> f64 {
+        self.distances_m.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// A solve that cannot start.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    #[error("{count} parameters are free, but at most {MAX_FREE} can be solved for at once")]
+    TooManyFree { count: usize },
+    #[error("invalid start parameters: {0}")]
+    Field(#[from] FieldError),
+    #[error("pair {pair}: {error}")]
+    Trace { pair: usize, error: TraceError },
+}
+
+/// A stepwise solver.
+pub trait Solver: Send {
+    /// Advances by one iteration (one trial step); `Some` once the solve is over.
+    fn step(&mut self) -> Option<Termination>;
+    fn state(&self) -> &SolveState;
+}
+
+/// The point-pair inverse problem.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    pub field: IndexField,
+    pub camera: Vector3<f64>,
+    pub pairs: Vec<PointPair>,
+    pub settings: TraceSettings,
+    /// Indices of the free parameters.
+    pub free: Vec<usize>,
+    /// Effective bounds of every parameter.
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// Internal scaling of every parameter (effective = internal · scale).
+    pub scale: Vec<f64>,
+}
+
+impl Problem {
+    /// All of the field's parameters free, with their default bounds.
+    pub fn new(
+        field: IndexField,
+        camera: Vector3<f64>,
+        pairs: Vec<PointPair>,
+        settings: TraceSettings,
+    ) -> Problem {
+        let specs = field.param_specs();
+        Problem {
+            free: (0..specs.len()).collect(),
+            lower: specs.iter().map(|s| s.lower).collect(),
+            upper: specs.iter().map(|s| s.upper).collect(),
+            scale: specs.iter().map(|s| s.scale).collect(),
+            field,
+            camera,
+            pairs,
+            settings,
+        }
+    }
+
+    /// The same problem on a subset of the pairs.
+    pub fn with_pairs(&self, which: &[usize]) -> Problem {
+        Problem {
+            pairs: which.iter().map(|&i| self.pairs[i]).collect(),
+            ..self.clone()
+        }
+    }
+
+    /// Trace settings for pair `i`: the path need not be much longer than the pair is far.
+    fn pair_settings(&self, i: usize) -> TraceSettings {
+        let pair = &self.pairs[i];
+        let reach = (pair.source() - self.camera)
+            .norm()
+            .max((pair.destination() - self.camera).norm());
+        TraceSettings {
+            s_max_m: self.settings.s_max_m.min(1.5 * reach + 10.0),
+            ..self.settings
+        }
+    }
+
+    /// The light path from the camera toward pair `i`'s destination.
+    pub fn trace_pair<T: Real>(&self, p: &[T], i: usize) -> Result<LightPath<T>, TraceError> {
+        let dir = self.pairs[i].destination() - self.camera;
+        trace(&self.field, p, &self.camera, &dir, &self.pair_settings(i))
+    }
+
+    /// Eq. 4.1 for every pair.
+    pub fn distances(&self, p: &[f64]) -> Result<Vec<f64>, SolveError> {
+        (0..self.pairs.len())
+            .map(|i| {
+                let path = self
+                    .trace_pair(p, i)
+                    .map_err(|error| SolveError::Trace { pair: i, error })?;
+                Ok(closest_point(&path, &self.pairs[i].source()).distance(&self.pairs[i].source()))
+            })
+            .collect()
+    }
+
+    /// The internal variables of the free parameters.
+    pub fn to_internal(&self, p: &[f64]) -> Vec<f64> {
+        self.free.iter().map(|&i| p[i] / self.scale[i]).collect()
+    }
+
+    /// The full effective vector from internal free variables over `base`.
+    pub fn from_internal(&self, u: &[f64], base: &[f64]) -> Vec<f64> {
+        let mut p = base.to_vec();
+        for (k, &i) in self.free.iter().enumerate() {
+            p[i] = u[k] * self.scale[i];
+        }
+        p
+    }
+
+    /// Internal bounds of the free variables.
+    pub fn internal_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let lo = self
+            .free
+            .iter()
+            .map(|&i| self.lower[i] / self.scale[i])
+            .collect();
+        let hi = self
+            .free
+            .iter()
+            .map(|&i| self.upper[i] / self.scale[i])
+            .collect();
+        (lo, hi)
+    }
+
+    fn check_start(&self, p: &[f64]) -> Result<(), SolveError> {
+        if self.free.len() > MAX_FREE {
+            return Err(SolveError::TooManyFree {
+                count: self.free.len(),
+            });
+        }
+        let b = &self.settings.bounds;
+        self.field.validate(
+            p,
+            if self.settings.ground { 0.0 } else { b.min[1] },
+            b.max[1],
+        )?;
+        Ok(())
+    }
+
+    /// Residual vectors (closest point minus source, 3 per pair) and their Jacobian with respect
+    /// to the internal free variables. Where the closest point is interior, the Jacobian is
+    /// projected normal to the path: moving along the path does not change the distance
+    /// (the envelope theorem), so that part of `∂x/∂k` is not a residual change.
+    pub fn residuals_and_jacobian(
+        &self,
+        p: &[f64],
+    ) -> Result<(DVector<f64>, DMatrix<f64>, Vec<f64>), SolveError> {
+        let m = self.pairs.len();
+        let nf = self.free.len();
+        let pd: Vec<Dual> = p
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| match self.free.iter().position(|&f| f == i) {
+                Some(k) => Dual::from_re(v).derivative(k),
+                None => Dual::from_re(v),
+            })
+            .collect();
+        let mut r = DVector::zeros(3 * m);
+        let mut jac = DMatrix::zeros(3 * m, nf);
+        let mut dist = Vec::with_capacity(m);
+        for i in 0..m {
+            let path = self
+                .trace_pair(&pd, i)
+                .map_err(|error| SolveError::Trace { pair: i, error })?;
+            let src = self.pairs[i].source();
+            let c = closest_point(&path, &src);
+            dist.push(c.distance(&src));
+            let proj = if c.at_end {
+                Matrix3::identity()
+            } else {
+                Matrix3::identity() - c.tangent * c.tangent.transpose()
+            };
+            for a in 0..3 {
+                r[3 * i + a] = c.point[a].re - src[a];
+            }
+            let mut d = Matrix3xN::zeros(nf);
+            for a in 0..3 {
+                let eps = c.point[a].eps.unwrap_generic(Const::<MAX_FREE>, U1);
+                for (k, &fi) in self.free.iter().enumerate() {
+                    d[(a, k)] = eps[k] * self.scale[fi];
+                }
+            }
+            let d = proj * d;
+            jac.view_mut((3 * i, 0), (3, nf)).copy_from(&d);
+        }
+        Ok((r, jac, dist))
+    }
+}
+
+type Matrix3xN = nalgebra::Matrix3xX<f64>;
+
+/// Starts the solver `options.method` from `start` (clamped into the bounds).
+pub fn start(
+    problem: Problem,
+    start: &[f64],
+    options: &SolveOptions,
+) -> Result<Box<dyn Solver>, SolveError> {
+    problem.check_start(start)?;
+    Ok(match options.method {
+        Method::Lm => Box::new(Lm::new(problem, start, options)?),
+        Method::Bobyqa => Box::new(Bobyqa::new(problem, start, options)?),
+    })
+}
+
+/// A finished solve.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Solution {
+    #[serde(flatten)]
+    pub state: SolveState,
+    pub termination: Termination,
+}
+
+/// Runs a solver to termination.
+pub fn solve(
+    problem: Problem,
+    start_params: &[f64],
+    options: &SolveOptions,
+) -> Result<Solution, SolveError> {
+    let mut solver = start(problem, start_params, options)?;
+    loop {
+        if let Some(termination) = solver.step() {
+            return Ok(Solution {
+                state: solver.state().clone(),
+                termination,
+            });
+        }
+    }
+}
+
+/// Clamps `start` into the problem's bounds.
+fn clamped(problem: &Problem, start: &[f64]) -> Vec<f64> {
+    start
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            if problem.free.contains(&i) {
+                v.clamp(problem.lower[i], problem.upper[i])
+            } else {
+                v
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::Model;
+    use crate::pairs::PointPair;
+
+    /// Pairs that a known parameter vector satisfies exactly: each source is the point of the
+    /// true path at the destination's distance.
+    fn synthetic(truth: &[f64], destinations: &[[f64; 3]]) -> Problem {
+        let camera = Vector3::new(0.0, 2.0, 0.0);
+        let mut problem = Problem::new(
+            IndexField::new(Model::Logistic),
+            camera,
+            Vec::new(),
+            TraceSettings::default(),
+        );
+        for d in destinations {
+            problem.pairs.push(PointPair {
+                source: *d,
+                destination: *d,
+            });
+            let i = problem.pairs.len() - 1;
+            let path = problem.trace_pair::<f64>(truth, i).unwrap();
+            let z = d[2];
+            let k = path.samples.iter().position(|s| s.x.z >= z).unwrap();
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..80 {
+                let mid = 0.5 * (lo + hi);
+                if path.position_in_segment(k - 1, mid).z < z {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            let src = path.position_in_segment(k - 1, lo);
+            problem.pairs[i].source = [src.x, src.y, src.z];
+        }
+        problem
+    }
+
+    fn superior_truth() -> Vec<f64> {
+        vec![1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4]
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences_of_the_residual_distance() {
+        let problem = synthetic(&superior_truth(), &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0]]);
+        let p = problem.field.default_params();
+        let (_, jac, dist) = problem.residuals_and_jacobian(&p).unwrap();
+        let (r, _, _) = problem.residuals_and_jacobian(&p).unwrap();
+        let u = problem.to_internal(&p);
+        for k in 0..u.len() {
+            let h = 1e-6 * u[k].abs().max(1e-2);
+            let (mut a, mut b) = (u.clone(), u.clone());
+            a[k] -= h;
+            b[k] += h;
+            let da = problem.distances(&problem.from_internal(&a, &p)).unwrap();
+            let db = problem.distances(&problem.from_internal(&b, &p)).unwrap();
+            for i in 0..problem.pairs.len() {
+                let fd = (db[i] - da[i]) / (2.0 * h);
+                // d|r|/du = r̂·∂r/∂u.
+                let ri = r.rows(3 * i, 3);
+                let analytic = (ri.transpose() * jac.view((3 * i, k), (3, 1)))[(0, 0)] / dist[i];
+                assert!(
+                    (fd - analytic).abs() <= 1e-4 * fd.abs().max(analytic.abs()) + 1e-7,
+                    "pair {i} var {k}: {analytic} vs {fd}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn lm_recovers_a_field_that_satisfies_the_pairs() {
+        let problem = synthetic(
+            &superior_truth(),
+            &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0], [30.0, 5.0, 2000.0]],
+        );
+        let start = problem.field.default_params();
+        let before = problem.distances(&start).unwrap();
+        assert!(before.iter().any(|&d| d > 0.5), "{before:?}");
+        let sol = solve(problem.clone(), &start, &SolveOptions::default()).unwrap();
+        assert_eq!(sol.termination, Termination::Converged, "{sol:?}");
+        // Independent check: retrace with the solution.
+        let after = problem.distances(&sol.state.params).unwrap();
+        assert!(after.iter().all(|&d| d < 1e-4), "{after:?}");
+    }
+
+    #[test]
+    fn bobyqa_least_squares_reaches_the_target() {
+        let problem = synthetic(&superior_truth(), &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0]]);
+        let options = SolveOptions {
+            method: Method::Bobyqa,
+            ..SolveOptions::default()
+        };
+        let sol = solve(problem.clone(), &problem.field.default_params(), &options).unwrap();
+        assert!(sol.state.max_distance_m() < 1e-3, "{sol:?}");
+    }
+
+    #[test]
+    fn contradictory_pairs_stall_with_a_residual() {
+        // One line of sight cannot pass through two points at the same distance.
+        let camera = Vector3::new(0.0, 2.0, 0.0);
+        let d = [0.0, 6.0, 2000.0];
+        let pairs = vec![
+            PointPair {
+                source: [0.0, 4.0, 2000.0],
+                destination: d,
+            },
+            PointPair {
+                source: [0.0, 8.0, 2000.0],
+                destination: d,
+            },
+        ];
+        let problem = Problem::new(
+            IndexField::new(Model::Logistic),
+            camera,
+            pairs,
+            TraceSettings::default(),
+        );
+        let sol = solve(
+            problem.clone(),
+            &problem.field.default_params(),
+            &SolveOptions::default(),
+        )
+        .unwrap();
+        assert_ne!(sol.termination, Termination::Converged);
+        assert!(sol.state.max_distance_m() > 1.5, "{sol:?}");
+    }
+}
