@@ -5,3 +5,6 @@ pub mod pairs;
 pub mod path;
 pub mod real;
 pub mod solver;
+pub mod camera;
+pub mod scene;
+pub mod diagnostics;

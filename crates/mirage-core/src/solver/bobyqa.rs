@@ -35,6 +35,15 @@ impl Bobyqa {
             .zip(&hi)
             .map(|(l, h)| h - l)
             .fold(f64::INFINITY, f64::min);
+        // The first trust region should not swamp the smallest variable: a tenth of it (or a
+        // thousandth of its range where it is zero), capped by PRIMA's limit of a quarter of
+        // the narrowest bound interval.
+        let u = problem.to_internal(&params);
+        let finest = u
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .map(|(v, (l, h))| v.abs().max(1e-3 * (h - l)))
+            .fold(f64::INFINITY, f64::min);
         let done = (problem.free.is_empty() || problem.pairs.is_empty())
             .then_some(Termination::NothingToSolve);
         Ok(Bobyqa {
@@ -46,7 +55,7 @@ impl Bobyqa {
             },
             problem,
             options: *options,
-            rho: (0.25 * width).min(0.5),
+            rho: (0.1_f64 * finest).min(0.25 * width).max(RHO_END),
             done,
         })
     }

@@ -17,14 +17,21 @@ pub struct Lm {
     jac: DMatrix<f64>,
     lambda: f64,
     stalls: usize,
+    /// Iteration and `|r|²` at the last progress check.
+    checkpoint: (usize, f64),
     done: Option<Termination>,
 }
+
+/// Iterations between progress checks, and the relative decrease of `|r|²` expected over them.
+const PROGRESS_WINDOW: usize = 15;
+const PROGRESS_MIN: f64 = 0.05;
 
 impl Lm {
     pub fn new(problem: Problem, start: &[f64], options: &SolveOptions) -> Result<Lm, SolveError> {
         let params = clamped(&problem, start);
         let (r, jac, distances_m) = problem.residuals_and_jacobian(&params)?;
         let u = problem.to_internal(&params);
+        let checkpoint = (0, r.norm_squared());
         let done = (problem.free.is_empty() || problem.pairs.is_empty())
             .then_some(Termination::NothingToSolve);
         Ok(Lm {
@@ -41,6 +48,7 @@ impl Lm {
             jac,
             lambda: 1e-3,
             stalls: 0,
+            checkpoint,
             done,
         })
     }
@@ -64,6 +72,14 @@ impl Solver for Lm {
         }
         if self.state.evaluations >= self.options.max_evaluations {
             return self.finish(Termination::MaxEvaluations);
+        }
+        let it = self.state.iterations;
+        if it >= self.checkpoint.0 + PROGRESS_WINDOW {
+            let now = self.r.norm_squared();
+            if now > (1.0 - PROGRESS_MIN) * self.checkpoint.1 {
+                return self.finish(Termination::Stalled);
+            }
+            self.checkpoint = (it, now);
         }
         self.state.iterations += 1;
         let (lo, hi) = self.problem.internal_bounds();

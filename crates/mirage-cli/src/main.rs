@@ -1,0 +1,108 @@
+//! `mirage`: solve and trace mirage scenes from the command line.
+//!
+//! Exit codes: 0 success; 1 an output could not be written or another runtime failure;
+//! 2 bad input (scene, parameter file, profile CSV or arguments), with the file, line and
+//! field named; 3 the solve finished but some pair is not met (the report says which and why).
+//!
+//! Crates: `clap` (derive) for arguments, `serde_json` for the solution files, `tempfile` for
+//! atomic writes, `resvg` to rasterize the SVG trace view to PNG.
+
+mod output;
+mod plot;
+mod run;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Direct mirages: solve point pairs for a refractive-index field, trace its light paths.
+#[derive(Parser)]
+#[command(name = "mirage", version, after_help = "Exit codes: 0 ok, 1 runtime/output failure, 2 bad input, 3 some pair not met.\nWithout SCENE the built-in cold-sea superior mirage scene is used.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    Lm,
+    Bobyqa,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum CostArg {
+    LeastSquares,
+    Thesis,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Find the field parameters that bend each pair's line of sight through its source.
+    Solve {
+        /// Scene file (TOML); the built-in default scene when omitted.
+        scene: Option<PathBuf>,
+        /// Solver (default: the scene's `[solver] method`, else lm).
+        #[arg(long)]
+        solver: Option<SolverArg>,
+        /// What BOBYQA minimizes.
+        #[arg(long)]
+        cost: Option<CostArg>,
+        /// Start from a saved solution (the JSON `mirage solve --json` prints).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Print one JSON object instead of the report.
+        #[arg(long)]
+        json: bool,
+        /// Also write the JSON solution to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Draw the light paths: side view with markers and the n(h) profile.
+    Trace {
+        /// Scene file (TOML); the built-in default scene when omitted.
+        scene: Option<PathBuf>,
+        /// Parameters from a saved solution (else the scene's own).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Solve the scene first and trace the solution.
+        #[arg(long, conflicts_with = "params")]
+        solve: bool,
+        /// Output file: .svg, .png or .json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the paths' sample points as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Extra rays fanned over the camera's vertical field of view.
+        #[arg(long, default_value_t = 9)]
+        rays: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Solve { scene, solver, cost, params, json, out } => run::solve(run::SolveArgs {
+            scene,
+            solver: solver.map(|s| match s {
+                SolverArg::Lm => mirage_core::solver::Method::Lm,
+                SolverArg::Bobyqa => mirage_core::solver::Method::Bobyqa,
+            }),
+            cost: cost.map(|c| match c {
+                CostArg::LeastSquares => mirage_core::solver::Cost::LeastSquares,
+                CostArg::Thesis => mirage_core::solver::Cost::Thesis,
+            }),
+            params,
+            json,
+            out,
+        }),
+        Command::Trace { scene, params, solve, out, json, rays } => run::trace(run::TraceArgs { scene, params, solve, out, json, rays }),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("mirage: error: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}

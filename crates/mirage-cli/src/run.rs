@@ -1,0 +1,277 @@
+//! The subcommands: load and validate input, run the core, write outputs.
+
+use crate::output::write_atomic;
+use crate::plot;
+use mirage_core::diagnostics::{Diagnosis, diagnose};
+use mirage_core::path::trace as trace_path;
+use mirage_core::scene::Scene;
+use mirage_core::solver::{Cost, Method, SolveOptions, Solution, solve as run_solve};
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// The built-in default scene.
+pub const DEFAULT_SCENE: &str = include_str!("../../../examples/sea-superior.toml");
+
+/// A failure with its exit code.
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+fn input(message: impl ToString) -> Failure {
+    Failure { code: 2, message: message.to_string() }
+}
+
+fn runtime(message: impl ToString) -> Failure {
+    Failure { code: 1, message: message.to_string() }
+}
+
+const UNMET: u8 = 3;
+
+pub struct SolveArgs {
+    pub scene: Option<PathBuf>,
+    pub solver: Option<Method>,
+    pub cost: Option<Cost>,
+    pub params: Option<PathBuf>,
+    pub json: bool,
+    pub out: Option<PathBuf>,
+}
+
+pub struct TraceArgs {
+    pub scene: Option<PathBuf>,
+    pub params: Option<PathBuf>,
+    pub solve: bool,
+    pub out: Option<PathBuf>,
+    pub json: bool,
+    pub rays: usize,
+}
+
+fn load_scene(path: &Option<PathBuf>, params: &Option<PathBuf>) -> Result<(Scene, String), Failure> {
+    let (mut scene, name) = match path {
+        Some(p) => (Scene::load(p).map_err(input)?, p.display().to_string()),
+        None => (Scene::parse(DEFAULT_SCENE, "<built-in sea-superior.toml>", Path::new(".")).map_err(input)?, "built-in sea-superior".to_string()),
+    };
+    if let Some(file) = params {
+        let values = read_params(file)?;
+        scene.set_params(&values, &file.display().to_string()).map_err(input)?;
+    }
+    Ok((scene, name))
+}
+
+/// Reads the `params` object of a saved solution.
+fn read_params(file: &Path) -> Result<BTreeMap<String, f64>, Failure> {
+    let name = file.display();
+    let text = std::fs::read_to_string(file).map_err(|e| input(format!("{name}: cannot read: {e}")))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| input(format!("{name}:{}:{}: not valid JSON: {e}", e.line(), e.column())))?;
+    let params = value.get("params").and_then(|p| p.as_object()).ok_or_else(|| input(format!("{name}: field `params`: missing, or not an object of name → value")))?;
+    params
+        .iter()
+        .map(|(k, v)| match v.as_f64() {
+            Some(x) => Ok((k.clone(), x)),
+            None => Err(input(format!("{name}: field `params.{k}`: {v} is not a number"))),
+        })
+        .collect()
+}
+
+/// The JSON a solve prints and `--params` reads back.
+#[derive(Serialize)]
+struct SolutionReport<'a> {
+    scene: &'a str,
+    model: &'a str,
+    solver: Method,
+    cost: Cost,
+    /// Effective parameter values by name (the values that enter the model equations).
+    params: BTreeMap<String, f64>,
+    cost_m: f64,
+    max_residual_m: f64,
+    converged: bool,
+    termination: mirage_core::solver::Termination,
+    evaluations: usize,
+    iterations: usize,
+    solve_ms: f64,
+    #[serde(flatten)]
+    diagnosis: &'a Diagnosis,
+}
+
+fn solve_scene(scene: &Scene, options: &SolveOptions) -> Result<(Solution, f64), Failure> {
+    let t0 = Instant::now();
+    let solution = run_solve(scene.problem(), &scene.params, options).map_err(input)?;
+    Ok((solution, t0.elapsed().as_secs_f64() * 1e3))
+}
+
+fn named_params(scene: &Scene, params: &[f64]) -> BTreeMap<String, f64> {
+    scene.param_names().into_iter().zip(params.iter().copied()).collect()
+}
+
+pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
+    let (scene, name) = load_scene(&args.scene, &args.params)?;
+    let mut options = scene.solver;
+    if let Some(m) = args.solver {
+        options.method = m;
+    }
+    if let Some(c) = args.cost {
+        options.cost = c;
+    }
+    let (solution, solve_ms) = solve_scene(&scene, &options)?;
+    let params = &solution.state.params;
+    if params.iter().any(|v| !v.is_finite()) {
+        return Err(runtime("the solver produced a non-finite parameter; nothing was written"));
+    }
+    let names: Vec<Option<String>> = scene.pairs.iter().map(|p| p.name.clone()).collect();
+    let diagnosis = diagnose(&scene.problem(), &scene.camera, &names, params, &options);
+    let report = SolutionReport {
+        scene: &name,
+        model: scene.field.model.name(),
+        solver: options.method,
+        cost: options.cost,
+        params: named_params(&scene, params),
+        cost_m: diagnosis.pairs.iter().map(|p| p.residual_m).sum(),
+        max_residual_m: diagnosis.pairs.iter().map(|p| p.residual_m).fold(0.0, f64::max),
+        converged: diagnosis.all_met(),
+        termination: solution.termination,
+        evaluations: solution.state.evaluations,
+        iterations: solution.state.iterations,
+        solve_ms,
+        diagnosis: &diagnosis,
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(runtime)?;
+    if let Some(out) = &args.out {
+        write_atomic(out, format!("{json}\n").as_bytes()).map_err(runtime)?;
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        print_report(&report, &scene);
+    }
+    Ok(if diagnosis.all_met() { ExitCode::SUCCESS } else { ExitCode::from(UNMET) })
+}
+
+fn print_report(r: &SolutionReport, scene: &Scene) {
+    println!("mirage solve: {} (model {}, solver {:?})", r.scene, r.model, r.solver);
+    println!(
+        "  {:?} after {} iterations, {} evaluations, {:.2} ms; cost {:.3e} m",
+        r.termination, r.iterations, r.evaluations, r.solve_ms, r.cost_m
+    );
+    println!("  {:>4}  {:>12}  {:>11}  {:<4} name", "pair", "residual_m", "residual_px", "met");
+    for p in &r.diagnosis.pairs {
+        let name = p.name.clone().unwrap_or_default();
+        let anchor = if p.anchor { " (anchor)" } else { "" };
+        println!("  {:>4}  {:>12.3e}  {:>11.4}  {:<4} {name}{anchor}", p.index, p.residual_m, p.residual_px, if p.met { "yes" } else { "NO" });
+    }
+    let params: Vec<String> = r.params.iter().map(|(k, v)| format!("{k} = {v:.6e}")).collect();
+    println!("  params: {}", params.join(", "));
+    for m in &r.diagnosis.messages {
+        println!("  ! {m}");
+    }
+    if !r.converged {
+        println!("  not every pair is met within {} m (exit code {UNMET})", scene.solver.tolerance_m);
+    }
+}
+
+/// One traced polyline for JSON output.
+#[derive(Serialize)]
+struct PathJson {
+    kind: &'static str,
+    pair: Option<usize>,
+    points: Vec<[f64; 3]>,
+}
+
+#[derive(Serialize)]
+struct TraceJson<'a> {
+    scene: &'a str,
+    params: BTreeMap<String, f64>,
+    paths: Vec<PathJson>,
+    /// `[height_m, n]` of the altitude profile.
+    profile: Vec<[f64; 2]>,
+}
+
+pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
+    let (mut scene, name) = load_scene(&args.scene, &args.params)?;
+    if args.out.is_none() && !args.json {
+        return Err(input("trace needs --out FILE.svg|png|json or --json"));
+    }
+    let format = match &args.out {
+        Some(out) => match out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some(f @ ("svg" | "png" | "json")) => Some(f.to_string()),
+            _ => return Err(input(format!("{}: field `--out`: unsupported format; use .svg, .png or .json", out.display()))),
+        },
+        None => None,
+    };
+    if args.solve {
+        let (solution, _) = solve_scene(&scene, &scene.solver)?;
+        scene.params = solution.state.params;
+    }
+    let problem = scene.problem();
+    let cam = scene.camera.position();
+    let mut paths = Vec::new();
+    for i in 0..problem.pairs.len() {
+        let path = problem.trace_pair::<f64>(&scene.params, i).map_err(|e| runtime(format!("pair {i}: {e}")))?;
+        paths.push(PathJson { kind: "light", pair: Some(i), points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect() });
+        paths.push(PathJson { kind: "sight", pair: Some(i), points: vec![scene.camera.position, problem.pairs[i].destination] });
+    }
+    let reach = problem.pairs.iter().map(|p| (p.destination() - cam).norm().max((p.source() - cam).norm())).fold(0.0, f64::max);
+    let fan_settings = mirage_core::path::TraceSettings { s_max_m: if reach > 0.0 { 1.3 * reach } else { 3000.0 }, ..scene.settings };
+    for k in 0..args.rays {
+        let py = scene.camera.height as f64 * (k as f64 + 0.5) / args.rays as f64;
+        let dir = scene.camera.direction(0.5 * scene.camera.width as f64, py);
+        if let Ok(path) = trace_path::<f64>(&scene.field, &scene.params, &cam, &dir, &fan_settings) {
+            paths.push(PathJson { kind: "fan", pair: None, points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect() });
+        }
+    }
+    let heights: Vec<f64> = paths.iter().flat_map(|p| p.points.iter().map(|q| q[1])).collect();
+    let (hmin, hmax) = heights.iter().fold((if scene.settings.ground { 0.0 } else { f64::INFINITY }, f64::NEG_INFINITY), |a, &h| (a.0.min(h), a.1.max(h)));
+    let profile: Vec<[f64; 2]> = (0..=200)
+        .map(|i| {
+            let h = hmin + (hmax - hmin) * i as f64 / 200.0;
+            [h, scene.field.altitude_index(&scene.params, h).0]
+        })
+        .collect();
+    let data = TraceJson { scene: &name, params: named_params(&scene, &scene.params), paths, profile };
+    let json = || serde_json::to_string_pretty(&data).map_err(runtime);
+    if args.json {
+        println!("{}", json()?);
+    }
+    if let (Some(out), Some(format)) = (&args.out, format) {
+        let bytes = match format.as_str() {
+            "json" => json()?.into_bytes(),
+            f => {
+                let svg = plot::svg(&side_view(&data, &scene, &name));
+                if f == "svg" { svg.into_bytes() } else { plot::png(&svg).map_err(runtime)? }
+            }
+        };
+        write_atomic(out, &bytes).map_err(runtime)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
+    let cam = scene.camera.position();
+    let flat = |p: &[f64; 3]| {
+        let d = Vector3::from(*p) - cam;
+        [(d.x * d.x + d.z * d.z).sqrt(), p[1]]
+    };
+    let series = data
+        .paths
+        .iter()
+        .map(|p| plot::Series {
+            kind: match p.kind {
+                "light" => plot::Kind::Light,
+                "sight" => plot::Kind::Sight,
+                _ => plot::Kind::Fan,
+            },
+            points: p.points.iter().map(flat).collect(),
+        })
+        .collect();
+    plot::View {
+        title: format!("{name} — model {}", scene.field.model.name()),
+        series,
+        destinations: scene.pairs.iter().map(|p| flat(&p.pair.destination)).collect(),
+        sources: scene.pairs.iter().map(|p| flat(&p.pair.source)).collect(),
+        profile: if scene.field.is_stratified() || !data.profile.is_empty() { data.profile.clone() } else { Vec::new() },
+        ground: scene.settings.ground,
+    }
+}

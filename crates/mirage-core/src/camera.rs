@@ -1,0 +1,82 @@
+//! A pinhole camera: the viewpoint of every pair's light path and the pixel scale of residuals.
+//!
+//! Pixel coordinates have their origin at the top-left corner of the image, `x` to the right
+//! and `y` down; pixel `(i, j)` covers `[i, i+1) × [j, j+1)`.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// A pinhole camera.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Camera {
+    pub position: [f64; 3],
+    pub look_at: [f64; 3],
+    pub up: [f64; 3],
+    pub fov_y_deg: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    pub fn position(&self) -> Vector3<f64> {
+        Vector3::from(self.position)
+    }
+
+    /// Unit forward, right and up vectors (right-handed: right = forward × up).
+    pub fn basis(&self) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let f = (Vector3::from(self.look_at) - self.position()).normalize();
+        let r = f.cross(&Vector3::from(self.up)).normalize();
+        let u = r.cross(&f);
+        (f, r, u)
+    }
+
+    /// Focal length in pixels.
+    pub fn focal_px(&self) -> f64 {
+        0.5 * self.height as f64 / (0.5 * self.fov_y_deg.to_radians()).tan()
+    }
+
+    /// Pixel coordinates of a world point, `None` behind the camera.
+    pub fn project(&self, x: &Vector3<f64>) -> Option<[f64; 2]> {
+        let (f, r, u) = self.basis();
+        let d = x - self.position();
+        let z = d.dot(&f);
+        if z <= 0.0 {
+            return None;
+        }
+        let k = self.focal_px() / z;
+        Some([0.5 * self.width as f64 + k * d.dot(&r), 0.5 * self.height as f64 - k * d.dot(&u)])
+    }
+
+    /// The (unit) direction through image point `(px, py)`.
+    pub fn direction(&self, px: f64, py: f64) -> Vector3<f64> {
+        let (f, r, u) = self.basis();
+        let k = 1.0 / self.focal_px();
+        (f + r * ((px - 0.5 * self.width as f64) * k) - u * ((py - 0.5 * self.height as f64) * k)).normalize()
+    }
+
+    /// A miss of `residual_m` metres at a point `distance_m` from the camera, in pixels:
+    /// the angle it subtends times the focal length.
+    pub fn residual_px(&self, residual_m: f64, distance_m: f64) -> f64 {
+        self.focal_px() * residual_m / distance_m.max(1e-9)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_and_direction_are_inverse() {
+        let cam = Camera { position: [1.0, 1.7, -3.0], look_at: [20.0, 1.0, 900.0], up: [0.0, 1.0, 0.0], fov_y_deg: 30.0, width: 640, height: 360 };
+        for (px, py) in [(320.0, 180.0), (0.5, 0.5), (600.2, 300.7)] {
+            let x = cam.position() + cam.direction(px, py) * 357.0;
+            let [qx, qy] = cam.project(&x).unwrap();
+            assert!((qx - px).abs() < 1e-9 && (qy - py).abs() < 1e-9);
+        }
+        // The top edge of the image is half the vertical field of view above the axis.
+        let (f, _, _) = cam.basis();
+        let top = cam.direction(320.0, 0.0);
+        assert!((top.dot(&f).acos().to_degrees() - 15.0).abs() < 1e-9);
+        assert!(cam.project(&(cam.position() - f)).is_none());
+    }
+}
