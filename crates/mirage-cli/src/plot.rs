@@ -106,7 +106,9 @@ impl Axes {
 /// Renders the view as an SVG document.
 pub fn svg(view: &View) -> String {
     let (w, h) = (1100.0, 560.0);
-    let all = view.series.iter().flat_map(|s| s.points.iter()).chain(&view.destinations).chain(&view.sources);
+    // The pairs' paths set the frame; the fan is clipped to it.
+    let framing = view.series.iter().filter(|s| s.kind != Kind::Fan || view.destinations.is_empty());
+    let all = framing.flat_map(|s| s.points.iter()).chain(&view.destinations).chain(&view.sources);
     let (mut xmax, mut ymin, mut ymax) = (1.0f64, if view.ground { 0.0f64 } else { f64::INFINITY }, f64::NEG_INFINITY);
     for p in all {
         xmax = xmax.max(p[0]);
@@ -128,6 +130,7 @@ pub fn svg(view: &View) -> String {
         let (gx1, gb) = side.map(side.x1, y0);
         let _ = write!(svg, r##"<rect x="{gx0:.1}" y="{gy:.1}" width="{:.1}" height="{:.1}" fill="#c9b38f"/>"##, gx1 - gx0, gb - gy);
     }
+    let _ = write!(svg, r##"<clipPath id="side"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#side)">"##, side.left, side.top, side.right - side.left, side.bottom - side.top);
     for kind in [Kind::Fan, Kind::Sight, Kind::Light] {
         for s in view.series.iter().filter(|s| s.kind == kind) {
             let (colour, width) = match kind {
@@ -138,6 +141,7 @@ pub fn svg(view: &View) -> String {
             side.polyline(&mut svg, &s.points, colour, width);
         }
     }
+    svg.push_str("</g>");
     for p in &view.sources {
         let (x, y) = side.map(p[0], p[1]);
         let _ = write!(svg, r##"<rect x="{:.1}" y="{:.1}" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/>"##, x - 5.0, y - 5.0);
@@ -152,7 +156,9 @@ pub fn svg(view: &View) -> String {
         let margin = 0.1 * (hi - lo).max(1e-3);
         let prof = Axes { x0: lo - margin, x1: hi + margin, y0, y1, left: 840.0, right: w - 20.0, top: 40.0, bottom: h - 60.0 };
         prof.frame(&mut svg, "(n − 1) · 10⁶", None);
+        let _ = write!(svg, r##"<clipPath id="prof"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#prof)">"##, prof.left, prof.top, prof.right - prof.left, prof.bottom - prof.top);
         prof.polyline(&mut svg, &dev, "#333", 1.6);
+        svg.push_str("</g>");
         let _ = write!(svg, r##"<text x="840" y="34" font-size="12">n(h) profile</text>"##);
     }
     let legend = [(LIGHT_TRACE, "light trace"), (LINE_OF_SIGHT, "line of sight")];

@@ -44,6 +44,17 @@ impl Diagnosis {
     }
 }
 
+/// For stratified fields: how far pair `i`'s source is from the vertical plane through the
+/// camera and the destination.
+fn plane_offset(problem: &Problem, i: usize) -> Option<f64> {
+    if !problem.field.is_stratified() {
+        return None;
+    }
+    let d = problem.pairs[i].destination() - problem.camera;
+    let normal = nalgebra::Vector3::new(-d.z, 0.0, d.x).try_normalize(0.0)?;
+    Some((problem.pairs[i].source() - problem.camera).dot(&normal).abs())
+}
+
 /// Most pairs for which the pairwise conflict search runs (it is quadratic).
 const MAX_PAIRWISE: usize = 12;
 
@@ -84,8 +95,14 @@ pub fn diagnose(problem: &Problem, camera: &Camera, names: &[Option<String>], pa
     for &i in &unmet {
         if !met_by(&[i]) {
             unreachable.push(i);
+            let why = match plane_offset(problem, i) {
+                Some(off) if off > options.tolerance_m => format!(
+                    "its source lies {off:.3} m off the vertical plane of its line of sight, and a field that varies with altitude only keeps every ray in that plane"
+                ),
+                _ => "the parameters cannot bend the path that far within their bounds".to_string(),
+            };
             messages.push(format!(
-                "{} cannot be met by the `{}` model even alone (best miss {:.3} m); in a field that varies with altitude only, the source must lie in the vertical plane of the line of sight",
+                "{} cannot be met by the `{}` model even alone (best miss {:.3} m): {why}",
                 label(i),
                 problem.field.model.name(),
                 pairs[i].residual_m
