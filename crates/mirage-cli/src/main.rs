@@ -17,7 +17,11 @@ use std::process::ExitCode;
 
 /// Direct mirages: solve point pairs for a refractive-index field, trace its light paths.
 #[derive(Parser)]
-#[command(name = "mirage", version, after_help = "Exit codes: 0 ok, 1 runtime/output failure, 2 bad input, 3 some pair not met.\nWithout SCENE the built-in cold-sea superior mirage scene is used.")]
+#[command(
+    name = "mirage",
+    version,
+    after_help = "Exit codes: 0 ok, 1 runtime/output failure, 2 bad input, 3 some pair not met.\nWithout SCENE the built-in cold-sea superior mirage scene is used."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -82,7 +86,14 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Solve { scene, solver, cost, params, json, out } => run::solve(run::SolveArgs {
+        Command::Solve {
+            scene,
+            solver,
+            cost,
+            params,
+            json,
+            out,
+        } => run::solve(run::SolveArgs {
             scene,
             solver: solver.map(|s| match s {
                 SolverArg::Lm => mirage_core::solver::Method::Lm,
@@ -96,7 +107,21 @@ fn main() -> ExitCode {
             json,
             out,
         }),
-        Command::Trace { scene, params, solve, out, json, rays } => run::trace(run::TraceArgs { scene, params, solve, out, json, rays }),
+        Command::Trace {
+            scene,
+            params,
+            solve,
+            out,
+            json,
+            rays,
+        } => run::trace(run::TraceArgs {
+            scene,
+            params,
+            solve,
+            out,
+            json,
+            rays,
+        }),
     };
     match result {
         Ok(code) => code,

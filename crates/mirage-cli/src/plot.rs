@@ -43,7 +43,11 @@ fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     let span = (hi - lo).max(1e-300);
     let raw = span / target as f64;
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| span / s <= target as f64 + 0.5).unwrap_or(10.0 * mag);
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| span / s <= target as f64 + 0.5)
+        .unwrap_or(10.0 * mag);
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     (first..=last).map(|k| k as f64 * step).collect()
@@ -74,22 +78,54 @@ impl Axes {
     }
 
     fn frame(&self, svg: &mut String, x_label: &str, y_label: Option<&str>) {
-        let _ = write!(svg, r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="#fbfbfb" stroke="#444"/>"##, self.left, self.top, self.right - self.left, self.bottom - self.top);
+        let _ = write!(
+            svg,
+            r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="#fbfbfb" stroke="#444"/>"##,
+            self.left,
+            self.top,
+            self.right - self.left,
+            self.bottom - self.top
+        );
         for t in ticks(self.x0, self.x1, 6) {
             let (px, _) = self.map(t, self.y0);
-            let _ = write!(svg, r##"<line x1="{px:.1}" y1="{:.1}" x2="{px:.1}" y2="{:.1}" stroke="#ddd"/><text x="{px:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##, self.top, self.bottom, self.bottom + 14.0, fmt_tick(t));
+            let _ = write!(
+                svg,
+                r##"<line x1="{px:.1}" y1="{:.1}" x2="{px:.1}" y2="{:.1}" stroke="#ddd"/><text x="{px:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##,
+                self.top,
+                self.bottom,
+                self.bottom + 14.0,
+                fmt_tick(t)
+            );
         }
         for t in ticks(self.y0, self.y1, 6) {
             let (_, py) = self.map(self.x0, t);
-            let _ = write!(svg, r##"<line x1="{:.1}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#ddd"/>"##, self.left, self.right);
+            let _ = write!(
+                svg,
+                r##"<line x1="{:.1}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#ddd"/>"##,
+                self.left, self.right
+            );
             if y_label.is_some() {
-                let _ = write!(svg, r##"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##, self.left - 4.0, py + 4.0, fmt_tick(t));
+                let _ = write!(
+                    svg,
+                    r##"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##,
+                    self.left - 4.0,
+                    py + 4.0,
+                    fmt_tick(t)
+                );
             }
         }
-        let _ = write!(svg, r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">{x_label}</text>"##, 0.5 * (self.left + self.right), self.bottom + 30.0);
+        let _ = write!(
+            svg,
+            r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">{x_label}</text>"##,
+            0.5 * (self.left + self.right),
+            self.bottom + 30.0
+        );
         if let Some(label) = y_label {
             let (cx, cy) = (self.left - 42.0, 0.5 * (self.top + self.bottom));
-            let _ = write!(svg, r##"<text x="{cx:.1}" y="{cy:.1}" font-size="12" text-anchor="middle" transform="rotate(-90 {cx:.1} {cy:.1})">{label}</text>"##);
+            let _ = write!(
+                svg,
+                r##"<text x="{cx:.1}" y="{cy:.1}" font-size="12" text-anchor="middle" transform="rotate(-90 {cx:.1} {cy:.1})">{label}</text>"##
+            );
         }
     }
 
@@ -99,7 +135,10 @@ impl Axes {
             let (x, y) = self.map(p[0], p[1]);
             let _ = write!(d, "{}{x:.2},{y:.2}", if i == 0 { "M" } else { " L" });
         }
-        let _ = write!(svg, r##"<path d="{d}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-linejoin="round"/>"##);
+        let _ = write!(
+            svg,
+            r##"<path d="{d}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-linejoin="round"/>"##
+        );
     }
 }
 
@@ -107,9 +146,19 @@ impl Axes {
 pub fn svg(view: &View) -> String {
     let (w, h) = (1100.0, 560.0);
     // The pairs' paths set the frame; the fan is clipped to it.
-    let framing = view.series.iter().filter(|s| s.kind != Kind::Fan || view.destinations.is_empty());
-    let all = framing.flat_map(|s| s.points.iter()).chain(&view.destinations).chain(&view.sources);
-    let (mut xmax, mut ymin, mut ymax) = (1.0f64, if view.ground { 0.0f64 } else { f64::INFINITY }, f64::NEG_INFINITY);
+    let framing = view
+        .series
+        .iter()
+        .filter(|s| s.kind != Kind::Fan || view.destinations.is_empty());
+    let all = framing
+        .flat_map(|s| s.points.iter())
+        .chain(&view.destinations)
+        .chain(&view.sources);
+    let (mut xmax, mut ymin, mut ymax) = (
+        1.0f64,
+        if view.ground { 0.0f64 } else { f64::INFINITY },
+        f64::NEG_INFINITY,
+    );
     for p in all {
         xmax = xmax.max(p[0]);
         ymin = ymin.min(p[1]);
@@ -119,18 +168,57 @@ pub fn svg(view: &View) -> String {
         (ymin, ymax) = (0.0, 10.0);
     }
     let pad = 0.08 * (ymax - ymin).max(1.0);
-    let (y0, y1) = (if view.ground { ymin.min(0.0) - 0.02 * (ymax - ymin).max(1.0) } else { ymin - pad }, ymax + pad);
-    let side = Axes { x0: 0.0, x1: xmax * 1.02, y0, y1, left: 70.0, right: 800.0, top: 40.0, bottom: h - 60.0 };
+    let (y0, y1) = (
+        if view.ground {
+            ymin.min(0.0) - 0.02 * (ymax - ymin).max(1.0)
+        } else {
+            ymin - pad
+        },
+        ymax + pad,
+    );
+    let side = Axes {
+        x0: 0.0,
+        x1: xmax * 1.02,
+        y0,
+        y1,
+        left: 70.0,
+        right: 800.0,
+        top: 40.0,
+        bottom: h - 60.0,
+    };
     let mut svg = String::new();
-    let _ = write!(svg, r##"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans, Arial, sans-serif"><rect width="100%" height="100%" fill="white"/>"##);
-    let _ = write!(svg, r##"<text x="70" y="24" font-size="15">{}</text>"##, escape(&view.title));
-    side.frame(&mut svg, "horizontal distance from camera (m)", Some("height (m)"));
+    let _ = write!(
+        svg,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans, Arial, sans-serif"><rect width="100%" height="100%" fill="white"/>"##
+    );
+    let _ = write!(
+        svg,
+        r##"<text x="70" y="24" font-size="15">{}</text>"##,
+        escape(&view.title)
+    );
+    side.frame(
+        &mut svg,
+        "horizontal distance from camera (m)",
+        Some("height (m)"),
+    );
     if view.ground && y0 < 0.0 {
         let (gx0, gy) = side.map(0.0, 0.0);
         let (gx1, gb) = side.map(side.x1, y0);
-        let _ = write!(svg, r##"<rect x="{gx0:.1}" y="{gy:.1}" width="{:.1}" height="{:.1}" fill="#c9b38f"/>"##, gx1 - gx0, gb - gy);
+        let _ = write!(
+            svg,
+            r##"<rect x="{gx0:.1}" y="{gy:.1}" width="{:.1}" height="{:.1}" fill="#c9b38f"/>"##,
+            gx1 - gx0,
+            gb - gy
+        );
     }
-    let _ = write!(svg, r##"<clipPath id="side"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#side)">"##, side.left, side.top, side.right - side.left, side.bottom - side.top);
+    let _ = write!(
+        svg,
+        r##"<clipPath id="side"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#side)">"##,
+        side.left,
+        side.top,
+        side.right - side.left,
+        side.bottom - side.top
+    );
     for kind in [Kind::Fan, Kind::Sight, Kind::Light] {
         for s in view.series.iter().filter(|s| s.kind == kind) {
             let (colour, width) = match kind {
@@ -144,46 +232,104 @@ pub fn svg(view: &View) -> String {
     svg.push_str("</g>");
     for p in &view.sources {
         let (x, y) = side.map(p[0], p[1]);
-        let _ = write!(svg, r##"<rect x="{:.1}" y="{:.1}" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/>"##, x - 5.0, y - 5.0);
+        let _ = write!(
+            svg,
+            r##"<rect x="{:.1}" y="{:.1}" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/>"##,
+            x - 5.0,
+            y - 5.0
+        );
     }
     for p in &view.destinations {
         let (x, y) = side.map(p[0], p[1]);
-        let _ = write!(svg, r##"<path d="M{:.1},{y:.1} H{:.1} M{x:.1},{:.1} V{:.1}" stroke="{DESTINATION}" stroke-width="2"/>"##, x - 7.0, x + 7.0, y - 7.0, y + 7.0);
+        let _ = write!(
+            svg,
+            r##"<path d="M{:.1},{y:.1} H{:.1} M{x:.1},{:.1} V{:.1}" stroke="{DESTINATION}" stroke-width="2"/>"##,
+            x - 7.0,
+            x + 7.0,
+            y - 7.0,
+            y + 7.0
+        );
     }
     if !view.profile.is_empty() {
-        let dev: Vec<[f64; 2]> = view.profile.iter().map(|p| [(p[1] - 1.0) * 1e6, p[0]]).collect();
-        let (lo, hi) = dev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p[0]), a.1.max(p[0])));
+        let dev: Vec<[f64; 2]> = view
+            .profile
+            .iter()
+            .map(|p| [(p[1] - 1.0) * 1e6, p[0]])
+            .collect();
+        let (lo, hi) = dev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+            (a.0.min(p[0]), a.1.max(p[0]))
+        });
         let margin = 0.1 * (hi - lo).max(1e-3);
-        let prof = Axes { x0: lo - margin, x1: hi + margin, y0, y1, left: 840.0, right: w - 20.0, top: 40.0, bottom: h - 60.0 };
+        let prof = Axes {
+            x0: lo - margin,
+            x1: hi + margin,
+            y0,
+            y1,
+            left: 840.0,
+            right: w - 20.0,
+            top: 40.0,
+            bottom: h - 60.0,
+        };
         prof.frame(&mut svg, "(n − 1) · 10⁶", None);
-        let _ = write!(svg, r##"<clipPath id="prof"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#prof)">"##, prof.left, prof.top, prof.right - prof.left, prof.bottom - prof.top);
+        let _ = write!(
+            svg,
+            r##"<clipPath id="prof"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#prof)">"##,
+            prof.left,
+            prof.top,
+            prof.right - prof.left,
+            prof.bottom - prof.top
+        );
         prof.polyline(&mut svg, &dev, "#333", 1.6);
         svg.push_str("</g>");
-        let _ = write!(svg, r##"<text x="840" y="34" font-size="12">n(h) profile</text>"##);
+        let _ = write!(
+            svg,
+            r##"<text x="840" y="34" font-size="12">n(h) profile</text>"##
+        );
     }
-    let legend = [(LIGHT_TRACE, "light trace"), (LINE_OF_SIGHT, "line of sight")];
+    let legend = [
+        (LIGHT_TRACE, "light trace"),
+        (LINE_OF_SIGHT, "line of sight"),
+    ];
     for (i, (c, label)) in legend.iter().enumerate() {
         let x = 420.0 + 130.0 * i as f64;
-        let _ = write!(svg, r##"<line x1="{x}" y1="20" x2="{}" y2="20" stroke="{c}" stroke-width="3"/><text x="{}" y="24" font-size="12">{label}</text>"##, x + 22.0, x + 27.0);
+        let _ = write!(
+            svg,
+            r##"<line x1="{x}" y1="20" x2="{}" y2="20" stroke="{c}" stroke-width="3"/><text x="{}" y="24" font-size="12">{label}</text>"##,
+            x + 22.0,
+            x + 27.0
+        );
     }
-    let _ = write!(svg, r##"<path d="M686,20 H698 M692,14 V26" stroke="{DESTINATION}" stroke-width="2"/><text x="703" y="24" font-size="12">destination</text><rect x="776" y="15" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/><text x="791" y="24" font-size="12">source</text>"##);
+    let _ = write!(
+        svg,
+        r##"<path d="M686,20 H698 M692,14 V26" stroke="{DESTINATION}" stroke-width="2"/><text x="703" y="24" font-size="12">destination</text><rect x="776" y="15" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/><text x="791" y="24" font-size="12">source</text>"##
+    );
     svg.push_str("</svg>");
     svg
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Rasterizes an SVG document to PNG bytes (text uses the system's fonts where present).
 pub fn png(svg: &str) -> Result<Vec<u8>, String> {
     let mut options = resvg::usvg::Options::default();
     options.fontdb_mut().load_system_fonts();
-    let tree = resvg::usvg::Tree::from_str(svg, &options).map_err(|e| format!("internal SVG error: {e}"))?;
+    let tree = resvg::usvg::Tree::from_str(svg, &options)
+        .map_err(|e| format!("internal SVG error: {e}"))?;
     let size = tree.size().to_int_size();
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("cannot allocate the image")?;
-    resvg::render(&tree, resvg::tiny_skia::Transform::identity(), &mut pixmap.as_mut());
-    pixmap.encode_png().map_err(|e| format!("PNG encoding failed: {e}"))
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or("cannot allocate the image")?;
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::identity(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap
+        .encode_png()
+        .map_err(|e| format!("PNG encoding failed: {e}"))
 }
 
 #[cfg(test)]
@@ -192,7 +338,10 @@ mod tests {
 
     #[test]
     fn ticks_are_round_and_cover_the_range() {
-        assert_eq!(ticks(0.0, 1000.0, 5), vec![0.0, 200.0, 400.0, 600.0, 800.0, 1000.0]);
+        assert_eq!(
+            ticks(0.0, 1000.0, 5),
+            vec![0.0, 200.0, 400.0, 600.0, 800.0, 1000.0]
+        );
         let t = ticks(-0.3, 2.7, 6);
         assert_eq!(t.first(), Some(&0.0));
         assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-12));

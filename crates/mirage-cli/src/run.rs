@@ -5,7 +5,7 @@ use crate::plot;
 use mirage_core::diagnostics::{Diagnosis, diagnose};
 use mirage_core::path::trace as trace_path;
 use mirage_core::scene::Scene;
-use mirage_core::solver::{Cost, Method, SolveOptions, Solution, solve as run_solve};
+use mirage_core::solver::{Cost, Method, Solution, SolveOptions, solve as run_solve};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -23,11 +23,17 @@ pub struct Failure {
 }
 
 fn input(message: impl ToString) -> Failure {
-    Failure { code: 2, message: message.to_string() }
+    Failure {
+        code: 2,
+        message: message.to_string(),
+    }
 }
 
 fn runtime(message: impl ToString) -> Failure {
-    Failure { code: 1, message: message.to_string() }
+    Failure {
+        code: 1,
+        message: message.to_string(),
+    }
 }
 
 const UNMET: u8 = 3;
@@ -50,14 +56,27 @@ pub struct TraceArgs {
     pub rays: usize,
 }
 
-fn load_scene(path: &Option<PathBuf>, params: &Option<PathBuf>) -> Result<(Scene, String), Failure> {
+fn load_scene(
+    path: &Option<PathBuf>,
+    params: &Option<PathBuf>,
+) -> Result<(Scene, String), Failure> {
     let (mut scene, name) = match path {
         Some(p) => (Scene::load(p).map_err(input)?, p.display().to_string()),
-        None => (Scene::parse(DEFAULT_SCENE, "<built-in sea-superior.toml>", Path::new(".")).map_err(input)?, "built-in sea-superior".to_string()),
+        None => (
+            Scene::parse(
+                DEFAULT_SCENE,
+                "<built-in sea-superior.toml>",
+                Path::new("."),
+            )
+            .map_err(input)?,
+            "built-in sea-superior".to_string(),
+        ),
     };
     if let Some(file) = params {
         let values = read_params(file)?;
-        scene.set_params(&values, &file.display().to_string()).map_err(input)?;
+        scene
+            .set_params(&values, &file.display().to_string())
+            .map_err(input)?;
     }
     Ok((scene, name))
 }
@@ -65,14 +84,30 @@ fn load_scene(path: &Option<PathBuf>, params: &Option<PathBuf>) -> Result<(Scene
 /// Reads the `params` object of a saved solution.
 fn read_params(file: &Path) -> Result<BTreeMap<String, f64>, Failure> {
     let name = file.display();
-    let text = std::fs::read_to_string(file).map_err(|e| input(format!("{name}: cannot read: {e}")))?;
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| input(format!("{name}:{}:{}: not valid JSON: {e}", e.line(), e.column())))?;
-    let params = value.get("params").and_then(|p| p.as_object()).ok_or_else(|| input(format!("{name}: field `params`: missing, or not an object of name → value")))?;
+    let text =
+        std::fs::read_to_string(file).map_err(|e| input(format!("{name}: cannot read: {e}")))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+        input(format!(
+            "{name}:{}:{}: not valid JSON: {e}",
+            e.line(),
+            e.column()
+        ))
+    })?;
+    let params = value
+        .get("params")
+        .and_then(|p| p.as_object())
+        .ok_or_else(|| {
+            input(format!(
+                "{name}: field `params`: missing, or not an object of name → value"
+            ))
+        })?;
     params
         .iter()
         .map(|(k, v)| match v.as_f64() {
             Some(x) => Ok((k.clone(), x)),
-            None => Err(input(format!("{name}: field `params.{k}`: {v} is not a number"))),
+            None => Err(input(format!(
+                "{name}: field `params.{k}`: {v} is not a number"
+            ))),
         })
         .collect()
 }
@@ -104,7 +139,11 @@ fn solve_scene(scene: &Scene, options: &SolveOptions) -> Result<(Solution, f64),
 }
 
 fn named_params(scene: &Scene, params: &[f64]) -> BTreeMap<String, f64> {
-    scene.param_names().into_iter().zip(params.iter().copied()).collect()
+    scene
+        .param_names()
+        .into_iter()
+        .zip(params.iter().copied())
+        .collect()
 }
 
 pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
@@ -119,7 +158,9 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
     let (solution, solve_ms) = solve_scene(&scene, &options)?;
     let params = &solution.state.params;
     if params.iter().any(|v| !v.is_finite()) {
-        return Err(runtime("the solver produced a non-finite parameter; nothing was written"));
+        return Err(runtime(
+            "the solver produced a non-finite parameter; nothing was written",
+        ));
     }
     let names: Vec<Option<String>> = scene.pairs.iter().map(|p| p.name.clone()).collect();
     let diagnosis = diagnose(&scene.problem(), &scene.camera, &names, params, &options);
@@ -130,7 +171,11 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
         cost: options.cost,
         params: named_params(&scene, params),
         cost_m: diagnosis.pairs.iter().map(|p| p.residual_m).sum(),
-        max_residual_m: diagnosis.pairs.iter().map(|p| p.residual_m).fold(0.0, f64::max),
+        max_residual_m: diagnosis
+            .pairs
+            .iter()
+            .map(|p| p.residual_m)
+            .fold(0.0, f64::max),
         converged: diagnosis.all_met(),
         termination: solution.termination,
         evaluations: solution.state.evaluations,
@@ -147,28 +192,51 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
     } else {
         print_report(&report, &scene);
     }
-    Ok(if diagnosis.all_met() { ExitCode::SUCCESS } else { ExitCode::from(UNMET) })
+    Ok(if diagnosis.all_met() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(UNMET)
+    })
 }
 
 fn print_report(r: &SolutionReport, scene: &Scene) {
-    println!("mirage solve: {} (model {}, solver {:?})", r.scene, r.model, r.solver);
+    println!(
+        "mirage solve: {} (model {}, solver {:?})",
+        r.scene, r.model, r.solver
+    );
     println!(
         "  {:?} after {} iterations, {} evaluations, {:.2} ms; cost {:.3e} m",
         r.termination, r.iterations, r.evaluations, r.solve_ms, r.cost_m
     );
-    println!("  {:>4}  {:>12}  {:>11}  {:<4} name", "pair", "residual_m", "residual_px", "met");
+    println!(
+        "  {:>4}  {:>12}  {:>11}  {:<4} name",
+        "pair", "residual_m", "residual_px", "met"
+    );
     for p in &r.diagnosis.pairs {
         let name = p.name.clone().unwrap_or_default();
         let anchor = if p.anchor { " (anchor)" } else { "" };
-        println!("  {:>4}  {:>12.3e}  {:>11.4}  {:<4} {name}{anchor}", p.index, p.residual_m, p.residual_px, if p.met { "yes" } else { "NO" });
+        println!(
+            "  {:>4}  {:>12.3e}  {:>11.4}  {:<4} {name}{anchor}",
+            p.index,
+            p.residual_m,
+            p.residual_px,
+            if p.met { "yes" } else { "NO" }
+        );
     }
-    let params: Vec<String> = r.params.iter().map(|(k, v)| format!("{k} = {v:.6e}")).collect();
+    let params: Vec<String> = r
+        .params
+        .iter()
+        .map(|(k, v)| format!("{k} = {v:.6e}"))
+        .collect();
     println!("  params: {}", params.join(", "));
     for m in &r.diagnosis.messages {
         println!("  ! {m}");
     }
     if !r.converged {
-        println!("  not every pair is met within {} m (exit code {UNMET})", scene.solver.tolerance_m);
+        println!(
+            "  not every pair is met within {} m (exit code {UNMET})",
+            scene.solver.tolerance_m
+        );
     }
 }
 
@@ -195,9 +263,19 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
         return Err(input("trace needs --out FILE.svg|png|json or --json"));
     }
     let format = match &args.out {
-        Some(out) => match out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some(out) => match out
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some(f @ ("svg" | "png" | "json")) => Some(f.to_string()),
-            _ => return Err(input(format!("{}: field `--out`: unsupported format; use .svg, .png or .json", out.display()))),
+            _ => {
+                return Err(input(format!(
+                    "{}: field `--out`: unsupported format; use .svg, .png or .json",
+                    out.display()
+                )));
+            }
         },
         None => None,
     };
@@ -209,28 +287,72 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
     let cam = scene.camera.position();
     let mut paths = Vec::new();
     for i in 0..problem.pairs.len() {
-        let path = problem.trace_pair::<f64>(&scene.params, i).map_err(|e| runtime(format!("pair {i}: {e}")))?;
-        paths.push(PathJson { kind: "light", pair: Some(i), points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect() });
-        paths.push(PathJson { kind: "sight", pair: Some(i), points: vec![scene.camera.position, problem.pairs[i].destination] });
+        let path = problem
+            .trace_pair::<f64>(&scene.params, i)
+            .map_err(|e| runtime(format!("pair {i}: {e}")))?;
+        paths.push(PathJson {
+            kind: "light",
+            pair: Some(i),
+            points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
+        });
+        paths.push(PathJson {
+            kind: "sight",
+            pair: Some(i),
+            points: vec![scene.camera.position, problem.pairs[i].destination],
+        });
     }
-    let reach = problem.pairs.iter().map(|p| (p.destination() - cam).norm().max((p.source() - cam).norm())).fold(0.0, f64::max);
-    let fan_settings = mirage_core::path::TraceSettings { s_max_m: if reach > 0.0 { 1.3 * reach } else { 3000.0 }, ..scene.settings };
+    let reach = problem
+        .pairs
+        .iter()
+        .map(|p| {
+            (p.destination() - cam)
+                .norm()
+                .max((p.source() - cam).norm())
+        })
+        .fold(0.0, f64::max);
+    let fan_settings = mirage_core::path::TraceSettings {
+        s_max_m: if reach > 0.0 { 1.3 * reach } else { 3000.0 },
+        ..scene.settings
+    };
     for k in 0..args.rays {
         let py = scene.camera.height as f64 * (k as f64 + 0.5) / args.rays as f64;
         let dir = scene.camera.direction(0.5 * scene.camera.width as f64, py);
-        if let Ok(path) = trace_path::<f64>(&scene.field, &scene.params, &cam, &dir, &fan_settings) {
-            paths.push(PathJson { kind: "fan", pair: None, points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect() });
+        if let Ok(path) = trace_path::<f64>(&scene.field, &scene.params, &cam, &dir, &fan_settings)
+        {
+            paths.push(PathJson {
+                kind: "fan",
+                pair: None,
+                points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
+            });
         }
     }
-    let heights: Vec<f64> = paths.iter().flat_map(|p| p.points.iter().map(|q| q[1])).collect();
-    let (hmin, hmax) = heights.iter().fold((if scene.settings.ground { 0.0 } else { f64::INFINITY }, f64::NEG_INFINITY), |a, &h| (a.0.min(h), a.1.max(h)));
+    let heights: Vec<f64> = paths
+        .iter()
+        .flat_map(|p| p.points.iter().map(|q| q[1]))
+        .collect();
+    let (hmin, hmax) = heights.iter().fold(
+        (
+            if scene.settings.ground {
+                0.0
+            } else {
+                f64::INFINITY
+            },
+            f64::NEG_INFINITY,
+        ),
+        |a, &h| (a.0.min(h), a.1.max(h)),
+    );
     let profile: Vec<[f64; 2]> = (0..=200)
         .map(|i| {
             let h = hmin + (hmax - hmin) * i as f64 / 200.0;
             [h, scene.field.altitude_index(&scene.params, h).0]
         })
         .collect();
-    let data = TraceJson { scene: &name, params: named_params(&scene, &scene.params), paths, profile };
+    let data = TraceJson {
+        scene: &name,
+        params: named_params(&scene, &scene.params),
+        paths,
+        profile,
+    };
     let json = || serde_json::to_string_pretty(&data).map_err(runtime);
     if args.json {
         println!("{}", json()?);
@@ -240,7 +362,11 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
             "json" => json()?.into_bytes(),
             f => {
                 let svg = plot::svg(&side_view(&data, &scene, &name));
-                if f == "svg" { svg.into_bytes() } else { plot::png(&svg).map_err(runtime)? }
+                if f == "svg" {
+                    svg.into_bytes()
+                } else {
+                    plot::png(&svg).map_err(runtime)?
+                }
             }
         };
         write_atomic(out, &bytes).map_err(runtime)?;
@@ -269,9 +395,17 @@ fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
     plot::View {
         title: format!("{name} — model {}", scene.field.model.name()),
         series,
-        destinations: scene.pairs.iter().map(|p| flat(&p.pair.destination)).collect(),
+        destinations: scene
+            .pairs
+            .iter()
+            .map(|p| flat(&p.pair.destination))
+            .collect(),
         sources: scene.pairs.iter().map(|p| flat(&p.pair.source)).collect(),
-        profile: if scene.field.is_stratified() || !data.profile.is_empty() { data.profile.clone() } else { Vec::new() },
+        profile: if scene.field.is_stratified() || !data.profile.is_empty() {
+            data.profile.clone()
+        } else {
+            Vec::new()
+        },
         ground: scene.settings.ground,
     }
 }

@@ -44,14 +44,18 @@ impl Camera {
             return None;
         }
         let k = self.focal_px() / z;
-        Some([0.5 * self.width as f64 + k * d.dot(&r), 0.5 * self.height as f64 - k * d.dot(&u)])
+        Some([
+            0.5 * self.width as f64 + k * d.dot(&r),
+            0.5 * self.height as f64 - k * d.dot(&u),
+        ])
     }
 
     /// The (unit) direction through image point `(px, py)`.
     pub fn direction(&self, px: f64, py: f64) -> Vector3<f64> {
         let (f, r, u) = self.basis();
         let k = 1.0 / self.focal_px();
-        (f + r * ((px - 0.5 * self.width as f64) * k) - u * ((py - 0.5 * self.height as f64) * k)).normalize()
+        (f + r * ((px - 0.5 * self.width as f64) * k) - u * ((py - 0.5 * self.height as f64) * k))
+            .normalize()
     }
 
     /// A miss of `residual_m` metres at a point `distance_m` from the camera, in pixels:
@@ -67,7 +71,14 @@ mod tests {
 
     #[test]
     fn projection_and_direction_are_inverse() {
-        let cam = Camera { position: [1.0, 1.7, -3.0], look_at: [20.0, 1.0, 900.0], up: [0.0, 1.0, 0.0], fov_y_deg: 30.0, width: 640, height: 360 };
+        let cam = Camera {
+            position: [1.0, 1.7, -3.0],
+            look_at: [20.0, 1.0, 900.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 30.0,
+            width: 640,
+            height: 360,
+        };
         for (px, py) in [(320.0, 180.0), (0.5, 0.5), (600.2, 300.7)] {
             let x = cam.position() + cam.direction(px, py) * 357.0;
             let [qx, qy] = cam.project(&x).unwrap();

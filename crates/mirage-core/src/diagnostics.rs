@@ -52,14 +52,24 @@ fn plane_offset(problem: &Problem, i: usize) -> Option<f64> {
     }
     let d = problem.pairs[i].destination() - problem.camera;
     let normal = nalgebra::Vector3::new(-d.z, 0.0, d.x).try_normalize(0.0)?;
-    Some((problem.pairs[i].source() - problem.camera).dot(&normal).abs())
+    Some(
+        (problem.pairs[i].source() - problem.camera)
+            .dot(&normal)
+            .abs(),
+    )
 }
 
 /// Most pairs for which the pairwise conflict search runs (it is quadratic).
 const MAX_PAIRWISE: usize = 12;
 
 /// Residuals of `params` and, for unmet pairs, what stands in their way.
-pub fn diagnose(problem: &Problem, camera: &Camera, names: &[Option<String>], params: &[f64], options: &SolveOptions) -> Diagnosis {
+pub fn diagnose(
+    problem: &Problem,
+    camera: &Camera,
+    names: &[Option<String>],
+    params: &[f64],
+    options: &SolveOptions,
+) -> Diagnosis {
     let pairs: Vec<PairReport> = (0..problem.pairs.len())
         .map(|i| {
             let src = problem.pairs[i].source();
@@ -115,7 +125,12 @@ pub fn diagnose(problem: &Problem, camera: &Camera, names: &[Option<String>], pa
                 let key = [i.min(j), i.max(j)];
                 if !conflicts.contains(&key) && !met_by(&key) {
                     conflicts.push(key);
-                    messages.push(format!("{} and {} cannot be met together by the `{}` model", label(key[0]), label(key[1]), problem.field.model.name()));
+                    messages.push(format!(
+                        "{} and {} cannot be met together by the `{}` model",
+                        label(key[0]),
+                        label(key[1]),
+                        problem.field.model.name()
+                    ));
                 }
             }
         }
@@ -125,5 +140,10 @@ pub fn diagnose(problem: &Problem, camera: &Camera, names: &[Option<String>], pa
             "pairs {unmet:?} are unmet, but every single pair and every two pairs can be met: the set as a whole asks more of the model than it can give"
         ));
     }
-    Diagnosis { pairs, unreachable, conflicts, messages }
+    Diagnosis {
+        pairs,
+        unreachable,
+        conflicts,
+        messages,
+    }
 }

@@ -1,10 +1,65 @@
 //! The numerical core of mirage: refractive-index fields, curved light paths and the
-//! point-pair solver.
+//! point-pair solver of Choi 2017 ("Artistic Editing for Mirage Image Generation"), taken
+//! further.
+//!
+//! # Conventions
+//! - Lengths in metres, angles in degrees only where a name says so (`fov_y_deg`).
+//! - World space is right-handed with `y` up: `y` is the altitude `h`, and the ground plane,
+//!   when a scene has one, is `y = 0`.
+//! - Field parameters are always the *effective* values that enter the model equations (for
+//!   the logistic model, the values of thesis Eq. 4.3 directly). The thesis's optimizer
+//!   scaling (`a_bg`×10, `a_inv`×0.1, `a_hotspot`×0.3, `k_s`×0.003) lives only inside the
+//!   solvers, as [`field::ParamSpec::scale`]; files and JSON never see it.
+//! - Light paths are parametrized by arc length: `|v| = n` (see [`path`]).
+//!
+//! # Map
+//! - [`field`]: [`field::IndexField`], `n(x)` and `∇n(x)` of the logistic (Eq. 4.3), APM
+//!   (Eq. 4.2), profile, layered (Berger 1990) and constant-gradient models plus localized 3D
+//!   bumps, generic over [`real::Real`] so derivatives come from forward-mode AD.
+//! - [`path`]: [`path::trace`], the ray equation by RK4 or Dormand–Prince 5(4), Snell tracing
+//!   for layers, into a [`path::LightPath`].
+//! - [`pairs`]: [`pairs::PointPair`] and the distance of Eq. 4.1.
+//! - [`solver`]: [`solver::Problem`] and the stepwise solvers (Levenberg–Marquardt, BOBYQA).
+//! - [`diagnostics`]: per-pair residuals in metres and pixels, unreachable and conflicting pairs.
+//! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
+//!
+//! ```
+//! use mirage_core::scene::Scene;
+//! use mirage_core::solver::solve;
+//! let text = r#"
+//! [camera]
+//! position = [0.0, 2.0, 0.0]
+//! look_at = [0.0, 4.0, 3000.0]
+//! fov_y_deg = 3.0
+//! width = 1280
+//! height = 720
+//! [atmosphere]
+//! model = "logistic"
+//! [atmosphere.params]
+//! n_inv = 1.0
+//! h_ciso = 8.0
+//! a_inv = 2.0
+//! [[pairs]]
+//! source = [0.0, 6.0, 3000.0]
+//! destination = [0.0, 14.0, 3000.0]
+//! "#;
+//! let scene = Scene::parse(text, "doc.toml", std::path::Path::new(".")).unwrap();
+//! let solution = solve(scene.problem(), &scene.params, &scene.solver).unwrap();
+//! assert!(solution.state.max_distance_m() < 1e-3);
+//! ```
+//!
+//! # Crates
+//! `nalgebra` (small vectors and the LM linear solves), `num-dual` (forward-mode dual numbers
+//! for exact path derivatives), `bobyqa` (a maintained pure-Rust port of PRIMA's BOBYQA),
+//! `toml`/`serde` (scene files with spans for error locations), `csv` (profiles), `thiserror`.
+//! The field models, the integrators and the solver logic are hand-written: they are the
+//! product.
+
+pub mod camera;
+pub mod diagnostics;
 pub mod field;
 pub mod pairs;
 pub mod path;
 pub mod real;
-pub mod solver;
-pub mod camera;
 pub mod scene;
-pub mod diagnostics;
+pub mod solver;

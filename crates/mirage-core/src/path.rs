@@ -65,7 +65,7 @@ pub enum Integrator {
 impl Default for Integrator {
     fn default() -> Self {
         Integrator::DormandPrince {
-            tolerance: 1e-10,
+            tolerance: 1e-8,
             max_step_m: 500.0,
             max_steps: 100_000,
         }
@@ -622,6 +622,48 @@ mod tests {
     fn adaptive_path_in_a_constant_gradient_is_the_exact_parabola_to_1_mm_over_10_km() {
         let err = parabola_error(Integrator::default());
         assert!(err <= 1e-3, "height error {err} m");
+    }
+
+    /// Self-convergence in a hot-road field (strong gradient within 0.1 m of the ground):
+    /// the end point's error against a 1e-14 reference falls with the tolerance, and the
+    /// default tolerance is far inside the solver's millimetre.
+    #[test]
+    fn dormand_prince_error_follows_its_tolerance_near_a_hot_road() {
+        let field = IndexField::new(Model::Logistic);
+        let p = [0.2, 0.07, 1.0, 16.0, 600.0, 2.5, 0.07, 4.85e-5];
+        let o = Vector3::new(0.0, 1.5, 0.0);
+        let d = Vector3::new(0.0, -1.35 / 300.0, 1.0);
+        let end = |integrator: Integrator| {
+            let s = TraceSettings {
+                s_max_m: 700.0,
+                integrator,
+                ..Default::default()
+            };
+            let path = trace::<f64>(&field, &p, &o, &d, &s).unwrap();
+            assert!(
+                path.samples.iter().any(|s| s.x.y < 0.3),
+                "the ray grazes the hot layer"
+            );
+            path.samples.last().unwrap().x
+        };
+        let dp = |tolerance| Integrator::DormandPrince {
+            tolerance,
+            max_step_m: 500.0,
+            max_steps: 100_000,
+        };
+        let reference = end(dp(1e-14));
+        let errors: Vec<f64> = [1e-6, 1e-8, 1e-10]
+            .iter()
+            .map(|&t| (end(dp(t)) - reference).norm())
+            .collect();
+        assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+        assert!((end(Integrator::default()) - reference).norm() < 1e-5);
+        let rk4 = (end(Integrator::Rk4 {
+            step_m: 0.5,
+            max_steps: 10_000,
+        }) - reference)
+            .norm();
+        assert!(rk4 < 1e-4, "{rk4}");
     }
 
     #[test]

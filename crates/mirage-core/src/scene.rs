@@ -61,7 +61,11 @@ impl Scene {
             field: "scene".into(),
             message: format!("cannot read: {e}"),
         })?;
-        Scene::parse(&text, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")))
+        Scene::parse(
+            &text,
+            &path.display().to_string(),
+            path.parent().unwrap_or(Path::new(".")),
+        )
     }
 
     /// Parses scene text; `file` names it in errors and `base_dir` resolves relative paths.
@@ -69,9 +73,11 @@ impl Scene {
         let ctx = Ctx { file, text };
         let raw: RawScene = toml::from_str(text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
-            let key = text.get(span.clone()).unwrap_or("").trim();
-            let field = if key.is_empty() || key.len() > 40 || key.contains('\n') { "scene".to_string() } else { key.to_string() };
-            ctx.err(span, &field, e.message().trim().to_string())
+            ctx.err(
+                span.clone(),
+                &key_at(text, span),
+                e.message().trim().to_string(),
+            )
         })?;
         ctx.build(raw, base_dir)
     }
@@ -92,29 +98,80 @@ impl Scene {
 
     /// The parameter names in order.
     pub fn param_names(&self) -> Vec<String> {
-        self.field.param_specs().into_iter().map(|s| s.name).collect()
+        self.field
+            .param_specs()
+            .into_iter()
+            .map(|s| s.name)
+            .collect()
     }
 
     /// Replaces the parameters from a name → value map (a saved solution); `file` names the
     /// source in errors.
-    pub fn set_params(&mut self, values: &BTreeMap<String, f64>, file: &str) -> Result<(), SceneError> {
+    pub fn set_params(
+        &mut self,
+        values: &BTreeMap<String, f64>,
+        file: &str,
+    ) -> Result<(), SceneError> {
         let names = self.param_names();
-        let err = |field: &str, message: String| SceneError { file: file.to_string(), line: 0, column: 0, field: field.to_string(), message };
+        let err = |field: &str, message: String| SceneError {
+            file: file.to_string(),
+            line: 0,
+            column: 0,
+            field: field.to_string(),
+            message,
+        };
         for (name, &v) in values {
-            let i = names.iter().position(|n| n == name).ok_or_else(|| err(name, format!("unknown parameter for model `{}`", self.field.model.name())))?;
+            let i = names.iter().position(|n| n == name).ok_or_else(|| {
+                err(
+                    name,
+                    format!("unknown parameter for model `{}`", self.field.model.name()),
+                )
+            })?;
             if !v.is_finite() {
                 return Err(err(name, format!("{v} is not finite")));
             }
             self.params[i] = v;
         }
         let (lo, hi) = self.y_range();
-        self.field.validate(&self.params, lo, hi).map_err(|e| err(e.param.as_deref().unwrap_or("params"), e.message))
+        self.field
+            .validate(&self.params, lo, hi)
+            .map_err(|e| err(e.param.as_deref().unwrap_or("params"), e.message))
     }
 
     /// The altitudes light can reach in this scene.
     pub fn y_range(&self) -> (f64, f64) {
         let b = &self.settings.bounds;
-        (if self.settings.ground { 0.0_f64.max(b.min[1]) } else { b.min[1] }, b.max[1])
+        (
+            if self.settings.ground {
+                0.0_f64.max(b.min[1])
+            } else {
+                b.min[1]
+            },
+            b.max[1],
+        )
+    }
+}
+
+/// The key a TOML error points at: the spanned text when it is a key, else the key of the
+/// line the error is on, else the enclosing table.
+fn key_at(text: &str, span: Range<usize>) -> String {
+    let is_key =
+        |k: &str| !k.is_empty() && k.chars().all(|c| c.is_alphanumeric() || "_-.".contains(c));
+    let spanned = text.get(span.clone()).unwrap_or("").trim();
+    if is_key(spanned) {
+        return spanned.to_string();
+    }
+    let start = text[..span.start.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    match line.split_once('=') {
+        Some((k, _)) if is_key(k.trim()) => k.trim().to_string(),
+        _ => text[..start]
+            .lines()
+            .rev()
+            .find(|l| l.trim_start().starts_with('['))
+            .map_or("scene".into(), |l| l.trim().to_string()),
     }
 }
 
@@ -221,17 +278,31 @@ impl Ctx<'_> {
         let before = &self.text[..at];
         let line = before.matches('\n').count() + 1;
         let column = at - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-        SceneError { file: self.file.to_string(), line, column, field: field.to_string(), message }
+        SceneError {
+            file: self.file.to_string(),
+            line,
+            column,
+            field: field.to_string(),
+            message,
+        }
     }
 
     fn finite(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
         let x = *v.get_ref();
-        if x.is_finite() { Ok(x) } else { Err(self.err(v.span(), field, format!("{x} is not a finite number"))) }
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, format!("{x} is not a finite number")))
+        }
     }
 
     fn positive(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
         let x = self.finite(v, field)?;
-        if x > 0.0 { Ok(x) } else { Err(self.err(v.span(), field, format!("must be positive, got {x}"))) }
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, format!("must be positive, got {x}")))
+        }
     }
 
     fn point(&self, v: &S<[f64; 3]>, field: &str) -> Result<Vector3<f64>, SceneError> {
@@ -239,25 +310,48 @@ impl Ctx<'_> {
         if p.iter().all(|c| c.is_finite()) {
             Ok(Vector3::from(*p))
         } else {
-            Err(self.err(v.span(), field, format!("{p:?} has a component that is not finite")))
+            Err(self.err(
+                v.span(),
+                field,
+                format!("{p:?} has a component that is not finite"),
+            ))
         }
     }
 
     fn count(&self, v: &S<i64>, field: &str, max: i64) -> Result<i64, SceneError> {
         let x = *v.get_ref();
-        if (1..=max).contains(&x) { Ok(x) } else { Err(self.err(v.span(), field, format!("must be in 1..={max}, got {x}"))) }
+        if (1..=max).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, format!("must be in 1..={max}, got {x}")))
+        }
     }
 
-    fn choice<'s>(&self, v: &S<String>, field: &str, options: &[&'s str]) -> Result<&'s str, SceneError> {
+    fn choice<'s>(
+        &self,
+        v: &S<String>,
+        field: &str,
+        options: &[&'s str],
+    ) -> Result<&'s str, SceneError> {
         options
             .iter()
             .find(|o| **o == v.get_ref())
             .copied()
-            .ok_or_else(|| self.err(v.span(), field, format!("`{}` is not one of {}", v.get_ref(), options.join(", "))))
+            .ok_or_else(|| {
+                self.err(
+                    v.span(),
+                    field,
+                    format!("`{}` is not one of {}", v.get_ref(), options.join(", ")),
+                )
+            })
     }
 
     fn build(&self, raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
-        let world = raw.world.unwrap_or(RawWorld { ground: None, bounds_min: None, bounds_max: None });
+        let world = raw.world.unwrap_or(RawWorld {
+            ground: None,
+            bounds_min: None,
+            bounds_max: None,
+        });
         let defaults = TraceSettings::default();
         let ground = world.ground.unwrap_or(true);
         let bmin = match &world.bounds_min {
@@ -268,34 +362,71 @@ impl Ctx<'_> {
             Some(v) => self.point(v, "world.bounds_max")?,
             None => Vector3::from(defaults.bounds.max),
         };
-        if let Some(axis) = (0..3).find(|&i| !(bmin[i] < bmax[i])) {
-            let span = world.bounds_max.as_ref().or(world.bounds_min.as_ref()).map_or(0..0, |s| s.span());
-            return Err(self.err(span, "world.bounds_max", format!("bounds are inverted or empty on axis {axis}: min {} ≥ max {}", bmin[axis], bmax[axis])));
+        if let Some(axis) = (0..3).find(|&i| bmin[i] >= bmax[i]) {
+            let span = world
+                .bounds_max
+                .as_ref()
+                .or(world.bounds_min.as_ref())
+                .map_or(0..0, |s| s.span());
+            return Err(self.err(
+                span,
+                "world.bounds_max",
+                format!(
+                    "bounds are inverted or empty on axis {axis}: min {} ≥ max {}",
+                    bmin[axis], bmax[axis]
+                ),
+            ));
         }
-        let bounds = Bounds { min: bmin.into(), max: bmax.into() };
+        let bounds = Bounds {
+            min: bmin.into(),
+            max: bmax.into(),
+        };
         let inside = |p: &Vector3<f64>| bounds.contains(p) && (!ground || p.y >= 0.0);
 
         let camera = self.camera(&raw.camera, &inside)?;
         let integrator = self.integrator(raw.integrator.as_ref(), defaults)?;
-        let settings = TraceSettings { ground, bounds, ..integrator };
+        let settings = TraceSettings {
+            ground,
+            bounds,
+            ..integrator
+        };
 
         let (fwd, _, _) = camera.basis();
         let mut pairs = Vec::new();
         for (i, p) in raw.pairs.iter().enumerate() {
             let rp = p.get_ref();
             let mut points = [Vector3::zeros(); 2];
-            for (k, (v, what)) in [(&rp.source, "source"), (&rp.destination, "destination")].into_iter().enumerate() {
+            for (k, (v, what)) in [(&rp.source, "source"), (&rp.destination, "destination")]
+                .into_iter()
+                .enumerate()
+            {
                 let field = format!("pairs[{i}].{what}");
                 let x = self.point(v, &field)?;
                 if (x - camera.position()).dot(&fwd) <= 0.0 {
-                    return Err(self.err(v.span(), &field, format!("{x:?} is behind the camera (or in its plane)").replace("[[", "[").replace("]]", "]")));
+                    return Err(self.err(
+                        v.span(),
+                        &field,
+                        format!("{x:?} is behind the camera (or in its plane)")
+                            .replace("[[", "[")
+                            .replace("]]", "]"),
+                    ));
                 }
                 if !inside(&x) {
-                    return Err(self.err(v.span(), &field, "lies outside the world bounds or below the ground".into()));
+                    return Err(self.err(
+                        v.span(),
+                        &field,
+                        "lies outside the world bounds or below the ground".into(),
+                    ));
                 }
                 points[k] = x;
             }
-            pairs.push(NamedPair { name: rp.name.clone(), pair: PointPair { source: points[0].into(), destination: points[1].into() } });
+            pairs.push(NamedPair {
+                name: rp.name.clone(),
+                pair: PointPair {
+                    source: points[0].into(),
+                    destination: points[1].into(),
+                },
+            });
         }
 
         let atm = raw.atmosphere.get_ref();
@@ -306,7 +437,15 @@ impl Ctx<'_> {
         let mut lower: Vec<f64> = specs.iter().map(|s| s.lower).collect();
         let mut upper: Vec<f64> = specs.iter().map(|s| s.upper).collect();
         let unknown = |span: Range<usize>, key: &str, at: &str| {
-            self.err(span, &format!("{at}.{key}"), format!("unknown parameter for model `{}`; known: {}", field.model.name(), names.join(", ")))
+            self.err(
+                span,
+                &format!("{at}.{key}"),
+                format!(
+                    "unknown parameter for model `{}`; known: {}",
+                    field.model.name(),
+                    names.join(", ")
+                ),
+            )
         };
 
         let solver_raw = raw.solver.as_ref();
@@ -335,12 +474,16 @@ impl Ctx<'_> {
                 solver.max_iterations = self.count(v, "solver.max_iterations", 1_000_000)? as usize;
             }
             if let Some(v) = &s.max_evaluations {
-                solver.max_evaluations = self.count(v, "solver.max_evaluations", 100_000_000)? as usize;
+                solver.max_evaluations =
+                    self.count(v, "solver.max_evaluations", 100_000_000)? as usize;
             }
             if let Some(f) = &s.free {
                 free.clear();
                 for name in f.get_ref() {
-                    let i = names.iter().position(|n| n == name).ok_or_else(|| unknown(f.span(), name, "solver.free"))?;
+                    let i = names
+                        .iter()
+                        .position(|n| n == name)
+                        .ok_or_else(|| unknown(f.span(), name, "solver.free"))?;
                     if !free.contains(&i) {
                         free.push(i);
                     }
@@ -348,42 +491,95 @@ impl Ctx<'_> {
                 free.sort_unstable();
             }
             for (name, b) in s.bounds.iter().flatten() {
-                let i = names.iter().position(|n| n == name).ok_or_else(|| unknown(b.span(), name, "solver.bounds"))?;
+                let i = names
+                    .iter()
+                    .position(|n| n == name)
+                    .ok_or_else(|| unknown(b.span(), name, "solver.bounds"))?;
                 let [lo, hi] = *b.get_ref();
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(self.err(b.span(), &format!("solver.bounds.{name}"), format!("bounds [{lo}, {hi}] must be finite with lower < upper")));
+                    return Err(self.err(
+                        b.span(),
+                        &format!("solver.bounds.{name}"),
+                        format!("bounds [{lo}, {hi}] must be finite with lower < upper"),
+                    ));
                 }
                 (lower[i], upper[i]) = (lo, hi);
             }
         }
         if free.len() > crate::real::MAX_FREE {
-            let span = solver_raw.and_then(|s| s.free.as_ref()).map_or(raw.atmosphere.span(), |f| f.span());
-            return Err(self.err(span, "solver.free", format!("{} parameters are free; list at most {} in `solver.free`", free.len(), crate::real::MAX_FREE)));
+            let span = solver_raw
+                .and_then(|s| s.free.as_ref())
+                .map_or(raw.atmosphere.span(), |f| f.span());
+            return Err(self.err(
+                span,
+                "solver.free",
+                format!(
+                    "{} parameters are free; list at most {} in `solver.free`",
+                    free.len(),
+                    crate::real::MAX_FREE
+                ),
+            ));
         }
 
         for (name, v) in atm.params.iter().flatten() {
-            let i = names.iter().position(|n| n == name).ok_or_else(|| unknown(v.span(), name, "atmosphere.params"))?;
+            let i = names
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| unknown(v.span(), name, "atmosphere.params"))?;
             let field_name = format!("atmosphere.params.{name}");
             params[i] = self.finite(v, &field_name)?;
             if free.contains(&i) && !(lower[i]..=upper[i]).contains(&params[i]) {
-                return Err(self.err(v.span(), &field_name, format!("{} is outside the solver bounds [{}, {}] (widen them in [solver.bounds])", params[i], lower[i], upper[i])));
+                return Err(self.err(
+                    v.span(),
+                    &field_name,
+                    format!(
+                        "{} is outside the solver bounds [{}, {}] (widen them in [solver.bounds])",
+                        params[i], lower[i], upper[i]
+                    ),
+                ));
             }
         }
         let y_lo = if ground { 0.0_f64.max(bmin.y) } else { bmin.y };
         field.validate(&params, y_lo, bmax.y).map_err(|e| {
-            let span = e.param.as_ref().and_then(|p| atm.params.as_ref()?.get(p)).map_or(atm.model.span(), |v| v.span());
-            self.err(span, &format!("atmosphere.params.{}", e.param.as_deref().unwrap_or("")), e.message)
+            let span = e
+                .param
+                .as_ref()
+                .and_then(|p| atm.params.as_ref()?.get(p))
+                .map_or(atm.model.span(), |v| v.span());
+            self.err(
+                span,
+                &format!("atmosphere.params.{}", e.param.as_deref().unwrap_or("")),
+                e.message,
+            )
         })?;
 
-        Ok(Scene { camera, field, params, pairs, settings, solver, free, lower, upper })
+        Ok(Scene {
+            camera,
+            field,
+            params,
+            pairs,
+            settings,
+            solver,
+            free,
+            lower,
+            upper,
+        })
     }
 
-    fn camera(&self, raw: &S<RawCamera>, inside: &dyn Fn(&Vector3<f64>) -> bool) -> Result<Camera, SceneError> {
+    fn camera(
+        &self,
+        raw: &S<RawCamera>,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Camera, SceneError> {
         let c = raw.get_ref();
         let position = self.point(&c.position, "camera.position")?;
         let look_at = self.point(&c.look_at, "camera.look_at")?;
         if (look_at - position).norm() == 0.0 {
-            return Err(self.err(c.look_at.span(), "camera.look_at", "equals camera.position, so there is no view direction".into()));
+            return Err(self.err(
+                c.look_at.span(),
+                "camera.look_at",
+                "equals camera.position, so there is no view direction".into(),
+            ));
         }
         let up = match &c.up {
             Some(u) => self.point(u, "camera.up")?,
@@ -392,30 +588,67 @@ impl Ctx<'_> {
         let fwd = (look_at - position).normalize();
         if up.norm() == 0.0 || fwd.cross(&up.normalize()).norm() < 1e-9 {
             let span = c.up.as_ref().map_or(c.look_at.span(), |u| u.span());
-            return Err(self.err(span, "camera.up", "is zero or parallel to the view direction".into()));
+            return Err(self.err(
+                span,
+                "camera.up",
+                "is zero or parallel to the view direction".into(),
+            ));
         }
         let fov = self.finite(&c.fov_y_deg, "camera.fov_y_deg")?;
         if !(fov > 0.0 && fov < 180.0) {
-            return Err(self.err(c.fov_y_deg.span(), "camera.fov_y_deg", format!("must be inside (0, 180) degrees, got {fov}")));
+            return Err(self.err(
+                c.fov_y_deg.span(),
+                "camera.fov_y_deg",
+                format!("must be inside (0, 180) degrees, got {fov}"),
+            ));
         }
         let width = self.count(&c.width, "camera.width", 16_384)? as u32;
         let height = self.count(&c.height, "camera.height", 16_384)? as u32;
         if !inside(&position) {
-            return Err(self.err(c.position.span(), "camera.position", "lies outside the world bounds or below the ground".into()));
+            return Err(self.err(
+                c.position.span(),
+                "camera.position",
+                "lies outside the world bounds or below the ground".into(),
+            ));
         }
-        Ok(Camera { position: position.into(), look_at: look_at.into(), up: up.into(), fov_y_deg: fov, width, height })
+        Ok(Camera {
+            position: position.into(),
+            look_at: look_at.into(),
+            up: up.into(),
+            fov_y_deg: fov,
+            width,
+            height,
+        })
     }
 
-    fn integrator(&self, raw: Option<&RawIntegrator>, defaults: TraceSettings) -> Result<TraceSettings, SceneError> {
+    fn integrator(
+        &self,
+        raw: Option<&RawIntegrator>,
+        defaults: TraceSettings,
+    ) -> Result<TraceSettings, SceneError> {
         let Some(r) = raw else { return Ok(defaults) };
-        let Integrator::DormandPrince { tolerance, max_step_m, max_steps } = Integrator::default() else {
+        let Integrator::DormandPrince {
+            tolerance,
+            max_step_m,
+            max_steps,
+        } = Integrator::default()
+        else {
             unreachable!("the default integrator is Dormand–Prince")
         };
-        let opt = |v: &Option<S<f64>>, name: &str, default: f64| v.as_ref().map_or(Ok(default), |v| self.positive(v, name));
-        let max_steps = r.max_steps.as_ref().map_or(Ok(max_steps as i64), |v| self.count(v, "integrator.max_steps", 100_000_000))? as usize;
-        let method = r.method.as_ref().map_or(Ok("dormand_prince"), |m| self.choice(m, "integrator.method", &["dormand_prince", "rk4"]))?;
+        let opt = |v: &Option<S<f64>>, name: &str, default: f64| {
+            v.as_ref().map_or(Ok(default), |v| self.positive(v, name))
+        };
+        let max_steps = r.max_steps.as_ref().map_or(Ok(max_steps as i64), |v| {
+            self.count(v, "integrator.max_steps", 100_000_000)
+        })? as usize;
+        let method = r.method.as_ref().map_or(Ok("dormand_prince"), |m| {
+            self.choice(m, "integrator.method", &["dormand_prince", "rk4"])
+        })?;
         let integrator = if method == "rk4" {
-            Integrator::Rk4 { step_m: opt(&r.step_m, "integrator.step_m", 1.0)?, max_steps }
+            Integrator::Rk4 {
+                step_m: opt(&r.step_m, "integrator.step_m", 1.0)?,
+                max_steps,
+            }
         } else {
             Integrator::DormandPrince {
                 tolerance: opt(&r.tolerance, "integrator.tolerance", tolerance)?,
@@ -423,41 +656,101 @@ impl Ctx<'_> {
                 max_steps,
             }
         };
-        Ok(TraceSettings { integrator, s_max_m: opt(&r.s_max_m, "integrator.s_max_m", defaults.s_max_m)?, ..defaults })
+        Ok(TraceSettings {
+            integrator,
+            s_max_m: opt(&r.s_max_m, "integrator.s_max_m", defaults.s_max_m)?,
+            ..defaults
+        })
     }
 
     fn field(&self, atm: &RawAtmosphere, base_dir: &Path) -> Result<IndexField, SceneError> {
-        let name = self.choice(&atm.model, "atmosphere.model", &["logistic", "apm", "profile", "layered", "gradient"])?;
+        let name = self.choice(
+            &atm.model,
+            "atmosphere.model",
+            &["logistic", "apm", "profile", "layered", "gradient"],
+        )?;
         let misplaced = |present: bool, key: &str, span: Range<usize>| {
-            if present { Err(self.err(span, &format!("atmosphere.{key}"), format!("does not apply to model `{name}`"))) } else { Ok(()) }
+            if present {
+                Err(self.err(
+                    span,
+                    &format!("atmosphere.{key}"),
+                    format!("does not apply to model `{name}`"),
+                ))
+            } else {
+                Ok(())
+            }
         };
-        misplaced(atm.profile.is_some() && name != "profile", "profile", atm.profile.as_ref().map_or(0..0, |p| p.span()))?;
-        misplaced(atm.pressure.is_some() && name != "apm", "pressure", atm.pressure.as_ref().map_or(0..0, |p| p.span()))?;
-        misplaced(atm.layers.is_some() && name != "layered", "layers", atm.layers.as_ref().map_or(0..0, |p| p.span()))?;
+        misplaced(
+            atm.profile.is_some() && name != "profile",
+            "profile",
+            atm.profile.as_ref().map_or(0..0, |p| p.span()),
+        )?;
+        misplaced(
+            atm.pressure.is_some() && name != "apm",
+            "pressure",
+            atm.pressure.as_ref().map_or(0..0, |p| p.span()),
+        )?;
+        misplaced(
+            atm.layers.is_some() && name != "layered",
+            "layers",
+            atm.layers.as_ref().map_or(0..0, |p| p.span()),
+        )?;
         let model = match name {
             "logistic" => Model::Logistic,
             "gradient" => Model::Gradient,
             "apm" => {
                 let pressure = match &atm.pressure {
-                    Some(p) if self.choice(p, "atmosphere.pressure", &["hydrostatic", "constant"])? == "constant" => Pressure::Constant,
+                    Some(p)
+                        if self.choice(
+                            p,
+                            "atmosphere.pressure",
+                            &["hydrostatic", "constant"],
+                        )? == "constant" =>
+                    {
+                        Pressure::Constant
+                    }
                     _ => Pressure::Hydrostatic,
                 };
                 Model::Apm(Apm { pressure })
             }
             "profile" => {
-                let file = atm.profile.as_ref().ok_or_else(|| self.err(atm.model.span(), "atmosphere.profile", "model `profile` needs `profile = \"FILE.csv\"`".into()))?;
+                let file = atm.profile.as_ref().ok_or_else(|| {
+                    self.err(
+                        atm.model.span(),
+                        "atmosphere.profile",
+                        "model `profile` needs `profile = \"FILE.csv\"`".into(),
+                    )
+                })?;
                 let path = base_dir.join(file.get_ref());
-                let profile = Profile::load(&path).map_err(|e| SceneError { file: e.file, line: e.line as usize, column: 0, field: e.field, message: e.message })?;
+                let profile = Profile::load(&path).map_err(|e| SceneError {
+                    file: e.file,
+                    line: e.line as usize,
+                    column: 0,
+                    field: e.field,
+                    message: e.message,
+                })?;
                 Model::Profile(profile)
             }
             _ => {
-                let layers = atm.layers.as_ref().ok_or_else(|| self.err(atm.model.span(), "atmosphere.layers", "model `layered` needs `[[atmosphere.layers]]` with base_m and n".into()))?;
+                let layers = atm.layers.as_ref().ok_or_else(|| {
+                    self.err(
+                        atm.model.span(),
+                        "atmosphere.layers",
+                        "model `layered` needs `[[atmosphere.layers]]` with base_m and n".into(),
+                    )
+                })?;
                 let mut values = Vec::new();
                 for (i, l) in layers.get_ref().iter().enumerate() {
                     let l = l.get_ref();
-                    values.push((self.finite(&l.base_m, &format!("atmosphere.layers[{i}].base_m"))?, self.positive(&l.n, &format!("atmosphere.layers[{i}].n"))?));
+                    values.push((
+                        self.finite(&l.base_m, &format!("atmosphere.layers[{i}].base_m"))?,
+                        self.positive(&l.n, &format!("atmosphere.layers[{i}].n"))?,
+                    ));
                 }
-                Model::Layered(Layered::new(&values).map_err(|m| self.err(layers.span(), "atmosphere.layers", m))?)
+                Model::Layered(
+                    Layered::new(&values)
+                        .map_err(|m| self.err(layers.span(), "atmosphere.layers", m))?,
+                )
             }
         };
         let mut field = IndexField::new(model);

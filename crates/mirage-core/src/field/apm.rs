@@ -103,7 +103,7 @@ impl Apm {
             let h = h_lo + (h_hi - h_lo) * i as f64 / count as f64;
             let (t, _) = self.temperature(p, h);
             let t_b = p[0] + p[1] * h;
-            let (cold, what, param) = if !(t >= T_MIN_K) {
+            let (cold, what, param) = if t.is_nan() || t < T_MIN_K {
                 (t, "temperature", worst_term(p, h))
             } else if self.pressure == Pressure::Hydrostatic && t_b < T_MIN_K {
                 (t_b, "background (lapse) temperature", "r_t")

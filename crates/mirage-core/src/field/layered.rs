@@ -24,13 +24,16 @@ impl Layered {
         if layers.is_empty() {
             return Err("at least one layer is needed".into());
         }
-        if let Some(w) = layers.windows(2).position(|w| !(w[1].0 > w[0].0)) {
+        if let Some(w) = layers
+            .windows(2)
+            .position(|w| w[1].0 <= w[0].0 || w[1].0.is_nan())
+        {
             return Err(format!("layer {} base must be above layer {}'s", w + 1, w));
         }
         if let Some((i, l)) = layers
             .iter()
             .enumerate()
-            .find(|(_, l)| !(l.1 > 0.0) || !l.1.is_finite())
+            .find(|(_, l)| l.1 <= 0.0 || !l.1.is_finite())
         {
             return Err(format!(
                 "layer {i} index {} must be positive and finite",

@@ -52,7 +52,10 @@ impl ParamSpec {
     }
 
     fn strength(self) -> Self {
-        ParamSpec { strength: true, ..self }
+        ParamSpec {
+            strength: true,
+            ..self
+        }
     }
 }
 

@@ -39,7 +39,10 @@ impl Profile {
         if heights_m.len() < 2 || heights_m.len() != n.len() {
             return Err("a profile needs at least two (height, n) nodes".into());
         }
-        if let Some(w) = heights_m.windows(2).position(|w| !(w[1] > w[0])) {
+        if let Some(w) = heights_m
+            .windows(2)
+            .position(|w| w[1] <= w[0] || w[1].is_nan())
+        {
             return Err(format!(
                 "heights must increase strictly: node {} ({} m) follows {} m",
                 w + 1,
@@ -115,16 +118,16 @@ impl Profile {
                 }
             };
             let h = get(h_col, "height_m")?;
-            if let Some(&(prev_line, prev_h, _, _)) = rows.last() {
-                if !(h > prev_h) {
-                    return Err(err(
-                        line,
-                        "height_m",
-                        format!(
-                            "heights must increase strictly; {h} m follows {prev_h} m on line {prev_line}"
-                        ),
-                    ));
-                }
+            if let Some(&(prev_line, prev_h, _, _)) = rows.last()
+                && h <= prev_h
+            {
+                return Err(err(
+                    line,
+                    "height_m",
+                    format!(
+                        "heights must increase strictly; {h} m follows {prev_h} m on line {prev_line}"
+                    ),
+                ));
             }
             let value = match (n_col, t_col) {
                 (Some(c), _) => {

@@ -132,11 +132,11 @@ impl Solver for Bobyqa {
         );
         self.state.evaluations += outcome.n_eval;
         self.rho = rho;
-        if let Some((f, d)) = best {
-            if f <= self.objective(&self.state.distances_m) {
-                self.state.params = self.problem.from_internal(&u, &base);
-                self.state.distances_m = d;
-            }
+        if let Some((f, d)) = best
+            && f <= self.objective(&self.state.distances_m)
+        {
+            self.state.params = self.problem.from_internal(&u, &base);
+            self.state.distances_m = d;
         }
         match outcome.status {
             Status::MaxFunReached => None,

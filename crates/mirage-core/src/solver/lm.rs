@@ -2,7 +2,14 @@
 //!
 //! Each step solves `(JᵀJ + λ·D) δ = −Jᵀr` with Marquardt's scaling `D = diag(JᵀJ)` over the
 //! free variables that are not held at a bound by the gradient, clamps the step into the box and
-//! accepts it if `|r|²` decreases; `λ` shrinks on success and grows on failure.
+//! accepts it if `|r|²` decreases; `λ` follows Nielsen's update. Steps carry the geodesic
+//! acceleration correction, which matters here: the logistic model's parameters are sloppy
+//! (several combinations bend light alike) and plain LM zig-zags along their valleys.
+//!
+//! # References
+//! - H. B. Nielsen, "Damping parameter in Marquardt's method", IMM-REP-1999-05, DTU, 1999.
+//! - M. K. Transtrum, J. P. Sethna, "Improvements to the Levenberg–Marquardt algorithm for
+//!   nonlinear least-squares minimization", arXiv:1201.5885, 2012.
 
 use super::{Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped};
 use nalgebra::{DMatrix, DVector};
@@ -16,6 +23,8 @@ pub struct Lm {
     r: DVector<f64>,
     jac: DMatrix<f64>,
     lambda: f64,
+    /// Nielsen's growth factor for `λ` after a rejected step.
+    nu: f64,
     stalls: usize,
     /// Iteration and `|r|²` at the last progress check.
     checkpoint: (usize, f64),
@@ -25,11 +34,15 @@ pub struct Lm {
 /// Iterations between progress checks, and the relative decrease of `|r|²` expected over them.
 const PROGRESS_WINDOW: usize = 15;
 const PROGRESS_MIN: f64 = 0.05;
+/// Probe length (in steps) and largest accepted `2|a|/|v|` of the geodesic acceleration.
+const GEODESIC_H: f64 = 0.1;
+const GEODESIC_MAX_RATIO: f64 = 0.75;
 
 impl Lm {
     pub fn new(problem: Problem, start: &[f64], options: &SolveOptions) -> Result<Lm, SolveError> {
         let params = clamped(&problem, start);
-        let (r, jac, distances_m) = problem.residuals_and_jacobian(&params)?;
+        let lin = problem.residuals_and_jacobian(&params)?;
+        let (r, jac, distances_m) = (lin.residuals, lin.jacobian, lin.distances_m);
         let u = problem.to_internal(&params);
         let checkpoint = (0, r.norm_squared());
         let done = (problem.free.is_empty() || problem.pairs.is_empty())
@@ -47,6 +60,7 @@ impl Lm {
             r,
             jac,
             lambda: 1e-3,
+            nu: 2.0,
             stalls: 0,
             checkpoint,
             done,
@@ -79,6 +93,14 @@ impl Solver for Lm {
             if now > (1.0 - PROGRESS_MIN) * self.checkpoint.1 {
                 return self.finish(Termination::Stalled);
             }
+            // Crawling toward an asymptote (the logistic model's amplitudes are scale-free, so
+            // some targets are met only as one of them tends to zero): once every pair is
+            // well inside the tolerance, slow progress is as good as converged.
+            if now > 0.5 * self.checkpoint.1
+                && self.state.max_distance_m() <= 0.1 * self.options.tolerance_m
+            {
+                return self.finish(Termination::Converged);
+            }
             self.checkpoint = (it, now);
         }
         self.state.iterations += 1;
@@ -106,9 +128,46 @@ impl Solver for Lm {
             }
             sys[(p, p)] += self.lambda * a[(i, i)].max(1e-9 * max_diag);
         }
-        let Some(delta) = sys.cholesky().map(|c| c.solve(&rhs)) else {
+        let Some(chol) = sys.cholesky() else {
             self.lambda *= 10.0;
             return None;
+        };
+        let velocity = chol.solve(&rhs);
+        let full = |d: &DVector<f64>| {
+            let mut v = DVector::zeros(n);
+            for (p, &j) in active.iter().enumerate() {
+                v[j] = d[p];
+            }
+            v
+        };
+        // Geodesic acceleration (Transtrum & Sethna): the second directional derivative of the
+        // residuals along the step, by one cheap value-only trace, bends the step along the
+        // curved valleys this model's parameters form.
+        let probe: Vec<f64> = (0..n)
+            .map(|j| (self.u[j] + GEODESIC_H * full(&velocity)[j]).clamp(lo[j], hi[j]))
+            .collect();
+        self.state.evaluations += 1;
+        let accel = match self
+            .problem
+            .residual_vector(&self.problem.from_internal(&probe, &self.state.params))
+        {
+            Ok(r_h) => {
+                let probe_step =
+                    DVector::from_iterator(n, probe.iter().zip(&self.u).map(|(a, b)| a - b));
+                let rvv =
+                    (r_h - &self.r - &self.jac * probe_step) * (2.0 / (GEODESIC_H * GEODESIC_H));
+                let jt_rvv = self.jac.transpose() * rvv;
+                let a = chol.solve(&DVector::from_iterator(
+                    k,
+                    active.iter().map(|&j| -jt_rvv[j]),
+                ));
+                (2.0 * a.norm() <= GEODESIC_MAX_RATIO * velocity.norm()).then_some(a)
+            }
+            Err(_) => None,
+        };
+        let delta = match accel {
+            Some(a) => &velocity + a * 0.5,
+            None => velocity,
         };
         let mut u_new = self.u.clone();
         for (p, &j) in active.iter().enumerate() {
@@ -125,21 +184,40 @@ impl Solver for Lm {
         let p_new = self.problem.from_internal(&u_new, &self.state.params);
         self.state.evaluations += 1;
         let old = self.r.norm_squared();
+        // Predicted decrease of ½|r|² by the damped linear model, ½ δᵀ(λDδ − g).
+        let damped = DVector::from_iterator(
+            k,
+            active
+                .iter()
+                .enumerate()
+                .map(|(p, &i)| self.lambda * a[(i, i)].max(1e-9 * max_diag) * delta[p]),
+        );
+        let predicted = 0.5 * delta.dot(&(damped + &rhs));
         match self.problem.residuals_and_jacobian(&p_new) {
-            Ok((r, jac, dist)) if r.norm_squared() < old => {
-                let gain = (old - r.norm_squared()) / old;
-                self.stalls = if gain < 1e-9 { self.stalls + 1 } else { 0 };
-                (self.u, self.r, self.jac) = (u_new, r, jac);
+            Ok(lin) if lin.residuals.norm_squared() < old => {
+                let new = lin.residuals.norm_squared();
+                let rho = 0.5 * (old - new) / predicted.max(f64::MIN_POSITIVE);
+                self.stalls = if (old - new) / old < 1e-9 {
+                    self.stalls + 1
+                } else {
+                    0
+                };
+                (self.u, self.r, self.jac) = (u_new, lin.residuals, lin.jacobian);
                 self.state.params = p_new;
-                self.state.distances_m = dist;
-                self.lambda = (self.lambda / 3.0).max(1e-12);
+                self.state.distances_m = lin.distances_m;
+                // Nielsen's update: shrink λ by how well the model predicted the decrease.
+                self.lambda = (self.lambda
+                    * (1.0 / 3.0f64).max(1.0 - (2.0 * rho.min(1.0) - 1.0).powi(3)))
+                .max(1e-12);
+                self.nu = 2.0;
                 if self.stalls >= 3 {
                     return self.finish(Termination::Stalled);
                 }
             }
             // A worse point, or one where the field breaks down: damp harder.
             _ => {
-                self.lambda *= 4.0;
+                self.lambda *= self.nu;
+                self.nu *= 2.0;
                 if self.lambda > 1e12 {
                     return self.finish(Termination::Stalled);
                 }

@@ -181,7 +181,8 @@ impl Problem {
         }
     }
 
-    /// Trace settings for pair `i`: the path need not be much longer than the pair is far.
+    /// Trace settings for pair `i`: the path need not be much longer than the pair is far
+    /// (mirage paths are nearly horizontal, so arc length and distance differ little).
     fn pair_settings(&self, i: usize) -> TraceSettings {
         let pair = &self.pairs[i];
         let reach = (pair.source() - self.camera)
@@ -209,6 +210,20 @@ impl Problem {
                 Ok(closest_point(&path, &self.pairs[i].source()).distance(&self.pairs[i].source()))
             })
             .collect()
+    }
+
+    /// Residual vectors (closest point minus source, 3 per pair), values only.
+    pub fn residual_vector(&self, p: &[f64]) -> Result<DVector<f64>, SolveError> {
+        let mut r = DVector::zeros(3 * self.pairs.len());
+        for i in 0..self.pairs.len() {
+            let path = self
+                .trace_pair(p, i)
+                .map_err(|error| SolveError::Trace { pair: i, error })?;
+            let src = self.pairs[i].source();
+            let c = closest_point(&path, &src);
+            r.rows_mut(3 * i, 3).copy_from(&(c.point - src));
+        }
+        Ok(r)
     }
 
     /// The internal variables of the free parameters.
@@ -259,10 +274,7 @@ impl Problem {
     /// to the internal free variables. Where the closest point is interior, the Jacobian is
     /// projected normal to the path: moving along the path does not change the distance
     /// (the envelope theorem), so that part of `∂x/∂k` is not a residual change.
-    pub fn residuals_and_jacobian(
-        &self,
-        p: &[f64],
-    ) -> Result<(DVector<f64>, DMatrix<f64>, Vec<f64>), SolveError> {
+    pub fn residuals_and_jacobian(&self, p: &[f64]) -> Result<Linearization, SolveError> {
         let m = self.pairs.len();
         let nf = self.free.len();
         let pd: Vec<Dual> = p
@@ -301,13 +313,29 @@ impl Problem {
             let d = proj * d;
             jac.view_mut((3 * i, 0), (3, nf)).copy_from(&d);
         }
-        Ok((r, jac, dist))
+        Ok(Linearization {
+            residuals: r,
+            jacobian: jac,
+            distances_m: dist,
+        })
     }
+}
+
+/// The residual vectors, their Jacobian and the pair distances at one parameter vector.
+pub struct Linearization {
+    pub residuals: DVector<f64>,
+    pub jacobian: DMatrix<f64>,
+    pub distances_m: Vec<f64>,
 }
 
 type Matrix3xN = nalgebra::Matrix3xX<f64>;
 
 /// Starts the solver `options.method` from `start` (clamped into the bounds).
+///
+/// Levenberg–Marquardt is a local method: when it stalls short of the targets it restarts
+/// from `start` with the field's strength parameters ([`crate::field::ParamSpec::strength`])
+/// scaled by each of [`RESTART_FACTORS`] in turn, keeping the best result. BOBYQA runs as
+/// the thesis ran it, once.
 pub fn start(
     problem: Problem,
     start: &[f64],
@@ -315,9 +343,120 @@ pub fn start(
 ) -> Result<Box<dyn Solver>, SolveError> {
     problem.check_start(start)?;
     Ok(match options.method {
-        Method::Lm => Box::new(Lm::new(problem, start, options)?),
+        Method::Lm => Box::new(Restarting::new(problem, start, options)?),
         Method::Bobyqa => Box::new(Bobyqa::new(problem, start, options)?),
     })
+}
+
+/// Factors applied to the strength parameters for successive restarts.
+pub const RESTART_FACTORS: [f64; 6] = [0.1, 10.0, 0.3, 3.0, 30.0, 0.03];
+
+/// Levenberg–Marquardt with restarts from rescaled strengths.
+struct Restarting {
+    problem: Problem,
+    options: SolveOptions,
+    start: Vec<f64>,
+    current: Lm,
+    best: SolveState,
+    next: usize,
+    /// Evaluations and iterations spent by finished runs.
+    spent: (usize, usize),
+    state: SolveState,
+}
+
+impl Restarting {
+    fn new(
+        problem: Problem,
+        start: &[f64],
+        options: &SolveOptions,
+    ) -> Result<Restarting, SolveError> {
+        let current = Lm::new(problem.clone(), start, options)?;
+        let best = current.state().clone();
+        Ok(Restarting {
+            problem,
+            options: *options,
+            start: start.to_vec(),
+            state: best.clone(),
+            best,
+            current,
+            next: 0,
+            spent: (0, 0),
+        })
+    }
+
+    /// The next restart's start, if any remain and the field has strength parameters.
+    fn next_start(&mut self) -> Option<Vec<f64>> {
+        let specs = self.problem.field.param_specs();
+        let strong: Vec<usize> = self
+            .problem
+            .free
+            .iter()
+            .copied()
+            .filter(|&i| specs[i].strength && self.start[i] != 0.0)
+            .collect();
+        if strong.is_empty() {
+            return None;
+        }
+        let factor = *RESTART_FACTORS.get(self.next)?;
+        self.next += 1;
+        let mut p = self.start.clone();
+        for i in strong {
+            p[i] = (p[i] * factor).clamp(self.problem.lower[i], self.problem.upper[i]);
+        }
+        Some(p)
+    }
+}
+
+/// Whether `a` is a better fit than `b`: a smaller worst miss, then a smaller total.
+fn better(a: &SolveState, b: &SolveState) -> bool {
+    (a.max_distance_m(), a.cost_m()) < (b.max_distance_m(), b.cost_m())
+}
+
+impl Solver for Restarting {
+    fn step(&mut self) -> Option<Termination> {
+        let done = self.current.step();
+        let cur = self.current.state();
+        let total = (
+            self.spent.0 + cur.evaluations,
+            self.spent.1 + cur.iterations,
+        );
+        if better(cur, &self.best) {
+            self.best = cur.clone();
+        }
+        self.state = SolveState {
+            evaluations: total.0,
+            iterations: total.1,
+            ..self.best.clone()
+        };
+        let t = done?;
+        if t == Termination::Converged
+            || t == Termination::NothingToSolve
+            || total.0 >= self.options.max_evaluations
+        {
+            return Some(t);
+        }
+        self.spent = total;
+        while let Some(p) = self.next_start() {
+            let options = SolveOptions {
+                max_evaluations: self.options.max_evaluations - total.0,
+                ..self.options
+            };
+            if let Ok(lm) = Lm::new(self.problem.clone(), &p, &options) {
+                self.current = lm;
+                return None;
+            }
+        }
+        // Report the best run's outcome.
+        Some(if self.best.max_distance_m() <= self.options.converge_m {
+            Termination::Converged
+        } else {
+            t
+        })
+    }
+
+    fn state(&self) -> &SolveState {
+        &self.state
+    }
 }
 
 /// A finished solve.
@@ -406,10 +545,16 @@ mod tests {
 
     #[test]
     fn jacobian_matches_finite_differences_of_the_residual_distance() {
-        let problem = synthetic(&superior_truth(), &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0]]);
+        let mut problem = synthetic(&superior_truth(), &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0]]);
+        // Fixed steps, so that the difference quotients see a smooth map (adaptive step-size
+        // decisions would jump under the perturbation).
+        problem.settings.integrator = crate::path::Integrator::Rk4 {
+            step_m: 5.0,
+            max_steps: 10_000,
+        };
         let p = problem.field.default_params();
-        let (_, jac, dist) = problem.residuals_and_jacobian(&p).unwrap();
-        let (r, _, _) = problem.residuals_and_jacobian(&p).unwrap();
+        let lin = problem.residuals_and_jacobian(&p).unwrap();
+        let (r, jac, dist) = (lin.residuals, lin.jacobian, lin.distances_m);
         let u = problem.to_internal(&p);
         for k in 0..u.len() {
             let h = 1e-6 * u[k].abs().max(1e-2);

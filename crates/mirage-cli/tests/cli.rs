@@ -1,0 +1,410 @@
+//! End-to-end runs of the `mirage` binary.
+#![allow(clippy::unwrap_used)]
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn mirage(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().expect("exited normally, not by a signal")
+}
+
+fn json(o: &Output) -> Value {
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
+        panic!(
+            "stdout is not JSON ({e}): {}",
+            String::from_utf8_lossy(&o.stdout)
+        )
+    })
+}
+
+fn residuals(v: &Value) -> Vec<f64> {
+    v["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["residual_m"].as_f64().unwrap())
+        .collect()
+}
+
+fn example(name: &str) -> String {
+    examples().join(name).display().to_string()
+}
+
+const SOLVABLE: [&str; 7] = [
+    "sea-superior.toml",
+    "sea-fata-morgana.toml",
+    "road-inferior.toml",
+    "road-inferior-tight.toml",
+    "road-apm.toml",
+    "layered-berger.toml",
+    "plume-profile.toml",
+];
+
+#[test]
+fn default_scene_solves_with_the_documented_json_fields() {
+    let o = mirage(&["solve", "--json"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    for key in [
+        "params",
+        "cost_m",
+        "pairs",
+        "evaluations",
+        "solve_ms",
+        "converged",
+    ] {
+        assert!(v.get(key).is_some(), "missing `{key}`");
+    }
+    assert_eq!(v["converged"], Value::Bool(true));
+    let params = v["params"].as_object().unwrap();
+    assert_eq!(params.len(), 8);
+    assert!(params["k_s"].as_f64().unwrap() > 0.0);
+    for p in v["pairs"].as_array().unwrap() {
+        assert!(p["residual_m"].as_f64().unwrap() < 1e-3);
+        assert!(p["residual_px"].as_f64().is_some());
+    }
+}
+
+#[test]
+fn every_solvable_example_is_met_to_a_millimetre_by_both_solvers() {
+    for name in SOLVABLE {
+        let o = mirage(&["solve", &example(name), "--json"]);
+        assert_eq!(
+            code(&o),
+            0,
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        let r = residuals(&json(&o));
+        assert!(r.iter().all(|&d| d < 1e-3), "{name}: {r:?}");
+    }
+    let o = mirage(&[
+        "solve",
+        &example("sea-superior.toml"),
+        "--json",
+        "--solver",
+        "bobyqa",
+    ]);
+    assert_eq!(code(&o), 0);
+    assert!(residuals(&json(&o)).iter().all(|&d| d < 1e-3));
+}
+
+#[test]
+fn the_unsolvable_example_exits_3_and_names_the_conflict() {
+    let o = mirage(&["solve", &example("unsolvable.toml"), "--json"]);
+    assert_eq!(code(&o), 3);
+    let v = json(&o);
+    assert_eq!(v["converged"], Value::Bool(false));
+    let conflicts = v["conflicts"].as_array().unwrap();
+    assert!(
+        conflicts.contains(&serde_json::json!([0, 1])),
+        "{conflicts:?}"
+    );
+    let o = mirage(&["solve", &example("unsolvable.toml")]);
+    assert_eq!(code(&o), 3);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("cannot be met together"));
+}
+
+#[test]
+fn a_saved_solution_warm_starts_and_feeds_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let sol = dir.path().join("sol.json");
+    let o = mirage(&[
+        "solve",
+        &example("road-inferior.toml"),
+        "--out",
+        sol.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0);
+    let o = mirage(&[
+        "solve",
+        &example("road-inferior.toml"),
+        "--params",
+        sol.to_str().unwrap(),
+        "--json",
+    ]);
+    let v = json(&o);
+    assert_eq!(
+        v["iterations"],
+        Value::from(0),
+        "a solved start needs no iteration"
+    );
+    let o = mirage(&[
+        "trace",
+        &example("road-inferior.toml"),
+        "--params",
+        sol.to_str().unwrap(),
+        "--json",
+        "--rays",
+        "0",
+    ]);
+    assert_eq!(code(&o), 0);
+    let t = json(&o);
+    let paths = t["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 6, "a light path and a line of sight per pair");
+    // Independent check of the light path: its polyline passes the car's source closely.
+    let light0 = paths
+        .iter()
+        .find(|p| p["kind"] == "light" && p["pair"] == 0)
+        .unwrap();
+    let pts: Vec<[f64; 3]> = serde_json::from_value(light0["points"].clone()).unwrap();
+    let src = [0.0, 1.1, 600.0];
+    let best = pts
+        .windows(2)
+        .map(|w| {
+            let ab: Vec<f64> = (0..3).map(|i| w[1][i] - w[0][i]).collect();
+            let ap: Vec<f64> = (0..3).map(|i| src[i] - w[0][i]).collect();
+            let t = (ap.iter().zip(&ab).map(|(a, b)| a * b).sum::<f64>()
+                / ab.iter().map(|a| a * a).sum::<f64>())
+            .clamp(0.0, 1.0);
+            (0..3)
+                .map(|i| (w[0][i] + t * ab[i] - src[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(best < 0.01, "{best}");
+}
+
+#[test]
+fn trace_writes_svg_png_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["svg", "png", "json"] {
+        let out = dir.path().join(format!("t.{ext}"));
+        let o = mirage(&["trace", "--solve", "--out", out.to_str().unwrap()]);
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+        let bytes = std::fs::read(&out).unwrap();
+        match ext {
+            "svg" => {
+                let s = String::from_utf8(bytes).unwrap();
+                for colour in ["#f5c400", "#6ec6f0", "#1f4fff", "#ff8c1a"] {
+                    assert!(s.contains(colour), "legend colour {colour} missing");
+                }
+            }
+            "png" => {
+                assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+                let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+                assert_eq!(w, 1100);
+            }
+            _ => {
+                let v: Value = serde_json::from_slice(&bytes).unwrap();
+                assert!(v["profile"].as_array().unwrap().len() > 100);
+            }
+        }
+    }
+}
+
+/// Writes `text` as a scene and runs `solve` on it.
+fn solve_text(dir: &Path, name: &str, text: &str) -> Output {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    mirage(&["solve", p.to_str().unwrap()])
+}
+
+const GOOD: &str = r#"[camera]
+position = [0.0, 1.7, 0.0]
+look_at = [0.0, 1.7, 1000.0]
+fov_y_deg = 30.0
+width = 1280
+height = 720
+[atmosphere]
+model = "logistic"
+[atmosphere.params]
+k_s = 0.0003
+[[pairs]]
+source = [0.0, 3.0, 600.0]
+destination = [0.0, 1.2, 600.0]
+"#;
+
+#[test]
+fn the_issue_example_scene_is_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = solve_text(dir.path(), "ok.toml", GOOD);
+    assert!(
+        matches!(code(&o), 0 | 3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.stderr.is_empty());
+}
+
+#[test]
+fn bad_scenes_exit_2_naming_file_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: Vec<(&str, String, &str, &str)> = vec![
+        (
+            "malformed",
+            GOOD.replace("fov_y_deg = 30.0", "fov_y_deg = = 30"),
+            ":4:",
+            "fov_y_deg",
+        ),
+        (
+            "unknown-key",
+            GOOD.replace("width = 1280", "width = 1280\nzoom = 2"),
+            ":6:",
+            "zoom",
+        ),
+        (
+            "nan",
+            GOOD.replace("k_s = 0.0003", "k_s = nan"),
+            ":10:",
+            "atmosphere.params.k_s",
+        ),
+        (
+            "inf",
+            GOOD.replace("[0.0, 3.0, 600.0]", "[0.0, inf, 600.0]"),
+            ":12:",
+            "pairs[0].source",
+        ),
+        (
+            "behind",
+            GOOD.replace(
+                "destination = [0.0, 1.2, 600.0]",
+                "destination = [0.0, 1.2, -600.0]",
+            ),
+            ":13:",
+            "pairs[0].destination",
+        ),
+        (
+            "look-at",
+            GOOD.replace("look_at = [0.0, 1.7, 1000.0]", "look_at = [0.0, 1.7, 0.0]"),
+            ":3:",
+            "camera.look_at",
+        ),
+        (
+            "fov-high",
+            GOOD.replace("fov_y_deg = 30.0", "fov_y_deg = 180.0"),
+            ":4:",
+            "camera.fov_y_deg",
+        ),
+        (
+            "fov-zero",
+            GOOD.replace("fov_y_deg = 30.0", "fov_y_deg = 0"),
+            ":4:",
+            "camera.fov_y_deg",
+        ),
+        (
+            "bounds",
+            format!(
+                "{GOOD}[world]\nbounds_min = [0.0, 0.0, 0.0]\nbounds_max = [10.0, -5.0, 10.0]\n"
+            ),
+            ":16:",
+            "world.bounds_max",
+        ),
+        (
+            "model",
+            GOOD.replace("\"logistic\"", "\"magic\""),
+            ":8:",
+            "atmosphere.model",
+        ),
+        (
+            "param",
+            GOOD.replace("k_s = 0.0003", "k_z = 0.0003"),
+            ":10:",
+            "atmosphere.params.k_z",
+        ),
+        (
+            "width",
+            GOOD.replace("width = 1280", "width = 0"),
+            ":5:",
+            "camera.width",
+        ),
+    ];
+    for (name, text, line, field) in cases {
+        let o = solve_text(dir.path(), &format!("{name}.toml"), &text);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(code(&o), 2, "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}.toml{line}")),
+            "{name}: no file:line in {err}"
+        );
+        assert!(
+            err.contains(field),
+            "{name}: field `{field}` not named in {err}"
+        );
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+}
+
+#[test]
+fn bad_profiles_exit_2_naming_the_csv_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = GOOD
+        .replace(
+            "model = \"logistic\"",
+            "model = \"profile\"\nprofile = \"p.csv\"",
+        )
+        .replace("[atmosphere.params]\nk_s = 0.0003\n", "");
+    let o = solve_text(dir.path(), "missing.toml", &scene);
+    assert_eq!(code(&o), 2);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("p.csv"));
+    std::fs::write(
+        dir.path().join("p.csv"),
+        "height_m,n\n0,1.0003\n10,1.0002\n5,1.0001\n",
+    )
+    .unwrap();
+    let o = solve_text(dir.path(), "nonmono.toml", &scene);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(code(&o), 2);
+    assert!(
+        err.contains("p.csv:4:") && err.contains("height_m"),
+        "{err}"
+    );
+}
+
+#[test]
+fn failed_runs_leave_no_output_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[camera]\n").unwrap();
+    let out = dir.path().join("trace.svg");
+    let o = mirage(&[
+        "trace",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(!out.exists());
+    let nowhere = dir.path().join("no/such/dir/sol.json");
+    let o = mirage(&["solve", "--out", nowhere.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    assert!(!nowhere.exists());
+    let o = mirage(&["trace", "--out", dir.path().join("t.bmp").to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only bad.toml remains"
+    );
+}
+
+#[test]
+fn bad_params_files_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("p.json");
+    for (text, needle) in [
+        ("{\"params\": {\"k_s\": \"x\"}}", "params.k_s"),
+        ("{\"params\": {\"zz\": 1}}", "zz"),
+        ("{nope", "p.json:1:"),
+        ("{}", "params"),
+    ] {
+        std::fs::write(&p, text).unwrap();
+        let o = mirage(&["solve", "--params", p.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(code(&o), 2, "{text}: {err}");
+        assert!(err.contains(needle), "{text}: {err}");
+    }
+}
