@@ -42,7 +42,8 @@ fn example(name: &str) -> String {
     examples().join(name).display().to_string()
 }
 
-const SOLVABLE: [&str; 7] = [
+const SOLVABLE: [&str; 8] = [
+    "sea-looming.toml",
     "sea-superior.toml",
     "sea-fata-morgana.toml",
     "road-inferior.toml",

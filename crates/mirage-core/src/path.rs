@@ -195,9 +195,8 @@ fn rate<T: Real>(field: &IndexField, p: &[T], y: &State<T>) -> (State<T>, T) {
     (state(&(v / n), &g), n)
 }
 
-fn sample<T: Real>(field: &IndexField, p: &[T], s_m: f64, y: &State<T>) -> PathSample<T> {
+fn sample<T: Real>(s_m: f64, y: &State<T>, n: T) -> PathSample<T> {
     let (x, v) = split(y);
-    let n = field.index(p, &x);
     PathSample { s_m, x, v, n }
 }
 
@@ -317,8 +316,9 @@ const DP_E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
-/// One step of the chosen scheme from `y` (with rate `k1` there); returns the new state and,
-/// for Dormand–Prince, the error norm relative to the tolerance and the rate at the new state.
+/// One step of the chosen scheme from `y` (with rate `k1` there): the new state, the error
+/// norm relative to the tolerance (zero for RK4), and the rate and index at the new state
+/// (Dormand–Prince has them from its last stage; RK4 computes them for the next step).
 fn step<T: Real>(
     field: &IndexField,
     p: &[T],
@@ -326,7 +326,7 @@ fn step<T: Real>(
     k1: &State<T>,
     h: f64,
     integrator: &Integrator,
-) -> (State<T>, f64, Option<State<T>>) {
+) -> (State<T>, f64, State<T>, T) {
     match *integrator {
         Integrator::Rk4 { .. } => {
             let ht = T::cst(h);
@@ -335,7 +335,8 @@ fn step<T: Real>(
             let k3 = rate(field, p, &(y + k2 * half)).0;
             let k4 = rate(field, p, &(y + k3 * ht)).0;
             let y1 = y + (k1 + k2 * T::cst(2.0) + k3 * T::cst(2.0) + k4) * T::cst(h / 6.0);
-            (y1, 0.0, None)
+            let (k_next, n) = rate(field, p, &y1);
+            (y1, 0.0, k_next, n)
         }
         Integrator::DormandPrince { tolerance, .. } => {
             let mut k: [State<T>; 7] = [*k1; 7];
@@ -348,14 +349,15 @@ fn step<T: Real>(
                 }
                 if i == 6 {
                     // FSAL: the seventh stage is the fifth-order solution itself.
-                    k[6] = rate(field, p, &yi).0;
+                    let n;
+                    (k[6], n) = rate(field, p, &yi);
                     let err = (0..6)
                         .map(|c| {
                             let e: f64 = (0..7).map(|j| DP_E[j] * k[j][c].val()).sum::<f64>() * h;
                             e.abs() / (tolerance * (1.0 + yi[c].val().abs()))
                         })
                         .fold(0.0, f64::max);
-                    return (yi, err, Some(k[6]));
+                    return (yi, err, k[6], n);
                 }
                 k[i] = rate(field, p, &yi).0;
             }
@@ -375,7 +377,7 @@ fn trace_smooth<T: Real>(
     let n0 = field.index(p, &x0);
     let mut y = state(&x0, &(cst3::<T>(d) * n0));
     let mut s = 0.0;
-    let mut samples = vec![sample(field, p, 0.0, &y)];
+    let mut samples = vec![sample(0.0, &y, n0)];
     let (mut h, max_step, max_steps) = match settings.integrator {
         Integrator::Rk4 { step_m, max_steps } => (step_m, step_m, max_steps),
         Integrator::DormandPrince {
@@ -397,7 +399,7 @@ fn trace_smooth<T: Real>(
         }
         let remaining = settings.s_max_m - s;
         let hs = h.min(remaining).min(max_step);
-        let (y1, err, k_next) = step(field, p, &y, &k1, hs, &settings.integrator);
+        let (y1, err, k_next, n_next) = step(field, p, &y, &k1, hs, &settings.integrator);
         if !finite(&y1) {
             if adaptive && hs > 1e-6 {
                 h = hs * 0.2;
@@ -410,7 +412,7 @@ fn trace_smooth<T: Real>(
             continue;
         }
         taken += 1;
-        let next = sample(field, p, s + hs, &y1);
+        let next = sample(s + hs, &y1, n_next);
         if let Some(stop) = event(settings, &re3(&next.x)) {
             let tau = event_fraction(
                 samples.last().expect("paths start with a sample"),
@@ -418,8 +420,8 @@ fn trace_smooth<T: Real>(
                 stop,
                 settings,
             );
-            let (y_end, _, _) = step(field, p, &y, &k1, tau * hs, &settings.integrator);
-            samples.push(sample(field, p, s + tau * hs, &y_end));
+            let (y_end, _, _, n_end) = step(field, p, &y, &k1, tau * hs, &settings.integrator);
+            samples.push(sample(s + tau * hs, &y_end, n_end));
             return Ok(LightPath {
                 samples,
                 stop,
@@ -429,10 +431,7 @@ fn trace_smooth<T: Real>(
         samples.push(next);
         s += hs;
         y = y1;
-        k1 = match k_next {
-            Some(k) => k,
-            None => rate(field, p, &y).0,
-        };
+        k1 = k_next;
         if remaining - hs <= 1e-9 {
             return Ok(LightPath {
                 samples,

@@ -25,7 +25,7 @@ pub use self::bobyqa::Bobyqa;
 pub use self::lm::Lm;
 
 use crate::field::{FieldError, IndexField};
-use crate::pairs::{PointPair, closest_point};
+use crate::pairs::{Closest, PointPair, closest_point};
 use crate::path::{LightPath, TraceError, TraceSettings, trace};
 use crate::real::{Dual, MAX_FREE, Real};
 use nalgebra::{Const, DMatrix, DVector, Matrix3, U1, Vector3};
@@ -200,30 +200,41 @@ impl Problem {
         trace(&self.field, p, &self.camera, &dir, &self.pair_settings(i))
     }
 
-    /// Eq. 4.1 for every pair.
-    pub fn distances(&self, p: &[f64]) -> Result<Vec<f64>, SolveError> {
+    /// The closest point of every pair's path to its source.
+    ///
+    /// Serial on purpose: a path takes ~0.1 ms, and handing the pairs to a thread pool was
+    /// measured slower than tracing them in turn on the two-core machine.
+    pub fn closest_points<T: Real>(&self, p: &[T]) -> Result<Vec<Closest<T>>, SolveError> {
         (0..self.pairs.len())
             .map(|i| {
                 let path = self
                     .trace_pair(p, i)
                     .map_err(|error| SolveError::Trace { pair: i, error })?;
-                Ok(closest_point(&path, &self.pairs[i].source()).distance(&self.pairs[i].source()))
+                Ok(closest_point(&path, &self.pairs[i].source()))
             })
             .collect()
     }
 
+    /// Eq. 4.1 for every pair.
+    pub fn distances(&self, p: &[f64]) -> Result<Vec<f64>, SolveError> {
+        let closest = self.closest_points(p)?;
+        Ok(closest
+            .iter()
+            .zip(&self.pairs)
+            .map(|(c, pair)| c.distance(&pair.source()))
+            .collect())
+    }
+
     /// Residual vectors (closest point minus source, 3 per pair), values only.
     pub fn residual_vector(&self, p: &[f64]) -> Result<DVector<f64>, SolveError> {
-        let mut r = DVector::zeros(3 * self.pairs.len());
-        for i in 0..self.pairs.len() {
-            let path = self
-                .trace_pair(p, i)
-                .map_err(|error| SolveError::Trace { pair: i, error })?;
-            let src = self.pairs[i].source();
-            let c = closest_point(&path, &src);
-            r.rows_mut(3 * i, 3).copy_from(&(c.point - src));
-        }
-        Ok(r)
+        let closest = self.closest_points(p)?;
+        Ok(DVector::from_iterator(
+            3 * self.pairs.len(),
+            closest
+                .iter()
+                .zip(&self.pairs)
+                .flat_map(|(c, pair)| (c.point - pair.source()).data.0[0]),
+        ))
     }
 
     /// The internal variables of the free parameters.
@@ -288,12 +299,8 @@ impl Problem {
         let mut r = DVector::zeros(3 * m);
         let mut jac = DMatrix::zeros(3 * m, nf);
         let mut dist = Vec::with_capacity(m);
-        for i in 0..m {
-            let path = self
-                .trace_pair(&pd, i)
-                .map_err(|error| SolveError::Trace { pair: i, error })?;
+        for (i, c) in self.closest_points(&pd)?.into_iter().enumerate() {
             let src = self.pairs[i].source();
-            let c = closest_point(&path, &src);
             dist.push(c.distance(&src));
             let proj = if c.at_end {
                 Matrix3::identity()
@@ -310,8 +317,7 @@ impl Problem {
                     d[(a, k)] = eps[k] * self.scale[fi];
                 }
             }
-            let d = proj * d;
-            jac.view_mut((3 * i, 0), (3, nf)).copy_from(&d);
+            jac.view_mut((3 * i, 0), (3, nf)).copy_from(&(proj * d));
         }
         Ok(Linearization {
             residuals: r,
