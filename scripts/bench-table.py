@@ -1,0 +1,33 @@
+#!/usr/bin/env python3
+"""Prints the medians of the last `cargo bench -p mirage-core --bench solve` run as Markdown.
+
+Usage: scripts/bench-table.py [CRITERION_DIR]   (default: target/criterion)
+"""
+import json, pathlib, sys
+
+root = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "target/criterion")
+
+
+def median_ms(bench):
+    est = json.loads((bench / "new" / "estimates.json").read_text())
+    return est["median"]["point_estimate"] / 1e6
+
+
+rows = {}
+for bench in sorted(p.parent.parent for p in root.glob("solve/*/*/new/estimates.json")):
+    scene, solver = bench.parent.name.split("_", 1)
+    rows.setdefault((scene, solver), {})[bench.name] = median_ms(bench)
+print("| scene | solver | 1 pair | 2 pairs | 3 pairs | 4 pairs |")
+print("|---|---|---|---|---|---|")
+for (scene, solver), ks in sorted(rows.items()):
+    cells = " | ".join(f"{ks[k]:.2f} ms" if k in ks else "–" for k in "1234")
+    print(f"| {scene} | {solver} | {cells} |")
+print()
+print("| case | median |")
+print("|---|---|")
+for bench in sorted(p.parent.parent for p in root.glob("resolve_after_drag/*/*/new/estimates.json")):
+    scene, solver = bench.parent.name.split("_", 1)
+    print(f"| re-solve after a 5 cm drag, {scene}, {solver}, {bench.name} pairs | {median_ms(bench):.2f} ms |")
+for bench in sorted(p.parent.parent for p in root.glob("trace_path/*/new/estimates.json")):
+    scene, kind = bench.name.split("_", 1)
+    print(f"| one light path, {scene}, {kind} | {median_ms(bench) * 1e3:.1f} µs |")
