@@ -9,6 +9,7 @@
 
 mod output;
 mod plot;
+mod render_cmd;
 mod run;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -60,6 +61,61 @@ enum Command {
         /// Also write the JSON solution to this file.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Render the scene's view with curved (or straight) rays to PNG or EXR.
+    Render {
+        /// Scene file (TOML) or `builtin:NAME` (road, sea, fata-morgana, flat).
+        scene: PathBuf,
+        /// Parameters from a saved solution (else the scene's own).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Solve the scene first and render the solution.
+        #[arg(long, conflicts_with = "params")]
+        solve: bool,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+        /// Output image: .png (8-bit sRGB) or .exr (linear float). With --frames, `####`
+        /// in the name becomes the frame number.
+        #[arg(long)]
+        out: PathBuf,
+        /// Straight rays (no refraction), for comparison.
+        #[arg(long)]
+        straight: bool,
+        /// Extra planes, comma-separated: depth, stmap (written as NAME.depth.exr, NAME.stmap.exr).
+        #[arg(long, value_delimiter = ',')]
+        aov: Vec<String>,
+        /// Draw the pair markers (thesis Table 6.1) into the image (PNG only).
+        #[arg(long)]
+        overlay: bool,
+        /// Render from the named camera (`main` is [camera]).
+        #[arg(long)]
+        camera: Option<String>,
+        /// Render frames A-B of the scene's camera path, one file per frame.
+        #[arg(long)]
+        frames: Option<String>,
+    },
+    /// Solve and render every built-in demo (straight, curved, with markers) with an index page.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "mirage-demo")]
+        out: PathBuf,
+        #[arg(long)]
+        width: Option<u32>,
+        #[arg(long)]
+        height: Option<u32>,
+    },
+    /// Apply an STMap to an image (a plate), bilinearly.
+    Warp {
+        /// The image to warp: PNG, JPEG or EXR.
+        plate: PathBuf,
+        /// The STMap: EXR (A = 0 marks undefined pixels) or PNG.
+        #[arg(long)]
+        stmap: PathBuf,
+        /// Output: .png or .exr.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Draw the light paths: side view with markers and the n(h) profile.
     Trace {
@@ -122,6 +178,35 @@ fn main() -> ExitCode {
             json,
             rays,
         }),
+        Command::Render {
+            scene,
+            params,
+            solve,
+            width,
+            height,
+            out,
+            straight,
+            aov,
+            overlay,
+            camera,
+            frames,
+        } => render_cmd::render(render_cmd::RenderArgs {
+            scene: Some(scene),
+            params,
+            solve,
+            width,
+            height,
+            out,
+            straight,
+            aov,
+            overlay,
+            camera,
+            frames,
+        }),
+        Command::Demo { out, width, height } => {
+            render_cmd::demo(render_cmd::DemoArgs { out, width, height })
+        }
+        Command::Warp { plate, stmap, out } => render_cmd::warp(&plate, &stmap, &out),
     };
     match result {
         Ok(code) => code,

@@ -22,14 +22,14 @@ pub struct Failure {
     pub message: String,
 }
 
-fn input(message: impl ToString) -> Failure {
+pub fn input(message: impl ToString) -> Failure {
     Failure {
         code: 2,
         message: message.to_string(),
     }
 }
 
-fn runtime(message: impl ToString) -> Failure {
+pub fn runtime(message: impl ToString) -> Failure {
     Failure {
         code: 1,
         message: message.to_string(),
@@ -56,11 +56,38 @@ pub struct TraceArgs {
     pub rays: usize,
 }
 
-fn load_scene(
+pub fn load_scene(
     path: &Option<PathBuf>,
     params: &Option<PathBuf>,
 ) -> Result<(Scene, String), Failure> {
+    let builtin = path
+        .as_ref()
+        .and_then(|p| p.to_str())
+        .and_then(|p| p.strip_prefix("builtin:"));
     let (mut scene, name) = match path {
+        Some(_) if builtin.is_some() => {
+            let name = builtin.unwrap_or_default();
+            let text = mirage_render::demo::DEMOS
+                .iter()
+                .find(|d| d.0 == name)
+                .map(|d| d.1)
+                .ok_or_else(|| {
+                    let names: Vec<&str> = mirage_render::demo::DEMOS.iter().map(|d| d.0).collect();
+                    input(format!(
+                        "no built-in scene `{name}`; there are {}",
+                        names.join(", ")
+                    ))
+                })?;
+            (
+                Scene::parse(
+                    text,
+                    &format!("<built-in demo-{name}.toml>"),
+                    Path::new("."),
+                )
+                .map_err(input)?,
+                format!("built-in {name}"),
+            )
+        }
         Some(p) => (Scene::load(p).map_err(input)?, p.display().to_string()),
         None => (
             Scene::parse(
@@ -132,7 +159,7 @@ struct SolutionReport<'a> {
     diagnosis: &'a Diagnosis,
 }
 
-fn solve_scene(scene: &Scene, options: &SolveOptions) -> Result<(Solution, f64), Failure> {
+pub fn solve_scene(scene: &Scene, options: &SolveOptions) -> Result<(Solution, f64), Failure> {
     let t0 = Instant::now();
     let solution = run_solve(scene.problem(), &scene.params, options).map_err(input)?;
     Ok((solution, t0.elapsed().as_secs_f64() * 1e3))

@@ -49,6 +49,48 @@ pub struct Scene {
     pub free: Vec<usize>,
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
+    /// What the renderer draws.
+    pub geometry: Geometry,
+}
+
+/// The renderer's part of a scene; the core validates it but loads nothing.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Geometry {
+    /// A built-in scene's generated geometry (`[render] builtin`).
+    pub builtin: Option<String>,
+    pub meshes: Vec<MeshRef>,
+    /// Further cameras, selectable by name.
+    pub cameras: Vec<NamedCamera>,
+    /// Camera keyframes for frame sequences, in frame order.
+    pub camera_path: Vec<CameraKey>,
+}
+
+/// A mesh file placed in the world: scaled, then turned about `y`, then moved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshRef {
+    /// Resolved against the scene file's folder.
+    pub path: std::path::PathBuf,
+    pub translate: [f64; 3],
+    pub rotate_y_deg: f64,
+    pub scale: [f64; 3],
+    /// Where the mesh is named, `FILE:LINE: meshes[i].path`, for load errors.
+    pub origin: String,
+}
+
+/// A camera with a name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedCamera {
+    pub name: String,
+    pub camera: Camera,
+}
+
+/// A keyframe of the camera path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraKey {
+    pub frame: i64,
+    pub position: [f64; 3],
+    pub look_at: [f64; 3],
+    pub fov_y_deg: f64,
 }
 
 impl Scene {
@@ -139,6 +181,47 @@ impl Scene {
     }
 
     /// The altitudes light can reach in this scene.
+    /// The camera called `name` (`"main"` is the `[camera]` table).
+    pub fn named_camera(&self, name: &str) -> Option<Camera> {
+        if name == "main" {
+            return Some(self.camera);
+        }
+        self.geometry
+            .cameras
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| c.camera)
+    }
+
+    /// The camera at `frame` of the camera path: keyframes interpolated linearly, held
+    /// before the first and after the last; the main camera when there is no path.
+    pub fn camera_at_frame(&self, frame: i64) -> Camera {
+        let keys = &self.geometry.camera_path;
+        let Some(first) = keys.first() else {
+            return self.camera;
+        };
+        let pose = |k: &CameraKey| Camera {
+            position: k.position,
+            look_at: k.look_at,
+            fov_y_deg: k.fov_y_deg,
+            ..self.camera
+        };
+        let i = keys.partition_point(|k| k.frame <= frame);
+        if i == 0 {
+            return pose(first);
+        }
+        let a = &keys[i - 1];
+        let Some(b) = keys.get(i) else { return pose(a) };
+        let t = (frame - a.frame) as f64 / (b.frame - a.frame) as f64;
+        let lerp = |x: [f64; 3], y: [f64; 3]| [0, 1, 2].map(|j| x[j] + t * (y[j] - x[j]));
+        Camera {
+            position: lerp(a.position, b.position),
+            look_at: lerp(a.look_at, b.look_at),
+            fov_y_deg: a.fov_y_deg + t * (b.fov_y_deg - a.fov_y_deg),
+            ..self.camera
+        }
+    }
+
     pub fn y_range(&self) -> (f64, f64) {
         let b = &self.settings.bounds;
         (
@@ -175,6 +258,9 @@ fn key_at(text: &str, span: Range<usize>) -> String {
     }
 }
 
+/// Names of the built-in geometries a scene may ask for in `[render] builtin`.
+pub const BUILTIN_GEOMETRY: &[&str] = &["road", "sea", "flat"];
+
 type S<T> = Spanned<T>;
 
 #[derive(Deserialize)]
@@ -187,6 +273,56 @@ struct RawScene {
     world: Option<RawWorld>,
     integrator: Option<RawIntegrator>,
     solver: Option<RawSolver>,
+    render: Option<RawRender>,
+    #[serde(default)]
+    meshes: Vec<S<RawMesh>>,
+    #[serde(default)]
+    cameras: Vec<S<RawNamedCamera>>,
+    #[serde(default)]
+    camera_path: Vec<S<RawCameraKey>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRender {
+    builtin: Option<S<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawScale {
+    Uniform(f64),
+    Axes([f64; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMesh {
+    path: S<String>,
+    translate: Option<S<[f64; 3]>>,
+    rotate_y_deg: Option<S<f64>>,
+    scale: Option<S<RawScale>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNamedCamera {
+    name: S<String>,
+    position: S<[f64; 3]>,
+    look_at: S<[f64; 3]>,
+    up: Option<S<[f64; 3]>>,
+    fov_y_deg: S<f64>,
+    width: Option<S<i64>>,
+    height: Option<S<i64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCameraKey {
+    frame: S<i64>,
+    position: S<[f64; 3]>,
+    look_at: S<[f64; 3]>,
+    fov_y_deg: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -196,8 +332,8 @@ struct RawCamera {
     look_at: S<[f64; 3]>,
     up: Option<S<[f64; 3]>>,
     fov_y_deg: S<f64>,
-    width: S<i64>,
-    height: S<i64>,
+    width: Option<S<i64>>,
+    height: Option<S<i64>>,
 }
 
 #[derive(Deserialize)]
@@ -347,11 +483,12 @@ impl Ctx<'_> {
     }
 
     fn build(&self, raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
-        let world = raw.world.unwrap_or(RawWorld {
+        let no_world = RawWorld {
             ground: None,
             bounds_min: None,
             bounds_max: None,
-        });
+        };
+        let world = raw.world.as_ref().unwrap_or(&no_world);
         let defaults = TraceSettings::default();
         let ground = world.ground.unwrap_or(true);
         let bmin = match &world.bounds_min {
@@ -383,7 +520,14 @@ impl Ctx<'_> {
         };
         let inside = |p: &Vector3<f64>| bounds.contains(p) && (!ground || p.y >= 0.0);
 
-        let camera = self.camera(&raw.camera, &inside)?;
+        let camera = self.camera(
+            raw.camera.get_ref(),
+            raw.camera.span(),
+            "camera",
+            None,
+            &inside,
+        )?;
+        let geometry = self.geometry(&raw, &camera, base_dir, &inside)?;
         let integrator = self.integrator(raw.integrator.as_ref(), defaults)?;
         let settings = TraceSettings {
             ground,
@@ -563,26 +707,32 @@ impl Ctx<'_> {
             free,
             lower,
             upper,
+            geometry,
         })
     }
 
+    /// A camera table at `at` (`camera`, `cameras[i]`); `size` is the main camera's, which
+    /// named cameras inherit unless they give their own.
     fn camera(
         &self,
-        raw: &S<RawCamera>,
+        c: &RawCamera,
+        span: Range<usize>,
+        at: &str,
+        size: Option<(u32, u32)>,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Camera, SceneError> {
-        let c = raw.get_ref();
-        let position = self.point(&c.position, "camera.position")?;
-        let look_at = self.point(&c.look_at, "camera.look_at")?;
+        let f = |k: &str| format!("{at}.{k}");
+        let position = self.point(&c.position, &f("position"))?;
+        let look_at = self.point(&c.look_at, &f("look_at"))?;
         if (look_at - position).norm() == 0.0 {
             return Err(self.err(
                 c.look_at.span(),
-                "camera.look_at",
-                "equals camera.position, so there is no view direction".into(),
+                &f("look_at"),
+                format!("equals {at}.position, so there is no view direction"),
             ));
         }
         let up = match &c.up {
-            Some(u) => self.point(u, "camera.up")?,
+            Some(u) => self.point(u, &f("up"))?,
             None => Vector3::y(),
         };
         let fwd = (look_at - position).normalize();
@@ -590,24 +740,27 @@ impl Ctx<'_> {
             let span = c.up.as_ref().map_or(c.look_at.span(), |u| u.span());
             return Err(self.err(
                 span,
-                "camera.up",
+                &f("up"),
                 "is zero or parallel to the view direction".into(),
             ));
         }
-        let fov = self.finite(&c.fov_y_deg, "camera.fov_y_deg")?;
-        if !(fov > 0.0 && fov < 180.0) {
-            return Err(self.err(
-                c.fov_y_deg.span(),
-                "camera.fov_y_deg",
-                format!("must be inside (0, 180) degrees, got {fov}"),
-            ));
-        }
-        let width = self.count(&c.width, "camera.width", 16_384)? as u32;
-        let height = self.count(&c.height, "camera.height", 16_384)? as u32;
+        let fov = self.fov(&c.fov_y_deg, &f("fov_y_deg"))?;
+        let dim =
+            |v: &Option<S<i64>>, k: &str, inherited: Option<u32>| -> Result<u32, SceneError> {
+                match (v, inherited) {
+                    (Some(v), _) => Ok(self.count(v, &f(k), 16_384)? as u32),
+                    (None, Some(x)) => Ok(x),
+                    (None, None) => {
+                        Err(self.err(span.clone(), &f(k), "missing (image size in pixels)".into()))
+                    }
+                }
+            };
+        let width = dim(&c.width, "width", size.map(|s| s.0))?;
+        let height = dim(&c.height, "height", size.map(|s| s.1))?;
         if !inside(&position) {
             return Err(self.err(
                 c.position.span(),
-                "camera.position",
+                &f("position"),
                 "lies outside the world bounds or below the ground".into(),
             ));
         }
@@ -618,6 +771,151 @@ impl Ctx<'_> {
             fov_y_deg: fov,
             width,
             height,
+        })
+    }
+
+    fn fov(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
+        let fov = self.finite(v, field)?;
+        if fov > 0.0 && fov < 180.0 {
+            Ok(fov)
+        } else {
+            Err(self.err(
+                v.span(),
+                field,
+                format!("must be inside (0, 180) degrees, got {fov}"),
+            ))
+        }
+    }
+
+    fn geometry(
+        &self,
+        raw: &RawScene,
+        main: &Camera,
+        base_dir: &Path,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Geometry, SceneError> {
+        let builtin = match raw.render.as_ref().and_then(|r| r.builtin.as_ref()) {
+            Some(b) => Some(
+                self.choice(b, "render.builtin", crate::scene::BUILTIN_GEOMETRY)?
+                    .to_string(),
+            ),
+            None => None,
+        };
+        let mut meshes = Vec::new();
+        for (i, m) in raw.meshes.iter().enumerate() {
+            let rm = m.get_ref();
+            let at = |k: &str| format!("meshes[{i}].{k}");
+            let translate = match &rm.translate {
+                Some(t) => self.point(t, &at("translate"))?.into(),
+                None => [0.0; 3],
+            };
+            let rotate_y_deg = match &rm.rotate_y_deg {
+                Some(r) => self.finite(r, &at("rotate_y_deg"))?,
+                None => 0.0,
+            };
+            let scale = match &rm.scale {
+                None => [1.0; 3],
+                Some(sc) => {
+                    let v = match sc.get_ref() {
+                        RawScale::Uniform(x) => [*x; 3],
+                        RawScale::Axes(a) => *a,
+                    };
+                    if !v.iter().all(|x| x.is_finite() && *x > 0.0) {
+                        return Err(self.err(
+                            sc.span(),
+                            &at("scale"),
+                            format!("{v:?} must be finite and positive"),
+                        ));
+                    }
+                    v
+                }
+            };
+            let loc = self.err(rm.path.span(), &at("path"), String::new());
+            meshes.push(MeshRef {
+                path: base_dir.join(rm.path.get_ref()),
+                translate,
+                rotate_y_deg,
+                scale,
+                origin: format!("{}:{}:{}: `{}`", loc.file, loc.line, loc.column, loc.field),
+            });
+        }
+        let mut cameras: Vec<NamedCamera> = Vec::new();
+        for (i, c) in raw.cameras.iter().enumerate() {
+            let rc = c.get_ref();
+            let name = rc.name.get_ref().clone();
+            if name == "main" || cameras.iter().any(|k| k.name == name) {
+                return Err(self.err(
+                    rc.name.span(),
+                    &format!("cameras[{i}].name"),
+                    format!("`{name}` is taken (`main` is the [camera] table)"),
+                ));
+            }
+            let fields = RawCamera {
+                position: rc.position.clone(),
+                look_at: rc.look_at.clone(),
+                up: rc.up.clone(),
+                fov_y_deg: rc.fov_y_deg.clone(),
+                width: rc.width.clone(),
+                height: rc.height.clone(),
+            };
+            let camera = self.camera(
+                &fields,
+                c.span(),
+                &format!("cameras[{i}]"),
+                Some((main.width, main.height)),
+                inside,
+            )?;
+            cameras.push(NamedCamera { name, camera });
+        }
+        let mut camera_path: Vec<CameraKey> = Vec::new();
+        for (i, k) in raw.camera_path.iter().enumerate() {
+            let rk = k.get_ref();
+            let at = |f: &str| format!("camera_path[{i}].{f}");
+            let frame = *rk.frame.get_ref();
+            if let Some(prev) = camera_path.last()
+                && frame <= prev.frame
+            {
+                return Err(self.err(
+                    rk.frame.span(),
+                    &at("frame"),
+                    format!(
+                        "keyframes must have increasing frames; {frame} follows {}",
+                        prev.frame
+                    ),
+                ));
+            }
+            let position = self.point(&rk.position, &at("position"))?;
+            let look_at = self.point(&rk.look_at, &at("look_at"))?;
+            if (look_at - position).norm() == 0.0 {
+                return Err(self.err(
+                    rk.look_at.span(),
+                    &at("look_at"),
+                    "equals the position".into(),
+                ));
+            }
+            if !inside(&position) {
+                return Err(self.err(
+                    rk.position.span(),
+                    &at("position"),
+                    "lies outside the world bounds or below the ground".into(),
+                ));
+            }
+            let fov_y_deg = match &rk.fov_y_deg {
+                Some(v) => self.fov(v, &at("fov_y_deg"))?,
+                None => main.fov_y_deg,
+            };
+            camera_path.push(CameraKey {
+                frame,
+                position: position.into(),
+                look_at: look_at.into(),
+                fov_y_deg,
+            });
+        }
+        Ok(Geometry {
+            builtin,
+            meshes,
+            cameras,
+            camera_path,
         })
     }
 

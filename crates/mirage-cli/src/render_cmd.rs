@@ -1,0 +1,416 @@
+//! `render`, `demo` and `warp`: images of scenes, the built-in demos, STMaps applied to plates.
+
+use crate::output::write_atomic;
+use crate::run::{Failure, input, load_scene, runtime, solve_scene};
+use indicatif::{ProgressBar, ProgressStyle};
+use mirage_core::camera::Camera;
+use mirage_core::scene::Scene;
+use mirage_render::image_io::{self, Rgb};
+use mirage_render::overlay::{self, Marker};
+use mirage_render::render::{Aovs, Frame, Renderer};
+use mirage_render::scene_world::world;
+use mirage_render::world::World;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+pub struct RenderArgs {
+    pub scene: Option<PathBuf>,
+    pub params: Option<PathBuf>,
+    pub solve: bool,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub out: PathBuf,
+    pub straight: bool,
+    pub aov: Vec<String>,
+    pub overlay: bool,
+    pub camera: Option<String>,
+    pub frames: Option<String>,
+}
+
+const MAX_SIZE: u32 = 16_384;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Png,
+    Exr,
+}
+
+fn format_of(path: &Path, field: &str) -> Result<Format, Failure> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png") => Ok(Format::Png),
+        Some("exr") => Ok(Format::Exr),
+        _ => Err(input(format!(
+            "{}: field `{field}`: unsupported image format; use .png or .exr",
+            path.display()
+        ))),
+    }
+}
+
+/// `A-B` or `A`, with `A ≤ B`.
+fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
+    let bad = |why: &str| {
+        input(format!(
+            "field `--frames`: `{s}` {why}; write A-B with A ≤ B, e.g. 1-48"
+        ))
+    };
+    let (a, b) = match s.split_once('-') {
+        Some((a, b)) => (
+            a.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
+            b.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
+        ),
+        None => {
+            let a = s
+                .trim()
+                .parse::<i64>()
+                .map_err(|_| bad("is not a frame number"))?;
+            (a, a)
+        }
+    };
+    if a > b {
+        return Err(bad("runs backwards"));
+    }
+    if b - a > 1_000_000 {
+        return Err(bad("is absurdly long"));
+    }
+    Ok((a, b))
+}
+
+/// The file for `frame`: `####` in the name becomes the zero-padded number, else `.NNNN` is
+/// inserted before the extension.
+pub fn frame_path(out: &Path, frame: i64) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let renamed = match (name.find('#'), name.rfind('#')) {
+        (Some(a), Some(b)) => format!(
+            "{}{:0width$}{}",
+            &name[..a],
+            frame,
+            &name[b + 1..],
+            width = b - a + 1
+        ),
+        _ => match name.rsplit_once('.') {
+            Some((stem, ext)) => format!("{stem}.{frame:04}.{ext}"),
+            None => format!("{name}.{frame:04}"),
+        },
+    };
+    out.with_file_name(renamed)
+}
+
+/// `dir/stem.suffix.exr` beside `out`.
+fn beside(out: &Path, suffix: &str) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.with_file_name(format!("{stem}.{suffix}.exr"))
+}
+
+fn progress_bar(len: u64, label: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>14} [{bar:40}] {pos}/{len} rows {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    bar
+}
+
+/// Renders one view, with a progress bar.
+fn render_view(
+    world: &World,
+    scene: &Scene,
+    camera: Camera,
+    straight: bool,
+    aovs: Aovs,
+    label: &str,
+) -> Frame {
+    let renderer = Renderer::new(
+        world,
+        &scene.field,
+        &scene.params,
+        scene.settings,
+        camera,
+        straight,
+    );
+    let bar = progress_bar(camera.height as u64, label);
+    let frame = renderer.render(aovs, &|rows| bar.set_position(rows as u64));
+    bar.finish_and_clear();
+    frame
+}
+
+fn markers(scene: &Scene) -> Vec<Marker> {
+    let problem = scene.problem();
+    (0..problem.pairs.len())
+        .map(|i| {
+            let source = problem.pairs[i].source();
+            // The trace is drawn from the camera to its closest approach to the source.
+            let path = problem
+                .trace_pair::<f64>(&scene.params, i)
+                .map(|p| {
+                    let reach = mirage_core::pairs::closest_point(&p, &source).s_m;
+                    p.samples
+                        .iter()
+                        .filter(|s| s.s_m <= reach)
+                        .map(|s| s.x)
+                        .collect()
+                })
+                .unwrap_or_default();
+            Marker {
+                path,
+                source,
+                destination: problem.pairs[i].destination(),
+            }
+        })
+        .collect()
+}
+
+fn to_rgb(frame: &Frame) -> Rgb {
+    Rgb {
+        width: frame.width,
+        height: frame.height,
+        pixels: frame.color.clone(),
+    }
+}
+
+fn srgb8(frame: &Frame) -> image::RgbImage {
+    let bytes: Vec<u8> = frame
+        .color
+        .iter()
+        .flat_map(|p| p.map(image_io::linear_to_srgb8))
+        .collect();
+    image::RgbImage::from_raw(frame.width as u32, frame.height as u32, bytes).unwrap_or_default()
+}
+
+/// Writes a frame and its planes.
+fn write_frame(
+    frame: &Frame,
+    out: &Path,
+    format: Format,
+    overlay_of: Option<(&Camera, &[Marker])>,
+) -> Result<(), Failure> {
+    match format {
+        Format::Exr => image_io::write_exr(out, &to_rgb(frame)).map_err(runtime)?,
+        Format::Png => {
+            let mut img = srgb8(frame);
+            if let Some((camera, markers)) = overlay_of {
+                overlay::draw(&mut img, camera, markers);
+            }
+            image_io::write_png8(out, frame.width, frame.height, img.as_raw()).map_err(runtime)?;
+        }
+    }
+    if let Some(depth) = &frame.depth {
+        image_io::write_depth_exr(&beside(out, "depth"), frame.width, frame.height, depth)
+            .map_err(runtime)?;
+    }
+    if let Some(stmap) = &frame.stmap {
+        image_io::write_stmap_exr(&beside(out, "stmap"), frame.width, frame.height, stmap)
+            .map_err(runtime)?;
+    }
+    Ok(())
+}
+
+pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
+    let format = format_of(&args.out, "--out")?;
+    let mut aovs = Aovs::default();
+    for a in args
+        .aov
+        .iter()
+        .flat_map(|a| a.split(','))
+        .map(str::trim)
+        .filter(|a| !a.is_empty())
+    {
+        match a {
+            "depth" => aovs.depth = true,
+            "stmap" => aovs.stmap = true,
+            other => {
+                return Err(input(format!(
+                    "field `--aov`: unknown plane `{other}`; use depth, stmap"
+                )));
+            }
+        }
+    }
+    if args.overlay && format != Format::Png {
+        return Err(input(
+            "field `--overlay`: markers are drawn into 8-bit images; use a .png output",
+        ));
+    }
+    for (v, name) in [(args.width, "--width"), (args.height, "--height")] {
+        if let Some(v) = v
+            && !(1..=MAX_SIZE).contains(&v)
+        {
+            return Err(input(format!(
+                "field `{name}`: {v} is not a usable image size (1..={MAX_SIZE})"
+            )));
+        }
+    }
+    let frames = args.frames.as_deref().map(parse_frames).transpose()?;
+    let (mut scene, _) = load_scene(&args.scene, &args.params)?;
+    let base_camera = match &args.camera {
+        Some(name) => scene.named_camera(name).ok_or_else(|| {
+            let names: Vec<&str> = std::iter::once("main")
+                .chain(scene.geometry.cameras.iter().map(|c| c.name.as_str()))
+                .collect();
+            input(format!(
+                "field `--camera`: no camera `{name}` in the scene; it has {}",
+                names.join(", ")
+            ))
+        })?,
+        None => scene.camera,
+    };
+    if frames.is_some() && scene.geometry.camera_path.is_empty() {
+        return Err(input(
+            "field `--frames`: the scene has no [[camera_path]] keyframes",
+        ));
+    }
+    let world = world(&scene).map_err(input)?;
+    if args.solve {
+        let (solution, _) = solve_scene(&scene, &scene.solver)?;
+        scene.params = solution.state.params;
+    }
+    let sized = |mut c: Camera| {
+        c.width = args.width.unwrap_or(c.width);
+        c.height = args.height.unwrap_or(c.height);
+        c
+    };
+    let marks = markers(&scene);
+    let jobs: Vec<(Camera, PathBuf)> = match frames {
+        Some((a, b)) => (a..=b)
+            .map(|f| (sized(scene.camera_at_frame(f)), frame_path(&args.out, f)))
+            .collect(),
+        None => vec![(sized(base_camera), args.out.clone())],
+    };
+    for (camera, out) in jobs {
+        let t0 = Instant::now();
+        let label = out
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let frame = render_view(&world, &scene, camera, args.straight, aovs, &label);
+        write_frame(
+            &frame,
+            &out,
+            format,
+            args.overlay.then_some((&camera, &marks[..])),
+        )?;
+        eprintln!(
+            "mirage: wrote {} ({}×{}, {:.2} s)",
+            out.display(),
+            camera.width,
+            camera.height,
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub struct DemoArgs {
+    pub out: PathBuf,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+}
+
+pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| runtime(format!("{}: {e}", args.out.display())))?;
+    let mut html = String::from(
+        "<!doctype html><meta charset=utf-8><title>mirage demos</title><style>body{font-family:sans-serif;margin:2em}img{width:32%;margin-right:1%}</style><h1>mirage demos</h1>\n",
+    );
+    let mut md = String::from("# mirage demos\n\n");
+    for (name, text) in mirage_render::demo::DEMOS {
+        let mut scene = Scene::parse(
+            text,
+            &format!("<built-in demo-{name}.toml>"),
+            Path::new("."),
+        )
+        .map_err(input)?;
+        let (solution, solve_ms) = solve_scene(&scene, &scene.solver)?;
+        scene.params = solution.state.params.clone();
+        let world = world(&scene).map_err(input)?;
+        let mut camera = scene.camera;
+        camera.width = args.width.unwrap_or(camera.width);
+        camera.height = args.height.unwrap_or(camera.height);
+        let marks = markers(&scene);
+        let straight = render_view(
+            &world,
+            &scene,
+            camera,
+            true,
+            Aovs::default(),
+            &format!("{name} straight"),
+        );
+        let curved = render_view(
+            &world,
+            &scene,
+            camera,
+            false,
+            Aovs::default(),
+            &format!("{name} curved"),
+        );
+        let files = [
+            format!("{name}-straight.png"),
+            format!("{name}-curved.png"),
+            format!("{name}-overlay.png"),
+        ];
+        write_frame(&straight, &args.out.join(&files[0]), Format::Png, None)?;
+        write_frame(&curved, &args.out.join(&files[1]), Format::Png, None)?;
+        write_frame(
+            &curved,
+            &args.out.join(&files[2]),
+            Format::Png,
+            Some((&camera, &marks)),
+        )?;
+        let residual = solution.state.max_distance_m();
+        eprintln!(
+            "mirage demo: {name}: solved in {solve_ms:.1} ms (worst pair {residual:.1e} m), rendered {}×{}",
+            camera.width, camera.height
+        );
+        let caption = format!(
+            "{name}: {} pairs, worst residual {residual:.1e} m, solved in {solve_ms:.1} ms",
+            scene.pairs.len()
+        );
+        html += &format!(
+            "<h2>{caption}</h2><p>straight · curved · curved with markers</p><p>{}</p>\n",
+            files
+                .iter()
+                .map(|f| format!("<img src=\"{f}\" alt=\"{f}\">"))
+                .collect::<String>()
+        );
+        md += &format!(
+            "## {caption}\n\n| straight | curved | with markers |\n|---|---|---|\n| {} |\n\n",
+            files
+                .iter()
+                .map(|f| format!("![{f}]({f})"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+    }
+    write_atomic(&args.out.join("index.html"), html.as_bytes()).map_err(runtime)?;
+    write_atomic(&args.out.join("index.md"), md.as_bytes()).map_err(runtime)?;
+    eprintln!(
+        "mirage demo: wrote {}",
+        args.out.join("index.html").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure> {
+    let format = format_of(out, "--out")?;
+    let plate = image_io::read_image(plate).map_err(input)?;
+    let (w, h, map) = image_io::read_stmap(stmap).map_err(input)?;
+    let (warped, _) = mirage_render::warp::warp(&plate, w, h, &map);
+    match format {
+        Format::Png => image_io::write_png(out, &warped),
+        Format::Exr => image_io::write_exr(out, &warped),
+    }
+    .map_err(runtime)?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,156 @@
+//! Built-in scenes, with geometry generated in code (no downloads): a hot desert road, a cold
+//! sea (with a Fata Morgana variant) and a flat 2D backdrop (thesis Fig. 6.6). Each demo is a
+//! scene file in `examples/` that names its geometry with `[render] builtin = "…"` and
+//! carries point pairs the solver satisfies.
+
+use crate::mesh::Mesh;
+use crate::sky::Sky;
+use crate::world::Ground;
+
+/// The demos, as `(name, scene text)`.
+pub const DEMOS: [(&str, &str); 4] = [
+    ("road", include_str!("../../../examples/demo-road.toml")),
+    ("sea", include_str!("../../../examples/demo-sea.toml")),
+    (
+        "fata-morgana",
+        include_str!("../../../examples/demo-fata-morgana.toml"),
+    ),
+    ("flat", include_str!("../../../examples/demo-flat.toml")),
+];
+
+/// A mound: a cone of `radius` and `height` made of `sides` triangles.
+fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
+    let mut m = Mesh {
+        materials: vec![crate::mesh::Material::color(rgb)],
+        ..Mesh::default()
+    };
+    let sides = 24;
+    let top = [center[0], height, center[1]];
+    for i in 0..sides {
+        let a = |k: usize| {
+            let t = k as f32 / sides as f32 * std::f32::consts::TAU;
+            [
+                center[0] + radius * t.cos(),
+                0.0,
+                center[1] + radius * t.sin(),
+            ]
+        };
+        m.push([a(i), a(i + 1), top], 0);
+    }
+    m
+}
+
+/// A car: body and cabin boxes, its rear face at `z`.
+fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
+    let mut m = Mesh::cuboid([x - 0.9, 0.3, z], [x + 0.9, 1.45, z + 4.5], rgb);
+    m.append(Mesh::cuboid(
+        [x - 0.8, 1.45, z + 1.0],
+        [x + 0.8, 1.95, z + 3.5],
+        [0.08, 0.1, 0.12],
+    ));
+    m
+}
+
+/// A ship: hull and superstructure boxes, both with their sterns at `z`.
+fn ship(x: f32, z: f32, length: f32, beam: f32, hull_h: f32, top_h: f32) -> Mesh {
+    let mut m = Mesh::cuboid(
+        [x - beam, 0.0, z],
+        [x + beam, hull_h, z + length],
+        [0.12, 0.12, 0.13],
+    );
+    m.append(Mesh::cuboid(
+        [x - beam * 0.3, hull_h, z],
+        [x + beam * 0.3, top_h, z + length * 0.4],
+        [0.8, 0.8, 0.78],
+    ));
+    m
+}
+
+/// A flat polygon in the plane `z`, fanned from its first vertex.
+fn flat_polygon(z: f32, points: &[[f32; 2]], rgb: [f32; 3]) -> Mesh {
+    let mut m = Mesh {
+        materials: vec![crate::mesh::Material::color(rgb)],
+        ..Mesh::default()
+    };
+    for i in 1..points.len() - 1 {
+        let p = |k: usize| [points[k][0], points[k][1], z];
+        m.push([p(0), p(i), p(i + 1)], 0);
+    }
+    m
+}
+
+/// The geometry, ground and sky of a built-in scene (see [`mirage_core::scene::BUILTIN_GEOMETRY`]).
+pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
+    let mut m = Mesh::default();
+    match name {
+        "road" => {
+            m.append(car(0.0, 600.0, [0.6, 0.05, 0.04]));
+            m.append(car(-1.75, 350.0, [0.05, 0.12, 0.5]));
+            m.append(car(1.75, 900.0, [0.75, 0.75, 0.72]));
+            for k in 1..=30 {
+                let z = 50.0 * k as f32;
+                for x in [-5.0, 5.0] {
+                    m.append(Mesh::cuboid(
+                        [x - 0.075, 0.0, z],
+                        [x + 0.075, 1.0, z + 0.15],
+                        [0.85, 0.85, 0.85],
+                    ));
+                }
+            }
+            m.append(mound([-900.0, 4500.0], 900.0, 70.0, [0.45, 0.3, 0.18]));
+            m.append(mound([700.0, 5200.0], 1100.0, 110.0, [0.5, 0.34, 0.2]));
+            m.append(mound([0.0, 7000.0], 1500.0, 160.0, [0.42, 0.3, 0.2]));
+            Some((m, Some(Ground::Road), Sky::new(50.0, 120.0, 3.0)))
+        }
+        "sea" => {
+            m.append(ship(0.0, 3000.0, 60.0, 9.0, 5.0, 12.0));
+            m.append(Mesh::cuboid(
+                [-0.5, 0.0, 1200.0],
+                [0.5, 1.5, 1201.0],
+                [0.7, 0.08, 0.05],
+            ));
+            m.append(ship(-160.0, 4000.0, 110.0, 14.0, 6.0, 16.0));
+            m.append(Mesh::cuboid(
+                [-60.5, 0.0, 1500.0],
+                [-59.5, 1.2, 1501.0],
+                [0.8, 0.6, 0.05],
+            ));
+            m.append(mound([700.0, 9000.0], 1400.0, 90.0, [0.2, 0.28, 0.16]));
+            Some((m, Some(Ground::Water), Sky::new(35.0, 160.0, 2.2)))
+        }
+        "flat" => {
+            let z = 2000.0;
+            m.append(flat_polygon(
+                z,
+                &[[-300.0, 0.0], [-120.0, 90.0], [40.0, 0.0]],
+                [0.35, 0.4, 0.5],
+            ));
+            m.append(flat_polygon(
+                z,
+                &[[-20.0, 0.0], [140.0, 60.0], [320.0, 0.0]],
+                [0.3, 0.36, 0.45],
+            ));
+            m.append(flat_polygon(
+                z - 1.0,
+                &[[-60.0, 0.0], [-60.0, 18.0], [-30.0, 18.0], [-30.0, 0.0]],
+                [0.7, 0.45, 0.2],
+            ));
+            m.append(flat_polygon(
+                z - 1.0,
+                &[[10.0, 0.0], [10.0, 30.0], [30.0, 30.0], [30.0, 0.0]],
+                [0.65, 0.2, 0.2],
+            ));
+            m.append(flat_polygon(
+                z - 1.0,
+                &[[50.0, 0.0], [50.0, 12.0], [90.0, 12.0], [90.0, 0.0]],
+                [0.25, 0.5, 0.3],
+            ));
+            Some((
+                m,
+                Some(Ground::Plain([0.3, 0.42, 0.22])),
+                Sky::new(40.0, 180.0, 2.5),
+            ))
+        }
+        _ => None,
+    }
+}

@@ -1,0 +1,277 @@
+//! Image files: 8-bit sRGB PNG (`image`), linear float OpenEXR (`exr`), depth and STMap
+//! planes, and reading plates and STMaps back. Every write goes to a temporary file in the
+//! target's folder that is renamed into place, so no half-written image is ever left.
+
+use crate::mesh::srgb_to_linear;
+use std::path::Path;
+
+/// An image in memory: linear RGB, row-major from the top-left.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rgb {
+    pub width: usize,
+    pub height: usize,
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// Linear to sRGB-encoded byte (values are clamped to [0, 1]; NaN becomes 0).
+pub fn linear_to_srgb8(c: f32) -> u8 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    let s = if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+fn temp_in(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, String> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    tempfile::Builder::new()
+        .prefix(".mirage-")
+        .suffix(suffix)
+        .tempfile_in(dir)
+        .map_err(|e| {
+            format!(
+                "{}: cannot create a file in {}: {e}",
+                path.display(),
+                dir.display()
+            )
+        })
+}
+
+fn persist(tmp: tempfile::NamedTempFile, path: &Path) -> Result<(), String> {
+    tmp.persist(path)
+        .map(|_| ())
+        .map_err(|e| format!("{}: {}", path.display(), e.error))
+}
+
+fn check_finite(path: &Path, values: impl Iterator<Item = f32>) -> Result<(), String> {
+    let mut values = values;
+    if values.any(|v| v.is_nan()) {
+        return Err(format!(
+            "{}: refusing to write an image with NaN values",
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Writes an 8-bit sRGB PNG.
+pub fn write_png(path: &Path, image: &Rgb) -> Result<(), String> {
+    check_finite(path, image.pixels.iter().flatten().copied())?;
+    let bytes: Vec<u8> = image
+        .pixels
+        .iter()
+        .flat_map(|p| p.map(linear_to_srgb8))
+        .collect();
+    write_png8(path, image.width, image.height, &bytes)
+}
+
+/// Writes 8-bit RGB bytes as PNG.
+pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Result<(), String> {
+    let tmp = temp_in(path, ".png")?;
+    image::save_buffer_with_format(
+        tmp.path(),
+        bytes,
+        width as u32,
+        height as u32,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    persist(tmp, path)
+}
+
+/// Writes linear RGB as a 32-bit float OpenEXR.
+pub fn write_exr(path: &Path, image: &Rgb) -> Result<(), String> {
+    check_finite(path, image.pixels.iter().flatten().copied())?;
+    let tmp = temp_in(path, ".exr")?;
+    let w = image.width;
+    exr::prelude::write_rgb_file(tmp.path(), w, image.height, |x, y| {
+        let p = image.pixels[y * w + x];
+        (p[0], p[1], p[2])
+    })
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    persist(tmp, path)
+}
+
+/// Writes a depth plane as a one-channel (`Z`) float OpenEXR.
+pub fn write_depth_exr(
+    path: &Path,
+    width: usize,
+    height: usize,
+    depth: &[f32],
+) -> Result<(), String> {
+    use exr::prelude::*;
+    check_finite(path, depth.iter().copied())?;
+    let tmp = temp_in(path, ".exr")?;
+    let channels = SpecificChannels::build()
+        .with_channel("Z")
+        .with_pixel_fn(|p: Vec2<usize>| (depth[p.y() * width + p.x()],));
+    Image::from_channels((width, height), channels)
+        .write()
+        .to_file(tmp.path())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    persist(tmp, path)
+}
+
+/// Writes an STMap as a float OpenEXR: `R = u`, `G = v`, `B = 0`, `A = 1` where the map is
+/// defined and all zero where it is not.
+pub fn write_stmap_exr(
+    path: &Path,
+    width: usize,
+    height: usize,
+    stmap: &[Option<[f32; 2]>],
+) -> Result<(), String> {
+    check_finite(path, stmap.iter().flatten().flatten().copied())?;
+    let tmp = temp_in(path, ".exr")?;
+    exr::prelude::write_rgba_file(tmp.path(), width, height, |x, y| {
+        match stmap[y * width + x] {
+            Some([u, v]) => (u, v, 0.0f32, 1.0f32),
+            None => (0.0, 0.0, 0.0, 0.0),
+        }
+    })
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    persist(tmp, path)
+}
+
+/// Reads an image as linear RGB: OpenEXR as stored, PNG/JPEG decoded from sRGB.
+pub fn read_image(path: &Path) -> Result<Rgb, String> {
+    let name = path.display();
+    if is_exr(path) {
+        let (w, h, px) = read_exr_rgba(path)?;
+        return Ok(Rgb {
+            width: w,
+            height: h,
+            pixels: px.into_iter().map(|p| [p[0], p[1], p[2]]).collect(),
+        });
+    }
+    let img = image::open(path)
+        .map_err(|e| format!("{name}: {e}"))?
+        .to_rgb8();
+    Ok(Rgb {
+        width: img.width() as usize,
+        height: img.height() as usize,
+        pixels: img.pixels().map(|p| p.0.map(srgb_to_linear)).collect(),
+    })
+}
+
+/// Reads an STMap: an OpenEXR (`A = 0` marks undefined pixels) or a 16- or 8-bit PNG.
+pub fn read_stmap(path: &Path) -> Result<(usize, usize, Vec<Option<[f32; 2]>>), String> {
+    if is_exr(path) {
+        let (w, h, px) = read_exr_rgba(path)?;
+        return Ok((
+            w,
+            h,
+            px.into_iter()
+                .map(|p| {
+                    (p[3] > 0.0 && p[0].is_finite() && p[1].is_finite()).then_some([p[0], p[1]])
+                })
+                .collect(),
+        ));
+    }
+    let img = image::open(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .to_rgba16();
+    let map = img
+        .pixels()
+        .map(|p| (p.0[3] > 0).then(|| [p.0[0] as f32 / 65535.0, p.0[1] as f32 / 65535.0]))
+        .collect();
+    Ok((img.width() as usize, img.height() as usize, map))
+}
+
+fn is_exr(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
+fn read_exr_rgba(path: &Path) -> Result<(usize, usize, Vec<[f32; 4]>), String> {
+    let image = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |res, _| {
+            (
+                res.width(),
+                vec![[0.0f32, 0.0, 0.0, 1.0]; res.width() * res.height()],
+            )
+        },
+        |(w, px), pos, (r, g, b, a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r, g, b, a]
+        },
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let (w, px) = image.layer_data.channel_data.pixels;
+    let h = px.len() / w.max(1);
+    Ok((w, h, px))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_and_png_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let img = Rgb {
+            width: 3,
+            height: 2,
+            pixels: vec![
+                [0.0, 0.5, 1.0],
+                [2.0, 0.25, 0.1],
+                [0.2; 3],
+                [0.9; 3],
+                [0.0; 3],
+                [1.0; 3],
+            ],
+        };
+        let exr = dir.path().join("a.exr");
+        write_exr(&exr, &img).unwrap();
+        assert_eq!(
+            read_image(&exr).unwrap(),
+            img,
+            "EXR keeps linear floats exactly"
+        );
+        let png = dir.path().join("a.png");
+        write_png(&png, &img).unwrap();
+        let back = read_image(&png).unwrap();
+        for (a, b) in back
+            .pixels
+            .iter()
+            .flatten()
+            .zip(img.pixels.iter().flatten())
+        {
+            assert!((a - b.min(1.0)).abs() < 0.01, "{a} vs {b}");
+        }
+        let map = vec![
+            Some([0.25, 0.75]),
+            None,
+            Some([1.0, 0.0]),
+            None,
+            None,
+            Some([0.5, 0.5]),
+        ];
+        let st = dir.path().join("s.exr");
+        write_stmap_exr(&st, 3, 2, &map).unwrap();
+        assert_eq!(read_stmap(&st).unwrap(), (3, 2, map));
+        let nan = Rgb {
+            pixels: vec![[f32::NAN; 3]; 6],
+            ..img
+        };
+        assert!(write_exr(&dir.path().join("n.exr"), &nan).is_err());
+        assert!(!dir.path().join("n.exr").exists());
+        let leftovers = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with(".mirage-")
+            })
+            .count();
+        assert_eq!(leftovers, 0, "no temporary file survives");
+    }
+}

@@ -1,0 +1,56 @@
+//! Curved-ray images of mirage scenes.
+//!
+//! # Map
+//! - [`mesh`]: [`mesh::Mesh`] — triangles, base colours and textures from glTF 2.0 (`gltf`)
+//!   and OBJ (`tobj`), or boxes and cones generated in code.
+//! - [`world`]: [`world::World`] — the triangles in a BVH (`obvhs`), the ground plane, the sky.
+//! - [`sky`]: [`sky::Sky`] — Preetham's analytic daylight sky and the sun.
+//! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
+//!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
+//! - [`warp`]: applying an STMap to a plate; the STMap convention.
+//! - [`overlay`]: the thesis's Table 6.1 markers drawn into an image.
+//! - [`image_io`]: PNG (`image`) and OpenEXR (`exr`) files, written atomically.
+//! - [`demo`]: the built-in scenes.
+//! - [`scene_world`]: a [`world::World`] from a core [`mirage_core::scene::Scene`].
+//!
+//! Crates: `obvhs` (a CWBVH with SIMD traversal and segment-limited rays), `gltf`, `tobj`,
+//! `image`, `exr`, `imageproc` (marker drawing), `rayon` (rows in parallel), `glam` (the
+//! BVH's vector type). The ray marching through the field, the path tables, the shading and the
+//! STMap logic are written here.
+
+pub mod demo;
+pub mod image_io;
+pub mod mesh;
+pub mod overlay;
+pub mod render;
+pub mod sky;
+pub mod warp;
+pub mod world;
+
+pub mod scene_world {
+    //! Building the renderable world a scene describes.
+    use crate::demo::builtin;
+    use crate::mesh::{Mesh, MeshError};
+    use crate::sky::Sky;
+    use crate::world::{Ground, World};
+    use mirage_core::scene::Scene;
+
+    /// The scene's built-in geometry (if any) plus its meshes, its ground and a default sky.
+    pub fn world(scene: &Scene) -> Result<World, MeshError> {
+        let (mut mesh, mut ground, mut sky) = (
+            Mesh::default(),
+            Some(Ground::Plain([0.35, 0.33, 0.3])),
+            Sky::new(45.0, 135.0, 3.0),
+        );
+        if let Some((m, g, s)) = scene.geometry.builtin.as_deref().and_then(builtin) {
+            (mesh, ground, sky) = (m, g, s);
+        }
+        for r in &scene.geometry.meshes {
+            mesh.append(Mesh::load(r)?);
+        }
+        if !scene.settings.ground {
+            ground = None;
+        }
+        Ok(World::new(mesh, ground, sky))
+    }
+}

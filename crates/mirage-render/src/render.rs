@@ -1,0 +1,474 @@
+//! Curved-ray rendering (thesis ch. 5): every pixel's ray follows the same field and
+//! integrator as the solver until it meets a triangle, the ground, or leaves to the sky.
+//!
+//! The field's structure is used: in an altitude-only field a ray stays in its vertical
+//! plane and its path depends only on its launch elevation (the camera height is fixed per
+//! frame), so [`PathTable`] traces paths once per frame at four elevations per pixel row of
+//! the image and every pixel reuses the nearest one, turned into its own azimuth (peers such as
+//! atm-raytracer trace one path per image row). Fields with 3D terms trace every pixel.
+//!
+//! Paths are walked as polylines: consecutive chords share their end points, so the walk
+//! cannot step over a surface between samples, and each integrator step is split so that a
+//! chord strays from the curve by at most a quarter of a pixel's footprint at its distance
+//! or [`SAGITTA_M`], whichever is larger.
+
+use crate::world::{Ground, World};
+use mirage_core::camera::Camera;
+use mirage_core::field::IndexField;
+use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Largest distance of a walked chord from the integrated curve, metres.
+pub const SAGITTA_M: f64 = 0.005;
+/// Depth written where a ray sees sky, metres.
+pub const SKY_DEPTH_M: f32 = 1e10;
+/// Distance over which haze halves contrast, metres (aerial perspective).
+const HAZE_M: f64 = 30_000.0;
+
+/// Which optional image planes to produce.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Aovs {
+    pub depth: bool,
+    pub stmap: bool,
+}
+
+/// What one camera ray met.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Outcome {
+    Surface {
+        point: Vector3<f64>,
+        triangle: usize,
+        incoming: Vector3<f64>,
+        length_m: f64,
+    },
+    Ground {
+        point: Vector3<f64>,
+        incoming: Vector3<f64>,
+        length_m: f64,
+    },
+    Sky {
+        direction: Vector3<f64>,
+    },
+}
+
+impl Outcome {
+    /// The point hit, if any.
+    pub fn point(&self) -> Option<Vector3<f64>> {
+        match self {
+            Outcome::Surface { point, .. } | Outcome::Ground { point, .. } => Some(*point),
+            Outcome::Sky { .. } => None,
+        }
+    }
+}
+
+/// A rendered image with its optional planes, row-major from the top-left pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    /// Linear RGB.
+    pub color: Vec<[f32; 3]>,
+    /// Camera-space depth of the hit point (metres), [`SKY_DEPTH_M`] for sky.
+    pub depth: Option<Vec<f32>>,
+    /// Normalized position `(u, v)` in the straight-ray image of what the pixel shows (see
+    /// [`crate::warp`] for the convention); `None` where that point is behind the camera.
+    pub stmap: Option<Vec<Option<[f32; 2]>>>,
+    /// Whether the pixel's ray met a triangle.
+    pub hit_geometry: Vec<bool>,
+}
+
+/// A polyline of a path with how it ended.
+struct Polyline {
+    points: Vec<Vector3<f64>>,
+    stop: Stop,
+}
+
+/// Splits every step of `path` so that no chord is farther from the curve than a quarter of
+/// the footprint of a pixel of angle `pixel_angle` at its distance, or [`SAGITTA_M`].
+fn polyline(path: &LightPath<f64>, pixel_angle: f64) -> Polyline {
+    let mut points = vec![path.samples[0].x];
+    for k in 0..path.samples.len() - 1 {
+        let (a, b) = (&path.samples[k], &path.samples[k + 1]);
+        let len = b.s_m - a.s_m;
+        let turn = a.tangent().dot(&b.tangent()).clamp(-1.0, 1.0).acos();
+        let tolerance = (0.25 * pixel_angle * a.s_m).max(SAGITTA_M);
+        let pieces = if path.smooth {
+            ((len * turn / 8.0 / tolerance).sqrt().ceil() as usize).clamp(1, 256)
+        } else {
+            1
+        };
+        for i in 1..=pieces {
+            points.push(path.position_in_segment(k, i as f64 / pieces as f64));
+        }
+    }
+    let cam = path.samples[0].x;
+    Polyline {
+        points: simplify(&points, |p| {
+            (0.25 * pixel_angle * (p - cam).norm()).max(SAGITTA_M)
+        }),
+        stop: path.stop,
+    }
+}
+
+/// Douglas–Peucker: drops the points whose removal moves the polyline by less than
+/// `tolerance(point)`, so nearly straight stretches are walked as one chord.
+fn simplify(
+    points: &[Vector3<f64>],
+    tolerance: impl Fn(&Vector3<f64>) -> f64,
+) -> Vec<Vector3<f64>> {
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut stack = vec![(0, points.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        let (pa, pb) = (points[a], points[b]);
+        let far = (a + 1..b)
+            .map(|i| {
+                (
+                    i,
+                    mirage_core::pairs::point_segment_distance(&points[i], &pa, &pb).0
+                        / tolerance(&points[i]),
+                )
+            })
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some((i, ratio)) = far
+            && ratio > 1.0
+        {
+            keep[i] = true;
+            stack.push((a, i));
+            stack.push((i, b));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| *k)
+        .map(|(p, _)| *p)
+        .collect()
+}
+
+/// Paths of one frame, tabulated by launch elevation, in the `(distance, height)` plane.
+pub struct PathTable {
+    elevation0: f64,
+    step: f64,
+    paths: Vec<Vec<[f64; 2]>>,
+    stops: Vec<Stop>,
+}
+
+impl PathTable {
+    /// Tabulates the elevations that `camera`'s pixels span, four per pixel row. Beyond the
+    /// horizontal distance `reach_m` (where no geometry is) each path keeps only its first
+    /// point and its end, which carry where it meets the ground or which way it leaves.
+    pub fn new(
+        field: &IndexField,
+        params: &[f64],
+        settings: &TraceSettings,
+        camera: &Camera,
+        reach_m: f64,
+    ) -> PathTable {
+        let (w, h) = (camera.width as f64, camera.height as f64);
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        let n = 16;
+        for i in 0..=n {
+            for (px, py) in [
+                (w * i as f64 / n as f64, 0.0),
+                (w * i as f64 / n as f64, h),
+                (0.0, h * i as f64 / n as f64),
+                (w, h * i as f64 / n as f64),
+                (w / 2.0, h * i as f64 / n as f64),
+            ] {
+                let e = camera.direction(px, py).y.clamp(-1.0, 1.0).asin();
+                lo = lo.min(e);
+                hi = hi.max(e);
+            }
+        }
+        let pixel_angle = 1.0 / camera.focal_px();
+        let step = pixel_angle / 4.0;
+        let count = (((hi - lo) / step).ceil() as usize + 3).min(200_000);
+        let elevation0 = lo - step;
+        let origin = Vector3::new(0.0, camera.position[1], 0.0);
+        let traced: Vec<(Vec<[f64; 2]>, Stop)> = (0..count)
+            .into_par_iter()
+            .map(|i| {
+                let e = elevation0 + step * i as f64;
+                let dir = Vector3::new(0.0, e.sin(), e.cos());
+                match trace::<f64>(field, params, &origin, &dir, settings) {
+                    Ok(path) => {
+                        let line = polyline(&path, pixel_angle);
+                        let inside = line.points.iter().take_while(|p| p.z <= reach_m).count();
+                        let mut pts: Vec<[f64; 2]> = line
+                            .points
+                            .iter()
+                            .take(inside + 1)
+                            .map(|p| [p.z, p.y])
+                            .collect();
+                        if inside + 1 < line.points.len() {
+                            let end = line.points[line.points.len() - 1];
+                            let before = line.points[line.points.len() - 2];
+                            // Keep the final direction: the last point, preceded by a point on
+                            // the last chord's line.
+                            let dir = (end - before).normalize();
+                            let near_end = end - dir * 1.0;
+                            pts.push([near_end.z, near_end.y]);
+                            pts.push([end.z, end.y]);
+                        }
+                        (pts, line.stop)
+                    }
+                    // A field broken along this path renders it as sky from the camera.
+                    Err(_) => (
+                        vec![[0.0, origin.y], [1.0 * e.cos(), origin.y + e.sin()]],
+                        Stop::Length,
+                    ),
+                }
+            })
+            .collect();
+        let (paths, stops): (Vec<Vec<[f64; 2]>>, Vec<Stop>) = traced.into_iter().unzip();
+        PathTable {
+            elevation0,
+            step,
+            paths,
+            stops,
+        }
+    }
+
+    /// The 3D polyline for a launch direction from the camera at `origin`.
+    fn polyline(&self, origin: &Vector3<f64>, dir: &Vector3<f64>) -> Polyline {
+        let e = dir.y.clamp(-1.0, 1.0).asin();
+        let i = (((e - self.elevation0) / self.step).round().max(0.0) as usize)
+            .min(self.paths.len() - 1);
+        let horizontal = Vector3::new(dir.x, 0.0, dir.z)
+            .try_normalize(1e-12)
+            .unwrap_or_else(Vector3::z);
+        let points = self.paths[i]
+            .iter()
+            .map(|[d, h]| {
+                Vector3::new(origin.x + d * horizontal.x, *h, origin.z + d * horizontal.z)
+            })
+            .collect();
+        Polyline {
+            points,
+            stop: self.stops[i],
+        }
+    }
+}
+
+/// How rays leave the camera.
+enum Rays {
+    Straight,
+    Table(PathTable),
+    PerPixel,
+}
+
+/// Renders one camera's view of a world through a field.
+pub struct Renderer<'a> {
+    pub world: &'a World,
+    pub field: &'a IndexField,
+    pub params: &'a [f64],
+    pub settings: TraceSettings,
+    pub camera: Camera,
+    rays: Rays,
+}
+
+impl<'a> Renderer<'a> {
+    /// A renderer; `straight` ignores the field (the comparison image).
+    pub fn new(
+        world: &'a World,
+        field: &'a IndexField,
+        params: &'a [f64],
+        settings: TraceSettings,
+        camera: Camera,
+        straight: bool,
+    ) -> Renderer<'a> {
+        let rays = if straight {
+            Rays::Straight
+        } else if field.is_stratified() {
+            let reach = world.bounds().map_or(0.0, |(lo, hi)| {
+                let c = camera.position();
+                [lo[0], hi[0]]
+                    .iter()
+                    .flat_map(|&x| {
+                        [lo[2], hi[2]]
+                            .map(|z| ((x as f64 - c.x).powi(2) + (z as f64 - c.z).powi(2)).sqrt())
+                    })
+                    .fold(0.0, f64::max)
+            });
+            Rays::Table(PathTable::new(
+                field,
+                params,
+                &settings,
+                &camera,
+                reach + 1.0,
+            ))
+        } else {
+            Rays::PerPixel
+        };
+        Renderer {
+            world,
+            field,
+            params,
+            settings,
+            camera,
+            rays,
+        }
+    }
+
+    fn straight_line(&self, dir: &Vector3<f64>) -> Polyline {
+        let o = self.camera.position();
+        let mut len = self.settings.s_max_m;
+        let mut stop = Stop::Length;
+        if self.settings.ground && dir.y < 0.0 {
+            let t = -o.y / dir.y;
+            if t < len {
+                (len, stop) = (t, Stop::Ground);
+            }
+        }
+        Polyline {
+            points: vec![o, o + dir * len],
+            stop,
+        }
+    }
+
+    /// What the ray leaving the camera along `dir` (unit) meets.
+    pub fn trace_direction(&self, dir: &Vector3<f64>) -> Outcome {
+        let line = match &self.rays {
+            Rays::Straight => self.straight_line(dir),
+            Rays::Table(table) => table.polyline(&self.camera.position(), dir),
+            Rays::PerPixel => match trace::<f64>(
+                self.field,
+                self.params,
+                &self.camera.position(),
+                dir,
+                &self.settings,
+            ) {
+                Ok(path) => polyline(&path, 1.0 / self.camera.focal_px()),
+                Err(_) => return Outcome::Sky { direction: *dir },
+            },
+        };
+        let mut length_m = 0.0;
+        for w in line.points.windows(2) {
+            if let Some(hit) = self.world.intersect_segment(&w[0], &w[1]) {
+                let incoming = (w[1] - w[0]).normalize();
+                return Outcome::Surface {
+                    point: hit.point,
+                    triangle: hit.triangle,
+                    incoming,
+                    length_m: length_m + hit.t,
+                };
+            }
+            length_m += (w[1] - w[0]).norm();
+        }
+        let n = line.points.len();
+        let last = (line.points[n - 1] - line.points[n - 2])
+            .try_normalize(0.0)
+            .unwrap_or(*dir);
+        if line.stop == Stop::Ground {
+            Outcome::Ground {
+                point: line.points[n - 1],
+                incoming: last,
+                length_m,
+            }
+        } else {
+            Outcome::Sky { direction: last }
+        }
+    }
+
+    /// The colour an outcome shows.
+    pub fn shade(&self, outcome: &Outcome) -> [f32; 3] {
+        let (color, incoming, length) = match *outcome {
+            Outcome::Sky { direction } => return self.world.sky.radiance(&direction),
+            Outcome::Surface {
+                point,
+                triangle,
+                incoming,
+                length_m,
+            } => {
+                let albedo = self.world.albedo(triangle, &point);
+                (
+                    self.world
+                        .sky
+                        .lit(albedo, &self.world.normal(triangle, &incoming)),
+                    incoming,
+                    length_m,
+                )
+            }
+            Outcome::Ground {
+                point,
+                incoming,
+                length_m,
+            } => {
+                let ground = self.world.ground.unwrap_or(Ground::Plain([0.3, 0.3, 0.3]));
+                (
+                    self.world.ground_color(ground, &point, &incoming),
+                    incoming,
+                    length_m,
+                )
+            }
+        };
+        let haze = 1.0 - (-length / HAZE_M).exp();
+        let horizon = self
+            .world
+            .sky
+            .radiance(&Vector3::new(incoming.x, 0.02, incoming.z).normalize());
+        [0, 1, 2].map(|k| color[k] * (1.0 - haze as f32) + horizon[k] * haze as f32)
+    }
+
+    /// Renders the frame; `progress` is called with the number of rows finished.
+    pub fn render(&self, aovs: Aovs, progress: &(dyn Fn(usize) + Sync)) -> Frame {
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let (forward, _, _) = self.camera.basis();
+        let done = AtomicUsize::new(0);
+        let rows: Vec<Vec<(Outcome, [f32; 3])>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let row = (0..w)
+                    .map(|x| {
+                        let dir = self.camera.direction(x as f64 + 0.5, y as f64 + 0.5);
+                        let o = self.trace_direction(&dir);
+                        (o, self.shade(&o))
+                    })
+                    .collect();
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                row
+            })
+            .collect();
+        let pixels: Vec<(Outcome, [f32; 3])> = rows.into_iter().flatten().collect();
+        let cam = self.camera.position();
+        let depth = aovs.depth.then(|| {
+            pixels
+                .iter()
+                .map(|(o, _)| {
+                    o.point()
+                        .map_or(SKY_DEPTH_M, |p| (p - cam).dot(&forward) as f32)
+                })
+                .collect()
+        });
+        let stmap = aovs.stmap.then(|| {
+            pixels
+                .iter()
+                .map(|(o, _)| {
+                    let target = match o {
+                        Outcome::Sky { direction } => cam + direction * 1e7,
+                        _ => o.point().unwrap_or(cam),
+                    };
+                    self.camera
+                        .project(&target)
+                        .map(|[px, py]| [(px / w as f64) as f32, (1.0 - py / h as f64) as f32])
+                })
+                .collect()
+        });
+        Frame {
+            width: w,
+            height: h,
+            hit_geometry: pixels
+                .iter()
+                .map(|(o, _)| matches!(o, Outcome::Surface { .. }))
+                .collect(),
+            color: pixels.into_iter().map(|(_, c)| c).collect(),
+            depth,
+            stmap,
+        }
+    }
+}

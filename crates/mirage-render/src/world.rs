@@ -1,0 +1,215 @@
+//! The things light can hit: triangles in a BVH (the `obvhs` crate: a compressed wide BVH8
+//! with SIMD traversal whose rays carry `tmin`/`tmax`, which is exactly a segment query), an
+//! optional ground plane `y = 0` with a procedural material, and the sky.
+
+use crate::mesh::Mesh;
+use crate::sky::Sky;
+use glam::Vec3A;
+use nalgebra::Vector3;
+use obvhs::BvhBuildParams;
+use obvhs::cwbvh::{CwBvh, builder::build_cwbvh_from_tris};
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use std::time::Duration;
+
+/// How the ground plane looks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ground {
+    /// Uniform diffuse colour (linear RGB).
+    Plain([f32; 3]),
+    /// Desert sand with an asphalt road along `z` (half-width 3.5 m) and a dashed centre line.
+    Road,
+    /// Calm water: its colour mixed with the reflected sky by Fresnel's law.
+    Water,
+}
+
+/// A point where a segment meets a triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance from the segment's start, metres.
+    pub t: f64,
+    pub point: Vector3<f64>,
+    pub triangle: usize,
+}
+
+/// Geometry, ground and sky.
+pub struct World {
+    pub mesh: Mesh,
+    tris: Vec<Triangle>,
+    bvh: Option<CwBvh>,
+    pub ground: Option<Ground>,
+    pub sky: Sky,
+}
+
+fn v3a(v: &Vector3<f64>) -> Vec3A {
+    Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+impl World {
+    pub fn new(mesh: Mesh, ground: Option<Ground>, sky: Sky) -> World {
+        let tris: Vec<Triangle> = mesh
+            .triangles
+            .iter()
+            .map(|t| Triangle {
+                v0: t[0].into(),
+                v1: t[1].into(),
+                v2: t[2].into(),
+            })
+            .collect();
+        let bvh = (!tris.is_empty()).then(|| {
+            build_cwbvh_from_tris(
+                &tris,
+                BvhBuildParams::medium_build(),
+                &mut Duration::default(),
+            )
+        });
+        World {
+            mesh,
+            tris,
+            bvh,
+            ground,
+            sky,
+        }
+    }
+
+    /// The bounding box of the triangles.
+    pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        self.bvh
+            .as_ref()
+            .map(|b| (b.total_aabb.min.into(), b.total_aabb.max.into()))
+    }
+
+    /// The first triangle on the segment `a → b` (both ends included).
+    pub fn intersect_segment(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let d = b - a;
+        let len = d.norm();
+        if len == 0.0 {
+            return None;
+        }
+        let dir = d / len;
+        if !segment_meets_box(
+            a,
+            &dir,
+            len,
+            &bvh.total_aabb.min.into(),
+            &bvh.total_aabb.max.into(),
+        ) {
+            return None;
+        }
+        // A hair past the end, so that a triangle exactly at a joint between two segments is
+        // found by one of them.
+        let ray = Ray::new(v3a(a), v3a(&dir), 0.0, (len * (1.0 + 1e-6) + 1e-4) as f32);
+        let mut hit = RayHit::none();
+        if bvh.ray_traverse(ray, &mut hit, |ray, id| {
+            self.tris[bvh.primitive_indices[id] as usize].intersect(ray)
+        }) {
+            let triangle = bvh.primitive_indices[hit.primitive_id as usize] as usize;
+            let t = hit.t as f64;
+            Some(Hit {
+                t,
+                point: a + dir * t,
+                triangle,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// The geometric normal of a triangle, facing against `incoming`.
+    pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
+        let n = self.tris[triangle].compute_normal();
+        let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);
+        if n.dot(incoming) > 0.0 { -n } else { n }
+    }
+
+    /// Diffuse colour of a triangle at a point on it.
+    pub fn albedo(&self, triangle: usize, point: &Vector3<f64>) -> [f32; 3] {
+        let material = &self.mesh.materials[self.mesh.material_of[triangle] as usize];
+        let (Some(texture), Some(uv)) = (&material.texture, self.mesh.uvs[triangle]) else {
+            return material.base_color;
+        };
+        let t = &self.tris[triangle];
+        let bary = barycentric(t, &v3a(point));
+        let st = [0, 1].map(|k| uv[0][k] * bary[0] + uv[1][k] * bary[1] + uv[2][k] * bary[2]);
+        let tex = texture.sample(st);
+        [0, 1, 2].map(|k| tex[k] * material.base_color[k])
+    }
+
+    /// Colour of the ground at `point` seen along `incoming` (unit).
+    pub fn ground_color(
+        &self,
+        ground: Ground,
+        point: &Vector3<f64>,
+        incoming: &Vector3<f64>,
+    ) -> [f32; 3] {
+        match ground {
+            Ground::Plain(c) => self.sky.lit(c, &Vector3::y()),
+            Ground::Road => {
+                let x = point.x.abs();
+                let dash = point.z.rem_euclid(12.0) < 4.0;
+                let c = if x < 0.08 && dash {
+                    [0.75, 0.72, 0.6]
+                } else if x < 3.5 {
+                    [0.045, 0.045, 0.05]
+                } else {
+                    [0.55, 0.42, 0.28]
+                };
+                self.sky.lit(c, &Vector3::y())
+            }
+            Ground::Water => {
+                let cos = (-incoming.y).clamp(0.0, 1.0);
+                // Small waves: a rough surface reflects less at grazing angles than a mirror,
+                // and reflects sky from somewhat above the mirror direction.
+                let fresnel = (0.02 + 0.6 * (1.0 - cos).powi(5)) as f32;
+                let reflected =
+                    Vector3::new(incoming.x, (-incoming.y).max(0.03), incoming.z).normalize();
+                let sky = self.sky.radiance(&reflected);
+                let deep = self.sky.lit([0.01, 0.035, 0.05], &Vector3::y());
+                [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel)
+            }
+        }
+    }
+}
+
+fn barycentric(t: &Triangle, p: &Vec3A) -> [f32; 3] {
+    let (e0, e1, ep) = (t.v1 - t.v0, t.v2 - t.v0, *p - t.v0);
+    let (d00, d01, d11, d20, d21) = (e0.dot(e0), e0.dot(e1), e1.dot(e1), ep.dot(e0), ep.dot(e1));
+    let den = d00 * d11 - d01 * d01;
+    if den == 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let v = (d11 * d20 - d01 * d21) / den;
+    let w = (d00 * d21 - d01 * d20) / den;
+    [1.0 - v - w, v, w]
+}
+
+/// Slab test of the segment `a + dir·[0, len]` against a box.
+fn segment_meets_box(
+    a: &Vector3<f64>,
+    dir: &Vector3<f64>,
+    len: f64,
+    min: &[f32; 3],
+    max: &[f32; 3],
+) -> bool {
+    let (mut t0, mut t1) = (0.0f64, len);
+    for i in 0..3 {
+        let (lo, hi) = (min[i] as f64 - 1e-3, max[i] as f64 + 1e-3);
+        if dir[i].abs() < 1e-300 {
+            if a[i] < lo || a[i] > hi {
+                return false;
+            }
+            continue;
+        }
+        let (mut ta, mut tb) = ((lo - a[i]) / dir[i], (hi - a[i]) / dir[i]);
+        if ta > tb {
+            std::mem::swap(&mut ta, &mut tb);
+        }
+        t0 = t0.max(ta);
+        t1 = t1.min(tb);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
+}
