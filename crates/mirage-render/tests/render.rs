@@ -1,0 +1,221 @@
+//! Renderer tests against independent expectations: a brute-force ray cast, the solver's own
+//! targets, an analytic parabola, small golden images, and the STMap round trip.
+#![allow(clippy::unwrap_used)]
+
+use mirage_core::camera::Camera;
+use mirage_core::field::{IndexField, Model};
+use mirage_core::path::TraceSettings;
+use mirage_core::scene::Scene;
+use mirage_core::solver::solve;
+use mirage_render::demo::DEMOS;
+use mirage_render::image_io::{self, Rgb};
+use mirage_render::mesh::Mesh;
+use mirage_render::render::{Aovs, Frame, Outcome, Renderer};
+use mirage_render::scene_world::world;
+use mirage_render::sky::Sky;
+use mirage_render::world::World;
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+
+fn demo(name: &str) -> Scene {
+    let text = DEMOS.iter().find(|d| d.0 == name).unwrap().1;
+    Scene::parse(text, name, Path::new(".")).unwrap()
+}
+
+fn solved(name: &str) -> Scene {
+    let mut scene = demo(name);
+    scene.params = solve(scene.problem(), &scene.params, &scene.solver).unwrap().state.params;
+    scene
+}
+
+fn small(camera: Camera, w: u32, h: u32) -> Camera {
+    Camera { width: w, height: h, ..camera }
+}
+
+fn render(world: &World, scene: &Scene, camera: Camera, straight: bool, aovs: Aovs) -> Frame {
+    Renderer::new(world, &scene.field, &scene.params, scene.settings, camera, straight).render(aovs, &|_| {})
+}
+
+/// Möller–Trumbore in f64 over every triangle: the reference for straight rays.
+fn brute_force(world: &World, o: &Vector3<f64>, d: &Vector3<f64>) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, t) in world.mesh.triangles.iter().enumerate() {
+        let v = |k: usize| Vector3::new(t[k][0] as f64, t[k][1] as f64, t[k][2] as f64);
+        let (e1, e2) = (v(1) - v(0), v(2) - v(0));
+        let p = d.cross(&e2);
+        let det = e1.dot(&p);
+        if det.abs() < 1e-12 {
+            continue;
+        }
+        let s = o - v(0);
+        let u = s.dot(&p) / det;
+        let q = s.cross(&e1);
+        let w = d.dot(&q) / det;
+        let dist = e2.dot(&q) / det;
+        if u >= 0.0 && w >= 0.0 && u + w <= 1.0 && dist > 0.0 && best.is_none_or(|b| dist < b.1) {
+            best = Some((i, dist));
+        }
+    }
+    best
+}
+
+#[test]
+fn straight_mode_equals_a_plain_ray_cast() {
+    let scene = demo("road");
+    let w = world(&scene).unwrap();
+    let camera = small(scene.named_camera("wide").unwrap(), 96, 54);
+    let renderer = Renderer::new(&w, &scene.field, &scene.params, scene.settings, camera, true);
+    let (mut same, mut total, mut hits) = (0, 0, 0);
+    for y in 0..54 {
+        for x in 0..96 {
+            let d = camera.direction(x as f64 + 0.5, y as f64 + 0.5);
+            let reference = brute_force(&w, &camera.position(), &d);
+            let got = renderer.trace_direction(&d);
+            total += 1;
+            let agree = match (reference, got) {
+                (Some((tri, dist)), Outcome::Surface { triangle, point, .. }) => {
+                    hits += 1;
+                    (tri == triangle || ((point - camera.position()).norm() - dist).abs() < 1e-3) && ((point - camera.position()).norm() - dist).abs() < 0.05
+                }
+                (None, Outcome::Ground { point, .. }) => point.y.abs() < 1e-6 && d.y < 0.0,
+                (None, Outcome::Sky { .. }) => d.y >= 0.0,
+                _ => false,
+            };
+            same += agree as usize;
+        }
+    }
+    assert!(hits > 200, "the view sees geometry ({hits} hits)");
+    assert!(same as f64 >= 0.995 * total as f64, "{same} of {total} pixels agree");
+}
+
+#[test]
+fn curved_rays_in_a_uniform_field_render_the_straight_image() {
+    let mut scene = demo("road");
+    scene.field = IndexField::new(Model::Gradient);
+    scene.params = vec![1.000_293, 0.0];
+    let w = world(&scene).unwrap();
+    let camera = small(scene.camera, 160, 90);
+    let straight = render(&w, &scene, camera, true, Aovs::default());
+    let curved = render(&w, &scene, camera, false, Aovs::default());
+    let differ = straight.hit_geometry.iter().zip(&curved.hit_geometry).filter(|(a, b)| a != b).count();
+    // Paths come from a table by nearest launch elevation (a quarter pixel apart), so a few
+    // pixels right on an edge may fall to the other side.
+    assert!(differ * 1000 <= straight.hit_geometry.len(), "{differ} pixels changed class");
+    let mad: f32 = straight.color.iter().zip(&curved.color).map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).sum::<f32>()).sum::<f32>() / (3.0 * straight.color.len() as f32);
+    assert!(mad < 2e-3, "mean absolute difference {mad}");
+}
+
+#[test]
+fn after_solving_each_destination_shows_the_object_at_its_source() {
+    for name in ["road", "sea", "fata-morgana", "flat"] {
+        let scene = solved(name);
+        let w = world(&scene).unwrap();
+        let renderer = Renderer::new(&w, &scene.field, &scene.params, scene.settings, scene.camera, false);
+        let straight = Renderer::new(&w, &scene.field, &scene.params, scene.settings, scene.camera, true);
+        let cam = scene.camera.position();
+        for (i, p) in scene.pairs.iter().enumerate() {
+            let (src, dst) = (p.pair.source(), p.pair.destination());
+            // Along the exact direction of the destination.
+            let hit = renderer.trace_direction(&(dst - cam).normalize()).point().unwrap();
+            let miss = (hit - src).norm();
+            assert!(miss < 0.1, "{name} pair {i}: the ray toward the destination hits {hit:?}, {miss:.3} m from the source");
+            // At the destination's pixel, within the pixel's own footprint of the source.
+            let [px, py] = scene.camera.project(&dst).unwrap();
+            let d = scene.camera.direction(px.floor() + 0.5, py.floor() + 0.5);
+            let at_pixel = renderer.trace_direction(&d).point().unwrap();
+            let footprint = (src - cam).norm() / scene.camera.focal_px();
+            assert!((at_pixel - src).norm() < 0.1 + 8.0 * footprint, "{name} pair {i}: pixel shows {at_pixel:?}");
+            if !p.pair.is_anchor() {
+                // Without the mirage the same direction shows something else.
+                let plain = straight.trace_direction(&(dst - cam).normalize()).point().map_or(f64::INFINITY, |x| (x - src).norm());
+                assert!(plain > 1.0, "{name} pair {i}: straight rays already show the source ({plain} m)");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_curved_path_does_not_step_over_thin_plates() {
+    // n² = n0² + α·h bends rays into parabolas h = h0 + x·tanθ + α·x²/(4β²).
+    let (n0, alpha, h0) = (1.000_293, -2e-5, 60.0);
+    let field = IndexField::new(Model::Gradient);
+    let params = [n0, alpha];
+    let camera = Camera { position: [0.0, h0, 0.0], look_at: [0.0, h0, 1000.0], up: [0.0, 1.0, 0.0], fov_y_deg: 1.0, width: 64, height: 64 };
+    let settings = TraceSettings { ground: false, ..TraceSettings::default() };
+    let beta = (n0 * n0 + alpha * h0).sqrt();
+    let path_height = |z: f64| h0 + alpha * z * z / (4.0 * beta * beta);
+    for k in 0..40 {
+        let z = 137.0 + 71.3 * k as f64;
+        let y = path_height(z) as f32;
+        // A plate of zero thickness along the ray, 1 m tall, centred on the curved path.
+        let mut mesh = Mesh::cuboid([-1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.5; 3]);
+        mesh.triangles.iter_mut().flatten().for_each(|p| {
+            p[1] += y - 0.5;
+            p[2] = z as f32;
+        });
+        let world = World::new(mesh, None, Sky::new(40.0, 0.0, 3.0));
+        let renderer = Renderer::new(&world, &field, &params, settings, camera, false);
+        let outcome = renderer.trace_direction(&Vector3::z());
+        let Outcome::Surface { point, .. } = outcome else { panic!("plate at z = {z} m missed: {outcome:?}") };
+        assert!((point.z - z).abs() < 1e-3 && (point.y - y as f64).abs() < 0.5);
+        let straight = Renderer::new(&world, &field, &params, settings, camera, true).trace_direction(&Vector3::z());
+        assert!(z < 300.0 || !matches!(straight, Outcome::Surface { .. }), "a straight ray should miss the plate at {z}");
+    }
+}
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+#[test]
+fn demos_match_their_golden_images() {
+    let accept = std::env::var_os("MIRAGE_ACCEPT_GOLDEN").is_some();
+    for name in ["road", "sea", "fata-morgana", "flat"] {
+        let scene = solved(name);
+        let w = world(&scene).unwrap();
+        let frame = render(&w, &scene, small(scene.camera, 160, 90), false, Aovs::default());
+        let image = Rgb { width: 160, height: 90, pixels: frame.color };
+        let path = golden_dir().join(format!("{name}.png"));
+        if accept {
+            image_io::write_png(&path, &image).unwrap();
+            continue;
+        }
+        let golden = image_io::read_image(&path).unwrap_or_else(|e| panic!("{e}; run scripts/accept-golden.sh to create it"));
+        let encode = |c: f32| image_io::linear_to_srgb8(c) as i32;
+        let diffs: Vec<i32> = image.pixels.iter().zip(&golden.pixels).flat_map(|(a, b)| (0..3).map(move |k| (encode(a[k]) - encode(b[k])).abs())).collect();
+        let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+        let big = diffs.iter().filter(|d| **d > 40).count() as f64 / diffs.len() as f64;
+        assert!(mean < 1.5 && big < 0.01, "{name}: mean |Δ| {mean:.2} levels, {:.2} % of samples off by > 40 (accept a deliberate change with scripts/accept-golden.sh)", big * 100.0);
+    }
+}
+
+#[test]
+fn warping_the_straight_render_by_the_stmap_reproduces_the_curved_render() {
+    for name in ["road", "flat"] {
+        let scene = solved(name);
+        let w = world(&scene).unwrap();
+        let camera = small(scene.camera, 320, 180);
+        let straight = render(&w, &scene, camera, true, Aovs::default());
+        let curved = render(&w, &scene, camera, false, Aovs { stmap: true, depth: true });
+        let stmap = curved.stmap.as_ref().unwrap();
+        let plate = Rgb { width: 320, height: 180, pixels: straight.color.clone() };
+        let (warped, mask) = mirage_render::warp::warp(&plate, 320, 180, stmap);
+        let geometry_at = |x: i64, y: i64| (0..320).contains(&x) && (0..180).contains(&y) && straight.hit_geometry[(y * 320 + x) as usize];
+        let (mut n, mut sum) = (0, 0.0f32);
+        for i in 0..320 * 180 {
+            let Some([u, v]) = stmap[i] else { continue };
+            let (sx, sy) = ((u * 320.0) as i64, ((1.0 - v) * 180.0) as i64);
+            // Both see geometry, away from its edges in the straight image.
+            let interior = (-1..=1).all(|dy| (-1..=1).all(|dx| geometry_at(sx + dx, sy + dy)));
+            if curved.hit_geometry[i] && mask[i] && interior {
+                n += 1;
+                sum += (0..3).map(|k| (warped.pixels[i][k] - curved.color[i][k]).abs()).sum::<f32>() / 3.0;
+            }
+        }
+        assert!(n > 500, "{name}: only {n} comparable pixels");
+        let mad = sum / n as f32;
+        assert!(mad < 0.01, "{name}: mean absolute difference {mad} over {n} pixels");
+        let depth = curved.depth.as_ref().unwrap();
+        assert!(depth.iter().all(|d| d.is_finite() && *d > 0.0));
+    }
+}
