@@ -31,3 +31,16 @@ for bench in sorted(p.parent.parent for p in root.glob("resolve_after_drag/*/*/n
 for bench in sorted(p.parent.parent for p in root.glob("trace_path/*/new/estimates.json")):
     scene, kind = bench.name.split("_", 1)
     print(f"| one light path, {scene}, {kind} | {median_ms(bench) * 1e3:.1f} µs |")
+
+frames = {}
+for bench in sorted(p.parent.parent for p in root.glob("frame_1280x720/*/new/estimates.json")):
+    scene, mode = bench.name.rsplit("_", 1)
+    frames.setdefault(scene, {})[mode] = median_ms(bench)
+if frames:
+    print()
+    print("| demo | straight frame | curved frame | curved / straight | curved rays/s |")
+    print("|---|---|---|---|---|")
+    for scene, m in sorted(frames.items()):
+        s, c = m.get("straight"), m.get("curved")
+        if s and c:
+            print(f"| {scene} | {s:.0f} ms | {c:.0f} ms | {c / s:.2f}× | {1280 * 720 / (c / 1e3) / 1e6:.2f} M |")

@@ -405,8 +405,8 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
 pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure> {
     let format = format_of(out, "--out")?;
     let plate = image_io::read_image(plate).map_err(input)?;
-    let (w, h, map) = image_io::read_stmap(stmap).map_err(input)?;
-    let (warped, _) = mirage_render::warp::warp(&plate, w, h, &map);
+    let map = image_io::read_stmap(stmap).map_err(input)?;
+    let (warped, _) = mirage_render::warp::warp(&plate, &map);
     match format {
         Format::Png => image_io::write_png(out, &warped),
         Format::Exr => image_io::write_exr(out, &warped),

@@ -409,3 +409,219 @@ fn bad_params_files_exit_2() {
         assert!(err.contains(needle), "{text}: {err}");
     }
 }
+
+#[test]
+fn render_writes_images_planes_and_frame_sequences() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("road.png");
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--solve",
+        "--width",
+        "160",
+        "--height",
+        "90",
+        "--overlay",
+        "--aov",
+        "depth,stmap",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let png = std::fs::read(&out).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 160);
+    assert!(
+        dir.path().join("road.depth.exr").exists() && dir.path().join("road.stmap.exr").exists()
+    );
+    let exr = dir.path().join("sea.exr");
+    let o = mirage(&[
+        "render",
+        "builtin:sea",
+        "--straight",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--out",
+        exr.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0);
+    assert_eq!(
+        &std::fs::read(&exr).unwrap()[..4],
+        &[0x76, 0x2f, 0x31, 0x01],
+        "OpenEXR magic number"
+    );
+    let seq = dir.path().join("f.####.png");
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--frames",
+        "1-3",
+        "--out",
+        seq.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    for f in 1..=3 {
+        assert!(dir.path().join(format!("f.{f:04}.png")).exists());
+    }
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--camera",
+        "wide",
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--out",
+        dir.path().join("w.png").to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0);
+    // The STMap applied to the straight image by `mirage warp`.
+    let plain = dir.path().join("plain.png");
+    assert_eq!(
+        code(&mirage(&[
+            "render",
+            "builtin:road",
+            "--straight",
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--out",
+            plain.to_str().unwrap()
+        ])),
+        0
+    );
+    let warped = dir.path().join("warped.png");
+    let o = mirage(&[
+        "warp",
+        plain.to_str().unwrap(),
+        "--stmap",
+        dir.path().join("road.stmap.exr").to_str().unwrap(),
+        "--out",
+        warped.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(warped.exists());
+}
+
+#[test]
+fn demo_solves_and_renders_every_built_in_scene_with_an_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = mirage(&[
+        "demo",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--width",
+        "96",
+        "--height",
+        "54",
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    for name in ["road", "sea", "fata-morgana", "flat"] {
+        for kind in ["straight", "curved", "overlay"] {
+            let f = format!("{name}-{kind}.png");
+            assert!(dir.path().join(&f).exists() && html.contains(&f), "{f}");
+        }
+    }
+    assert!(dir.path().join("index.md").exists());
+}
+
+#[test]
+fn bad_render_inputs_exit_2_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |extra: &str| format!("{GOOD}{extra}");
+    std::fs::write(dir.path().join("bad.glb"), "this is not a glb").unwrap();
+    std::fs::write(dir.path().join("m.stl"), "solid x").unwrap();
+    let cases: Vec<(&str, String, Vec<&str>, &str)> = vec![
+        (
+            "missing-mesh",
+            scene("[[meshes]]\npath = \"nope.obj\"\n"),
+            vec![],
+            "nope.obj",
+        ),
+        (
+            "corrupt-mesh",
+            scene("[[meshes]]\npath = \"bad.glb\"\n"),
+            vec![],
+            "bad.glb",
+        ),
+        (
+            "unsupported",
+            scene("[[meshes]]\npath = \"m.stl\"\n"),
+            vec![],
+            "unsupported",
+        ),
+        (
+            "nan-transform",
+            scene("[[meshes]]\npath = \"bad.glb\"\ntranslate = [nan, 0.0, 0.0]\n"),
+            vec![],
+            "meshes[0].translate",
+        ),
+        (
+            "zero-size",
+            GOOD.to_string(),
+            vec!["--width", "0"],
+            "--width",
+        ),
+        (
+            "absurd-size",
+            GOOD.to_string(),
+            vec!["--height", "100000"],
+            "--height",
+        ),
+        (
+            "frames-backwards",
+            GOOD.to_string(),
+            vec!["--frames", "5-2"],
+            "--frames",
+        ),
+        (
+            "no-camera",
+            GOOD.to_string(),
+            vec!["--camera", "nope"],
+            "--camera",
+        ),
+        (
+            "format",
+            GOOD.to_string(),
+            vec![],
+            "unsupported image format",
+        ),
+    ];
+    for (name, text, extra, needle) in cases {
+        let p = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let out = dir.path().join(if name == "format" {
+            "out.tiff"
+        } else {
+            "out.png"
+        });
+        let mut args = vec![
+            "render",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = mirage(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(code(&o), 2, "{name}: {err}");
+        assert!(err.contains(needle), "{name}: `{needle}` not in {err}");
+        assert!(!out.exists(), "{name} left an output");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".mirage-") || n.ends_with(".png"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

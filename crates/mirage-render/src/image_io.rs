@@ -159,19 +159,28 @@ pub fn read_image(path: &Path) -> Result<Rgb, String> {
     })
 }
 
+/// An STMap in memory (see [`crate::warp`] for the convention).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StMap {
+    pub width: usize,
+    pub height: usize,
+    /// Row-major from the top-left; `None` where undefined.
+    pub uv: Vec<Option<[f32; 2]>>,
+}
+
 /// Reads an STMap: an OpenEXR (`A = 0` marks undefined pixels) or a 16- or 8-bit PNG.
-pub fn read_stmap(path: &Path) -> Result<(usize, usize, Vec<Option<[f32; 2]>>), String> {
+pub fn read_stmap(path: &Path) -> Result<StMap, String> {
     if is_exr(path) {
         let (w, h, px) = read_exr_rgba(path)?;
-        return Ok((
-            w,
-            h,
-            px.into_iter()
-                .map(|p| {
-                    (p[3] > 0.0 && p[0].is_finite() && p[1].is_finite()).then_some([p[0], p[1]])
-                })
-                .collect(),
-        ));
+        let uv = px
+            .into_iter()
+            .map(|p| (p[3] > 0.0 && p[0].is_finite() && p[1].is_finite()).then_some([p[0], p[1]]))
+            .collect();
+        return Ok(StMap {
+            width: w,
+            height: h,
+            uv,
+        });
     }
     let img = image::open(path)
         .map_err(|e| format!("{}: {e}", path.display()))?
@@ -180,7 +189,11 @@ pub fn read_stmap(path: &Path) -> Result<(usize, usize, Vec<Option<[f32; 2]>>), 
         .pixels()
         .map(|p| (p.0[3] > 0).then(|| [p.0[0] as f32 / 65535.0, p.0[1] as f32 / 65535.0]))
         .collect();
-    Ok((img.width() as usize, img.height() as usize, map))
+    Ok(StMap {
+        width: img.width() as usize,
+        height: img.height() as usize,
+        uv: map,
+    })
 }
 
 fn is_exr(path: &Path) -> bool {
@@ -255,7 +268,14 @@ mod tests {
         ];
         let st = dir.path().join("s.exr");
         write_stmap_exr(&st, 3, 2, &map).unwrap();
-        assert_eq!(read_stmap(&st).unwrap(), (3, 2, map));
+        assert_eq!(
+            read_stmap(&st).unwrap(),
+            StMap {
+                width: 3,
+                height: 2,
+                uv: map
+            }
+        );
         let nan = Rgb {
             pixels: vec![[f32::NAN; 3]; 6],
             ..img

@@ -9,7 +9,7 @@
 //! correctly too. Pixels whose point is behind the camera are undefined (`A = 0` in the EXR).
 //! [`warp`] samples the plate bilinearly at those positions, clamped to the edge.
 
-use crate::image_io::Rgb;
+use crate::image_io::{Rgb, StMap};
 
 /// Bilinear sample at continuous pixel coordinates (pixel centres at `i + 0.5`), clamped.
 pub fn sample_bilinear(img: &Rgb, x: f32, y: f32) -> [f32; 3] {
@@ -25,16 +25,12 @@ pub fn sample_bilinear(img: &Rgb, x: f32, y: f32) -> [f32; 3] {
     })
 }
 
-/// Applies an STMap (`width × height`, row-major from the top) to `plate`, which may have
-/// any resolution. Undefined or out-of-frame positions give black and `false` in the mask.
-pub fn warp(
-    plate: &Rgb,
-    width: usize,
-    height: usize,
-    map: &[Option<[f32; 2]>],
-) -> (Rgb, Vec<bool>) {
+/// Applies an STMap to `plate`, which may have any resolution. Undefined or out-of-frame
+/// positions give black and `false` in the mask.
+pub fn warp(plate: &Rgb, map: &StMap) -> (Rgb, Vec<bool>) {
     let (pw, ph) = (plate.width as f32, plate.height as f32);
     let (pixels, mask) = map
+        .uv
         .iter()
         .map(|uv| match uv {
             Some([u, v]) if (0.0..=1.0).contains(u) && (0.0..=1.0).contains(v) => {
@@ -45,8 +41,8 @@ pub fn warp(
         .unzip();
     (
         Rgb {
-            width,
-            height,
+            width: map.width,
+            height: map.height,
             pixels,
         },
         mask,
@@ -75,7 +71,14 @@ mod tests {
                 ])
             })
             .collect();
-        let (out, mask) = warp(&plate, w, h, &identity);
+        let (out, mask) = warp(
+            &plate,
+            &StMap {
+                width: w,
+                height: h,
+                uv: identity.clone(),
+            },
+        );
         assert!(mask.iter().all(|m| *m));
         for (a, b) in out.pixels.iter().zip(&plate.pixels) {
             assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-4), "{a:?} vs {b:?}");
@@ -85,7 +88,14 @@ mod tests {
             .iter()
             .map(|uv| uv.map(|[u, v]| [u + 1.0 / w as f32, v]))
             .collect();
-        let (out, mask) = warp(&plate, w, h, &shifted);
+        let (out, mask) = warp(
+            &plate,
+            &StMap {
+                width: w,
+                height: h,
+                uv: shifted,
+            },
+        );
         assert!((out.pixels[2][1] - 3.0).abs() < 1e-4);
         assert!(!mask[w - 1], "looking past the right edge is undefined");
     }

@@ -24,16 +24,31 @@ fn demo(name: &str) -> Scene {
 
 fn solved(name: &str) -> Scene {
     let mut scene = demo(name);
-    scene.params = solve(scene.problem(), &scene.params, &scene.solver).unwrap().state.params;
+    scene.params = solve(scene.problem(), &scene.params, &scene.solver)
+        .unwrap()
+        .state
+        .params;
     scene
 }
 
 fn small(camera: Camera, w: u32, h: u32) -> Camera {
-    Camera { width: w, height: h, ..camera }
+    Camera {
+        width: w,
+        height: h,
+        ..camera
+    }
 }
 
 fn render(world: &World, scene: &Scene, camera: Camera, straight: bool, aovs: Aovs) -> Frame {
-    Renderer::new(world, &scene.field, &scene.params, scene.settings, camera, straight).render(aovs, &|_| {})
+    Renderer::new(
+        world,
+        &scene.field,
+        &scene.params,
+        scene.settings,
+        camera,
+        straight,
+    )
+    .render(aovs, &|_| {})
 }
 
 /// Möller–Trumbore in f64 over every triangle: the reference for straight rays.
@@ -64,7 +79,14 @@ fn straight_mode_equals_a_plain_ray_cast() {
     let scene = demo("road");
     let w = world(&scene).unwrap();
     let camera = small(scene.named_camera("wide").unwrap(), 96, 54);
-    let renderer = Renderer::new(&w, &scene.field, &scene.params, scene.settings, camera, true);
+    let renderer = Renderer::new(
+        &w,
+        &scene.field,
+        &scene.params,
+        scene.settings,
+        camera,
+        true,
+    );
     let (mut same, mut total, mut hits) = (0, 0, 0);
     for y in 0..54 {
         for x in 0..96 {
@@ -73,9 +95,15 @@ fn straight_mode_equals_a_plain_ray_cast() {
             let got = renderer.trace_direction(&d);
             total += 1;
             let agree = match (reference, got) {
-                (Some((tri, dist)), Outcome::Surface { triangle, point, .. }) => {
+                (
+                    Some((tri, dist)),
+                    Outcome::Surface {
+                        triangle, point, ..
+                    },
+                ) => {
                     hits += 1;
-                    (tri == triangle || ((point - camera.position()).norm() - dist).abs() < 1e-3) && ((point - camera.position()).norm() - dist).abs() < 0.05
+                    (tri == triangle || ((point - camera.position()).norm() - dist).abs() < 1e-3)
+                        && ((point - camera.position()).norm() - dist).abs() < 0.05
                 }
                 (None, Outcome::Ground { point, .. }) => point.y.abs() < 1e-6 && d.y < 0.0,
                 (None, Outcome::Sky { .. }) => d.y >= 0.0,
@@ -85,7 +113,10 @@ fn straight_mode_equals_a_plain_ray_cast() {
         }
     }
     assert!(hits > 200, "the view sees geometry ({hits} hits)");
-    assert!(same as f64 >= 0.995 * total as f64, "{same} of {total} pixels agree");
+    assert!(
+        same as f64 >= 0.995 * total as f64,
+        "{same} of {total} pixels agree"
+    );
 }
 
 #[test]
@@ -97,11 +128,25 @@ fn curved_rays_in_a_uniform_field_render_the_straight_image() {
     let camera = small(scene.camera, 160, 90);
     let straight = render(&w, &scene, camera, true, Aovs::default());
     let curved = render(&w, &scene, camera, false, Aovs::default());
-    let differ = straight.hit_geometry.iter().zip(&curved.hit_geometry).filter(|(a, b)| a != b).count();
+    let differ = straight
+        .hit_geometry
+        .iter()
+        .zip(&curved.hit_geometry)
+        .filter(|(a, b)| a != b)
+        .count();
     // Paths come from a table by nearest launch elevation (a quarter pixel apart), so a few
     // pixels right on an edge may fall to the other side.
-    assert!(differ * 1000 <= straight.hit_geometry.len(), "{differ} pixels changed class");
-    let mad: f32 = straight.color.iter().zip(&curved.color).map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).sum::<f32>()).sum::<f32>() / (3.0 * straight.color.len() as f32);
+    assert!(
+        differ * 1000 <= straight.hit_geometry.len(),
+        "{differ} pixels changed class"
+    );
+    let mad: f32 = straight
+        .color
+        .iter()
+        .zip(&curved.color)
+        .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).sum::<f32>())
+        .sum::<f32>()
+        / (3.0 * straight.color.len() as f32);
     assert!(mad < 2e-3, "mean absolute difference {mad}");
 }
 
@@ -110,25 +155,54 @@ fn after_solving_each_destination_shows_the_object_at_its_source() {
     for name in ["road", "sea", "fata-morgana", "flat"] {
         let scene = solved(name);
         let w = world(&scene).unwrap();
-        let renderer = Renderer::new(&w, &scene.field, &scene.params, scene.settings, scene.camera, false);
-        let straight = Renderer::new(&w, &scene.field, &scene.params, scene.settings, scene.camera, true);
+        let renderer = Renderer::new(
+            &w,
+            &scene.field,
+            &scene.params,
+            scene.settings,
+            scene.camera,
+            false,
+        );
+        let straight = Renderer::new(
+            &w,
+            &scene.field,
+            &scene.params,
+            scene.settings,
+            scene.camera,
+            true,
+        );
         let cam = scene.camera.position();
         for (i, p) in scene.pairs.iter().enumerate() {
             let (src, dst) = (p.pair.source(), p.pair.destination());
             // Along the exact direction of the destination.
-            let hit = renderer.trace_direction(&(dst - cam).normalize()).point().unwrap();
+            let hit = renderer
+                .trace_direction(&(dst - cam).normalize())
+                .point()
+                .unwrap();
             let miss = (hit - src).norm();
-            assert!(miss < 0.1, "{name} pair {i}: the ray toward the destination hits {hit:?}, {miss:.3} m from the source");
+            assert!(
+                miss < 0.1,
+                "{name} pair {i}: the ray toward the destination hits {hit:?}, {miss:.3} m from the source"
+            );
             // At the destination's pixel, within the pixel's own footprint of the source.
             let [px, py] = scene.camera.project(&dst).unwrap();
             let d = scene.camera.direction(px.floor() + 0.5, py.floor() + 0.5);
             let at_pixel = renderer.trace_direction(&d).point().unwrap();
             let footprint = (src - cam).norm() / scene.camera.focal_px();
-            assert!((at_pixel - src).norm() < 0.1 + 8.0 * footprint, "{name} pair {i}: pixel shows {at_pixel:?}");
+            assert!(
+                (at_pixel - src).norm() < 0.1 + 8.0 * footprint,
+                "{name} pair {i}: pixel shows {at_pixel:?}"
+            );
             if !p.pair.is_anchor() {
                 // Without the mirage the same direction shows something else.
-                let plain = straight.trace_direction(&(dst - cam).normalize()).point().map_or(f64::INFINITY, |x| (x - src).norm());
-                assert!(plain > 1.0, "{name} pair {i}: straight rays already show the source ({plain} m)");
+                let plain = straight
+                    .trace_direction(&(dst - cam).normalize())
+                    .point()
+                    .map_or(f64::INFINITY, |x| (x - src).norm());
+                assert!(
+                    plain > 1.0,
+                    "{name} pair {i}: straight rays already show the source ({plain} m)"
+                );
             }
         }
     }
@@ -140,8 +214,18 @@ fn a_curved_path_does_not_step_over_thin_plates() {
     let (n0, alpha, h0) = (1.000_293, -2e-5, 60.0);
     let field = IndexField::new(Model::Gradient);
     let params = [n0, alpha];
-    let camera = Camera { position: [0.0, h0, 0.0], look_at: [0.0, h0, 1000.0], up: [0.0, 1.0, 0.0], fov_y_deg: 1.0, width: 64, height: 64 };
-    let settings = TraceSettings { ground: false, ..TraceSettings::default() };
+    let camera = Camera {
+        position: [0.0, h0, 0.0],
+        look_at: [0.0, h0, 1000.0],
+        up: [0.0, 1.0, 0.0],
+        fov_y_deg: 1.0,
+        width: 64,
+        height: 64,
+    };
+    let settings = TraceSettings {
+        ground: false,
+        ..TraceSettings::default()
+    };
     let beta = (n0 * n0 + alpha * h0).sqrt();
     let path_height = |z: f64| h0 + alpha * z * z / (4.0 * beta * beta);
     for k in 0..40 {
@@ -156,10 +240,16 @@ fn a_curved_path_does_not_step_over_thin_plates() {
         let world = World::new(mesh, None, Sky::new(40.0, 0.0, 3.0));
         let renderer = Renderer::new(&world, &field, &params, settings, camera, false);
         let outcome = renderer.trace_direction(&Vector3::z());
-        let Outcome::Surface { point, .. } = outcome else { panic!("plate at z = {z} m missed: {outcome:?}") };
+        let Outcome::Surface { point, .. } = outcome else {
+            panic!("plate at z = {z} m missed: {outcome:?}")
+        };
         assert!((point.z - z).abs() < 1e-3 && (point.y - y as f64).abs() < 0.5);
-        let straight = Renderer::new(&world, &field, &params, settings, camera, true).trace_direction(&Vector3::z());
-        assert!(z < 300.0 || !matches!(straight, Outcome::Surface { .. }), "a straight ray should miss the plate at {z}");
+        let straight = Renderer::new(&world, &field, &params, settings, camera, true)
+            .trace_direction(&Vector3::z());
+        assert!(
+            z < 300.0 || !matches!(straight, Outcome::Surface { .. }),
+            "a straight ray should miss the plate at {z}"
+        );
     }
 }
 
@@ -173,19 +263,39 @@ fn demos_match_their_golden_images() {
     for name in ["road", "sea", "fata-morgana", "flat"] {
         let scene = solved(name);
         let w = world(&scene).unwrap();
-        let frame = render(&w, &scene, small(scene.camera, 160, 90), false, Aovs::default());
-        let image = Rgb { width: 160, height: 90, pixels: frame.color };
+        let frame = render(
+            &w,
+            &scene,
+            small(scene.camera, 160, 90),
+            false,
+            Aovs::default(),
+        );
+        let image = Rgb {
+            width: 160,
+            height: 90,
+            pixels: frame.color,
+        };
         let path = golden_dir().join(format!("{name}.png"));
         if accept {
             image_io::write_png(&path, &image).unwrap();
             continue;
         }
-        let golden = image_io::read_image(&path).unwrap_or_else(|e| panic!("{e}; run scripts/accept-golden.sh to create it"));
+        let golden = image_io::read_image(&path)
+            .unwrap_or_else(|e| panic!("{e}; run scripts/accept-golden.sh to create it"));
         let encode = |c: f32| image_io::linear_to_srgb8(c) as i32;
-        let diffs: Vec<i32> = image.pixels.iter().zip(&golden.pixels).flat_map(|(a, b)| (0..3).map(move |k| (encode(a[k]) - encode(b[k])).abs())).collect();
+        let diffs: Vec<i32> = image
+            .pixels
+            .iter()
+            .zip(&golden.pixels)
+            .flat_map(|(a, b)| (0..3).map(move |k| (encode(a[k]) - encode(b[k])).abs()))
+            .collect();
         let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
         let big = diffs.iter().filter(|d| **d > 40).count() as f64 / diffs.len() as f64;
-        assert!(mean < 1.5 && big < 0.01, "{name}: mean |Δ| {mean:.2} levels, {:.2} % of samples off by > 40 (accept a deliberate change with scripts/accept-golden.sh)", big * 100.0);
+        assert!(
+            mean < 1.5 && big < 0.01,
+            "{name}: mean |Δ| {mean:.2} levels, {:.2} % of samples off by > 40 (accept a deliberate change with scripts/accept-golden.sh)",
+            big * 100.0
+        );
     }
 }
 
@@ -196,11 +306,33 @@ fn warping_the_straight_render_by_the_stmap_reproduces_the_curved_render() {
         let w = world(&scene).unwrap();
         let camera = small(scene.camera, 320, 180);
         let straight = render(&w, &scene, camera, true, Aovs::default());
-        let curved = render(&w, &scene, camera, false, Aovs { stmap: true, depth: true });
+        let curved = render(
+            &w,
+            &scene,
+            camera,
+            false,
+            Aovs {
+                stmap: true,
+                depth: true,
+            },
+        );
         let stmap = curved.stmap.as_ref().unwrap();
-        let plate = Rgb { width: 320, height: 180, pixels: straight.color.clone() };
-        let (warped, mask) = mirage_render::warp::warp(&plate, 320, 180, stmap);
-        let geometry_at = |x: i64, y: i64| (0..320).contains(&x) && (0..180).contains(&y) && straight.hit_geometry[(y * 320 + x) as usize];
+        let plate = Rgb {
+            width: 320,
+            height: 180,
+            pixels: straight.color.clone(),
+        };
+        let map = image_io::StMap {
+            width: 320,
+            height: 180,
+            uv: stmap.clone(),
+        };
+        let (warped, mask) = mirage_render::warp::warp(&plate, &map);
+        let geometry_at = |x: i64, y: i64| {
+            (0..320).contains(&x)
+                && (0..180).contains(&y)
+                && straight.hit_geometry[(y * 320 + x) as usize]
+        };
         let (mut n, mut sum) = (0, 0.0f32);
         for i in 0..320 * 180 {
             let Some([u, v]) = stmap[i] else { continue };
@@ -209,12 +341,18 @@ fn warping_the_straight_render_by_the_stmap_reproduces_the_curved_render() {
             let interior = (-1..=1).all(|dy| (-1..=1).all(|dx| geometry_at(sx + dx, sy + dy)));
             if curved.hit_geometry[i] && mask[i] && interior {
                 n += 1;
-                sum += (0..3).map(|k| (warped.pixels[i][k] - curved.color[i][k]).abs()).sum::<f32>() / 3.0;
+                sum += (0..3)
+                    .map(|k| (warped.pixels[i][k] - curved.color[i][k]).abs())
+                    .sum::<f32>()
+                    / 3.0;
             }
         }
         assert!(n > 500, "{name}: only {n} comparable pixels");
         let mad = sum / n as f32;
-        assert!(mad < 0.01, "{name}: mean absolute difference {mad} over {n} pixels");
+        assert!(
+            mad < 0.01,
+            "{name}: mean absolute difference {mad} over {n} pixels"
+        );
         let depth = curved.depth.as_ref().unwrap();
         assert!(depth.iter().all(|d| d.is_finite() && *d > 0.0));
     }

@@ -1,0 +1,45 @@
+//! Frame time at 1280×720, straight and curved, for every built-in demo, side by side in one
+//! run. The curved time includes building the frame's path table.
+//!
+//! Run: `cargo bench -p mirage-render --bench frame`; `scripts/bench-table.py` prints the table.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use mirage_core::scene::Scene;
+use mirage_core::solver::solve;
+use mirage_render::demo::DEMOS;
+use mirage_render::render::{Aovs, Renderer};
+use mirage_render::scene_world::world;
+use std::path::Path;
+
+fn bench_frames(c: &mut Criterion) {
+    let mut group = c.benchmark_group("frame_1280x720");
+    group.sample_size(10);
+    for (name, text) in DEMOS {
+        let mut scene = Scene::parse(text, name, Path::new(".")).expect("demo scenes are valid");
+        scene.params = solve(scene.problem(), &scene.params, &scene.solver)
+            .expect("demos solve")
+            .state
+            .params;
+        let w = world(&scene).expect("demo geometry builds");
+        let camera = scene.camera;
+        for (mode, straight) in [("straight", true), ("curved", false)] {
+            group.bench_function(format!("{name}/{mode}"), |b| {
+                b.iter(|| {
+                    Renderer::new(
+                        &w,
+                        &scene.field,
+                        &scene.params,
+                        scene.settings,
+                        camera,
+                        straight,
+                    )
+                    .render(Aovs::default(), &|_| {})
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_frames);
+criterion_main!(benches);
