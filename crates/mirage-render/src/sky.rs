@@ -15,8 +15,9 @@ pub struct Sky {
     /// Unit vector toward the sun.
     pub sun: Vector3<f64>,
     pub turbidity: f64,
-    /// Multiplies the sky's luminance (in kcd/m²) into the renderer's linear units.
-    pub exposure: f64,
+    /// Per-channel factors from the model's luminance (kcd/m²) to the renderer's linear
+    /// units: an exposure and a white balance.
+    pub exposure: [f64; 3],
 }
 
 impl Sky {
@@ -27,11 +28,13 @@ impl Sky {
         let mut sky = Sky {
             sun,
             turbidity,
-            exposure: 1.0,
+            exposure: [1.0; 3],
         };
-        // Expose so that the horizon opposite the sun is a mid-bright 0.6.
+        // Expose so that the horizon opposite the sun is mid-bright and white-balance it to a
+        // faint blue (the model's raw horizon is lilac); the zenith stays a deeper blue.
         let reference = sky.radiance_raw(&Vector3::new(-sun.x, 0.02, -sun.z).normalize());
-        sky.exposure = 0.6 / reference[1].max(1e-6);
+        let target = [0.55, 0.6, 0.68];
+        sky.exposure = [0, 1, 2].map(|k| target[k] / reference[k].max(1e-6));
         sky
     }
 
@@ -100,7 +103,8 @@ impl Sky {
 
     /// Linear-RGB radiance of the sky (and sun disk) toward `dir` (unit).
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        let mut c = self.radiance_raw(dir).map(|v| v * self.exposure);
+        let raw = self.radiance_raw(dir);
+        let mut c = [0, 1, 2].map(|k| raw[k] * self.exposure[k]);
         if dir.dot(&self.sun) > (0.27f64).to_radians().cos() {
             c = [40.0, 38.0, 34.0];
         }
