@@ -277,7 +277,7 @@ struct RawScene {
     #[serde(default)]
     meshes: Vec<S<RawMesh>>,
     #[serde(default)]
-    cameras: Vec<S<RawNamedCamera>>,
+    cameras: Vec<S<RawCamera>>,
     #[serde(default)]
     camera_path: Vec<S<RawCameraKey>>,
 }
@@ -306,18 +306,6 @@ struct RawMesh {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawNamedCamera {
-    name: S<String>,
-    position: S<[f64; 3]>,
-    look_at: S<[f64; 3]>,
-    up: Option<S<[f64; 3]>>,
-    fov_y_deg: S<f64>,
-    width: Option<S<i64>>,
-    height: Option<S<i64>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawCameraKey {
     frame: S<i64>,
     position: S<[f64; 3]>,
@@ -328,6 +316,8 @@ struct RawCameraKey {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCamera {
+    /// Only in `[[cameras]]`; the `[camera]` table is `main`.
+    name: Option<S<String>>,
     position: S<[f64; 3]>,
     look_at: S<[f64; 3]>,
     up: Option<S<[f64; 3]>>,
@@ -520,6 +510,13 @@ impl Ctx<'_> {
         };
         let inside = |p: &Vector3<f64>| bounds.contains(p) && (!ground || p.y >= 0.0);
 
+        if let Some(n) = &raw.camera.get_ref().name {
+            return Err(self.err(
+                n.span(),
+                "camera.name",
+                "the [camera] table is always called `main`; name only [[cameras]]".into(),
+            ));
+        }
         let camera = self.camera(
             raw.camera.get_ref(),
             raw.camera.span(),
@@ -842,29 +839,23 @@ impl Ctx<'_> {
         let mut cameras: Vec<NamedCamera> = Vec::new();
         for (i, c) in raw.cameras.iter().enumerate() {
             let rc = c.get_ref();
-            let name = rc.name.get_ref().clone();
+            let at = format!("cameras[{i}]");
+            let Some(name_s) = &rc.name else {
+                return Err(self.err(
+                    c.span(),
+                    &format!("{at}.name"),
+                    "missing: every extra camera needs a name".into(),
+                ));
+            };
+            let name = name_s.get_ref().clone();
             if name == "main" || cameras.iter().any(|k| k.name == name) {
                 return Err(self.err(
-                    rc.name.span(),
-                    &format!("cameras[{i}].name"),
+                    name_s.span(),
+                    &format!("{at}.name"),
                     format!("`{name}` is taken (`main` is the [camera] table)"),
                 ));
             }
-            let fields = RawCamera {
-                position: rc.position.clone(),
-                look_at: rc.look_at.clone(),
-                up: rc.up.clone(),
-                fov_y_deg: rc.fov_y_deg.clone(),
-                width: rc.width.clone(),
-                height: rc.height.clone(),
-            };
-            let camera = self.camera(
-                &fields,
-                c.span(),
-                &format!("cameras[{i}]"),
-                Some((main.width, main.height)),
-                inside,
-            )?;
+            let camera = self.camera(rc, c.span(), &at, Some((main.width, main.height)), inside)?;
             cameras.push(NamedCamera { name, camera });
         }
         let mut camera_path: Vec<CameraKey> = Vec::new();

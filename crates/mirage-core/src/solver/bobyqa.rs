@@ -5,7 +5,9 @@
 //! the trust-region radius it had reached. That keeps a GUI frame short at the price of
 //! rebuilding the quadratic model (`2n + 1` evaluations) once per step.
 
-use super::{Cost, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped};
+use super::{
+    Cost, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped, finished,
+};
 use bobyqa::{Config, Status};
 
 /// Evaluations per step.
@@ -78,16 +80,13 @@ impl Solver for Bobyqa {
         if let Some(t) = self.done {
             return Some(t);
         }
-        if self.state.max_distance_m() <= self.options.converge_m {
-            return self.finish(Termination::Converged);
+        if let Some(t) = finished(&self.state, &self.options) {
+            return self.finish(t);
         }
         let budget = self
             .options
             .max_evaluations
             .saturating_sub(self.state.evaluations);
-        if self.state.iterations >= self.options.max_iterations {
-            return self.finish(Termination::MaxIterations);
-        }
         let n = self.problem.free.len();
         let npt = 2 * n + 1;
         if budget <= npt + 1 {

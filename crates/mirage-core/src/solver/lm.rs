@@ -11,7 +11,9 @@
 //! - M. K. Transtrum, J. P. Sethna, "Improvements to the Levenberg–Marquardt algorithm for
 //!   nonlinear least-squares minimization", arXiv:1201.5885, 2012.
 
-use super::{Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped};
+use super::{
+    Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped, finished,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Levenberg–Marquardt solver state.
@@ -78,11 +80,8 @@ impl Solver for Lm {
         if let Some(t) = self.done {
             return Some(t);
         }
-        if self.state.max_distance_m() <= self.options.converge_m {
-            return self.finish(Termination::Converged);
-        }
-        if self.state.iterations >= self.options.max_iterations {
-            return self.finish(Termination::MaxIterations);
+        if let Some(t) = finished(&self.state, &self.options) {
+            return self.finish(t);
         }
         if self.state.evaluations >= self.options.max_evaluations {
             return self.finish(Termination::MaxEvaluations);

@@ -129,6 +129,17 @@ pub enum SolveError {
     Trace { pair: usize, error: TraceError },
 }
 
+/// The stop every solver checks before a step: converged, or out of iterations.
+fn finished(state: &SolveState, options: &SolveOptions) -> Option<Termination> {
+    if state.max_distance_m() <= options.converge_m {
+        Some(Termination::Converged)
+    } else if state.iterations >= options.max_iterations {
+        Some(Termination::MaxIterations)
+    } else {
+        None
+    }
+}
+
 /// A stepwise solver.
 pub trait Solver: Send {
     /// Advances by one iteration (one trial step); `Some` once the solve is over.
