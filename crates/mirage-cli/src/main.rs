@@ -96,6 +96,11 @@ enum Command {
         #[arg(long)]
         frames: Option<String>,
     },
+    /// Open the interactive editor on a scene (a built-in demo when omitted).
+    Edit {
+        /// Scene file (TOML) or `builtin:NAME`; default `builtin:sea`.
+        scene: Option<PathBuf>,
+    },
     /// Solve and render every built-in demo (straight, curved, with markers) with an index page.
     Demo {
         /// Output folder.
@@ -207,6 +212,15 @@ fn main() -> ExitCode {
             render_cmd::demo(render_cmd::DemoArgs { out, width, height })
         }
         Command::Warp { plate, stmap, out } => render_cmd::warp(&plate, &stmap, &out),
+        Command::Edit { scene } => {
+            let scene = scene.or_else(|| Some(PathBuf::from("builtin:sea")));
+            run::load_scene(&scene, &None).and_then(|(s, _)| {
+                let path = scene.filter(|p| !p.to_string_lossy().starts_with("builtin:"));
+                mirage_edit::run(s, path)
+                    .map(|_| ExitCode::SUCCESS)
+                    .map_err(run::runtime)
+            })
+        }
     };
     match result {
         Ok(code) => code,

@@ -62,15 +62,15 @@ fn plane_offset(problem: &Problem, i: usize) -> Option<f64> {
 /// Most pairs for which the pairwise conflict search runs (it is quadratic).
 const MAX_PAIRWISE: usize = 12;
 
-/// Residuals of `params` and, for unmet pairs, what stands in their way.
-pub fn diagnose(
+/// Every pair's residual at `params`, in metres and pixels.
+pub fn pair_reports(
     problem: &Problem,
     camera: &Camera,
     names: &[Option<String>],
     params: &[f64],
     options: &SolveOptions,
-) -> Diagnosis {
-    let pairs: Vec<PairReport> = (0..problem.pairs.len())
+) -> Vec<PairReport> {
+    (0..problem.pairs.len())
         .map(|i| {
             let src = problem.pairs[i].source();
             let (residual_m, closest) = match problem.trace_pair::<f64>(params, i) {
@@ -90,7 +90,18 @@ pub fn diagnose(
                 closest: closest.into(),
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Residuals of `params` and, for unmet pairs, what stands in their way.
+pub fn diagnose(
+    problem: &Problem,
+    camera: &Camera,
+    names: &[Option<String>],
+    params: &[f64],
+    options: &SolveOptions,
+) -> Diagnosis {
+    let pairs = pair_reports(problem, camera, names, params, options);
     let unmet: Vec<usize> = pairs.iter().filter(|p| !p.met).map(|p| p.index).collect();
     let label = |i: usize| match &pairs[i].name {
         Some(n) => format!("pair {i} ({n})"),

@@ -1,0 +1,27 @@
+//! The interactive mirage editor (thesis ch. 5): place source-to-destination pairs on the
+//! scene, watch the solver bend the light, adjust the field by hand.
+//!
+//! - [`state`]: [`state::Session`] — pairs, undo/redo and the background solve, no GUI.
+//! - [`app`]: [`app::Editor`] — the eframe/egui window: viewport, markers, pair list,
+//!   sliders, `n(h)` plot, files.
+//!
+//! Crates: `eframe`/`egui` 0.37 (wgpu backend) for the window, `egui_kittest` for headless
+//! UI tests; the viewport draws the core renderer's image.
+
+pub mod app;
+pub mod state;
+
+use std::path::PathBuf;
+
+/// Opens the editor window on `scene` (a built-in demo when `None`).
+pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<(), String> {
+    let editor = app::Editor::new(scene, path)?;
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1400.0, 820.0])
+            .with_title("mirage"),
+        ..Default::default()
+    };
+    eframe::run_native("mirage", options, Box::new(|_cc| Ok(Box::new(editor))))
+        .map_err(|e| e.to_string())
+}

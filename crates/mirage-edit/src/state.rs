@@ -1,0 +1,415 @@
+//! The editing session as plain state, free of any GUI: the scene, the point pairs being
+//! placed, undo and redo, and the solve running in the background.
+//!
+//! Solving runs on its own thread over the core's stepwise solver, reporting progress
+//! through a channel; every edit supersedes the running solve (its cancel flag is set and its
+//! channel dropped) and starts a new one warm from the current parameters, so dragging a
+//! point re-solves live.
+
+use mirage_core::diagnostics::{Diagnosis, PairReport, diagnose, pair_reports};
+use mirage_core::pairs::PointPair;
+use mirage_core::scene::{NamedPair, Scene};
+use mirage_core::solver::{SolveState, Termination, start};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, channel};
+
+/// What a click in the viewport does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placing {
+    /// The next click places a pair's destination.
+    Destination,
+    /// The next click places the source of the pending destination.
+    Source,
+}
+
+/// The undoable part of the session.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub pairs: Vec<NamedPair>,
+    pub params: Vec<f64>,
+}
+
+/// A message from the solver thread.
+#[derive(Clone, Debug)]
+enum Progress {
+    Step(SolveState),
+    Done(SolveState, Termination, Diagnosis),
+    Failed(String),
+}
+
+/// The background solve.
+struct Job {
+    cancel: Arc<AtomicBool>,
+    rx: Receiver<Progress>,
+}
+
+/// Where the last solve stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SolveStatus {
+    Idle,
+    Running {
+        iterations: usize,
+        max_residual_m: f64,
+    },
+    Finished {
+        termination: Termination,
+    },
+    Failed(String),
+}
+
+/// The whole editing session.
+pub struct Session {
+    pub scene: Scene,
+    pub placing: Placing,
+    /// A destination waiting for its source.
+    pub pending: Option<[f64; 3]>,
+    undo: Vec<Snapshot>,
+    redo: Vec<Snapshot>,
+    pub status: SolveStatus,
+    /// Per-pair residuals of the current parameters.
+    pub reports: Vec<PairReport>,
+    /// What the last finished solve found out about unmet pairs.
+    pub diagnosis: Option<Diagnosis>,
+    pub dirty: bool,
+    job: Option<Job>,
+}
+
+impl Session {
+    pub fn new(scene: Scene) -> Session {
+        let mut s = Session {
+            scene,
+            placing: Placing::Destination,
+            pending: None,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            status: SolveStatus::Idle,
+            reports: Vec::new(),
+            diagnosis: None,
+            dirty: false,
+            job: None,
+        };
+        s.rediagnose();
+        s
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            pairs: self.scene.pairs.clone(),
+            params: self.scene.params.clone(),
+        }
+    }
+
+    fn restore(&mut self, s: Snapshot) {
+        self.scene.pairs = s.pairs;
+        self.scene.params = s.params;
+        self.dirty = true;
+        self.cancel_solve();
+        self.rediagnose();
+    }
+
+    /// Records the current state before an edit.
+    fn checkpoint(&mut self) {
+        self.undo.push(self.snapshot());
+        self.redo.clear();
+        self.dirty = true;
+    }
+
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    pub fn undo(&mut self) {
+        if let Some(s) = self.undo.pop() {
+            self.redo.push(self.snapshot());
+            self.restore(s);
+        }
+    }
+
+    pub fn redo(&mut self) {
+        if let Some(s) = self.redo.pop() {
+            self.undo.push(self.snapshot());
+            self.restore(s);
+        }
+    }
+
+    /// A click on the scene at `point`: places a destination, or the pending pair's source.
+    /// With `anchor` the click makes a whole anchor pair at once.
+    pub fn click(&mut self, point: [f64; 3], anchor: bool) {
+        if anchor {
+            self.add_pair(point, point);
+            return;
+        }
+        match self.placing {
+            Placing::Destination => {
+                self.pending = Some(point);
+                self.placing = Placing::Source;
+            }
+            Placing::Source => {
+                if let Some(dst) = self.pending.take() {
+                    self.add_pair(point, dst);
+                }
+                self.placing = Placing::Destination;
+            }
+        }
+    }
+
+    /// Finishes placing: a pending destination without a source becomes an anchor.
+    pub fn finalize(&mut self) {
+        if let Some(dst) = self.pending.take() {
+            self.add_pair(dst, dst);
+        }
+        self.placing = Placing::Destination;
+    }
+
+    pub fn add_pair(&mut self, source: [f64; 3], destination: [f64; 3]) {
+        self.checkpoint();
+        self.scene.pairs.push(NamedPair {
+            name: None,
+            pair: PointPair {
+                source,
+                destination,
+            },
+        });
+        self.solve();
+    }
+
+    pub fn delete_pair(&mut self, i: usize) {
+        if i < self.scene.pairs.len() {
+            self.checkpoint();
+            self.scene.pairs.remove(i);
+            self.solve();
+        }
+    }
+
+    /// Moves one end of pair `i`; `begin` starts a drag (one undo step for the whole drag).
+    pub fn move_point(&mut self, i: usize, source_end: bool, to: [f64; 3], begin: bool) {
+        if i >= self.scene.pairs.len() {
+            return;
+        }
+        if begin {
+            self.checkpoint();
+        }
+        let p = &mut self.scene.pairs[i].pair;
+        let anchor = p.is_anchor();
+        if source_end || anchor {
+            p.source = to;
+        }
+        if !source_end || anchor {
+            p.destination = to;
+        }
+        self.dirty = true;
+        self.solve();
+    }
+
+    /// Sets one parameter directly (a slider): no solve, the view follows at once.
+    pub fn set_param(&mut self, i: usize, v: f64, begin: bool) {
+        if begin {
+            self.checkpoint();
+        }
+        self.cancel_solve();
+        self.scene.params[i] = v.clamp(self.scene.lower[i], self.scene.upper[i]);
+        self.dirty = true;
+        self.rediagnose();
+    }
+
+    fn cancel_solve(&mut self) {
+        if let Some(job) = self.job.take() {
+            job.cancel.store(true, Ordering::Relaxed);
+        }
+        self.status = SolveStatus::Idle;
+        self.diagnosis = None;
+    }
+
+    /// Starts a solve from the current parameters, superseding any running one.
+    pub fn solve(&mut self) {
+        self.cancel_solve();
+        if self.scene.pairs.is_empty() {
+            self.rediagnose();
+            return;
+        }
+        let (tx, rx) = channel();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = cancel.clone();
+        let problem = self.scene.problem();
+        let params = self.scene.params.clone();
+        let options = self.scene.solver;
+        let camera = self.scene.camera;
+        let names: Vec<Option<String>> = self.scene.pairs.iter().map(|p| p.name.clone()).collect();
+        std::thread::spawn(move || {
+            let mut solver = match start(problem.clone(), &params, &options) {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = tx.send(Progress::Failed(e.to_string()));
+                    return;
+                }
+            };
+            while !flag.load(Ordering::Relaxed) {
+                let done = solver.step();
+                let state = solver.state().clone();
+                let sent = match done {
+                    Some(t) => {
+                        let diagnosis =
+                            diagnose(&problem, &camera, &names, &state.params, &options);
+                        let _ = tx.send(Progress::Done(state, t, diagnosis));
+                        return;
+                    }
+                    None => tx.send(Progress::Step(state)),
+                };
+                if sent.is_err() {
+                    return;
+                }
+            }
+        });
+        self.job = Some(Job { cancel, rx });
+        self.status = SolveStatus::Running {
+            iterations: 0,
+            max_residual_m: f64::INFINITY,
+        };
+    }
+
+    /// Takes what the solver thread reported; returns whether anything changed.
+    pub fn poll(&mut self) -> bool {
+        let Some(job) = &self.job else { return false };
+        let mut changed = false;
+        let mut finished = None;
+        while let Ok(msg) = job.rx.try_recv() {
+            changed = true;
+            match msg {
+                Progress::Step(state) => {
+                    self.status = SolveStatus::Running {
+                        iterations: state.iterations,
+                        max_residual_m: state.max_distance_m(),
+                    };
+                    self.scene.params = state.params;
+                }
+                Progress::Done(state, t, diagnosis) => {
+                    self.scene.params = state.params;
+                    self.diagnosis = Some(diagnosis);
+                    finished = Some(SolveStatus::Finished { termination: t });
+                }
+                Progress::Failed(e) => finished = Some(SolveStatus::Failed(e)),
+            }
+        }
+        if let Some(status) = finished {
+            self.status = status;
+            self.job = None;
+            self.rediagnose();
+        }
+        changed
+    }
+
+    /// Whether a solve is running.
+    pub fn solving(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Blocks until the running solve finishes (tests, batch use).
+    pub fn wait(&mut self) {
+        while self.solving() {
+            if !self.poll() {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        }
+    }
+
+    fn rediagnose(&mut self) {
+        let names: Vec<Option<String>> = self.scene.pairs.iter().map(|p| p.name.clone()).collect();
+        self.reports = pair_reports(
+            &self.scene.problem(),
+            &self.scene.camera,
+            &names,
+            &self.scene.params,
+            &self.scene.solver,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn sea() -> Session {
+        let text = mirage_render::demo::DEMOS
+            .iter()
+            .find(|d| d.0 == "sea")
+            .unwrap()
+            .1;
+        let mut scene = Scene::parse(text, "sea", Path::new(".")).unwrap();
+        scene.pairs.clear();
+        Session::new(scene)
+    }
+
+    #[test]
+    fn destination_then_source_makes_a_pair_that_the_solve_meets() {
+        let mut s = sea();
+        s.click([0.0, 14.0, 3000.0], false);
+        assert_eq!((s.placing, s.scene.pairs.len()), (Placing::Source, 0));
+        s.click([0.0, 6.0, 3000.0], false);
+        assert_eq!(s.scene.pairs.len(), 1);
+        assert_eq!(s.scene.pairs[0].pair.destination, [0.0, 14.0, 3000.0]);
+        s.wait();
+        assert!(
+            matches!(
+                s.status,
+                SolveStatus::Finished {
+                    termination: Termination::Converged
+                }
+            ),
+            "{:?}",
+            s.status
+        );
+        assert!(s.reports[0].met && s.reports[0].residual_m < 1e-3);
+    }
+
+    #[test]
+    fn anchors_undo_and_redo() {
+        let mut s = sea();
+        s.click([0.0, 1.0, 1200.0], true);
+        assert!(s.scene.pairs[0].pair.is_anchor());
+        s.click([0.0, 14.0, 3000.0], false);
+        s.finalize();
+        assert_eq!(
+            s.scene.pairs.len(),
+            2,
+            "a destination left without a source becomes an anchor"
+        );
+        s.wait();
+        let solved = s.snapshot();
+        s.undo();
+        assert_eq!(s.scene.pairs.len(), 1);
+        s.undo();
+        assert!(s.scene.pairs.is_empty() && !s.can_undo());
+        s.redo();
+        s.redo();
+        assert_eq!(
+            s.snapshot(),
+            solved,
+            "redo returns to the solved state that undo left"
+        );
+    }
+
+    #[test]
+    fn an_edit_supersedes_the_running_solve() {
+        let mut s = sea();
+        s.add_pair([0.0, 6.0, 3000.0], [0.0, 14.0, 3000.0]);
+        assert!(s.solving());
+        // Drag the destination twice while solving; only the last position counts.
+        s.move_point(0, false, [0.0, 13.0, 3000.0], true);
+        s.move_point(0, false, [0.0, 12.0, 3000.0], false);
+        s.wait();
+        assert_eq!(s.scene.pairs[0].pair.destination, [0.0, 12.0, 3000.0]);
+        assert!(s.reports[0].met, "{:?}", s.reports);
+        s.undo();
+        assert_eq!(
+            s.scene.pairs[0].pair.destination,
+            [0.0, 14.0, 3000.0],
+            "one drag is one undo step"
+        );
+    }
+}
