@@ -63,39 +63,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Render the scene's view with curved (or straight) rays to PNG or EXR.
-    Render {
-        /// Scene file (TOML) or `builtin:NAME` (road, sea, fata-morgana, flat).
-        scene: PathBuf,
-        /// Parameters from a saved solution (else the scene's own).
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Solve the scene first and render the solution.
-        #[arg(long, conflicts_with = "params")]
-        solve: bool,
-        #[arg(long)]
-        width: Option<u32>,
-        #[arg(long)]
-        height: Option<u32>,
-        /// Output image: .png (8-bit sRGB) or .exr (linear float). With --frames, `####`
-        /// in the name becomes the frame number.
-        #[arg(long)]
-        out: PathBuf,
-        /// Straight rays (no refraction), for comparison.
-        #[arg(long)]
-        straight: bool,
-        /// Extra planes, comma-separated: depth, stmap (written as NAME.depth.exr, NAME.stmap.exr).
-        #[arg(long, value_delimiter = ',')]
-        aov: Vec<String>,
-        /// Draw the pair markers (thesis Table 6.1) into the image (PNG only).
-        #[arg(long)]
-        overlay: bool,
-        /// Render from the named camera (`main` is [camera]).
-        #[arg(long)]
-        camera: Option<String>,
-        /// Render frames A-B of the scene's camera path, one file per frame.
-        #[arg(long)]
-        frames: Option<String>,
-    },
+    Render(render_cmd::RenderArgs),
     /// Open the interactive editor on a scene (a built-in demo when omitted).
     Edit {
         /// Scene file (TOML) or `builtin:NAME`; default `builtin:sea`.
@@ -183,31 +151,7 @@ fn main() -> ExitCode {
             json,
             rays,
         }),
-        Command::Render {
-            scene,
-            params,
-            solve,
-            width,
-            height,
-            out,
-            straight,
-            aov,
-            overlay,
-            camera,
-            frames,
-        } => render_cmd::render(render_cmd::RenderArgs {
-            scene: Some(scene),
-            params,
-            solve,
-            width,
-            height,
-            out,
-            straight,
-            aov,
-            overlay,
-            camera,
-            frames,
-        }),
+        Command::Render(args) => render_cmd::render(args),
         Command::Demo { out, width, height } => {
             render_cmd::demo(render_cmd::DemoArgs { out, width, height })
         }

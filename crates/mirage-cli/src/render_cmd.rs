@@ -14,17 +14,38 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+#[derive(clap::Args)]
 pub struct RenderArgs {
-    pub scene: Option<PathBuf>,
+    /// Scene file (TOML) or `builtin:NAME` (road, sea, fata-morgana, flat).
+    pub scene: PathBuf,
+    /// Parameters from a saved solution (else the scene's own).
+    #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Solve the scene first and render the solution.
+    #[arg(long, conflicts_with = "params")]
     pub solve: bool,
+    #[arg(long)]
     pub width: Option<u32>,
+    #[arg(long)]
     pub height: Option<u32>,
+    /// Output image: .png (8-bit sRGB) or .exr (linear float). With --frames, `####` in the
+    /// name becomes the frame number.
+    #[arg(long)]
     pub out: PathBuf,
+    /// Straight rays (no refraction), for comparison.
+    #[arg(long)]
     pub straight: bool,
+    /// Extra planes, comma-separated: depth, stmap (written as NAME.depth.exr, NAME.stmap.exr).
+    #[arg(long, value_delimiter = ',')]
     pub aov: Vec<String>,
+    /// Draw the pair markers (thesis Table 6.1) into the image (PNG only).
+    #[arg(long)]
     pub overlay: bool,
+    /// Render from the named camera (`main` is [camera]).
+    #[arg(long)]
     pub camera: Option<String>,
+    /// Render frames A-B of the scene's camera path, one file per frame.
+    #[arg(long)]
     pub frames: Option<String>,
 }
 
@@ -253,7 +274,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         }
     }
     let frames = args.frames.as_deref().map(parse_frames).transpose()?;
-    let (mut scene, _) = load_scene(&args.scene, &args.params)?;
+    let (mut scene, _) = load_scene(&Some(args.scene.clone()), &args.params)?;
     let base_camera = match &args.camera {
         Some(name) => scene.named_camera(name).ok_or_else(|| {
             let names: Vec<&str> = std::iter::once("main")

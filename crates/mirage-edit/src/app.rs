@@ -51,6 +51,8 @@ pub struct Editor {
     pub mode: ViewMode,
     pub path: Option<PathBuf>,
     pub path_text: String,
+    /// Where "Export" writes the current view (`.png` or `.exr`, plus `NAME.stmap.exr`).
+    pub export_text: String,
     pub recent: Vec<PathBuf>,
     pub error: Option<String>,
     confirm: Option<Pending>,
@@ -82,6 +84,7 @@ impl Editor {
             session,
             world,
             mode: ViewMode::Curved,
+            export_text: "view.png".into(),
             path_text: path
                 .as_ref()
                 .map(|p| p.display().to_string())
@@ -149,6 +152,63 @@ impl Editor {
                 self.path = Some(path);
             }
             Err(e) => self.error = Some(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// Renders the current view at the scene camera's full resolution with curved rays (or
+    /// straight ones in the Straight mode) to `path` (.png or .exr), with its STMap beside it.
+    pub fn export(&mut self, path: PathBuf) {
+        use mirage_render::image_io::{Rgb, write_exr, write_png, write_stmap_exr};
+        let s = &self.session.scene;
+        let cam = Camera {
+            width: s.camera.width,
+            height: s.camera.height,
+            ..self.camera
+        };
+        let frame = Renderer::new(
+            &self.world,
+            &s.field,
+            &s.params,
+            s.settings,
+            cam,
+            self.mode == ViewMode::Straight,
+        )
+        .render(
+            Aovs {
+                depth: false,
+                stmap: true,
+            },
+            &|_| {},
+        );
+        let image = Rgb {
+            width: frame.width,
+            height: frame.height,
+            pixels: frame.color.clone(),
+        };
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let written = match ext.as_deref() {
+            Some("png") => write_png(&path, &image),
+            Some("exr") => write_exr(&path, &image),
+            _ => Err(format!("{}: export to .png or .exr", path.display())),
+        }
+        .and_then(|()| {
+            let stem = path
+                .file_stem()
+                .map(|x| x.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let stmap = frame.stmap.unwrap_or_default();
+            write_stmap_exr(
+                &path.with_file_name(format!("{stem}.stmap.exr")),
+                frame.width,
+                frame.height,
+                &stmap,
+            )
+        });
+        if let Err(e) = written {
+            self.error = Some(e);
         }
     }
 
@@ -465,6 +525,12 @@ impl Editor {
             }
             if ui.button("Save").clicked() && !self.path_text.is_empty() {
                 self.save(PathBuf::from(&self.path_text));
+            }
+            let label = ui.label("Export to:");
+            ui.add(egui::TextEdit::singleline(&mut self.export_text).desired_width(120.0))
+                .labelled_by(label.id);
+            if ui.button("Export").clicked() {
+                self.export(PathBuf::from(&self.export_text));
             }
             ui.menu_button("Recent", |ui| {
                 for p in self.recent.clone() {

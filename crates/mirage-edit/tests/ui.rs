@@ -139,6 +139,16 @@ fn saving_and_opening_round_trips_and_a_bad_file_keeps_the_session() {
     h.get_by_label("OK").click();
     h.run_steps(2);
     assert!(h.state().error.is_none());
+    // Export the view with its STMap.
+    let view = dir.path().join("view.exr");
+    h.state_mut().export_text = view.display().to_string();
+    h.get_by_label("Export").click();
+    h.run_steps(2);
+    assert!(
+        view.exists() && dir.path().join("view.stmap.exr").exists(),
+        "{:?}",
+        h.state().error
+    );
 }
 
 #[test]
