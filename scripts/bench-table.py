@@ -38,9 +38,10 @@ for bench in sorted(p.parent.parent for p in root.glob("frame_1280x720/*/new/est
     frames.setdefault(scene, {})[mode] = median_ms(bench)
 if frames:
     print()
-    print("| demo | straight frame | curved frame | curved / straight | curved rays/s |")
-    print("|---|---|---|---|---|")
+    print("| demo | straight frame | curved frame | curved / straight | curved rays/s | editor preview 320×180 |")
+    print("|---|---|---|---|---|---|")
     for scene, m in sorted(frames.items()):
-        s, c = m.get("straight"), m.get("curved")
+        s, c, p = m.get("straight"), m.get("curved"), m.get("preview320")
         if s and c:
-            print(f"| {scene} | {s:.0f} ms | {c:.0f} ms | {c / s:.2f}× | {1280 * 720 / (c / 1e3) / 1e6:.2f} M |")
+            preview = f"{p:.1f} ms" if p else "–"
+            print(f"| {scene} | {s:.0f} ms | {c:.0f} ms | {c / s:.2f}× | {1280 * 720 / (c / 1e3) / 1e6:.2f} M | {preview} |")

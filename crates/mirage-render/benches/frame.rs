@@ -37,6 +37,25 @@ fn bench_frames(c: &mut Criterion) {
                 })
             });
         }
+        // The editor's CPU viewport: a quarter of a 1280×720 view.
+        let preview = mirage_core::camera::Camera {
+            width: 320,
+            height: 180,
+            ..camera
+        };
+        group.bench_function(format!("{name}/preview320"), |b| {
+            b.iter(|| {
+                Renderer::new(
+                    &w,
+                    &scene.field,
+                    &scene.params,
+                    scene.settings,
+                    preview,
+                    false,
+                )
+                .render(Aovs::default(), &|_| {})
+            })
+        });
     }
     group.finish();
 }
