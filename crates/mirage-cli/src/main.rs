@@ -12,7 +12,7 @@ mod plot;
 mod render_cmd;
 mod run;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,40 +28,10 @@ struct Cli {
     command: Command,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum SolverArg {
-    Lm,
-    Bobyqa,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum CostArg {
-    LeastSquares,
-    Thesis,
-}
-
 #[derive(Subcommand)]
 enum Command {
     /// Find the field parameters that bend each pair's line of sight through its source.
-    Solve {
-        /// Scene file (TOML); the built-in default scene when omitted.
-        scene: Option<PathBuf>,
-        /// Solver (default: the scene's `[solver] method`, else lm).
-        #[arg(long)]
-        solver: Option<SolverArg>,
-        /// What BOBYQA minimizes.
-        #[arg(long)]
-        cost: Option<CostArg>,
-        /// Start from a saved solution (the JSON `mirage solve --json` prints).
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Print one JSON object instead of the report.
-        #[arg(long)]
-        json: bool,
-        /// Also write the JSON solution to this file.
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Solve(run::SolveArgs),
     /// Render the scene's view with curved (or straight) rays to PNG or EXR.
     Render(render_cmd::RenderArgs),
     /// Open the interactive editor on a scene (a built-in demo when omitted).
@@ -91,66 +61,14 @@ enum Command {
         out: PathBuf,
     },
     /// Draw the light paths: side view with markers and the n(h) profile.
-    Trace {
-        /// Scene file (TOML); the built-in default scene when omitted.
-        scene: Option<PathBuf>,
-        /// Parameters from a saved solution (else the scene's own).
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Solve the scene first and trace the solution.
-        #[arg(long, conflicts_with = "params")]
-        solve: bool,
-        /// Output file: .svg, .png or .json.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print the paths' sample points as JSON on stdout.
-        #[arg(long)]
-        json: bool,
-        /// Extra rays fanned over the camera's vertical field of view.
-        #[arg(long, default_value_t = 9)]
-        rays: usize,
-    },
+    Trace(run::TraceArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Solve {
-            scene,
-            solver,
-            cost,
-            params,
-            json,
-            out,
-        } => run::solve(run::SolveArgs {
-            scene,
-            solver: solver.map(|s| match s {
-                SolverArg::Lm => mirage_core::solver::Method::Lm,
-                SolverArg::Bobyqa => mirage_core::solver::Method::Bobyqa,
-            }),
-            cost: cost.map(|c| match c {
-                CostArg::LeastSquares => mirage_core::solver::Cost::LeastSquares,
-                CostArg::Thesis => mirage_core::solver::Cost::Thesis,
-            }),
-            params,
-            json,
-            out,
-        }),
-        Command::Trace {
-            scene,
-            params,
-            solve,
-            out,
-            json,
-            rays,
-        } => run::trace(run::TraceArgs {
-            scene,
-            params,
-            solve,
-            out,
-            json,
-            rays,
-        }),
+        Command::Solve(args) => run::solve(args),
+        Command::Trace(args) => run::trace(args),
         Command::Render(args) => render_cmd::render(args),
         Command::Demo { out, width, height } => {
             render_cmd::demo(render_cmd::DemoArgs { out, width, height })

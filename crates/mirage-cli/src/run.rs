@@ -38,21 +38,57 @@ pub fn runtime(message: impl ToString) -> Failure {
 
 const UNMET: u8 = 3;
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum SolverArg {
+    Lm,
+    Bobyqa,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum CostArg {
+    LeastSquares,
+    Thesis,
+}
+
+#[derive(clap::Args)]
 pub struct SolveArgs {
+    /// Scene file (TOML) or `builtin:NAME`; the built-in default scene when omitted.
     pub scene: Option<PathBuf>,
-    pub solver: Option<Method>,
-    pub cost: Option<Cost>,
+    /// Solver (default: the scene's `[solver] method`, else lm).
+    #[arg(long)]
+    pub solver: Option<SolverArg>,
+    /// What BOBYQA minimizes.
+    #[arg(long)]
+    pub cost: Option<CostArg>,
+    /// Start from a saved solution (the JSON `mirage solve --json` prints).
+    #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
     pub json: bool,
+    /// Also write the JSON solution to this file.
+    #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
+#[derive(clap::Args)]
 pub struct TraceArgs {
+    /// Scene file (TOML) or `builtin:NAME`; the built-in default scene when omitted.
     pub scene: Option<PathBuf>,
+    /// Parameters from a saved solution (else the scene's own).
+    #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Solve the scene first and trace the solution.
+    #[arg(long, conflicts_with = "params")]
     pub solve: bool,
+    /// Output file: .svg, .png or .json.
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Print the paths' sample points as JSON on stdout.
+    #[arg(long)]
     pub json: bool,
+    /// Extra rays fanned over the camera's vertical field of view.
+    #[arg(long, default_value_t = 9)]
     pub rays: usize,
 }
 
@@ -177,10 +213,16 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
     let (scene, name) = load_scene(&args.scene, &args.params)?;
     let mut options = scene.solver;
     if let Some(m) = args.solver {
-        options.method = m;
+        options.method = match m {
+            SolverArg::Lm => Method::Lm,
+            SolverArg::Bobyqa => Method::Bobyqa,
+        };
     }
     if let Some(c) = args.cost {
-        options.cost = c;
+        options.cost = match c {
+            CostArg::LeastSquares => Cost::LeastSquares,
+            CostArg::Thesis => Cost::Thesis,
+        };
     }
     let (solution, solve_ms) = solve_scene(&scene, &options)?;
     let params = &solution.state.params;
