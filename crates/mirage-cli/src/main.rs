@@ -32,6 +32,8 @@ struct Cli {
 enum Command {
     /// Find the field parameters that bend each pair's line of sight through its source.
     Solve(run::SolveArgs),
+    /// Draw the light paths: side view with markers and the n(h) profile.
+    Trace(run::TraceArgs),
     /// Render the scene's view with curved (or straight) rays to PNG or EXR.
     Render(render_cmd::RenderArgs),
     /// Open the interactive editor on a scene (a built-in demo when omitted).
@@ -60,8 +62,6 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Draw the light paths: side view with markers and the n(h) profile.
-    Trace(run::TraceArgs),
 }
 
 fn main() -> ExitCode {
