@@ -14,6 +14,8 @@ use mirage_render::scene_world::world;
 use mirage_render::world::World;
 use nalgebra::Vector3;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, channel};
 
 /// Straight, curved, or both halves of one frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +30,13 @@ const LINE_OF_SIGHT: Color32 = Color32::from_rgb(110, 198, 240);
 const DESTINATION: Color32 = Color32::from_rgb(31, 79, 255);
 const SOURCE: Color32 = Color32::from_rgb(255, 140, 26);
 const UNMET: Color32 = Color32::from_rgb(230, 40, 40);
+
+/// A rendered viewport picture and the view it shows.
+struct Preview {
+    key: u64,
+    size: [usize; 2],
+    rgba: Vec<u8>,
+}
 
 /// Which marker a drag holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,7 +54,7 @@ enum Pending {
 /// The editor.
 pub struct Editor {
     pub session: Session,
-    world: World,
+    world: Arc<World>,
     /// The view's camera (navigation changes it; the scene's camera stays as saved).
     pub camera: Camera,
     pub mode: ViewMode,
@@ -57,7 +66,10 @@ pub struct Editor {
     pub error: Option<String>,
     confirm: Option<Pending>,
     texture: Option<egui::TextureHandle>,
-    rendered: Option<(u64, [usize; 2])>,
+    /// The view (key) the texture shows.
+    rendered: Option<u64>,
+    /// Where the picture of a render in flight on a worker thread arrives.
+    rendering: Option<Receiver<Preview>>,
     grab: Option<Grab>,
     viewport: Option<Rect>,
     pub show: Markers,
@@ -82,7 +94,7 @@ impl Editor {
         Ok(Editor {
             camera: session.scene.camera,
             session,
-            world,
+            world: Arc::new(world),
             mode: ViewMode::Curved,
             export_text: "view.png".into(),
             path_text: path
@@ -95,6 +107,7 @@ impl Editor {
             confirm: None,
             texture: None,
             rendered: None,
+            rendering: None,
             grab: None,
             viewport: None,
             show: Markers {
@@ -120,7 +133,7 @@ impl Editor {
                 self.camera = scene.camera;
                 self.session = Session::new(scene);
                 self.session.solve();
-                self.world = w;
+                self.world = Arc::new(w);
                 self.path_text = path.display().to_string();
                 self.recent.retain(|p| p != &path);
                 self.recent.insert(0, path.clone());
@@ -270,13 +283,34 @@ impl Editor {
         h.finish()
     }
 
+    /// Keeps the viewport texture current: renders off the UI thread (one render in flight;
+    /// when it lands and the view has changed meanwhile, the next starts), so dragging and
+    /// solving never wait for the picture.
     fn render_view(&mut self, ctx: &egui::Context, rect: Rect) {
+        if let Some(rx) = &self.rendering
+            && let Ok(Preview { key, size, rgba }) = rx.try_recv()
+        {
+            let image = egui::ColorImage::from_rgba_unmultiplied(size, &rgba);
+            match &mut self.texture {
+                Some(t) => t.set(image, egui::TextureOptions::LINEAR),
+                None => {
+                    self.texture =
+                        Some(ctx.load_texture("viewport", image, egui::TextureOptions::LINEAR))
+                }
+            }
+            self.rendered = Some(key);
+            self.rendering = None;
+        }
         let size = [
             ((rect.width() / 4.0) as usize).max(16),
             ((rect.height() / 4.0) as usize).max(9),
         ];
         let key = self.view_key(size);
-        if self.rendered == Some((key, size)) && self.texture.is_some() {
+        if self.rendered == Some(key) {
+            return;
+        }
+        ctx.request_repaint();
+        if self.rendering.is_some() {
             return;
         }
         let cam = Camera {
@@ -285,41 +319,46 @@ impl Editor {
             ..self.camera
         };
         let s = &self.session.scene;
-        let frame = |straight| {
-            Renderer::new(&self.world, &s.field, &s.params, s.settings, cam, straight)
-                .render(Aovs::default(), &|_| {})
-        };
-        let pixels = match self.mode {
-            ViewMode::Straight => frame(true).color,
-            ViewMode::Curved => frame(false).color,
-            ViewMode::Split => {
-                let (a, b) = (frame(true), frame(false));
-                a.color
-                    .iter()
-                    .zip(&b.color)
-                    .enumerate()
-                    .map(|(i, (l, r))| if i % size[0] < size[0] / 2 { *l } else { *r })
-                    .collect()
+        let (world, field, params, settings, mode) = (
+            self.world.clone(),
+            s.field.clone(),
+            s.params.clone(),
+            s.settings,
+            self.mode,
+        );
+        let (tx, rx) = channel();
+        let repaint = ctx.clone();
+        std::thread::spawn(move || {
+            let frame = |straight| {
+                Renderer::new(&world, &field, &params, settings, cam, straight)
+                    .render(Aovs::default(), &|_| {})
+            };
+            let pixels = match mode {
+                ViewMode::Straight => frame(true).color,
+                ViewMode::Curved => frame(false).color,
+                ViewMode::Split => {
+                    let (a, b) = (frame(true), frame(false));
+                    a.color
+                        .iter()
+                        .zip(&b.color)
+                        .enumerate()
+                        .map(|(i, (l, r))| if i % size[0] < size[0] / 2 { *l } else { *r })
+                        .collect()
+                }
+            };
+            let rgba: Vec<u8> = pixels
+                .iter()
+                .flat_map(|p| {
+                    p.map(mirage_render::image_io::linear_to_srgb8)
+                        .into_iter()
+                        .chain([255])
+                })
+                .collect();
+            if tx.send(Preview { key, size, rgba }).is_ok() {
+                repaint.request_repaint();
             }
-        };
-        let rgba: Vec<u8> = pixels
-            .iter()
-            .flat_map(|p| {
-                [p[0], p[1], p[2]]
-                    .map(mirage_render::image_io::linear_to_srgb8)
-                    .into_iter()
-                    .chain([255])
-            })
-            .collect();
-        let image = egui::ColorImage::from_rgba_unmultiplied(size, &rgba);
-        match &mut self.texture {
-            Some(t) => t.set(image, egui::TextureOptions::LINEAR),
-            None => {
-                self.texture =
-                    Some(ctx.load_texture("viewport", image, egui::TextureOptions::LINEAR))
-            }
-        }
-        self.rendered = Some((key, size));
+        });
+        self.rendering = Some(rx);
     }
 
     /// Orbit, pan, zoom and fly.
