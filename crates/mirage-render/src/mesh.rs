@@ -353,6 +353,68 @@ mod tests {
     }
 
     #[test]
+    fn obj_textures_are_sampled_through_texture_coordinates() {
+        let dir = tempfile::tempdir().unwrap();
+        // 2×2 texture: red, green / blue, white (top row first).
+        let px = [[255u8, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
+        let bytes: Vec<u8> = px.iter().flatten().copied().collect();
+        image::save_buffer(
+            dir.path().join("t.png"),
+            &bytes,
+            2,
+            2,
+            image::ExtendedColorType::Rgb8,
+        )
+        .unwrap();
+        std::fs::write(
+            dir.path().join("m.mtl"),
+            "newmtl tex\nKd 1 1 1\nmap_Kd t.png\n",
+        )
+        .unwrap();
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl tex\nf 1/1 2/2 3/3 4/4\n";
+        std::fs::write(dir.path().join("q.obj"), obj).unwrap();
+        let r = MeshRef {
+            translate: [0.0; 3],
+            rotate_y_deg: 0.0,
+            scale: [1.0; 3],
+            ..mesh_ref(&dir.path().join("q.obj"))
+        };
+        let world = crate::world::World::new(
+            Mesh::load(&r).unwrap(),
+            None,
+            crate::sky::Sky::new(40.0, 0.0, 3.0),
+        );
+        // OBJ's v = 0 is the bottom edge: the quad's bottom-left quarter shows the bottom-left
+        // texel (blue), its top-right quarter the top-right one (green).
+        let at = |x: f64, y: f64| {
+            let t = (0..2).find(|&t| {
+                let hit = world.intersect_segment(
+                    &nalgebra::Vector3::new(x, y, 1.0),
+                    &nalgebra::Vector3::new(x, y, -1.0),
+                );
+                hit.is_some_and(|h| h.triangle == t)
+            });
+            world.albedo(t.unwrap(), &nalgebra::Vector3::new(x, y, 0.0))
+        };
+        let close = |a: [f32; 3], b: [f32; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-3);
+        assert!(
+            close(at(0.25, 0.25), [0.0, 0.0, 1.0]),
+            "{:?}",
+            at(0.25, 0.25)
+        );
+        assert!(
+            close(at(0.75, 0.75), [0.0, 1.0, 0.0]),
+            "{:?}",
+            at(0.75, 0.75)
+        );
+        assert!(
+            close(at(0.75, 0.25), [1.0, 1.0, 1.0]),
+            "{:?}",
+            at(0.75, 0.25)
+        );
+    }
+
+    #[test]
     fn gltf_with_embedded_buffer_loads() {
         let dir = tempfile::tempdir().unwrap();
         // One triangle: positions (3 × vec3 f32) in a base64 buffer, red material.
