@@ -52,6 +52,7 @@ fn mirage_edit_opens_a_window_under_xvfb() {
         .args(["edit", "builtin:road"])
         .env("DISPLAY", &display)
         .env("XDG_RUNTIME_DIR", runtime.path())
+        .env("XDG_CONFIG_HOME", runtime.path())
         .env_remove("WAYLAND_DISPLAY")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())

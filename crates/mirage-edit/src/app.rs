@@ -49,6 +49,7 @@ struct Grab {
 #[derive(Clone, Debug, PartialEq)]
 enum Pending {
     Open(PathBuf),
+    Quit,
 }
 
 /// The editor.
@@ -63,8 +64,12 @@ pub struct Editor {
     /// Where "Export" writes the current view (`.png` or `.exr`, plus `NAME.stmap.exr`).
     pub export_text: String,
     pub recent: Vec<PathBuf>,
+    /// Where the recent-files list is kept between runs (none in tests).
+    recent_file: Option<PathBuf>,
     pub error: Option<String>,
     confirm: Option<Pending>,
+    /// The user chose to quit without saving.
+    quitting: bool,
     texture: Option<egui::TextureHandle>,
     /// The view (key) the texture shows.
     rendered: Option<u64>,
@@ -102,9 +107,11 @@ impl Editor {
                 .map(|p| p.display().to_string())
                 .unwrap_or_default(),
             recent: path.iter().cloned().collect(),
+            recent_file: None,
             path,
             error: None,
             confirm: None,
+            quitting: false,
             texture: None,
             rendered: None,
             rendering: None,
@@ -117,6 +124,39 @@ impl Editor {
                 traces: true,
             },
         })
+    }
+
+    /// Keeps the recent-files list in `file` (one path per line), merging what it holds.
+    pub fn remember_recent_in(&mut self, file: PathBuf) {
+        let stored = std::fs::read_to_string(&file).unwrap_or_default();
+        for line in stored.lines().filter(|l| !l.trim().is_empty()) {
+            let p = PathBuf::from(line);
+            if !self.recent.contains(&p) {
+                self.recent.push(p);
+            }
+        }
+        self.recent_file = Some(file);
+        self.store_recent();
+    }
+
+    fn note_recent(&mut self, path: &std::path::Path) {
+        self.recent.retain(|p| p != path);
+        self.recent.insert(0, path.to_path_buf());
+        self.recent.truncate(12);
+        self.store_recent();
+    }
+
+    fn store_recent(&self) {
+        if let Some(file) = &self.recent_file {
+            let text: String = self
+                .recent
+                .iter()
+                .map(|p| format!("{}\n", p.display()))
+                .collect();
+            // The list is a convenience: failing to keep it must not disturb editing.
+            let _ = file.parent().map(std::fs::create_dir_all);
+            let _ = std::fs::write(file, text);
+        }
     }
 
     /// Opens a scene file; a bad file leaves the session as it was and shows the error.
@@ -135,8 +175,7 @@ impl Editor {
                 self.session.solve();
                 self.world = Arc::new(w);
                 self.path_text = path.display().to_string();
-                self.recent.retain(|p| p != &path);
-                self.recent.insert(0, path.clone());
+                self.note_recent(&path);
                 self.path = Some(path);
                 self.rendered = None;
                 self.error = None;
@@ -160,6 +199,7 @@ impl Editor {
             .and_then(|f| f.persist(&path).map_err(|e| e.error.to_string()));
         match result {
             Ok(_) => {
+                self.note_recent(&path);
                 self.session.dirty = false;
                 self.path_text = path.display().to_string();
                 self.path = Some(path);
@@ -781,6 +821,23 @@ impl Editor {
                     }
                 });
         }
+        if self.confirm == Some(Pending::Quit) {
+            egui::Window::new("Quit")
+                .collapsible(false)
+                .show(ui.ctx(), |ui| {
+                    ui.label("The scene has unsaved changes. Quit without saving?");
+                    ui.horizontal(|ui| {
+                        if ui.button("Quit without saving").clicked() {
+                            self.confirm = None;
+                            self.quitting = true;
+                            ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+                        }
+                        if ui.button("Keep editing").clicked() {
+                            self.confirm = None;
+                        }
+                    });
+                });
+        }
         if let Some(Pending::Open(path)) = self.confirm.clone() {
             egui::Window::new("Unsaved changes")
                 .collapsible(false)
@@ -829,6 +886,11 @@ impl Editor {
             ui.ctx().request_repaint();
         }
         self.keys(ui);
+        if ui.input(|i| i.viewport().close_requested()) && self.session.dirty && !self.quitting {
+            ui.ctx()
+                .send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.confirm = Some(Pending::Quit);
+        }
         egui::Panel::top("toolbar").show(ui, |ui| self.toolbar(ui));
         egui::Panel::right("side")
             .default_size(320.0)
@@ -837,6 +899,11 @@ impl Editor {
             });
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui));
         self.dialogs(ui);
+    }
+
+    /// Whether the quit prompt is up.
+    pub fn asking_to_quit(&self) -> bool {
+        self.confirm == Some(Pending::Quit)
     }
 
     /// Where the viewport was drawn last frame.

@@ -15,7 +15,13 @@ use std::path::PathBuf;
 
 /// Opens the editor window on `scene` (a built-in demo when `None`).
 pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<(), String> {
-    let editor = app::Editor::new(scene, path)?;
+    let mut editor = app::Editor::new(scene, path)?;
+    if let Some(config) = std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
+    {
+        editor.remember_recent_in(config.join("mirage").join("recent.txt"));
+    }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1400.0, 820.0])

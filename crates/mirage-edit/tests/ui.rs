@@ -165,3 +165,35 @@ fn view_modes_and_sliders_follow_at_once() {
     h.run_steps(2);
     assert_eq!(h.state().session.scene.params, before);
 }
+
+#[test]
+fn closing_with_unsaved_changes_asks_first() {
+    let mut e = editor("sea");
+    e.session.add_pair([0.0, 1.0, 1200.0], [0.0, 1.0, 1200.0]);
+    let mut h = harness(e);
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
+    h.run_steps(2);
+    assert!(h.state().asking_to_quit());
+    h.get_by_label("Keep editing").click();
+    h.run_steps(2);
+    assert!(!h.state().asking_to_quit());
+}
+
+#[test]
+fn recent_files_are_kept_between_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let list = dir.path().join("config/recent.txt");
+    let saved = dir.path().join("a.toml");
+    let mut e = editor("sea");
+    e.remember_recent_in(list.clone());
+    e.save(saved.clone());
+    assert!(e.error.is_none(), "{:?}", e.error);
+    let mut next = editor("road");
+    next.remember_recent_in(list);
+    assert_eq!(next.recent.first(), Some(&saved));
+}
