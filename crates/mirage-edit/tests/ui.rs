@@ -139,6 +139,21 @@ fn saving_and_opening_round_trips_and_a_bad_file_keeps_the_session() {
     h.get_by_label("OK").click();
     h.run_steps(2);
     assert!(h.state().error.is_none());
+    // So does a scene whose mesh is missing.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let missing = dir.path().join("missing-mesh.toml");
+    std::fs::write(
+        &missing,
+        format!("{text}\n[[meshes]]\npath = \"nope.obj\"\n"),
+    )
+    .unwrap();
+    h.state_mut().path_text = missing.display().to_string();
+    h.get_by_label("Open").click();
+    h.run_steps(2);
+    h.get_by_label_contains("nope.obj");
+    assert_eq!(h.state().session.scene.pairs.len(), 1);
+    h.get_by_label("OK").click();
+    h.run_steps(2);
     // Export the view with its STMap.
     let view = dir.path().join("view.exr");
     h.state_mut().export_text = view.display().to_string();
