@@ -78,6 +78,18 @@ pub struct Editor {
     grab: Option<Grab>,
     viewport: Option<Rect>,
     pub show: Markers,
+    /// The GPU pass, where eframe runs on wgpu.
+    gpu: Option<GpuView>,
+}
+
+/// The GPU viewport: the march pass, its output registered with egui, and the cached
+/// straight view it reads (which changes only with the camera).
+struct GpuView {
+    state: egui_wgpu::RenderState,
+    march: crate::gpu::March,
+    output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
+    straight: Option<(u64, Vec<u8>, Vec<f32>)>,
+    shown: Option<u64>,
 }
 
 /// Which markers the viewport draws (thesis Table 6.1).
@@ -117,6 +129,7 @@ impl Editor {
             rendering: None,
             grab: None,
             viewport: None,
+            gpu: None,
             show: Markers {
                 destinations: true,
                 sources: true,
@@ -323,6 +336,110 @@ impl Editor {
         h.finish()
     }
 
+    /// Lets the curved view run on the GPU of eframe's wgpu renderer.
+    pub fn use_gpu(&mut self, state: egui_wgpu::RenderState) {
+        let march = crate::gpu::March::new(&state.device);
+        self.gpu = Some(GpuView {
+            state,
+            march,
+            output: None,
+            straight: None,
+            shown: None,
+        });
+    }
+
+    /// Whether the viewport currently draws on the GPU.
+    pub fn on_gpu(&self) -> bool {
+        self.gpu.is_some()
+            && self.mode == ViewMode::Curved
+            && crate::gpu::model_code(&self.session.scene.field).is_some()
+    }
+
+    /// The curved view by the GPU pass, over a straight view from the CPU renderer that is
+    /// re-rendered only when the camera (or the view's size) changes.
+    fn render_gpu(&mut self, rect: Rect) -> Option<egui::TextureId> {
+        let model = crate::gpu::model_code(&self.session.scene.field)?;
+        let size = [
+            ((rect.width() / 4.0) as usize).max(16),
+            ((rect.height() / 4.0) as usize).max(9),
+        ];
+        let cam = Camera {
+            width: size[0] as u32,
+            height: size[1] as u32,
+            ..self.camera
+        };
+        let camera_key = {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            for v in cam.position.iter().chain(&cam.look_at) {
+                v.to_bits().hash(&mut h);
+            }
+            cam.fov_y_deg.to_bits().hash(&mut h);
+            size.hash(&mut h);
+            h.finish()
+        };
+        let key = self.view_key(size);
+        let s = &self.session.scene;
+        let gpu = self.gpu.as_mut()?;
+        if gpu.straight.as_ref().is_none_or(|st| st.0 != camera_key) {
+            let frame = Renderer::new(&self.world, &s.field, &s.params, s.settings, cam, true)
+                .render(
+                    Aovs {
+                        depth: true,
+                        stmap: false,
+                    },
+                    &|_| {},
+                );
+            let rgba = frame
+                .color
+                .iter()
+                .flat_map(|p| {
+                    p.map(mirage_render::image_io::linear_to_srgb8)
+                        .into_iter()
+                        .chain([255])
+                })
+                .collect();
+            gpu.straight = Some((camera_key, rgba, frame.depth.unwrap_or_default()));
+            gpu.shown = None;
+        }
+        let device = &gpu.state.device;
+        if gpu.output.as_ref().is_none_or(|o| o.2 != size) {
+            let texture = crate::gpu::March::output(device, size[0] as u32, size[1] as u32);
+            let view = texture.create_view(&Default::default());
+            let mut renderer = gpu.state.renderer.write();
+            if let Some((_, old, _)) = gpu.output.take() {
+                renderer.free_texture(&old);
+            }
+            let id = renderer.register_native_texture(
+                device,
+                &view,
+                egui_wgpu::wgpu::FilterMode::Linear,
+            );
+            gpu.output = Some((texture, id, size));
+            gpu.shown = None;
+        }
+        let (texture, id, _) = gpu.output.as_ref()?;
+        if gpu.shown != Some(key) {
+            let (_, rgba, depth) = gpu.straight.as_ref()?;
+            let straight = crate::gpu::Straight { rgba, depth };
+            gpu.march.run(
+                device,
+                &gpu.state.queue,
+                &crate::gpu::Job {
+                    camera: &cam,
+                    model,
+                    params: &s.params,
+                    ground: s.settings.ground,
+                    s_max_m: s.settings.s_max_m,
+                    straight,
+                },
+                texture,
+            );
+            gpu.shown = Some(key);
+        }
+        Some(*id)
+    }
+
     /// Keeps the viewport texture current: renders off the UI thread (one render in flight;
     /// when it lands and the view has changed meanwhile, the next starts), so dragging and
     /// solving never wait for the picture.
@@ -463,8 +580,22 @@ impl Editor {
     fn viewport(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         self.viewport = Some(rect);
-        self.render_view(ui.ctx(), rect);
-        if let Some(t) = &self.texture {
+        if !self.on_gpu() {
+            self.render_view(ui.ctx(), rect);
+        }
+        let gpu_texture = if self.on_gpu() {
+            self.render_gpu(rect)
+        } else {
+            None
+        };
+        if let Some(id) = gpu_texture {
+            ui.painter().image(
+                id,
+                rect,
+                Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                Color32::WHITE,
+            );
+        } else if let Some(t) = &self.texture {
             ui.painter().image(
                 t.id(),
                 rect,
@@ -672,6 +803,11 @@ impl Editor {
                 SolveStatus::Failed(e) => format!("solve failed: {e}"),
             };
             ui.label(status);
+            ui.label(if self.on_gpu() {
+                "· viewport: GPU"
+            } else {
+                "· viewport: CPU"
+            });
         });
     }
 

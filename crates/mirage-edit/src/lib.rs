@@ -4,11 +4,13 @@
 //! - [`state`]: [`state::Session`] — pairs, undo/redo and the background solve, no GUI.
 //! - [`app`]: [`app::Editor`] — the eframe/egui window: viewport, markers, pair list,
 //!   sliders, `n(h)` plot, files.
+//! - [`gpu`]: the curved view's compute pass in WGSL, the CPU renderer being the fallback.
 //!
 //! Crates: `eframe`/`egui` 0.37 (wgpu backend) for the window, `egui_kittest` for headless
-//! UI tests; the viewport draws the core renderer's image.
+//! UI tests, `egui-wgpu`'s wgpu for the GPU pass (`naga` validates its WGSL in the tests).
 
 pub mod app;
+pub mod gpu;
 pub mod state;
 
 use std::path::PathBuf;
@@ -28,6 +30,15 @@ pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<()
             .with_title("mirage"),
         ..Default::default()
     };
-    eframe::run_native("mirage", options, Box::new(|_cc| Ok(Box::new(editor))))
-        .map_err(|e| e.to_string())
+    eframe::run_native(
+        "mirage",
+        options,
+        Box::new(|cc| {
+            if let Some(state) = cc.wgpu_render_state.clone() {
+                editor.use_gpu(state);
+            }
+            Ok(Box::new(editor))
+        }),
+    )
+    .map_err(|e| e.to_string())
 }
