@@ -34,7 +34,12 @@ pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<()
         "mirage",
         options,
         Box::new(|cc| {
-            if let Some(state) = cc.wgpu_render_state.clone() {
+            // A software adapter (lavapipe) marches far slower than the CPU renderer
+            // draws, so the GPU pass is for real GPUs only.
+            if let Some(state) = cc.wgpu_render_state.clone()
+                && (state.adapter.get_info().device_type != egui_wgpu::wgpu::DeviceType::Cpu
+                    || std::env::var_os("MIRAGE_GPU").is_some())
+            {
                 editor.use_gpu(state);
             }
             Ok(Box::new(editor))

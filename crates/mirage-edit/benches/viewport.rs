@@ -1,0 +1,105 @@
+//! The GPU viewport pass at 1280×720 on whatever adapter there is (lavapipe here), against the
+//! CPU renderer's curved frame of the same view, in one run. The GPU time is a re-march after a
+//! parameter change (the straight view it reads is cached while the camera stands still).
+//!
+//! Run: `cargo bench -p mirage-edit --bench viewport`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use egui_wgpu::wgpu;
+use mirage_core::scene::Scene;
+use mirage_core::solver::solve;
+use mirage_edit::gpu::{Job, March, Straight, model_code};
+use mirage_render::image_io::linear_to_srgb8;
+use mirage_render::render::{Aovs, Renderer};
+use mirage_render::scene_world::world;
+use std::path::Path;
+
+fn bench_viewport(c: &mut Criterion) {
+    let instance = wgpu::Instance::default();
+    let Ok(adapter) =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+    else {
+        eprintln!("no wgpu adapter: nothing to measure");
+        return;
+    };
+    eprintln!("adapter: {:?}", adapter.get_info());
+    let (device, queue) =
+        pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+            .expect("a device");
+    let march = March::new(&device);
+    let mut group = c.benchmark_group("viewport_1280x720");
+    group.sample_size(10);
+    for name in ["road", "sea"] {
+        let text = mirage_render::demo::DEMOS
+            .iter()
+            .find(|d| d.0 == name)
+            .expect("demo")
+            .1;
+        let mut scene = Scene::parse(text, name, Path::new(".")).expect("valid");
+        scene.params = solve(scene.problem(), &scene.params, &scene.solver)
+            .expect("solves")
+            .state
+            .params;
+        let w = world(&scene).expect("geometry");
+        let camera = scene.camera;
+        let straight = Renderer::new(
+            &w,
+            &scene.field,
+            &scene.params,
+            scene.settings,
+            camera,
+            true,
+        )
+        .render(
+            Aovs {
+                depth: true,
+                stmap: false,
+            },
+            &|_| {},
+        );
+        let rgba: Vec<u8> = straight
+            .color
+            .iter()
+            .flat_map(|p| p.map(linear_to_srgb8).into_iter().chain([255]))
+            .collect();
+        let depth = straight.depth.expect("depth");
+        let out = March::output(&device, camera.width, camera.height);
+        let model = model_code(&scene.field).expect("a GPU model");
+        group.bench_function(format!("{name}/gpu_march"), |b| {
+            b.iter(|| {
+                let job = Job {
+                    camera: &camera,
+                    model,
+                    params: &scene.params,
+                    ground: scene.settings.ground,
+                    s_max_m: scene.settings.s_max_m,
+                    straight: Straight {
+                        rgba: &rgba,
+                        depth: &depth,
+                    },
+                };
+                march.run(&device, &queue, &job, &out);
+                device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .expect("the GPU finishes");
+            })
+        });
+        group.bench_function(format!("{name}/cpu_curved"), |b| {
+            b.iter(|| {
+                Renderer::new(
+                    &w,
+                    &scene.field,
+                    &scene.params,
+                    scene.settings,
+                    camera,
+                    false,
+                )
+                .render(Aovs::default(), &|_| {})
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_viewport);
+criterion_main!(benches);
