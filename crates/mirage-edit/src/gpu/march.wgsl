@@ -128,7 +128,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if s >= view.size.w {
             break;
         }
-        let h = min(clamp(0.02 * s + 0.5, 0.5, 100.0), view.size.w - s);
+        let h = min(clamp(0.05 * s + 1.0, 1.0, 500.0), view.size.w - s);
         let k1 = rate(x, v);
         let k2 = rate(x + k1.dx * (0.5 * h), v + k1.dv * (0.5 * h));
         let k3 = rate(x + k2.dx * (0.5 * h), v + k2.dv * (0.5 * h));
