@@ -71,8 +71,9 @@ pub struct Editor {
     /// The user chose to quit without saving.
     quitting: bool,
     texture: Option<egui::TextureHandle>,
-    /// The view (key) the texture shows.
+    /// The view (key) the texture shows, and the one the viewport wants.
     rendered: Option<u64>,
+    wanted: Option<u64>,
     /// Where the picture of a render in flight on a worker thread arrives.
     rendering: Option<Receiver<Preview>>,
     grab: Option<Grab>,
@@ -126,6 +127,7 @@ impl Editor {
             quitting: false,
             texture: None,
             rendered: None,
+            wanted: None,
             rendering: None,
             grab: None,
             viewport: None,
@@ -463,6 +465,7 @@ impl Editor {
             ((rect.height() / 4.0) as usize).max(9),
         ];
         let key = self.view_key(size);
+        self.wanted = Some(key);
         if self.rendered == Some(key) {
             return;
         }
@@ -1035,6 +1038,14 @@ impl Editor {
             });
         egui::CentralPanel::default().show(ui, |ui| self.viewport(ui));
         self.dialogs(ui);
+    }
+
+    /// Whether the viewport shows the current view, with no solve or render pending.
+    pub fn settled(&self) -> bool {
+        !self.session.solving()
+            && self.rendering.is_none()
+            && self.wanted.is_some()
+            && self.rendered == self.wanted
     }
 
     /// Whether the quit prompt is up.

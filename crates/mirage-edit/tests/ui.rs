@@ -212,3 +212,26 @@ fn recent_files_are_kept_between_runs() {
     next.remember_recent_in(list);
     assert_eq!(next.recent.first(), Some(&saved));
 }
+
+#[test]
+fn the_editor_window_matches_its_snapshot() {
+    let text = mirage_render::demo::DEMOS
+        .iter()
+        .find(|d| d.0 == "sea")
+        .unwrap()
+        .1;
+    let scene = Scene::parse(text, "sea", Path::new(".")).unwrap();
+    let mut h = harness(Editor::new(scene, None).unwrap());
+    for _ in 0..500 {
+        h.state_mut().session.wait();
+        h.run_steps(1);
+        if h.state().settled() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(h.state().settled(), "the view never settled");
+    h.run_steps(2);
+    // Rendered by wgpu (lavapipe in CI); accept a deliberate change with scripts/accept-golden.sh.
+    h.snapshot("sea_editor");
+}
