@@ -9,7 +9,6 @@ use egui_wgpu::wgpu;
 use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
 use mirage_edit::gpu::{Job, March, Straight, model_code};
-use mirage_render::image_io::linear_to_srgb8;
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
 use std::path::Path;
@@ -57,11 +56,7 @@ fn bench_viewport(c: &mut Criterion) {
             },
             &|_| {},
         );
-        let rgba: Vec<u8> = straight
-            .color
-            .iter()
-            .flat_map(|p| p.map(linear_to_srgb8).into_iter().chain([255]))
-            .collect();
+        let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
         let depth = straight.depth.expect("depth");
         let out = March::output(&device, camera.width, camera.height);
         let model = model_code(&scene.field).expect("a GPU model");

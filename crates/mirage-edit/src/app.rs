@@ -392,15 +392,7 @@ impl Editor {
                     },
                     &|_| {},
                 );
-            let rgba = frame
-                .color
-                .iter()
-                .flat_map(|p| {
-                    p.map(mirage_render::image_io::linear_to_srgb8)
-                        .into_iter()
-                        .chain([255])
-                })
-                .collect();
+            let rgba = mirage_render::image_io::to_srgba8(&frame.color);
             gpu.straight = Some((camera_key, rgba, frame.depth.unwrap_or_default()));
             gpu.shown = None;
         }
@@ -506,14 +498,7 @@ impl Editor {
                         .collect()
                 }
             };
-            let rgba: Vec<u8> = pixels
-                .iter()
-                .flat_map(|p| {
-                    p.map(mirage_render::image_io::linear_to_srgb8)
-                        .into_iter()
-                        .chain([255])
-                })
-                .collect();
+            let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&pixels);
             if tx.send(Preview { key, size, rgba }).is_ok() {
                 repaint.request_repaint();
             }

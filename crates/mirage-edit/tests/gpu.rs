@@ -100,11 +100,7 @@ fn the_gpu_view_agrees_with_the_cpu_render() {
                 stmap: true,
             },
         );
-        let rgba: Vec<u8> = straight
-            .color
-            .iter()
-            .flat_map(|p| p.map(linear_to_srgb8).into_iter().chain([255]))
-            .collect();
+        let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
         let out = March::output(&device, 160, 90);
         let model = model_code(&scene.field).unwrap();
         let job = Job {

@@ -24,6 +24,14 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
     (s * 255.0 + 0.5) as u8
 }
 
+/// Linear RGB pixels as sRGB-encoded RGBA bytes (opaque), as GPUs and egui take them.
+pub fn to_srgba8(pixels: &[[f32; 3]]) -> Vec<u8> {
+    pixels
+        .iter()
+        .flat_map(|p| p.map(linear_to_srgb8).into_iter().chain([255]))
+        .collect()
+}
+
 fn temp_in(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, String> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
