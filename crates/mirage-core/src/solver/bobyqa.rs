@@ -6,7 +6,8 @@
 //! rebuilding the quadratic model (`2n + 1` evaluations) once per step.
 
 use super::{
-    Cost, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped, finished,
+    Cost, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped,
+    stop_before_step,
 };
 use bobyqa::{Config, Status};
 
@@ -77,11 +78,8 @@ impl Bobyqa {
 
 impl Solver for Bobyqa {
     fn step(&mut self) -> Option<Termination> {
-        if let Some(t) = self.done {
+        if let Some(t) = stop_before_step(&mut self.done, &self.state, &self.options) {
             return Some(t);
-        }
-        if let Some(t) = finished(&self.state, &self.options) {
-            return self.finish(t);
         }
         let budget = self
             .options

@@ -12,7 +12,7 @@
 //!   nonlinear least-squares minimization", arXiv:1201.5885, 2012.
 
 use super::{
-    Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped, finished,
+    Problem, SolveError, SolveOptions, SolveState, Solver, Termination, clamped, stop_before_step,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -77,11 +77,8 @@ impl Lm {
 
 impl Solver for Lm {
     fn step(&mut self) -> Option<Termination> {
-        if let Some(t) = self.done {
+        if let Some(t) = stop_before_step(&mut self.done, &self.state, &self.options) {
             return Some(t);
-        }
-        if let Some(t) = finished(&self.state, &self.options) {
-            return self.finish(t);
         }
         if self.state.evaluations >= self.options.max_evaluations {
             return self.finish(Termination::MaxEvaluations);

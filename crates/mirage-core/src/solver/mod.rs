@@ -129,15 +129,23 @@ pub enum SolveError {
     Trace { pair: usize, error: TraceError },
 }
 
-/// The stop every solver checks before a step: converged, or out of iterations.
-fn finished(state: &SolveState, options: &SolveOptions) -> Option<Termination> {
-    if state.max_distance_m() <= options.converge_m {
-        Some(Termination::Converged)
-    } else if state.iterations >= options.max_iterations {
-        Some(Termination::MaxIterations)
-    } else {
-        None
+/// The stop every solver checks before a step: already over, converged, or out of
+/// iterations. Latches the outcome in `done` so later steps repeat it.
+fn stop_before_step(
+    done: &mut Option<Termination>,
+    state: &SolveState,
+    options: &SolveOptions,
+) -> Option<Termination> {
+    if done.is_none() {
+        *done = if state.max_distance_m() <= options.converge_m {
+            Some(Termination::Converged)
+        } else if state.iterations >= options.max_iterations {
+            Some(Termination::MaxIterations)
+        } else {
+            None
+        };
     }
+    *done
 }
 
 /// A stepwise solver.
