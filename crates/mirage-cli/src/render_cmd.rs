@@ -346,13 +346,10 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
         "<!doctype html><meta charset=utf-8><title>mirage demos</title><style>body{font-family:sans-serif;margin:2em}img{width:32%;margin-right:1%}</style><h1>mirage demos</h1>\n",
     );
     let mut md = String::from("# mirage demos\n\n");
-    for (name, text) in mirage_render::demo::DEMOS {
-        let mut scene = Scene::parse(
-            text,
-            &format!("<built-in demo-{name}.toml>"),
-            Path::new("."),
-        )
-        .map_err(input)?;
+    for name in mirage_render::demo::names() {
+        let Some(mut scene) = mirage_render::demo::scene(name) else {
+            continue;
+        };
         let (solution, solve_ms) = solve_scene(&scene, &scene.solver)?;
         scene.params = solution.state.params.clone();
         let world = world(&scene).map_err(input)?;

@@ -103,26 +103,14 @@ pub fn load_scene(
     let (mut scene, name) = match path {
         Some(_) if builtin.is_some() => {
             let name = builtin.unwrap_or_default();
-            let text = mirage_render::demo::DEMOS
-                .iter()
-                .find(|d| d.0 == name)
-                .map(|d| d.1)
-                .ok_or_else(|| {
-                    let names: Vec<&str> = mirage_render::demo::DEMOS.iter().map(|d| d.0).collect();
-                    input(format!(
-                        "no built-in scene `{name}`; there are {}",
-                        names.join(", ")
-                    ))
-                })?;
-            (
-                Scene::parse(
-                    text,
-                    &format!("<built-in demo-{name}.toml>"),
-                    Path::new("."),
-                )
-                .map_err(input)?,
-                format!("built-in {name}"),
-            )
+            let scene = mirage_render::demo::scene(name).ok_or_else(|| {
+                let names: Vec<&str> = mirage_render::demo::names().collect();
+                input(format!(
+                    "no built-in scene `{name}`; there are {}",
+                    names.join(", ")
+                ))
+            })?;
+            (scene, format!("built-in {name}"))
         }
         Some(p) => (Scene::load(p).map_err(input)?, p.display().to_string()),
         None => (

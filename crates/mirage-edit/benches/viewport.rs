@@ -6,12 +6,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use egui_wgpu::wgpu;
-use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
 use mirage_edit::gpu::{Job, March, Straight, model_code};
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
-use std::path::Path;
 
 fn bench_viewport(c: &mut Criterion) {
     let instance = wgpu::Instance::default();
@@ -29,12 +27,7 @@ fn bench_viewport(c: &mut Criterion) {
     let mut group = c.benchmark_group("viewport_1280x720");
     group.sample_size(10);
     for name in ["road", "sea"] {
-        let text = mirage_render::demo::DEMOS
-            .iter()
-            .find(|d| d.0 == name)
-            .expect("demo")
-            .1;
-        let mut scene = Scene::parse(text, name, Path::new(".")).expect("valid");
+        let mut scene = mirage_render::demo::scene(name).expect("a demo");
         scene.params = solve(scene.problem(), &scene.params, &scene.solver)
             .expect("solves")
             .state

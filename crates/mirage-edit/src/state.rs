@@ -332,15 +332,9 @@ impl Session {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::Path;
 
     fn sea() -> Session {
-        let text = mirage_render::demo::DEMOS
-            .iter()
-            .find(|d| d.0 == "sea")
-            .unwrap()
-            .1;
-        let mut scene = Scene::parse(text, "sea", Path::new(".")).unwrap();
+        let mut scene = mirage_render::demo::scene("sea").unwrap();
         scene.pairs.clear();
         Session::new(scene)
     }

@@ -4,13 +4,11 @@
 
 use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
-use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
 use mirage_edit::gpu::{Job, March, Straight, model_code};
 use mirage_render::image_io::linear_to_srgb8;
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
-use std::path::Path;
 
 fn device() -> (wgpu::Device, wgpu::Queue) {
     let instance = wgpu::Instance::default();
@@ -59,12 +57,7 @@ fn the_gpu_view_agrees_with_the_cpu_render() {
     let (device, queue) = device();
     let march = March::new(&device);
     for name in ["road", "sea", "flat"] {
-        let text = mirage_render::demo::DEMOS
-            .iter()
-            .find(|d| d.0 == name)
-            .unwrap()
-            .1;
-        let mut scene = Scene::parse(text, name, Path::new(".")).unwrap();
+        let mut scene = mirage_render::demo::scene(name).unwrap();
         scene.params = solve(scene.problem(), &scene.params, &scene.solver)
             .unwrap()
             .state

@@ -4,18 +4,11 @@
 use egui::{Pos2, Rect, Vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use mirage_core::scene::Scene;
 use mirage_edit::app::{Editor, ViewMode};
 use nalgebra::Vector3;
-use std::path::Path;
 
 fn editor(name: &str) -> Editor {
-    let text = mirage_render::demo::DEMOS
-        .iter()
-        .find(|d| d.0 == name)
-        .unwrap()
-        .1;
-    let mut scene = Scene::parse(text, name, Path::new(".")).unwrap();
+    let mut scene = mirage_render::demo::scene(name).unwrap();
     scene.pairs.clear();
     Editor::new(scene, None).unwrap()
 }
@@ -215,12 +208,7 @@ fn recent_files_are_kept_between_runs() {
 
 #[test]
 fn the_editor_window_matches_its_snapshot() {
-    let text = mirage_render::demo::DEMOS
-        .iter()
-        .find(|d| d.0 == "sea")
-        .unwrap()
-        .1;
-    let scene = Scene::parse(text, "sea", Path::new(".")).unwrap();
+    let scene = mirage_render::demo::scene("sea").unwrap();
     let mut h = harness(Editor::new(scene, None).unwrap());
     for _ in 0..500 {
         h.state_mut().session.wait();

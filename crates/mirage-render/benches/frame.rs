@@ -4,18 +4,15 @@
 //! Run: `cargo bench -p mirage-render --bench frame`; `scripts/bench-table.py` prints the table.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
-use mirage_render::demo::DEMOS;
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
-use std::path::Path;
 
 fn bench_frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame_1280x720");
     group.sample_size(10);
-    for (name, text) in DEMOS {
-        let mut scene = Scene::parse(text, name, Path::new(".")).expect("demo scenes are valid");
+    for name in mirage_render::demo::names() {
+        let mut scene = mirage_render::demo::scene(name).expect("a demo");
         scene.params = solve(scene.problem(), &scene.params, &scene.solver)
             .expect("demos solve")
             .state

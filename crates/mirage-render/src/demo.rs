@@ -6,6 +6,7 @@
 use crate::mesh::Mesh;
 use crate::sky::Sky;
 use crate::world::Ground;
+use mirage_core::scene::Scene;
 
 /// The demos, as `(name, scene text)`.
 pub const DEMOS: [(&str, &str); 4] = [
@@ -17,6 +18,24 @@ pub const DEMOS: [(&str, &str); 4] = [
     ),
     ("flat", include_str!("../../../examples/demo-flat.toml")),
 ];
+
+/// The demos' names.
+pub fn names() -> impl Iterator<Item = &'static str> {
+    DEMOS.iter().map(|d| d.0)
+}
+
+/// The demo `name` as a scene (called `<built-in demo-NAME.toml>` in messages); `None` for an
+/// unknown name.
+pub fn scene(name: &str) -> Option<Scene> {
+    let text = DEMOS.iter().find(|d| d.0 == name)?.1;
+    let scene = Scene::parse(
+        text,
+        &format!("<built-in demo-{name}.toml>"),
+        std::path::Path::new("."),
+    );
+    // Every demo parses: the renderer's tests solve and render each one.
+    Some(scene.expect("built-in demo scenes are valid"))
+}
 
 /// A mound: a cone of `radius` and `height` made of `sides` triangles.
 fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {

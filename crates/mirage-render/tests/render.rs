@@ -7,7 +7,6 @@ use mirage_core::field::{IndexField, Model};
 use mirage_core::path::TraceSettings;
 use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
-use mirage_render::demo::DEMOS;
 use mirage_render::image_io::{self, Rgb};
 use mirage_render::mesh::Mesh;
 use mirage_render::render::{Aovs, Frame, Outcome, Renderer};
@@ -18,8 +17,7 @@ use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
 fn demo(name: &str) -> Scene {
-    let text = DEMOS.iter().find(|d| d.0 == name).unwrap().1;
-    Scene::parse(text, name, Path::new(".")).unwrap()
+    mirage_render::demo::scene(name).unwrap()
 }
 
 fn solved(name: &str) -> Scene {
