@@ -7,7 +7,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use egui_wgpu::wgpu;
 use mirage_core::solver::solve;
-use mirage_edit::gpu::{Job, March, Straight, model_code};
+use mirage_edit::gpu::{GpuField, Job, March, Straight, mesh_depth};
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
 
@@ -23,7 +23,7 @@ fn bench_viewport(c: &mut Criterion) {
     let (device, queue) =
         pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
             .expect("a device");
-    let march = March::new(&device);
+    let mut march = March::new(&device);
     let mut group = c.benchmark_group("viewport_1280x720");
     group.sample_size(10);
     for name in ["road", "sea"] {
@@ -50,23 +50,26 @@ fn bench_viewport(c: &mut Criterion) {
             &|_| {},
         );
         let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
-        let depth = straight.depth.expect("depth");
+        march.set_straight(
+            &device,
+            &queue,
+            &Straight {
+                camera: &camera,
+                rgba: &rgba,
+                depth: &mesh_depth(&straight),
+            },
+        );
         let out = March::output(&device, camera.width, camera.height);
-        let model = model_code(&scene.field).expect("a GPU model");
+        let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
         group.bench_function(format!("{name}/gpu_march"), |b| {
             b.iter(|| {
                 let job = Job {
-                    camera: &camera,
-                    model,
-                    params: &scene.params,
+                    field: &field,
                     ground: scene.settings.ground,
                     s_max_m: scene.settings.s_max_m,
-                    straight: Straight {
-                        rgba: &rgba,
-                        depth: &depth,
-                    },
+                    straight_columns: 0,
                 };
-                march.run(&device, &queue, &job, &out);
+                march.run(&device, &queue, &job, &out).expect("a straight view");
                 device
                     .poll(wgpu::PollType::wait_indefinitely())
                     .expect("the GPU finishes");

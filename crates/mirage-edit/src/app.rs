@@ -38,6 +38,13 @@ struct Preview {
     rgba: Vec<u8>,
 }
 
+/// A straight view for the GPU pass, from the render thread.
+struct StraightView {
+    camera: Camera,
+    rgba: Vec<u8>,
+    depth: Vec<f32>,
+}
+
 /// Which marker a drag holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Grab {
@@ -89,8 +96,12 @@ struct GpuView {
     state: egui_wgpu::RenderState,
     march: crate::gpu::March,
     output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
-    straight: Option<(u64, Vec<u8>, Vec<f32>)>,
-    shown: Option<u64>,
+    /// The camera of the straight view the march has.
+    straight: Option<Camera>,
+    /// A straight view being rendered.
+    pending: Option<Receiver<StraightView>>,
+    /// What the output shows.
+    shown: Option<(crate::gpu::GpuField, ViewMode)>,
 }
 
 /// Which markers the viewport draws (thesis Table 6.1).
@@ -346,21 +357,23 @@ impl Editor {
             march,
             output: None,
             straight: None,
+            pending: None,
             shown: None,
         });
     }
 
     /// Whether the viewport currently draws on the GPU.
     pub fn on_gpu(&self) -> bool {
-        self.gpu.is_some()
-            && self.mode == ViewMode::Curved
-            && crate::gpu::model_code(&self.session.scene.field).is_some()
+        let s = &self.session.scene;
+        self.gpu.is_some() && crate::gpu::GpuField::new(&s.field, &s.params).is_some()
     }
 
-    /// The curved view by the GPU pass, over a straight view from the CPU renderer that is
-    /// re-rendered only when the camera (or the view's size) changes.
-    fn render_gpu(&mut self, rect: Rect) -> Option<egui::TextureId> {
-        let model = crate::gpu::model_code(&self.session.scene.field)?;
+    /// The view by the GPU pass, over a straight view that the CPU renderer draws off the UI
+    /// thread whenever the camera (or the view's size) changes; until it lands, the march
+    /// keeps the straight view it has and that view's camera, so picture and field agree.
+    fn render_gpu(&mut self, ctx: &egui::Context, rect: Rect) -> Option<egui::TextureId> {
+        let s = &self.session.scene;
+        let field = crate::gpu::GpuField::new(&s.field, &s.params)?;
         let size = [
             ((rect.width() / 4.0) as usize).max(16),
             ((rect.height() / 4.0) as usize).max(9),
@@ -370,35 +383,56 @@ impl Editor {
             height: size[1] as u32,
             ..self.camera
         };
-        let camera_key = {
-            use std::hash::{Hash, Hasher};
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            for v in cam.position.iter().chain(&cam.look_at) {
-                v.to_bits().hash(&mut h);
-            }
-            cam.fov_y_deg.to_bits().hash(&mut h);
-            size.hash(&mut h);
-            h.finish()
-        };
-        let key = self.view_key(size);
-        let s = &self.session.scene;
         let gpu = self.gpu.as_mut()?;
-        if gpu.straight.as_ref().is_none_or(|st| st.0 != camera_key) {
-            let frame = Renderer::new(&self.world, &s.field, &s.params, s.settings, cam, true)
-                .render(
-                    Aovs {
-                        depth: true,
-                        stmap: false,
-                    },
-                    &|_| {},
-                );
-            let rgba = mirage_render::image_io::to_srgba8(&frame.color);
-            gpu.straight = Some((camera_key, rgba, frame.depth.unwrap_or_default()));
+        if let Some(rx) = &gpu.pending
+            && let Ok(view) = rx.try_recv()
+        {
+            gpu.march.set_straight(
+                &gpu.state.device,
+                &gpu.state.queue,
+                &crate::gpu::Straight {
+                    camera: &view.camera,
+                    rgba: &view.rgba,
+                    depth: &view.depth,
+                },
+            );
+            gpu.straight = Some(view.camera);
+            gpu.pending = None;
             gpu.shown = None;
         }
+        if gpu.straight != Some(cam) {
+            ctx.request_repaint();
+            if gpu.pending.is_none() {
+                let (tx, rx) = channel();
+                let (world, field, params, settings) =
+                    (self.world.clone(), s.field.clone(), s.params.clone(), s.settings);
+                let repaint = ctx.clone();
+                std::thread::spawn(move || {
+                    let frame = Renderer::new(&world, &field, &params, settings, cam, true)
+                        .render(
+                            Aovs {
+                                depth: true,
+                                stmap: false,
+                            },
+                            &|_| {},
+                        );
+                    let view = StraightView {
+                        camera: cam,
+                        rgba: mirage_render::image_io::to_srgba8(&frame.color),
+                        depth: crate::gpu::mesh_depth(&frame),
+                    };
+                    if tx.send(view).is_ok() {
+                        repaint.request_repaint();
+                    }
+                });
+                gpu.pending = Some(rx);
+            }
+        }
+        let shown_cam = gpu.straight?;
         let device = &gpu.state.device;
-        if gpu.output.as_ref().is_none_or(|o| o.2 != size) {
-            let texture = crate::gpu::March::output(device, size[0] as u32, size[1] as u32);
+        let shown_size = [shown_cam.width as usize, shown_cam.height as usize];
+        if gpu.output.as_ref().is_none_or(|o| o.2 != shown_size) {
+            let texture = crate::gpu::March::output(device, shown_cam.width, shown_cam.height);
             let view = texture.create_view(&Default::default());
             let mut renderer = gpu.state.renderer.write();
             if let Some((_, old, _)) = gpu.output.take() {
@@ -409,26 +443,30 @@ impl Editor {
                 &view,
                 egui_wgpu::wgpu::FilterMode::Linear,
             );
-            gpu.output = Some((texture, id, size));
+            gpu.output = Some((texture, id, shown_size));
             gpu.shown = None;
         }
         let (texture, id, _) = gpu.output.as_ref()?;
-        if gpu.shown != Some(key) {
-            let (_, rgba, depth) = gpu.straight.as_ref()?;
-            let straight = crate::gpu::Straight { rgba, depth };
-            gpu.march.run(
-                device,
-                &gpu.state.queue,
-                &crate::gpu::Job {
-                    camera: &cam,
-                    model,
-                    params: &s.params,
-                    ground: s.settings.ground,
-                    s_max_m: s.settings.s_max_m,
-                    straight,
-                },
-                texture,
-            );
+        let key = (field.clone(), self.mode);
+        if gpu.shown.as_ref() != Some(&key) {
+            let straight_columns = match self.mode {
+                ViewMode::Straight => shown_cam.width,
+                ViewMode::Split => shown_cam.width / 2,
+                ViewMode::Curved => 0,
+            };
+            gpu.march
+                .run(
+                    device,
+                    &gpu.state.queue,
+                    &crate::gpu::Job {
+                        field: &field,
+                        ground: s.settings.ground,
+                        s_max_m: s.settings.s_max_m,
+                        straight_columns,
+                    },
+                    texture,
+                )
+                .ok()?;
             gpu.shown = Some(key);
         }
         Some(*id)
@@ -572,7 +610,7 @@ impl Editor {
             self.render_view(ui.ctx(), rect);
         }
         let gpu_texture = if self.on_gpu() {
-            self.render_gpu(rect)
+            self.render_gpu(ui.ctx(), rect)
         } else {
             None
         };

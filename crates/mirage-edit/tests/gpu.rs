@@ -5,7 +5,9 @@
 use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
 use mirage_core::solver::solve;
-use mirage_edit::gpu::{Job, March, Straight, model_code};
+use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
+use mirage_core::scene::Scene;
+use mirage_edit::gpu::{GpuField, Job, March, Straight, mesh_depth};
 use mirage_render::image_io::linear_to_srgb8;
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
@@ -52,96 +54,207 @@ fn read(device: &wgpu::Device, queue: &wgpu::Queue, t: &wgpu::Texture, w: u32, h
         .collect()
 }
 
-#[test]
-fn the_gpu_view_agrees_with_the_cpu_render() {
-    let (device, queue) = device();
-    let march = March::new(&device);
-    for name in ["road", "sea", "flat"] {
-        let mut scene = mirage_render::demo::scene(name).unwrap();
-        scene.params = solve(scene.problem(), &scene.params, &scene.solver)
-            .unwrap()
-            .state
-            .params;
-        let w = world(&scene).unwrap();
-        let camera = Camera {
-            width: 160,
-            height: 90,
-            ..scene.camera
-        };
-        let render = |straight, aovs| {
-            Renderer::new(
-                &w,
-                &scene.field,
-                &scene.params,
-                scene.settings,
-                camera,
-                straight,
-            )
-            .render(aovs, &|_| {})
-        };
-        let straight = render(
-            true,
-            Aovs {
-                depth: true,
-                stmap: false,
-            },
-        );
-        let curved = render(
-            false,
-            Aovs {
-                depth: false,
-                stmap: true,
-            },
-        );
-        let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
-        let out = March::output(&device, 160, 90);
-        let model = model_code(&scene.field).unwrap();
-        let job = Job {
+/// What [`compare`] finds, |Δ| in levels of 255 averaged over RGB.
+struct Agreement {
+    /// Pixels where the CPU's curved ray shows geometry the straight view also sees clearly.
+    geometry: usize,
+    /// Mean |Δ| on those.
+    geometry_mad: f64,
+    /// Mean |Δ| over the frame.
+    frame_mad: f64,
+    /// Pixels the field moves by more than a pixel: the CPU's curved colour is more than 24
+    /// from the straight frame's at that pixel and at all its eight neighbours.
+    bent: usize,
+    /// Of those, the share where the GPU is within 24 of the curved CPU frame.
+    bent_agree: f64,
+    /// Whether the split view is the straight picture left of the middle, the curved right.
+    split_exact: bool,
+}
+
+/// The GPU picture of `scene` at 160×90 against the CPU renderer's curved frame.
+fn compare(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Agreement {
+    let w = world(scene).unwrap();
+    let camera = Camera {
+        width: 160,
+        height: 90,
+        ..scene.camera
+    };
+    let render = |straight, aovs| {
+        Renderer::new(
+            &w,
+            &scene.field,
+            &scene.params,
+            scene.settings,
+            camera,
+            straight,
+        )
+        .render(aovs, &|_| {})
+    };
+    let straight = render(
+        true,
+        Aovs {
+            depth: true,
+            stmap: false,
+        },
+    );
+    let curved = render(
+        false,
+        Aovs {
+            depth: false,
+            stmap: true,
+        },
+    );
+    let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
+    let mut march = March::new(device);
+    march.set_straight(
+        device,
+        queue,
+        &Straight {
             camera: &camera,
-            model,
-            params: &scene.params,
-            ground: scene.settings.ground,
-            s_max_m: scene.settings.s_max_m,
-            straight: Straight {
-                rgba: &rgba,
-                depth: straight.depth.as_ref().unwrap(),
-            },
-        };
-        march.run(&device, &queue, &job, &out);
-        let gpu = read(&device, &queue, &out, 160, 90);
-        // Compare where the CPU's curved ray shows geometry the straight view also sees clearly.
-        let stmap = curved.stmap.as_ref().unwrap();
-        let geometry = |x: i64, y: i64| {
-            (0..160).contains(&x)
-                && (0..90).contains(&y)
-                && straight.hit_geometry[(y * 160 + x) as usize]
-        };
-        let (mut n, mut sum, mut all) = (0, 0.0, 0.0);
-        for i in 0..160 * 90 {
-            let cpu = curved.color[i].map(linear_to_srgb8);
-            let diff = (0..3)
-                .map(|k| (gpu[4 * i + k] as f64 - cpu[k] as f64).abs())
-                .sum::<f64>()
-                / 3.0;
-            all += diff;
-            let Some([u, v]) = stmap[i] else { continue };
-            let (sx, sy) = ((u * 160.0) as i64, ((1.0 - v) * 90.0) as i64);
-            if curved.hit_geometry[i]
-                && (-1..=1).all(|dy| (-1..=1).all(|dx| geometry(sx + dx, sy + dy)))
-            {
-                n += 1;
-                sum += diff;
-            }
+            rgba: &rgba,
+            depth: &mesh_depth(&straight),
+        },
+    );
+    let out = March::output(device, 160, 90);
+    let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
+    let job = Job {
+        field: &field,
+        ground: scene.settings.ground,
+        s_max_m: scene.settings.s_max_m,
+        straight_columns: 0,
+    };
+    march.run(device, queue, &job, &out).unwrap();
+    let gpu = read(device, queue, &out, 160, 90);
+    let split = Job {
+        straight_columns: 80,
+        ..job
+    };
+    march.run(device, queue, &split, &out).unwrap();
+    let split_exact = read(device, queue, &out, 160, 90)
+        .chunks(4)
+        .enumerate()
+        .all(|(i, px)| {
+            let whole = if i % 160 < 80 { &rgba } else { &gpu };
+            px[..3] == whole[4 * i..4 * i + 3]
+        });
+    // Compare where the CPU's curved ray shows geometry the straight view also sees clearly.
+    let stmap = curved.stmap.as_ref().unwrap();
+    let geometry = |x: i64, y: i64| {
+        (0..160).contains(&x) && (0..90).contains(&y) && straight.hit_geometry[(y * 160 + x) as usize]
+    };
+    let (mut n, mut sum, mut all, mut bent, mut agree) = (0, 0.0, 0.0, 0, 0);
+    let mad = |a: &[u8], b: &[u8]| {
+        (0..3)
+            .map(|k| (a[k] as f64 - b[k] as f64).abs())
+            .sum::<f64>()
+            / 3.0
+    };
+    for i in 0..160 * 90 {
+        let cpu = curved.color[i].map(linear_to_srgb8);
+        let diff = mad(&gpu[4 * i..], &cpu);
+        all += diff;
+        let (x, y) = ((i % 160) as i64, (i / 160) as i64);
+        let moved = (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let (nx, ny) = ((x + dx).clamp(0, 159), (y + dy).clamp(0, 89));
+                mad(&rgba[4 * (ny * 160 + nx) as usize..], &cpu) > 24.0
+            })
+        });
+        if moved {
+            bent += 1;
+            agree += (diff <= 24.0) as usize;
         }
-        let (mad, mad_all) = (sum / n.max(1) as f64, all / (160.0 * 90.0));
-        eprintln!(
-            "{name}: {n} geometry pixels, mean |Δ| {mad:.2} levels there, {mad_all:.2} over the frame"
-        );
-        assert!(n > 300, "{name}: only {n} comparable pixels");
-        assert!(mad < 6.0, "{name}: mean |Δ| {mad:.2} of 255 on geometry");
-        assert!(
-            mad_all < 5.0,
-            "{name}: mean |Δ| {mad_all:.2} of 255 over the frame"
-        );
+        let Some([u, v]) = stmap[i] else { continue };
+        let (sx, sy) = ((u * 160.0) as i64, ((1.0 - v) * 90.0) as i64);
+        if curved.hit_geometry[i] && (-1..=1).all(|dy| (-1..=1).all(|dx| geometry(sx + dx, sy + dy)))
+        {
+            n += 1;
+            sum += diff;
+        }
     }
+    Agreement {
+        geometry: n,
+        geometry_mad: sum / n.max(1) as f64,
+        frame_mad: all / (160.0 * 90.0),
+        bent,
+        bent_agree: agree as f64 / bent.max(1) as f64,
+        split_exact,
+    }
+}
+
+fn solved(name: &str) -> Scene {
+    let mut scene = mirage_render::demo::scene(name).unwrap();
+    scene.params = solve(scene.problem(), &scene.params, &scene.solver)
+        .unwrap()
+        .state
+        .params;
+    scene
+}
+
+fn check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) {
+    let Agreement {
+        geometry: n,
+        geometry_mad: mad,
+        frame_mad: mad_all,
+        bent,
+        bent_agree,
+        split_exact,
+    } = compare(device, queue, scene);
+    assert!(split_exact, "{name}: the split view is not straight | curved");
+    eprintln!(
+        "{name}: {n} geometry pixels, mean |Δ| {mad:.2} levels there, {mad_all:.2} over the \
+         frame; {bent} pixels moved by the field, {:.1} % of them matched",
+        bent_agree * 100.0
+    );
+    assert!(n > 300, "{name}: only {n} comparable pixels");
+    assert!(bent > 40, "{name}: the field moves only {bent} pixels");
+    // Not all: where a ray meets a surface the straight view hides (the superior mirage shows
+    // the sea's ships from above), the depth buffer has nothing to show (thesis ch. 5).
+    assert!(
+        bent_agree > 0.65,
+        "{name}: the GPU matches {:.1} % of the pixels the field changes",
+        bent_agree * 100.0
+    );
+    assert!(mad < 3.5, "{name}: mean |Δ| {mad:.2} of 255 on geometry");
+    assert!(
+        mad_all < 2.0,
+        "{name}: mean |Δ| {mad_all:.2} of 255 over the frame"
+    );
+}
+
+#[test]
+fn the_gpu_view_agrees_with_the_cpu_render_for_the_demos() {
+    let (device, queue) = device();
+    for name in ["road", "sea", "flat"] {
+        check(name, &device, &queue, &solved(name));
+    }
+}
+
+#[test]
+fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
+    let (device, queue) = device();
+    let road = solved("road");
+    let n = |h: f64| road.field.altitude_index(&road.params, h).0;
+
+    let mut profile = road.clone();
+    let heights: Vec<f64> = (0..=120).map(|i| i as f64 * 0.25).collect();
+    let nodes = heights.iter().map(|&h| n(h)).collect();
+    profile.field = IndexField::new(Model::Profile(Profile::from_nodes(heights, nodes).unwrap()));
+    profile.params = Vec::new();
+    check("profile", &device, &queue, &profile);
+
+    let mut layered = road.clone();
+    let layers = [(0.0, n(0.05)), (0.15, n(0.4)), (0.8, n(1.5)), (3.0, n(6.0))];
+    layered.field = IndexField::new(Model::Layered(Layered::new(&layers).unwrap()));
+    layered.params = layers.iter().map(|l| l.1).collect();
+    check("layered", &device, &queue, &layered);
+
+    let mut bumped = road.clone();
+    bumped.field.bumps.push(Bump {
+        center: nalgebra::Vector3::new(0.0, 1.0, 350.0),
+        radius_m: 15.0,
+        amplitude: 5e-4,
+    });
+    bumped.params.push(5e-4);
+    check("bump", &device, &queue, &bumped);
 }

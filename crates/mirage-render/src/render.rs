@@ -149,6 +149,45 @@ fn simplify(
         .collect()
 }
 
+/// The launch elevations a path table holds for a camera: those its pixels span, four per
+/// pixel row, with a row of margin either side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaunchElevations {
+    /// The lowest elevation, radians.
+    pub first: f64,
+    /// Between rows, radians.
+    pub step: f64,
+    pub count: usize,
+}
+
+impl LaunchElevations {
+    pub fn of(camera: &Camera) -> LaunchElevations {
+        let (w, h) = (camera.width as f64, camera.height as f64);
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        let n = 16;
+        for i in 0..=n {
+            for (px, py) in [
+                (w * i as f64 / n as f64, 0.0),
+                (w * i as f64 / n as f64, h),
+                (0.0, h * i as f64 / n as f64),
+                (w, h * i as f64 / n as f64),
+                (w / 2.0, h * i as f64 / n as f64),
+            ] {
+                let e = camera.direction(px, py).y.clamp(-1.0, 1.0).asin();
+                lo = lo.min(e);
+                hi = hi.max(e);
+            }
+        }
+        let step = 1.0 / camera.focal_px() / 4.0;
+        LaunchElevations {
+            first: lo - step,
+            step,
+            count: (((hi - lo) / step).ceil() as usize + 3).min(200_000),
+        }
+    }
+}
+
 /// Paths of one frame, tabulated by launch elevation, in the `(distance, height)` plane.
 pub struct PathTable {
     elevation0: f64,
@@ -168,27 +207,12 @@ impl PathTable {
         camera: &Camera,
         reach_m: f64,
     ) -> PathTable {
-        let (w, h) = (camera.width as f64, camera.height as f64);
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        let n = 16;
-        for i in 0..=n {
-            for (px, py) in [
-                (w * i as f64 / n as f64, 0.0),
-                (w * i as f64 / n as f64, h),
-                (0.0, h * i as f64 / n as f64),
-                (w, h * i as f64 / n as f64),
-                (w / 2.0, h * i as f64 / n as f64),
-            ] {
-                let e = camera.direction(px, py).y.clamp(-1.0, 1.0).asin();
-                lo = lo.min(e);
-                hi = hi.max(e);
-            }
-        }
+        let LaunchElevations {
+            first: elevation0,
+            step,
+            count,
+        } = LaunchElevations::of(camera);
         let pixel_angle = 1.0 / camera.focal_px();
-        let step = pixel_angle / 4.0;
-        let count = (((hi - lo) / step).ceil() as usize + 3).min(200_000);
-        let elevation0 = lo - step;
         let origin = Vector3::new(0.0, camera.position[1], 0.0);
         let traced: Vec<(Vec<[f64; 2]>, Stop)> = (0..count)
             .into_par_iter()

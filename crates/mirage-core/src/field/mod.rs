@@ -143,7 +143,8 @@ impl IndexField {
         }
     }
 
-    fn model_param_count(&self) -> usize {
+    /// How many parameters the altitude model has (the bumps' amplitudes follow them).
+    pub fn model_param_count(&self) -> usize {
         self.param_specs().len() - self.bumps.len()
     }
 

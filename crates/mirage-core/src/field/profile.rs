@@ -206,6 +206,12 @@ impl Profile {
         Profile::from_csv(&text, &path.display().to_string())
     }
 
+    /// The nodes as `(height_m, n, dn/dh)`, lowest first (for evaluating the profile
+    /// elsewhere, such as on the GPU).
+    pub fn nodes(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        (0..self.heights_m.len()).map(|i| (self.heights_m[i], self.n[i], self.slopes[i]))
+    }
+
     /// `n(h)` and `dn/dh`.
     pub fn index<T: Real>(&self, h: T) -> (T, T) {
         let hs = &self.heights_m;

@@ -1,9 +1,14 @@
-// Curved rays on the GPU by the thesis's method (ch. 5): each pixel's ray is integrated with
-// RK4 through the altitude model (parameters as uniforms) and stops where it passes behind
-// the straight view's depth buffer; it then shows the straight view's colour there. Rays
-// that reach the ground take the ground's colour where the straight view sees it; rays that
-// leave show the straight view toward their final direction. Positions are relative to the
-// camera, heights absolute.
+// Curved rays on the GPU by the thesis's method (ch. 5): each pixel's ray follows the ray
+// equation through the field (parameters as uniforms) and stops where it passes behind the
+// straight view's depth buffer; it then shows the straight view's colour there. Rays that
+// reach the ground take the ground's colour where the straight view sees it; rays that leave
+// show the straight view toward their final direction. Positions are relative to the camera,
+// heights absolute.
+//
+// A stratified field keeps every ray in its vertical plane, so its rays depend on the launch
+// elevation alone: `paths` traces one table row per elevation (four per pixel row, as the CPU
+// renderer does) and `main` walks each pixel's row turned to the pixel's azimuth. A field
+// with 3D bumps is integrated per pixel in `main`.
 
 struct View {
     position: vec4<f32>,
@@ -12,21 +17,38 @@ struct View {
     up: vec4<f32>,
     // width, height, focal length (px), longest path (m)
     size: vec4<f32>,
-    // model (0 logistic, 1 APM hydrostatic, 2 APM constant pressure, 3 gradient), ground, 0, 0
+    // model (0 logistic, 1 APM hydrostatic, 2 APM constant pressure, 3 gradient, 4 profile,
+    // 5 layered), ground (0/1), profile nodes or layers at the start of `data`, bumps after
     model: vec4<u32>,
     p0: vec4<f32>,
     p1: vec4<f32>,
+    // path table: first elevation (rad), elevation step (rad), horizontal distance beyond
+    // which nothing in the straight view can be met (m), first curved column
+    table: vec4<f32>,
+    // table rows, samples per row (0: integrate per pixel), RK4 substeps per step, 0
+    counts: vec4<u32>,
+    // the highest point the straight view can meet, above the camera (m), 0, 0, 0
+    extent: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var straight_color: texture_2d<f32>;
 @group(0) @binding(2) var straight_depth: texture_2d<f32>;
 @group(0) @binding(3) var out_color: texture_storage_2d<rgba8unorm, write>;
+// Profile nodes (height, n − 1, dn/dh, 0) or layers (base, n − 1, 0, 0), then per bump
+// (centre, radius) and (amplitude, 0, 0, 0).
+@group(0) @binding(4) var<storage, read> data: array<vec4<f32>>;
+// Table rows: (horizontal distance, height above the camera) per sample.
+@group(0) @binding(5) var<storage, read_write> samples: array<vec2<f32>>;
+// Per row: sample count, ends on the ground (0/1), final direction (horizontal, vertical);
+// then the samples worth walking (0, 0, 0).
+@group(0) @binding(6) var<storage, read_write> ends: array<vec4<f32>>;
 
 const SKY_DEPTH: f32 = 1.0e9;
 const G_M_OVER_R: f32 = 0.034163195;
 const GLADSTONE_DALE: f32 = 8.33254e-7; // (n − 1)·T/P at 288.15 K, 101 325 Pa
 const P_REF: f32 = 101325.0;
+const MAX_STEPS: u32 = 4096u;
 
 fn sigmoid(z: f32) -> f32 {
     if z >= 0.0 {
@@ -42,8 +64,52 @@ fn logistic(l: f32, k: f32, x0: f32, x: f32) -> vec2<f32> {
     return vec2<f32>(l * s, l * s * (1.0 - s) / k);
 }
 
-// n(h) − 1 and dn/dh.
-fn index(h: f32) -> vec2<f32> {
+// The PCHIP profile through the nodes, extended linearly beyond them, as the core does.
+fn profile(h: f32) -> vec2<f32> {
+    let first = data[0];
+    let last = data[view.model.z - 1u];
+    if h <= first.x {
+        return vec2<f32>(first.y + first.z * (h - first.x), first.z);
+    }
+    if h >= last.x {
+        return vec2<f32>(last.y + last.z * (h - last.x), last.z);
+    }
+    var lo = 0u;
+    var hi = view.model.z - 1u;
+    while hi - lo > 1u {
+        let mid = (lo + hi) / 2u;
+        if data[mid].x <= h {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let a = data[lo];
+    let b = data[hi];
+    let dh = b.x - a.x;
+    let t = (h - a.x) / dh;
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let m0 = a.z * dh;
+    let m1 = b.z * dh;
+    let n = (2.0 * t3 - 3.0 * t2 + 1.0) * a.y + (t3 - 2.0 * t2 + t) * m0 + (3.0 * t2 - 2.0 * t3) * b.y + (t3 - t2) * m1;
+    let dn = ((6.0 * t2 - 6.0 * t) * a.y + (3.0 * t2 - 4.0 * t + 1.0) * m0 + (6.0 * t - 6.0 * t2) * b.y + (3.0 * t2 - 2.0 * t) * m1) / dh;
+    return vec2<f32>(n, dn);
+}
+
+// Which layer holds height h: the number of interfaces (bases above the lowest) at or below it.
+fn layer_at(h: f32) -> u32 {
+    var k = 0u;
+    for (var i = 1u; i < view.model.z; i++) {
+        if data[i].x <= h {
+            k = i;
+        }
+    }
+    return k;
+}
+
+// n(h) − 1 and dn/dh of the altitude model.
+fn altitude(h: f32) -> vec2<f32> {
     let p0 = view.p0;
     let p1 = view.p1;
     switch view.model.x {
@@ -60,6 +126,12 @@ fn index(h: f32) -> vec2<f32> {
         case 3u: {
             let n = sqrt(p0.x * p0.x + p0.y * h);
             return vec2<f32>(n - 1.0, p0.y / (2.0 * n));
+        }
+        case 4u: {
+            return profile(h);
+        }
+        case 5u: {
+            return vec2<f32>(data[layer_at(h)].y, 0.0);
         }
         default: {
             // APM: T0, r_T, ΔT_inv, h_ciso, a, ΔT_hotspot, h_hotspot, d0.
@@ -83,14 +155,170 @@ fn index(h: f32) -> vec2<f32> {
     }
 }
 
+// n − 1 and ∇n at a camera-relative point: the altitude model plus the Gaussian bumps.
+fn field(x: vec3<f32>) -> vec4<f32> {
+    let p = view.position.xyz + x;
+    let m = altitude(p.y);
+    var out = vec4<f32>(m.x, 0.0, m.y, 0.0);
+    for (var b = 0u; b < view.model.w; b++) {
+        let c = data[view.model.z + 2u * b];
+        let r2 = c.w * c.w;
+        let d = p - c.xyz;
+        let q = dot(d, d) / r2;
+        if q <= 80.0 {
+            let dn = data[view.model.z + 2u * b + 1u].x * exp(-0.5 * q);
+            out += vec4<f32>(dn, d * (-dn / r2));
+        }
+    }
+    return out;
+}
+
+// A ray's state: position, v = n·direction, path length, whether it ended on the ground, and
+// its layer (layered fields only).
+struct Ray {
+    x: vec3<f32>,
+    v: vec3<f32>,
+    s: f32,
+    ground: bool,
+    layer: u32,
+};
+
+fn start(d: vec3<f32>) -> Ray {
+    return Ray(vec3<f32>(0.0), d * (1.0 + field(vec3<f32>(0.0)).x), 0.0, false, layer_at(view.position.y));
+}
+
+// The step schedule: about 5 % of the distance travelled (1 to 500 m), so a step moves the
+// ray's depth by about the depth test's tolerance.
+fn step_length(s: f32) -> f32 {
+    return min(clamp(0.05 * s + 1.0, 1.0, 500.0), view.size.w - s);
+}
+
 struct Rate {
     dx: vec3<f32>,
     dv: vec3<f32>,
 };
 
+// The ray equation: dx/ds = v/n, dv/ds = ∇n.
 fn rate(x: vec3<f32>, v: vec3<f32>) -> Rate {
-    let m = index(view.position.y + x.y);
-    return Rate(v / (1.0 + m.x), vec3<f32>(0.0, m.y, 0.0));
+    let f = field(x);
+    return Rate(v / (1.0 + f.x), f.yzw);
+}
+
+// One step along the schedule in `view.counts.z` RK4 substeps; a substep that crosses the
+// ground ends on it.
+fn advance_smooth(r: Ray) -> Ray {
+    let h = step_length(r.s) / f32(view.counts.z);
+    var out = r;
+    for (var i = 0u; i < view.counts.z; i++) {
+        let x = out.x;
+        let v = out.v;
+        let k1 = rate(x, v);
+        let k2 = rate(x + k1.dx * (0.5 * h), v + k1.dv * (0.5 * h));
+        let k3 = rate(x + k2.dx * (0.5 * h), v + k2.dv * (0.5 * h));
+        let k4 = rate(x + k3.dx * h, v + k3.dv * h);
+        out.x = x + (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx) * (h / 6.0);
+        out.v = v + (k1.dv + 2.0 * k2.dv + 2.0 * k3.dv + k4.dv) * (h / 6.0);
+        out.s += h;
+        if view.model.y == 1u && view.position.y + out.x.y < 0.0 {
+            let t = clamp((view.position.y + x.y) / (x.y - out.x.y), 0.0, 1.0);
+            out.x = mix(x, out.x, t);
+            out.s -= h * (1.0 - t);
+            out.ground = true;
+            break;
+        }
+    }
+    return out;
+}
+
+// One schedule step through constant-index layers, as the core traces them: straight within a
+// layer; at an interface the horizontal part of v is kept (Snell) or, where the next layer
+// cannot hold it, the vertical part flips (total internal reflection).
+fn advance_layered(r: Ray) -> Ray {
+    var out = r;
+    let h = step_length(r.s);
+    var left = h;
+    for (var k = 0; k < 64 && left > 0.0; k++) {
+        let m = data[out.layer].y;
+        let dir = out.v / (1.0 + m);
+        let y = view.position.y + out.x.y;
+        var t = left;
+        var next = -1;
+        var ground = false;
+        if dir.y > 0.0 && out.layer + 1u < view.model.z {
+            let tb = (data[out.layer + 1u].x - y) / dir.y;
+            if tb < t {
+                t = tb;
+                next = i32(out.layer) + 1;
+            }
+        }
+        if dir.y < 0.0 {
+            if out.layer > 0u {
+                let tb = (data[out.layer].x - y) / dir.y;
+                if tb < t {
+                    t = tb;
+                    next = i32(out.layer) - 1;
+                }
+            }
+            if view.model.y == 1u && -y / dir.y < t {
+                t = -y / dir.y;
+                next = -1;
+                ground = true;
+            }
+        }
+        t = max(t, 0.0);
+        out.x += dir * t;
+        left -= t;
+        if ground {
+            out.ground = true;
+            break;
+        }
+        if next < 0 {
+            break;
+        }
+        let m2 = data[u32(next)].y;
+        // n2² − |v_horizontal|², kept in differences of n − 1 for f32.
+        let q = (m2 - m) * (2.0 + m + m2) + out.v.y * out.v.y;
+        if q > 0.0 {
+            out.v.y = sign(out.v.y) * sqrt(q);
+            out.layer = u32(next);
+        } else {
+            out.v.y = -out.v.y;
+        }
+    }
+    out.s = r.s + h - left;
+    return out;
+}
+
+fn advance(r: Ray) -> Ray {
+    if view.model.x == 5u {
+        return advance_layered(r);
+    }
+    return advance_smooth(r);
+}
+
+@compute @workgroup_size(64)
+fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
+    let row = id.x;
+    if row >= view.counts.x {
+        return;
+    }
+    let e = view.table.x + view.table.y * f32(row);
+    let base = row * view.counts.y;
+    var r = start(vec3<f32>(cos(e), sin(e), 0.0));
+    samples[base] = vec2<f32>(0.0, 0.0);
+    var count = 1u;
+    while count < view.counts.y && r.s < view.size.w && !r.ground {
+        r = advance(r);
+        samples[base + count] = r.x.xy;
+        count++;
+    }
+    // Chords wholly above the highest point the straight view holds meet nothing.
+    var useful = count;
+    while useful > 1u && samples[base + useful - 1u].y > view.extent.x && samples[base + useful - 2u].y > view.extent.x {
+        useful--;
+    }
+    ends[2u * row] = vec4<f32>(f32(count), select(0.0, 1.0, r.ground), r.v.x, r.v.y);
+    ends[2u * row + 1u] = vec4<f32>(f32(useful), 0.0, 0.0, 0.0);
 }
 
 // Pixel coordinates of a camera-relative point (x, y) and its depth (z), z ≤ 0 behind.
@@ -109,8 +337,26 @@ fn color_at(p: vec2<f32>) -> vec4<f32> {
     return textureLoad(straight_color, c, 0);
 }
 
-fn depth_at(p: vec2<f32>) -> f32 {
-    return textureLoad(straight_depth, vec2<i32>(p), 0).x;
+// Walks the chord a → b in steps of about a pixel, looking for the straight view's surface
+// behind it; its colour, or −1 where there is none.
+fn meet(a: vec3<f32>, b: vec3<f32>) -> vec4<f32> {
+    let pa = project(a);
+    let pb = project(b);
+    // A chord from the camera itself has no screen position to start from; its end suffices.
+    var pieces = 1u;
+    if pa.z > 1e-3 {
+        pieces = clamp(u32(ceil(distance(pa.xy, pb.xy))), 1u, 64u);
+    }
+    for (var j = 1u; j <= pieces; j++) {
+        let p = project(mix(a, b, f32(j) / f32(pieces)));
+        if inside(p) {
+            let db = textureLoad(straight_depth, vec2<i32>(p.xy), 0).x;
+            if db < SKY_DEPTH && p.z >= db * 0.9999 && p.z <= db * 1.05 + 1.0 {
+                return color_at(p.xy);
+            }
+        }
+    }
+    return vec4<f32>(-1.0);
 }
 
 @compute @workgroup_size(8, 8)
@@ -118,56 +364,64 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if f32(id.x) >= view.size.x || f32(id.y) >= view.size.y {
         return;
     }
+    if f32(id.x) < view.table.w {
+        textureStore(out_color, vec2<i32>(id.xy), textureLoad(straight_color, vec2<i32>(id.xy), 0));
+        return;
+    }
     let f = view.size.z;
     let d = normalize(view.forward.xyz + view.right.xyz * ((f32(id.x) + 0.5 - 0.5 * view.size.x) / f) - view.up.xyz * ((f32(id.y) + 0.5 - 0.5 * view.size.y) / f));
-    var x = vec3<f32>(0.0, 0.0, 0.0);
-    var v = d * (1.0 + index(view.position.y).x);
-    var s = 0.0;
     var color = vec4<f32>(-1.0);
-    for (var i = 0; i < 1024; i++) {
-        if s >= view.size.w {
-            break;
+    var last = vec3<f32>(0.0);
+    var heading = d;
+    var ground = false;
+    if view.counts.y > 0u {
+        let row = u32(clamp(round((asin(clamp(d.y, -1.0, 1.0)) - view.table.x) / view.table.y), 0.0, f32(view.counts.x - 1u)));
+        let across = vec2<f32>(d.x, d.z);
+        var a = vec2<f32>(0.0, 1.0);
+        if dot(across, across) > 1e-12 {
+            a = normalize(across);
         }
-        let h = min(clamp(0.05 * s + 1.0, 1.0, 500.0), view.size.w - s);
-        let k1 = rate(x, v);
-        let k2 = rate(x + k1.dx * (0.5 * h), v + k1.dv * (0.5 * h));
-        let k3 = rate(x + k2.dx * (0.5 * h), v + k2.dv * (0.5 * h));
-        let k4 = rate(x + k3.dx * h, v + k3.dv * h);
-        let nx = x + (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx) * (h / 6.0);
-        let nv = v + (k1.dv + 2.0 * k2.dv + 2.0 * k3.dv + k4.dv) * (h / 6.0);
-        // Walk the chord in steps of about a pixel, looking for the straight surface behind it.
-        let pa = project(x);
-        let pb = project(nx);
-        let pieces = clamp(u32(ceil(distance(pa.xy, pb.xy))), 1u, 64u);
-        for (var j = 1u; j <= pieces; j++) {
-            let q = mix(x, nx, f32(j) / f32(pieces));
-            if view.model.y == 1u && view.position.y + q.y < 0.0 {
-                // The ground: where the chord crosses y = 0.
-                let t = (view.position.y + x.y) / (x.y - q.y);
-                let g = project(mix(x, q, clamp(t, 0.0, 1.0)));
-                color = color_at(g.xy);
+        let base = row * view.counts.y;
+        let end = ends[2u * row];
+        let count = u32(end.x);
+        let useful = u32(ends[2u * row + 1u].x);
+        var x = vec3<f32>(0.0);
+        // Horizontal distance only grows in a stratified field, so past the reach nothing
+        // more can be met.
+        for (var i = 1u; i < useful && x.x * a.x + x.z * a.y <= view.table.z; i++) {
+            let q = samples[base + i];
+            let nx = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+            color = meet(x, nx);
+            if color.x >= 0.0 {
                 break;
             }
-            let p = project(q);
-            if inside(p) {
-                let db = depth_at(p.xy);
-                if db < SKY_DEPTH && p.z >= db * 0.9999 && p.z <= db * 1.05 + 1.0 {
-                    color = color_at(p.xy);
-                    break;
-                }
+            x = nx;
+        }
+        let q = samples[base + count - 1u];
+        last = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+        heading = vec3<f32>(a.x * end.z, end.w, a.y * end.z);
+        ground = end.y > 0.5;
+    } else {
+        var r = start(d);
+        for (var i = 0u; i < MAX_STEPS && r.s < view.size.w && !r.ground; i++) {
+            let next = advance(r);
+            color = meet(r.x, next.x);
+            r = next;
+            if color.x >= 0.0 {
+                break;
             }
         }
-        if color.x >= 0.0 {
-            break;
-        }
-        x = nx;
-        v = nv;
-        s += h;
+        last = r.x;
+        heading = r.v;
+        ground = r.ground;
     }
     if color.x < 0.0 {
-        // Left the scene: the straight view toward the final direction.
-        let far = project(normalize(v) * 1.0e6);
-        color = color_at(far.xy);
+        if ground {
+            color = color_at(project(last).xy);
+        } else {
+            // Left the scene: the straight view toward the final direction.
+            color = color_at(project(normalize(heading) * 1.0e6).xy);
+        }
     }
     textureStore(out_color, vec2<i32>(id.xy), vec4<f32>(color.xyz, 1.0));
 }
