@@ -369,19 +369,24 @@ impl Editor {
     }
 
     /// The view by the GPU pass, over a straight view that the CPU renderer draws off the UI
-    /// thread whenever the camera (or the view's size) changes; until it lands, the march
-    /// keeps the straight view it has and that view's camera, so picture and field agree.
+    /// thread whenever the camera (or the view's size) changes: first at a quarter of the
+    /// resolution, then, once the camera rests, at the viewport's full resolution. Until a
+    /// new one lands the march keeps the straight view it has and that view's camera, so
+    /// picture and field agree; a changed field re-marches at once at whatever resolution
+    /// the straight view has.
     fn render_gpu(&mut self, ctx: &egui::Context, rect: Rect) -> Option<egui::TextureId> {
         let s = &self.session.scene;
         let field = crate::gpu::GpuField::new(&s.field, &s.params)?;
-        let size = [
-            ((rect.width() / 4.0) as usize).max(16),
-            ((rect.height() / 4.0) as usize).max(9),
-        ];
-        let cam = Camera {
-            width: size[0] as u32,
-            height: size[1] as u32,
+        let ppp = ctx.pixels_per_point();
+        let full = Camera {
+            width: ((rect.width() * ppp) as u32).clamp(16, 3840),
+            height: ((rect.height() * ppp) as u32).clamp(9, 2160),
             ..self.camera
+        };
+        let quarter = Camera {
+            width: (full.width / 4).max(16),
+            height: (full.height / 4).max(9),
+            ..full
         };
         let gpu = self.gpu.as_mut()?;
         if let Some(rx) = &gpu.pending
@@ -400,9 +405,14 @@ impl Editor {
             gpu.pending = None;
             gpu.shown = None;
         }
-        if gpu.straight != Some(cam) {
+        if gpu.straight != Some(full) {
             ctx.request_repaint();
             if gpu.pending.is_none() {
+                let cam = if gpu.straight == Some(quarter) {
+                    full
+                } else {
+                    quarter
+                };
                 let (tx, rx) = channel();
                 let (world, field, params, settings) =
                     (self.world.clone(), s.field.clone(), s.params.clone(), s.settings);
