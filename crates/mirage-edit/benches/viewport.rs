@@ -69,7 +69,9 @@ fn bench_viewport(c: &mut Criterion) {
                     s_max_m: scene.settings.s_max_m,
                     straight_columns: 0,
                 };
-                march.run(&device, &queue, &job, &out).expect("a straight view");
+                march
+                    .run(&device, &queue, &job, &out)
+                    .expect("a straight view");
                 device
                     .poll(wgpu::PollType::wait_indefinitely())
                     .expect("the GPU finishes");

@@ -96,8 +96,9 @@ struct GpuView {
     state: egui_wgpu::RenderState,
     march: crate::gpu::March,
     output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
-    /// The camera of the straight view the march has.
+    /// The camera of the straight view the march has, and the one the viewport wants.
     straight: Option<Camera>,
+    wanted: Option<Camera>,
     /// A straight view being rendered.
     pending: Option<Receiver<StraightView>>,
     /// What the output shows.
@@ -357,6 +358,7 @@ impl Editor {
             march,
             output: None,
             straight: None,
+            wanted: None,
             pending: None,
             shown: None,
         });
@@ -389,6 +391,7 @@ impl Editor {
             ..full
         };
         let gpu = self.gpu.as_mut()?;
+        gpu.wanted = Some(full);
         if let Some(rx) = &gpu.pending
             && let Ok(view) = rx.try_recv()
         {
@@ -414,18 +417,21 @@ impl Editor {
                     quarter
                 };
                 let (tx, rx) = channel();
-                let (world, field, params, settings) =
-                    (self.world.clone(), s.field.clone(), s.params.clone(), s.settings);
+                let (world, field, params, settings) = (
+                    self.world.clone(),
+                    s.field.clone(),
+                    s.params.clone(),
+                    s.settings,
+                );
                 let repaint = ctx.clone();
                 std::thread::spawn(move || {
-                    let frame = Renderer::new(&world, &field, &params, settings, cam, true)
-                        .render(
-                            Aovs {
-                                depth: true,
-                                stmap: false,
-                            },
-                            &|_| {},
-                        );
+                    let frame = Renderer::new(&world, &field, &params, settings, cam, true).render(
+                        Aovs {
+                            depth: true,
+                            stmap: false,
+                        },
+                        &|_| {},
+                    );
                     let view = StraightView {
                         camera: cam,
                         rgba: mirage_render::image_io::to_srgba8(&frame.color),
@@ -1075,10 +1081,18 @@ impl Editor {
 
     /// Whether the viewport shows the current view, with no solve or render pending.
     pub fn settled(&self) -> bool {
-        !self.session.solving()
-            && self.rendering.is_none()
-            && self.wanted.is_some()
-            && self.rendered == self.wanted
+        if self.session.solving() {
+            return false;
+        }
+        match &self.gpu {
+            Some(gpu) if self.on_gpu() => {
+                gpu.pending.is_none()
+                    && gpu.straight.is_some()
+                    && gpu.straight == gpu.wanted
+                    && gpu.shown.is_some()
+            }
+            _ => self.rendering.is_none() && self.wanted.is_some() && self.rendered == self.wanted,
+        }
     }
 
     /// Whether the quit prompt is up.

@@ -2,14 +2,17 @@
 //! lavapipe in CI, which `scripts/test.sh` installs).
 #![allow(clippy::unwrap_used)]
 
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
 use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
-use mirage_core::solver::solve;
 use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
+use mirage_core::solver::solve;
+use mirage_edit::app::{Editor, Markers};
 use mirage_edit::gpu::{GpuField, Job, March, Straight, mesh_depth};
-use mirage_render::image_io::linear_to_srgb8;
-use mirage_render::render::{Aovs, Renderer};
+use mirage_render::image_io::{linear_to_srgb8, to_srgba8};
+use mirage_render::render::{Aovs, Frame, Renderer};
 use mirage_render::scene_world::world;
 
 fn device() -> (wgpu::Device, wgpu::Queue) {
@@ -54,7 +57,8 @@ fn read(device: &wgpu::Device, queue: &wgpu::Queue, t: &wgpu::Texture, w: u32, h
         .collect()
 }
 
-/// What [`compare`] finds, |Δ| in levels of 255 averaged over RGB.
+/// How a GPU picture agrees with the CPU's curved frame, |Δ| in levels of 255 averaged over RGB.
+#[derive(Clone, Copy)]
 struct Agreement {
     /// Pixels where the CPU's curved ray shows geometry the straight view also sees clearly.
     geometry: usize,
@@ -67,18 +71,11 @@ struct Agreement {
     bent: usize,
     /// Of those, the share where the GPU is within 24 of the curved CPU frame.
     bent_agree: f64,
-    /// Whether the split view is the straight picture left of the middle, the curved right.
-    split_exact: bool,
 }
 
-/// The GPU picture of `scene` at 160×90 against the CPU renderer's curved frame.
-fn compare(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Agreement {
+/// The CPU renderer's straight frame (with depth) and curved frame (with STMap) of `scene`.
+fn cpu_frames(scene: &Scene, camera: Camera) -> (Frame, Frame) {
     let w = world(scene).unwrap();
-    let camera = Camera {
-        width: 160,
-        height: 90,
-        ..scene.camera
-    };
     let render = |straight, aovs| {
         Renderer::new(
             &w,
@@ -104,7 +101,102 @@ fn compare(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Agreeme
             stmap: true,
         },
     );
-    let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
+    (straight, curved)
+}
+
+/// `gpu` (RGBA, `w`×`h`) against the CPU's frames of the same view.
+fn agreement(gpu: &[u8], straight: &Frame, curved: &Frame, w: usize, h: usize) -> Agreement {
+    let rgba = to_srgba8(&straight.color);
+    let stmap = curved.stmap.as_ref().unwrap();
+    let geometry = |x: i64, y: i64| {
+        (0..w as i64).contains(&x)
+            && (0..h as i64).contains(&y)
+            && straight.hit_geometry[y as usize * w + x as usize]
+    };
+    let mad = |a: &[u8], b: &[u8]| {
+        (0..3)
+            .map(|k| (a[k] as f64 - b[k] as f64).abs())
+            .sum::<f64>()
+            / 3.0
+    };
+    let (mut n, mut sum, mut all, mut bent, mut agree) = (0, 0.0, 0.0, 0, 0);
+    for i in 0..w * h {
+        let cpu = curved.color[i].map(linear_to_srgb8);
+        let diff = mad(&gpu[4 * i..], &cpu);
+        all += diff;
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        let moved = (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let (nx, ny) = (
+                    (x + dx).clamp(0, w as i64 - 1),
+                    (y + dy).clamp(0, h as i64 - 1),
+                );
+                mad(&rgba[4 * (ny as usize * w + nx as usize)..], &cpu) > 24.0
+            })
+        });
+        if moved {
+            bent += 1;
+            agree += (diff <= 24.0) as usize;
+        }
+        // Geometry the curved ray sees where the straight view also sees it clearly.
+        let Some([u, v]) = stmap[i] else { continue };
+        let (sx, sy) = ((u * w as f32) as i64, ((1.0 - v) * h as f32) as i64);
+        if curved.hit_geometry[i]
+            && (-1..=1).all(|dy| (-1..=1).all(|dx| geometry(sx + dx, sy + dy)))
+        {
+            n += 1;
+            sum += diff;
+        }
+    }
+    Agreement {
+        geometry: n,
+        geometry_mad: sum / n.max(1) as f64,
+        frame_mad: all / (w * h) as f64,
+        bent,
+        bent_agree: agree as f64 / bent.max(1) as f64,
+    }
+}
+
+/// Asserts that the GPU picture agrees with the CPU's.
+fn check(name: &str, a: &Agreement) {
+    let Agreement {
+        geometry: n,
+        geometry_mad: mad,
+        frame_mad: mad_all,
+        bent,
+        bent_agree,
+    } = *a;
+    eprintln!(
+        "{name}: {n} geometry pixels, mean |Δ| {mad:.2} levels there, {mad_all:.2} over the \
+         frame; {bent} pixels moved by the field, {:.1} % of them matched",
+        bent_agree * 100.0
+    );
+    assert!(n > 300, "{name}: only {n} comparable pixels");
+    assert!(bent > 40, "{name}: the field moves only {bent} pixels");
+    // Not all: where a ray meets a surface the straight view hides (the superior mirage shows
+    // the sea's ships from above), the depth buffer has nothing to show (thesis ch. 5).
+    assert!(
+        bent_agree > 0.65,
+        "{name}: the GPU matches {:.1} % of the pixels the field moves",
+        bent_agree * 100.0
+    );
+    assert!(mad < 3.5, "{name}: mean |Δ| {mad:.2} of 255 on geometry");
+    assert!(
+        mad_all < 2.0,
+        "{name}: mean |Δ| {mad_all:.2} of 255 over the frame"
+    );
+}
+
+/// Marches `scene` at 160×90 and checks it against the CPU, and that the split view is the
+/// straight picture left of the middle and the curved one right of it.
+fn march_and_check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) {
+    let camera = Camera {
+        width: 160,
+        height: 90,
+        ..scene.camera
+    };
+    let (straight, curved) = cpu_frames(scene, camera);
+    let rgba = to_srgba8(&straight.color);
     let mut march = March::new(device);
     march.set_straight(
         device,
@@ -125,61 +217,20 @@ fn compare(device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) -> Agreeme
     };
     march.run(device, queue, &job, &out).unwrap();
     let gpu = read(device, queue, &out, 160, 90);
+    check(name, &agreement(&gpu, &straight, &curved, 160, 90));
     let split = Job {
         straight_columns: 80,
         ..job
     };
     march.run(device, queue, &split, &out).unwrap();
-    let split_exact = read(device, queue, &out, 160, 90)
-        .chunks(4)
-        .enumerate()
-        .all(|(i, px)| {
+    let halves = read(device, queue, &out, 160, 90);
+    assert!(
+        halves.chunks(4).enumerate().all(|(i, px)| {
             let whole = if i % 160 < 80 { &rgba } else { &gpu };
             px[..3] == whole[4 * i..4 * i + 3]
-        });
-    // Compare where the CPU's curved ray shows geometry the straight view also sees clearly.
-    let stmap = curved.stmap.as_ref().unwrap();
-    let geometry = |x: i64, y: i64| {
-        (0..160).contains(&x) && (0..90).contains(&y) && straight.hit_geometry[(y * 160 + x) as usize]
-    };
-    let (mut n, mut sum, mut all, mut bent, mut agree) = (0, 0.0, 0.0, 0, 0);
-    let mad = |a: &[u8], b: &[u8]| {
-        (0..3)
-            .map(|k| (a[k] as f64 - b[k] as f64).abs())
-            .sum::<f64>()
-            / 3.0
-    };
-    for i in 0..160 * 90 {
-        let cpu = curved.color[i].map(linear_to_srgb8);
-        let diff = mad(&gpu[4 * i..], &cpu);
-        all += diff;
-        let (x, y) = ((i % 160) as i64, (i / 160) as i64);
-        let moved = (-1..=1).all(|dy| {
-            (-1..=1).all(|dx| {
-                let (nx, ny) = ((x + dx).clamp(0, 159), (y + dy).clamp(0, 89));
-                mad(&rgba[4 * (ny * 160 + nx) as usize..], &cpu) > 24.0
-            })
-        });
-        if moved {
-            bent += 1;
-            agree += (diff <= 24.0) as usize;
-        }
-        let Some([u, v]) = stmap[i] else { continue };
-        let (sx, sy) = ((u * 160.0) as i64, ((1.0 - v) * 90.0) as i64);
-        if curved.hit_geometry[i] && (-1..=1).all(|dy| (-1..=1).all(|dx| geometry(sx + dx, sy + dy)))
-        {
-            n += 1;
-            sum += diff;
-        }
-    }
-    Agreement {
-        geometry: n,
-        geometry_mad: sum / n.max(1) as f64,
-        frame_mad: all / (160.0 * 90.0),
-        bent,
-        bent_agree: agree as f64 / bent.max(1) as f64,
-        split_exact,
-    }
+        }),
+        "{name}: the split view is not straight | curved"
+    );
 }
 
 fn solved(name: &str) -> Scene {
@@ -191,42 +242,11 @@ fn solved(name: &str) -> Scene {
     scene
 }
 
-fn check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) {
-    let Agreement {
-        geometry: n,
-        geometry_mad: mad,
-        frame_mad: mad_all,
-        bent,
-        bent_agree,
-        split_exact,
-    } = compare(device, queue, scene);
-    assert!(split_exact, "{name}: the split view is not straight | curved");
-    eprintln!(
-        "{name}: {n} geometry pixels, mean |Δ| {mad:.2} levels there, {mad_all:.2} over the \
-         frame; {bent} pixels moved by the field, {:.1} % of them matched",
-        bent_agree * 100.0
-    );
-    assert!(n > 300, "{name}: only {n} comparable pixels");
-    assert!(bent > 40, "{name}: the field moves only {bent} pixels");
-    // Not all: where a ray meets a surface the straight view hides (the superior mirage shows
-    // the sea's ships from above), the depth buffer has nothing to show (thesis ch. 5).
-    assert!(
-        bent_agree > 0.65,
-        "{name}: the GPU matches {:.1} % of the pixels the field changes",
-        bent_agree * 100.0
-    );
-    assert!(mad < 3.5, "{name}: mean |Δ| {mad:.2} of 255 on geometry");
-    assert!(
-        mad_all < 2.0,
-        "{name}: mean |Δ| {mad_all:.2} of 255 over the frame"
-    );
-}
-
 #[test]
 fn the_gpu_view_agrees_with_the_cpu_render_for_the_demos() {
     let (device, queue) = device();
     for name in ["road", "sea", "flat"] {
-        check(name, &device, &queue, &solved(name));
+        march_and_check(name, &device, &queue, &solved(name));
     }
 }
 
@@ -241,13 +261,13 @@ fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
     let nodes = heights.iter().map(|&h| n(h)).collect();
     profile.field = IndexField::new(Model::Profile(Profile::from_nodes(heights, nodes).unwrap()));
     profile.params = Vec::new();
-    check("profile", &device, &queue, &profile);
+    march_and_check("profile", &device, &queue, &profile);
 
     let mut layered = road.clone();
     let layers = [(0.0, n(0.05)), (0.15, n(0.4)), (0.8, n(1.5)), (3.0, n(6.0))];
     layered.field = IndexField::new(Model::Layered(Layered::new(&layers).unwrap()));
     layered.params = layers.iter().map(|l| l.1).collect();
-    check("layered", &device, &queue, &layered);
+    march_and_check("layered", &device, &queue, &layered);
 
     let mut bumped = road.clone();
     bumped.field.bumps.push(Bump {
@@ -256,5 +276,56 @@ fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
         amplitude: 5e-4,
     });
     bumped.params.push(5e-4);
-    check("bump", &device, &queue, &bumped);
+    march_and_check("bump", &device, &queue, &bumped);
+}
+
+#[test]
+fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
+    let state = egui_kittest::wgpu::create_render_state(
+        egui_kittest::wgpu::default_wgpu_setup(),
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    );
+    let mut editor = Editor::new(solved("road"), None).unwrap();
+    editor.show = Markers {
+        destinations: false,
+        sources: false,
+        sight: false,
+        traces: false,
+    };
+    editor.use_gpu(state.clone());
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1400.0, 820.0))
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(
+            state,
+        ))
+        .build_ui_state(|ui, e: &mut Editor| e.ui(ui), editor);
+    for _ in 0..2000 {
+        h.run_steps(1);
+        if h.state().settled() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(h.state().settled(), "the GPU view never settled");
+    assert!(h.state().on_gpu());
+    h.get_by_label_contains("viewport: GPU");
+    let image = h.render().unwrap();
+    let rect = h.state().viewport_rect().unwrap();
+    let (x0, y0) = (rect.left().round() as u32, rect.top().round() as u32);
+    let (w, hgt) = (rect.width() as u32, rect.height() as u32);
+    let gpu: Vec<u8> = (0..hgt)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .flat_map(|(x, y)| image.get_pixel(x0 + x, y0 + y).0)
+        .collect();
+    let camera = Camera {
+        width: w,
+        height: hgt,
+        ..h.state().camera
+    };
+    let scene = &h.state().session.scene;
+    let (straight, curved) = cpu_frames(scene, camera);
+    check(
+        "editor",
+        &agreement(&gpu, &straight, &curved, w as usize, hgt as usize),
+    );
 }

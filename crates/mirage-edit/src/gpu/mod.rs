@@ -336,8 +336,8 @@ impl March {
         let focal = camera.focal_px();
         // A point inside the frame lies within this factor of its depth from the camera, so
         // past `reach` (horizontal distance) a ray meets nothing the straight view holds.
-        let corner = (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2))
-            .sqrt();
+        let corner =
+            (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
         let reach = corner * straight.farthest_m as f64;
         // Table rows are few, so they afford finer integration than per-pixel rays.
         let substeps = if field.bumps == 0 { TABLE_SUBSTEPS } else { 1 };
@@ -345,7 +345,13 @@ impl March {
             let e = LaunchElevations::of(camera);
             let samples = schedule_samples(*s_max_m as f32);
             let rows = (e.count as u64).min(MAX_TABLE / samples as u64) as u32;
-            (LaunchElevations { count: rows as usize, ..e }, samples)
+            (
+                LaunchElevations {
+                    count: rows as usize,
+                    ..e
+                },
+                samples,
+            )
         } else {
             (
                 LaunchElevations {
@@ -378,7 +384,10 @@ impl March {
             [straight.top_m - camera.position[1] as f32, 0.0, 0.0, 0.0],
         ];
         let bytes = |rows: &[[f32; 4]]| -> Vec<u8> {
-            rows.iter().flatten().flat_map(|x| x.to_le_bytes()).collect()
+            rows.iter()
+                .flatten()
+                .flat_map(|x| x.to_le_bytes())
+                .collect()
         };
         let init = |label, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
