@@ -1,13 +1,15 @@
-//! The GPU viewport pass at 1280×720 on whatever adapter there is (lavapipe here), against the
-//! CPU renderer's curved frame of the same view, in one run. The GPU time is a re-march after a
-//! parameter change (the straight view it reads is cached while the camera stands still).
+//! The GPU viewport at 1280×720 on whatever adapter there is (lavapipe here), against the CPU
+//! renderer's curved frame of the same view, in one run: the straight view's raster (each
+//! camera move), the march over it (each field change), both (a frame while navigating), and
+//! the march of a field with a 3D bump (integrated per pixel).
 //!
 //! Run: `cargo bench -p mirage-edit --bench viewport`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use egui_wgpu::wgpu;
+use mirage_core::field::Bump;
 use mirage_core::solver::solve;
-use mirage_edit::gpu::{GpuField, Job, March, Straight, mesh_depth};
+use mirage_edit::gpu::{GpuField, GpuWorld, Job, March, Raster};
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
 
@@ -23,7 +25,13 @@ fn bench_viewport(c: &mut Criterion) {
     let (device, queue) =
         pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
             .expect("a device");
+    let wait = || {
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("the GPU finishes");
+    };
     let mut march = March::new(&device);
+    let raster = Raster::new(&device);
     let mut group = c.benchmark_group("viewport_1280x720");
     group.sample_size(10);
     for name in ["road", "sea"] {
@@ -33,50 +41,64 @@ fn bench_viewport(c: &mut Criterion) {
             .state
             .params;
         let w = world(&scene).expect("geometry");
+        let gpu_world = GpuWorld::new(&device, &queue, &w);
         let camera = scene.camera;
-        let straight = Renderer::new(
-            &w,
-            &scene.field,
-            &scene.params,
-            scene.settings,
-            camera,
-            true,
-        )
-        .render(
-            Aovs {
-                depth: true,
-                stmap: false,
-            },
-            &|_| {},
-        );
-        let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&straight.color);
-        march.set_straight(
-            &device,
-            &queue,
-            &Straight {
-                camera: &camera,
-                rgba: &rgba,
-                depth: &mesh_depth(&straight),
-            },
-        );
+        let (ground, s_max) = (scene.settings.ground, scene.settings.s_max_m);
+        let draw = || raster.draw(&device, &queue, &gpu_world, &camera, ground, s_max);
         let out = March::output(&device, camera.width, camera.height);
         let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
+        let job = Job {
+            field: &field,
+            ground,
+            s_max_m: s_max,
+            straight_columns: 0,
+        };
+        group.bench_function(format!("{name}/gpu_straight"), |b| {
+            b.iter(|| {
+                draw();
+                wait();
+            })
+        });
+        march.set_straight(&draw());
         group.bench_function(format!("{name}/gpu_march"), |b| {
             b.iter(|| {
-                let job = Job {
-                    field: &field,
-                    ground: scene.settings.ground,
-                    s_max_m: scene.settings.s_max_m,
-                    straight_columns: 0,
-                };
                 march
                     .run(&device, &queue, &job, &out)
                     .expect("a straight view");
-                device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .expect("the GPU finishes");
+                wait();
             })
         });
+        group.bench_function(format!("{name}/gpu_frame"), |b| {
+            b.iter(|| {
+                march.set_straight(&draw());
+                march
+                    .run(&device, &queue, &job, &out)
+                    .expect("a straight view");
+                wait();
+            })
+        });
+        if name == "road" {
+            let mut bumped = scene.field.clone();
+            bumped.bumps.push(Bump {
+                center: nalgebra::Vector3::new(0.0, 1.0, 350.0),
+                radius_m: 15.0,
+                amplitude: 5e-4,
+            });
+            let params: Vec<f64> = scene.params.iter().copied().chain([5e-4]).collect();
+            let field = GpuField::new(&bumped, &params).expect("a GPU field");
+            group.bench_function(format!("{name}/gpu_march_bump"), |b| {
+                b.iter(|| {
+                    let job = Job {
+                        field: &field,
+                        ..job
+                    };
+                    march
+                        .run(&device, &queue, &job, &out)
+                        .expect("a straight view");
+                    wait();
+                })
+            });
+        }
         group.bench_function(format!("{name}/cpu_curved"), |b| {
             b.iter(|| {
                 Renderer::new(

@@ -38,13 +38,6 @@ struct Preview {
     rgba: Vec<u8>,
 }
 
-/// A straight view for the GPU pass, from the render thread.
-struct StraightView {
-    camera: Camera,
-    rgba: Vec<u8>,
-    depth: Vec<f32>,
-}
-
 /// Which marker a drag holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Grab {
@@ -96,11 +89,11 @@ struct GpuView {
     state: egui_wgpu::RenderState,
     march: crate::gpu::March,
     output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
-    /// The camera of the straight view the march has, and the one the viewport wants.
+    raster: crate::gpu::Raster,
+    /// The world on the GPU, and which world it is.
+    world: Option<(usize, crate::gpu::GpuWorld)>,
+    /// The camera of the straight view the march has.
     straight: Option<Camera>,
-    wanted: Option<Camera>,
-    /// A straight view being rendered.
-    pending: Option<Receiver<StraightView>>,
     /// What the output shows.
     shown: Option<(crate::gpu::GpuField, ViewMode)>,
 }
@@ -353,13 +346,14 @@ impl Editor {
     /// Lets the curved view run on the GPU of eframe's wgpu renderer.
     pub fn use_gpu(&mut self, state: egui_wgpu::RenderState) {
         let march = crate::gpu::March::new(&state.device);
+        let raster = crate::gpu::Raster::new(&state.device);
         self.gpu = Some(GpuView {
             state,
             march,
             output: None,
+            raster,
+            world: None,
             straight: None,
-            wanted: None,
-            pending: None,
             shown: None,
         });
     }
@@ -370,82 +364,43 @@ impl Editor {
         self.gpu.is_some() && crate::gpu::GpuField::new(&s.field, &s.params).is_some()
     }
 
-    /// The view by the GPU pass, over a straight view that the CPU renderer draws off the UI
-    /// thread whenever the camera (or the view's size) changes: first at a quarter of the
-    /// resolution, then, once the camera rests, at the viewport's full resolution. Until a
-    /// new one lands the march keeps the straight view it has and that view's camera, so
-    /// picture and field agree; a changed field re-marches at once at whatever resolution
-    /// the straight view has.
+    /// The view by the GPU: the straight view rasterized whenever the camera (or the view's
+    /// size) changes, then the march through the field over it whenever either or the field
+    /// changes.
     fn render_gpu(&mut self, ctx: &egui::Context, rect: Rect) -> Option<egui::TextureId> {
         let s = &self.session.scene;
         let field = crate::gpu::GpuField::new(&s.field, &s.params)?;
         let ppp = ctx.pixels_per_point();
-        let full = Camera {
+        let cam = Camera {
             width: ((rect.width() * ppp) as u32).clamp(16, 3840),
             height: ((rect.height() * ppp) as u32).clamp(9, 2160),
             ..self.camera
         };
-        let quarter = Camera {
-            width: (full.width / 4).max(16),
-            height: (full.height / 4).max(9),
-            ..full
-        };
         let gpu = self.gpu.as_mut()?;
-        gpu.wanted = Some(full);
-        if let Some(rx) = &gpu.pending
-            && let Ok(view) = rx.try_recv()
-        {
-            gpu.march.set_straight(
-                &gpu.state.device,
-                &gpu.state.queue,
-                &crate::gpu::Straight {
-                    camera: &view.camera,
-                    rgba: &view.rgba,
-                    depth: &view.depth,
-                },
+        let (device, queue) = (&gpu.state.device, &gpu.state.queue);
+        let world_key = Arc::as_ptr(&self.world) as usize;
+        if gpu.world.as_ref().is_none_or(|w| w.0 != world_key) {
+            gpu.world = Some((
+                world_key,
+                crate::gpu::GpuWorld::new(device, queue, &self.world),
+            ));
+            gpu.straight = None;
+        }
+        if gpu.straight != Some(cam) {
+            let (_, world) = gpu.world.as_ref()?;
+            let view = gpu.raster.draw(
+                device,
+                queue,
+                world,
+                &cam,
+                s.settings.ground,
+                s.settings.s_max_m,
             );
-            gpu.straight = Some(view.camera);
-            gpu.pending = None;
+            gpu.march.set_straight(&view);
+            gpu.straight = Some(cam);
             gpu.shown = None;
         }
-        if gpu.straight != Some(full) {
-            ctx.request_repaint();
-            if gpu.pending.is_none() {
-                let cam = if gpu.straight == Some(quarter) {
-                    full
-                } else {
-                    quarter
-                };
-                let (tx, rx) = channel();
-                let (world, field, params, settings) = (
-                    self.world.clone(),
-                    s.field.clone(),
-                    s.params.clone(),
-                    s.settings,
-                );
-                let repaint = ctx.clone();
-                std::thread::spawn(move || {
-                    let frame = Renderer::new(&world, &field, &params, settings, cam, true).render(
-                        Aovs {
-                            depth: true,
-                            stmap: false,
-                        },
-                        &|_| {},
-                    );
-                    let view = StraightView {
-                        camera: cam,
-                        rgba: mirage_render::image_io::to_srgba8(&frame.color),
-                        depth: crate::gpu::mesh_depth(&frame),
-                    };
-                    if tx.send(view).is_ok() {
-                        repaint.request_repaint();
-                    }
-                });
-                gpu.pending = Some(rx);
-            }
-        }
         let shown_cam = gpu.straight?;
-        let device = &gpu.state.device;
         let shown_size = [shown_cam.width as usize, shown_cam.height as usize];
         if gpu.output.as_ref().is_none_or(|o| o.2 != shown_size) {
             let texture = crate::gpu::March::output(device, shown_cam.width, shown_cam.height);
@@ -1085,12 +1040,7 @@ impl Editor {
             return false;
         }
         match &self.gpu {
-            Some(gpu) if self.on_gpu() => {
-                gpu.pending.is_none()
-                    && gpu.straight.is_some()
-                    && gpu.straight == gpu.wanted
-                    && gpu.shown.is_some()
-            }
+            Some(gpu) if self.on_gpu() => gpu.straight.is_some() && gpu.shown.is_some(),
             _ => self.rendering.is_none() && self.wanted.is_some() && self.rendered == self.wanted,
         }
     }

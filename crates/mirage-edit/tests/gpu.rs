@@ -1,5 +1,6 @@
-//! The GPU viewport pass against the CPU renderer, on whatever adapter there is (Mesa's
-//! lavapipe in CI, which `scripts/test.sh` installs).
+//! The GPU viewport — the rasterized straight view and the march over it — against the CPU
+//! renderer, on whatever adapter there is (Mesa's lavapipe in CI, which `scripts/test.sh`
+//! installs).
 #![allow(clippy::unwrap_used)]
 
 use egui_kittest::Harness;
@@ -10,10 +11,12 @@ use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
 use mirage_edit::app::{Editor, Markers};
-use mirage_edit::gpu::{GpuField, Job, March, Straight, mesh_depth};
+use mirage_edit::gpu::{GpuField, GpuWorld, Job, March, Raster, StraightView};
 use mirage_render::image_io::{linear_to_srgb8, to_srgba8};
-use mirage_render::render::{Aovs, Frame, Renderer};
+use mirage_render::mesh::{Material, Mesh, Texture};
+use mirage_render::render::{Aovs, Frame, Renderer, SKY_DEPTH_M};
 use mirage_render::scene_world::world;
+use mirage_render::world::World;
 
 fn device() -> (wgpu::Device, wgpu::Queue) {
     let instance = wgpu::Instance::default();
@@ -74,11 +77,10 @@ struct Agreement {
 }
 
 /// The CPU renderer's straight frame (with depth) and curved frame (with STMap) of `scene`.
-fn cpu_frames(scene: &Scene, camera: Camera) -> (Frame, Frame) {
-    let w = world(scene).unwrap();
+fn cpu_frames(w: &World, scene: &Scene, camera: Camera) -> (Frame, Frame) {
     let render = |straight, aovs| {
         Renderer::new(
-            &w,
+            w,
             &scene.field,
             &scene.params,
             scene.settings,
@@ -187,26 +189,93 @@ fn check(name: &str, a: &Agreement) {
     );
 }
 
-/// Marches `scene` at 160×90 and checks it against the CPU, and that the split view is the
-/// straight picture left of the middle and the curved one right of it.
+/// The GPU's straight view of `scene` (in `world`) through `camera`.
+fn gpu_straight(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    world: &World,
+    scene: &Scene,
+    camera: &Camera,
+) -> StraightView {
+    let gpu_world = GpuWorld::new(device, queue, world);
+    Raster::new(device).draw(
+        device,
+        queue,
+        &gpu_world,
+        camera,
+        scene.settings.ground,
+        scene.settings.s_max_m,
+    )
+}
+
+/// Checks the GPU's straight view of `scene` at 160×90 against the CPU's: colour within a
+/// few levels and mesh depth to 0.1 % on nearly all pixels (edges may fall either way).
+fn straight_check(
+    name: &str,
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    w: &World,
+    scene: &Scene,
+) {
+    let camera = Camera {
+        width: 160,
+        height: 90,
+        ..scene.camera
+    };
+    let (cpu, _) = cpu_frames(w, scene, camera);
+    let view = gpu_straight(device, queue, w, scene, &camera);
+    let color = read(device, queue, &view.color, 160, 90);
+    let depth: Vec<f32> = read(device, queue, &view.depth, 160, 90)
+        .chunks(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    let rgba = to_srgba8(&cpu.color);
+    let (mut close, mut mad, mut depth_ok) = (0, 0.0, 0);
+    let cpu_depth = cpu.depth.as_ref().unwrap();
+    for i in 0..160 * 90 {
+        let d = (0..3)
+            .map(|k| (color[4 * i + k] as f64 - rgba[4 * i + k] as f64).abs())
+            .fold(0.0, f64::max);
+        mad += d / (160.0 * 90.0);
+        close += (d <= 3.0) as usize;
+        depth_ok += if cpu.hit_geometry[i] {
+            ((depth[i] - cpu_depth[i]) / cpu_depth[i]).abs() < 1e-3
+        } else {
+            depth[i] == SKY_DEPTH_M
+        } as usize;
+    }
+    let n = 160.0 * 90.0;
+    eprintln!(
+        "{name} straight: {:.1} % of pixels within 3 levels, mean largest |Δ| {mad:.2}; depth \
+         right on {:.1} %",
+        close as f64 / n * 100.0,
+        depth_ok as f64 / n * 100.0
+    );
+    assert!(
+        close as f64 / n > 0.97,
+        "{name}: colour off on too many pixels"
+    );
+    assert!(mad < 1.5, "{name}: mean |Δ| {mad:.2}");
+    assert!(
+        depth_ok as f64 / n > 0.98,
+        "{name}: depth off on too many pixels"
+    );
+}
+
+/// Marches `scene` at 160×90 over the GPU's straight view and checks it against the CPU, and
+/// that the split view is the straight picture left of the middle and the curved one right.
 fn march_and_check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) {
     let camera = Camera {
         width: 160,
         height: 90,
         ..scene.camera
     };
-    let (straight, curved) = cpu_frames(scene, camera);
-    let rgba = to_srgba8(&straight.color);
+    let w = world(scene).unwrap();
+    let (straight, curved) = cpu_frames(&w, scene, camera);
+    let view = gpu_straight(device, queue, &w, scene, &camera);
+    let rgba = read(device, queue, &view.color, 160, 90);
     let mut march = March::new(device);
-    march.set_straight(
-        device,
-        queue,
-        &Straight {
-            camera: &camera,
-            rgba: &rgba,
-            depth: &mesh_depth(&straight),
-        },
-    );
+    march.set_straight(&view);
     let out = March::output(device, 160, 90);
     let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
     let job = Job {
@@ -240,6 +309,52 @@ fn solved(name: &str) -> Scene {
         .state
         .params;
     scene
+}
+
+#[test]
+fn the_gpu_straight_view_agrees_with_the_cpu_render() {
+    let (device, queue) = device();
+    for name in mirage_render::demo::names() {
+        let scene = solved(name);
+        straight_check(name, &device, &queue, &world(&scene).unwrap(), &scene);
+    }
+    // A textured board (a 4×4 checker of colours) in front of the road camera.
+    let scene = solved("road");
+    let mut w = world(&scene).unwrap();
+    let texels = (0..16)
+        .map(|i| {
+            [
+                (i % 4) as f32 / 3.0,
+                (i / 4) as f32 / 3.0,
+                ((i * 7) % 5) as f32 / 4.0,
+            ]
+        })
+        .collect();
+    let mut board = Mesh::default();
+    board.materials.push(Material {
+        base_color: [1.0, 0.9, 0.8],
+        texture: Some(Texture {
+            width: 4,
+            height: 4,
+            texels,
+        }),
+    });
+    let [a, b, c, d] = [
+        [-2.0, 0.6, 80.0],
+        [2.0, 0.6, 80.0],
+        [2.0, 2.4, 80.0],
+        [-2.0, 2.4, 80.0],
+    ];
+    board.triangles = vec![[a, b, c], [a, c, d]];
+    board.uvs = vec![
+        Some([[0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]),
+        Some([[0.0, 1.0], [1.0, 0.0], [0.0, 0.0]]),
+    ];
+    board.material_of = vec![0, 0];
+    let mut mesh = w.mesh.clone();
+    mesh.append(board);
+    w = World::new(mesh, w.ground, w.sky);
+    straight_check("textured", &device, &queue, &w, &scene);
 }
 
 #[test]
@@ -323,7 +438,7 @@ fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
         ..h.state().camera
     };
     let scene = &h.state().session.scene;
-    let (straight, curved) = cpu_frames(scene, camera);
+    let (straight, curved) = cpu_frames(&world(scene).unwrap(), scene, camera);
     check(
         "editor",
         &agreement(&gpu, &straight, &curved, w as usize, hgt as usize),

@@ -24,8 +24,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub const SAGITTA_M: f64 = 0.005;
 /// Depth written where a ray sees sky, metres.
 pub const SKY_DEPTH_M: f32 = 1e10;
-/// Distance over which haze halves contrast, metres (aerial perspective).
-const HAZE_M: f64 = 30_000.0;
+/// Distance over which haze takes `1 − 1/e` of the contrast, metres (aerial perspective).
+pub const HAZE_M: f64 = 30_000.0;
 
 /// Which optional image planes to produce.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

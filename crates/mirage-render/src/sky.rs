@@ -9,6 +9,11 @@
 
 use nalgebra::Vector3;
 
+/// Angular radius of the sun disk, degrees.
+pub const SUN_RADIUS_DEG: f64 = 0.27;
+/// Linear-RGB radiance inside the sun disk.
+pub const SUN_RADIANCE: [f32; 3] = [40.0, 38.0, 34.0];
+
 /// Sun direction, turbidity and exposure.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sky {
@@ -103,12 +108,17 @@ impl Sky {
 
     /// Linear-RGB radiance of the sky (and sun disk) toward `dir` (unit).
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        let raw = self.radiance_raw(dir);
-        let mut c = [0, 1, 2].map(|k| raw[k] * self.exposure[k]);
-        if dir.dot(&self.sun) > (0.27f64).to_radians().cos() {
-            c = [40.0, 38.0, 34.0];
+        if dir.dot(&self.sun) > SUN_RADIUS_DEG.to_radians().cos() {
+            return SUN_RADIANCE;
         }
-        c.map(|v| v as f32)
+        self.radiance_without_sun(dir)
+    }
+
+    /// Linear-RGB radiance of the sky alone toward `dir` (unit): smooth, so it can be
+    /// tabulated (the GPU viewport does), with the sun disk added after.
+    pub fn radiance_without_sun(&self, dir: &Vector3<f64>) -> [f32; 3] {
+        let raw = self.radiance_raw(dir);
+        [0, 1, 2].map(|k| (raw[k] * self.exposure[k]) as f32)
     }
 
     /// A diffuse surface of colour `albedo` with normal `n`, under this sun and sky.

@@ -1,0 +1,392 @@
+//! The curved view: [`March`] runs `march.wgsl`, compute shaders that evaluate the same
+//! field models as the core (parameters as uniforms, profile nodes, layers and bumps in a
+//! storage buffer) and integrate rays the same way as the CPU renderer, stopping where a ray
+//! passes behind the straight view's depth buffer (thesis ch. 5). For stratified fields one
+//! path per launch elevation is traced (the `paths` entry point, as the CPU renderer's path
+//! table) and every pixel walks its own; fields with 3D bumps are integrated per pixel.
+//!
+//! The straight view changes only with the camera ([`March::set_straight`]), so a changed
+//! field — a slider, a solve step — costs one [`March::run`].
+//!
+//! Every model is on the GPU except layers combined with bumps, which the core traces by
+//! Snell's law ignoring the bumps' gradients; those use the CPU renderer.
+
+use super::straight::StraightView;
+use egui_wgpu::wgpu;
+use mirage_core::camera::Camera;
+use mirage_core::field::{IndexField, Model, Pressure};
+use mirage_render::render::LaunchElevations;
+use wgpu::util::DeviceExt;
+
+/// The shader source.
+pub const MARCH_WGSL: &str = include_str!("march.wgsl");
+
+/// Longest table row the march keeps (samples along the step schedule).
+const MAX_SAMPLES: u32 = 2048;
+/// RK4 substeps per schedule step in table rows.
+const TABLE_SUBSTEPS: u32 = 8;
+/// Largest path table, samples over all rows (8 bytes each).
+const MAX_TABLE: u64 = 8 << 20;
+
+/// A field as the shader reads it: its model code, the model's parameters, and the `data`
+/// rows (profile nodes or layers, then two rows per bump).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuField {
+    model: u32,
+    params: [f32; 8],
+    data: Vec<[f32; 4]>,
+    nodes: u32,
+    bumps: u32,
+}
+
+impl GpuField {
+    /// The field with parameters `p` for the shader; `None` for layers with bumps.
+    pub fn new(field: &IndexField, p: &[f64]) -> Option<GpuField> {
+        let first = field.model_param_count();
+        let mut params = [0.0f32; 8];
+        for (k, v) in p.iter().take(first.min(8)).enumerate() {
+            params[k] = *v as f32;
+        }
+        let (model, mut data) = match &field.model {
+            Model::Logistic => (0, Vec::new()),
+            Model::Apm(a) if a.pressure == Pressure::Hydrostatic => (1, Vec::new()),
+            Model::Apm(_) => (2, Vec::new()),
+            Model::Gradient => (3, Vec::new()),
+            Model::Profile(pr) => (
+                4,
+                pr.nodes()
+                    .map(|(h, n, dn)| [h as f32, (n - 1.0) as f32, dn as f32, 0.0])
+                    .collect(),
+            ),
+            Model::Layered(l) if field.bumps.is_empty() => (
+                5,
+                std::iter::once(f64::NEG_INFINITY)
+                    .chain(l.interfaces().iter().copied())
+                    .zip(&p[..first])
+                    .map(|(base, n)| [base as f32, (n - 1.0) as f32, 0.0, 0.0])
+                    .collect(),
+            ),
+            Model::Layered(_) => return None,
+        };
+        let nodes = data.len() as u32;
+        for (b, a) in field.bumps.iter().zip(&p[first..]) {
+            let c = b.center.map(|x| x as f32);
+            data.push([c.x, c.y, c.z, b.radius_m as f32]);
+            data.push([*a as f32, 0.0, 0.0, 0.0]);
+        }
+        Some(GpuField {
+            model,
+            params,
+            data,
+            nodes,
+            bumps: field.bumps.len() as u32,
+        })
+    }
+}
+
+/// One march over the straight view's camera: the field, the scene's ground and path length,
+/// and how many columns on the left show the straight view instead (the split view; 0 for
+/// none).
+#[derive(Clone, Copy)]
+pub struct Job<'a> {
+    pub field: &'a GpuField,
+    pub ground: bool,
+    pub s_max_m: f64,
+    pub straight_columns: u32,
+}
+
+/// Why a march did not run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MarchError {
+    #[error("no straight view to march over")]
+    NoStraightView,
+    #[error("the output is {0}×{1} pixels, the straight view {2}×{3}")]
+    Size(u32, u32, u32, u32),
+}
+
+/// The straight view's camera and textures, with the farthest depth and the highest point
+/// it can meet.
+struct Uploaded {
+    camera: Camera,
+    color: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    farthest_m: f32,
+    top_m: f32,
+}
+
+/// The compiled pass and the straight view it reads.
+pub struct March {
+    paths: wgpu::ComputePipeline,
+    main: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    straight: Option<Uploaded>,
+}
+
+fn texture(
+    device: &wgpu::Device,
+    w: u32,
+    h: u32,
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("mirage march"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// Samples a table row needs for the step schedule of `march.wgsl` up to `s_max` (the same
+/// f32 arithmetic), with one to spare.
+fn schedule_samples(s_max: f32) -> u32 {
+    let (mut s, mut n) = (0.0f32, 1);
+    while s < s_max && n < MAX_SAMPLES {
+        s += (0.05 * s + 1.0).clamp(1.0, 500.0).min(s_max - s);
+        n += 1;
+    }
+    (n + 1).min(MAX_SAMPLES)
+}
+
+impl March {
+    pub fn new(device: &wgpu::Device) -> March {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("march.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(MARCH_WGSL.into()),
+        });
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty,
+            count: None,
+        };
+        let sampled = |filterable| wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        };
+        let storage = |read_only| wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("march"),
+            entries: &[
+                entry(
+                    0,
+                    wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                ),
+                entry(1, sampled(true)),
+                entry(2, sampled(false)),
+                entry(
+                    3,
+                    wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba8Unorm,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                ),
+                entry(4, storage(true)),
+                entry(5, storage(false)),
+                entry(6, storage(false)),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("march"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry_point| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry_point),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry_point),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        March {
+            paths: pipeline("paths"),
+            main: pipeline("main"),
+            layout,
+            straight: None,
+        }
+    }
+
+    /// A texture the pass can write and egui can show.
+    pub fn output(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
+        texture(
+            device,
+            w,
+            h,
+            wgpu::TextureFormat::Rgba8Unorm,
+            wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+        )
+    }
+
+    /// Sets the straight view that the following marches read.
+    pub fn set_straight(&mut self, view: &StraightView) {
+        let v = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        self.straight = Some(Uploaded {
+            camera: view.camera,
+            color: v(&view.color),
+            depth: v(&view.depth),
+            farthest_m: view.farthest_m,
+            top_m: view.top_m,
+        });
+    }
+
+    /// Marches the straight view's camera through the field into `out` (of the camera's
+    /// size).
+    pub fn run(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        job: &Job,
+        out: &wgpu::Texture,
+    ) -> Result<(), MarchError> {
+        let Job {
+            field,
+            ground,
+            s_max_m,
+            straight_columns,
+        } = job;
+        let straight = self.straight.as_ref().ok_or(MarchError::NoStraightView)?;
+        let camera = &straight.camera;
+        let (w, h) = (camera.width, camera.height);
+        if (out.width(), out.height()) != (w, h) {
+            return Err(MarchError::Size(out.width(), out.height(), w, h));
+        }
+        let (f, r, u) = camera.basis();
+        let focal = camera.focal_px();
+        // A point inside the frame lies within this factor of its depth from the camera, so
+        // past `reach` (horizontal distance) a ray meets nothing the straight view holds.
+        let corner =
+            (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
+        let reach = corner * straight.farthest_m as f64;
+        // Table rows are few, so they afford finer integration than per-pixel rays.
+        let substeps = if field.bumps == 0 { TABLE_SUBSTEPS } else { 1 };
+        let (elevations, samples) = if field.bumps == 0 {
+            let e = LaunchElevations::of(camera);
+            let samples = schedule_samples(*s_max_m as f32);
+            let rows = (e.count as u64).min(MAX_TABLE / samples as u64) as u32;
+            (
+                LaunchElevations {
+                    count: rows as usize,
+                    ..e
+                },
+                samples,
+            )
+        } else {
+            (
+                LaunchElevations {
+                    first: 0.0,
+                    step: 0.0,
+                    count: 1,
+                },
+                0,
+            )
+        };
+        let v4 = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        let bits = |v: [u32; 4]| v.map(f32::from_bits);
+        let p = field.params;
+        let values: [[f32; 4]; 11] = [
+            v4(camera.position()),
+            v4(f),
+            v4(r),
+            v4(u),
+            [w as f32, h as f32, focal as f32, *s_max_m as f32],
+            bits([field.model, *ground as u32, field.nodes, field.bumps]),
+            [p[0], p[1], p[2], p[3]],
+            [p[4], p[5], p[6], p[7]],
+            [
+                elevations.first as f32,
+                elevations.step as f32,
+                reach as f32,
+                *straight_columns as f32,
+            ],
+            bits([elevations.count as u32, samples, substeps, 0]),
+            [straight.top_m - camera.position[1] as f32, 0.0, 0.0, 0.0],
+        ];
+        let bytes = |rows: &[[f32; 4]]| -> Vec<u8> {
+            rows.iter()
+                .flatten()
+                .flat_map(|x| x.to_le_bytes())
+                .collect()
+        };
+        let init = |label, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let uniform = init("view", &bytes(&values), wgpu::BufferUsages::UNIFORM);
+        let data = if field.data.is_empty() {
+            vec![[0.0; 4]]
+        } else {
+            field.data.clone()
+        };
+        let data = init("data", &bytes(&data), wgpu::BufferUsages::STORAGE);
+        let scratch = |label, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let rows = elevations.count as u64;
+        let table = scratch("samples", rows * samples as u64 * 8);
+        let ends = scratch("ends", rows * 32);
+        let ov = out.create_view(&wgpu::TextureViewDescriptor::default());
+        let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("march"),
+            layout: &self.layout,
+            entries: &[
+                resource(0, uniform.as_entire_binding()),
+                resource(1, wgpu::BindingResource::TextureView(&straight.color)),
+                resource(2, wgpu::BindingResource::TextureView(&straight.depth)),
+                resource(3, wgpu::BindingResource::TextureView(&ov)),
+                resource(4, data.as_entire_binding()),
+                resource(5, table.as_entire_binding()),
+                resource(6, ends.as_entire_binding()),
+            ],
+        });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("march"),
+        });
+        let mut pass = |pipeline, groups: (u32, u32)| {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("march"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        };
+        if samples > 0 {
+            pass(&self.paths, ((rows as u32).div_ceil(64), 1));
+        }
+        pass(&self.main, (w.div_ceil(8), h.div_ceil(8)));
+        queue.submit([encoder.finish()]);
+        Ok(())
+    }
+}

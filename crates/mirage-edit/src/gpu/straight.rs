@@ -1,0 +1,439 @@
+//! The straight view on the GPU: [`Raster`] draws `straight.wgsl`, the CPU renderer's shading
+//! (sky, sun-lit diffuse meshes with their textures, the ground's materials, haze) over
+//! rasterized triangles, into the colour and depth textures that the march reads. With it the
+//! whole viewport stays on the GPU while the camera moves.
+//!
+//! The sky is the renderer's own model tabulated once per world ([`SKY_MAP`], longitude ×
+//! latitude, bilinear), with the sun disk added exactly; everything else is evaluated per
+//! pixel as the CPU does.
+
+use egui_wgpu::wgpu;
+use mirage_core::camera::Camera;
+use mirage_render::render::HAZE_M;
+use mirage_render::sky::SUN_RADIUS_DEG;
+use mirage_render::world::{Ground, World};
+use nalgebra::Vector3;
+use wgpu::util::DeviceExt;
+
+/// The shader source.
+pub const STRAIGHT_WGSL: &str = include_str!("straight.wgsl");
+
+/// Size of the tabulated sky, texels (longitude, latitude).
+pub const SKY_MAP: (u32, u32) = (1024, 512);
+
+/// Bytes per vertex: position, normal, uv, material.
+const VERTEX_BYTES: u64 = 36;
+/// Marks a triangle without texture coordinates (`NO_UV` in `straight.wgsl`).
+const NO_UV: u32 = 0x8000_0000;
+
+/// A world's geometry, materials, textures and sky on the GPU.
+pub struct GpuWorld {
+    vertices: Option<wgpu::Buffer>,
+    vertex_count: u32,
+    materials: wgpu::Buffer,
+    texels: wgpu::Buffer,
+    sky_map: wgpu::TextureView,
+    sampler: wgpu::Sampler,
+    sun: Vector3<f64>,
+    ground: Option<Ground>,
+    bounds: Option<([f32; 3], [f32; 3])>,
+}
+
+fn le(values: &[f32]) -> impl Iterator<Item = u8> + '_ {
+    values.iter().flat_map(|v| v.to_le_bytes())
+}
+
+fn f16_pair(a: f32, b: f32) -> [u8; 4] {
+    let (a, b) = (
+        half::f16::from_f32(a).to_bits(),
+        half::f16::from_f32(b).to_bits(),
+    );
+    (a as u32 | (b as u32) << 16).to_le_bytes()
+}
+
+impl GpuWorld {
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, world: &World) -> GpuWorld {
+        let mesh = &world.mesh;
+        let mut vertices = Vec::with_capacity(mesh.triangles.len() * 3 * VERTEX_BYTES as usize);
+        for (i, t) in mesh.triangles.iter().enumerate() {
+            let v = t.map(|p| Vector3::new(p[0], p[1], p[2]));
+            let n = (v[1] - v[0])
+                .cross(&(v[2] - v[0]))
+                .try_normalize(0.0)
+                .unwrap_or_default();
+            let uv = mesh.uvs[i];
+            let material = mesh.material_of[i] | if uv.is_some() { 0 } else { NO_UV };
+            for (k, p) in t.iter().enumerate() {
+                let st = uv.map_or([0.0; 2], |uv| uv[k]);
+                vertices.extend(le(p));
+                vertices.extend(le(&[n.x, n.y, n.z, st[0], st[1]]));
+                vertices.extend(material.to_le_bytes());
+            }
+        }
+        let mut texels = Vec::new();
+        let mut materials = Vec::new();
+        for m in &mesh.materials {
+            let (first, w, h, has) = match &m.texture {
+                Some(t) => {
+                    let first = (texels.len() / 8) as u32;
+                    for c in &t.texels {
+                        texels.extend(f16_pair(c[0], c[1]));
+                        texels.extend(f16_pair(c[2], 0.0));
+                    }
+                    (first, t.width as u32, t.height as u32, 1)
+                }
+                None => (0, 1, 1, 0),
+            };
+            materials.extend(le(&m.base_color));
+            materials.extend(0f32.to_le_bytes());
+            materials.extend([first, w, h, has].iter().flat_map(|x| x.to_le_bytes()));
+        }
+        let storage = |label, mut bytes: Vec<u8>| {
+            // A binding cannot be empty.
+            bytes.resize(bytes.len().max(32), 0);
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let (w, h) = SKY_MAP;
+        let sky: Vec<u8> = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .flat_map(|(i, j)| {
+                let a = ((i as f64 + 0.5) / w as f64 - 0.5) * std::f64::consts::TAU;
+                let e = (0.5 - (j as f64 + 0.5) / h as f64) * std::f64::consts::PI;
+                let d = Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos());
+                let c = world.sky.radiance_without_sun(&d);
+                [c[0], c[1], c[2], 1.0].map(|x| half::f16::from_f32(x).to_le_bytes())
+            })
+            .flatten()
+            .collect();
+        let sky_map = device.create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some("sky"),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba16Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            &sky,
+        );
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("sky"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        GpuWorld {
+            vertex_count: (mesh.triangles.len() * 3) as u32,
+            vertices: (!vertices.is_empty()).then(|| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vertices"),
+                    contents: &vertices,
+                    usage: wgpu::BufferUsages::VERTEX,
+                })
+            }),
+            materials: storage("materials", materials),
+            texels: storage("texels", texels),
+            sky_map: sky_map.create_view(&wgpu::TextureViewDescriptor::default()),
+            sampler,
+            sun: world.sky.sun,
+            ground: world.ground,
+            bounds: world.bounds(),
+        }
+    }
+}
+
+/// A straight view drawn on the GPU: its camera, sRGB colour, the depth of meshes
+/// ([`mirage_render::render::SKY_DEPTH_M`] elsewhere), and bounds on what a ray can meet
+/// in it (the farthest depth, the highest point, metres).
+pub struct StraightView {
+    pub camera: Camera,
+    pub color: wgpu::Texture,
+    pub depth: wgpu::Texture,
+    pub farthest_m: f32,
+    pub top_m: f32,
+}
+
+/// The compiled passes.
+pub struct Raster {
+    background: wgpu::RenderPipeline,
+    mesh: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_OUT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+const Z: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+impl Raster {
+    pub fn new(device: &wgpu::Device) -> Raster {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("straight.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(STRAIGHT_WGSL.into()),
+        });
+        let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: stages,
+            ty,
+            count: None,
+        };
+        let storage = wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("straight"),
+            entries: &[
+                entry(
+                    0,
+                    wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                ),
+                entry(
+                    1,
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                ),
+                entry(
+                    2,
+                    wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                ),
+                entry(3, storage),
+                entry(4, storage),
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("straight"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let targets = [
+            Some(wgpu::ColorTargetState::from(COLOR)),
+            Some(wgpu::ColorTargetState::from(DEPTH_OUT)),
+        ];
+        let attributes = wgpu::vertex_attr_array![
+            0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Uint32
+        ];
+        let buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: VERTEX_BYTES,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attributes,
+        })];
+        let pipeline =
+            |label, vertex, fragment, buffers: &[Option<wgpu::VertexBufferLayout>], z| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some(vertex),
+                        compilation_options: Default::default(),
+                        buffers,
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: Z,
+                        depth_write_enabled: Some(z),
+                        depth_compare: Some(if z {
+                            wgpu::CompareFunction::Greater
+                        } else {
+                            wgpu::CompareFunction::Always
+                        }),
+                        stencil: Default::default(),
+                        bias: Default::default(),
+                    }),
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(fragment),
+                        compilation_options: Default::default(),
+                        targets: &targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        Raster {
+            background: pipeline("background", "background_vertex", "background", &[], false),
+            mesh: pipeline("mesh", "mesh_vertex", "mesh", &buffers, true),
+            layout,
+        }
+    }
+
+    /// Draws `camera`'s straight view of `world`; `ground` and `s_max_m` as the scene's
+    /// trace settings have them.
+    pub fn draw(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        world: &GpuWorld,
+        camera: &Camera,
+        ground: bool,
+        s_max_m: f64,
+    ) -> StraightView {
+        let (w, h) = (camera.width, camera.height);
+        let (f, r, u) = camera.basis();
+        let v4 = |v: Vector3<f64>, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
+        let (kind, plain) = match (ground, world.ground) {
+            (false, _) => (0, [0.0; 3]),
+            (true, None) => (1, [0.3; 3]),
+            (true, Some(Ground::Plain(c))) => (1, c),
+            (true, Some(Ground::Road)) => (2, [0.0; 3]),
+            (true, Some(Ground::Water)) => (3, [0.0; 3]),
+        };
+        let values: [[f32; 4]; 8] = [
+            v4(camera.position(), 0.0),
+            v4(f, 0.0),
+            v4(r, 0.0),
+            v4(u, 0.0),
+            [w as f32, h as f32, camera.focal_px() as f32, s_max_m as f32],
+            v4(world.sun, SUN_RADIUS_DEG.to_radians().cos()),
+            [plain[0], plain[1], plain[2], HAZE_M as f32],
+            [f32::from_bits(kind), 0.0, 0.0, 0.0],
+        ];
+        let bytes: Vec<u8> = values
+            .iter()
+            .flat_map(|v| le(v).collect::<Vec<_>>())
+            .collect();
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("straight view"),
+            contents: &bytes,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("straight"),
+            layout: &self.layout,
+            entries: &[
+                resource(0, uniform.as_entire_binding()),
+                resource(1, wgpu::BindingResource::TextureView(&world.sky_map)),
+                resource(2, wgpu::BindingResource::Sampler(&world.sampler)),
+                resource(3, world.materials.as_entire_binding()),
+                resource(4, world.texels.as_entire_binding()),
+            ],
+        });
+        let target = |format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("straight"),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+                view_formats: &[],
+            })
+        };
+        let sampled = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        let color = target(COLOR, sampled);
+        let depth = target(DEPTH_OUT, sampled);
+        let z = target(Z, wgpu::TextureUsages::empty());
+        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        let (cv, dv, zv) = (view(&color), view(&depth), view(&z));
+        let attachment = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })
+        };
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("straight"),
+        });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("straight"),
+                color_attachments: &[attachment(&cv), attachment(&dv)],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &zv,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &bind, &[]);
+            pass.set_pipeline(&self.background);
+            pass.draw(0..3, 0..1);
+            if let Some(vertices) = &world.vertices {
+                pass.set_pipeline(&self.mesh);
+                pass.set_vertex_buffer(0, vertices.slice(..));
+                pass.draw(0..world.vertex_count, 0..1);
+            }
+        }
+        queue.submit([encoder.finish()]);
+        let (farthest_m, top_m) = reach(camera, world.bounds);
+        StraightView {
+            camera: *camera,
+            color,
+            depth,
+            farthest_m,
+            top_m,
+        }
+    }
+}
+
+/// The farthest depth and the highest point that the march's depth test can meet (it takes
+/// points up to 5 % + 1 m behind a surface), from the geometry's bounding box.
+fn reach(camera: &Camera, bounds: Option<([f32; 3], [f32; 3])>) -> (f32, f32) {
+    let Some((lo, hi)) = bounds else {
+        return (0.0, -1e6);
+    };
+    let c = camera.position();
+    let farthest = (0..8)
+        .map(|k| {
+            let corner = Vector3::new(
+                if k & 1 == 0 { lo[0] } else { hi[0] } as f64,
+                if k & 2 == 0 { lo[1] } else { hi[1] } as f64,
+                if k & 4 == 0 { lo[2] } else { hi[2] } as f64,
+            );
+            (corner - c).norm()
+        })
+        .fold(0.0, f64::max)
+        * 1.05
+        + 1.0;
+    // Behind a surface the pixel's ray climbs at most its steepest slope over the frame.
+    let (f, _, _) = camera.basis();
+    let slope = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+        .iter()
+        .map(|(x, y)| {
+            let d = camera.direction(x * camera.width as f64, y * camera.height as f64);
+            (d.y / d.dot(&f)).abs()
+        })
+        .fold(0.0, f64::max);
+    let top = hi[1] as f64 + slope * (0.05 * farthest + 1.0);
+    (farthest as f32, top as f32)
+}

@@ -1,0 +1,184 @@
+// The straight view on the GPU, shaded as the CPU renderer shades it (mirage-render's
+// `Renderer::shade`, `World::ground_color`, `Sky::lit`): sRGB colour and camera-space depth
+// of meshes (SKY_DEPTH for sky and ground, as the march wants it). A full-screen pass draws
+// sky and ground per pixel; the meshes are rasterized over it with reversed depth.
+
+struct View {
+    position: vec4<f32>,
+    forward: vec4<f32>,
+    right: vec4<f32>,
+    up: vec4<f32>,
+    // width, height, focal length (px), longest path (m)
+    size: vec4<f32>,
+    // toward the sun (xyz), cosine of the sun disk's radius
+    sun: vec4<f32>,
+    // the plain ground's colour (xyz), haze distance (m)
+    plain: vec4<f32>,
+    // ground: 0 none, 1 plain, 2 road, 3 water; 0, 0, 0
+    ground: vec4<u32>,
+};
+
+struct Material {
+    // base colour (xyz), 0
+    color: vec4<f32>,
+    // first texel in `texels`, width, height, has a texture (0/1)
+    texture: vec4<u32>,
+};
+
+@group(0) @binding(0) var<uniform> view: View;
+@group(0) @binding(1) var sky_map: texture_2d<f32>;
+@group(0) @binding(2) var sky_sampler: sampler;
+@group(0) @binding(3) var<storage, read> materials: array<Material>;
+// Linear RGB texels as two packed f16 pairs (rg, b0).
+@group(0) @binding(4) var<storage, read> texels: array<vec2<u32>>;
+
+const SKY_DEPTH: f32 = 1.0e10;
+const PI: f32 = 3.14159265;
+const SUN_RADIANCE: vec3<f32> = vec3<f32>(40.0, 38.0, 34.0);
+
+struct Out {
+    @location(0) color: vec4<f32>,
+    @location(1) depth: f32,
+};
+
+// The sky toward a unit direction: the tabulated model (longitude, latitude) and the sun.
+fn sky(d: vec3<f32>) -> vec3<f32> {
+    if dot(d, view.sun.xyz) > view.sun.w {
+        return SUN_RADIANCE;
+    }
+    let uv = vec2<f32>(atan2(d.x, d.z) / (2.0 * PI) + 0.5, 0.5 - asin(clamp(d.y, -1.0, 1.0)) / PI);
+    return textureSampleLevel(sky_map, sky_sampler, uv, 0.0).xyz;
+}
+
+fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let sun = max(dot(n, view.sun.xyz), 0.0) * sqrt(max(view.sun.y, 0.0));
+    return albedo * (0.35 + 0.9 * sun);
+}
+
+// Aerial perspective over `length` metres toward `incoming`.
+fn hazed(color: vec3<f32>, incoming: vec3<f32>, length: f32) -> vec3<f32> {
+    let haze = 1.0 - exp(-length / view.plain.w);
+    let horizon = sky(normalize(vec3<f32>(incoming.x, 0.02, incoming.z)));
+    return color * (1.0 - haze) + horizon * haze;
+}
+
+fn srgb(c: vec3<f32>) -> vec4<f32> {
+    let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+    let s = select(1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3<f32>(0.0031308));
+    return vec4<f32>(s, 1.0);
+}
+
+fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
+    switch view.ground.x {
+        case 2u: {
+            let x = abs(p.x);
+            let dash = p.z - 12.0 * floor(p.z / 12.0) < 4.0;
+            var c = vec3<f32>(0.55, 0.42, 0.28);
+            if x < 0.08 && dash {
+                c = vec3<f32>(0.75, 0.72, 0.6);
+            } else if x < 3.5 {
+                c = vec3<f32>(0.045, 0.045, 0.05);
+            }
+            return lit(c, vec3<f32>(0.0, 1.0, 0.0));
+        }
+        case 3u: {
+            let cos = clamp(-incoming.y, 0.0, 1.0);
+            let fresnel = 0.02 + 0.6 * pow(1.0 - cos, 5.0);
+            let reflected = normalize(vec3<f32>(incoming.x, max(-incoming.y, 0.03), incoming.z));
+            let deep = lit(vec3<f32>(0.01, 0.035, 0.05), vec3<f32>(0.0, 1.0, 0.0));
+            return deep * (1.0 - fresnel) + sky(reflected) * fresnel;
+        }
+        default: {
+            return lit(view.plain.xyz, vec3<f32>(0.0, 1.0, 0.0));
+        }
+    }
+}
+
+@vertex
+fn background_vertex(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    return vec4<f32>(xy, 0.0, 1.0);
+}
+
+// Sky or ground for each pixel's straight ray (through the pixel's centre, as the CPU's).
+@fragment
+fn background(@builtin(position) pixel: vec4<f32>) -> Out {
+    let f = view.size.z;
+    let d = normalize(view.forward.xyz + view.right.xyz * ((pixel.x - 0.5 * view.size.x) / f) - view.up.xyz * ((pixel.y - 0.5 * view.size.y) / f));
+    if view.ground.x > 0u && d.y < 0.0 {
+        let t = -view.position.y / d.y;
+        if t < view.size.w {
+            let p = view.position.xyz + d * t;
+            return Out(srgb(hazed(ground_color(p, d), d, t)), SKY_DEPTH);
+        }
+    }
+    return Out(srgb(sky(d)), SKY_DEPTH);
+}
+
+struct Vertex {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) material: u32,
+};
+
+struct Varying {
+    @builtin(position) clip: vec4<f32>,
+    // camera-relative position
+    @location(0) q: vec3<f32>,
+    @location(1) @interpolate(flat) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) material: u32,
+};
+
+const NEAR: f32 = 0.01;
+
+@vertex
+fn mesh_vertex(v: Vertex) -> Varying {
+    let q = v.position - view.position.xyz;
+    let z = dot(q, view.forward.xyz);
+    let k = 2.0 * view.size.z;
+    // Reversed depth (near/z) keeps precision over kilometres.
+    let clip = vec4<f32>(k * dot(q, view.right.xyz) / view.size.x, k * dot(q, view.up.xyz) / view.size.y, NEAR, z);
+    return Varying(clip, q, v.normal, v.uv, v.material);
+}
+
+fn texel(m: Material, i: i32, j: i32) -> vec3<f32> {
+    let w = i32(m.texture.y);
+    let h = i32(m.texture.z);
+    let x = ((i % w) + w) % w;
+    let y = ((j % h) + h) % h;
+    let t = texels[m.texture.x + u32(y * w + x)];
+    return vec3<f32>(unpack2x16float(t.x), unpack2x16float(t.y).x);
+}
+
+// Bilinear with wrapping, as `mirage_render::mesh::Texture::sample`.
+fn sample(m: Material, uv: vec2<f32>) -> vec3<f32> {
+    let st = (uv - floor(uv)) * vec2<f32>(f32(m.texture.y), f32(m.texture.z)) - 0.5;
+    let s0 = floor(st);
+    let fr = st - s0;
+    let i = i32(s0.x);
+    let j = i32(s0.y);
+    let top = mix(texel(m, i, j), texel(m, i + 1, j), fr.x);
+    let bottom = mix(texel(m, i, j + 1), texel(m, i + 1, j + 1), fr.x);
+    return mix(top, bottom, fr.y);
+}
+
+// The material's index; the top bit marks a triangle without texture coordinates.
+const NO_UV: u32 = 0x80000000u;
+
+@fragment
+fn mesh(in: Varying) -> Out {
+    let m = materials[in.material & ~NO_UV];
+    var albedo = m.color.xyz;
+    if m.texture.w == 1u && (in.material & NO_UV) == 0u {
+        albedo *= sample(m, in.uv);
+    }
+    let incoming = normalize(in.q);
+    var n = in.normal;
+    if dot(n, incoming) > 0.0 {
+        n = -n;
+    }
+    let c = hazed(lit(albedo, n), incoming, length(in.q));
+    return Out(srgb(c), dot(in.q, view.forward.xyz));
+}
