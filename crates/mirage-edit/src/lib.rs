@@ -4,10 +4,12 @@
 //! - [`state`]: [`state::Session`] — pairs, undo/redo and the background solve, no GUI.
 //! - [`app`]: [`app::Editor`] — the eframe/egui window: viewport, markers, pair list,
 //!   sliders, `n(h)` plot, files.
-//! - [`gpu`]: the curved view's compute pass in WGSL, the CPU renderer being the fallback.
+//! - [`gpu`]: the viewport on the GPU — the straight view rasterized with the renderer's
+//!   shading, the curved view marched over it in WGSL — the CPU renderer being the fallback.
 //!
 //! Crates: `eframe`/`egui` 0.37 (wgpu backend) for the window, `egui_kittest` for headless
-//! UI tests, `egui-wgpu`'s wgpu for the GPU pass (`naga` validates its WGSL in the tests).
+//! UI tests, `egui-wgpu`'s wgpu for the GPU passes (`naga` validates their WGSL in the
+//! tests), `half` for the f16 sky table and textures.
 
 pub mod app;
 pub mod gpu;
