@@ -11,6 +11,9 @@
 //! Every model is on the GPU except layers combined with bumps, which the core traces by
 //! Snell's law ignoring the bumps' gradients; those use the CPU renderer.
 
+use super::common::{
+    bytes, camera_rows, entry, sampled, storage, texture_descriptor, uniform, with_camera,
+};
 use super::straight::StraightView;
 use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
@@ -19,7 +22,7 @@ use mirage_render::render::LaunchElevations;
 use wgpu::util::DeviceExt;
 
 /// The shader source.
-pub const MARCH_WGSL: &str = include_str!("march.wgsl");
+pub const MARCH_WGSL: &str = with_camera!("march.wgsl");
 
 /// Longest table row the march keeps (samples along the step schedule).
 const MAX_SAMPLES: u32 = 2048;
@@ -122,29 +125,6 @@ pub struct March {
     straight: Option<Uploaded>,
 }
 
-fn texture(
-    device: &wgpu::Device,
-    w: u32,
-    h: u32,
-    format: wgpu::TextureFormat,
-    usage: wgpu::TextureUsages,
-) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("mirage march"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    })
-}
-
 /// Samples a table row needs for the step schedule of `march.wgsl` up to `s_max` (the same
 /// f32 arithmetic), with one to spare.
 fn schedule_samples(s_max: f32) -> u32 {
@@ -162,33 +142,11 @@ impl March {
             label: Some("march.wgsl"),
             source: wgpu::ShaderSource::Wgsl(MARCH_WGSL.into()),
         });
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty,
-            count: None,
-        };
-        let sampled = |filterable| wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        };
-        let storage = |read_only| wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        };
+        let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("march"),
             entries: &[
-                entry(
-                    0,
-                    wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                ),
+                entry(0, uniform()),
                 entry(1, sampled(true)),
                 entry(2, sampled(false)),
                 entry(
@@ -229,15 +187,15 @@ impl March {
 
     /// A texture the pass can write and egui can show.
     pub fn output(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
-        texture(
-            device,
+        device.create_texture(&texture_descriptor(
+            "march output",
             w,
             h,
             wgpu::TextureFormat::Rgba8Unorm,
             wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-        )
+        ))
     }
 
     /// Sets the straight view that the following marches read.
@@ -273,7 +231,6 @@ impl March {
         if (out.width(), out.height()) != (w, h) {
             return Err(MarchError::Size(out.width(), out.height(), w, h));
         }
-        let (f, r, u) = camera.basis();
         let focal = camera.focal_px();
         // A point inside the frame lies within this factor of its depth from the camera, so
         // past `reach` (horizontal distance) a ray meets nothing the straight view holds.
@@ -303,15 +260,10 @@ impl March {
                 0,
             )
         };
-        let v4 = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
         let bits = |v: [u32; 4]| v.map(f32::from_bits);
         let p = field.params;
-        let values: [[f32; 4]; 11] = [
-            v4(camera.position()),
-            v4(f),
-            v4(r),
-            v4(u),
-            [w as f32, h as f32, focal as f32, *s_max_m as f32],
+        let mut values = camera_rows(camera, *s_max_m).to_vec();
+        values.extend([
             bits([field.model, *ground as u32, field.nodes, field.bumps]),
             [p[0], p[1], p[2], p[3]],
             [p[4], p[5], p[6], p[7]],
@@ -323,13 +275,7 @@ impl March {
             ],
             bits([elevations.count as u32, samples, substeps, 0]),
             [straight.top_m - camera.position[1] as f32, 0.0, 0.0, 0.0],
-        ];
-        let bytes = |rows: &[[f32; 4]]| -> Vec<u8> {
-            rows.iter()
-                .flatten()
-                .flat_map(|x| x.to_le_bytes())
-                .collect()
-        };
+        ]);
         let init = |label, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -337,7 +283,7 @@ impl March {
                 usage,
             })
         };
-        let uniform = init("view", &bytes(&values), wgpu::BufferUsages::UNIFORM);
+        let view = init("view", &bytes(&values), wgpu::BufferUsages::UNIFORM);
         let data = if field.data.is_empty() {
             vec![[0.0; 4]]
         } else {
@@ -361,7 +307,7 @@ impl March {
             label: Some("march"),
             layout: &self.layout,
             entries: &[
-                resource(0, uniform.as_entire_binding()),
+                resource(0, view.as_entire_binding()),
                 resource(1, wgpu::BindingResource::TextureView(&straight.color)),
                 resource(2, wgpu::BindingResource::TextureView(&straight.depth)),
                 resource(3, wgpu::BindingResource::TextureView(&ov)),

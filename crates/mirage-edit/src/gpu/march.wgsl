@@ -11,12 +11,7 @@
 // with 3D bumps is integrated per pixel in `main`.
 
 struct View {
-    position: vec4<f32>,
-    forward: vec4<f32>,
-    right: vec4<f32>,
-    up: vec4<f32>,
-    // width, height, focal length (px), longest path (m)
-    size: vec4<f32>,
+    camera: Camera,
     // model (0 logistic, 1 APM hydrostatic, 2 APM constant pressure, 3 gradient, 4 profile,
     // 5 layered), ground (0/1), profile nodes or layers at the start of `data`, bumps after
     model: vec4<u32>,
@@ -157,7 +152,7 @@ fn altitude(h: f32) -> vec2<f32> {
 
 // n − 1 and ∇n at a camera-relative point: the altitude model plus the Gaussian bumps.
 fn field(x: vec3<f32>) -> vec4<f32> {
-    let p = view.position.xyz + x;
+    let p = view.camera.position.xyz + x;
     let m = altitude(p.y);
     var out = vec4<f32>(m.x, 0.0, m.y, 0.0);
     for (var b = 0u; b < view.model.w; b++) {
@@ -184,13 +179,13 @@ struct Ray {
 };
 
 fn start(d: vec3<f32>) -> Ray {
-    return Ray(vec3<f32>(0.0), d * (1.0 + field(vec3<f32>(0.0)).x), 0.0, false, layer_at(view.position.y));
+    return Ray(vec3<f32>(0.0), d * (1.0 + field(vec3<f32>(0.0)).x), 0.0, false, layer_at(view.camera.position.y));
 }
 
 // The step schedule: about 5 % of the distance travelled (1 to 500 m), so a step moves the
 // ray's depth by about the depth test's tolerance.
 fn step_length(s: f32) -> f32 {
-    return min(clamp(0.05 * s + 1.0, 1.0, 500.0), view.size.w - s);
+    return min(clamp(0.05 * s + 1.0, 1.0, 500.0), view.camera.size.w - s);
 }
 
 struct Rate {
@@ -219,8 +214,8 @@ fn advance_smooth(r: Ray) -> Ray {
         out.x = x + (k1.dx + 2.0 * k2.dx + 2.0 * k3.dx + k4.dx) * (h / 6.0);
         out.v = v + (k1.dv + 2.0 * k2.dv + 2.0 * k3.dv + k4.dv) * (h / 6.0);
         out.s += h;
-        if view.model.y == 1u && view.position.y + out.x.y < 0.0 {
-            let t = clamp((view.position.y + x.y) / (x.y - out.x.y), 0.0, 1.0);
+        if view.model.y == 1u && view.camera.position.y + out.x.y < 0.0 {
+            let t = clamp((view.camera.position.y + x.y) / (x.y - out.x.y), 0.0, 1.0);
             out.x = mix(x, out.x, t);
             out.s -= h * (1.0 - t);
             out.ground = true;
@@ -240,7 +235,7 @@ fn advance_layered(r: Ray) -> Ray {
     for (var k = 0; k < 64 && left > 0.0; k++) {
         let m = data[out.layer].y;
         let dir = out.v / (1.0 + m);
-        let y = view.position.y + out.x.y;
+        let y = view.camera.position.y + out.x.y;
         var t = left;
         var next = -1;
         var ground = false;
@@ -307,7 +302,7 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
     var r = start(vec3<f32>(cos(e), sin(e), 0.0));
     samples[base] = vec2<f32>(0.0, 0.0);
     var count = 1u;
-    while count < view.counts.y && r.s < view.size.w && !r.ground {
+    while count < view.counts.y && r.s < view.camera.size.w && !r.ground {
         r = advance(r);
         samples[base + count] = r.x.xy;
         count++;
@@ -323,17 +318,17 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
 
 // Pixel coordinates of a camera-relative point (x, y) and its depth (z), z ≤ 0 behind.
 fn project(q: vec3<f32>) -> vec3<f32> {
-    let z = dot(q, view.forward.xyz);
-    let k = view.size.z / max(z, 1e-6);
-    return vec3<f32>(0.5 * view.size.x + k * dot(q, view.right.xyz), 0.5 * view.size.y - k * dot(q, view.up.xyz), z);
+    let z = dot(q, view.camera.forward.xyz);
+    let k = view.camera.size.z / max(z, 1e-6);
+    return vec3<f32>(0.5 * view.camera.size.x + k * dot(q, view.camera.right.xyz), 0.5 * view.camera.size.y - k * dot(q, view.camera.up.xyz), z);
 }
 
 fn inside(p: vec3<f32>) -> bool {
-    return p.z > 0.0 && p.x >= 0.0 && p.y >= 0.0 && p.x < view.size.x && p.y < view.size.y;
+    return p.z > 0.0 && p.x >= 0.0 && p.y >= 0.0 && p.x < view.camera.size.x && p.y < view.camera.size.y;
 }
 
 fn color_at(p: vec2<f32>) -> vec4<f32> {
-    let c = clamp(vec2<i32>(p), vec2<i32>(0, 0), vec2<i32>(i32(view.size.x) - 1, i32(view.size.y) - 1));
+    let c = clamp(vec2<i32>(p), vec2<i32>(0, 0), vec2<i32>(i32(view.camera.size.x) - 1, i32(view.camera.size.y) - 1));
     return textureLoad(straight_color, c, 0);
 }
 
@@ -361,15 +356,14 @@ fn meet(a: vec3<f32>, b: vec3<f32>) -> vec4<f32> {
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if f32(id.x) >= view.size.x || f32(id.y) >= view.size.y {
+    if f32(id.x) >= view.camera.size.x || f32(id.y) >= view.camera.size.y {
         return;
     }
     if f32(id.x) < view.table.w {
         textureStore(out_color, vec2<i32>(id.xy), textureLoad(straight_color, vec2<i32>(id.xy), 0));
         return;
     }
-    let f = view.size.z;
-    let d = normalize(view.forward.xyz + view.right.xyz * ((f32(id.x) + 0.5 - 0.5 * view.size.x) / f) - view.up.xyz * ((f32(id.y) + 0.5 - 0.5 * view.size.y) / f));
+    let d = pixel_direction(view.camera, vec2<f32>(id.xy) + 0.5);
     var color = vec4<f32>(-1.0);
     var last = vec3<f32>(0.0);
     var heading = d;
@@ -403,7 +397,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         ground = end.y > 0.5;
     } else {
         var r = start(d);
-        for (var i = 0u; i < MAX_STEPS && r.s < view.size.w && !r.ground; i++) {
+        for (var i = 0u; i < MAX_STEPS && r.s < view.camera.size.w && !r.ground; i++) {
             let next = advance(r);
             color = meet(r.x, next.x);
             r = next;

@@ -2,6 +2,7 @@
 //! CPU renderer's shading, and [`march`] bends each pixel's ray through the field over it
 //! (thesis ch. 5). The CPU renderer is the fallback where there is no adapter.
 
+mod common;
 pub mod march;
 pub mod straight;
 

@@ -7,6 +7,9 @@
 //! latitude, bilinear), with the sun disk added exactly; everything else is evaluated per
 //! pixel as the CPU does.
 
+use super::common::{
+    bytes, camera_rows, entry, sampled, storage, texture_descriptor, uniform, with_camera,
+};
 use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
 use mirage_render::render::HAZE_M;
@@ -16,7 +19,7 @@ use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
 
 /// The shader source.
-pub const STRAIGHT_WGSL: &str = include_str!("straight.wgsl");
+pub const STRAIGHT_WGSL: &str = with_camera!("straight.wgsl");
 
 /// Size of the tabulated sky, texels (longitude, latitude).
 pub const SKY_MAP: (u32, u32) = (1024, 512);
@@ -111,20 +114,13 @@ impl GpuWorld {
             .collect();
         let sky_map = device.create_texture_with_data(
             queue,
-            &wgpu::TextureDescriptor {
-                label: Some("sky"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba16Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            },
+            &texture_descriptor(
+                "sky",
+                w,
+                h,
+                wgpu::TextureFormat::Rgba16Float,
+                wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            ),
             wgpu::util::TextureDataOrder::LayerMajor,
             &sky,
         );
@@ -184,43 +180,18 @@ impl Raster {
             label: Some("straight.wgsl"),
             source: wgpu::ShaderSource::Wgsl(STRAIGHT_WGSL.into()),
         });
-        let stages = wgpu::ShaderStages::VERTEX_FRAGMENT;
-        let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: stages,
-            ty,
-            count: None,
-        };
-        let storage = wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only: true },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        };
+        let entry = |binding, ty| entry(binding, wgpu::ShaderStages::VERTEX_FRAGMENT, ty);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("straight"),
             entries: &[
-                entry(
-                    0,
-                    wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                ),
-                entry(
-                    1,
-                    wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                ),
+                entry(0, uniform()),
+                entry(1, sampled(true)),
                 entry(
                     2,
                     wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                 ),
-                entry(3, storage),
-                entry(4, storage),
+                entry(3, storage(true)),
+                entry(4, storage(true)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -293,8 +264,6 @@ impl Raster {
         s_max_m: f64,
     ) -> StraightView {
         let (w, h) = (camera.width, camera.height);
-        let (f, r, u) = camera.basis();
-        let v4 = |v: Vector3<f64>, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
         let (kind, plain) = match (ground, world.ground) {
             (false, _) => (0, [0.0; 3]),
             (true, None) => (1, [0.3; 3]),
@@ -302,23 +271,21 @@ impl Raster {
             (true, Some(Ground::Road)) => (2, [0.0; 3]),
             (true, Some(Ground::Water)) => (3, [0.0; 3]),
         };
-        let values: [[f32; 4]; 8] = [
-            v4(camera.position(), 0.0),
-            v4(f, 0.0),
-            v4(r, 0.0),
-            v4(u, 0.0),
-            [w as f32, h as f32, camera.focal_px() as f32, s_max_m as f32],
-            v4(world.sun, SUN_RADIUS_DEG.to_radians().cos()),
+        let sun = world.sun.map(|x| x as f32);
+        let mut values = camera_rows(camera, s_max_m).to_vec();
+        values.extend([
+            [
+                sun.x,
+                sun.y,
+                sun.z,
+                SUN_RADIUS_DEG.to_radians().cos() as f32,
+            ],
             [plain[0], plain[1], plain[2], HAZE_M as f32],
             [f32::from_bits(kind), 0.0, 0.0, 0.0],
-        ];
-        let bytes: Vec<u8> = values
-            .iter()
-            .flat_map(|v| le(v).collect::<Vec<_>>())
-            .collect();
-        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        ]);
+        let view = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("straight view"),
-            contents: &bytes,
+            contents: &bytes(&values),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
@@ -326,7 +293,7 @@ impl Raster {
             label: Some("straight"),
             layout: &self.layout,
             entries: &[
-                resource(0, uniform.as_entire_binding()),
+                resource(0, view.as_entire_binding()),
                 resource(1, wgpu::BindingResource::TextureView(&world.sky_map)),
                 resource(2, wgpu::BindingResource::Sampler(&world.sampler)),
                 resource(3, world.materials.as_entire_binding()),
@@ -334,20 +301,13 @@ impl Raster {
             ],
         });
         let target = |format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("straight"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
+            device.create_texture(&texture_descriptor(
+                "straight",
+                w,
+                h,
                 format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
-                view_formats: &[],
-            })
+                wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+            ))
         };
         let sampled = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
         let color = target(COLOR, sampled);

@@ -4,12 +4,7 @@
 // sky and ground per pixel; the meshes are rasterized over it with reversed depth.
 
 struct View {
-    position: vec4<f32>,
-    forward: vec4<f32>,
-    right: vec4<f32>,
-    up: vec4<f32>,
-    // width, height, focal length (px), longest path (m)
-    size: vec4<f32>,
+    camera: Camera,
     // toward the sun (xyz), cosine of the sun disk's radius
     sun: vec4<f32>,
     // the plain ground's colour (xyz), haze distance (m)
@@ -103,12 +98,11 @@ fn background_vertex(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f
 // Sky or ground for each pixel's straight ray (through the pixel's centre, as the CPU's).
 @fragment
 fn background(@builtin(position) pixel: vec4<f32>) -> Out {
-    let f = view.size.z;
-    let d = normalize(view.forward.xyz + view.right.xyz * ((pixel.x - 0.5 * view.size.x) / f) - view.up.xyz * ((pixel.y - 0.5 * view.size.y) / f));
+    let d = pixel_direction(view.camera, pixel.xy);
     if view.ground.x > 0u && d.y < 0.0 {
-        let t = -view.position.y / d.y;
-        if t < view.size.w {
-            let p = view.position.xyz + d * t;
+        let t = -view.camera.position.y / d.y;
+        if t < view.camera.size.w {
+            let p = view.camera.position.xyz + d * t;
             return Out(srgb(hazed(ground_color(p, d), d, t)), SKY_DEPTH);
         }
     }
@@ -135,11 +129,11 @@ const NEAR: f32 = 0.01;
 
 @vertex
 fn mesh_vertex(v: Vertex) -> Varying {
-    let q = v.position - view.position.xyz;
-    let z = dot(q, view.forward.xyz);
-    let k = 2.0 * view.size.z;
+    let q = v.position - view.camera.position.xyz;
+    let z = dot(q, view.camera.forward.xyz);
+    let k = 2.0 * view.camera.size.z;
     // Reversed depth (near/z) keeps precision over kilometres.
-    let clip = vec4<f32>(k * dot(q, view.right.xyz) / view.size.x, k * dot(q, view.up.xyz) / view.size.y, NEAR, z);
+    let clip = vec4<f32>(k * dot(q, view.camera.right.xyz) / view.camera.size.x, k * dot(q, view.camera.up.xyz) / view.camera.size.y, NEAR, z);
     return Varying(clip, q, v.normal, v.uv, v.material);
 }
 
@@ -180,5 +174,5 @@ fn mesh(in: Varying) -> Out {
         n = -n;
     }
     let c = hazed(lit(albedo, n), incoming, length(in.q));
-    return Out(srgb(c), dot(in.q, view.forward.xyz));
+    return Out(srgb(c), dot(in.q, view.camera.forward.xyz));
 }
