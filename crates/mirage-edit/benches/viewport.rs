@@ -41,7 +41,7 @@ fn bench_viewport(c: &mut Criterion) {
             .state
             .params;
         let w = world(&scene).expect("geometry");
-        let gpu_world = GpuWorld::new(&device, &queue, &w);
+        let gpu_world = GpuWorld::new(&device, &queue, &w).expect("the world fits the device");
         let camera = scene.camera;
         let (ground, s_max) = (scene.settings.ground, scene.settings.s_max_m);
         let draw = || raster.draw(&device, &queue, &gpu_world, &camera, ground, s_max);

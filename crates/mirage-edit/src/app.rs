@@ -90,8 +90,8 @@ struct GpuView {
     march: crate::gpu::March,
     output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
     raster: crate::gpu::Raster,
-    /// The world on the GPU, and which world it is.
-    world: Option<(usize, crate::gpu::GpuWorld)>,
+    /// Which world is on the GPU, and it (`None` where it does not fit there).
+    world: Option<(usize, Option<crate::gpu::GpuWorld>)>,
     /// The camera of the straight view the march has.
     straight: Option<Camera>,
     /// What the output shows.
@@ -361,7 +361,12 @@ impl Editor {
     /// Whether the viewport currently draws on the GPU.
     pub fn on_gpu(&self) -> bool {
         let s = &self.session.scene;
-        self.gpu.is_some() && crate::gpu::GpuField::new(&s.field, &s.params).is_some()
+        let key = Arc::as_ptr(&self.world) as usize;
+        self.gpu.as_ref().is_some_and(|gpu| {
+            gpu.world
+                .as_ref()
+                .is_none_or(|(k, world)| *k != key || world.is_some())
+        }) && crate::gpu::GpuField::new(&s.field, &s.params).is_some()
     }
 
     /// The view by the GPU: the straight view rasterized whenever the camera (or the view's
@@ -388,6 +393,7 @@ impl Editor {
         }
         if gpu.straight != Some(cam) {
             let (_, world) = gpu.world.as_ref()?;
+            let world = world.as_ref()?;
             let view = gpu.raster.draw(
                 device,
                 queue,

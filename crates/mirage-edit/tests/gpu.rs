@@ -197,7 +197,7 @@ fn gpu_straight(
     scene: &Scene,
     camera: &Camera,
 ) -> StraightView {
-    let gpu_world = GpuWorld::new(device, queue, world);
+    let gpu_world = GpuWorld::new(device, queue, world).expect("the world fits the device");
     Raster::new(device).draw(
         device,
         queue,
@@ -443,4 +443,41 @@ fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
         "editor",
         &agreement(&gpu, &straight, &curved, w as usize, hgt as usize),
     );
+}
+
+#[test]
+fn a_world_too_big_for_the_device_is_refused_not_a_crash() {
+    let adapter = pollster::block_on(
+        wgpu::Instance::default().request_adapter(&wgpu::RequestAdapterOptions::default()),
+    )
+    .unwrap();
+    let small = wgpu::Limits {
+        max_storage_buffer_binding_size: 1 << 16,
+        ..wgpu::Limits::default()
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: small,
+        ..Default::default()
+    }))
+    .unwrap();
+    let scene = mirage_render::demo::scene("road").unwrap();
+    let base = world(&scene).unwrap();
+    let textured = |side: usize| {
+        let mut mesh = base.mesh.clone();
+        let mut board = Mesh::default();
+        board.materials.push(Material {
+            base_color: [1.0; 3],
+            texture: Some(Texture {
+                width: side,
+                height: side,
+                texels: vec![[0.5; 3]; side * side],
+            }),
+        });
+        board.push([[0.0, 1.0, 50.0], [1.0, 1.0, 50.0], [1.0, 2.0, 50.0]], 0);
+        mesh.append(board);
+        World::new(mesh, base.ground, base.sky)
+    };
+    // 8 bytes a texel: 16² fits in 64 KiB, 256² does not.
+    assert!(GpuWorld::new(&device, &queue, &textured(16)).is_some());
+    assert!(GpuWorld::new(&device, &queue, &textured(256)).is_none());
 }

@@ -55,7 +55,9 @@ fn f16_pair(a: f32, b: f32) -> [u8; 4] {
 }
 
 impl GpuWorld {
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, world: &World) -> GpuWorld {
+    /// The world on `device`, or `None` where its geometry or textures exceed the device's
+    /// buffer limits (the viewport then uses the CPU renderer).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, world: &World) -> Option<GpuWorld> {
         let mesh = &world.mesh;
         let mut vertices = Vec::with_capacity(mesh.triangles.len() * 3 * VERTEX_BYTES as usize);
         for (i, t) in mesh.triangles.iter().enumerate() {
@@ -90,6 +92,14 @@ impl GpuWorld {
             materials.extend(le(&m.base_color));
             materials.extend(0f32.to_le_bytes());
             materials.extend([first, w, h, has].iter().flat_map(|x| x.to_le_bytes()));
+        }
+        let limits = device.limits();
+        let binding = limits.max_storage_buffer_binding_size as usize;
+        if vertices.len() as u64 > limits.max_buffer_size
+            || texels.len() > binding
+            || materials.len() > binding
+        {
+            return None;
         }
         let storage = |label, mut bytes: Vec<u8>| {
             // A binding cannot be empty.
@@ -132,7 +142,7 @@ impl GpuWorld {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
-        GpuWorld {
+        Some(GpuWorld {
             vertex_count: (mesh.triangles.len() * 3) as u32,
             vertices: (!vertices.is_empty()).then(|| {
                 device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -148,7 +158,7 @@ impl GpuWorld {
             sun: world.sky.sun,
             ground: world.ground,
             bounds: world.bounds(),
-        }
+        })
     }
 }
 
