@@ -3,7 +3,8 @@
 //! storage buffer) and integrate rays the same way as the CPU renderer, stopping where a ray
 //! passes behind the straight view's depth buffer (thesis ch. 5). For stratified fields one
 //! path per launch elevation is traced (the `paths` entry point, as the CPU renderer's path
-//! table) and every pixel walks its own; fields with 3D bumps are integrated per pixel.
+//! table) and every pixel walks its own, integrating its own ray only from where its path
+//! comes within reach of a 3D bump.
 //!
 //! The straight view changes only with the camera ([`March::set_straight`]), so a changed
 //! field — a slider, a solve step — costs one [`March::run`].
@@ -28,7 +29,7 @@ pub const MARCH_WGSL: &str = with_camera!("march.wgsl");
 const MAX_SAMPLES: u32 = 2048;
 /// RK4 substeps per schedule step in table rows.
 const TABLE_SUBSTEPS: u32 = 8;
-/// Largest path table, samples over all rows (8 bytes each).
+/// Largest path table, samples over all rows (8 bytes each, and 8 for the velocity).
 const MAX_TABLE: u64 = 8 << 20;
 
 /// A field as the shader reads it: its model code, the model's parameters, and the `data`
@@ -160,6 +161,7 @@ impl March {
                 entry(4, storage(true)),
                 entry(5, storage(false)),
                 entry(6, storage(false)),
+                entry(7, storage(false)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -237,28 +239,11 @@ impl March {
         let corner =
             (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
         let reach = corner * straight.farthest_m as f64;
-        // Table rows are few, so they afford finer integration than per-pixel rays.
-        let substeps = if field.bumps == 0 { TABLE_SUBSTEPS } else { 1 };
-        let (elevations, samples) = if field.bumps == 0 {
-            let e = LaunchElevations::of(camera);
-            let samples = schedule_samples(*s_max_m as f32);
-            let rows = (e.count as u64).min(MAX_TABLE / samples as u64) as u32;
-            (
-                LaunchElevations {
-                    count: rows as usize,
-                    ..e
-                },
-                samples,
-            )
-        } else {
-            (
-                LaunchElevations {
-                    first: 0.0,
-                    step: 0.0,
-                    count: 1,
-                },
-                0,
-            )
+        let elevations = LaunchElevations::of(camera);
+        let samples = schedule_samples(*s_max_m as f32);
+        let elevations = LaunchElevations {
+            count: (elevations.count as u64).min(MAX_TABLE / samples as u64) as usize,
+            ..elevations
         };
         let bits = |v: [u32; 4]| v.map(f32::from_bits);
         let p = field.params;
@@ -273,7 +258,8 @@ impl March {
                 reach as f32,
                 *straight_columns as f32,
             ],
-            bits([elevations.count as u32, samples, substeps, 0]),
+            // Table rows are few, so they afford finer integration than per-pixel rays.
+            bits([elevations.count as u32, samples, TABLE_SUBSTEPS, 1]),
             [straight.top_m - camera.position[1] as f32, 0.0, 0.0, 0.0],
         ]);
         let init = |label, contents: &[u8], usage| {
@@ -300,6 +286,7 @@ impl March {
         };
         let rows = elevations.count as u64;
         let table = scratch("samples", rows * samples as u64 * 8);
+        let velocities = scratch("velocities", rows * samples as u64 * 8);
         let ends = scratch("ends", rows * 32);
         let ov = out.create_view(&wgpu::TextureViewDescriptor::default());
         let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
@@ -314,6 +301,7 @@ impl March {
                 resource(4, data.as_entire_binding()),
                 resource(5, table.as_entire_binding()),
                 resource(6, ends.as_entire_binding()),
+                resource(7, velocities.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -328,9 +316,7 @@ impl March {
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         };
-        if samples > 0 {
-            pass(&self.paths, ((rows as u32).div_ceil(64), 1));
-        }
+        pass(&self.paths, ((rows as u32).div_ceil(64), 1));
         pass(&self.main, (w.div_ceil(8), h.div_ceil(8)));
         queue.submit([encoder.finish()]);
         Ok(())

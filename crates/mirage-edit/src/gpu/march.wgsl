@@ -7,8 +7,10 @@
 //
 // A stratified field keeps every ray in its vertical plane, so its rays depend on the launch
 // elevation alone: `paths` traces one table row per elevation (four per pixel row, as the CPU
-// renderer does) and `main` walks each pixel's row turned to the pixel's azimuth. A field
-// with 3D bumps is integrated per pixel in `main`.
+// renderer does) through the altitude model and `main` walks each pixel's row turned to the
+// pixel's azimuth. The Gaussian bumps of a 3D field are exactly zero beyond √80 radii (here
+// as in the core), so a pixel walks its row until the row comes that near a bump, and from
+// there integrates its own ray through the whole field.
 
 struct View {
     camera: Camera,
@@ -20,7 +22,7 @@ struct View {
     // path table: first elevation (rad), elevation step (rad), horizontal distance beyond
     // which nothing in the straight view can be met (m), first curved column
     table: vec4<f32>,
-    // table rows, samples per row (0: integrate per pixel), RK4 substeps per step, 0
+    // table rows, samples per row, RK4 substeps per step in rows, and per pixel
     counts: vec4<u32>,
     // the highest point the straight view can meet, above the camera (m), 0, 0, 0
     extent: vec4<f32>,
@@ -33,8 +35,10 @@ struct View {
 // Profile nodes (height, n − 1, dn/dh, 0) or layers (base, n − 1, 0, 0), then per bump
 // (centre, radius) and (amplitude, 0, 0, 0).
 @group(0) @binding(4) var<storage, read> data: array<vec4<f32>>;
-// Table rows: (horizontal distance, height above the camera) per sample.
+// Table rows: (horizontal distance, height above the camera) per sample, and apart, since
+// only a ray that meets a bump reads it, v there (horizontal, vertical).
 @group(0) @binding(5) var<storage, read_write> samples: array<vec2<f32>>;
+@group(0) @binding(7) var<storage, read_write> velocities: array<vec2<f32>>;
 // Per row: sample count, ends on the ground (0/1), final direction (horizontal, vertical);
 // then the samples worth walking (0, 0, 0).
 @group(0) @binding(6) var<storage, read_write> ends: array<vec4<f32>>;
@@ -44,6 +48,12 @@ const G_M_OVER_R: f32 = 0.034163195;
 const GLADSTONE_DALE: f32 = 8.33254e-7; // (n − 1)·T/P at 288.15 K, 101 325 Pa
 const P_REF: f32 = 101325.0;
 const MAX_STEPS: u32 = 4096u;
+// Beyond √80 radii a bump adds nothing (`Bump::index_and_gradient` cuts there too).
+const BUMP_REACH: f32 = 8.9442719;
+
+// What the entry point evaluates: the bumps (none in table rows), and RK4 substeps per step.
+var<private> bump_count: u32;
+var<private> substeps: u32;
 
 fn sigmoid(z: f32) -> f32 {
     if z >= 0.0 {
@@ -155,7 +165,7 @@ fn field(x: vec3<f32>) -> vec4<f32> {
     let p = view.camera.position.xyz + x;
     let m = altitude(p.y);
     var out = vec4<f32>(m.x, 0.0, m.y, 0.0);
-    for (var b = 0u; b < view.model.w; b++) {
+    for (var b = 0u; b < bump_count; b++) {
         let c = data[view.model.z + 2u * b];
         let r2 = c.w * c.w;
         let d = p - c.xyz;
@@ -199,12 +209,12 @@ fn rate(x: vec3<f32>, v: vec3<f32>) -> Rate {
     return Rate(v / (1.0 + f.x), f.yzw);
 }
 
-// One step along the schedule in `view.counts.z` RK4 substeps; a substep that crosses the
-// ground ends on it.
+// One step along the schedule in `substeps` RK4 substeps; a substep that crosses the ground
+// ends on it.
 fn advance_smooth(r: Ray) -> Ray {
-    let h = step_length(r.s) / f32(view.counts.z);
+    let h = step_length(r.s) / f32(substeps);
     var out = r;
-    for (var i = 0u; i < view.counts.z; i++) {
+    for (var i = 0u; i < substeps; i++) {
         let x = out.x;
         let v = out.v;
         let k1 = rate(x, v);
@@ -297,19 +307,24 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
     if row >= view.counts.x {
         return;
     }
+    bump_count = 0u;
+    substeps = view.counts.z;
     let e = view.table.x + view.table.y * f32(row);
     let base = row * view.counts.y;
     var r = start(vec3<f32>(cos(e), sin(e), 0.0));
     samples[base] = vec2<f32>(0.0, 0.0);
+    velocities[base] = r.v.xy;
     var count = 1u;
     while count < view.counts.y && r.s < view.camera.size.w && !r.ground {
         r = advance(r);
         samples[base + count] = r.x.xy;
+        velocities[base + count] = r.v.xy;
         count++;
     }
-    // Chords wholly above the highest point the straight view holds meet nothing.
+    // Chords wholly above the highest point the straight view holds meet nothing (unless a
+    // bump could turn the ray back).
     var useful = count;
-    while useful > 1u && samples[base + useful - 1u].y > view.extent.x && samples[base + useful - 2u].y > view.extent.x {
+    while view.model.w == 0u && useful > 1u && samples[base + useful - 1u].y > view.extent.x && samples[base + useful - 2u].y > view.extent.x {
         useful--;
     }
     ends[2u * row] = vec4<f32>(f32(count), select(0.0, 1.0, r.ground), r.v.x, r.v.y);
@@ -354,6 +369,20 @@ fn meet(a: vec3<f32>, b: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(-1.0);
 }
 
+// Whether the chord a → b (camera-relative) comes within a bump's reach.
+fn near_bump(a: vec3<f32>, b: vec3<f32>) -> bool {
+    for (var k = 0u; k < view.model.w; k++) {
+        let c = data[view.model.z + 2u * k];
+        let p = c.xyz - view.camera.position.xyz;
+        let ab = b - a;
+        let t = clamp(dot(p - a, ab) / max(dot(ab, ab), 1e-20), 0.0, 1.0);
+        if distance(p, a + ab * t) < BUMP_REACH * c.w {
+            return true;
+        }
+    }
+    return false;
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if f32(id.x) >= view.camera.size.x || f32(id.y) >= view.camera.size.y {
@@ -363,40 +392,64 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         textureStore(out_color, vec2<i32>(id.xy), textureLoad(straight_color, vec2<i32>(id.xy), 0));
         return;
     }
+    bump_count = view.model.w;
+    substeps = view.counts.w;
     let d = pixel_direction(view.camera, vec2<f32>(id.xy) + 0.5);
-    var color = vec4<f32>(-1.0);
-    var last = vec3<f32>(0.0);
-    var heading = d;
-    var ground = false;
-    if view.counts.y > 0u {
-        let row = u32(clamp(round((asin(clamp(d.y, -1.0, 1.0)) - view.table.x) / view.table.y), 0.0, f32(view.counts.x - 1u)));
-        let across = vec2<f32>(d.x, d.z);
-        var a = vec2<f32>(0.0, 1.0);
-        if dot(across, across) > 1e-12 {
-            a = normalize(across);
-        }
-        let base = row * view.counts.y;
-        let end = ends[2u * row];
-        let count = u32(end.x);
-        let useful = u32(ends[2u * row + 1u].x);
-        var x = vec3<f32>(0.0);
-        // Horizontal distance only grows in a stratified field, so past the reach nothing
-        // more can be met.
-        for (var i = 1u; i < useful && x.x * a.x + x.z * a.y <= view.table.z; i++) {
+    let row = u32(clamp(round((asin(clamp(d.y, -1.0, 1.0)) - view.table.x) / view.table.y), 0.0, f32(view.counts.x - 1u)));
+    let across = vec2<f32>(d.x, d.z);
+    var a = vec2<f32>(0.0, 1.0);
+    if dot(across, across) > 1e-12 {
+        a = normalize(across);
+    }
+    let base = row * view.counts.y;
+    let end = ends[2u * row];
+    let count = u32(end.x);
+    let useful = u32(ends[2u * row + 1u].x);
+    // Where the row comes within reach of a bump (the sample before), if it does: the walk
+    // stops there.
+    var handover = -1;
+    var walk = useful;
+    if view.model.w > 0u {
+        var p = vec3<f32>(0.0);
+        for (var i = 1u; i < count; i++) {
             let q = samples[base + i];
-            let nx = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
-            color = meet(x, nx);
-            if color.x >= 0.0 {
+            let np = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+            if near_bump(p, np) {
+                handover = i32(i) - 1;
+                walk = min(walk, i);
                 break;
             }
-            x = nx;
+            p = np;
         }
-        let q = samples[base + count - 1u];
-        last = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
-        heading = vec3<f32>(a.x * end.z, end.w, a.y * end.z);
-        ground = end.y > 0.5;
-    } else {
+    }
+    var color = vec4<f32>(-1.0);
+    var x = vec3<f32>(0.0);
+    // Horizontal distance only grows in a stratified field, so past the reach nothing more
+    // can be met.
+    for (var i = 1u; i < walk && x.x * a.x + x.z * a.y <= view.table.z; i++) {
+        let q = samples[base + i];
+        let nx = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+        color = meet(x, nx);
+        if color.x >= 0.0 {
+            break;
+        }
+        x = nx;
+    }
+    let q = samples[base + count - 1u];
+    var last = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+    var heading = vec3<f32>(a.x * end.z, end.w, a.y * end.z);
+    var ground = end.y > 0.5;
+    if handover >= 0 && color.x < 0.0 {
+        // The ray's own path from there, through the whole field.
         var r = start(d);
+        if handover > 0 {
+            let p = samples[base + u32(handover)];
+            let v = velocities[base + u32(handover)];
+            r = Ray(vec3<f32>(a.x * p.x, p.y, a.y * p.x), vec3<f32>(a.x * v.x, v.y, a.y * v.x), 0.0, false, 0u);
+            for (var k = 0; k < handover; k++) {
+                r.s += step_length(r.s);
+            }
+        }
         for (var i = 0u; i < MAX_STEPS && r.s < view.camera.size.w && !r.ground; i++) {
             let next = advance(r);
             color = meet(r.x, next.x);
