@@ -90,8 +90,9 @@ struct GpuView {
     march: crate::gpu::March,
     output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
     raster: crate::gpu::Raster,
-    /// Which world is on the GPU, and it (`None` where it does not fit there).
-    world: Option<(usize, Option<crate::gpu::GpuWorld>)>,
+    /// Which world is on the GPU (held, so that it stays that world), and it there (`None`
+    /// where it does not fit).
+    world: Option<(Arc<World>, Option<crate::gpu::GpuWorld>)>,
     /// The camera of the straight view the march has.
     straight: Option<Camera>,
     /// What the output shows.
@@ -361,11 +362,10 @@ impl Editor {
     /// Whether the viewport currently draws on the GPU.
     pub fn on_gpu(&self) -> bool {
         let s = &self.session.scene;
-        let key = Arc::as_ptr(&self.world) as usize;
         self.gpu.as_ref().is_some_and(|gpu| {
             gpu.world
                 .as_ref()
-                .is_none_or(|(k, world)| *k != key || world.is_some())
+                .is_none_or(|(w, on_gpu)| !Arc::ptr_eq(w, &self.world) || on_gpu.is_some())
         }) && crate::gpu::GpuField::new(&s.field, &s.params).is_some()
     }
 
@@ -383,10 +383,13 @@ impl Editor {
         };
         let gpu = self.gpu.as_mut()?;
         let (device, queue) = (&gpu.state.device, &gpu.state.queue);
-        let world_key = Arc::as_ptr(&self.world) as usize;
-        if gpu.world.as_ref().is_none_or(|w| w.0 != world_key) {
+        if gpu
+            .world
+            .as_ref()
+            .is_none_or(|(w, _)| !Arc::ptr_eq(w, &self.world))
+        {
             gpu.world = Some((
-                world_key,
+                self.world.clone(),
                 crate::gpu::GpuWorld::new(device, queue, &self.world),
             ));
             gpu.straight = None;

@@ -414,6 +414,16 @@ fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
             state,
         ))
         .build_ui_state(|ui, e: &mut Editor| e.ui(ui), editor);
+    check_editor_view("editor", &mut h);
+    // Another scene: its world replaces the first on the GPU.
+    let sea = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/demo-sea.toml");
+    h.state_mut().open(sea, true);
+    assert!(h.state().error.is_none(), "{:?}", h.state().error);
+    check_editor_view("editor, sea opened", &mut h);
+}
+
+/// Waits for the editor's GPU view to settle and checks it against the CPU render.
+fn check_editor_view(name: &str, h: &mut Harness<'static, Editor>) {
     for _ in 0..2000 {
         h.run_steps(1);
         if h.state().settled() {
@@ -421,7 +431,7 @@ fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    assert!(h.state().settled(), "the GPU view never settled");
+    assert!(h.state().settled(), "{name}: the GPU view never settled");
     assert!(h.state().on_gpu());
     h.get_by_label_contains("viewport: GPU");
     let image = h.render().unwrap();
@@ -440,7 +450,7 @@ fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
     let scene = &h.state().session.scene;
     let (straight, curved) = cpu_frames(&world(scene).unwrap(), scene, camera);
     check(
-        "editor",
+        name,
         &agreement(&gpu, &straight, &curved, w as usize, hgt as usize),
     );
 }
