@@ -108,9 +108,9 @@ pub enum MarchError {
     Size(u32, u32, u32, u32),
 }
 
-/// The straight view's camera and textures, with the farthest depth and the highest point
-/// it can meet.
-struct Uploaded {
+/// The straight view the march reads: its camera and textures, with the farthest depth and
+/// the highest point it can meet.
+struct Backdrop {
     camera: Camera,
     color: wgpu::TextureView,
     depth: wgpu::TextureView,
@@ -123,7 +123,7 @@ pub struct March {
     paths: wgpu::ComputePipeline,
     main: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
-    straight: Option<Uploaded>,
+    straight: Option<Backdrop>,
 }
 
 /// Samples a table row needs for the step schedule of `march.wgsl` up to `s_max` (the same
@@ -203,7 +203,7 @@ impl March {
     /// Sets the straight view that the following marches read.
     pub fn set_straight(&mut self, view: &StraightView) {
         let v = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        self.straight = Some(Uploaded {
+        self.straight = Some(Backdrop {
             camera: view.camera,
             color: v(&view.color),
             depth: v(&view.depth),
