@@ -1,8 +1,9 @@
 //! The editor window: a viewport with the pair markers, the pair list with residuals, the
 //! parameter sliders and the `n(h)` plot, files, undo and redo.
 //!
-//! The viewport here is the CPU renderer at a preview resolution (a quarter of the view's
-//! points), re-rendered whenever the view or the field changes.
+//! The viewport is the GPU pass ([`crate::gpu`]) where eframe runs on a hardware adapter;
+//! elsewhere the CPU renderer, off the UI thread: a quarter-resolution preview whenever the
+//! view or the field changes, then the full resolution once they rest.
 
 use crate::state::{Placing, Session, SolveStatus};
 use egui::{Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
@@ -15,6 +16,7 @@ use mirage_render::world::World;
 use nalgebra::Vector3;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
 
 /// Straight, curved, or both halves of one frame.
@@ -75,7 +77,9 @@ pub struct Editor {
     rendered: Option<u64>,
     wanted: Option<u64>,
     /// Where the picture of a render in flight on a worker thread arrives.
-    rendering: Option<Receiver<Preview>>,
+    /// The render in flight: its view, and the flag that cancels it where it is a
+    /// full-resolution one.
+    rendering: Option<(Receiver<Preview>, u64, Option<Arc<AtomicBool>>)>,
     grab: Option<Grab>,
     viewport: Option<Rect>,
     pub show: Markers,
@@ -456,7 +460,7 @@ impl Editor {
     /// when it lands and the view has changed meanwhile, the next starts), so dragging and
     /// solving never wait for the picture.
     fn render_view(&mut self, ctx: &egui::Context, rect: Rect) {
-        if let Some(rx) = &self.rendering
+        if let Some((rx, _, _)) = &self.rendering
             && let Ok(Preview { key, size, rgba }) = rx.try_recv()
         {
             let image = egui::ColorImage::from_rgba_unmultiplied(size, &rgba);
@@ -470,19 +474,35 @@ impl Editor {
             self.rendered = Some(key);
             self.rendering = None;
         }
-        let size = [
-            ((rect.width() / 4.0) as usize).max(16),
-            ((rect.height() / 4.0) as usize).max(9),
+        let ppp = ctx.pixels_per_point();
+        let full = [
+            ((rect.width() * ppp) as usize).clamp(16, 3840),
+            ((rect.height() * ppp) as usize).clamp(9, 2160),
         ];
-        let key = self.view_key(size);
-        self.wanted = Some(key);
-        if self.rendered == Some(key) {
+        let quarter = [(full[0] / 4).max(16), (full[1] / 4).max(9)];
+        let (key_quarter, key_full) = (self.view_key(quarter), self.view_key(full));
+        self.wanted = Some(key_full);
+        if self.rendered == Some(key_full) {
             return;
         }
         ctx.request_repaint();
-        if self.rendering.is_some() {
-            return;
+        match &self.rendering {
+            // A full-resolution picture of a view that has changed since: drop it, so that the
+            // new view's preview need not wait.
+            Some((_, in_flight, Some(cancel))) if *in_flight != key_full => {
+                cancel.store(true, Ordering::Relaxed);
+                self.rendering = None;
+            }
+            Some(_) => return,
+            None => {}
         }
+        // A quarter-resolution preview first, the full picture once the view rests.
+        let (size, key) = if self.rendered == Some(key_quarter) {
+            (full, key_full)
+        } else {
+            (quarter, key_quarter)
+        };
+        let cancel = Arc::new(AtomicBool::new(false));
         let cam = Camera {
             width: size[0] as u32,
             height: size[1] as u32,
@@ -498,30 +518,31 @@ impl Editor {
         );
         let (tx, rx) = channel();
         let repaint = ctx.clone();
+        let stop = cancel.clone();
         std::thread::spawn(move || {
             let frame = |straight| {
                 Renderer::new(&world, &field, &params, settings, cam, straight)
-                    .render(Aovs::default(), &|_| {})
+                    .render_unless(Aovs::default(), &|_| {}, &stop)
+                    .map(|f| f.color)
             };
             let pixels = match mode {
-                ViewMode::Straight => frame(true).color,
-                ViewMode::Curved => frame(false).color,
-                ViewMode::Split => {
-                    let (a, b) = (frame(true), frame(false));
-                    a.color
-                        .iter()
-                        .zip(&b.color)
+                ViewMode::Straight => frame(true),
+                ViewMode::Curved => frame(false),
+                ViewMode::Split => frame(true).zip(frame(false)).map(|(a, b)| {
+                    a.iter()
+                        .zip(&b)
                         .enumerate()
                         .map(|(i, (l, r))| if i % size[0] < size[0] / 2 { *l } else { *r })
                         .collect()
-                }
+                }),
             };
+            let Some(pixels) = pixels else { return };
             let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&pixels);
             if tx.send(Preview { key, size, rgba }).is_ok() {
                 repaint.request_repaint();
             }
         });
-        self.rendering = Some(rx);
+        self.rendering = Some((rx, key, (size == full).then_some(cancel)));
     }
 
     /// Orbit, pan, zoom and fly.
@@ -1062,6 +1083,11 @@ impl Editor {
     /// Where the viewport was drawn last frame.
     pub fn viewport_rect(&self) -> Option<Rect> {
         self.viewport
+    }
+
+    /// The size in pixels of the CPU viewport's picture, once there is one.
+    pub fn picture_size(&self) -> Option<[usize; 2]> {
+        self.texture.as_ref().map(|t| t.size())
     }
 
     /// What a viewport position shows (tests and tools).

@@ -210,7 +210,7 @@ fn recent_files_are_kept_between_runs() {
 fn the_editor_window_matches_its_snapshot() {
     let scene = mirage_render::demo::scene("sea").unwrap();
     let mut h = harness(Editor::new(scene, None).unwrap());
-    for _ in 0..500 {
+    for _ in 0..4000 {
         h.state_mut().session.wait();
         h.run_steps(1);
         if h.state().settled() {
@@ -219,6 +219,12 @@ fn the_editor_window_matches_its_snapshot() {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     assert!(h.state().settled(), "the view never settled");
+    // Settled means the full-resolution picture, not the quarter-resolution preview.
+    let rect = h.state().viewport_rect().unwrap();
+    assert_eq!(
+        h.state().picture_size(),
+        Some([rect.width() as usize, rect.height() as usize])
+    );
     h.run_steps(2);
     // Rendered by wgpu (lavapipe in CI); accept a deliberate change with scripts/accept-golden.sh.
     h.snapshot("sea_editor");

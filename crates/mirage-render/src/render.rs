@@ -18,7 +18,7 @@ use mirage_core::field::IndexField;
 use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Largest distance of a walked chord from the integrated curve, metres.
 pub const SAGITTA_M: f64 = 0.005;
@@ -441,12 +441,35 @@ impl<'a> Renderer<'a> {
 
     /// Renders the frame; `progress` is called with the number of rows finished.
     pub fn render(&self, aovs: Aovs, progress: &(dyn Fn(usize) + Sync)) -> Frame {
+        self.assemble(aovs, self.trace_rows(progress, None))
+    }
+
+    /// Renders the frame unless `cancel` is set before it is done (an interactive view that
+    /// has moved on); rows not yet started are then skipped.
+    pub fn render_unless(
+        &self,
+        aovs: Aovs,
+        progress: &(dyn Fn(usize) + Sync),
+        cancel: &AtomicBool,
+    ) -> Option<Frame> {
+        let rows = self.trace_rows(progress, Some(cancel));
+        (!cancel.load(Ordering::Relaxed)).then(|| self.assemble(aovs, rows))
+    }
+
+    /// Every pixel's outcome and colour, row by row.
+    fn trace_rows(
+        &self,
+        progress: &(dyn Fn(usize) + Sync),
+        cancel: Option<&AtomicBool>,
+    ) -> Vec<Vec<(Outcome, [f32; 3])>> {
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
-        let (forward, _, _) = self.camera.basis();
         let done = AtomicUsize::new(0);
-        let rows: Vec<Vec<(Outcome, [f32; 3])>> = (0..h)
+        (0..h)
             .into_par_iter()
             .map(|y| {
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    return Vec::new();
+                }
                 let row = (0..w)
                     .map(|x| {
                         let dir = self.camera.direction(x as f64 + 0.5, y as f64 + 0.5);
@@ -457,7 +480,13 @@ impl<'a> Renderer<'a> {
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                 row
             })
-            .collect();
+            .collect()
+    }
+
+    /// The frame and its planes from the traced rows.
+    fn assemble(&self, aovs: Aovs, rows: Vec<Vec<(Outcome, [f32; 3])>>) -> Frame {
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let (forward, _, _) = self.camera.basis();
         let pixels: Vec<(Outcome, [f32; 3])> = rows.into_iter().flatten().collect();
         let cam = self.camera.position();
         let depth = aovs.depth.then(|| {

@@ -355,3 +355,34 @@ fn warping_the_straight_render_by_the_stmap_reproduces_the_curved_render() {
         assert!(depth.iter().all(|d| d.is_finite() && *d > 0.0));
     }
 }
+
+#[test]
+fn a_cancelled_render_gives_nothing_and_an_uncancelled_one_the_same_frame() {
+    use std::sync::atomic::AtomicBool;
+    let scene = solved("road");
+    let w = world(&scene).unwrap();
+    let camera = small(scene.camera, 64, 36);
+    let renderer = Renderer::new(
+        &w,
+        &scene.field,
+        &scene.params,
+        scene.settings,
+        camera,
+        false,
+    );
+    let rows = std::sync::atomic::AtomicUsize::new(0);
+    let cancelled = AtomicBool::new(true);
+    let progress = |_| {
+        rows.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    };
+    assert!(
+        renderer
+            .render_unless(Aovs::default(), &progress, &cancelled)
+            .is_none()
+    );
+    assert_eq!(rows.into_inner(), 0, "a cancelled render traced rows");
+    let whole = renderer
+        .render_unless(Aovs::default(), &|_| {}, &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(whole.color, renderer.render(Aovs::default(), &|_| {}).color);
+}
