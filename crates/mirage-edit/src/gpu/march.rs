@@ -27,6 +27,8 @@ pub const MARCH_WGSL: &str = with_camera!("march.wgsl");
 
 /// Longest table row the march keeps (samples along the step schedule).
 const MAX_SAMPLES: u32 = 2048;
+/// Tile edge of the nearest-depth grid, pixels (`TILE` in `march.wgsl`).
+const TILE: u32 = 16;
 /// RK4 substeps per schedule step in table rows.
 const TABLE_SUBSTEPS: u32 = 8;
 /// Largest path table, samples over all rows (8 bytes each, and 8 for the velocity).
@@ -120,6 +122,7 @@ struct Backdrop {
 
 /// The compiled pass and the straight view it reads.
 pub struct March {
+    nearest: wgpu::ComputePipeline,
     paths: wgpu::ComputePipeline,
     main: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
@@ -162,6 +165,7 @@ impl March {
                 entry(5, storage(false)),
                 entry(6, storage(false)),
                 entry(7, storage(false)),
+                entry(8, storage(false)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -180,6 +184,7 @@ impl March {
             })
         };
         March {
+            nearest: pipeline("nearest"),
             paths: pipeline("paths"),
             main: pipeline("main"),
             layout,
@@ -260,7 +265,13 @@ impl March {
             ],
             // Table rows are few, so they afford finer integration than per-pixel rays.
             bits([elevations.count as u32, samples, TABLE_SUBSTEPS, 1]),
-            [straight.top_m - camera.position[1] as f32, 0.0, 0.0, 0.0],
+            // Near the frame's corners an angle moves a point up to corner² times as far.
+            [
+                straight.top_m - camera.position[1] as f32,
+                (corner * corner) as f32,
+                0.0,
+                0.0,
+            ],
         ]);
         let init = |label, contents: &[u8], usage| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -287,6 +298,8 @@ impl March {
         let rows = elevations.count as u64;
         let table = scratch("samples", rows * samples as u64 * 8);
         let velocities = scratch("velocities", rows * samples as u64 * 8);
+        let tile_grid = (w.div_ceil(TILE), h.div_ceil(TILE));
+        let tiles = scratch("tiles", tile_grid.0 as u64 * tile_grid.1 as u64 * 4);
         let ends = scratch("ends", rows * 32);
         let ov = out.create_view(&wgpu::TextureViewDescriptor::default());
         let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
@@ -302,6 +315,7 @@ impl March {
                 resource(5, table.as_entire_binding()),
                 resource(6, ends.as_entire_binding()),
                 resource(7, velocities.as_entire_binding()),
+                resource(8, tiles.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -316,6 +330,10 @@ impl March {
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(groups.0, groups.1, 1);
         };
+        pass(
+            &self.nearest,
+            (tile_grid.0.div_ceil(8), tile_grid.1.div_ceil(8)),
+        );
         pass(&self.paths, ((rows as u32).div_ceil(64), 1));
         pass(&self.main, (w.div_ceil(8), h.div_ceil(8)));
         queue.submit([encoder.finish()]);

@@ -24,7 +24,8 @@ struct View {
     table: vec4<f32>,
     // table rows, samples per row, RK4 substeps per step in rows, and per pixel
     counts: vec4<u32>,
-    // the highest point the straight view can meet, above the camera (m), 0, 0, 0
+    // the highest point the straight view can meet, above the camera (m); how many times a
+    // ray's angular deviation its screen displacement can be, in focal lengths; 0, 0
     extent: vec4<f32>,
 };
 
@@ -39,8 +40,11 @@ struct View {
 // only a ray that meets a bump reads it, v there (horizontal, vertical).
 @group(0) @binding(5) var<storage, read_write> samples: array<vec2<f32>>;
 @group(0) @binding(7) var<storage, read_write> velocities: array<vec2<f32>>;
+// The nearest straight depth in each TILE × TILE tile of the frame.
+@group(0) @binding(8) var<storage, read_write> tiles: array<f32>;
 // Per row: sample count, ends on the ground (0/1), final direction (horizontal, vertical);
-// then the samples worth walking (0, 0, 0).
+// then the samples worth walking, the largest angle between a walked sample's direction and
+// the launch direction (rad), the largest |height| over them (m), 0.
 @group(0) @binding(6) var<storage, read_write> ends: array<vec4<f32>>;
 
 const SKY_DEPTH: f32 = 1.0e9;
@@ -50,6 +54,9 @@ const P_REF: f32 = 101325.0;
 const MAX_STEPS: u32 = 4096u;
 // Beyond √80 radii a bump adds nothing (`Bump::index_and_gradient` cuts there too).
 const BUMP_REACH: f32 = 8.9442719;
+const TILE: u32 = 16u;
+// Farthest a pixel looks for the nearest depth it could meet, in tiles either side.
+const TILE_REACH: i32 = 4;
 
 // What the entry point evaluates: the bumps (none in table rows), and RK4 substeps per step.
 var<private> bump_count: u32;
@@ -327,8 +334,53 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
     while view.model.w == 0u && useful > 1u && samples[base + useful - 1u].y > view.extent.x && samples[base + useful - 2u].y > view.extent.x {
         useful--;
     }
+    var turn = 0.0;
+    var high = 0.0;
+    for (var i = 1u; i < useful; i++) {
+        let q = samples[base + i];
+        turn = max(turn, abs(atan2(q.y, q.x) - e));
+        high = max(high, abs(q.y));
+    }
     ends[2u * row] = vec4<f32>(f32(count), select(0.0, 1.0, r.ground), r.v.x, r.v.y);
-    ends[2u * row + 1u] = vec4<f32>(f32(useful), 0.0, 0.0, 0.0);
+    ends[2u * row + 1u] = vec4<f32>(f32(useful), turn, high, 0.0);
+}
+
+fn tile_count() -> vec2<u32> {
+    return (vec2<u32>(view.camera.size.xy) + TILE - 1u) / TILE;
+}
+
+@compute @workgroup_size(8, 8)
+fn nearest(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = tile_count();
+    if id.x >= n.x || id.y >= n.y {
+        return;
+    }
+    let size = vec2<u32>(view.camera.size.xy);
+    var m = SKY_DEPTH;
+    for (var y = id.y * TILE; y < min(size.y, id.y * TILE + TILE); y++) {
+        for (var x = id.x * TILE; x < min(size.x, id.x * TILE + TILE); x++) {
+            m = min(m, textureLoad(straight_depth, vec2<u32>(x, y), 0).x);
+        }
+    }
+    tiles[id.y * n.x + id.x] = m;
+}
+
+// The nearest straight depth within `reach` pixels of pixel `p`, or 0 where that is further
+// than the tiles looked at.
+fn nearest_within(p: vec2<u32>, reach: f32) -> f32 {
+    let k = i32(ceil(reach / f32(TILE)));
+    if k > TILE_REACH {
+        return 0.0;
+    }
+    let n = vec2<i32>(tile_count());
+    let t = vec2<i32>(p / TILE);
+    var m = SKY_DEPTH;
+    for (var y = max(t.y - k, 0); y <= min(t.y + k, n.y - 1); y++) {
+        for (var x = max(t.x - k, 0); x <= min(t.x + k, n.x - 1); x++) {
+            m = min(m, tiles[y * n.x + x]);
+        }
+    }
+    return m;
 }
 
 // Pixel coordinates of a camera-relative point (x, y) and its depth (z), z ≤ 0 behind.
@@ -404,7 +456,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let base = row * view.counts.y;
     let end = ends[2u * row];
     let count = u32(end.x);
-    let useful = u32(ends[2u * row + 1u].x);
+    let walked = ends[2u * row + 1u];
+    let useful = u32(walked.x);
     // Where the row comes within reach of a bump (the sample before), if it does: the walk
     // stops there.
     var handover = -1;
@@ -422,11 +475,34 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             p = np;
         }
     }
+    // The ray's screen position strays from the pixel by at most its turn, so it can meet no
+    // depth nearer than the nearest around the pixel, and a point's depth is at most its
+    // distance: skip the samples nearer than that (horizontal distance only grows).
+    let near = 0.9999 * nearest_within(id.xy, view.camera.size.z * tan(walked.y) * view.extent.y + 1.0);
+    var first = 1u;
+    if near >= SKY_DEPTH * 0.5 {
+        first = walk;
+    } else if near > 0.0 {
+        let floor2 = near * near - walked.z * walked.z;
+        var lo = 1u;
+        var hi = walk;
+        while lo < hi {
+            let mid = (lo + hi) / 2u;
+            let r = samples[base + mid].x;
+            if r * r < floor2 {
+                lo = mid + 1u;
+            } else {
+                hi = mid;
+            }
+        }
+        first = lo;
+    }
     var color = vec4<f32>(-1.0);
-    var x = vec3<f32>(0.0);
+    let q0 = samples[base + first - 1u];
+    var x = vec3<f32>(a.x * q0.x, q0.y, a.y * q0.x);
     // Horizontal distance only grows in a stratified field, so past the reach nothing more
     // can be met.
-    for (var i = 1u; i < walk && x.x * a.x + x.z * a.y <= view.table.z; i++) {
+    for (var i = first; i < walk && x.x * a.x + x.z * a.y <= view.table.z; i++) {
         let q = samples[base + i];
         let nx = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
         color = meet(x, nx);
