@@ -140,6 +140,16 @@ fn schedule_samples(s_max: f32) -> u32 {
     (n + 1).min(MAX_SAMPLES)
 }
 
+/// At most `max_rows` rows over the same elevations (spaced wider where they must be).
+fn table_rows(e: &LaunchElevations, max_rows: u64) -> LaunchElevations {
+    let count = (e.count as u64).min(max_rows).max(2) as usize;
+    LaunchElevations {
+        first: e.first,
+        step: e.step * (e.count.max(2) - 1) as f64 / (count - 1) as f64,
+        count,
+    }
+}
+
 impl March {
     pub fn new(device: &wgpu::Device) -> March {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -244,12 +254,8 @@ impl March {
         let corner =
             (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
         let reach = corner * straight.farthest_m as f64;
-        let elevations = LaunchElevations::of(camera);
         let samples = schedule_samples(*s_max_m as f32);
-        let elevations = LaunchElevations {
-            count: (elevations.count as u64).min(MAX_TABLE / samples as u64) as usize,
-            ..elevations
-        };
+        let elevations = table_rows(&LaunchElevations::of(camera), MAX_TABLE / samples as u64);
         let bits = |v: [u32; 4]| v.map(f32::from_bits);
         let p = field.params;
         let mut values = camera_rows(camera, *s_max_m).to_vec();
@@ -338,5 +344,25 @@ impl March {
         pass(&self.main, (w.div_ceil(8), h.div_ceil(8)));
         queue.submit([encoder.finish()]);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_capped_table_still_spans_every_elevation() {
+        let e = LaunchElevations {
+            first: -0.1,
+            step: 0.001,
+            count: 201,
+        };
+        assert_eq!(table_rows(&e, 1000), e);
+        let capped = table_rows(&e, 51);
+        assert_eq!(capped.count, 51);
+        let last = |e: &LaunchElevations| e.first + e.step * (e.count - 1) as f64;
+        assert!((last(&capped) - last(&e)).abs() < 1e-12);
+        assert_eq!(capped.first, e.first);
     }
 }
