@@ -413,10 +413,9 @@ impl Editor {
             gpu.straight = Some(cam);
             gpu.shown = None;
         }
-        let shown_cam = gpu.straight?;
-        let shown_size = [shown_cam.width as usize, shown_cam.height as usize];
-        if gpu.output.as_ref().is_none_or(|o| o.2 != shown_size) {
-            let texture = crate::gpu::March::output(device, shown_cam.width, shown_cam.height);
+        let size = [cam.width as usize, cam.height as usize];
+        if gpu.output.as_ref().is_none_or(|o| o.2 != size) {
+            let texture = crate::gpu::March::output(device, cam.width, cam.height);
             let view = texture.create_view(&Default::default());
             let mut renderer = gpu.state.renderer.write();
             if let Some((_, old, _)) = gpu.output.take() {
@@ -427,15 +426,15 @@ impl Editor {
                 &view,
                 egui_wgpu::wgpu::FilterMode::Linear,
             );
-            gpu.output = Some((texture, id, shown_size));
+            gpu.output = Some((texture, id, size));
             gpu.shown = None;
         }
         let (texture, id, _) = gpu.output.as_ref()?;
         let key = (field.clone(), self.mode);
         if gpu.shown.as_ref() != Some(&key) {
             let straight_columns = match self.mode {
-                ViewMode::Straight => shown_cam.width,
-                ViewMode::Split => shown_cam.width / 2,
+                ViewMode::Straight => cam.width,
+                ViewMode::Split => cam.width / 2,
                 ViewMode::Curved => 0,
             };
             gpu.march
