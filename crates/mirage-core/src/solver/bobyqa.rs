@@ -47,15 +47,9 @@ impl Bobyqa {
             .zip(lo.iter().zip(&hi))
             .map(|(v, (l, h))| v.abs().max(1e-3 * (h - l)))
             .fold(f64::INFINITY, f64::min);
-        let done = (problem.free.is_empty() || problem.pairs.is_empty())
-            .then_some(Termination::NothingToSolve);
+        let done = problem.nothing_to_solve();
         Ok(Bobyqa {
-            state: SolveState {
-                params,
-                distances_m,
-                evaluations: 1,
-                iterations: 0,
-            },
+            state: SolveState::initial(params, distances_m),
             problem,
             options: *options,
             rho: (0.1_f64 * finest).min(0.25 * width).max(RHO_END),

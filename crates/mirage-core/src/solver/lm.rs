@@ -47,15 +47,9 @@ impl Lm {
         let (r, jac, distances_m) = (lin.residuals, lin.jacobian, lin.distances_m);
         let u = problem.to_internal(&params);
         let checkpoint = (0, r.norm_squared());
-        let done = (problem.free.is_empty() || problem.pairs.is_empty())
-            .then_some(Termination::NothingToSolve);
+        let done = problem.nothing_to_solve();
         Ok(Lm {
-            state: SolveState {
-                params,
-                distances_m,
-                evaluations: 1,
-                iterations: 0,
-            },
+            state: SolveState::initial(params, distances_m),
             problem,
             options: *options,
             u,

@@ -108,6 +108,16 @@ pub struct SolveState {
 }
 
 impl SolveState {
+    /// A solver's state before its first step: the start, traced once.
+    pub fn initial(params: Vec<f64>, distances_m: Vec<f64>) -> SolveState {
+        SolveState {
+            params,
+            distances_m,
+            evaluations: 1,
+            iterations: 0,
+        }
+    }
+
     /// The thesis cost `Σ dist_i`.
     pub fn cost_m(&self) -> f64 {
         self.distances_m.iter().sum()
@@ -172,6 +182,11 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// [`Termination::NothingToSolve`] where no parameter is free or no pair is placed.
+    pub fn nothing_to_solve(&self) -> Option<Termination> {
+        (self.free.is_empty() || self.pairs.is_empty()).then_some(Termination::NothingToSolve)
+    }
+
     /// All of the field's parameters free, with their default bounds.
     pub fn new(
         field: IndexField,
