@@ -71,6 +71,18 @@ struct Axes {
 }
 
 impl Axes {
+    /// Opens a group clipped to the plot area (closed by `</g>`).
+    fn begin_clip(&self, svg: &mut String, id: &str) {
+        let _ = write!(
+            svg,
+            r##"<clipPath id="{id}"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#{id})">"##,
+            self.left,
+            self.top,
+            self.right - self.left,
+            self.bottom - self.top
+        );
+    }
+
     fn map(&self, x: f64, y: f64) -> (f64, f64) {
         let px = self.left + (x - self.x0) / (self.x1 - self.x0) * (self.right - self.left);
         let py = self.bottom - (y - self.y0) / (self.y1 - self.y0) * (self.bottom - self.top);
@@ -211,14 +223,7 @@ pub fn svg(view: &View) -> String {
             gb - gy
         );
     }
-    let _ = write!(
-        svg,
-        r##"<clipPath id="side"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#side)">"##,
-        side.left,
-        side.top,
-        side.right - side.left,
-        side.bottom - side.top
-    );
+    side.begin_clip(&mut svg, "side");
     for kind in [Kind::Fan, Kind::Sight, Kind::Light] {
         for s in view.series.iter().filter(|s| s.kind == kind) {
             let (colour, width) = match kind {
@@ -271,14 +276,7 @@ pub fn svg(view: &View) -> String {
             bottom: h - 60.0,
         };
         prof.frame(&mut svg, "(n − 1) · 10⁶", None);
-        let _ = write!(
-            svg,
-            r##"<clipPath id="prof"><rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}"/></clipPath><g clip-path="url(#prof)">"##,
-            prof.left,
-            prof.top,
-            prof.right - prof.left,
-            prof.bottom - prof.top
-        );
+        prof.begin_clip(&mut svg, "prof");
         prof.polyline(&mut svg, &dev, "#333", 1.6);
         svg.push_str("</g>");
         let _ = write!(
