@@ -127,6 +127,45 @@ pub struct March {
     main: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     straight: Option<Backdrop>,
+    scratch: Option<Scratch>,
+}
+
+/// The march's working buffers (table samples, velocities, row ends, tile minima), kept
+/// while their sizes hold so that a field change allocates nothing.
+struct Scratch {
+    sizes: [u64; 4],
+    samples: wgpu::Buffer,
+    velocities: wgpu::Buffer,
+    ends: wgpu::Buffer,
+    tiles: wgpu::Buffer,
+}
+
+impl Scratch {
+    /// `held`, remade where it is missing or of other `sizes` (bytes, in field order).
+    fn fit<'a>(
+        held: &'a mut Option<Scratch>,
+        device: &wgpu::Device,
+        sizes: [u64; 4],
+    ) -> &'a Scratch {
+        if held.as_ref().is_some_and(|s| s.sizes != sizes) {
+            *held = None;
+        }
+        let buffer = |label, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        held.get_or_insert_with(|| Scratch {
+            sizes,
+            samples: buffer("samples", sizes[0]),
+            velocities: buffer("velocities", sizes[1]),
+            ends: buffer("ends", sizes[2]),
+            tiles: buffer("tiles", sizes[3]),
+        })
+    }
 }
 
 /// Samples a table row needs for the step schedule of `march.wgsl` up to `s_max` (the same
@@ -199,6 +238,7 @@ impl March {
             main: pipeline("main"),
             layout,
             straight: None,
+            scratch: None,
         }
     }
 
@@ -230,7 +270,7 @@ impl March {
     /// Marches the straight view's camera through the field into `out` (of the camera's
     /// size).
     pub fn run(
-        &self,
+        &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         job: &Job,
@@ -293,20 +333,18 @@ impl March {
             field.data.clone()
         };
         let data = init("data", &bytes(&data), wgpu::BufferUsages::STORAGE);
-        let scratch = |label, size: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16),
-                usage: wgpu::BufferUsages::STORAGE,
-                mapped_at_creation: false,
-            })
-        };
         let rows = elevations.count as u64;
-        let table = scratch("samples", rows * samples as u64 * 8);
-        let velocities = scratch("velocities", rows * samples as u64 * 8);
         let tile_grid = (w.div_ceil(TILE), h.div_ceil(TILE));
-        let tiles = scratch("tiles", tile_grid.0 as u64 * tile_grid.1 as u64 * 4);
-        let ends = scratch("ends", rows * 32);
+        let scratch = Scratch::fit(
+            &mut self.scratch,
+            device,
+            [
+                rows * samples as u64 * 8,
+                rows * samples as u64 * 8,
+                rows * 32,
+                tile_grid.0 as u64 * tile_grid.1 as u64 * 4,
+            ],
+        );
         let ov = out.create_view(&wgpu::TextureViewDescriptor::default());
         let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -318,10 +356,10 @@ impl March {
                 resource(2, wgpu::BindingResource::TextureView(&straight.depth)),
                 resource(3, wgpu::BindingResource::TextureView(&ov)),
                 resource(4, data.as_entire_binding()),
-                resource(5, table.as_entire_binding()),
-                resource(6, ends.as_entire_binding()),
-                resource(7, velocities.as_entire_binding()),
-                resource(8, tiles.as_entire_binding()),
+                resource(5, scratch.samples.as_entire_binding()),
+                resource(6, scratch.ends.as_entire_binding()),
+                resource(7, scratch.velocities.as_entire_binding()),
+                resource(8, scratch.tiles.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
