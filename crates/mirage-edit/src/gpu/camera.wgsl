@@ -1,4 +1,7 @@
-// The camera both passes look through (the core's `Camera`), prepended to each shader.
+// What both passes share, prepended to each shader: the depth the straight view gives sky and
+// ground (`SKY_DEPTH_M`), and the camera they look through (the core's `Camera`).
+const SKY_DEPTH: f32 = 1.0e10;
+
 struct Camera {
     position: vec4<f32>,
     forward: vec4<f32>,

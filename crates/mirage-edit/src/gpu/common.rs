@@ -3,7 +3,7 @@
 use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
 
-/// `camera.wgsl`, which each shader's source starts with.
+/// `camera.wgsl` (the sky depth and the camera), which each shader's source starts with.
 macro_rules! with_camera {
     ($file:literal) => {
         concat!(include_str!("camera.wgsl"), include_str!($file))

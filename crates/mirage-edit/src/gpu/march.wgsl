@@ -47,7 +47,6 @@ struct View {
 // the launch direction (rad), the largest |height| over them (m), 0.
 @group(0) @binding(6) var<storage, read_write> ends: array<vec4<f32>>;
 
-const SKY_DEPTH: f32 = 1.0e9;
 const G_M_OVER_R: f32 = 0.034163195;
 const GLADSTONE_DALE: f32 = 8.33254e-7; // (n − 1)·T/P at 288.15 K, 101 325 Pa
 const P_REF: f32 = 101325.0;

@@ -27,7 +27,6 @@ struct Material {
 // Linear RGB texels as two packed f16 pairs (rg, b0).
 @group(0) @binding(4) var<storage, read> texels: array<vec2<u32>>;
 
-const SKY_DEPTH: f32 = 1.0e10;
 const PI: f32 = 3.14159265;
 const SUN_RADIANCE: vec3<f32> = vec3<f32>(40.0, 38.0, 34.0);
 
