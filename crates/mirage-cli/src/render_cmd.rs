@@ -154,14 +154,7 @@ fn render_view(
     aovs: Aovs,
     label: &str,
 ) -> Frame {
-    let renderer = Renderer::new(
-        world,
-        &scene.field,
-        &scene.params,
-        scene.settings,
-        camera,
-        straight,
-    );
+    let renderer = Renderer::of_scene(world, scene, camera, straight);
     let bar = progress_bar(camera.height as u64, label);
     let frame = renderer.render(aovs, &|rows| bar.set_position(rows as u64));
     bar.finish_and_clear();

@@ -9,7 +9,7 @@ use crate::camera::Camera;
 use crate::field::{Apm, Bump, IndexField, Layered, Model, Pressure, Profile};
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
-use crate::solver::{Cost, Method, Problem, SolveOptions};
+use crate::solver::{Cost, Method, Problem, SolveError, SolveOptions, solve};
 use nalgebra::Vector3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -153,6 +153,14 @@ impl Scene {
         }
         doc.insert("pairs", Item::ArrayOfTables(pairs));
         doc.to_string()
+    }
+
+    /// This scene with its parameters solved from its own as the start.
+    pub fn solved(mut self) -> Result<Scene, SolveError> {
+        self.params = solve(self.problem(), &self.params, &self.solver)?
+            .state
+            .params;
+        Ok(self)
     }
 
     /// The solver's problem for this scene.

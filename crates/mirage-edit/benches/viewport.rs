@@ -8,7 +8,6 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use egui_wgpu::wgpu;
 use mirage_core::field::Bump;
-use mirage_core::solver::solve;
 use mirage_edit::gpu::{GpuField, GpuWorld, Job, March, Raster};
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
@@ -35,11 +34,10 @@ fn bench_viewport(c: &mut Criterion) {
     let mut group = c.benchmark_group("viewport_1280x720");
     group.sample_size(10);
     for name in ["road", "sea"] {
-        let mut scene = mirage_render::demo::scene(name).expect("a demo");
-        scene.params = solve(scene.problem(), &scene.params, &scene.solver)
-            .expect("solves")
-            .state
-            .params;
+        let scene = mirage_render::demo::scene(name)
+            .expect("a demo")
+            .solved()
+            .expect("solves");
         let w = world(&scene).expect("geometry");
         let gpu_world = GpuWorld::new(&device, &queue, &w).expect("the world fits the device");
         let camera = scene.camera;
@@ -101,15 +99,7 @@ fn bench_viewport(c: &mut Criterion) {
         }
         group.bench_function(format!("{name}/cpu_curved"), |b| {
             b.iter(|| {
-                Renderer::new(
-                    &w,
-                    &scene.field,
-                    &scene.params,
-                    scene.settings,
-                    camera,
-                    false,
-                )
-                .render(Aovs::default(), &|_| {})
+                Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {})
             })
         });
     }

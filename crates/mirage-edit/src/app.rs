@@ -33,6 +33,15 @@ const DESTINATION: Color32 = Color32::from_rgb(31, 79, 255);
 const SOURCE: Color32 = Color32::from_rgb(255, 140, 26);
 const UNMET: Color32 = Color32::from_rgb(230, 40, 40);
 
+/// The viewport's size in physical pixels (within what a picture may be).
+fn pixel_size(ctx: &egui::Context, rect: Rect) -> [u32; 2] {
+    let ppp = ctx.pixels_per_point();
+    [
+        ((rect.width() * ppp) as u32).clamp(16, 3840),
+        ((rect.height() * ppp) as u32).clamp(9, 2160),
+    ]
+}
+
 /// A rendered viewport picture and the view it shows.
 struct Preview {
     key: u64,
@@ -243,21 +252,14 @@ impl Editor {
             height: s.camera.height,
             ..self.camera
         };
-        let frame = Renderer::new(
-            &self.world,
-            &s.field,
-            &s.params,
-            s.settings,
-            cam,
-            self.mode == ViewMode::Straight,
-        )
-        .render(
-            Aovs {
-                depth: false,
-                stmap: true,
-            },
-            &|_| {},
-        );
+        let frame = Renderer::of_scene(&self.world, s, cam, self.mode == ViewMode::Straight)
+            .render(
+                Aovs {
+                    depth: false,
+                    stmap: true,
+                },
+                &|_| {},
+            );
         let image = Rgb {
             width: frame.width,
             height: frame.height,
@@ -303,14 +305,7 @@ impl Editor {
     fn pick(&self, rect: Rect, pos: Pos2) -> Option<[f64; 3]> {
         let cam = self.view_camera(rect);
         let d = cam.direction((pos.x - rect.left()) as f64, (pos.y - rect.top()) as f64);
-        let renderer = Renderer::new(
-            &self.world,
-            &self.session.scene.field,
-            &self.session.scene.params,
-            self.session.scene.settings,
-            cam,
-            true,
-        );
+        let renderer = Renderer::of_scene(&self.world, &self.session.scene, cam, true);
         renderer
             .trace_direction(&d)
             .point()
@@ -379,10 +374,10 @@ impl Editor {
     fn render_gpu(&mut self, ctx: &egui::Context, rect: Rect) -> Option<egui::TextureId> {
         let s = &self.session.scene;
         let field = crate::gpu::GpuField::new(&s.field, &s.params)?;
-        let ppp = ctx.pixels_per_point();
+        let [width, height] = pixel_size(ctx, rect);
         let cam = Camera {
-            width: ((rect.width() * ppp) as u32).clamp(16, 3840),
-            height: ((rect.height() * ppp) as u32).clamp(9, 2160),
+            width,
+            height,
             ..self.camera
         };
         let gpu = self.gpu.as_mut()?;
@@ -473,11 +468,7 @@ impl Editor {
             self.rendered = Some(key);
             self.rendering = None;
         }
-        let ppp = ctx.pixels_per_point();
-        let full = [
-            ((rect.width() * ppp) as usize).clamp(16, 3840),
-            ((rect.height() * ppp) as usize).clamp(9, 2160),
-        ];
+        let full = pixel_size(ctx, rect).map(|n| n as usize);
         let quarter = [(full[0] / 4).max(16), (full[1] / 4).max(9)];
         let (key_quarter, key_full) = (self.view_key(quarter), self.view_key(full));
         self.wanted = Some(key_full);
@@ -1093,11 +1084,9 @@ impl Editor {
     pub fn outcome_at(&self, rect: Rect, pos: Pos2) -> Outcome {
         let cam = self.view_camera(rect);
         let d = cam.direction((pos.x - rect.left()) as f64, (pos.y - rect.top()) as f64);
-        Renderer::new(
+        Renderer::of_scene(
             &self.world,
-            &self.session.scene.field,
-            &self.session.scene.params,
-            self.session.scene.settings,
+            &self.session.scene,
             cam,
             self.mode == ViewMode::Straight,
         )

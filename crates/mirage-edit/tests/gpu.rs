@@ -9,7 +9,6 @@ use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
 use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
-use mirage_core::solver::solve;
 use mirage_edit::app::{Editor, Markers};
 use mirage_edit::gpu::{GpuField, GpuWorld, Job, March, Raster, StraightView};
 use mirage_render::image_io::{linear_to_srgb8, to_srgba8};
@@ -78,17 +77,8 @@ struct Agreement {
 
 /// The CPU renderer's straight frame (with depth) and curved frame (with STMap) of `scene`.
 fn cpu_frames(w: &World, scene: &Scene, camera: Camera) -> (Frame, Frame) {
-    let render = |straight, aovs| {
-        Renderer::new(
-            w,
-            &scene.field,
-            &scene.params,
-            scene.settings,
-            camera,
-            straight,
-        )
-        .render(aovs, &|_| {})
-    };
+    let render =
+        |straight, aovs| Renderer::of_scene(w, scene, camera, straight).render(aovs, &|_| {});
     let straight = render(
         true,
         Aovs {
@@ -303,12 +293,7 @@ fn march_and_check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene
 }
 
 fn solved(name: &str) -> Scene {
-    let mut scene = mirage_render::demo::scene(name).unwrap();
-    scene.params = solve(scene.problem(), &scene.params, &scene.solver)
-        .unwrap()
-        .state
-        .params;
-    scene
+    mirage_render::demo::scene(name).unwrap().solved().unwrap()
 }
 
 #[test]

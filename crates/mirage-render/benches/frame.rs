@@ -4,7 +4,6 @@
 //! Run: `cargo bench -p mirage-render --bench frame`; `scripts/bench-table.py` prints the table.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mirage_core::solver::solve;
 use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
 
@@ -12,25 +11,17 @@ fn bench_frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame_1280x720");
     group.sample_size(10);
     for name in mirage_render::demo::names() {
-        let mut scene = mirage_render::demo::scene(name).expect("a demo");
-        scene.params = solve(scene.problem(), &scene.params, &scene.solver)
-            .expect("demos solve")
-            .state
-            .params;
+        let scene = mirage_render::demo::scene(name)
+            .expect("a demo")
+            .solved()
+            .expect("demos solve");
         let w = world(&scene).expect("demo geometry builds");
         let camera = scene.camera;
         for (mode, straight) in [("straight", true), ("curved", false)] {
             group.bench_function(format!("{name}/{mode}"), |b| {
                 b.iter(|| {
-                    Renderer::new(
-                        &w,
-                        &scene.field,
-                        &scene.params,
-                        scene.settings,
-                        camera,
-                        straight,
-                    )
-                    .render(Aovs::default(), &|_| {})
+                    Renderer::of_scene(&w, &scene, camera, straight)
+                        .render(Aovs::default(), &|_| {})
                 })
             });
         }
@@ -42,15 +33,7 @@ fn bench_frames(c: &mut Criterion) {
         };
         group.bench_function(format!("{name}/preview320"), |b| {
             b.iter(|| {
-                Renderer::new(
-                    &w,
-                    &scene.field,
-                    &scene.params,
-                    scene.settings,
-                    preview,
-                    false,
-                )
-                .render(Aovs::default(), &|_| {})
+                Renderer::of_scene(&w, &scene, preview, false).render(Aovs::default(), &|_| {})
             })
         });
     }

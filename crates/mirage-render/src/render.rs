@@ -16,6 +16,7 @@ use crate::world::{Ground, World};
 use mirage_core::camera::Camera;
 use mirage_core::field::IndexField;
 use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
+use mirage_core::scene::Scene;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -337,6 +338,23 @@ impl<'a> Renderer<'a> {
             camera,
             rays,
         }
+    }
+
+    /// A renderer of `scene`'s field, parameters and trace settings (see [`Renderer::new`]).
+    pub fn of_scene(
+        world: &'a World,
+        scene: &'a Scene,
+        camera: Camera,
+        straight: bool,
+    ) -> Renderer<'a> {
+        Renderer::new(
+            world,
+            &scene.field,
+            &scene.params,
+            scene.settings,
+            camera,
+            straight,
+        )
     }
 
     fn straight_line(&self, dir: &Vector3<f64>) -> Polyline {

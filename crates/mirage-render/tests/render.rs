@@ -6,7 +6,6 @@ use mirage_core::camera::Camera;
 use mirage_core::field::{IndexField, Model};
 use mirage_core::path::TraceSettings;
 use mirage_core::scene::Scene;
-use mirage_core::solver::solve;
 use mirage_render::image_io::{self, Rgb};
 use mirage_render::mesh::Mesh;
 use mirage_render::render::{Aovs, Frame, Outcome, Renderer};
@@ -21,12 +20,7 @@ fn demo(name: &str) -> Scene {
 }
 
 fn solved(name: &str) -> Scene {
-    let mut scene = demo(name);
-    scene.params = solve(scene.problem(), &scene.params, &scene.solver)
-        .unwrap()
-        .state
-        .params;
-    scene
+    demo(name).solved().unwrap()
 }
 
 fn small(camera: Camera, w: u32, h: u32) -> Camera {
@@ -38,15 +32,7 @@ fn small(camera: Camera, w: u32, h: u32) -> Camera {
 }
 
 fn render(world: &World, scene: &Scene, camera: Camera, straight: bool, aovs: Aovs) -> Frame {
-    Renderer::new(
-        world,
-        &scene.field,
-        &scene.params,
-        scene.settings,
-        camera,
-        straight,
-    )
-    .render(aovs, &|_| {})
+    Renderer::of_scene(world, scene, camera, straight).render(aovs, &|_| {})
 }
 
 /// Möller–Trumbore in f64 over every triangle: the reference for straight rays.
@@ -77,14 +63,7 @@ fn straight_mode_equals_a_plain_ray_cast() {
     let scene = demo("road");
     let w = world(&scene).unwrap();
     let camera = small(scene.named_camera("wide").unwrap(), 96, 54);
-    let renderer = Renderer::new(
-        &w,
-        &scene.field,
-        &scene.params,
-        scene.settings,
-        camera,
-        true,
-    );
+    let renderer = Renderer::of_scene(&w, &scene, camera, true);
     let (mut same, mut total, mut hits) = (0, 0, 0);
     for y in 0..54 {
         for x in 0..96 {
@@ -153,22 +132,8 @@ fn after_solving_each_destination_shows_the_object_at_its_source() {
     for name in ["road", "sea", "fata-morgana", "flat"] {
         let scene = solved(name);
         let w = world(&scene).unwrap();
-        let renderer = Renderer::new(
-            &w,
-            &scene.field,
-            &scene.params,
-            scene.settings,
-            scene.camera,
-            false,
-        );
-        let straight = Renderer::new(
-            &w,
-            &scene.field,
-            &scene.params,
-            scene.settings,
-            scene.camera,
-            true,
-        );
+        let renderer = Renderer::of_scene(&w, &scene, scene.camera, false);
+        let straight = Renderer::of_scene(&w, &scene, scene.camera, true);
         let cam = scene.camera.position();
         for (i, p) in scene.pairs.iter().enumerate() {
             let (src, dst) = (p.pair.source(), p.pair.destination());
@@ -362,14 +327,7 @@ fn a_cancelled_render_gives_nothing_and_an_uncancelled_one_the_same_frame() {
     let scene = solved("road");
     let w = world(&scene).unwrap();
     let camera = small(scene.camera, 64, 36);
-    let renderer = Renderer::new(
-        &w,
-        &scene.field,
-        &scene.params,
-        scene.settings,
-        camera,
-        false,
-    );
+    let renderer = Renderer::of_scene(&w, &scene, camera, false);
     let rows = std::sync::atomic::AtomicUsize::new(0);
     let cancelled = AtomicBool::new(true);
     let progress = |_| {
