@@ -360,12 +360,11 @@ impl Editor {
 
     /// Whether the viewport currently draws on the GPU.
     pub fn on_gpu(&self) -> bool {
-        let s = &self.session.scene;
         self.gpu.as_ref().is_some_and(|gpu| {
             gpu.world
                 .as_ref()
                 .is_none_or(|(w, on_gpu)| !Arc::ptr_eq(w, &self.world) || on_gpu.is_some())
-        }) && crate::gpu::GpuField::new(&s.field, &s.params).is_some()
+        }) && crate::gpu::GpuField::supports(&self.session.scene.field)
     }
 
     /// The view by the GPU: the straight view rasterized whenever the camera (or the view's

@@ -46,8 +46,17 @@ pub struct GpuField {
 }
 
 impl GpuField {
-    /// The field with parameters `p` for the shader; `None` for layers with bumps.
+    /// Whether the shader has `field`: every model, except layers combined with bumps.
+    pub fn supports(field: &IndexField) -> bool {
+        !matches!(field.model, Model::Layered(_)) || field.bumps.is_empty()
+    }
+
+    /// The field with parameters `p` for the shader; `None` where it is not
+    /// [supported](GpuField::supports).
     pub fn new(field: &IndexField, p: &[f64]) -> Option<GpuField> {
+        if !GpuField::supports(field) {
+            return None;
+        }
         let first = field.model_param_count();
         let mut params = [0.0f32; 8];
         for (k, v) in p.iter().take(first.min(8)).enumerate() {
@@ -64,7 +73,7 @@ impl GpuField {
                     .map(|(h, n, dn)| [h as f32, (n - 1.0) as f32, dn as f32, 0.0])
                     .collect(),
             ),
-            Model::Layered(l) if field.bumps.is_empty() => (
+            Model::Layered(l) => (
                 5,
                 std::iter::once(f64::NEG_INFINITY)
                     .chain(l.interfaces().iter().copied())
@@ -72,7 +81,6 @@ impl GpuField {
                     .map(|(base, n)| [base as f32, (n - 1.0) as f32, 0.0, 0.0])
                     .collect(),
             ),
-            Model::Layered(_) => return None,
         };
         let nodes = data.len() as u32;
         for (b, a) in field.bumps.iter().zip(&p[first..]) {
@@ -388,6 +396,29 @@ impl March {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_field_is_on_the_gpu_but_layers_with_bumps() {
+        use mirage_core::field::{Bump, Layered};
+        let bump = Bump {
+            center: nalgebra::Vector3::new(0.0, 1.0, 50.0),
+            radius_m: 5.0,
+            amplitude: 1e-5,
+        };
+        let mut logistic = IndexField::new(Model::Logistic);
+        logistic.bumps.push(bump.clone());
+        let layers = Layered::new(&[(0.0, 1.0002), (1.0, 1.0003)]).unwrap();
+        let mut layered = IndexField::new(Model::Layered(layers));
+        assert!(GpuField::new(&layered, &layered.default_params()).is_some());
+        layered.bumps.push(bump);
+        for (field, on_gpu) in [(&logistic, true), (&layered, false)] {
+            assert_eq!(GpuField::supports(field), on_gpu);
+            assert_eq!(
+                GpuField::new(field, &field.default_params()).is_some(),
+                on_gpu
+            );
+        }
+    }
 
     #[test]
     fn a_capped_table_still_spans_every_elevation() {
