@@ -63,3 +63,4 @@ pub mod path;
 pub mod real;
 pub mod scene;
 pub mod solver;
+pub mod suite;

@@ -175,32 +175,75 @@ pub enum TraceError {
     StartsOutside,
 }
 
-type State<T> = SVector<T, 6>;
-
-fn state<T: Real>(x: &Vector3<T>, v: &Vector3<T>) -> State<T> {
-    State::from_fn(|i, _| if i < 3 { x[i] } else { v[i - 3] })
+/// A ray equation in some state: its rate, and the path sample a state stands for.
+///
+/// Two systems share one integrator: [`Free`], the full 3D state `(x, v)`, and [`Planar`],
+/// the reduced state of a stratified field.
+trait System<T: Real, const N: usize> {
+    /// `dy/ds` and `n` at `y`.
+    fn rate(&self, y: &SVector<T, N>) -> (SVector<T, N>, T);
+    fn sample(&self, s_m: f64, y: &SVector<T, N>, n: T) -> PathSample<T>;
 }
 
-fn split<T: Real>(y: &State<T>) -> (Vector3<T>, Vector3<T>) {
-    (
-        Vector3::new(y[0], y[1], y[2]),
-        Vector3::new(y[3], y[4], y[5]),
-    )
+/// The ray equation in 3D: `y = (x, v)`, `dy/ds = (v/n, ∇n)`.
+struct Free<'a, T> {
+    field: &'a IndexField,
+    p: &'a [T],
 }
 
-/// The right-hand side `(v/n, ∇n)` and `n`.
-fn rate<T: Real>(field: &IndexField, p: &[T], y: &State<T>) -> (State<T>, T) {
-    let (x, v) = split(y);
-    let (n, g) = field.index_and_gradient(p, &x);
-    (state(&(v / n), &g), n)
+impl<T: Real> System<T, 6> for Free<'_, T> {
+    fn rate(&self, y: &SVector<T, 6>) -> (SVector<T, 6>, T) {
+        let x = Vector3::new(y[0], y[1], y[2]);
+        let v = Vector3::new(y[3], y[4], y[5]);
+        let (n, g) = self.field.index_and_gradient(self.p, &x);
+        let dx = v / n;
+        (SVector::from([dx.x, dx.y, dx.z, g.x, g.y, g.z]), n)
+    }
+
+    fn sample(&self, s_m: f64, y: &SVector<T, 6>, n: T) -> PathSample<T> {
+        PathSample {
+            s_m,
+            x: Vector3::new(y[0], y[1], y[2]),
+            v: Vector3::new(y[3], y[4], y[5]),
+            n,
+        }
+    }
 }
 
-fn sample<T: Real>(s_m: f64, y: &State<T>, n: T) -> PathSample<T> {
-    let (x, v) = split(y);
-    PathSample { s_m, x, v, n }
+/// The ray equation of a stratified field, `n = n(h)`, reduced to the ray's vertical plane.
+///
+/// There `n·cos(elevation)` is conserved, so the horizontal part of `v` is the constant
+/// `β·ê` (`ê` the horizontal launch direction). The state is `y = (r, h, w)`: horizontal
+/// distance from the origin, height and the vertical part of `v`, with
+/// `dr/ds = β/n`, `dh/ds = w/n`, `dw/ds = dn/dh` — half the 3D state, one altitude lookup
+/// per stage and no 3D gradient.
+struct Planar<'a, T> {
+    field: &'a IndexField,
+    p: &'a [T],
+    origin: Vector3<f64>,
+    e: Vector3<f64>,
+    beta: T,
 }
 
-fn finite<T: Real>(y: &State<T>) -> bool {
+impl<T: Real> System<T, 3> for Planar<'_, T> {
+    fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
+        let (n, dndh) = self.field.altitude_index(self.p, y[1]);
+        let inv = n.recip();
+        (SVector::from([self.beta * inv, y[2] * inv, dndh]), n)
+    }
+
+    fn sample(&self, s_m: f64, y: &SVector<T, 3>, n: T) -> PathSample<T> {
+        let o = cst3::<T>(&self.origin);
+        PathSample {
+            s_m,
+            x: Vector3::new(o.x + y[0] * self.e.x, y[1], o.z + y[0] * self.e.z),
+            v: Vector3::new(self.beta * self.e.x, y[2], self.beta * self.e.z),
+            n,
+        }
+    }
+}
+
+fn finite<T: Real, const N: usize>(y: &SVector<T, N>) -> bool {
     y.iter().all(|c| c.val().is_finite())
 }
 
@@ -222,7 +265,29 @@ pub fn trace<T: Real>(
     let d = direction / len;
     match field.interfaces() {
         Some(interfaces) => trace_layered(field, p, origin, &d, interfaces, settings),
-        None => trace_smooth(field, p, origin, &d, settings),
+        None => {
+            let x0: Vector3<T> = cst3(origin);
+            let n0 = field.index(p, &x0);
+            let horizontal = Vector3::new(d.x, 0.0, d.z);
+            match horizontal.try_normalize(1e-12) {
+                Some(e) if field.is_stratified() => {
+                    let system = Planar {
+                        field,
+                        p,
+                        origin: *origin,
+                        e,
+                        beta: n0 * horizontal.norm(),
+                    };
+                    let y0 = SVector::from([T::zero(), T::cst(origin.y), n0 * d.y]);
+                    integrate(&system, y0, n0, settings)
+                }
+                _ => {
+                    let v0 = cst3::<T>(&d) * n0;
+                    let y0 = SVector::from([x0.x, x0.y, x0.z, v0.x, v0.y, v0.z]);
+                    integrate(&Free { field, p }, y0, n0, settings)
+                }
+            }
+        }
     }
 }
 
@@ -319,27 +384,26 @@ const DP_E: [f64; 7] = [
 /// One step of the chosen scheme from `y` (with rate `k1` there): the new state, the error
 /// norm relative to the tolerance (zero for RK4), and the rate and index at the new state
 /// (Dormand–Prince has them from its last stage; RK4 computes them for the next step).
-fn step<T: Real>(
-    field: &IndexField,
-    p: &[T],
-    y: &State<T>,
-    k1: &State<T>,
+fn step<T: Real, const N: usize>(
+    system: &impl System<T, N>,
+    y: &SVector<T, N>,
+    k1: &SVector<T, N>,
     h: f64,
     integrator: &Integrator,
-) -> (State<T>, f64, State<T>, T) {
+) -> (SVector<T, N>, f64, SVector<T, N>, T) {
     match *integrator {
         Integrator::Rk4 { .. } => {
             let ht = T::cst(h);
             let half = T::cst(h / 2.0);
-            let k2 = rate(field, p, &(y + k1 * half)).0;
-            let k3 = rate(field, p, &(y + k2 * half)).0;
-            let k4 = rate(field, p, &(y + k3 * ht)).0;
+            let k2 = system.rate(&(y + k1 * half)).0;
+            let k3 = system.rate(&(y + k2 * half)).0;
+            let k4 = system.rate(&(y + k3 * ht)).0;
             let y1 = y + (k1 + k2 * T::cst(2.0) + k3 * T::cst(2.0) + k4) * T::cst(h / 6.0);
-            let (k_next, n) = rate(field, p, &y1);
+            let (k_next, n) = system.rate(&y1);
             (y1, 0.0, k_next, n)
         }
         Integrator::DormandPrince { tolerance, .. } => {
-            let mut k: [State<T>; 7] = [*k1; 7];
+            let mut k: [SVector<T, N>; 7] = [*k1; 7];
             for i in 1..7 {
                 let mut yi = *y;
                 for (j, kj) in k.iter().enumerate().take(i) {
@@ -350,8 +414,8 @@ fn step<T: Real>(
                 if i == 6 {
                     // FSAL: the seventh stage is the fifth-order solution itself.
                     let n;
-                    (k[6], n) = rate(field, p, &yi);
-                    let err = (0..6)
+                    (k[6], n) = system.rate(&yi);
+                    let err = (0..N)
                         .map(|c| {
                             let e: f64 = (0..7).map(|j| DP_E[j] * k[j][c].val()).sum::<f64>() * h;
                             e.abs() / (tolerance * (1.0 + yi[c].val().abs()))
@@ -359,25 +423,22 @@ fn step<T: Real>(
                         .fold(0.0, f64::max);
                     return (yi, err, k[6], n);
                 }
-                k[i] = rate(field, p, &yi).0;
+                k[i] = system.rate(&yi).0;
             }
             unreachable!("the loop returns at its seventh stage")
         }
     }
 }
 
-fn trace_smooth<T: Real>(
-    field: &IndexField,
-    p: &[T],
-    origin: &Vector3<f64>,
-    d: &Vector3<f64>,
+/// Integrates `system` from `y` (where the index is `n0`) until the path stops.
+fn integrate<T: Real, const N: usize>(
+    system: &impl System<T, N>,
+    mut y: SVector<T, N>,
+    n0: T,
     settings: &TraceSettings,
 ) -> Result<LightPath<T>, TraceError> {
-    let x0: Vector3<T> = cst3(origin);
-    let n0 = field.index(p, &x0);
-    let mut y = state(&x0, &(cst3::<T>(d) * n0));
     let mut s = 0.0;
-    let mut samples = vec![sample(0.0, &y, n0)];
+    let mut samples = vec![system.sample(0.0, &y, n0)];
     let (mut h, max_step, max_steps) = match settings.integrator {
         Integrator::Rk4 { step_m, max_steps } => (step_m, step_m, max_steps),
         Integrator::DormandPrince {
@@ -387,7 +448,7 @@ fn trace_smooth<T: Real>(
         } => (max_step_m.min(1.0), max_step_m, max_steps),
     };
     let adaptive = matches!(settings.integrator, Integrator::DormandPrince { .. });
-    let mut k1 = rate(field, p, &y).0;
+    let mut k1 = system.rate(&y).0;
     let mut taken = 0;
     loop {
         if taken >= max_steps {
@@ -399,7 +460,7 @@ fn trace_smooth<T: Real>(
         }
         let remaining = settings.s_max_m - s;
         let hs = h.min(remaining).min(max_step);
-        let (y1, err, k_next, n_next) = step(field, p, &y, &k1, hs, &settings.integrator);
+        let (y1, err, k_next, n_next) = step(system, &y, &k1, hs, &settings.integrator);
         if !finite(&y1) {
             if adaptive && hs > 1e-6 {
                 h = hs * 0.2;
@@ -412,7 +473,7 @@ fn trace_smooth<T: Real>(
             continue;
         }
         taken += 1;
-        let next = sample(s + hs, &y1, n_next);
+        let next = system.sample(s + hs, &y1, n_next);
         if let Some(stop) = event(settings, &re3(&next.x)) {
             let tau = event_fraction(
                 samples.last().expect("paths start with a sample"),
@@ -420,8 +481,8 @@ fn trace_smooth<T: Real>(
                 stop,
                 settings,
             );
-            let (y_end, _, _, n_end) = step(field, p, &y, &k1, tau * hs, &settings.integrator);
-            samples.push(sample(s + tau * hs, &y_end, n_end));
+            let (y_end, _, _, n_end) = step(system, &y, &k1, tau * hs, &settings.integrator);
+            samples.push(system.sample(s + tau * hs, &y_end, n_end));
             return Ok(LightPath {
                 samples,
                 stop,

@@ -22,7 +22,6 @@ impl Bump {
             1e-3,
             1e-5,
         )
-        .strength()
     }
 
     /// `Δn(x)` and `∇Δn(x)` for amplitude `a`.

@@ -9,7 +9,7 @@ use crate::real::Real;
 pub(super) fn specs() -> Vec<ParamSpec> {
     vec![
         ParamSpec::new("n0", 1.000_293, 1.0, 1.01, 1e-4),
-        ParamSpec::new("alpha", -4.6e-8, -1e-3, 1e-3, 1e-6).strength(),
+        ParamSpec::new("alpha", -4.6e-8, -1e-3, 1e-3, 1e-6),
     ]
 }
 

@@ -21,7 +21,7 @@ pub(super) fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("a_bg", 100.0, 1.0, 10_000.0, 10.0),
         ParamSpec::new("a_inv", 1.0, 0.02, 100.0, 0.1),
         ParamSpec::new("a_hotspot", 0.3, 0.01, 30.0, 0.3),
-        ParamSpec::new("k_s", 2.0e-5, 1.0e-7, 3.0e-3, 0.003).strength(),
+        ParamSpec::new("k_s", 2.0e-5, 1.0e-7, 3.0e-3, 0.003),
     ]
 }
 

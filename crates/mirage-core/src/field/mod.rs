@@ -34,9 +34,6 @@ pub struct ParamSpec {
     pub lower: f64,
     pub upper: f64,
     pub scale: f64,
-    /// Whether the parameter sets the overall strength of the bending, so that scaling it
-    /// gives the solver a sensible fresh start when a solve stalls.
-    pub strength: bool,
 }
 
 impl ParamSpec {
@@ -47,14 +44,6 @@ impl ParamSpec {
             lower,
             upper,
             scale,
-            strength: false,
-        }
-    }
-
-    fn strength(self) -> Self {
-        ParamSpec {
-            strength: true,
-            ..self
         }
     }
 }

@@ -19,9 +19,11 @@
 //!   SIAM J. Appl. Math. 11(2), 1963.
 
 mod bobyqa;
+mod global;
 mod lm;
 
 pub use self::bobyqa::Bobyqa;
+pub use self::global::{BATCH, Global};
 pub use self::lm::Lm;
 
 use crate::field::{FieldError, IndexField};
@@ -62,8 +64,14 @@ pub struct SolveOptions {
     pub converge_m: f64,
     /// A pair counts as met when its distance is at most this (metres).
     pub tolerance_m: f64,
+    /// Per run: the caller's start and each generated start are runs of their own.
     pub max_iterations: usize,
     pub max_evaluations: usize,
+    /// Wall-clock budget of a whole solve; when it runs out the best field found is
+    /// returned with [`Termination::TimeLimit`].
+    pub time_limit_ms: f64,
+    /// Most starts the global strategy tries, the caller's included ([`Global`]).
+    pub starts: usize,
 }
 
 impl Default for SolveOptions {
@@ -75,6 +83,8 @@ impl Default for SolveOptions {
             tolerance_m: 1e-3,
             max_iterations: 200,
             max_evaluations: 4000,
+            time_limit_ms: 2000.0,
+            starts: 64,
         }
     }
 }
@@ -93,6 +103,8 @@ pub enum Termination {
     NothingToSolve,
     /// BOBYQA's interpolation model degenerated.
     ModelDegenerate,
+    /// The wall-clock budget ran out.
+    TimeLimit,
 }
 
 /// Where a solver stands.
@@ -105,6 +117,8 @@ pub struct SolveState {
     /// Number of times the whole set of pair paths was traced.
     pub evaluations: usize,
     pub iterations: usize,
+    /// Starts tried ([`Global`]; 1 for a single local run).
+    pub starts: usize,
 }
 
 impl SolveState {
@@ -115,6 +129,7 @@ impl SolveState {
             distances_m,
             evaluations: 1,
             iterations: 0,
+            starts: 1,
         }
     }
 
@@ -271,33 +286,129 @@ impl Problem {
         ))
     }
 
-    /// The internal variables of the free parameters.
-    pub fn to_internal(&self, p: &[f64]) -> Vec<f64> {
-        self.free.iter().map(|&i| p[i] / self.scale[i]).collect()
+    /// Whether parameter `i` is solved for through its logarithm: a positive parameter whose
+    /// bounds span two decades or more (the widths, `k_s`), where equal relative changes
+    /// bend light alike, so that steps and generated starts treat each decade the same.
+    fn logarithmic(&self, i: usize) -> bool {
+        self.lower[i] > 0.0 && self.upper[i] >= 100.0 * self.lower[i]
     }
 
-    /// The full effective vector from internal free variables over `base`.
-    pub fn from_internal(&self, u: &[f64], base: &[f64]) -> Vec<f64> {
-        let mut p = base.to_vec();
-        for (k, &i) in self.free.iter().enumerate() {
-            p[i] = u[k] * self.scale[i];
+    /// The solver's variables, one per free degree of freedom.
+    ///
+    /// Eq. 4.3 uses its three amplitudes only through their ratios, times `k_s`: the field
+    /// is `1 + Σ A_j·f_j(h)` with `A_j = k_s·n_j/Σn`. When all four are free (and the
+    /// amplitudes may reach zero), the solver works on the three `A_j` instead — `n` is
+    /// linear in them and none is a direction that changes nothing — and maps them back as
+    /// `k_s = ΣA`, `n_j = A_j/ΣA`.
+    fn variables(&self) -> Vec<Variable> {
+        let amplitudes = matches!(self.field.model, crate::field::Model::Logistic)
+            && [0, 1, 2, 7].iter().all(|i| self.free.contains(i))
+            && (0..3).all(|i| self.lower[i] == 0.0 && self.upper[i] >= 1.0);
+        self.free
+            .iter()
+            .filter(|&&i| !(amplitudes && i == 7))
+            .map(|&i| match i {
+                0..3 if amplitudes => Variable::Amplitude(i),
+                _ => Variable::Param(i),
+            })
+            .collect()
+    }
+
+    /// How many variables the solver moves.
+    pub fn dimension(&self) -> usize {
+        self.variables().len()
+    }
+
+    /// The solver's variables for the effective vector `p`.
+    pub fn to_internal(&self, p: &[f64]) -> Vec<f64> {
+        let norm = || p[0].abs() + p[1].abs() + p[2].abs();
+        self.variables()
+            .into_iter()
+            .map(|v| match v {
+                Variable::Param(i) if self.logarithmic(i) => p[i].ln(),
+                Variable::Param(i) => p[i] / self.scale[i],
+                Variable::Amplitude(j) if norm() > 0.0 => {
+                    p[7] * p[j].abs() / norm() / AMPLITUDE_SCALE
+                }
+                Variable::Amplitude(_) => 0.0,
+            })
+            .collect()
+    }
+
+    /// The full effective vector from the solver's variables over `base`, in any scalar
+    /// (dual variables give the Jacobian in the solver's variables directly).
+    pub fn effective<T: Real>(&self, u: &[T], base: &[f64]) -> Vec<T> {
+        let mut p: Vec<T> = base.iter().map(|&v| T::cst(v)).collect();
+        let clamp = |i: usize, v: T| {
+            if v.val() < self.lower[i] {
+                T::cst(self.lower[i])
+            } else if v.val() > self.upper[i] {
+                T::cst(self.upper[i])
+            } else {
+                v
+            }
+        };
+        let mut amplitudes = None;
+        for (v, &x) in self.variables().into_iter().zip(u) {
+            match v {
+                Variable::Param(i) if self.logarithmic(i) => p[i] = clamp(i, x.exp()),
+                Variable::Param(i) => p[i] = clamp(i, x * self.scale[i]),
+                Variable::Amplitude(j) => {
+                    let a = amplitudes.get_or_insert([T::zero(); 3]);
+                    a[j] = if x.val() > 0.0 { x * AMPLITUDE_SCALE } else { T::zero() };
+                }
+            }
+        }
+        if let Some(a) = amplitudes {
+            let sum = a[0] + a[1] + a[2];
+            if sum.val() > 0.0 {
+                p[7] = clamp(7, sum);
+                for j in 0..3 {
+                    p[j] = a[j] / sum;
+                }
+            } else {
+                // No bending at all: the weakest field the bounds allow, evenly shared.
+                p[7] = T::cst(self.lower[7]);
+                for pj in p.iter_mut().take(3) {
+                    *pj = T::cst(1.0 / 3.0);
+                }
+            }
         }
         p
     }
 
-    /// Internal bounds of the free variables.
+    /// [`Problem::effective`] in plain numbers.
+    pub fn from_internal(&self, u: &[f64], base: &[f64]) -> Vec<f64> {
+        self.effective(u, base)
+    }
+
+    /// Bounds of the solver's variables.
     pub fn internal_bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        let lo = self
-            .free
-            .iter()
-            .map(|&i| self.lower[i] / self.scale[i])
-            .collect();
-        let hi = self
-            .free
-            .iter()
-            .map(|&i| self.upper[i] / self.scale[i])
-            .collect();
-        (lo, hi)
+        self.variables()
+            .into_iter()
+            .map(|v| match v {
+                Variable::Param(i) if self.logarithmic(i) => (self.lower[i].ln(), self.upper[i].ln()),
+                Variable::Param(i) => (self.lower[i] / self.scale[i], self.upper[i] / self.scale[i]),
+                Variable::Amplitude(_) => (0.0, self.upper[7] / AMPLITUDE_SCALE),
+            })
+            .unzip()
+    }
+
+    /// The solver's variables at the point `t ∈ [0, 1]ᵈ` of the box generated starts are
+    /// drawn from: the bounds, except that amplitudes are spread evenly over their decades
+    /// (`10⁻⁷` to `10⁻³`, where air bends light from barely to strongly).
+    pub fn start_point(&self, t: &[f64]) -> Vec<f64> {
+        let (lo, hi) = self.internal_bounds();
+        self.variables()
+            .into_iter()
+            .enumerate()
+            .map(|(k, v)| match v {
+                Variable::Amplitude(_) => {
+                    (1e-7f64.ln() + t[k] * (1e-3f64.ln() - 1e-7f64.ln())).exp() / AMPLITUDE_SCALE
+                }
+                Variable::Param(_) => lo[k] + t[k] * (hi[k] - lo[k]),
+            })
+            .collect()
     }
 
     fn check_start(&self, p: &[f64]) -> Result<(), SolveError> {
@@ -321,15 +432,18 @@ impl Problem {
     /// (the envelope theorem), so that part of `∂x/∂k` is not a residual change.
     pub fn residuals_and_jacobian(&self, p: &[f64]) -> Result<Linearization, SolveError> {
         let m = self.pairs.len();
-        let nf = self.free.len();
-        let pd: Vec<Dual> = p
+        let u = self.to_internal(p);
+        let nf = u.len();
+        let ud: Vec<Dual> = u
             .iter()
             .enumerate()
-            .map(|(i, &v)| match self.free.iter().position(|&f| f == i) {
-                Some(k) => Dual::from_re(v).derivative(k),
-                None => Dual::from_re(v),
-            })
+            .map(|(k, &v)| Dual::from_re(v).derivative(k))
             .collect();
+        let mut pd = self.effective(&ud, p);
+        // The exact values of `p`, whatever the round trip through the variables lost.
+        for (d, &v) in pd.iter_mut().zip(p) {
+            d.re = v;
+        }
         let mut r = DVector::zeros(3 * m);
         let mut jac = DMatrix::zeros(3 * m, nf);
         let mut dist = Vec::with_capacity(m);
@@ -347,8 +461,8 @@ impl Problem {
             let mut d = Matrix3xN::zeros(nf);
             for a in 0..3 {
                 let eps = c.point[a].eps.unwrap_generic(Const::<MAX_FREE>, U1);
-                for (k, &fi) in self.free.iter().enumerate() {
-                    d[(a, k)] = eps[k] * self.scale[fi];
+                for k in 0..nf {
+                    d[(a, k)] = eps[k];
                 }
             }
             jac.view_mut((3 * i, 0), (3, nf)).copy_from(&(proj * d));
@@ -361,6 +475,18 @@ impl Problem {
     }
 }
 
+/// Internal amplitudes are `A_j / AMPLITUDE_SCALE`, so that typical ones are of order one.
+const AMPLITUDE_SCALE: f64 = 1e-4;
+
+/// One of the solver's variables ([`Problem::variables`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Variable {
+    /// A free parameter, linear (over its scale) or logarithmic.
+    Param(usize),
+    /// The logistic model's layer amplitude `A_j = k_s·n_j/Σn`, `j` = bg, inv, hotspot.
+    Amplitude(usize),
+}
+
 /// The residual vectors, their Jacobian and the pair distances at one parameter vector.
 pub struct Linearization {
     pub residuals: DVector<f64>,
@@ -370,12 +496,9 @@ pub struct Linearization {
 
 type Matrix3xN = nalgebra::Matrix3xX<f64>;
 
-/// Starts the solver `options.method` from `start` (clamped into the bounds).
-///
-/// Levenberg–Marquardt is a local method: when it stalls short of the targets it restarts
-/// from `start` with the field's strength parameters ([`crate::field::ParamSpec::strength`])
-/// scaled by each of [`RESTART_FACTORS`] in turn, keeping the best result. BOBYQA runs as
-/// the thesis ran it, once.
+/// Starts the solver `options.method` from `start` (clamped into the bounds):
+/// Levenberg–Marquardt under the multi-start strategy of [`Global`], or BOBYQA once, as the
+/// thesis ran it.
 pub fn start(
     problem: Problem,
     start: &[f64],
@@ -383,120 +506,14 @@ pub fn start(
 ) -> Result<Box<dyn Solver>, SolveError> {
     problem.check_start(start)?;
     Ok(match options.method {
-        Method::Lm => Box::new(Restarting::new(problem, start, options)?),
+        Method::Lm => Box::new(Global::new(problem, start, options)?),
         Method::Bobyqa => Box::new(Bobyqa::new(problem, start, options)?),
     })
-}
-
-/// Factors applied to the strength parameters for successive restarts.
-pub const RESTART_FACTORS: [f64; 6] = [0.1, 10.0, 0.3, 3.0, 30.0, 0.03];
-
-/// Levenberg–Marquardt with restarts from rescaled strengths.
-struct Restarting {
-    problem: Problem,
-    options: SolveOptions,
-    start: Vec<f64>,
-    current: Lm,
-    best: SolveState,
-    next: usize,
-    /// Evaluations and iterations spent by finished runs.
-    spent: (usize, usize),
-    state: SolveState,
-}
-
-impl Restarting {
-    fn new(
-        problem: Problem,
-        start: &[f64],
-        options: &SolveOptions,
-    ) -> Result<Restarting, SolveError> {
-        let current = Lm::new(problem.clone(), start, options)?;
-        let best = current.state().clone();
-        Ok(Restarting {
-            problem,
-            options: *options,
-            start: start.to_vec(),
-            state: best.clone(),
-            best,
-            current,
-            next: 0,
-            spent: (0, 0),
-        })
-    }
-
-    /// The next restart's start, if any remain and the field has strength parameters.
-    fn next_start(&mut self) -> Option<Vec<f64>> {
-        let specs = self.problem.field.param_specs();
-        let strong: Vec<usize> = self
-            .problem
-            .free
-            .iter()
-            .copied()
-            .filter(|&i| specs[i].strength && self.start[i] != 0.0)
-            .collect();
-        if strong.is_empty() {
-            return None;
-        }
-        let factor = *RESTART_FACTORS.get(self.next)?;
-        self.next += 1;
-        let mut p = self.start.clone();
-        for i in strong {
-            p[i] = (p[i] * factor).clamp(self.problem.lower[i], self.problem.upper[i]);
-        }
-        Some(p)
-    }
 }
 
 /// Whether `a` is a better fit than `b`: a smaller worst miss, then a smaller total.
 fn better(a: &SolveState, b: &SolveState) -> bool {
     (a.max_distance_m(), a.cost_m()) < (b.max_distance_m(), b.cost_m())
-}
-
-impl Solver for Restarting {
-    fn step(&mut self) -> Option<Termination> {
-        let done = self.current.step();
-        let cur = self.current.state();
-        let total = (
-            self.spent.0 + cur.evaluations,
-            self.spent.1 + cur.iterations,
-        );
-        if better(cur, &self.best) {
-            self.best = cur.clone();
-        }
-        self.state = SolveState {
-            evaluations: total.0,
-            iterations: total.1,
-            ..self.best.clone()
-        };
-        let t = done?;
-        if t == Termination::Converged
-            || t == Termination::NothingToSolve
-            || total.0 >= self.options.max_evaluations
-        {
-            return Some(t);
-        }
-        self.spent = total;
-        while let Some(p) = self.next_start() {
-            let options = SolveOptions {
-                max_evaluations: self.options.max_evaluations - total.0,
-                ..self.options
-            };
-            if let Ok(lm) = Lm::new(self.problem.clone(), &p, &options) {
-                self.current = lm;
-                return None;
-            }
-        }
-        // Report the best run's outcome.
-        Some(if self.best.max_distance_m() <= self.options.converge_m {
-            Termination::Converged
-        } else {
-            t
-        })
-    }
-
-    fn state(&self) -> &SolveState {
-        &self.state
-    }
 }
 
 /// A finished solve.

@@ -1,0 +1,166 @@
+//! The solvability suite: solves hundreds of scenes that are solvable by construction
+//! ([`mirage_core::suite`]) and prints the share met within `tolerance_m`, how many were
+//! called infeasible, and solve-time percentiles per pair count, per family and per solver,
+//! plus the re-solve after a 5 cm drag of one source.
+//!
+//! `cargo run --release -p mirage-core --example solve-suite -- [--count N] [--seed S]
+//! [--solver lm|bobyqa|both] [--write DIR]` (defaults: 500 cases from seed 0, `lm`). `--write`
+//! also saves every case as a scene file, `DIR/case-SEED.toml`, for `mirage solve`.
+
+use mirage_core::diagnostics::diagnose;
+use mirage_core::solver::{Method, SolveOptions, solve};
+use mirage_core::suite::{Case, Family, suite};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+struct Outcome {
+    pairs: usize,
+    family: Family,
+    met: bool,
+    infeasible: bool,
+    ms: f64,
+    worst_m: f64,
+    drag_ms: Option<f64>,
+    drag_met: bool,
+}
+
+fn run(case: &Case, options: &SolveOptions) -> Outcome {
+    let t0 = Instant::now();
+    let sol = solve(case.problem.clone(), &case.start, options);
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let params = sol.map(|s| s.state.params).unwrap_or_else(|_| case.start.clone());
+    // Met is judged by an independent retrace, not by the solver's own report.
+    let worst_m = case
+        .problem
+        .distances(&params)
+        .map(|d| d.into_iter().fold(0.0, f64::max))
+        .unwrap_or(f64::INFINITY);
+    let met = worst_m <= options.tolerance_m;
+    let infeasible = !met && {
+        let d = diagnose(&case.problem, &case.camera, &[], &params, options);
+        !d.unreachable.is_empty() || !d.conflicts.is_empty()
+    };
+    let (mut drag_ms, mut drag_met) = (None, false);
+    if met && let Some(i) = case.problem.pairs.iter().position(|p| !p.is_anchor()) {
+        let mut dragged = case.problem.clone();
+        dragged.pairs[i].source[1] += 0.05;
+        let t0 = Instant::now();
+        let sol = solve(dragged.clone(), &params, options);
+        drag_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
+        drag_met = sol.is_ok_and(|s| {
+            dragged
+                .distances(&s.state.params)
+                .is_ok_and(|d| d.iter().all(|&d| d <= options.tolerance_m))
+        });
+    }
+    Outcome {
+        pairs: case.problem.pairs.len(),
+        family: case.family,
+        met,
+        infeasible,
+        ms,
+        worst_m,
+        drag_ms,
+        drag_met,
+    }
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((q * (sorted.len() - 1) as f64).round() as usize).min(sorted.len() - 1)]
+}
+
+fn row(label: &str, outcomes: &[&Outcome]) {
+    let mut ms: Vec<f64> = outcomes.iter().map(|o| o.ms).collect();
+    ms.sort_by(f64::total_cmp);
+    let met = outcomes.iter().filter(|o| o.met).count();
+    let infeasible = outcomes.iter().filter(|o| o.infeasible).count();
+    println!(
+        "| {label} | {} | {met} ({:.1} %) | {infeasible} | {:.2} ms | {:.2} ms | {:.2} ms |",
+        outcomes.len(),
+        100.0 * met as f64 / outcomes.len().max(1) as f64,
+        percentile(&ms, 0.5),
+        percentile(&ms, 0.95),
+        ms.last().copied().unwrap_or(f64::NAN),
+    );
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let (mut count, mut seed, mut methods, mut write) = (500, 0u64, vec![Method::Lm], None);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().expect("a value after the flag");
+        match a.as_str() {
+            "--count" => count = value().parse().expect("--count N"),
+            "--seed" => seed = value().parse().expect("--seed S"),
+            "--solver" => {
+                methods = match value().as_str() {
+                    "lm" => vec![Method::Lm],
+                    "bobyqa" => vec![Method::Bobyqa],
+                    "both" => vec![Method::Lm, Method::Bobyqa],
+                    other => panic!("unknown solver {other}"),
+                }
+            }
+            "--write" => write = Some(std::path::PathBuf::from(value())),
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    let t0 = Instant::now();
+    let cases = suite(seed, count);
+    eprintln!(
+        "{} cases from seed {seed} in {:.1} s",
+        cases.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    if let Some(dir) = &write {
+        std::fs::create_dir_all(dir).expect("create the --write folder");
+        for c in &cases {
+            std::fs::write(dir.join(format!("case-{}.toml", c.seed)), c.to_toml())
+                .expect("write a case");
+        }
+    }
+    for method in methods {
+        let options = SolveOptions {
+            method,
+            ..SolveOptions::default()
+        };
+        let outcomes: Vec<Outcome> = cases.iter().map(|c| run(c, &options)).collect();
+        println!("\nsolver {method:?}, {} cases from seed {seed}\n", cases.len());
+        println!("| scenes | count | met ≤ 1 mm | called infeasible | median | p95 | max |");
+        println!("|---|---|---|---|---|---|---|");
+        row("all", &outcomes.iter().collect::<Vec<_>>());
+        let mut by_pairs: BTreeMap<usize, Vec<&Outcome>> = BTreeMap::new();
+        let mut by_family: BTreeMap<Family, Vec<&Outcome>> = BTreeMap::new();
+        for o in &outcomes {
+            by_pairs.entry(o.pairs).or_default().push(o);
+            by_family.entry(o.family).or_default().push(o);
+        }
+        for (k, v) in &by_pairs {
+            row(&format!("{k} pair{}", if *k == 1 { "" } else { "s" }), v);
+        }
+        for (f, v) in &by_family {
+            row(f.name(), v);
+        }
+        let mut drag: Vec<f64> = outcomes.iter().filter_map(|o| o.drag_ms).collect();
+        drag.sort_by(f64::total_cmp);
+        let drag_met = outcomes.iter().filter(|o| o.drag_met).count();
+        println!(
+            "\nre-solve after a 5 cm drag: {} scenes, {drag_met} met; median {:.2} ms, p95 {:.2} ms, max {:.2} ms",
+            drag.len(),
+            percentile(&drag, 0.5),
+            percentile(&drag, 0.95),
+            drag.last().copied().unwrap_or(f64::NAN)
+        );
+        let misses: Vec<String> = cases
+            .iter()
+            .zip(&outcomes)
+            .filter(|(_, o)| !o.met)
+            .map(|(c, o)| format!("{}:{}:{:.2e}", c.seed, c.family.name(), o.worst_m))
+            .collect();
+        if !misses.is_empty() {
+            println!("missed (seed:family:worst miss m): {}", misses.join(" "));
+        }
+    }
+}

@@ -1,0 +1,199 @@
+//! The global strategy over the local Levenberg–Marquardt solver: multi-start from a
+//! deterministic low-discrepancy set.
+//!
+//! The first run starts where the caller says (the scene's parameters, or the current
+//! solution while a marker is dragged) and runs alone: most re-solves end there in a few
+//! iterations. If it stops short of the targets, further runs start from the points of a
+//! Sobol sequence over the free variables' box in the solver's internal coordinates
+//! (logarithmic for widths and strengths, [`Problem::to_internal`]) and advance
+//! [`BATCH`] at a time, one iteration each per [`Solver::step`], in parallel (rayon).
+//! The first run to meet every pair — the fewest iterations, then the lowest start index —
+//! wins and the rest are dropped. Because runs advance in lockstep and each is
+//! deterministic, the same scene gives the same answer on any number of cores. A run that
+//! stalls is replaced by the next start, until [`SolveOptions::starts`] have been tried or
+//! [`SolveOptions::time_limit_ms`] has passed; then the best field found is returned.
+//!
+//! Measured on the solvability suite (`examples/solve-suite.rs`), not on the examples.
+//!
+//! # References
+//! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
+//!   of integrals", USSR Comput. Math. Math. Phys. 7(4), 1967; direction numbers of Joe & Kuo
+//!   2008 (the `sobol` crate).
+
+use super::{Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better};
+use rayon::prelude::*;
+use sobol::Sobol;
+use sobol::params::JoeKuoD6;
+use std::time::{Duration, Instant};
+
+/// Runs advanced side by side once the first has failed. Fixed (not the core count), so the
+/// answer does not depend on the machine.
+pub const BATCH: usize = 4;
+
+/// Iterations allowed to a run from a generated start (the caller's start gets
+/// [`SolveOptions::max_iterations`]). A run that has not met its targets by then is
+/// more likely in the wrong valley than slow.
+const START_ITERATIONS: usize = 60;
+
+/// Multi-start Levenberg–Marquardt.
+pub struct Global {
+    problem: Problem,
+    options: SolveOptions,
+    /// The caller's start, then the Sobol points.
+    first: Option<Vec<f64>>,
+    sobol: Sobol<f64>,
+    /// Live runs with their start index.
+    runs: Vec<(usize, Lm)>,
+    tried: usize,
+    best: SolveState,
+    /// Evaluations and iterations spent by finished runs.
+    spent: (usize, usize),
+    state: SolveState,
+    deadline: Instant,
+    done: Option<Termination>,
+    last: Termination,
+}
+
+impl Global {
+    pub fn new(
+        problem: Problem,
+        start: &[f64],
+        options: &SolveOptions,
+    ) -> Result<Global, SolveError> {
+        let first = Lm::new(problem.clone(), start, options)?;
+        let best = first.state().clone();
+        let dims = problem.dimension().max(1);
+        Ok(Global {
+            sobol: Sobol::<f64>::new(dims, &JoeKuoD6::minimal()),
+            first: Some(start.to_vec()),
+            runs: vec![(0, first)],
+            tried: 1,
+            state: SolveState {
+                starts: 1,
+                ..best.clone()
+            },
+            best,
+            spent: (0, 0),
+            deadline: Instant::now() + Duration::from_secs_f64(options.time_limit_ms / 1e3),
+            done: problem.nothing_to_solve(),
+            last: Termination::Stalled,
+            problem,
+            options: *options,
+        })
+    }
+
+    /// The next generated start: a Sobol point mapped into the internal box, over the
+    /// caller's start for the parameters that are not free.
+    fn next_start(&mut self) -> Option<Vec<f64>> {
+        let base = self.first.as_ref()?;
+        let point = self.sobol.next()?;
+        Some(
+            self.problem
+                .from_internal(&self.problem.start_point(&point), base),
+        )
+    }
+
+    /// Tops the batch up with runs from new starts (those the field rejects are skipped).
+    fn refill(&mut self) {
+        let options = SolveOptions {
+            max_iterations: START_ITERATIONS.min(self.options.max_iterations),
+            ..self.options
+        };
+        let mut rejected = 0;
+        while self.runs.len() < BATCH && self.tried < self.options.starts && rejected < 64 {
+            let Some(p) = self.next_start() else { return };
+            match Lm::new(self.problem.clone(), &p, &options) {
+                Ok(lm) => {
+                    self.runs.push((self.tried, lm));
+                    self.tried += 1;
+                }
+                Err(_) => rejected += 1,
+            }
+        }
+    }
+
+    fn finish(&mut self, t: Termination) -> Option<Termination> {
+        self.done = Some(t);
+        Some(t)
+    }
+
+    fn totals(&self) -> (usize, usize) {
+        self.runs.iter().fold(self.spent, |(e, i), (_, r)| {
+            (e + r.state().evaluations, i + r.state().iterations)
+        })
+    }
+}
+
+impl Solver for Global {
+    fn step(&mut self) -> Option<Termination> {
+        if let Some(t) = self.done {
+            return Some(t);
+        }
+        if Instant::now() >= self.deadline {
+            return self.finish(Termination::TimeLimit);
+        }
+        // The caller's start runs alone; generated ones only after it has failed.
+        if self.runs.is_empty() {
+            self.refill();
+            if self.runs.is_empty() {
+                return self.finish(self.last);
+            }
+        }
+        let outcomes: Vec<Option<Termination>> = if self.runs.len() == 1 {
+            vec![self.runs[0].1.step()]
+        } else {
+            self.runs.par_iter_mut().map(|(_, r)| r.step()).collect()
+        };
+        for (_, run) in &self.runs {
+            if better(run.state(), &self.best) {
+                self.best = run.state().clone();
+            }
+        }
+        let (evaluations, iterations) = self.totals();
+        let winner = self
+            .runs
+            .iter()
+            .zip(&outcomes)
+            .find(|(_, t)| **t == Some(Termination::Converged))
+            .map(|((_, r), _)| r.state().clone());
+        let result = match winner {
+            Some(state) => {
+                self.best = state;
+                Some(Termination::Converged)
+            }
+            None => None,
+        };
+        self.state = SolveState {
+            evaluations,
+            iterations,
+            starts: self.tried,
+            ..self.best.clone()
+        };
+        if let Some(t) = result {
+            return self.finish(t);
+        }
+        if outcomes.contains(&Some(Termination::NothingToSolve)) {
+            return self.finish(Termination::NothingToSolve);
+        }
+        let mut k = 0;
+        let mut spent = self.spent;
+        self.runs.retain(|(_, r)| {
+            let keep = outcomes[k].is_none();
+            k += 1;
+            if !keep {
+                spent.0 += r.state().evaluations;
+                spent.1 += r.state().iterations;
+            }
+            keep
+        });
+        self.spent = spent;
+        if let Some(t) = outcomes.iter().flatten().next() {
+            self.last = *t;
+        }
+        None
+    }
+
+    fn state(&self) -> &SolveState {
+        &self.state
+    }
+}
