@@ -63,6 +63,10 @@ pub struct SolveArgs {
     /// Start from a saved solution (the JSON `mirage solve --json` prints).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Wall-clock budget of the solve in milliseconds (default: the scene's
+    /// `[solver] time_limit_ms`, else 2000); the best field found is returned when it runs out.
+    #[arg(long, value_parser = positive_ms)]
+    pub time_limit_ms: Option<f64>,
     /// Print one JSON object instead of the report.
     #[arg(long)]
     pub json: bool,
@@ -178,9 +182,19 @@ struct SolutionReport<'a> {
     termination: mirage_core::solver::Termination,
     evaluations: usize,
     iterations: usize,
+    /// Starts the global strategy tried.
+    starts: usize,
     solve_ms: f64,
     #[serde(flatten)]
     diagnosis: &'a Diagnosis,
+}
+
+/// A `--time-limit-ms` value: a finite positive number of milliseconds.
+fn positive_ms(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number of milliseconds")),
+    }
 }
 
 pub fn solve_scene(scene: &Scene, options: &SolveOptions) -> Result<(Solution, f64), Failure> {
@@ -212,6 +226,9 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
             CostArg::Thesis => Cost::Thesis,
         };
     }
+    if let Some(ms) = args.time_limit_ms {
+        options.time_limit_ms = ms;
+    }
     let (solution, solve_ms) = solve_scene(&scene, &options)?;
     let params = &solution.state.params;
     if params.iter().any(|v| !v.is_finite()) {
@@ -220,7 +237,13 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
         ));
     }
     let names: Vec<Option<String>> = scene.pairs.iter().map(|p| p.name.clone()).collect();
-    let diagnosis = diagnose(&scene.problem(), &scene.camera, &names, params, &options);
+    let diagnosis = diagnose(
+        &scene.problem(),
+        &scene.camera,
+        &names,
+        &solution.state,
+        &options,
+    );
     let report = SolutionReport {
         scene: &name,
         model: scene.field.model.name(),
@@ -237,6 +260,7 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
         termination: solution.termination,
         evaluations: solution.state.evaluations,
         iterations: solution.state.iterations,
+        starts: solution.state.starts,
         solve_ms,
         diagnosis: &diagnosis,
     };
@@ -262,8 +286,8 @@ fn print_report(r: &SolutionReport, scene: &Scene) {
         r.scene, r.model, r.solver
     );
     println!(
-        "  {:?} after {} iterations, {} evaluations, {:.2} ms; cost {:.3e} m",
-        r.termination, r.iterations, r.evaluations, r.solve_ms, r.cost_m
+        "  {:?} after {} iterations, {} evaluations, {} starts, {:.2} ms; cost {:.3e} m",
+        r.termination, r.iterations, r.evaluations, r.starts, r.solve_ms, r.cost_m
     );
     println!(
         "  {:>4}  {:>12}  {:>11}  {:<4} name",

@@ -625,3 +625,53 @@ fn bad_render_inputs_exit_2_and_write_nothing() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+#[test]
+fn generated_solvable_scenes_are_met_from_their_files_and_never_called_infeasible() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = mirage_core::suite::suite(2000, 4);
+    let mut met = 0;
+    for case in &cases {
+        let path = dir.path().join(format!("case-{}.toml", case.seed));
+        std::fs::write(&path, case.to_toml()).unwrap();
+        let o = mirage(&["solve", path.to_str().unwrap(), "--json"]);
+        let v = json(&o);
+        assert!(v["starts"].as_u64().unwrap() >= 1);
+        assert_eq!(
+            v["unreachable"],
+            serde_json::json!([]),
+            "seed {}",
+            case.seed
+        );
+        assert_eq!(v["conflicts"], serde_json::json!([]), "seed {}", case.seed);
+        if code(&o) == 0 {
+            assert!(residuals(&v).iter().all(|&d| d < 1e-3));
+            assert_eq!(v["unresolved"], serde_json::json!([]));
+            met += 1;
+        } else {
+            assert_eq!(code(&o), 3);
+            assert!(!v["unresolved"].as_array().unwrap().is_empty());
+        }
+    }
+    assert!(met >= 3, "{met} of {} met", cases.len());
+}
+
+#[test]
+fn the_time_limit_returns_the_best_field_found() {
+    let o = mirage(&[
+        "solve",
+        &example("unsolvable.toml"),
+        "--json",
+        "--time-limit-ms",
+        "1",
+    ]);
+    assert_eq!(code(&o), 3);
+    let v = json(&o);
+    assert_eq!(v["termination"], "time_limit");
+    let params = v["params"].as_object().unwrap();
+    assert!(params.values().all(|p| p.as_f64().unwrap().is_finite()));
+    for bad in ["0", "-5", "nan", "soon"] {
+        let o = mirage(&["solve", "--time-limit-ms", bad]);
+        assert_eq!(code(&o), 2, "--time-limit-ms {bad}");
+    }
+}

@@ -1,7 +1,7 @@
 //! The solvability suite: solves hundreds of scenes that are solvable by construction
 //! ([`mirage_core::suite`]) and prints the share met within `tolerance_m`, how many were
 //! called infeasible, and solve-time percentiles per pair count, per family and per solver,
-//! plus the re-solve after a 5 cm drag of one source.
+//! plus the re-solve after a 5 cm drag ([`Case::dragged`]) warm from the solution found.
 //!
 //! `cargo run --release -p mirage-core --example solve-suite -- [--count N] [--seed S]
 //! [--solver lm|bobyqa|both] [--write DIR]` (defaults: 500 cases from seed 0, `lm`). `--write`
@@ -28,7 +28,10 @@ fn run(case: &Case, options: &SolveOptions) -> Outcome {
     let t0 = Instant::now();
     let sol = solve(case.problem.clone(), &case.start, options);
     let ms = t0.elapsed().as_secs_f64() * 1e3;
-    let params = sol.map(|s| s.state.params).unwrap_or_else(|_| case.start.clone());
+    let state = sol
+        .map(|s| s.state)
+        .expect("suite cases start from valid parameters");
+    let params = state.params.clone();
     // Met is judged by an independent retrace, not by the solver's own report.
     let worst_m = case
         .problem
@@ -37,13 +40,11 @@ fn run(case: &Case, options: &SolveOptions) -> Outcome {
         .unwrap_or(f64::INFINITY);
     let met = worst_m <= options.tolerance_m;
     let infeasible = !met && {
-        let d = diagnose(&case.problem, &case.camera, &[], &params, options);
+        let d = diagnose(&case.problem, &case.camera, &[], &state, options);
         !d.unreachable.is_empty() || !d.conflicts.is_empty()
     };
     let (mut drag_ms, mut drag_met) = (None, false);
-    if met && let Some(i) = case.problem.pairs.iter().position(|p| !p.is_anchor()) {
-        let mut dragged = case.problem.clone();
-        dragged.pairs[i].source[1] += 0.05;
+    if met && let Some(dragged) = case.dragged() {
         let t0 = Instant::now();
         let sol = solve(dragged.clone(), &params, options);
         drag_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
@@ -127,7 +128,10 @@ fn main() {
             ..SolveOptions::default()
         };
         let outcomes: Vec<Outcome> = cases.iter().map(|c| run(c, &options)).collect();
-        println!("\nsolver {method:?}, {} cases from seed {seed}\n", cases.len());
+        println!(
+            "\nsolver {method:?}, {} cases from seed {seed}\n",
+            cases.len()
+        );
         println!("| scenes | count | met ≤ 1 mm | called infeasible | median | p95 | max |");
         println!("|---|---|---|---|---|---|---|");
         row("all", &outcomes.iter().collect::<Vec<_>>());

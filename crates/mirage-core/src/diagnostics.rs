@@ -1,15 +1,23 @@
-//! What a solve achieved, pair by pair, and why pairs that are not met cannot be.
+//! What a solve achieved, pair by pair, and what is known about the pairs it did not meet.
 //!
 //! The thesis's main limitation was that constraints not coherent with the model gave a
-//! silently wrong result. [`diagnose`] reports every pair's residual in metres and in pixels,
-//! and for each unmet pair finds out whether the model cannot meet it even alone
-//! (`unreachable`) or only together with a specific other pair (`conflicts`), by re-solving
-//! the single pair and each two-pair subset from the solution.
+//! silently wrong result. [`diagnose`] reports every pair's residual in metres and in pixels
+//! and sorts each unmet pair into one of two kinds, never mixing them:
+//! - **established**: `unreachable` (impossible alone) and `conflicts` (impossible together),
+//!   only where it is proved — a destination or source under the ground; in a stratified
+//!   field, a source off the vertical plane of its line of sight (every ray stays in that
+//!   plane), or two pairs that share a line of sight with their sources at one horizontal
+//!   distance but different heights (the ray's horizontal distance grows monotonically,
+//!   `dr/ds = n·cos(e)/n > 0`, so one ray meets each distance once);
+//! - **unresolved**: the search found no field, which proves nothing. A bounded search
+//!   over single pairs and two-pair subsets names the smallest sets it could not meet:
+//!   "no field found meeting pairs 1 and 3 together after 64 starts; best miss 0.8 px".
 
 use crate::camera::Camera;
 use crate::pairs::closest_point;
-use crate::solver::{Problem, SolveOptions, solve};
+use crate::solver::{Problem, SolveOptions, SolveState, solve};
 use serde::Serialize;
+use std::time::Instant;
 
 /// One pair's outcome.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -30,10 +38,12 @@ pub struct PairReport {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Diagnosis {
     pub pairs: Vec<PairReport>,
-    /// Pairs the model cannot meet even on their own.
+    /// Pairs proved impossible to meet, even on their own.
     pub unreachable: Vec<usize>,
-    /// Pairs each of which can be met alone but not together.
+    /// Two pairs proved impossible to meet together.
     pub conflicts: Vec<[usize; 2]>,
+    /// Unmet pairs that nothing proves impossible: the search found no field for them.
+    pub unresolved: Vec<usize>,
     /// Human-readable findings, one per problem.
     pub messages: Vec<String>,
 }
@@ -59,8 +69,45 @@ fn plane_offset(problem: &Problem, i: usize) -> Option<f64> {
     )
 }
 
-/// Most pairs for which the pairwise conflict search runs (it is quadratic).
-const MAX_PAIRWISE: usize = 12;
+/// Why pair `i` cannot be met even alone, where that is proved.
+fn impossible_alone(problem: &Problem, i: usize, tolerance_m: f64) -> Option<String> {
+    let pair = &problem.pairs[i];
+    if problem.settings.ground {
+        if pair.destination[1] < 0.0 {
+            return Some("its destination lies under the ground, which stops every ray".into());
+        }
+        if pair.source[1] < -tolerance_m {
+            return Some("its source lies under the ground, which stops every ray".into());
+        }
+    }
+    match plane_offset(problem, i) {
+        Some(off) if off > tolerance_m => Some(format!(
+            "its source lies {off:.3} m off the vertical plane of its line of sight, and a field that varies with altitude only keeps every ray in that plane"
+        )),
+        _ => None,
+    }
+}
+
+/// Why pairs `i` and `j` cannot be met together, where that is proved: in a stratified field,
+/// one line of sight and sources at one horizontal distance but different heights.
+fn impossible_together(problem: &Problem, i: usize, j: usize, tolerance_m: f64) -> Option<String> {
+    if !problem.field.is_stratified() {
+        return None;
+    }
+    let (a, b) = (&problem.pairs[i], &problem.pairs[j]);
+    let cam = problem.camera;
+    let (da, db) = (a.destination() - cam, b.destination() - cam);
+    let same_ray = da.normalize().cross(&db.normalize()).norm() < 1e-12;
+    let range = |x: nalgebra::Vector3<f64>| (x - cam).xz().norm();
+    let (ra, rb) = (range(a.source()), range(b.source()));
+    let dh = (a.source[1] - b.source[1]).abs();
+    (same_ray && da.xz().norm() > 0.0 && (ra - rb).abs() <= tolerance_m && dh > 2.0 * tolerance_m)
+        .then(|| {
+            format!(
+                "they share one line of sight, and its ray passes {ra:.1} m out once, at one height, not at two {dh:.3} m apart"
+            )
+        })
+}
 
 /// Every pair's residual at `params`, in metres and pixels.
 pub fn pair_reports(
@@ -93,68 +140,161 @@ pub fn pair_reports(
         .collect()
 }
 
-/// Residuals of `params` and, for unmet pairs, what stands in their way.
+/// Residuals of the solve's `state` and, for unmet pairs, what is established about them
+/// and which sets the search could not meet. The subset searches share one budget of
+/// `options.time_limit_ms`.
 pub fn diagnose(
     problem: &Problem,
     camera: &Camera,
     names: &[Option<String>],
-    params: &[f64],
+    state: &SolveState,
     options: &SolveOptions,
 ) -> Diagnosis {
+    let params = &state.params;
     let pairs = pair_reports(problem, camera, names, params, options);
     let unmet: Vec<usize> = pairs.iter().filter(|p| !p.met).map(|p| p.index).collect();
     let label = |i: usize| match &pairs[i].name {
         Some(n) => format!("pair {i} ({n})"),
         None => format!("pair {i}"),
     };
-    let met_by = |which: &[usize]| {
-        solve(problem.with_pairs(which), params, options)
-            .map(|s| s.state.max_distance_m() <= options.tolerance_m)
-            .unwrap_or(false)
-    };
+    let model = problem.field.model.name();
     let (mut unreachable, mut conflicts, mut messages) = (Vec::new(), Vec::new(), Vec::new());
     for &i in &unmet {
-        if !met_by(&[i]) {
+        if let Some(why) = impossible_alone(problem, i, options.tolerance_m) {
             unreachable.push(i);
-            let why = match plane_offset(problem, i) {
-                Some(off) if off > options.tolerance_m => format!(
-                    "its source lies {off:.3} m off the vertical plane of its line of sight, and a field that varies with altitude only keeps every ray in that plane"
-                ),
-                _ => "the parameters cannot bend the path that far within their bounds".to_string(),
-            };
-            messages.push(format!(
-                "{} cannot be met by the `{}` model even alone (best miss {:.3} m): {why}",
-                label(i),
-                problem.field.model.name(),
-                pairs[i].residual_m
-            ));
+            messages.push(format!("{} cannot be met by any field: {why}", label(i)));
         }
     }
-    if problem.pairs.len() <= MAX_PAIRWISE {
-        for &i in unmet.iter().filter(|i| !unreachable.contains(i)) {
-            for j in (0..problem.pairs.len()).filter(|&j| j != i && !unreachable.contains(&j)) {
-                let key = [i.min(j), i.max(j)];
-                if !conflicts.contains(&key) && !met_by(&key) {
-                    conflicts.push(key);
-                    messages.push(format!(
-                        "{} and {} cannot be met together by the `{}` model",
-                        label(key[0]),
-                        label(key[1]),
-                        problem.field.model.name()
-                    ));
-                }
+    for &i in &unmet {
+        for j in (0..problem.pairs.len()).filter(|&j| j != i) {
+            let key = [i.min(j), i.max(j)];
+            if conflicts.contains(&key) || unreachable.contains(&i) || unreachable.contains(&j) {
+                continue;
+            }
+            if let Some(why) = impossible_together(problem, i, j, options.tolerance_m) {
+                conflicts.push(key);
+                messages.push(format!(
+                    "{} and {} cannot be met together by any field: {why}",
+                    label(key[0]),
+                    label(key[1])
+                ));
             }
         }
     }
-    if conflicts.is_empty() && unreachable.is_empty() && !unmet.is_empty() {
-        messages.push(format!(
-            "pairs {unmet:?} are unmet, but every single pair and every two pairs can be met: the set as a whole asks more of the model than it can give"
+    let unresolved: Vec<usize> = unmet
+        .iter()
+        .copied()
+        .filter(|i| !unreachable.contains(i) && !conflicts.iter().any(|c| c.contains(i)))
+        .collect();
+    if !unresolved.is_empty() {
+        messages.extend(unresolved_messages(
+            problem,
+            camera,
+            &pairs,
+            &unresolved,
+            &unreachable,
+            state,
+            options,
+            &label,
+            model,
         ));
     }
     Diagnosis {
         pairs,
         unreachable,
         conflicts,
+        unresolved,
         messages,
     }
+}
+
+/// The search's own account of the unresolved pairs: the smallest subsets (one pair, then
+/// two) that a fresh search within the budget still could not meet, else the whole set.
+#[allow(clippy::too_many_arguments)]
+fn unresolved_messages(
+    problem: &Problem,
+    camera: &Camera,
+    pairs: &[PairReport],
+    unresolved: &[usize],
+    unreachable: &[usize],
+    state: &SolveState,
+    options: &SolveOptions,
+    label: &dyn Fn(usize) -> String,
+    model: &str,
+) -> Vec<String> {
+    let deadline = Instant::now() + std::time::Duration::from_secs_f64(options.time_limit_ms / 1e3);
+    let search = |which: &[usize]| -> Option<(bool, usize, f64)> {
+        let left = deadline
+            .saturating_duration_since(Instant::now())
+            .as_secs_f64()
+            * 1e3;
+        if left <= 0.0 {
+            return None;
+        }
+        let options = SolveOptions {
+            time_limit_ms: left.min(options.time_limit_ms / 4.0),
+            ..*options
+        };
+        let sub = problem.with_pairs(which);
+        let s = solve(sub.clone(), &state.params, &options).ok()?;
+        let miss_px = which
+            .iter()
+            .zip(&s.state.distances_m)
+            .map(|(&i, &d)| {
+                camera.residual_px(d, (problem.pairs[i].source() - camera.position()).norm())
+            })
+            .fold(0.0, f64::max);
+        Some((
+            s.state.max_distance_m() <= options.tolerance_m,
+            s.state.starts,
+            miss_px,
+        ))
+    };
+    let mut messages = Vec::new();
+    let mut named: Vec<usize> = Vec::new();
+    for &i in unresolved {
+        match search(&[i]) {
+            Some((false, starts, px)) => {
+                named.push(i);
+                messages.push(format!(
+                    "no `{model}` field found meeting {} even alone after {starts} starts; best miss {px:.2} px",
+                    label(i)
+                ));
+                continue;
+            }
+            None => break,
+            _ => {}
+        }
+        for j in (0..problem.pairs.len()).filter(|&j| j != i && !unreachable.contains(&j)) {
+            match search(&[i.min(j), i.max(j)]) {
+                Some((false, starts, px)) => {
+                    named.push(i);
+                    messages.push(format!(
+                        "no `{model}` field found meeting {} and {} together after {starts} starts; best miss {px:.2} px",
+                        label(i.min(j)),
+                        label(i.max(j))
+                    ));
+                    break;
+                }
+                None => break,
+                _ => {}
+            }
+        }
+    }
+    if named.len() < unresolved.len() {
+        let rest: Vec<usize> = unresolved
+            .iter()
+            .copied()
+            .filter(|i| !named.contains(i))
+            .collect();
+        let px = rest
+            .iter()
+            .map(|&i| pairs[i].residual_px)
+            .fold(0.0, f64::max);
+        messages.push(format!(
+            "no `{model}` field found meeting pairs {rest:?} together with the rest after {} starts; best miss {px:.2} px",
+            state.starts
+        ));
+    }
+    messages
 }

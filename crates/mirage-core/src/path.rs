@@ -726,6 +726,39 @@ mod tests {
         assert!(rk4 < 1e-4, "{rk4}");
     }
 
+    /// The reduced planar state and the full 3D state trace the same path in a stratified
+    /// field (a zero-amplitude bump, exactly zero everywhere, makes the field 3D to the
+    /// tracer), including a hot-road ray that turns up just above the ground.
+    #[test]
+    fn planar_and_full_state_paths_agree() {
+        let mut field = IndexField::new(Model::Logistic);
+        let p = [0.2, 0.07, 1.0, 16.0, 600.0, 2.5, 0.07, 4.85e-5];
+        let o = Vector3::new(0.3, 1.5, -2.0);
+        let settings = TraceSettings {
+            s_max_m: 700.0,
+            ..Default::default()
+        };
+        for d in [
+            Vector3::new(0.1, -1.35 / 300.0, 1.0),
+            Vector3::new(-0.4, 0.002, 1.0),
+        ] {
+            let planar = trace::<f64>(&field, &p, &o, &d, &settings).unwrap();
+            field.bumps.push(crate::field::Bump {
+                center: Vector3::new(0.0, 50.0, 300.0),
+                radius_m: 1.0,
+                amplitude: 0.0,
+            });
+            let mut pb = p.to_vec();
+            pb.push(0.0);
+            let full = trace::<f64>(&field, &pb, &o, &d, &settings).unwrap();
+            field.bumps.clear();
+            let (a, b) = (planar.samples.last().unwrap(), full.samples.last().unwrap());
+            assert_eq!(planar.stop, full.stop);
+            assert!((a.x - b.x).norm() < 1e-5, "{:?} vs {:?}", a.x, b.x);
+            assert!((a.v - b.v).norm() < 1e-9);
+        }
+    }
+
     #[test]
     fn rk4_path_in_a_constant_gradient_is_the_exact_parabola() {
         let err = parabola_error(Integrator::Rk4 {

@@ -429,6 +429,8 @@ struct RawSolver {
     tolerance_m: Option<S<f64>>,
     max_iterations: Option<S<i64>>,
     max_evaluations: Option<S<i64>>,
+    time_limit_ms: Option<S<f64>>,
+    starts: Option<S<i64>>,
     bounds: Option<BTreeMap<String, S<[f64; 2]>>>,
 }
 
@@ -656,6 +658,12 @@ impl Ctx<'_> {
             if let Some(v) = &s.max_evaluations {
                 solver.max_evaluations =
                     self.count(v, "solver.max_evaluations", 100_000_000)? as usize;
+            }
+            if let Some(v) = &s.time_limit_ms {
+                solver.time_limit_ms = self.positive(v, "solver.time_limit_ms")?;
+            }
+            if let Some(v) = &s.starts {
+                solver.starts = self.count(v, "solver.starts", 100_000)? as usize;
             }
             if let Some(f) = &s.free {
                 free.clear();

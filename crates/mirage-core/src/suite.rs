@@ -84,6 +84,26 @@ pub struct Case {
 }
 
 impl Case {
+    /// The case after a 5 cm drag that keeps it solvable by construction: the first
+    /// non-anchor pair's destination moves 5 cm up and its source follows the truth's path
+    /// (to the same horizontal range as before). `None` where the case has no such pair or the
+    /// moved path no longer reaches that range.
+    pub fn dragged(&self) -> Option<Problem> {
+        let i = self.problem.pairs.iter().position(|p| !p.is_anchor())?;
+        let pair = self.problem.pairs[i];
+        let mut destination = pair.destination;
+        destination[1] += 0.05;
+        let range = (pair.source() - self.problem.camera).xz().norm();
+        let source = path_point_at_range(&self.problem, &self.truth, destination, range)?;
+        let mut problem = self.problem.clone();
+        problem.pairs[i] = PointPair {
+            source: source.into(),
+            destination,
+        };
+        let d = problem.distances(&self.truth).ok()?;
+        d.iter().all(|&d| d <= ANCHOR_MISS_M).then_some(problem)
+    }
+
     /// The case as a scene file for `mirage solve` (truth not included).
     pub fn to_toml(&self) -> String {
         let v = |x: [f64; 3]| format!("[{:?}, {:?}, {:?}]", x[0], x[1], x[2]);
@@ -138,11 +158,7 @@ fn truth(rng: &mut Pcg64, family: Family) -> (IndexField, Vec<f64>, f64) {
     match family {
         Family::HotRoad => {
             let p = logistic(
-                [
-                    weak_bg(rng),
-                    0.0,
-                    log_uniform(rng, 5e-5, 8e-4),
-                ],
+                [weak_bg(rng), 0.0, log_uniform(rng, 5e-5, 8e-4)],
                 rng.random_range(5.0..30.0),
                 [
                     log_uniform(rng, 30.0, 1000.0),
@@ -203,7 +219,8 @@ fn truth(rng: &mut Pcg64, family: Family) -> (IndexField, Vec<f64>, f64) {
             (field, p, if family == Family::ApmRoad { 0.0 } else { h })
         }
         Family::Gradient => {
-            let alpha = log_uniform(rng, 1e-8, 2e-6) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let alpha =
+                log_uniform(rng, 1e-8, 2e-6) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
             (
                 IndexField::new(Model::Gradient),
                 vec![1.000_293 + rng.random_range(-5e-5..5e-5), alpha],
@@ -273,7 +290,16 @@ fn lifted_pair(
             rng.random_range(800.0..5000.0)
         };
         let h = (layer_h + rng.random_range(-0.2..1.5) * (layer_h + 5.0)).max(0.5);
-        at(&cam, range, h, if family == Family::Backdrop { 2.0 * az } else { az })
+        at(
+            &cam,
+            range,
+            h,
+            if family == Family::Backdrop {
+                2.0 * az
+            } else {
+                az
+            },
+        )
     };
     let d_range = (Vector3::from(destination) - cam).xz().norm();
     // Road images show what lies beyond them; a superior image shows what is at its range.
@@ -293,7 +319,13 @@ fn lifted_pair(
 }
 
 /// An anchor the truth meets, if one is found in a few tries.
-fn anchor(rng: &mut Pcg64, family: Family, problem: &Problem, truth: &[f64], backdrop: f64) -> Option<PointPair> {
+fn anchor(
+    rng: &mut Pcg64,
+    family: Family,
+    problem: &Problem,
+    truth: &[f64],
+    backdrop: f64,
+) -> Option<PointPair> {
     let cam = problem.camera;
     for _ in 0..24 {
         let range = match family {
@@ -332,7 +364,8 @@ pub fn case(seed: u64) -> Option<Case> {
     };
     let backdrop = rng.random_range(800.0..4000.0);
     for _ in 0..count - anchors {
-        let pair = (0..8).find_map(|_| lifted_pair(&mut rng, family, &problem, &truth, layer_h, backdrop))?;
+        let pair = (0..8)
+            .find_map(|_| lifted_pair(&mut rng, family, &problem, &truth, layer_h, backdrop))?;
         problem.pairs.push(pair);
     }
     for _ in 0..anchors {
@@ -376,8 +409,8 @@ mod tests {
 
     #[test]
     fn cases_are_met_by_their_truth_and_reproducible() {
-        let cases = suite(0, 30);
-        assert_eq!(cases.len(), 30);
+        let cases = suite(0, 60);
+        assert_eq!(cases.len(), 60);
         for c in &cases {
             let d = c.problem.distances(&c.truth).unwrap();
             assert!(d.iter().all(|&d| d <= ANCHOR_MISS_M), "{}: {d:?}", c.seed);

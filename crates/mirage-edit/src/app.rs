@@ -813,8 +813,11 @@ impl Editor {
                 SolveStatus::Idle => "idle".to_string(),
                 SolveStatus::Running {
                     iterations,
+                    starts,
                     max_residual_m,
-                } => format!("solving: iteration {iterations}, worst {max_residual_m:.2e} m"),
+                } => format!(
+                    "solving: start {starts}, iteration {iterations}, worst {max_residual_m:.2e} m"
+                ),
                 SolveStatus::Finished { termination } => format!("solved: {termination:?}"),
                 SolveStatus::Failed(e) => format!("solve failed: {e}"),
             };

@@ -9,7 +9,7 @@
 use mirage_core::diagnostics::{Diagnosis, PairReport, diagnose, pair_reports};
 use mirage_core::pairs::PointPair;
 use mirage_core::scene::{NamedPair, Scene};
-use mirage_core::solver::{SolveState, Termination, start};
+use mirage_core::solver::{SolveOptions, SolveState, Termination, start};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
@@ -38,6 +38,11 @@ enum Progress {
     Failed(String),
 }
 
+/// The editor's solve budget (the scene's `[solver] time_limit_ms` when that is smaller):
+/// a search that finds nothing in a second hands the artist its best field rather than
+/// keep the toolbar busy; any edit starts a new one.
+pub const EDITOR_TIME_LIMIT_MS: f64 = 1000.0;
+
 /// The background solve.
 struct Job {
     cancel: Arc<AtomicBool>,
@@ -50,6 +55,8 @@ pub enum SolveStatus {
     Idle,
     Running {
         iterations: usize,
+        /// Starts the global strategy has tried so far.
+        starts: usize,
         max_residual_m: f64,
     },
     Finished {
@@ -237,7 +244,10 @@ impl Session {
         let flag = cancel.clone();
         let problem = self.scene.problem();
         let params = self.scene.params.clone();
-        let options = self.scene.solver;
+        let options = SolveOptions {
+            time_limit_ms: self.scene.solver.time_limit_ms.min(EDITOR_TIME_LIMIT_MS),
+            ..self.scene.solver
+        };
         let camera = self.scene.camera;
         let names: Vec<Option<String>> = self.scene.pairs.iter().map(|p| p.name.clone()).collect();
         std::thread::spawn(move || {
@@ -253,8 +263,7 @@ impl Session {
                 let state = solver.state().clone();
                 let sent = match done {
                     Some(t) => {
-                        let diagnosis =
-                            diagnose(&problem, &camera, &names, &state.params, &options);
+                        let diagnosis = diagnose(&problem, &camera, &names, &state, &options);
                         let _ = tx.send(Progress::Done(state, t, diagnosis));
                         return;
                     }
@@ -268,6 +277,7 @@ impl Session {
         self.job = Some(Job { cancel, rx });
         self.status = SolveStatus::Running {
             iterations: 0,
+            starts: 1,
             max_residual_m: f64::INFINITY,
         };
     }
@@ -283,6 +293,7 @@ impl Session {
                 Progress::Step(state) => {
                     self.status = SolveStatus::Running {
                         iterations: state.iterations,
+                        starts: state.starts,
                         max_residual_m: state.max_distance_m(),
                     };
                     self.scene.params = state.params;

@@ -79,7 +79,7 @@ impl Solver for Bobyqa {
             .options
             .max_evaluations
             .saturating_sub(self.state.evaluations);
-        let n = self.problem.free.len();
+        let n = self.problem.dimension();
         let npt = 2 * n + 1;
         if budget <= npt + 1 {
             return self.finish(Termination::MaxEvaluations);

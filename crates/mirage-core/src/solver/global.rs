@@ -21,6 +21,7 @@
 //!   2008 (the `sobol` crate).
 
 use super::{Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use sobol::Sobol;
 use sobol::params::JoeKuoD6;
@@ -43,7 +44,7 @@ pub struct Global {
     first: Option<Vec<f64>>,
     sobol: Sobol<f64>,
     /// Live runs with their start index.
-    runs: Vec<(usize, Lm)>,
+    runs: Vec<(usize, Box<dyn Solver>)>,
     tried: usize,
     best: SolveState,
     /// Evaluations and iterations spent by finished runs.
@@ -66,7 +67,7 @@ impl Global {
         Ok(Global {
             sobol: Sobol::<f64>::new(dims, &JoeKuoD6::minimal()),
             first: Some(start.to_vec()),
-            runs: vec![(0, first)],
+            runs: vec![(0, Box::new(first))],
             tried: 1,
             state: SolveState {
                 starts: 1,
@@ -94,7 +95,16 @@ impl Global {
     }
 
     /// Tops the batch up with runs from new starts (those the field rejects are skipped).
+    /// Right after the caller's start has failed, the continuation from it runs alone.
     fn refill(&mut self) {
+        if self.tried == 1 {
+            self.tried += 1;
+            let start = self.first.clone().unwrap_or_default();
+            if let Ok(c) = Continuation::new(self.problem.clone(), &start, &self.options) {
+                self.runs.push((1, Box::new(c)));
+                return;
+            }
+        }
         let options = SolveOptions {
             max_iterations: START_ITERATIONS.min(self.options.max_iterations),
             ..self.options
@@ -104,7 +114,7 @@ impl Global {
             let Some(p) = self.next_start() else { return };
             match Lm::new(self.problem.clone(), &p, &options) {
                 Ok(lm) => {
-                    self.runs.push((self.tried, lm));
+                    self.runs.push((self.tried, Box::new(lm)));
                     self.tried += 1;
                 }
                 Err(_) => rejected += 1,
@@ -191,6 +201,122 @@ impl Solver for Global {
             self.last = *t;
         }
         None
+    }
+
+    fn state(&self) -> &SolveState {
+        &self.state
+    }
+}
+
+/// Continuation from the caller's start: every pair's target starts at its path's closest
+/// point to the source (met trivially) and moves to the source in stages, each solved by
+/// Levenberg–Marquardt warm from the last; a stage that fails is retried at half the stride.
+/// It follows the targets through the strongly nonlinear bends (ducts, near-critical rays)
+/// where a direct solve from far away loses its way.
+struct Continuation {
+    problem: Problem,
+    options: SolveOptions,
+    /// Each pair's target at `t = 0`.
+    from: Vec<Vector3<f64>>,
+    /// The stage reached and the parameters that met it.
+    t: f64,
+    good: Vec<f64>,
+    stride: f64,
+    /// The stage being solved and its solver.
+    next: f64,
+    lm: Lm,
+    state: SolveState,
+    spent: (usize, usize),
+    done: Option<Termination>,
+}
+
+/// Stages shorter than this are not tried: the path cannot be followed.
+const MIN_STRIDE: f64 = 1.0 / 64.0;
+
+impl Continuation {
+    fn new(
+        problem: Problem,
+        start: &[f64],
+        options: &SolveOptions,
+    ) -> Result<Continuation, SolveError> {
+        let closest = problem.closest_points::<f64>(start)?;
+        let from: Vec<Vector3<f64>> = closest.iter().map(|c| c.point).collect();
+        let distances_m = problem.distances(start)?;
+        let mut c = Continuation {
+            lm: Lm::new(problem.clone(), start, options)?,
+            problem,
+            options: *options,
+            from,
+            t: 0.0,
+            good: start.to_vec(),
+            stride: 0.25,
+            next: 0.0,
+            state: SolveState::initial(start.to_vec(), distances_m),
+            spent: (0, 0),
+            done: None,
+        };
+        c.stage(0.25)?;
+        Ok(c)
+    }
+
+    /// The problem whose targets lie the fraction `t` of the way to the sources.
+    fn at(&self, t: f64) -> Problem {
+        let mut p = self.problem.clone();
+        for (pair, from) in p.pairs.iter_mut().zip(&self.from) {
+            pair.source = (from + (pair.source() - from) * t).into();
+        }
+        p
+    }
+
+    fn stage(&mut self, t: f64) -> Result<(), SolveError> {
+        self.next = t.min(1.0);
+        let options = SolveOptions {
+            converge_m: if self.next < 1.0 {
+                0.1 * self.options.tolerance_m
+            } else {
+                self.options.converge_m
+            },
+            max_iterations: START_ITERATIONS,
+            ..self.options
+        };
+        self.spent.0 += self.lm.state().evaluations;
+        self.spent.1 += self.lm.state().iterations;
+        self.lm = Lm::new(self.at(self.next), &self.good, &options)?;
+        Ok(())
+    }
+}
+
+impl Solver for Continuation {
+    fn step(&mut self) -> Option<Termination> {
+        if let Some(t) = self.done {
+            return Some(t);
+        }
+        let outcome = self.lm.step();
+        self.state.evaluations = self.spent.0 + self.lm.state().evaluations;
+        self.state.iterations = self.spent.1 + self.lm.state().iterations;
+        let t = outcome?;
+        let met = self.lm.state().max_distance_m() <= self.options.tolerance_m;
+        if met {
+            (self.t, self.good) = (self.next, self.lm.state().params.clone());
+            if self.t >= 1.0 {
+                self.state.params = self.good.clone();
+                self.state.distances_m = self.lm.state().distances_m.clone();
+                self.done = Some(t);
+                return self.done;
+            }
+            self.stride = (self.stride * 1.5).min(1.0 - self.t);
+        } else {
+            self.stride *= 0.5;
+        }
+        if self.stride < MIN_STRIDE || self.stage(self.t + self.stride).is_err() {
+            // Report the last stage met, measured against the real targets.
+            if let Ok(d) = self.problem.distances(&self.good) {
+                self.state.params = self.good.clone();
+                self.state.distances_m = d;
+            }
+            self.done = Some(Termination::Stalled);
+        }
+        self.done
     }
 
     fn state(&self) -> &SolveState {

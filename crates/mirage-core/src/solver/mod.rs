@@ -355,7 +355,11 @@ impl Problem {
                 Variable::Param(i) => p[i] = clamp(i, x * self.scale[i]),
                 Variable::Amplitude(j) => {
                     let a = amplitudes.get_or_insert([T::zero(); 3]);
-                    a[j] = if x.val() > 0.0 { x * AMPLITUDE_SCALE } else { T::zero() };
+                    a[j] = if x.val() > 0.0 {
+                        x * AMPLITUDE_SCALE
+                    } else {
+                        T::zero()
+                    };
                 }
             }
         }
@@ -387,8 +391,12 @@ impl Problem {
         self.variables()
             .into_iter()
             .map(|v| match v {
-                Variable::Param(i) if self.logarithmic(i) => (self.lower[i].ln(), self.upper[i].ln()),
-                Variable::Param(i) => (self.lower[i] / self.scale[i], self.upper[i] / self.scale[i]),
+                Variable::Param(i) if self.logarithmic(i) => {
+                    (self.lower[i].ln(), self.upper[i].ln())
+                }
+                Variable::Param(i) => {
+                    (self.lower[i] / self.scale[i], self.upper[i] / self.scale[i])
+                }
                 Variable::Amplitude(_) => (0.0, self.upper[7] / AMPLITUDE_SCALE),
             })
             .unzip()
@@ -439,11 +447,8 @@ impl Problem {
             .enumerate()
             .map(|(k, &v)| Dual::from_re(v).derivative(k))
             .collect();
-        let mut pd = self.effective(&ud, p);
-        // The exact values of `p`, whatever the round trip through the variables lost.
-        for (d, &v) in pd.iter_mut().zip(p) {
-            d.re = v;
-        }
+        // The same field as `p` (amplitudes may come back in another, equivalent scaling).
+        let pd = self.effective(&ud, p);
         let mut r = DVector::zeros(3 * m);
         let mut jac = DMatrix::zeros(3 * m, nf);
         let mut dist = Vec::with_capacity(m);
