@@ -47,10 +47,10 @@ pub(super) fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("t0", 288.15, 200.0, 350.0, 100.0),
         ParamSpec::new("r_t", -0.0065, -0.1, 0.1, 0.01),
         ParamSpec::new("dt_inv", 0.0, -40.0, 40.0, 1.0),
-        ParamSpec::new("h_ciso", 10.0, 0.0, 200.0, 1.0),
+        ParamSpec::new("h_ciso", 10.0, 0.0, 200.0, 1.0).height(),
         ParamSpec::new("a", 1.0, 0.02, 100.0, 1.0),
         ParamSpec::new("dt_hotspot", 0.0, -40.0, 60.0, 1.0),
-        ParamSpec::new("h_hotspot", 0.0, -5.0, 5.0, 1.0),
+        ParamSpec::new("h_hotspot", 0.0, -5.0, 5.0, 1.0).height(),
         ParamSpec::new("d0", 0.5, 0.02, 50.0, 1.0),
     ]
 }

@@ -17,7 +17,7 @@ pub(super) fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("n_bg", 1.0, 0.0, 10.0, 1.0),
         ParamSpec::new("n_inv", 0.2, 0.0, 10.0, 1.0),
         ParamSpec::new("n_hotspot", 0.2, 0.0, 10.0, 1.0),
-        ParamSpec::new("h_ciso", 10.0, 0.0, 200.0, 1.0),
+        ParamSpec::new("h_ciso", 10.0, 0.0, 200.0, 1.0).height(),
         ParamSpec::new("a_bg", 100.0, 1.0, 10_000.0, 10.0),
         ParamSpec::new("a_inv", 1.0, 0.02, 100.0, 0.1),
         ParamSpec::new("a_hotspot", 0.3, 0.01, 30.0, 0.3),

@@ -34,6 +34,9 @@ pub struct ParamSpec {
     pub lower: f64,
     pub upper: f64,
     pub scale: f64,
+    /// Whether the parameter is a height in the scene (a layer's centre), so that starts
+    /// for it are drawn where the light paths are.
+    pub height: bool,
 }
 
 impl ParamSpec {
@@ -44,6 +47,14 @@ impl ParamSpec {
             lower,
             upper,
             scale,
+            height: false,
+        }
+    }
+
+    fn height(self) -> Self {
+        ParamSpec {
+            height: true,
+            ..self
         }
     }
 }

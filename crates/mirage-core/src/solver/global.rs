@@ -20,7 +20,7 @@
 //!   of integrals", USSR Comput. Math. Math. Phys. 7(4), 1967; direction numbers of Joe & Kuo
 //!   2008 (the `sobol` crate).
 
-use super::{Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better};
+use super::{Integrator, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use sobol::Sobol;
@@ -34,12 +34,19 @@ pub const BATCH: usize = 4;
 /// Iterations allowed to a run from a generated start (the caller's start gets
 /// [`SolveOptions::max_iterations`]). A run that has not met its targets by then is
 /// more likely in the wrong valley than slow.
-const START_ITERATIONS: usize = 60;
+const START_ITERATIONS: usize = 200;
+
+/// The Dormand–Prince tolerance of the search runs: about 25 µm over a 10 km path, four times
+/// cheaper than the default `1e-8`. A search run that meets its targets at this accuracy is
+/// then polished with the scene's own integrator.
+const SEARCH_TOLERANCE: f64 = 1e-6;
 
 /// Multi-start Levenberg–Marquardt.
 pub struct Global {
     problem: Problem,
     options: SolveOptions,
+    /// The problem and options the search runs (all but the caller's start) use.
+    search: (Problem, SolveOptions),
     /// The caller's start, then the Sobol points.
     first: Option<Vec<f64>>,
     sobol: Sobol<f64>,
@@ -62,6 +69,18 @@ impl Global {
         options: &SolveOptions,
     ) -> Result<Global, SolveError> {
         let first = Lm::new(problem.clone(), start, options)?;
+        let mut coarse = problem.clone();
+        if let Integrator::DormandPrince { tolerance, .. } = &mut coarse.settings.integrator {
+            *tolerance = tolerance.max(SEARCH_TOLERANCE);
+        }
+        let search = (
+            coarse,
+            SolveOptions {
+                converge_m: options.converge_m.max(0.1 * options.tolerance_m),
+                max_iterations: START_ITERATIONS.min(options.max_iterations),
+                ..*options
+            },
+        );
         let best = first.state().clone();
         let dims = problem.dimension().max(1);
         Ok(Global {
@@ -80,6 +99,7 @@ impl Global {
             last: Termination::Stalled,
             problem,
             options: *options,
+            search,
         })
     }
 
@@ -97,22 +117,24 @@ impl Global {
     /// Tops the batch up with runs from new starts (those the field rejects are skipped).
     /// Right after the caller's start has failed, the continuation from it runs alone.
     fn refill(&mut self) {
-        if self.tried == 1 {
+        if self.tried <= 2 {
             self.tried += 1;
             let start = self.first.clone().unwrap_or_default();
-            if let Ok(c) = Continuation::new(self.problem.clone(), &start, &self.options) {
-                self.runs.push((1, Box::new(c)));
+            let (problem, options) = (self.search.0.clone(), &self.search.1);
+            let run: Result<Box<dyn Solver>, SolveError> = if self.tried == 2 {
+                Continuation::new(problem, &start, options).map(|c| Box::new(c) as _)
+            } else {
+                Incremental::new(problem, &start, options).map(|c| Box::new(c) as _)
+            };
+            if let Ok(run) = run {
+                self.runs.push((self.tried - 1, run));
                 return;
             }
         }
-        let options = SolveOptions {
-            max_iterations: START_ITERATIONS.min(self.options.max_iterations),
-            ..self.options
-        };
         let mut rejected = 0;
         while self.runs.len() < BATCH && self.tried < self.options.starts && rejected < 64 {
             let Some(p) = self.next_start() else { return };
-            match Lm::new(self.problem.clone(), &p, &options) {
+            match Lm::new(self.search.0.clone(), &p, &self.search.1) {
                 Ok(lm) => {
                     self.runs.push((self.tried, Box::new(lm)));
                     self.tried += 1;
@@ -160,19 +182,32 @@ impl Solver for Global {
             }
         }
         let (evaluations, iterations) = self.totals();
-        let winner = self
-            .runs
-            .iter()
-            .zip(&outcomes)
-            .find(|(_, t)| **t == Some(Termination::Converged))
-            .map(|((_, r), _)| r.state().clone());
-        let result = match winner {
-            Some(state) => {
-                self.best = state;
-                Some(Termination::Converged)
+        // A run that has stopped with every pair met ends the search (a run stalled within
+        // the tolerance, as where the targets are met only to 0.1 mm, is as good as converged).
+        let tolerance = self.options.tolerance_m;
+        let mut result = None;
+        for ((k, run), t) in self.runs.iter().zip(&outcomes) {
+            let Some(t) = *t else { continue };
+            if run.state().max_distance_m() > tolerance {
+                continue;
             }
-            None => None,
-        };
+            if *k == 0 {
+                self.best = run.state().clone();
+                result = Some(t);
+                break;
+            }
+            // A search run met its targets: polish it with the scene's own integrator.
+            if let Ok(polished) = super::solve_with(Lm::new(
+                self.problem.clone(),
+                &run.state().params,
+                &self.options,
+            )) && polished.state.max_distance_m() <= tolerance
+            {
+                self.best = polished.state;
+                result = Some(polished.termination);
+                break;
+            }
+        }
         self.state = SolveState {
             evaluations,
             iterations,
@@ -276,7 +311,6 @@ impl Continuation {
             } else {
                 self.options.converge_m
             },
-            max_iterations: START_ITERATIONS,
             ..self.options
         };
         self.spent.0 += self.lm.state().evaluations;
@@ -315,6 +349,73 @@ impl Solver for Continuation {
                 self.state.distances_m = d;
             }
             self.done = Some(Termination::Stalled);
+        }
+        self.done
+    }
+
+    fn state(&self) -> &SolveState {
+        &self.state
+    }
+}
+
+/// Pairs added one at a time: the first pair alone, then the first two warm from that,
+/// and so on, each stage by Levenberg–Marquardt. A field that meets a few pairs is a start
+/// from which the next pair is a small step more often than a start from nowhere is.
+struct Incremental {
+    problem: Problem,
+    options: SolveOptions,
+    /// Pairs in the stage being solved.
+    count: usize,
+    lm: Lm,
+    state: SolveState,
+    spent: (usize, usize),
+    done: Option<Termination>,
+}
+
+impl Incremental {
+    fn new(problem: Problem, start: &[f64], options: &SolveOptions) -> Result<Incremental, SolveError> {
+        let distances_m = problem.distances(start)?;
+        Ok(Incremental {
+            lm: Lm::new(problem.with_pairs(&[0]), start, options)?,
+            problem,
+            options: *options,
+            count: 1,
+            state: SolveState::initial(start.to_vec(), distances_m),
+            spent: (0, 0),
+            done: None,
+        })
+    }
+}
+
+impl Solver for Incremental {
+    fn step(&mut self) -> Option<Termination> {
+        if let Some(t) = self.done {
+            return Some(t);
+        }
+        let outcome = self.lm.step();
+        self.state.evaluations = self.spent.0 + self.lm.state().evaluations;
+        self.state.iterations = self.spent.1 + self.lm.state().iterations;
+        let t = outcome?;
+        let params = self.lm.state().params.clone();
+        if self.count == self.problem.pairs.len() {
+            self.state.params = params;
+            self.state.distances_m = self.lm.state().distances_m.clone();
+            self.done = Some(t);
+            return self.done;
+        }
+        let met = self.lm.state().max_distance_m() <= self.options.tolerance_m;
+        self.spent = (self.state.evaluations, self.state.iterations);
+        self.count += 1;
+        let which: Vec<usize> = (0..self.count).collect();
+        match Lm::new(self.problem.with_pairs(&which), &params, &self.options) {
+            Ok(lm) if met => self.lm = lm,
+            _ => {
+                if let Ok(d) = self.problem.distances(&params) {
+                    self.state.params = params;
+                    self.state.distances_m = d;
+                }
+                self.done = Some(Termination::Stalled);
+            }
         }
         self.done
     }

@@ -28,7 +28,7 @@ pub use self::lm::Lm;
 
 use crate::field::{FieldError, IndexField};
 use crate::pairs::{Closest, PointPair, closest_point};
-use crate::path::{LightPath, TraceError, TraceSettings, trace};
+use crate::path::{Integrator, LightPath, TraceError, TraceSettings, trace};
 use crate::real::{Dual, MAX_FREE, Real};
 use nalgebra::{Const, DMatrix, DVector, Matrix3, U1, Vector3};
 use serde::{Deserialize, Serialize};
@@ -178,6 +178,15 @@ pub trait Solver: Send {
     /// Advances by one iteration (one trial step); `Some` once the solve is over.
     fn step(&mut self) -> Option<Termination>;
     fn state(&self) -> &SolveState;
+}
+
+impl<S: Solver + ?Sized> Solver for Box<S> {
+    fn step(&mut self) -> Option<Termination> {
+        (**self).step()
+    }
+    fn state(&self) -> &SolveState {
+        (**self).state()
+    }
 }
 
 /// The point-pair inverse problem.
@@ -404,15 +413,27 @@ impl Problem {
 
     /// The solver's variables at the point `t ∈ [0, 1]ᵈ` of the box generated starts are
     /// drawn from: the bounds, except that amplitudes are spread evenly over their decades
-    /// (`10⁻⁷` to `10⁻³`, where air bends light from barely to strongly).
+    /// (`10⁻⁷` to `10⁻³`, where air bends light from barely to strongly) and layer heights
+    /// over the heights the light paths span (up to 1.5 times the highest pair point or the
+    /// camera): a layer far above every path bends none of them.
     pub fn start_point(&self, t: &[f64]) -> Vec<f64> {
         let (lo, hi) = self.internal_bounds();
+        let specs = self.field.param_specs();
+        let top = self
+            .pairs
+            .iter()
+            .flat_map(|p| [p.source[1], p.destination[1]])
+            .fold(self.camera.y, f64::max);
         self.variables()
             .into_iter()
             .enumerate()
             .map(|(k, v)| match v {
                 Variable::Amplitude(_) => {
                     (1e-7f64.ln() + t[k] * (1e-3f64.ln() - 1e-7f64.ln())).exp() / AMPLITUDE_SCALE
+                }
+                Variable::Param(i) if specs[i].height && !self.logarithmic(i) => {
+                    let hi = hi[k].min((1.5 * top + 1.0) / self.scale[i]).max(lo[k]);
+                    lo[k] + t[k] * (hi - lo[k])
                 }
                 Variable::Param(_) => lo[k] + t[k] * (hi[k] - lo[k]),
             })
@@ -535,7 +556,12 @@ pub fn solve(
     start_params: &[f64],
     options: &SolveOptions,
 ) -> Result<Solution, SolveError> {
-    let mut solver = start(problem, start_params, options)?;
+    solve_with(start(problem, start_params, options))
+}
+
+/// Runs a solver, if it could start, to termination.
+fn solve_with(solver: Result<impl Solver, SolveError>) -> Result<Solution, SolveError> {
+    let mut solver = solver?;
     loop {
         if let Some(termination) = solver.step() {
             return Ok(Solution {
