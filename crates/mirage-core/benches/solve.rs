@@ -5,9 +5,12 @@
 //! medians as the README's table.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use mirage_core::field::{Bump, IndexField, Model};
+use mirage_core::path::{Integrator, TraceSettings, trace};
 use mirage_core::real::Dual;
 use mirage_core::scene::Scene;
 use mirage_core::solver::{Method, Problem, SolveOptions, solve};
+use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -130,5 +133,60 @@ fn bench_trace(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_solve, bench_drag, bench_trace);
+/// A 10 km superior-mirage path, values only: the reduced planar state at several
+/// Dormand–Prince tolerances against the full 3D state (a zero-amplitude bump, exactly zero,
+/// makes the field 3D to the tracer), each with its end-point error against a 1e-14 trace.
+fn bench_long_path(c: &mut Criterion) {
+    let mut group = c.benchmark_group("path_10km");
+    let planar = IndexField::new(Model::Logistic);
+    let mut full = planar.clone();
+    full.bumps.push(Bump {
+        center: Vector3::new(0.0, 500.0, 5000.0),
+        radius_m: 1.0,
+        amplitude: 0.0,
+    });
+    let p = [1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4];
+    let mut pb = p.to_vec();
+    pb.push(0.0);
+    let o = Vector3::new(0.0, 2.0, 0.0);
+    let d = Vector3::new(0.0, 0.0008, 1.0);
+    let settings = |tolerance| TraceSettings {
+        s_max_m: 10_000.0,
+        integrator: Integrator::DormandPrince {
+            tolerance,
+            max_step_m: 500.0,
+            max_steps: 1_000_000,
+        },
+        ..TraceSettings::default()
+    };
+    let end = |field: &IndexField, p: &[f64], tolerance| {
+        trace::<f64>(field, p, &o, &d, &settings(tolerance))
+            .expect("traces")
+            .samples
+            .last()
+            .expect("a path has samples")
+            .x
+    };
+    let reference = end(&planar, &p, 1e-14);
+    for (label, field, params) in [("planar", &planar, &p[..]), ("3d", &full, &pb[..])] {
+        for tolerance in [1e-8, 1e-6, 1e-5] {
+            eprintln!(
+                "10 km {label} tol {tolerance:e}: end error {:.2e} m",
+                (end(field, params, tolerance) - reference).norm()
+            );
+            group.bench_function(format!("{label}/tol{tolerance:e}"), |b| {
+                b.iter(|| trace::<f64>(field, black_box(params), &o, &d, &settings(tolerance)))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_solve,
+    bench_drag,
+    bench_trace,
+    bench_long_path
+);
 criterion_main!(benches);

@@ -1,27 +1,40 @@
 //! The global strategy over the local Levenberg–Marquardt solver: multi-start from a
-//! deterministic low-discrepancy set.
+//! deterministic, screened low-discrepancy set.
 //!
-//! The first run starts where the caller says (the scene's parameters, or the current
-//! solution while a marker is dragged) and runs alone: most re-solves end there in a few
-//! iterations. If it stops short of the targets, further runs start from the points of a
-//! Sobol sequence over the free variables' box in the solver's internal coordinates
-//! (logarithmic for widths and strengths, [`Problem::to_internal`]) and advance
-//! [`BATCH`] at a time, one iteration each per [`Solver::step`], in parallel (rayon).
-//! The first run to meet every pair — the fewest iterations, then the lowest start index —
-//! wins and the rest are dropped. Because runs advance in lockstep and each is
-//! deterministic, the same scene gives the same answer on any number of cores. A run that
-//! stalls is replaced by the next start, until [`SolveOptions::starts`] have been tried or
-//! [`SolveOptions::time_limit_ms`] has passed; then the best field found is returned.
+//! 1. The first run starts where the caller says (the scene's parameters, or the current
+//!    solution while a marker is dragged) and runs alone, on the scene's integrator: most
+//!    re-solves end there in a few iterations.
+//! 2. If it stops short of the targets, [`SCREEN`] Sobol points per remaining start are
+//!    drawn from the start box ([`Problem::start_point`]: the free variables' bounds in
+//!    the solver's coordinates — logarithmic widths, layer amplitudes spread over their
+//!    decades, layer heights where the paths are), each is scored by one value-only trace
+//!    of every pair (in parallel), and the best-scored become the starts.
+//! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]) and advance [`BATCH`] at a
+//!    time, one iteration each per [`Solver::step`], in parallel (rayon). A run that stops
+//!    with every pair within `tolerance_m` is polished on the scene's integrator; if that
+//!    still meets every pair, it wins — the fewest iterations, then the lowest start
+//!    index — and the rest are dropped. A run that stalls is replaced by the next start.
 //!
-//! Measured on the solvability suite (`examples/solve-suite.rs`), not on the examples.
+//! Runs advance in lockstep and each is deterministic, so the same scene gives the same
+//! answer on any number of cores. The search ends when [`SolveOptions::starts`] have been
+//! tried or [`SolveOptions::time_limit_ms`] has passed, with the best field found.
+//!
+//! Chosen by measurement on the solvability suite (`examples/solve-suite.rs`), not on the
+//! examples. Also tried there and left out because they did not pay: continuation (targets
+//! moved from each path's closest point to the source in stages, warm-started: it won 12
+//! of 200 scenes, yet without it the screened starts met the same 199 of 200, in 30 %
+//! less time overall) and adding pairs one at a time (it won none of the 200). Screening, looser search
+//! tracing and drawing layer heights where the paths are each raised the share met or
+//! cut the time; figures in README.md.
 //!
 //! # References
 //! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
 //!   of integrals", USSR Comput. Math. Math. Phys. 7(4), 1967; direction numbers of Joe & Kuo
 //!   2008 (the `sobol` crate).
 
-use super::{Integrator, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better};
-use nalgebra::Vector3;
+use super::{
+    Integrator, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better,
+};
 use rayon::prelude::*;
 use sobol::Sobol;
 use sobol::params::JoeKuoD6;
@@ -30,6 +43,9 @@ use std::time::{Duration, Instant};
 /// Runs advanced side by side once the first has failed. Fixed (not the core count), so the
 /// answer does not depend on the machine.
 pub const BATCH: usize = 4;
+
+/// Sobol points screened per generated start.
+const SCREEN: usize = 4;
 
 /// Iterations allowed to a run from a generated start (the caller's start gets
 /// [`SolveOptions::max_iterations`]). A run that has not met its targets by then is
@@ -50,6 +66,8 @@ pub struct Global {
     /// The caller's start, then the Sobol points.
     first: Option<Vec<f64>>,
     sobol: Sobol<f64>,
+    /// Screened generated starts, the best last ([`Global::next_start`]).
+    queue: Option<Vec<Vec<f64>>>,
     /// Live runs with their start index.
     runs: Vec<(usize, Box<dyn Solver>)>,
     tried: usize,
@@ -86,6 +104,7 @@ impl Global {
         Ok(Global {
             sobol: Sobol::<f64>::new(dims, &JoeKuoD6::minimal()),
             first: Some(start.to_vec()),
+            queue: None,
             runs: vec![(0, Box::new(first))],
             tried: 1,
             state: SolveState {
@@ -103,34 +122,40 @@ impl Global {
         })
     }
 
-    /// The next generated start: a Sobol point mapped into the internal box, over the
-    /// caller's start for the parameters that are not free.
+    /// The next generated start. The first call screens [`SCREEN`] times as many Sobol
+    /// points as starts remain — mapped into the start box over the caller's start for
+    /// the parameters that are not free — by one value-only trace of every pair each (in
+    /// parallel), and queues them best first: a start whose light paths already pass
+    /// near their sources is more often in the solution's valley.
     fn next_start(&mut self) -> Option<Vec<f64>> {
-        let base = self.first.as_ref()?;
-        let point = self.sobol.next()?;
-        Some(
-            self.problem
-                .from_internal(&self.problem.start_point(&point), base),
-        )
+        if self.queue.is_none() {
+            let base = self.first.clone()?;
+            let count = SCREEN * self.options.starts.saturating_sub(self.tried);
+            let candidates: Vec<Vec<f64>> = (&mut self.sobol)
+                .take(count)
+                .map(|t| {
+                    self.problem
+                        .from_internal(&self.problem.start_point(&t), &base)
+                })
+                .collect();
+            let search = &self.search.0;
+            let mut scored: Vec<(f64, usize, Vec<f64>)> = candidates
+                .into_par_iter()
+                .enumerate()
+                .filter_map(|(k, p)| {
+                    search.check_start(&p).ok()?;
+                    let d = search.distances(&p).ok()?;
+                    Some((d.iter().map(|x| x * x).sum::<f64>(), k, p))
+                })
+                .collect();
+            scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            self.queue = Some(scored.into_iter().map(|(_, _, p)| p).rev().collect());
+        }
+        self.queue.as_mut()?.pop()
     }
 
     /// Tops the batch up with runs from new starts (those the field rejects are skipped).
-    /// Right after the caller's start has failed, the continuation from it runs alone.
     fn refill(&mut self) {
-        if self.tried <= 2 {
-            self.tried += 1;
-            let start = self.first.clone().unwrap_or_default();
-            let (problem, options) = (self.search.0.clone(), &self.search.1);
-            let run: Result<Box<dyn Solver>, SolveError> = if self.tried == 2 {
-                Continuation::new(problem, &start, options).map(|c| Box::new(c) as _)
-            } else {
-                Incremental::new(problem, &start, options).map(|c| Box::new(c) as _)
-            };
-            if let Ok(run) = run {
-                self.runs.push((self.tried - 1, run));
-                return;
-            }
-        }
         let mut rejected = 0;
         while self.runs.len() < BATCH && self.tried < self.options.starts && rejected < 64 {
             let Some(p) = self.next_start() else { return };
@@ -236,188 +261,6 @@ impl Solver for Global {
             self.last = *t;
         }
         None
-    }
-
-    fn state(&self) -> &SolveState {
-        &self.state
-    }
-}
-
-/// Continuation from the caller's start: every pair's target starts at its path's closest
-/// point to the source (met trivially) and moves to the source in stages, each solved by
-/// Levenberg–Marquardt warm from the last; a stage that fails is retried at half the stride.
-/// It follows the targets through the strongly nonlinear bends (ducts, near-critical rays)
-/// where a direct solve from far away loses its way.
-struct Continuation {
-    problem: Problem,
-    options: SolveOptions,
-    /// Each pair's target at `t = 0`.
-    from: Vec<Vector3<f64>>,
-    /// The stage reached and the parameters that met it.
-    t: f64,
-    good: Vec<f64>,
-    stride: f64,
-    /// The stage being solved and its solver.
-    next: f64,
-    lm: Lm,
-    state: SolveState,
-    spent: (usize, usize),
-    done: Option<Termination>,
-}
-
-/// Stages shorter than this are not tried: the path cannot be followed.
-const MIN_STRIDE: f64 = 1.0 / 64.0;
-
-impl Continuation {
-    fn new(
-        problem: Problem,
-        start: &[f64],
-        options: &SolveOptions,
-    ) -> Result<Continuation, SolveError> {
-        let closest = problem.closest_points::<f64>(start)?;
-        let from: Vec<Vector3<f64>> = closest.iter().map(|c| c.point).collect();
-        let distances_m = problem.distances(start)?;
-        let mut c = Continuation {
-            lm: Lm::new(problem.clone(), start, options)?,
-            problem,
-            options: *options,
-            from,
-            t: 0.0,
-            good: start.to_vec(),
-            stride: 0.25,
-            next: 0.0,
-            state: SolveState::initial(start.to_vec(), distances_m),
-            spent: (0, 0),
-            done: None,
-        };
-        c.stage(0.25)?;
-        Ok(c)
-    }
-
-    /// The problem whose targets lie the fraction `t` of the way to the sources.
-    fn at(&self, t: f64) -> Problem {
-        let mut p = self.problem.clone();
-        for (pair, from) in p.pairs.iter_mut().zip(&self.from) {
-            pair.source = (from + (pair.source() - from) * t).into();
-        }
-        p
-    }
-
-    fn stage(&mut self, t: f64) -> Result<(), SolveError> {
-        self.next = t.min(1.0);
-        let options = SolveOptions {
-            converge_m: if self.next < 1.0 {
-                0.1 * self.options.tolerance_m
-            } else {
-                self.options.converge_m
-            },
-            ..self.options
-        };
-        self.spent.0 += self.lm.state().evaluations;
-        self.spent.1 += self.lm.state().iterations;
-        self.lm = Lm::new(self.at(self.next), &self.good, &options)?;
-        Ok(())
-    }
-}
-
-impl Solver for Continuation {
-    fn step(&mut self) -> Option<Termination> {
-        if let Some(t) = self.done {
-            return Some(t);
-        }
-        let outcome = self.lm.step();
-        self.state.evaluations = self.spent.0 + self.lm.state().evaluations;
-        self.state.iterations = self.spent.1 + self.lm.state().iterations;
-        let t = outcome?;
-        let met = self.lm.state().max_distance_m() <= self.options.tolerance_m;
-        if met {
-            (self.t, self.good) = (self.next, self.lm.state().params.clone());
-            if self.t >= 1.0 {
-                self.state.params = self.good.clone();
-                self.state.distances_m = self.lm.state().distances_m.clone();
-                self.done = Some(t);
-                return self.done;
-            }
-            self.stride = (self.stride * 1.5).min(1.0 - self.t);
-        } else {
-            self.stride *= 0.5;
-        }
-        if self.stride < MIN_STRIDE || self.stage(self.t + self.stride).is_err() {
-            // Report the last stage met, measured against the real targets.
-            if let Ok(d) = self.problem.distances(&self.good) {
-                self.state.params = self.good.clone();
-                self.state.distances_m = d;
-            }
-            self.done = Some(Termination::Stalled);
-        }
-        self.done
-    }
-
-    fn state(&self) -> &SolveState {
-        &self.state
-    }
-}
-
-/// Pairs added one at a time: the first pair alone, then the first two warm from that,
-/// and so on, each stage by Levenberg–Marquardt. A field that meets a few pairs is a start
-/// from which the next pair is a small step more often than a start from nowhere is.
-struct Incremental {
-    problem: Problem,
-    options: SolveOptions,
-    /// Pairs in the stage being solved.
-    count: usize,
-    lm: Lm,
-    state: SolveState,
-    spent: (usize, usize),
-    done: Option<Termination>,
-}
-
-impl Incremental {
-    fn new(problem: Problem, start: &[f64], options: &SolveOptions) -> Result<Incremental, SolveError> {
-        let distances_m = problem.distances(start)?;
-        Ok(Incremental {
-            lm: Lm::new(problem.with_pairs(&[0]), start, options)?,
-            problem,
-            options: *options,
-            count: 1,
-            state: SolveState::initial(start.to_vec(), distances_m),
-            spent: (0, 0),
-            done: None,
-        })
-    }
-}
-
-impl Solver for Incremental {
-    fn step(&mut self) -> Option<Termination> {
-        if let Some(t) = self.done {
-            return Some(t);
-        }
-        let outcome = self.lm.step();
-        self.state.evaluations = self.spent.0 + self.lm.state().evaluations;
-        self.state.iterations = self.spent.1 + self.lm.state().iterations;
-        let t = outcome?;
-        let params = self.lm.state().params.clone();
-        if self.count == self.problem.pairs.len() {
-            self.state.params = params;
-            self.state.distances_m = self.lm.state().distances_m.clone();
-            self.done = Some(t);
-            return self.done;
-        }
-        let met = self.lm.state().max_distance_m() <= self.options.tolerance_m;
-        self.spent = (self.state.evaluations, self.state.iterations);
-        self.count += 1;
-        let which: Vec<usize> = (0..self.count).collect();
-        match Lm::new(self.problem.with_pairs(&which), &params, &self.options) {
-            Ok(lm) if met => self.lm = lm,
-            _ => {
-                if let Ok(d) = self.problem.distances(&params) {
-                    self.state.params = params;
-                    self.state.distances_m = d;
-                }
-                self.done = Some(Termination::Stalled);
-            }
-        }
-        self.done
     }
 
     fn state(&self) -> &SolveState {

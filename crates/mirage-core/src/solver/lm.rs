@@ -155,7 +155,11 @@ impl Solver for Lm {
             }
             Err(_) => None,
         };
-        let accel = if std::env::var("NOGEO").is_ok() { None } else { accel };
+        let accel = if std::env::var("NOGEO").is_ok() {
+            None
+        } else {
+            accel
+        };
         let delta = match accel {
             Some(a) => &velocity + a * 0.5,
             None => velocity,

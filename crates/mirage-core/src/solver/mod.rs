@@ -440,7 +440,8 @@ impl Problem {
             .collect()
     }
 
-    fn check_start(&self, p: &[f64]) -> Result<(), SolveError> {
+    /// Whether `p` is a valid start: few enough free parameters and a physical field.
+    pub fn check_start(&self, p: &[f64]) -> Result<(), SolveError> {
         if self.free.len() > MAX_FREE {
             return Err(SolveError::TooManyFree {
                 count: self.free.len(),
