@@ -97,38 +97,62 @@ impl Apm {
     /// Rejects parameters whose temperature (or background temperature, which the barometric
     /// formula needs positive) drops below 100 K anywhere in `[h_lo, h_hi]`.
     pub fn validate(&self, p: &[f64], h_lo: f64, h_hi: f64) -> Result<(), FieldError> {
-        let finest = p[4].abs().min(p[7].abs()).max(1e-3);
-        let count = (((h_hi - h_lo) / (finest / 4.0)).ceil() as usize).clamp(64, 400_000);
-        for i in 0..=count {
-            let h = h_lo + (h_hi - h_lo) * i as f64 / count as f64;
-            let (t, _) = self.temperature(p, h);
-            let t_b = p[0] + p[1] * h;
-            let (cold, what, param) = if t.is_nan() || t < T_MIN_K {
-                (t, "temperature", worst_term(p, h))
-            } else if self.pressure == Pressure::Hydrostatic && t_b < T_MIN_K {
-                (t_b, "background (lapse) temperature", "r_t")
-            } else {
+        let reject = |cold: f64, h: f64, what: &str, param: &str| FieldError {
+            param: Some(param.to_string()),
+            message: format!(
+                "APM {what} falls to {cold:.1} K at h = {h:.2} m, below {T_MIN_K} K; \
+                 n would diverge or turn negative (check `{param}`)"
+            ),
+        };
+        if self.pressure == Pressure::Hydrostatic {
+            // The background is linear in h: its coldest point is an end.
+            for h in [h_lo, h_hi] {
+                let t_b = p[0] + p[1] * h;
+                if t_b.is_nan() || t_b < T_MIN_K {
+                    return Err(reject(t_b, h, "background (lapse) temperature", "r_t"));
+                }
+            }
+        }
+        // Each of Eq. 4.2's three terms is monotone in h, so on an interval the sum of each
+        // term's smaller end value bounds T from below: intervals whose bound clears 100 K
+        // are done; the others are halved down to a quarter of the finest width, where T
+        // itself is checked.
+        let finest = p[4].abs().min(p[7].abs()).max(1e-3) / 4.0;
+        let mut stack = vec![(h_lo, h_hi)];
+        while let Some((a, b)) = stack.pop() {
+            let (ta, tb) = (terms(p, a), terms(p, b));
+            let bound: f64 = p[0] + (0..3).map(|k| ta[k].min(tb[k])).sum::<f64>();
+            if bound >= T_MIN_K {
                 continue;
-            };
-            return Err(FieldError {
-                param: Some(param.to_string()),
-                message: format!(
-                    "APM {what} falls to {cold:.1} K at h = {h:.2} m, below {T_MIN_K} K; \
-                     n would diverge or turn negative (check `{param}`)"
-                ),
-            });
+            }
+            for h in [a, 0.5 * (a + b), b] {
+                let t = self.temperature(p, h).0;
+                if t.is_nan() || t < T_MIN_K {
+                    return Err(reject(t, h, "temperature", worst_term(p, h)));
+                }
+            }
+            if b - a > finest {
+                let mid = 0.5 * (a + b);
+                stack.extend([(a, mid), (mid, b)]);
+            }
         }
         Ok(())
     }
 }
 
+/// Eq. 4.2's terms beside `T0` at `h`: lapse, inversion, hot spot (each monotone in `h`).
+fn terms(p: &[f64], h: f64) -> [f64; 3] {
+    [
+        p[1] * h,
+        p[2] * sigmoid((p[3] - h) / p[4]) - p[2],
+        p[5] * (-(h - p[6]) / p[7]).exp(),
+    ]
+}
+
 /// The parameter whose term pulls the temperature down most at `h`.
 fn worst_term(p: &[f64], h: f64) -> &'static str {
-    let lapse = p[1] * h;
-    let inv = p[2] * sigmoid((p[3] - h) / p[4]) - p[2];
-    let hot = p[5] * (-(h - p[6]) / p[7]).exp();
-    let terms = [(lapse, "r_t"), (inv, "dt_inv"), (hot, "dt_hotspot")];
-    terms
+    let [lapse, inv, hot] = terms(p, h);
+    [(lapse, "r_t"), (inv, "dt_inv"), (hot, "dt_hotspot")]
         .iter()
         .filter(|(v, _)| !v.is_nan())
         .min_by(|a, b| a.0.total_cmp(&b.0))

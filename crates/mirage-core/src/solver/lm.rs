@@ -43,6 +43,7 @@ const GEODESIC_MAX_RATIO: f64 = 0.75;
 impl Lm {
     pub fn new(problem: Problem, start: &[f64], options: &SolveOptions) -> Result<Lm, SolveError> {
         let params = clamped(&problem, start);
+        problem.check_start(&params)?;
         let lin = problem.residuals_and_jacobian(&params)?;
         let (r, jac, distances_m) = (lin.residuals, lin.jacobian, lin.distances_m);
         let u = problem.to_internal(&params);
@@ -155,11 +156,6 @@ impl Solver for Lm {
             }
             Err(_) => None,
         };
-        let accel = if std::env::var("NOGEO").is_ok() {
-            None
-        } else {
-            accel
-        };
         let delta = match accel {
             Some(a) => &velocity + a * 0.5,
             None => velocity,
@@ -188,7 +184,13 @@ impl Solver for Lm {
                 .map(|(p, &i)| self.lambda * a[(i, i)].max(1e-9 * max_diag) * delta[p]),
         );
         let predicted = 0.5 * delta.dot(&(damped + &rhs));
-        match self.problem.residuals_and_jacobian(&p_new) {
+        // A step into an unphysical field (e.g. an APM temperature under 100 K anywhere in
+        // the scene, even where no path goes) is rejected like a worse one.
+        let lin = self
+            .problem
+            .check_start(&p_new)
+            .and_then(|()| self.problem.residuals_and_jacobian(&p_new));
+        match lin {
             Ok(lin) if lin.residuals.norm_squared() < old => {
                 let new = lin.residuals.norm_squared();
                 let rho = 0.5 * (old - new) / predicted.max(f64::MIN_POSITIVE);
