@@ -31,6 +31,9 @@ for bench in sorted(p.parent.parent for p in root.glob("resolve_after_drag/*/*/n
 for bench in sorted(p.parent.parent for p in root.glob("trace_path/*/new/estimates.json")):
     scene, kind = bench.name.split("_", 1)
     print(f"| one light path, {scene}, {kind} | {median_ms(bench) * 1e3:.1f} µs |")
+for bench in sorted(p.parent.parent for p in root.glob("path_10km/*/new/estimates.json")):
+    state, tol = bench.name.split("_", 1)
+    print(f"| 10 km path, {state} state, Dormand–Prince {tol} | {median_ms(bench) * 1e3:.1f} µs |")
 
 frames = {}
 for bench in sorted(p.parent.parent for p in root.glob("frame_1280x720/*/new/estimates.json")):

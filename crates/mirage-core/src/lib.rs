@@ -16,11 +16,16 @@
 //! - [`field`]: [`field::IndexField`], `n(x)` and `∇n(x)` of the logistic (Eq. 4.3), APM
 //!   (Eq. 4.2), profile, layered (Berger 1990) and constant-gradient models plus localized 3D
 //!   bumps, generic over [`real::Real`] so derivatives come from forward-mode AD.
-//! - [`path`]: [`path::trace`], the ray equation by RK4 or Dormand–Prince 5(4), Snell tracing
-//!   for layers, into a [`path::LightPath`].
+//! - [`path`]: [`path::trace`], the ray equation by RK4 or Dormand–Prince 5(4) — in stratified
+//!   fields on the reduced state of the ray's vertical plane (`n·cos e` conserved) — Snell
+//!   tracing for layers, into a [`path::LightPath`].
 //! - [`pairs`]: [`pairs::PointPair`] and the distance of Eq. 4.1.
-//! - [`solver`]: [`solver::Problem`] and the stepwise solvers (Levenberg–Marquardt, BOBYQA).
-//! - [`diagnostics`]: per-pair residuals in metres and pixels, unreachable and conflicting pairs.
+//! - [`solver`]: [`solver::Problem`] and the stepwise solvers: Levenberg–Marquardt under the
+//!   multi-start global strategy ([`solver::Global`]), BOBYQA.
+//! - [`diagnostics`]: per-pair residuals in metres and pixels; unmet pairs either proved
+//!   impossible (`unreachable`, `conflicts`) or `unresolved` by the search.
+//! - [`suite`]: scenes solvable by construction from random truth fields, for measuring the
+//!   solver (`examples/solve-suite.rs`, `tests/suite.rs`).
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
 //!
 //! ```
@@ -51,7 +56,10 @@
 //! # Crates
 //! `nalgebra` (small vectors and the LM linear solves), `num-dual` (forward-mode dual numbers
 //! for exact path derivatives), `bobyqa` (a maintained pure-Rust port of PRIMA's BOBYQA),
-//! `toml`/`serde` (scene files with spans for error locations), `csv` (profiles), `thiserror`.
+//! `toml`/`serde` (scene files with spans for error locations), `csv` (profiles), `thiserror`,
+//! `rayon` (the global strategy's parallel runs and start screening), `sobol` (Joe–Kuo
+//! direction numbers for the generated starts), `rand`/`rand_pcg` (the suite's reproducible
+//! random scenes: PCG64 is specified, so a seed means the same scene on every platform).
 //! The field models, the integrators and the solver logic are hand-written: they are the
 //! product.
 
