@@ -185,13 +185,21 @@ impl Solver for Lm {
         );
         let predicted = 0.5 * delta.dot(&(damped + &rhs));
         // A step into an unphysical field (e.g. an APM temperature under 100 K anywhere in
-        // the scene, even where no path goes) is rejected like a worse one.
-        let lin = self
+        // the scene, even where no path goes) is rejected like a worse one. The trial is
+        // judged on plain values; only an accepted step pays for the dual-number trace.
+        let improves = self
             .problem
             .check_start(&p_new)
-            .and_then(|()| self.problem.residuals_and_jacobian(&p_new));
+            .and_then(|()| self.problem.residual_vector(&p_new))
+            .is_ok_and(|r| r.norm_squared() < old);
+        if improves {
+            self.state.evaluations += 1;
+        }
+        let lin = improves
+            .then(|| self.problem.residuals_and_jacobian(&p_new).ok())
+            .flatten();
         match lin {
-            Ok(lin) if lin.residuals.norm_squared() < old => {
+            Some(lin) if lin.residuals.norm_squared() < old => {
                 let new = lin.residuals.norm_squared();
                 let rho = 0.5 * (old - new) / predicted.max(f64::MIN_POSITIVE);
                 self.stalls = if (old - new) / old < 1e-9 {
