@@ -298,3 +298,94 @@ fn unresolved_messages(
     }
     messages
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::{IndexField, Model};
+    use crate::pairs::PointPair;
+    use crate::path::TraceSettings;
+    use crate::solver::SolveState;
+
+    fn camera() -> Camera {
+        Camera {
+            position: [0.0, 2.0, 0.0],
+            look_at: [0.0, 2.0, 1000.0],
+            up: [0.0, 1.0, 0.0],
+            fov_y_deg: 4.0,
+            width: 1280,
+            height: 720,
+        }
+    }
+
+    fn problem(pairs: Vec<PointPair>) -> Problem {
+        Problem::new(
+            IndexField::new(Model::Logistic),
+            camera().position(),
+            pairs,
+            TraceSettings::default(),
+        )
+    }
+
+    fn at_start(problem: &Problem) -> SolveState {
+        let p = problem.field.default_params();
+        let d = problem.distances(&p).unwrap();
+        SolveState::initial(p, d)
+    }
+
+    #[test]
+    fn established_findings_are_proved_ones_only() {
+        let pairs = vec![
+            // Off the vertical plane of its line of sight by 5 m.
+            PointPair {
+                source: [5.0, 3.0, 1000.0],
+                destination: [0.0, 3.0, 1000.0],
+            },
+            // One line of sight, sources at one range, 4 m apart in height.
+            PointPair {
+                source: [0.0, 1.0, 2000.0],
+                destination: [0.0, 6.0, 2000.0],
+            },
+            PointPair {
+                source: [0.0, 5.0, 2000.0],
+                destination: [0.0, 6.0, 2000.0],
+            },
+        ];
+        let problem = problem(pairs);
+        let options = SolveOptions {
+            time_limit_ms: 200.0,
+            ..SolveOptions::default()
+        };
+        let d = diagnose(&problem, &camera(), &[], &at_start(&problem), &options);
+        assert_eq!(d.unreachable, vec![0]);
+        assert_eq!(d.conflicts, vec![[1, 2]]);
+        assert!(d.unresolved.is_empty(), "{:?}", d.unresolved);
+        assert!(d.messages.iter().all(|m| m.contains("cannot be met")));
+    }
+
+    #[test]
+    fn a_search_that_found_nothing_says_so_and_proves_nothing() {
+        // Solvable (one pair, a lift a cold inversion gives), but a search of one start and
+        // one iteration finds nothing: unresolved, never "cannot".
+        let problem = problem(vec![PointPair {
+            source: [0.0, 6.0, 3000.0],
+            destination: [0.0, 14.0, 3000.0],
+        }]);
+        let options = SolveOptions {
+            starts: 1,
+            max_iterations: 1,
+            ..SolveOptions::default()
+        };
+        let d = diagnose(&problem, &camera(), &[], &at_start(&problem), &options);
+        assert!(d.unreachable.is_empty() && d.conflicts.is_empty());
+        assert_eq!(d.unresolved, vec![0]);
+        assert!(
+            d.messages
+                .iter()
+                .all(|m| m.starts_with("no `logistic` field found") && m.contains("px")),
+            "{:?}",
+            d.messages
+        );
+        assert!(!d.messages.iter().any(|m| m.contains("cannot")));
+    }
+}

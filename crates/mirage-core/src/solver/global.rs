@@ -33,7 +33,8 @@
 //!   2008 (the `sobol` crate).
 
 use super::{
-    Integrator, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better,
+    Bobyqa, Integrator, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination,
+    better,
 };
 use rayon::prelude::*;
 use sobol::Sobol;
@@ -57,6 +58,15 @@ const START_ITERATIONS: usize = 200;
 /// then polished with the scene's own integrator.
 const SEARCH_TOLERANCE: f64 = 1e-6;
 
+/// Iterations of the polish on the scene's integrator: the search run has met its targets
+/// already, so this only tightens them (a Levenberg–Marquardt state never gets worse).
+const POLISH_ITERATIONS: usize = 10;
+
+/// Most integrator steps of a search run's path. Runs advance in lockstep, so one start
+/// whose field is extreme (a centimetre-thin, strong layer the integrator crawls through)
+/// would hold back the whole batch; its paths end short instead, and it loses.
+const SEARCH_MAX_STEPS: usize = 2000;
+
 /// Multi-start Levenberg–Marquardt.
 pub struct Global {
     problem: Problem,
@@ -76,6 +86,8 @@ pub struct Global {
     spent: (usize, usize),
     state: SolveState,
     deadline: Instant,
+    /// Whether the closing BOBYQA run has started.
+    polished_by_bobyqa: bool,
     done: Option<Termination>,
     last: Termination,
 }
@@ -88,8 +100,14 @@ impl Global {
     ) -> Result<Global, SolveError> {
         let first = Lm::new(problem.clone(), start, options)?;
         let mut coarse = problem.clone();
-        if let Integrator::DormandPrince { tolerance, .. } = &mut coarse.settings.integrator {
+        if let Integrator::DormandPrince {
+            tolerance,
+            max_steps,
+            ..
+        } = &mut coarse.settings.integrator
+        {
             *tolerance = tolerance.max(SEARCH_TOLERANCE);
+            *max_steps = (*max_steps).min(SEARCH_MAX_STEPS);
         }
         let search = (
             coarse,
@@ -114,6 +132,7 @@ impl Global {
             best,
             spent: (0, 0),
             deadline: Instant::now() + Duration::from_secs_f64(options.time_limit_ms / 1e3),
+            polished_by_bobyqa: false,
             done: problem.nothing_to_solve(),
             last: Termination::Stalled,
             problem,
@@ -157,7 +176,9 @@ impl Global {
     /// Tops the batch up with runs from new starts (those the field rejects are skipped).
     fn refill(&mut self) {
         let mut rejected = 0;
-        while self.runs.len() < BATCH && self.tried < self.options.starts && rejected < 64 {
+        // The best-screened start runs alone first: it is the one that wins most often.
+        let batch = if self.tried == 1 { 1 } else { BATCH };
+        while self.runs.len() < batch && self.tried < self.options.starts && rejected < 64 {
             let Some(p) = self.next_start() else { return };
             match Lm::new(self.search.0.clone(), &p, &self.search.1) {
                 Ok(lm) => {
@@ -192,9 +213,17 @@ impl Solver for Global {
         // The caller's start runs alone; generated ones only after it has failed.
         if self.runs.is_empty() {
             self.refill();
-            if self.runs.is_empty() {
-                return self.finish(self.last);
+        }
+        if self.runs.is_empty() && !self.polished_by_bobyqa {
+            // Last, BOBYQA from the best field found: derivative-free and bound-aware, it
+            // gets on where every Levenberg–Marquardt run stalled against the bounds.
+            self.polished_by_bobyqa = true;
+            if let Ok(b) = Bobyqa::new(self.problem.clone(), &self.best.params, &self.options) {
+                self.runs.push((self.tried, Box::new(b)));
             }
+        }
+        if self.runs.is_empty() {
+            return self.finish(self.last);
         }
         let outcomes: Vec<Option<Termination>> = if self.runs.len() == 1 {
             vec![self.runs[0].1.step()]
@@ -222,11 +251,13 @@ impl Solver for Global {
                 break;
             }
             // A search run met its targets: polish it with the scene's own integrator.
-            if let Ok(polished) = super::solve_with(Lm::new(
-                self.problem.clone(),
-                &run.state().params,
-                &self.options,
-            )) && polished.state.max_distance_m() <= tolerance
+            let polish = SolveOptions {
+                max_iterations: POLISH_ITERATIONS,
+                ..self.options
+            };
+            if let Ok(polished) =
+                super::solve_with(Lm::new(self.problem.clone(), &run.state().params, &polish))
+                && polished.state.max_distance_m() <= tolerance
             {
                 self.best = polished.state;
                 result = Some(polished.termination);
