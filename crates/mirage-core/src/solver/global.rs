@@ -9,11 +9,15 @@
 //!    the solver's coordinates — logarithmic widths, layer amplitudes spread over their
 //!    decades, layer heights where the paths are), each is scored by one value-only trace
 //!    of every pair (in parallel), and the best-scored become the starts.
-//! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]) and advance [`BATCH`] at a
-//!    time, one iteration each per [`Solver::step`], in parallel (rayon). A run that stops
-//!    with every pair within `tolerance_m` is polished on the scene's integrator; if that
-//!    still meets every pair, it wins — the fewest iterations, then the lowest start
-//!    index — and the rest are dropped. A run that stalls is replaced by the next start.
+//! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
+//!    then the others advance [`BATCH`] at a time, one iteration each per [`Solver::step`],
+//!    in parallel (rayon). A run that stops with every pair within `tolerance_m` is
+//!    polished on the scene's integrator; if that still meets every pair, it wins — the
+//!    fewest iterations, then the lowest start index — and the rest are dropped. A run that
+//!    stalls is replaced by the next start.
+//! 4. When the starts are used up, BOBYQA runs from the best field found: derivative-free
+//!    and bound-aware, it finishes some of the fields where every Levenberg–Marquardt run
+//!    stalled.
 //!
 //! Runs advance in lockstep and each is deterministic, so the same scene gives the same
 //! answer on any number of cores. The search ends when [`SolveOptions::starts`] have been
@@ -23,9 +27,9 @@
 //! examples. Also tried there and left out because they did not pay: continuation (targets
 //! moved from each path's closest point to the source in stages, warm-started: it won 12
 //! of 200 scenes, yet without it the screened starts met the same 199 of 200, in 30 %
-//! less time overall) and adding pairs one at a time (it won none of the 200). Screening, looser search
-//! tracing and drawing layer heights where the paths are each raised the share met or
-//! cut the time; figures in README.md.
+//! less time overall) and adding pairs one at a time (it won none of the 200). Screening,
+//! looser search tracing, layer heights drawn where the paths are and the closing BOBYQA
+//! each raised the share met or cut the time; figures in README.md.
 //!
 //! # References
 //! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
