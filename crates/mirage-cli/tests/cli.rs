@@ -246,6 +246,18 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
     let dir = tempfile::tempdir().unwrap();
     let cases: Vec<(&str, String, &str, &str)> = vec![
         (
+            "time-limit",
+            format!("{GOOD}[solver]\ntime_limit_ms = -5.0\n"),
+            ":15:",
+            "solver.time_limit_ms",
+        ),
+        (
+            "starts",
+            format!("{GOOD}[solver]\nstarts = 0\n"),
+            ":15:",
+            "solver.starts",
+        ),
+        (
             "malformed",
             GOOD.replace("fov_y_deg = 30.0", "fov_y_deg = = 30"),
             ":4:",
