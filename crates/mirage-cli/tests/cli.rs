@@ -252,6 +252,14 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "solver.time_limit_ms",
         ),
         (
+            "bump-amplitude",
+            format!(
+                "{GOOD}[[atmosphere.bumps]]\ncenter = [0.0, 30.0, 500.0]\nradius_m = 20.0\namplitude = 1e308\n"
+            ),
+            ":17:",
+            "atmosphere.bumps[0].amplitude",
+        ),
+        (
             "starts",
             format!("{GOOD}[solver]\nstarts = 0\n"),
             ":15:",

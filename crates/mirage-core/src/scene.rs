@@ -1094,10 +1094,19 @@ impl Ctx<'_> {
         for (i, b) in atm.bumps.iter().enumerate() {
             let rb = b.get_ref();
             let at = |k: &str| format!("atmosphere.bumps[{i}].{k}");
+            let amplitude = self.finite(&rb.amplitude, &at("amplitude"))?;
+            let bound = Bump::AMPLITUDE_BOUND;
+            if amplitude.abs() > bound {
+                return Err(self.err(
+                    rb.amplitude.span(),
+                    &at("amplitude"),
+                    format!("{amplitude:e} is outside [−{bound}, {bound}] (Δn of air)"),
+                ));
+            }
             field.bumps.push(Bump {
                 center: self.point(&rb.center, &at("center"))?,
                 radius_m: self.positive(&rb.radius_m, &at("radius_m"))?,
-                amplitude: self.finite(&rb.amplitude, &at("amplitude"))?,
+                amplitude,
             });
         }
         Ok(field)

@@ -14,12 +14,15 @@ pub struct Bump {
 }
 
 impl Bump {
+    /// Largest `|amplitude|`: a Δn of 10⁻³ is three times all of air's refractivity.
+    pub const AMPLITUDE_BOUND: f64 = 1e-3;
+
     pub(super) fn spec(&self, i: usize) -> ParamSpec {
         ParamSpec::new(
             &format!("bump{i}_amplitude"),
             self.amplitude,
-            -1e-3,
-            1e-3,
+            -Self::AMPLITUDE_BOUND,
+            Self::AMPLITUDE_BOUND,
             1e-5,
         )
     }

@@ -118,6 +118,25 @@ impl Profile {
                 }
             };
             let h = get(h_col, "height_m")?;
+            // Outside these ranges a value is a typo, and its cubic would overflow.
+            let within = |v: f64, lo: f64, hi: f64, name: &str, what: &str| {
+                if (lo..=hi).contains(&v) {
+                    Ok(v)
+                } else {
+                    Err(err(
+                        line,
+                        name,
+                        format!("{v} is outside [{lo}, {hi}] ({what})"),
+                    ))
+                }
+            };
+            within(
+                h,
+                -1e4,
+                1e6,
+                "height_m",
+                "metres, from 10 km below to 1000 km above",
+            )?;
             if let Some(&(prev_line, prev_h, _, _)) = rows.last()
                 && h <= prev_h
             {
@@ -130,42 +149,24 @@ impl Profile {
                 ));
             }
             let value = match (n_col, t_col) {
-                (Some(c), _) => {
-                    let n = get(c, "n")?;
-                    if n <= 0.0 {
-                        return Err(err(
-                            line,
-                            "n",
-                            format!("refractive index {n} must be positive"),
-                        ));
-                    }
-                    n
-                }
-                (_, Some(c)) => {
-                    let t = get(c, "temperature_k")?;
-                    if t <= 0.0 {
-                        return Err(err(
-                            line,
-                            "temperature_k",
-                            format!("{t} K is not a temperature"),
-                        ));
-                    }
-                    t
-                }
+                (Some(c), _) => within(get(c, "n")?, 0.5, 2.0, "n", "a refractive index of air")?,
+                (_, Some(c)) => within(
+                    get(c, "temperature_k")?,
+                    100.0,
+                    1000.0,
+                    "temperature_k",
+                    "kelvin",
+                )?,
                 _ => unreachable!("exactly one value column was checked above"),
             };
             let pressure = match p_col {
-                Some(c) => {
-                    let p = get(c, "pressure_pa")?;
-                    if p <= 0.0 {
-                        return Err(err(
-                            line,
-                            "pressure_pa",
-                            format!("{p} Pa is not a pressure"),
-                        ));
-                    }
-                    Some(p)
-                }
+                Some(c) => Some(within(
+                    get(c, "pressure_pa")?,
+                    1.0,
+                    2e5,
+                    "pressure_pa",
+                    "pascal",
+                )?),
                 None => None,
             };
             rows.push((line, h, value, pressure));
@@ -217,6 +218,10 @@ impl Profile {
         let hs = &self.heights_m;
         let last = hs.len() - 1;
         let hv = h.val();
+        if hv.is_nan() {
+            // A path that has already gone non-finite: say so rather than index with it.
+            return (T::cst(f64::NAN), T::cst(f64::NAN));
+        }
         if hv <= hs[0] {
             return (
                 h * self.slopes[0] + (self.n[0] - self.slopes[0] * hs[0]),
@@ -374,6 +379,8 @@ mod tests {
             ("height_m,n\n0,1.0003\n5,NaN\n", 3, "n"),
             ("height_m,n,colour\n0,1,2\n", 1, "colour"),
             ("height_m,temperature_k\n0,288\n1,-3\n", 3, "temperature_k"),
+            ("height_m,temperature_k\n0,288\n1e308,300\n", 3, "height_m"),
+            ("height_m,n\n0,1.0003\n5,300\n", 3, "n"),
             ("n\n1.0\n", 1, "height_m"),
             ("height_m,n\n0,1.0003\n", 1, "height_m"),
         ];
@@ -382,5 +389,12 @@ mod tests {
             assert_eq!((e.line, e.field.as_str()), (line, field), "{text:?}: {e}");
             assert!(e.to_string().starts_with(&format!("bad.csv:{line}:")));
         }
+    }
+
+    #[test]
+    fn a_non_finite_height_gives_a_non_finite_index_not_a_panic() {
+        let p = Profile::from_csv("height_m,n\n0,1.0003\n5,1.0002\n", "p.csv").unwrap();
+        let (n, dn) = p.index(f64::NAN);
+        assert!(n.is_nan() && dn.is_nan());
     }
 }
