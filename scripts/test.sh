@@ -21,3 +21,21 @@ fi
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --release -- -D warnings
 cargo test --workspace --release
+# The headless build (no editor) for render-farm nodes: it builds, links no GUI or GPU crate,
+# and its `edit` says so with exit code 2.
+headless="${CARGO_TARGET_DIR:-target}/headless"
+cargo build --release -p mirage-cli --no-default-features --target-dir "$headless"
+if cargo tree -p mirage-cli --no-default-features -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|wgpu|winit) v"; then
+  echo "scripts/test.sh: the headless mirage links GUI or GPU crates" >&2
+  exit 1
+fi
+set +e
+"$headless/release/mirage" edit 2>/dev/null
+code=$?
+set -e
+if [ "$code" != 2 ]; then
+  echo "scripts/test.sh: headless 'mirage edit' exited $code, expected 2" >&2
+  exit 1
+fi
+"$headless/release/mirage" solve >/dev/null
+echo "scripts/test.sh: headless build checked"

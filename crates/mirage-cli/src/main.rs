@@ -4,6 +4,9 @@
 //! 2 bad input (scene, parameter file, profile CSV or arguments), with the file, line and
 //! field named; 3 the solve finished but some pair is not met (the report says which and why).
 //!
+//! Cargo feature `edit` (default) links the interactive editor; without it the binary has
+//! no GUI or GPU libraries (`cargo install --path crates/mirage-cli --no-default-features`).
+//!
 //! Crates: `clap` (derive) for arguments, `serde_json` for the solution files, `tempfile` for
 //! atomic writes, `resvg` to rasterize the SVG trace view to PNG.
 
@@ -64,6 +67,24 @@ enum Command {
     },
 }
 
+#[cfg(feature = "edit")]
+fn edit(scene: Option<PathBuf>) -> Result<ExitCode, run::Failure> {
+    let scene = scene.or_else(|| Some(PathBuf::from("builtin:sea")));
+    run::load_scene(&scene, &None).and_then(|(s, _)| {
+        let path = scene.filter(|p| !p.to_string_lossy().starts_with("builtin:"));
+        mirage_edit::run(s, path)
+            .map(|_| ExitCode::SUCCESS)
+            .map_err(run::runtime)
+    })
+}
+
+#[cfg(not(feature = "edit"))]
+fn edit(_: Option<PathBuf>) -> Result<ExitCode, run::Failure> {
+    Err(run::input(
+        "this mirage was built without the editor (cargo feature `edit`); rebuild with default features",
+    ))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -74,15 +95,7 @@ fn main() -> ExitCode {
             render_cmd::demo(render_cmd::DemoArgs { out, width, height })
         }
         Command::Warp { plate, stmap, out } => render_cmd::warp(&plate, &stmap, &out),
-        Command::Edit { scene } => {
-            let scene = scene.or_else(|| Some(PathBuf::from("builtin:sea")));
-            run::load_scene(&scene, &None).and_then(|(s, _)| {
-                let path = scene.filter(|p| !p.to_string_lossy().starts_with("builtin:"));
-                mirage_edit::run(s, path)
-                    .map(|_| ExitCode::SUCCESS)
-                    .map_err(run::runtime)
-            })
-        }
+        Command::Edit { scene } => edit(scene),
     };
     match result {
         Ok(code) => code,
