@@ -690,7 +690,10 @@ fn the_time_limit_returns_the_best_field_found() {
     assert_eq!(v["termination"], "time_limit");
     let params = v["params"].as_object().unwrap();
     assert!(params.values().all(|p| p.as_f64().unwrap().is_finite()));
-    for bad in ["0", "-5", "nan", "soon"] {
+    // A budget beyond what the clock can hold is simply unlimited.
+    let o = mirage(&["solve", "--time-limit-ms", "1e300"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    for bad in ["0", "-5", "nan", "inf", "soon"] {
         let o = mirage(&["solve", "--time-limit-ms", bad]);
         assert_eq!(code(&o), 2, "--time-limit-ms {bad}");
     }

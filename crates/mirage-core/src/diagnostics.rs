@@ -222,12 +222,11 @@ fn unresolved_messages(
     label: &dyn Fn(usize) -> String,
     model: &str,
 ) -> Vec<String> {
-    let deadline = Instant::now() + std::time::Duration::from_secs_f64(options.time_limit_ms / 1e3);
+    let deadline = options.deadline();
     let search = |which: &[usize]| -> Option<(bool, usize, f64)> {
-        let left = deadline
-            .saturating_duration_since(Instant::now())
-            .as_secs_f64()
-            * 1e3;
+        let left = deadline.map_or(options.time_limit_ms, |d| {
+            d.saturating_duration_since(Instant::now()).as_secs_f64() * 1e3
+        });
         if left <= 0.0 {
             return None;
         }

@@ -43,7 +43,7 @@ use super::{
 use rayon::prelude::*;
 use sobol::Sobol;
 use sobol::params::JoeKuoD6;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Runs advanced side by side once the first has failed. Fixed (not the core count), so the
 /// answer does not depend on the machine.
@@ -89,7 +89,7 @@ pub struct Global {
     /// Evaluations and iterations spent by finished runs.
     spent: (usize, usize),
     state: SolveState,
-    deadline: Instant,
+    deadline: Option<Instant>,
     /// Whether the closing BOBYQA run has started.
     polished_by_bobyqa: bool,
     done: Option<Termination>,
@@ -135,7 +135,7 @@ impl Global {
             },
             best,
             spent: (0, 0),
-            deadline: Instant::now() + Duration::from_secs_f64(options.time_limit_ms / 1e3),
+            deadline: options.deadline(),
             polished_by_bobyqa: false,
             done: problem.nothing_to_solve(),
             last: Termination::Stalled,
@@ -211,7 +211,7 @@ impl Solver for Global {
         if let Some(t) = self.done {
             return Some(t);
         }
-        if Instant::now() >= self.deadline {
+        if self.deadline.is_some_and(|d| Instant::now() >= d) {
             return self.finish(Termination::TimeLimit);
         }
         // The caller's start runs alone; generated ones only after it has failed.

@@ -74,6 +74,15 @@ pub struct SolveOptions {
     pub starts: usize,
 }
 
+impl SolveOptions {
+    /// When [`SolveOptions::time_limit_ms`] from now runs out; `None` where that is beyond
+    /// what the clock can represent (an effectively unlimited budget).
+    pub fn deadline(&self) -> Option<std::time::Instant> {
+        let budget = std::time::Duration::try_from_secs_f64(self.time_limit_ms / 1e3).ok()?;
+        std::time::Instant::now().checked_add(budget)
+    }
+}
+
 impl Default for SolveOptions {
     fn default() -> Self {
         SolveOptions {
