@@ -52,6 +52,10 @@ pub const BATCH: usize = 4;
 /// Sobol points screened per generated start.
 const SCREEN: usize = 4;
 
+/// Most Sobol points screened at once; a queue used up is refilled from the next ones, so a
+/// scene asking for very many starts screens them in steps, not in one long step.
+const MAX_SCREEN: usize = 1024;
+
 /// Iterations allowed to a run from a generated start (the caller's start gets
 /// [`SolveOptions::max_iterations`]). A run that has not met its targets by then is
 /// more likely in the wrong valley than slow.
@@ -146,14 +150,17 @@ impl Global {
     }
 
     /// The next generated start. The first call screens [`SCREEN`] times as many Sobol
-    /// points as starts remain — mapped into the start box over the caller's start for
+    /// points as starts remain (at most [`MAX_SCREEN`] at a time) — mapped into the start box over the caller's start for
     /// the parameters that are not free — by one value-only trace of every pair each (in
     /// parallel), and queues them best first: a start whose light paths already pass
     /// near their sources is more often in the solution's valley.
     fn next_start(&mut self) -> Option<Vec<f64>> {
-        if self.queue.is_none() {
+        if self.queue.as_ref().is_none_or(|q| q.is_empty()) {
             let base = self.first.clone()?;
-            let count = SCREEN * self.options.starts.saturating_sub(self.tried);
+            let count = (SCREEN * self.options.starts.saturating_sub(self.tried)).min(MAX_SCREEN);
+            if count == 0 {
+                return None;
+            }
             let candidates: Vec<Vec<f64>> = (&mut self.sobol)
                 .take(count)
                 .map(|t| {
