@@ -260,6 +260,12 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "atmosphere.bumps[0].amplitude",
         ),
         (
+            "tolerance",
+            format!("{GOOD}[integrator]\ntolerance = 1e-300\n"),
+            ":15:",
+            "integrator.tolerance",
+        ),
+        (
             "starts",
             format!("{GOOD}[solver]\nstarts = 0\n"),
             ":15:",

@@ -987,8 +987,20 @@ impl Ctx<'_> {
                 max_steps,
             }
         } else {
+            let tolerance = opt(&r.tolerance, "integrator.tolerance", tolerance)?;
+            // Below 1e-14 a double cannot hold the error it asks for, so steps shrink to
+            // nothing and every ray crawls to its step limit.
+            if let Some(v) = &r.tolerance
+                && !(1e-14..=1e-2).contains(&tolerance)
+            {
+                return Err(self.err(
+                    v.span(),
+                    "integrator.tolerance",
+                    format!("{tolerance:e} is outside [1e-14, 1e-2]"),
+                ));
+            }
             Integrator::DormandPrince {
-                tolerance: opt(&r.tolerance, "integrator.tolerance", tolerance)?,
+                tolerance,
                 max_step_m: opt(&r.max_step_m, "integrator.max_step_m", max_step_m)?,
                 max_steps,
             }
