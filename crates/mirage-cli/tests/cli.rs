@@ -63,8 +63,13 @@ fn default_scene_solves_with_the_documented_json_fields() {
         "cost_m",
         "pairs",
         "evaluations",
+        "starts",
         "solve_ms",
         "converged",
+        "termination",
+        "unreachable",
+        "conflicts",
+        "unresolved",
     ] {
         assert!(v.get(key).is_some(), "missing `{key}`");
     }
