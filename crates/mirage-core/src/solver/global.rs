@@ -61,9 +61,9 @@ const MAX_SCREEN: usize = 1024;
 /// more likely in the wrong valley than slow.
 const START_ITERATIONS: usize = 200;
 
-/// The Dormand–Prince tolerance of the search runs: about 25 µm over a 10 km path, four times
-/// cheaper than the default `1e-8`. A search run that meets its targets at this accuracy is
-/// then polished with the scene's own integrator.
+/// The Dormand–Prince tolerance of the search runs: 26 µm over a 10 km path in half the time
+/// of the default `1e-8` (README's path benchmark). A search run that meets its targets at
+/// this accuracy is then polished with the scene's own integrator.
 const SEARCH_TOLERANCE: f64 = 1e-6;
 
 /// Iterations of the polish on the scene's integrator: the search run has met its targets
@@ -81,11 +81,11 @@ pub struct Global {
     options: SolveOptions,
     /// The problem and options the search runs (all but the caller's start) use.
     search: (Problem, SolveOptions),
-    /// The caller's start, then the Sobol points.
-    first: Option<Vec<f64>>,
+    /// The caller's start: the values of the parameters that are not free in every start.
+    start: Vec<f64>,
     sobol: Sobol<f64>,
     /// Screened generated starts, the best last ([`Global::next_start`]).
-    queue: Option<Vec<Vec<f64>>>,
+    queue: Vec<Vec<f64>>,
     /// Live runs with their start index.
     runs: Vec<(usize, Box<dyn Solver>)>,
     tried: usize,
@@ -95,7 +95,7 @@ pub struct Global {
     state: SolveState,
     deadline: Option<Instant>,
     /// Whether the closing BOBYQA run has started.
-    polished_by_bobyqa: bool,
+    bobyqa_started: bool,
     done: Option<Termination>,
     last: Termination,
 }
@@ -129,8 +129,8 @@ impl Global {
         let dims = problem.dimension().max(1);
         Ok(Global {
             sobol: Sobol::<f64>::new(dims, &JoeKuoD6::minimal()),
-            first: Some(start.to_vec()),
-            queue: None,
+            start: start.to_vec(),
+            queue: Vec::new(),
             runs: vec![(0, Box::new(first))],
             tried: 1,
             state: SolveState {
@@ -140,7 +140,7 @@ impl Global {
             best,
             spent: (0, 0),
             deadline: options.deadline(),
-            polished_by_bobyqa: false,
+            bobyqa_started: false,
             done: problem.nothing_to_solve(),
             last: Termination::Stalled,
             problem,
@@ -149,14 +149,14 @@ impl Global {
         })
     }
 
-    /// The next generated start. The first call screens [`SCREEN`] times as many Sobol
-    /// points as starts remain (at most [`MAX_SCREEN`] at a time) — mapped into the start box over the caller's start for
-    /// the parameters that are not free — by one value-only trace of every pair each (in
-    /// parallel), and queues them best first: a start whose light paths already pass
-    /// near their sources is more often in the solution's valley.
+    /// The next generated start. With the queue empty, [`SCREEN`] times as many Sobol points
+    /// as starts remain (at most [`MAX_SCREEN`]) are mapped into the start box, over the
+    /// caller's start for the parameters that are not free, scored by one value-only trace
+    /// of every pair each (in parallel) and queued best first: a start whose light paths
+    /// already pass near their sources is more often in the solution's valley.
     fn next_start(&mut self) -> Option<Vec<f64>> {
-        if self.queue.as_ref().is_none_or(|q| q.is_empty()) {
-            let base = self.first.clone()?;
+        if self.queue.is_empty() {
+            let base = &self.start;
             let count = (SCREEN * self.options.starts.saturating_sub(self.tried)).min(MAX_SCREEN);
             if count == 0 {
                 return None;
@@ -165,7 +165,7 @@ impl Global {
                 .take(count)
                 .map(|t| {
                     self.problem
-                        .from_internal(&self.problem.start_point(&t), &base)
+                        .from_internal(&self.problem.start_point(&t), base)
                 })
                 .collect();
             let search = &self.search.0;
@@ -179,9 +179,9 @@ impl Global {
                 })
                 .collect();
             scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            self.queue = Some(scored.into_iter().map(|(_, _, p)| p).rev().collect());
+            self.queue = scored.into_iter().map(|(_, _, p)| p).rev().collect();
         }
-        self.queue.as_mut()?.pop()
+        self.queue.pop()
     }
 
     /// Tops the batch up with runs from new starts (those the field rejects are skipped).
@@ -225,10 +225,10 @@ impl Solver for Global {
         if self.runs.is_empty() {
             self.refill();
         }
-        if self.runs.is_empty() && !self.polished_by_bobyqa {
+        if self.runs.is_empty() && !self.bobyqa_started {
             // Last, BOBYQA from the best field found: derivative-free and bound-aware, it
             // gets on where every Levenberg–Marquardt run stalled against the bounds.
-            self.polished_by_bobyqa = true;
+            self.bobyqa_started = true;
             if let Ok(b) = Bobyqa::new(self.problem.clone(), &self.best.params, &self.options) {
                 self.runs.push((self.tried, Box::new(b)));
             }
