@@ -7,10 +7,10 @@
 //! Cargo feature `edit` (default) links the interactive editor; without it the binary has
 //! no GUI or GPU libraries (`cargo install --path crates/mirage-cli --no-default-features`).
 //!
-//! Crates: `clap` (derive) for arguments, `serde_json` for the solution files, `tempfile` for
-//! atomic writes, `resvg` to rasterize the SVG trace view to PNG.
+//! Crates: `clap` (derive) for arguments, `serde_json` for the solution files, `resvg` to
+//! rasterize the SVG trace view to PNG. Outputs are written through
+//! `mirage_render::output` (atomic).
 
-mod output;
 mod plot;
 mod render_cmd;
 mod run;

@@ -8,10 +8,7 @@
 
 use std::fmt::Write;
 
-pub const LIGHT_TRACE: &str = "#f5c400";
-pub const LINE_OF_SIGHT: &str = "#6ec6f0";
-pub const DESTINATION: &str = "#1f4fff";
-pub const SOURCE: &str = "#ff8c1a";
+use mirage_render::overlay::legend;
 
 /// What a plotted polyline is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -156,6 +153,13 @@ impl Axes {
 
 /// Renders the view as an SVG document.
 pub fn svg(view: &View) -> String {
+    let [c_light, c_sight, c_dest, c_src] = [
+        legend::LIGHT_TRACE,
+        legend::LINE_OF_SIGHT,
+        legend::DESTINATION,
+        legend::SOURCE,
+    ]
+    .map(legend::hex);
     let (w, h) = (1100.0, 560.0);
     // The pairs' paths set the frame; the fan is clipped to it.
     let framing = view
@@ -228,8 +232,8 @@ pub fn svg(view: &View) -> String {
         for s in view.series.iter().filter(|s| s.kind == kind) {
             let (colour, width) = match kind {
                 Kind::Fan => ("#b8b8b8", 0.8),
-                Kind::Sight => (LINE_OF_SIGHT, 1.6),
-                Kind::Light => (LIGHT_TRACE, 2.2),
+                Kind::Sight => (c_sight.as_str(), 1.6),
+                Kind::Light => (c_light.as_str(), 2.2),
             };
             side.polyline(&mut svg, &s.points, colour, width);
         }
@@ -239,7 +243,7 @@ pub fn svg(view: &View) -> String {
         let (x, y) = side.map(p[0], p[1]);
         let _ = write!(
             svg,
-            r##"<rect x="{:.1}" y="{:.1}" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/>"##,
+            r##"<rect x="{:.1}" y="{:.1}" width="10" height="10" fill="none" stroke="{c_src}" stroke-width="2"/>"##,
             x - 5.0,
             y - 5.0
         );
@@ -248,7 +252,7 @@ pub fn svg(view: &View) -> String {
         let (x, y) = side.map(p[0], p[1]);
         let _ = write!(
             svg,
-            r##"<path d="M{:.1},{y:.1} H{:.1} M{x:.1},{:.1} V{:.1}" stroke="{DESTINATION}" stroke-width="2"/>"##,
+            r##"<path d="M{:.1},{y:.1} H{:.1} M{x:.1},{:.1} V{:.1}" stroke="{c_dest}" stroke-width="2"/>"##,
             x - 7.0,
             x + 7.0,
             y - 7.0,
@@ -284,11 +288,10 @@ pub fn svg(view: &View) -> String {
             r##"<text x="840" y="34" font-size="12">n(h) profile</text>"##
         );
     }
-    let legend = [
-        (LIGHT_TRACE, "light trace"),
-        (LINE_OF_SIGHT, "line of sight"),
-    ];
-    for (i, (c, label)) in legend.iter().enumerate() {
+    for (i, (c, label)) in [(&c_light, "light trace"), (&c_sight, "line of sight")]
+        .iter()
+        .enumerate()
+    {
         let x = 420.0 + 130.0 * i as f64;
         let _ = write!(
             svg,
@@ -299,7 +302,7 @@ pub fn svg(view: &View) -> String {
     }
     let _ = write!(
         svg,
-        r##"<path d="M686,20 H698 M692,14 V26" stroke="{DESTINATION}" stroke-width="2"/><text x="703" y="24" font-size="12">destination</text><rect x="776" y="15" width="10" height="10" fill="none" stroke="{SOURCE}" stroke-width="2"/><text x="791" y="24" font-size="12">source</text>"##
+        r##"<path d="M686,20 H698 M692,14 V26" stroke="{c_dest}" stroke-width="2"/><text x="703" y="24" font-size="12">destination</text><rect x="776" y="15" width="10" height="10" fill="none" stroke="{c_src}" stroke-width="2"/><text x="791" y="24" font-size="12">source</text>"##
     );
     svg.push_str("</svg>");
     svg

@@ -1,11 +1,11 @@
 //! `render`, `demo` and `warp`: images of scenes, the built-in demos, STMaps applied to plates.
 
-use crate::output::write_atomic;
 use crate::run::{Failure, input, load_scene, runtime, solve_scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::Camera;
 use mirage_core::scene::Scene;
 use mirage_render::image_io::{self, Rgb};
+use mirage_render::output::write_atomic;
 use mirage_render::overlay::{self, Marker};
 use mirage_render::render::{Aovs, Frame, Renderer};
 use mirage_render::scene_world::world;

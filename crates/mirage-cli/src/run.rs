@@ -1,11 +1,11 @@
 //! The subcommands: load and validate input, run the core, write outputs.
 
-use crate::output::write_atomic;
 use crate::plot;
 use mirage_core::diagnostics::{Diagnosis, diagnose};
 use mirage_core::path::trace as trace_path;
 use mirage_core::scene::Scene;
 use mirage_core::solver::{Cost, Method, Solution, SolveOptions, solve as run_solve};
+use mirage_render::output::write_atomic;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeMap;

@@ -10,6 +10,7 @@ use egui::{Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
 use mirage_core::camera::Camera;
 use mirage_core::field::Model;
 use mirage_core::scene::Scene;
+use mirage_render::overlay::legend;
 use mirage_render::render::{Aovs, Outcome, Renderer};
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
@@ -27,10 +28,13 @@ pub enum ViewMode {
     Split,
 }
 
-const LIGHT_TRACE: Color32 = Color32::from_rgb(245, 196, 0);
-const LINE_OF_SIGHT: Color32 = Color32::from_rgb(110, 198, 240);
-const DESTINATION: Color32 = Color32::from_rgb(31, 79, 255);
-const SOURCE: Color32 = Color32::from_rgb(255, 140, 26);
+const fn colour(c: [u8; 3]) -> Color32 {
+    Color32::from_rgb(c[0], c[1], c[2])
+}
+const LIGHT_TRACE: Color32 = colour(legend::LIGHT_TRACE);
+const LINE_OF_SIGHT: Color32 = colour(legend::LINE_OF_SIGHT);
+const DESTINATION: Color32 = colour(legend::DESTINATION);
+const SOURCE: Color32 = colour(legend::SOURCE);
 const UNMET: Color32 = Color32::from_rgb(230, 40, 40);
 
 /// The viewport's size in physical pixels (within what a picture may be).

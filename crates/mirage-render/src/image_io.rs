@@ -3,6 +3,7 @@
 //! target's folder that is renamed into place, so no half-written image is ever left.
 
 use crate::mesh::srgb_to_linear;
+use crate::output::atomically;
 use std::path::Path;
 
 /// An image in memory: linear RGB, row-major from the top-left.
@@ -32,30 +33,6 @@ pub fn to_srgba8(pixels: &[[f32; 3]]) -> Vec<u8> {
         .collect()
 }
 
-fn temp_in(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, String> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    tempfile::Builder::new()
-        .prefix(".mirage-")
-        .suffix(suffix)
-        .tempfile_in(dir)
-        .map_err(|e| {
-            format!(
-                "{}: cannot create a file in {}: {e}",
-                path.display(),
-                dir.display()
-            )
-        })
-}
-
-fn persist(tmp: tempfile::NamedTempFile, path: &Path) -> Result<(), String> {
-    tmp.persist(path)
-        .map(|_| ())
-        .map_err(|e| format!("{}: {}", path.display(), e.error))
-}
-
 fn check_finite(path: &Path, values: impl Iterator<Item = f32>) -> Result<(), String> {
     let mut values = values;
     if values.any(|v| v.is_nan()) {
@@ -80,30 +57,30 @@ pub fn write_png(path: &Path, image: &Rgb) -> Result<(), String> {
 
 /// Writes 8-bit RGB bytes as PNG.
 pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Result<(), String> {
-    let tmp = temp_in(path, ".png")?;
-    image::save_buffer_with_format(
-        tmp.path(),
-        bytes,
-        width as u32,
-        height as u32,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    persist(tmp, path)
+    atomically(path, |tmp| {
+        image::save_buffer_with_format(
+            tmp,
+            bytes,
+            width as u32,
+            height as u32,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))
+    })
 }
 
 /// Writes linear RGB as a 32-bit float OpenEXR.
 pub fn write_exr(path: &Path, image: &Rgb) -> Result<(), String> {
     check_finite(path, image.pixels.iter().flatten().copied())?;
-    let tmp = temp_in(path, ".exr")?;
     let w = image.width;
-    exr::prelude::write_rgb_file(tmp.path(), w, image.height, |x, y| {
-        let p = image.pixels[y * w + x];
-        (p[0], p[1], p[2])
+    atomically(path, |tmp| {
+        exr::prelude::write_rgb_file(tmp, w, image.height, |x, y| {
+            let p = image.pixels[y * w + x];
+            (p[0], p[1], p[2])
+        })
+        .map_err(|e| format!("{}: {e}", path.display()))
     })
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    persist(tmp, path)
 }
 
 /// Writes a depth plane as a one-channel (`Z`) float OpenEXR.
@@ -115,15 +92,15 @@ pub fn write_depth_exr(
 ) -> Result<(), String> {
     use exr::prelude::*;
     check_finite(path, depth.iter().copied())?;
-    let tmp = temp_in(path, ".exr")?;
     let channels = SpecificChannels::build()
         .with_channel("Z")
         .with_pixel_fn(|p: Vec2<usize>| (depth[p.y() * width + p.x()],));
-    Image::from_channels((width, height), channels)
-        .write()
-        .to_file(tmp.path())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    persist(tmp, path)
+    atomically(path, |tmp| {
+        Image::from_channels((width, height), channels)
+            .write()
+            .to_file(tmp)
+            .map_err(|e| format!("{}: {e}", path.display()))
+    })
 }
 
 /// Writes an STMap as a float OpenEXR: `R = u`, `G = v`, `B = 0`, `A = 1` where the map is
@@ -135,15 +112,13 @@ pub fn write_stmap_exr(
     stmap: &[Option<[f32; 2]>],
 ) -> Result<(), String> {
     check_finite(path, stmap.iter().flatten().flatten().copied())?;
-    let tmp = temp_in(path, ".exr")?;
-    exr::prelude::write_rgba_file(tmp.path(), width, height, |x, y| {
-        match stmap[y * width + x] {
+    atomically(path, |tmp| {
+        exr::prelude::write_rgba_file(tmp, width, height, |x, y| match stmap[y * width + x] {
             Some([u, v]) => (u, v, 0.0f32, 1.0f32),
             None => (0.0, 0.0, 0.0, 0.0),
-        }
+        })
+        .map_err(|e| format!("{}: {e}", path.display()))
     })
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    persist(tmp, path)
 }
 
 /// Reads an image as linear RGB: OpenEXR as stored, PNG/JPEG decoded from sRGB.

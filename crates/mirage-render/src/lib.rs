@@ -8,7 +8,9 @@
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
-//! - [`overlay`]: the thesis's Table 6.1 markers drawn into an image.
+//! - [`output`]: atomic writes (temp file, then rename) for every output file.
+//! - [`overlay`]: the thesis's Table 6.1 markers drawn into an image, and the one definition
+//!   of their colours (`overlay::legend`).
 //! - [`image_io`]: PNG (`image`) and OpenEXR (`exr`) files, written atomically.
 //! - [`demo`]: the built-in scenes.
 //! - [`scene_world`]: a [`world::World`] from a core [`mirage_core::scene::Scene`].
@@ -21,6 +23,7 @@
 pub mod demo;
 pub mod image_io;
 pub mod mesh;
+pub mod output;
 pub mod overlay;
 pub mod render;
 pub mod sky;

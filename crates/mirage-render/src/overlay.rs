@@ -8,10 +8,24 @@ use imageproc::rect::Rect;
 use mirage_core::camera::Camera;
 use nalgebra::Vector3;
 
-pub const LIGHT_TRACE: Rgb<u8> = Rgb([245, 196, 0]);
-pub const LINE_OF_SIGHT: Rgb<u8> = Rgb([110, 198, 240]);
-pub const DESTINATION: Rgb<u8> = Rgb([31, 79, 255]);
-pub const SOURCE: Rgb<u8> = Rgb([255, 140, 26]);
+/// The thesis's Table 6.1 colours (sRGB bytes): the one definition the rendered overlay, the
+/// light-trace view and the editor all draw with.
+pub mod legend {
+    pub const LIGHT_TRACE: [u8; 3] = [245, 196, 0];
+    pub const LINE_OF_SIGHT: [u8; 3] = [110, 198, 240];
+    pub const DESTINATION: [u8; 3] = [31, 79, 255];
+    pub const SOURCE: [u8; 3] = [255, 140, 26];
+
+    /// `#rrggbb`, for SVG.
+    pub fn hex(c: [u8; 3]) -> String {
+        format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+    }
+}
+
+const LIGHT_TRACE: Rgb<u8> = Rgb(legend::LIGHT_TRACE);
+const LINE_OF_SIGHT: Rgb<u8> = Rgb(legend::LINE_OF_SIGHT);
+const DESTINATION: Rgb<u8> = Rgb(legend::DESTINATION);
+const SOURCE: Rgb<u8> = Rgb(legend::SOURCE);
 
 /// One pair as drawn: its light path's points, source and destination.
 pub struct Marker {
