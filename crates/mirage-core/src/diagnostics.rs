@@ -109,6 +109,11 @@ fn impossible_together(problem: &Problem, i: usize, j: usize, tolerance_m: f64) 
         })
 }
 
+/// A miss of `residual_m` at `source` as the camera sees it, pixels.
+fn miss_px(camera: &Camera, residual_m: f64, source: &nalgebra::Vector3<f64>) -> f64 {
+    camera.residual_px(residual_m, (source - camera.position()).norm())
+}
+
 /// Every pair's residual at `params`, in metres and pixels.
 pub fn pair_reports(
     problem: &Problem,
@@ -132,7 +137,7 @@ pub fn pair_reports(
                 name: names.get(i).cloned().flatten(),
                 anchor: problem.pairs[i].is_anchor(),
                 residual_m,
-                residual_px: camera.residual_px(residual_m, (src - camera.position()).norm()),
+                residual_px: miss_px(camera, residual_m, &src),
                 met: residual_m <= options.tolerance_m,
                 closest: closest.into(),
             }
@@ -234,14 +239,11 @@ fn unresolved_messages(
             time_limit_ms: left.min(options.time_limit_ms / 4.0),
             ..*options
         };
-        let sub = problem.with_pairs(which);
-        let s = solve(sub.clone(), &state.params, &options).ok()?;
+        let s = solve(problem.with_pairs(which), &state.params, &options).ok()?;
         let miss_px = which
             .iter()
             .zip(&s.state.distances_m)
-            .map(|(&i, &d)| {
-                camera.residual_px(d, (problem.pairs[i].source() - camera.position()).norm())
-            })
+            .map(|(&i, &d)| miss_px(camera, d, &problem.pairs[i].source()))
             .fold(0.0, f64::max);
         Some((
             s.state.max_distance_m() <= options.tolerance_m,

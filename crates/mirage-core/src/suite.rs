@@ -232,7 +232,7 @@ fn truth(rng: &mut Pcg64, family: Family) -> (IndexField, Vec<f64>, f64) {
 
 /// The point of the truth's path toward `destination` at horizontal range `range`, or `None`
 /// where the path ends before it.
-fn path_point_at_range(
+pub(crate) fn path_point_at_range(
     problem: &Problem,
     truth: &[f64],
     destination: [f64; 3],

@@ -125,14 +125,14 @@ impl Apm {
             if bound >= T_MIN_K {
                 continue;
             }
-            for h in [a, 0.5 * (a + b), b] {
-                let t = self.temperature(p, h).0;
+            let mid = 0.5 * (a + b);
+            for (h, t) in [(a, ta), (mid, terms(p, mid)), (b, tb)] {
+                let t = p[0] + t.iter().sum::<f64>();
                 if t.is_nan() || t < T_MIN_K {
                     return Err(reject(t, h, "temperature", worst_term(p, h)));
                 }
             }
             if b - a > finest {
-                let mid = 0.5 * (a + b);
                 stack.extend([(a, mid), (mid, b)]);
             }
         }

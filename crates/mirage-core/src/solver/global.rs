@@ -37,9 +37,9 @@
 //!   2008 (the `sobol` crate).
 
 use super::{
-    Bobyqa, Integrator, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination,
-    better,
+    Bobyqa, Lm, Problem, SolveError, SolveOptions, SolveState, Solver, Termination, better,
 };
+use crate::path::Integrator;
 use rayon::prelude::*;
 use sobol::Sobol;
 use sobol::params::JoeKuoD6;
@@ -80,7 +80,8 @@ pub struct Global {
     problem: Problem,
     options: SolveOptions,
     /// The problem and options the search runs (all but the caller's start) use.
-    search: (Problem, SolveOptions),
+    search: Problem,
+    search_options: SolveOptions,
     /// The caller's start: the values of the parameters that are not free in every start.
     start: Vec<f64>,
     sobol: Sobol<f64>,
@@ -117,14 +118,11 @@ impl Global {
             *tolerance = tolerance.max(SEARCH_TOLERANCE);
             *max_steps = (*max_steps).min(SEARCH_MAX_STEPS);
         }
-        let search = (
-            coarse,
-            SolveOptions {
-                converge_m: options.converge_m.max(0.1 * options.tolerance_m),
-                max_iterations: START_ITERATIONS.min(options.max_iterations),
-                ..*options
-            },
-        );
+        let search_options = SolveOptions {
+            converge_m: options.converge_m.max(0.1 * options.tolerance_m),
+            max_iterations: START_ITERATIONS.min(options.max_iterations),
+            ..*options
+        };
         let best = first.state().clone();
         let dims = problem.dimension().max(1);
         Ok(Global {
@@ -145,7 +143,8 @@ impl Global {
             last: Termination::Stalled,
             problem,
             options: *options,
-            search,
+            search: coarse,
+            search_options,
         })
     }
 
@@ -168,7 +167,7 @@ impl Global {
                         .from_internal(&self.problem.start_point(&t), base)
                 })
                 .collect();
-            let search = &self.search.0;
+            let search = &self.search;
             let mut scored: Vec<(f64, usize, Vec<f64>)> = candidates
                 .into_par_iter()
                 .enumerate()
@@ -191,7 +190,7 @@ impl Global {
         let batch = if self.tried == 1 { 1 } else { BATCH };
         while self.runs.len() < batch && self.tried < self.options.starts && rejected < 64 {
             let Some(p) = self.next_start() else { return };
-            match Lm::new(self.search.0.clone(), &p, &self.search.1) {
+            match Lm::new(self.search.clone(), &p, &self.search_options) {
                 Ok(lm) => {
                     self.runs.push((self.tried, Box::new(lm)));
                     self.tried += 1;

@@ -28,7 +28,7 @@ pub use self::lm::Lm;
 
 use crate::field::{FieldError, IndexField};
 use crate::pairs::{Closest, PointPair, closest_point};
-use crate::path::{Integrator, LightPath, TraceError, TraceSettings, trace};
+use crate::path::{LightPath, TraceError, TraceSettings, trace};
 use crate::real::{Dual, MAX_FREE, Real};
 use nalgebra::{Const, DMatrix, DVector, Matrix3, U1, Vector3};
 use serde::{Deserialize, Serialize};
@@ -210,7 +210,8 @@ pub struct Problem {
     /// Effective bounds of every parameter.
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
-    /// Internal scaling of every parameter (effective = internal · scale).
+    /// Internal scaling of the parameters the solver moves linearly (effective = internal ·
+    /// scale); wide positive ones it moves through their logarithm ([`Problem::to_internal`]).
     pub scale: Vec<f64>,
 }
 
@@ -614,25 +615,12 @@ mod tests {
             TraceSettings::default(),
         );
         for d in destinations {
+            let range = (Vector3::from(*d) - camera).xz().norm();
+            let src = crate::suite::path_point_at_range(&problem, truth, *d, range).unwrap();
             problem.pairs.push(PointPair {
-                source: *d,
+                source: src.into(),
                 destination: *d,
             });
-            let i = problem.pairs.len() - 1;
-            let path = problem.trace_pair::<f64>(truth, i).unwrap();
-            let z = d[2];
-            let k = path.samples.iter().position(|s| s.x.z >= z).unwrap();
-            let (mut lo, mut hi) = (0.0, 1.0);
-            for _ in 0..80 {
-                let mid = 0.5 * (lo + hi);
-                if path.position_in_segment(k - 1, mid).z < z {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            let src = path.position_in_segment(k - 1, lo);
-            problem.pairs[i].source = [src.x, src.y, src.z];
         }
         problem
     }
