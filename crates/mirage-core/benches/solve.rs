@@ -178,6 +178,15 @@ fn bench_long_path(c: &mut Criterion) {
                 b.iter(|| trace::<f64>(field, black_box(params), &o, &d, &settings(tolerance)))
             });
         }
+        // With the derivatives in every free parameter, as the solver's Jacobian traces.
+        let dual: Vec<Dual> = params
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| Dual::from_re(v).derivative(i.min(7)))
+            .collect();
+        group.bench_function(format!("{label}/dual8tol1e-8"), |b| {
+            b.iter(|| trace::<Dual>(field, black_box(&dual), &o, &d, &settings(1e-8)))
+        });
     }
     group.finish();
 }

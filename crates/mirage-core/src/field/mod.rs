@@ -163,7 +163,9 @@ impl IndexField {
     pub fn index_and_gradient<T: Real>(&self, p: &[T], x: &Vector3<T>) -> (T, Vector3<T>) {
         let (mut n, dndh) = self.altitude_index(p, x.y);
         let mut grad = Vector3::new(T::zero(), dndh, T::zero());
-        let first = self.model_param_count();
+        // The bumps' amplitudes close the vector (`param_specs` order); counting them from the
+        // end keeps this per-evaluation path free of the allocating `param_specs`.
+        let first = p.len() - self.bumps.len();
         for (b, amp) in self.bumps.iter().zip(&p[first..]) {
             let (dn, g) = b.index_and_gradient(*amp, x);
             n += dn;
