@@ -29,6 +29,11 @@ if cargo tree -p mirage-cli --no-default-features -e normal | grep -qE "(^|[^a-z
   echo "scripts/test.sh: the headless mirage links GUI or GPU crates" >&2
   exit 1
 fi
+# With only the GPU renderer (`--features gpu`) it has wgpu but still no GUI.
+if cargo tree -p mirage-cli --no-default-features --features gpu -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|winit) v"; then
+  echo "scripts/test.sh: the GPU-only mirage links GUI crates" >&2
+  exit 1
+fi
 set +e
 "$headless/release/mirage" edit 2>/dev/null
 code=$?

@@ -47,6 +47,64 @@ pub struct RenderArgs {
     /// Render frames A-B of the scene's camera path, one file per frame.
     #[arg(long)]
     pub frames: Option<String>,
+    /// Render on the GPU (the straight view rasterized, the curved rays marched over its
+    /// depth buffer; 8-bit colour): much faster on a real GPU, but a curved ray shows only what
+    /// the straight view also sees.
+    #[arg(long)]
+    pub gpu: bool,
+}
+
+/// Where frames are rendered.
+enum Backend {
+    Cpu,
+    #[cfg(feature = "gpu")]
+    Gpu(Box<mirage_gpu::GpuRenderer>),
+}
+
+impl Backend {
+    /// The GPU with `world` on it where `gpu` asks for it, else the CPU.
+    fn new(gpu: bool, world: &World) -> Result<Backend, Failure> {
+        if !gpu {
+            return Ok(Backend::Cpu);
+        }
+        #[cfg(feature = "gpu")]
+        {
+            let gpu = mirage_gpu::Gpu::new().map_err(runtime)?;
+            eprintln!("mirage: GPU {}", gpu.describe());
+            let renderer = mirage_gpu::GpuRenderer::new(gpu, world).map_err(runtime)?;
+            Ok(Backend::Gpu(Box::new(renderer)))
+        }
+        #[cfg(not(feature = "gpu"))]
+        {
+            let _ = world;
+            Err(input(
+                "field `--gpu`: this mirage was built without the GPU renderer (cargo feature `gpu`)",
+            ))
+        }
+    }
+
+    fn render(
+        &mut self,
+        world: &World,
+        scene: &Scene,
+        camera: Camera,
+        straight: bool,
+        aovs: Aovs,
+        label: &str,
+    ) -> Result<Frame, Failure> {
+        match self {
+            Backend::Cpu => Ok(render_view(world, scene, camera, straight, aovs, label)),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(r) => r
+                .render(scene, camera, straight, aovs)
+                .map_err(|e| match e {
+                    mirage_gpu::GpuError::Unsupported => {
+                        input(format!("field `--gpu`: {e}; render without --gpu"))
+                    }
+                    e => runtime(e),
+                }),
+        }
+    }
 }
 
 const MAX_SIZE: u32 = 16_384;
@@ -145,7 +203,7 @@ fn progress_bar(len: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// Renders one view, with a progress bar.
+/// Renders one view on the CPU, with a progress bar.
 fn render_view(
     world: &World,
     scene: &Scene,
@@ -286,6 +344,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         ));
     }
     let world = world(&scene).map_err(input)?;
+    let mut backend = Backend::new(args.gpu, &world)?;
     if args.solve {
         let (solution, _) = solve_scene(&scene, &scene.solver)?;
         scene.params = solution.state.params;
@@ -308,7 +367,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let frame = render_view(&world, &scene, camera, args.straight, aovs, &label);
+        let frame = backend.render(&world, &scene, camera, args.straight, aovs, &label)?;
         write_frame(
             &frame,
             &out,

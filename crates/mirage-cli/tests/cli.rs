@@ -709,3 +709,95 @@ fn the_time_limit_returns_the_best_field_found() {
         assert_eq!(code(&o), 2, "--time-limit-ms {bad}");
     }
 }
+
+/// `render` of the solved road at 160×90 into `dir/NAME.png` with depth and STMap, on the
+/// GPU or not.
+fn render_road(dir: &Path, name: &str, gpu: bool) -> Output {
+    let out = dir.join(format!("{name}.png"));
+    let mut args = vec![
+        "render",
+        "builtin:road",
+        "--solve",
+        "--width",
+        "160",
+        "--height",
+        "90",
+        "--aov",
+        "depth,stmap",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    if gpu {
+        args.push("--gpu");
+    }
+    mirage(&args)
+}
+
+#[test]
+fn render_on_the_gpu_writes_the_cpus_picture_depth_and_stmap() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, gpu) in [("cpu", false), ("gpu", true)] {
+        let o = render_road(dir.path(), name, gpu);
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let read = |name: &str| {
+        image::open(dir.path().join(format!("{name}.png")))
+            .unwrap()
+            .to_rgb8()
+    };
+    let (cpu, gpu) = (read("cpu"), read("gpu"));
+    let mad = cpu
+        .as_raw()
+        .iter()
+        .zip(gpu.as_raw())
+        .map(|(a, b)| (*a as f64 - *b as f64).abs())
+        .sum::<f64>()
+        / cpu.as_raw().len() as f64;
+    assert!(
+        mad < 2.0,
+        "GPU and CPU pictures differ by {mad:.2} levels on average"
+    );
+    let stmap = |name: &str| {
+        mirage_render::image_io::read_stmap(&dir.path().join(format!("{name}.stmap.exr"))).unwrap()
+    };
+    let (a, b) = (stmap("cpu"), stmap("gpu"));
+    let close =
+        a.uv.iter()
+            .zip(&b.uv)
+            .filter(|(p, q)| match (p, q) {
+                (Some(p), Some(q)) => ((p[0] - q[0]) * 160.0).hypot((p[1] - q[1]) * 90.0) < 1.5,
+                (None, None) => true,
+                _ => false,
+            })
+            .count();
+    assert!(
+        close as f64 / a.uv.len() as f64 > 0.95,
+        "STMaps agree on {close} of {} pixels",
+        a.uv.len()
+    );
+    assert!(dir.path().join("gpu.depth.exr").exists());
+}
+
+#[test]
+fn render_on_the_gpu_refuses_layers_with_bumps_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(examples().join("layered-berger.toml")).unwrap()
+        + "\n[[atmosphere.bumps]]\ncenter = [0.0, 3.0, 500.0]\nradius_m = 20.0\namplitude = 1e-6\n";
+    let scene = dir.path().join("bumped.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("x.png");
+    let o = mirage(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--gpu",
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2, "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--gpu"));
+    assert!(!out.exists());
+}

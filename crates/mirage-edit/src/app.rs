@@ -1,7 +1,7 @@
 //! The editor window: a viewport with the pair markers, the pair list with residuals, the
 //! parameter sliders and the `n(h)` plot, files, undo and redo.
 //!
-//! The viewport is the GPU pass ([`crate::gpu`]) where eframe runs on a hardware adapter;
+//! The viewport is the GPU pass (`mirage_gpu`) where eframe runs on a hardware adapter;
 //! elsewhere the CPU renderer, off the UI thread: a quarter-resolution preview whenever the
 //! view or the field changes, then the full resolution once they rest.
 
@@ -104,16 +104,16 @@ pub struct Editor {
 /// straight view it reads (which changes only with the camera).
 struct GpuView {
     state: egui_wgpu::RenderState,
-    march: crate::gpu::March,
+    march: mirage_gpu::March,
     output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
-    raster: crate::gpu::Raster,
+    raster: mirage_gpu::Raster,
     /// Which world is on the GPU (held, so that it stays that world), and it there (`None`
     /// where it does not fit).
-    world: Option<(Arc<World>, Option<crate::gpu::GpuWorld>)>,
+    world: Option<(Arc<World>, Option<mirage_gpu::GpuWorld>)>,
     /// The camera of the straight view the march has.
     straight: Option<Camera>,
     /// What the output shows.
-    shown: Option<(crate::gpu::GpuField, ViewMode)>,
+    shown: Option<(mirage_gpu::GpuField, ViewMode)>,
 }
 
 /// Which markers the viewport draws (thesis Table 6.1).
@@ -349,8 +349,8 @@ impl Editor {
 
     /// Lets the curved view run on the GPU of eframe's wgpu renderer.
     pub fn use_gpu(&mut self, state: egui_wgpu::RenderState) {
-        let march = crate::gpu::March::new(&state.device);
-        let raster = crate::gpu::Raster::new(&state.device);
+        let march = mirage_gpu::March::new(&state.device);
+        let raster = mirage_gpu::Raster::new(&state.device);
         self.gpu = Some(GpuView {
             state,
             march,
@@ -368,7 +368,7 @@ impl Editor {
             gpu.world
                 .as_ref()
                 .is_none_or(|(w, on_gpu)| !Arc::ptr_eq(w, &self.world) || on_gpu.is_some())
-        }) && crate::gpu::GpuField::supports(&self.session.scene.field)
+        }) && mirage_gpu::GpuField::supports(&self.session.scene.field)
     }
 
     /// The view by the GPU: the straight view rasterized whenever the camera (or the view's
@@ -376,7 +376,7 @@ impl Editor {
     /// changes.
     fn render_gpu(&mut self, ctx: &egui::Context, rect: Rect) -> Option<egui::TextureId> {
         let s = &self.session.scene;
-        let field = crate::gpu::GpuField::new(&s.field, &s.params)?;
+        let field = mirage_gpu::GpuField::new(&s.field, &s.params)?;
         let [width, height] = pixel_size(ctx, rect);
         let cam = Camera {
             width,
@@ -392,7 +392,7 @@ impl Editor {
         {
             gpu.world = Some((
                 self.world.clone(),
-                crate::gpu::GpuWorld::new(device, queue, &self.world),
+                mirage_gpu::GpuWorld::new(device, queue, &self.world),
             ));
             gpu.straight = None;
         }
@@ -413,7 +413,7 @@ impl Editor {
         }
         let size = [cam.width as usize, cam.height as usize];
         if gpu.output.as_ref().is_none_or(|o| o.2 != size) {
-            let texture = crate::gpu::March::output(device, cam.width, cam.height);
+            let texture = mirage_gpu::March::output(device, cam.width, cam.height);
             let view = texture.create_view(&Default::default());
             let mut renderer = gpu.state.renderer.write();
             if let Some((_, old, _)) = gpu.output.take() {
@@ -439,11 +439,12 @@ impl Editor {
                 .run(
                     device,
                     &gpu.state.queue,
-                    &crate::gpu::Job {
+                    &mirage_gpu::Job {
                         field: &field,
                         ground: s.settings.ground,
                         s_max_m: s.settings.s_max_m,
                         straight_columns,
+                        write_aov: false,
                     },
                     texture,
                 )

@@ -4,15 +4,14 @@
 //! - [`state`]: [`state::Session`] — pairs, undo/redo and the background solve, no GUI.
 //! - [`app`]: [`app::Editor`] — the eframe/egui window: viewport, markers, pair list,
 //!   sliders, `n(h)` plot, files.
-//! - [`gpu`]: the viewport on the GPU — the straight view rasterized with the renderer's
-//!   shading, the curved view marched over it in WGSL — the CPU renderer being the fallback.
+//!
+//! The viewport runs on the GPU through `mirage-gpu` where eframe has a hardware adapter,
+//! else on the CPU renderer.
 //!
 //! Crates: `eframe`/`egui` 0.37 (wgpu backend) for the window, `egui_kittest` for headless
-//! UI tests, `egui-wgpu`'s wgpu for the GPU passes (`naga` validates their WGSL in the
-//! tests), `half` for the f16 sky table and textures.
+//! UI tests, `egui-wgpu` for sharing eframe's wgpu device with `mirage-gpu`.
 
 pub mod app;
-pub mod gpu;
 pub mod state;
 
 use std::path::PathBuf;

@@ -16,13 +16,13 @@ use super::{FieldError, ParamSpec};
 use crate::real::{Real, sigmoid};
 
 /// `n − 1` at the reference state.
-pub(super) const N_REF_MINUS_1: f64 = 2.93e-4;
-pub(super) const T_REF_K: f64 = 288.15;
-pub(super) const P_REF_PA: f64 = 101_325.0;
+pub const N_REF_MINUS_1: f64 = 2.93e-4;
+pub const T_REF_K: f64 = 288.15;
+pub const P_REF_PA: f64 = 101_325.0;
 /// `g·M/R` for dry air, K/m.
-pub(super) const G_M_OVER_R: f64 = 9.80665 * 0.028_964_4 / 8.314_462_618;
+pub const G_M_OVER_R: f64 = 9.80665 * 0.028_964_4 / 8.314_462_618;
 /// `(n − 1)·T/P` of air (Gladstone–Dale with the ideal gas law), K/Pa.
-pub(super) const GLADSTONE_DALE_PER_PA_K: f64 = N_REF_MINUS_1 * T_REF_K / P_REF_PA;
+pub const GLADSTONE_DALE_PER_PA_K: f64 = N_REF_MINUS_1 * T_REF_K / P_REF_PA;
 /// Coldest temperature accepted anywhere in the scene.
 const T_MIN_K: f64 = 100.0;
 

@@ -16,6 +16,9 @@ pub struct Bump {
 impl Bump {
     /// Largest `|amplitude|`: a Δn of 10⁻³ is three times all of air's refractivity.
     pub const AMPLITUDE_BOUND: f64 = 1e-3;
+    /// Beyond this `|x − c|²/r²` the bump is exactly zero (e^−40 ≈ 4·10⁻¹⁸ of its amplitude,
+    /// below any f64 sum with 1), so tracers can skip it.
+    pub const CUTOFF_Q: f64 = 80.0;
 
     pub(super) fn spec(&self, i: usize) -> ParamSpec {
         ParamSpec::new(
@@ -32,7 +35,7 @@ impl Bump {
         let d = x - self.center.map(T::cst);
         let r2 = self.radius_m * self.radius_m;
         let q = d.dot(&d) / r2;
-        if q.val() > 80.0 {
+        if q.val() > Self::CUTOFF_Q {
             return (T::zero(), Vector3::zeros());
         }
         let dn = a * (q * -0.5).exp();

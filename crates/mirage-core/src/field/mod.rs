@@ -10,7 +10,7 @@
 //! - Choi 2017, Eq. 4.2 (APM temperature) and Eq. 4.3 (logistic approximation).
 //! - Berger et al. 1990, stacked constant-index layers.
 
-mod apm;
+pub mod apm;
 mod bump;
 mod gradient;
 mod layered;

@@ -1,41 +1,19 @@
-//! What the two passes share: the camera's WGSL and uniform rows, and wgpu descriptors.
+//! What the passes share: wgpu descriptors and buffers.
 
-use egui_wgpu::wgpu;
-use mirage_core::camera::Camera;
+use wgpu::util::DeviceExt;
 
-/// `camera.wgsl` (the sky depth and the camera), which each shader's source starts with.
-macro_rules! with_camera {
-    ($file:literal) => {
-        concat!(include_str!("camera.wgsl"), include_str!($file))
-    };
-}
-pub(crate) use with_camera;
-
-/// The `Camera` struct of `camera.wgsl`: position, forward, right, up, then width, height,
-/// focal length (px) and the longest path `s_max_m`.
-pub fn camera_rows(camera: &Camera, s_max_m: f64) -> [[f32; 4]; 5] {
-    let (f, r, u) = camera.basis();
-    let v4 = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
-    [
-        v4(camera.position()),
-        v4(f),
-        v4(r),
-        v4(u),
-        [
-            camera.width as f32,
-            camera.height as f32,
-            camera.focal_px() as f32,
-            s_max_m as f32,
-        ],
-    ]
-}
-
-/// Uniform rows as bytes.
-pub fn bytes(rows: &[[f32; 4]]) -> Vec<u8> {
-    rows.iter()
-        .flatten()
-        .flat_map(|x| x.to_le_bytes())
-        .collect()
+/// A buffer holding `contents` (a uniform block, or rows for storage).
+pub fn buffer_with(
+    device: &wgpu::Device,
+    label: &'static str,
+    contents: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage,
+    })
 }
 
 /// A 2D texture of one mip level.

@@ -7,10 +7,9 @@
 //! latitude, bilinear), with the sun disk added exactly; everything else is evaluated per
 //! pixel as the CPU does.
 
-use super::common::{
-    bytes, camera_rows, entry, sampled, storage, texture_descriptor, uniform, with_camera,
-};
-use egui_wgpu::wgpu;
+use crate::blocks::{CameraBlock, StraightBlock};
+use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
+use crate::wgsl::{GroundCode, NO_UV};
 use mirage_core::camera::Camera;
 use mirage_render::render::HAZE_M;
 use mirage_render::sky::SUN_RADIUS_DEG;
@@ -18,16 +17,11 @@ use mirage_render::world::{Ground, World};
 use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
 
-/// The shader source.
-pub const STRAIGHT_WGSL: &str = with_camera!("straight.wgsl");
-
 /// Size of the tabulated sky, texels (longitude, latitude).
 pub const SKY_MAP: (u32, u32) = (1024, 512);
 
 /// Bytes per vertex: position, normal, uv, material.
 const VERTEX_BYTES: u64 = 36;
-/// Marks a triangle without texture coordinates (`NO_UV` in `straight.wgsl`).
-const NO_UV: u32 = 0x8000_0000;
 
 /// A world's geometry, materials, textures and sky on the GPU.
 pub struct GpuWorld {
@@ -104,11 +98,7 @@ impl GpuWorld {
         let storage = |label, mut bytes: Vec<u8>| {
             // A binding cannot be empty.
             bytes.resize(bytes.len().max(32), 0);
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: &bytes,
-                usage: wgpu::BufferUsages::STORAGE,
-            })
+            buffer_with(device, label, &bytes, wgpu::BufferUsages::STORAGE)
         };
         let (w, h) = SKY_MAP;
         let sky: Vec<u8> = (0..h)
@@ -144,13 +134,8 @@ impl GpuWorld {
         });
         Some(GpuWorld {
             vertex_count: (mesh.triangles.len() * 3) as u32,
-            vertices: (!vertices.is_empty()).then(|| {
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("vertices"),
-                    contents: &vertices,
-                    usage: wgpu::BufferUsages::VERTEX,
-                })
-            }),
+            vertices: (!vertices.is_empty())
+                .then(|| buffer_with(device, "vertices", &vertices, wgpu::BufferUsages::VERTEX)),
             materials: storage("materials", materials),
             texels: storage("texels", texels),
             sky_map: sky_map.create_view(&wgpu::TextureViewDescriptor::default()),
@@ -188,7 +173,7 @@ impl Raster {
     pub fn new(device: &wgpu::Device) -> Raster {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("straight.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(STRAIGHT_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(crate::wgsl::straight().into()),
         });
         let entry = |binding, ty| entry(binding, wgpu::ShaderStages::VERTEX_FRAGMENT, ty);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -274,30 +259,29 @@ impl Raster {
         s_max_m: f64,
     ) -> StraightView {
         let (w, h) = (camera.width, camera.height);
-        let (kind, plain) = match (ground, world.ground) {
-            (false, _) => (0, [0.0; 3]),
-            (true, None) => (1, [0.3; 3]),
-            (true, Some(Ground::Plain(c))) => (1, c),
-            (true, Some(Ground::Road)) => (2, [0.0; 3]),
-            (true, Some(Ground::Water)) => (3, [0.0; 3]),
+        let (ground, plain_color) = match (ground, world.ground) {
+            (false, _) => (GroundCode::None, [0.0; 3]),
+            (true, None) => (GroundCode::Plain, [0.3; 3]),
+            (true, Some(Ground::Plain(c))) => (GroundCode::Plain, c),
+            (true, Some(Ground::Road)) => (GroundCode::Road, [0.0; 3]),
+            (true, Some(Ground::Water)) => (GroundCode::Water, [0.0; 3]),
         };
         let sun = world.sun.map(|x| x as f32);
-        let mut values = camera_rows(camera, s_max_m).to_vec();
-        values.extend([
-            [
-                sun.x,
-                sun.y,
-                sun.z,
-                SUN_RADIUS_DEG.to_radians().cos() as f32,
-            ],
-            [plain[0], plain[1], plain[2], HAZE_M as f32],
-            [f32::from_bits(kind), 0.0, 0.0, 0.0],
-        ]);
-        let view = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("straight view"),
-            contents: &bytes(&values),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let block = StraightBlock {
+            camera: CameraBlock::new(camera, s_max_m),
+            sun_direction: [sun.x, sun.y, sun.z],
+            sun_cos_radius: SUN_RADIUS_DEG.to_radians().cos() as f32,
+            plain_color,
+            haze_m: HAZE_M as f32,
+            ground: ground as u32,
+            pad: [0; 3],
+        };
+        let view = buffer_with(
+            device,
+            "straight view",
+            bytemuck::bytes_of(&block),
+            wgpu::BufferUsages::UNIFORM,
+        );
         let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("straight"),

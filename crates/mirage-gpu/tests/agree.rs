@@ -1,62 +1,20 @@
-//! The GPU viewport — the rasterized straight view and the march over it — against the CPU
-//! renderer, on whatever adapter there is (Mesa's lavapipe in CI, which `scripts/test.sh`
-//! installs).
+//! The GPU passes — the rasterized straight view, the march over it, whole frames — against
+//! the CPU renderer, on whatever adapter there is (Mesa's lavapipe in CI, which
+//! `scripts/test.sh` installs).
 #![allow(clippy::unwrap_used)]
 
-use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
-use egui_wgpu::wgpu;
 use mirage_core::camera::Camera;
 use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
-use mirage_edit::app::{Editor, Markers};
-use mirage_edit::gpu::{GpuField, GpuWorld, Job, March, Raster, StraightView};
+use mirage_gpu::{Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView};
 use mirage_render::image_io::{linear_to_srgb8, to_srgba8};
 use mirage_render::mesh::{Material, Mesh, Texture};
 use mirage_render::render::{Aovs, Frame, Renderer, SKY_DEPTH_M};
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
 
-fn device() -> (wgpu::Device, wgpu::Queue) {
-    let instance = wgpu::Instance::default();
-    let adapter =
-        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
-            .expect("a wgpu adapter (lavapipe: apt-get install mesa-vulkan-drivers)");
-    pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap()
-}
-
-fn read(device: &wgpu::Device, queue: &wgpu::Queue, t: &wgpu::Texture, w: u32, h: u32) -> Vec<u8> {
-    let row = (w * 4).div_ceil(256) * 256;
-    let buf = device.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: (row * h) as u64,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    enc.copy_texture_to_buffer(
-        t.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buf,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(row),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    queue.submit([enc.finish()]);
-    buf.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
-    device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    let data = buf.slice(..).get_mapped_range().unwrap();
-    (0..h)
-        .flat_map(|y| data[(y * row) as usize..(y * row + w * 4) as usize].to_vec())
-        .collect()
+fn gpu() -> Gpu {
+    Gpu::new().unwrap()
 }
 
 /// How a GPU picture agrees with the CPU's curved frame, |Δ| in levels of 255 averaged over RGB.
@@ -180,13 +138,8 @@ fn check(name: &str, a: &Agreement) {
 }
 
 /// The GPU's straight view of `scene` (in `world`) through `camera`.
-fn gpu_straight(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    world: &World,
-    scene: &Scene,
-    camera: &Camera,
-) -> StraightView {
+fn gpu_straight(gpu: &Gpu, world: &World, scene: &Scene, camera: &Camera) -> StraightView {
+    let (device, queue) = (&gpu.device, &gpu.queue);
     let gpu_world = GpuWorld::new(device, queue, world).expect("the world fits the device");
     Raster::new(device).draw(
         device,
@@ -200,25 +153,16 @@ fn gpu_straight(
 
 /// Checks the GPU's straight view of `scene` at 160×90 against the CPU's: colour within a
 /// few levels and mesh depth to 0.1 % on nearly all pixels (edges may fall either way).
-fn straight_check(
-    name: &str,
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    w: &World,
-    scene: &Scene,
-) {
+fn straight_check(name: &str, gpu: &Gpu, w: &World, scene: &Scene) {
     let camera = Camera {
         width: 160,
         height: 90,
         ..scene.camera
     };
     let (cpu, _) = cpu_frames(w, scene, camera);
-    let view = gpu_straight(device, queue, w, scene, &camera);
-    let color = read(device, queue, &view.color, 160, 90);
-    let depth: Vec<f32> = read(device, queue, &view.depth, 160, 90)
-        .chunks(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
+    let view = gpu_straight(gpu, w, scene, &camera);
+    let color = gpu.read_texture(&view.color).unwrap();
+    let depth: Vec<f32> = bytemuck::cast_slice(&gpu.read_texture(&view.depth).unwrap()).to_vec();
     let rgba = to_srgba8(&cpu.color);
     let (mut close, mut mad, mut depth_ok) = (0, 0.0, 0);
     let cpu_depth = cpu.depth.as_ref().unwrap();
@@ -254,7 +198,8 @@ fn straight_check(
 
 /// Marches `scene` at 160×90 over the GPU's straight view and checks it against the CPU, and
 /// that the split view is the straight picture left of the middle and the curved one right.
-fn march_and_check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene: &Scene) {
+fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
+    let (device, queue) = (&gpu.device, &gpu.queue);
     let camera = Camera {
         width: 160,
         height: 90,
@@ -262,8 +207,8 @@ fn march_and_check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene
     };
     let w = world(scene).unwrap();
     let (straight, curved) = cpu_frames(&w, scene, camera);
-    let view = gpu_straight(device, queue, &w, scene, &camera);
-    let rgba = read(device, queue, &view.color, 160, 90);
+    let view = gpu_straight(gpu, &w, scene, &camera);
+    let rgba = gpu.read_texture(&view.color).unwrap();
     let mut march = March::new(device);
     march.set_straight(&view);
     let out = March::output(device, 160, 90);
@@ -273,19 +218,20 @@ fn march_and_check(name: &str, device: &wgpu::Device, queue: &wgpu::Queue, scene
         ground: scene.settings.ground,
         s_max_m: scene.settings.s_max_m,
         straight_columns: 0,
+        write_aov: false,
     };
     march.run(device, queue, &job, &out).unwrap();
-    let gpu = read(device, queue, &out, 160, 90);
-    check(name, &agreement(&gpu, &straight, &curved, 160, 90));
+    let curved_gpu = gpu.read_texture(&out).unwrap();
+    check(name, &agreement(&curved_gpu, &straight, &curved, 160, 90));
     let split = Job {
         straight_columns: 80,
         ..job
     };
     march.run(device, queue, &split, &out).unwrap();
-    let halves = read(device, queue, &out, 160, 90);
+    let halves = gpu.read_texture(&out).unwrap();
     assert!(
         halves.chunks(4).enumerate().all(|(i, px)| {
-            let whole = if i % 160 < 80 { &rgba } else { &gpu };
+            let whole = if i % 160 < 80 { &rgba } else { &curved_gpu };
             px[..3] == whole[4 * i..4 * i + 3]
         }),
         "{name}: the split view is not straight | curved"
@@ -298,10 +244,10 @@ fn solved(name: &str) -> Scene {
 
 #[test]
 fn the_gpu_straight_view_agrees_with_the_cpu_render() {
-    let (device, queue) = device();
+    let gpu = gpu();
     for name in mirage_render::demo::names() {
         let scene = solved(name);
-        straight_check(name, &device, &queue, &world(&scene).unwrap(), &scene);
+        straight_check(name, &gpu, &world(&scene).unwrap(), &scene);
     }
     // A textured board (a 4×4 checker of colours) in front of the road camera.
     let scene = solved("road");
@@ -339,20 +285,20 @@ fn the_gpu_straight_view_agrees_with_the_cpu_render() {
     let mut mesh = w.mesh.clone();
     mesh.append(board);
     w = World::new(mesh, w.ground, w.sky);
-    straight_check("textured", &device, &queue, &w, &scene);
+    straight_check("textured", &gpu, &w, &scene);
 }
 
 #[test]
 fn the_gpu_view_agrees_with_the_cpu_render_for_the_demos() {
-    let (device, queue) = device();
+    let gpu = gpu();
     for name in ["road", "sea", "flat"] {
-        march_and_check(name, &device, &queue, &solved(name));
+        march_and_check(name, &gpu, &solved(name));
     }
 }
 
 #[test]
 fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
-    let (device, queue) = device();
+    let gpu = gpu();
     let road = solved("road");
     let n = |h: f64| road.field.altitude_index(&road.params, h).0;
 
@@ -361,13 +307,13 @@ fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
     let nodes = heights.iter().map(|&h| n(h)).collect();
     profile.field = IndexField::new(Model::Profile(Profile::from_nodes(heights, nodes).unwrap()));
     profile.params = Vec::new();
-    march_and_check("profile", &device, &queue, &profile);
+    march_and_check("profile", &gpu, &profile);
 
     let mut layered = road.clone();
     let layers = [(0.0, n(0.05)), (0.15, n(0.4)), (0.8, n(1.5)), (3.0, n(6.0))];
     layered.field = IndexField::new(Model::Layered(Layered::new(&layers).unwrap()));
     layered.params = layers.iter().map(|l| l.1).collect();
-    march_and_check("layered", &device, &queue, &layered);
+    march_and_check("layered", &gpu, &layered);
 
     let mut bumped = road.clone();
     bumped.field.bumps.push(Bump {
@@ -376,68 +322,7 @@ fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
         amplitude: 5e-4,
     });
     bumped.params.push(5e-4);
-    march_and_check("bump", &device, &queue, &bumped);
-}
-
-#[test]
-fn the_editor_viewport_on_the_gpu_agrees_with_the_cpu_render() {
-    let state = egui_kittest::wgpu::create_render_state(
-        egui_kittest::wgpu::default_wgpu_setup(),
-        egui_wgpu::RendererOptions::PREDICTABLE,
-    );
-    let mut editor = Editor::new(solved("road"), None).unwrap();
-    editor.show = Markers {
-        destinations: false,
-        sources: false,
-        sight: false,
-        traces: false,
-    };
-    editor.use_gpu(state.clone());
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1400.0, 820.0))
-        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(
-            state,
-        ))
-        .build_ui_state(|ui, e: &mut Editor| e.ui(ui), editor);
-    check_editor_view("editor", &mut h);
-    // Another scene: its world replaces the first on the GPU.
-    let sea = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/demo-sea.toml");
-    h.state_mut().open(sea, true);
-    assert!(h.state().error.is_none(), "{:?}", h.state().error);
-    check_editor_view("editor, sea opened", &mut h);
-}
-
-/// Waits for the editor's GPU view to settle and checks it against the CPU render.
-fn check_editor_view(name: &str, h: &mut Harness<'static, Editor>) {
-    for _ in 0..2000 {
-        h.run_steps(1);
-        if h.state().settled() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    assert!(h.state().settled(), "{name}: the GPU view never settled");
-    assert!(h.state().on_gpu());
-    h.get_by_label_contains("viewport: GPU");
-    let image = h.render().unwrap();
-    let rect = h.state().viewport_rect().unwrap();
-    let (x0, y0) = (rect.left().round() as u32, rect.top().round() as u32);
-    let (w, hgt) = (rect.width() as u32, rect.height() as u32);
-    let gpu: Vec<u8> = (0..hgt)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .flat_map(|(x, y)| image.get_pixel(x0 + x, y0 + y).0)
-        .collect();
-    let camera = Camera {
-        width: w,
-        height: hgt,
-        ..h.state().camera
-    };
-    let scene = &h.state().session.scene;
-    let (straight, curved) = cpu_frames(&world(scene).unwrap(), scene, camera);
-    check(
-        name,
-        &agreement(&gpu, &straight, &curved, w as usize, hgt as usize),
-    );
+    march_and_check("bump", &gpu, &bumped);
 }
 
 #[test]
@@ -475,4 +360,81 @@ fn a_world_too_big_for_the_device_is_refused_not_a_crash() {
     // 8 bytes a texel: 16² fits in 64 KiB, 256² does not.
     assert!(GpuWorld::new(&device, &queue, &textured(16)).is_some());
     assert!(GpuWorld::new(&device, &queue, &textured(256)).is_none());
+}
+
+/// Share of `pixels` for which `ok` holds.
+fn share(pixels: impl Iterator<Item = bool>) -> f64 {
+    let (mut n, mut good) = (0, 0);
+    for ok in pixels {
+        n += 1;
+        good += ok as usize;
+    }
+    good as f64 / n.max(1) as f64
+}
+
+#[test]
+fn whole_gpu_frames_agree_with_the_cpu_render_in_colour_depth_and_stmap() {
+    let gpu = gpu();
+    let aovs = Aovs {
+        depth: true,
+        stmap: true,
+    };
+    for name in ["road", "sea"] {
+        let scene = solved(name);
+        let camera = Camera {
+            width: 160,
+            height: 90,
+            ..scene.camera
+        };
+        let w = world(&scene).unwrap();
+        let mut renderer = GpuRenderer::new(gpu.clone(), &w).unwrap();
+        let frame = renderer.render(&scene, camera, false, aovs).unwrap();
+        let cpu = Renderer::of_scene(&w, &scene, camera, false).render(aovs, &|_| {});
+        let (straight, _) = cpu_frames(&w, &scene, camera);
+        let rgba = to_srgba8(&frame.color);
+        check(name, &agreement(&rgba, &straight, &cpu, 160, 90));
+        // Depth and STMap where both see geometry (edges and hidden surfaces may differ).
+        let (d, cd) = (frame.depth.as_ref().unwrap(), cpu.depth.as_ref().unwrap());
+        let both: Vec<usize> = (0..160 * 90)
+            .filter(|&i| frame.hit_geometry[i] && cpu.hit_geometry[i])
+            .collect();
+        assert!(both.len() > 200, "{name}: {} geometry pixels", both.len());
+        let depth_ok = share(both.iter().map(|&i| ((d[i] - cd[i]) / cd[i]).abs() < 0.02));
+        let (st, cst) = (frame.stmap.as_ref().unwrap(), cpu.stmap.as_ref().unwrap());
+        let stmap_ok = share(both.iter().map(|&i| match (st[i], cst[i]) {
+            (Some(a), Some(b)) => ((a[0] - b[0]) * 160.0).hypot((a[1] - b[1]) * 90.0) < 1.5,
+            _ => false,
+        }));
+        eprintln!(
+            "{name}: depth within 2 % on {:.1} %, STMap within 1.5 px on {:.1} % of {} pixels",
+            depth_ok * 100.0,
+            stmap_ok * 100.0,
+            both.len()
+        );
+        assert!(depth_ok > 0.9, "{name}: depth");
+        assert!(stmap_ok > 0.9, "{name}: STMap");
+        // Sky pixels have the sky's depth, as on the CPU (but at the horizon, where a ray that
+        // grazes the ground at the end of its path may fall either way).
+        let sky = share(
+            (0..160 * 90)
+                .filter(|&i| cd[i] == SKY_DEPTH_M)
+                .map(|i| d[i] == SKY_DEPTH_M),
+        );
+        assert!(
+            sky > 0.98,
+            "{name}: sky depth on {:.1} % of sky pixels",
+            sky * 100.0
+        );
+        // Straight rays: the STMap is the identity (pixel centres) wherever geometry shows.
+        let flat = renderer.render(&scene, camera, true, aovs).unwrap();
+        let st = flat.stmap.as_ref().unwrap();
+        let identity = share((0..160 * 90).filter(|&i| flat.hit_geometry[i]).map(|i| {
+            let (x, y) = ((i % 160) as f32 + 0.5, (i / 160) as f32 + 0.5);
+            st[i].is_some_and(|[u, v]| (u * 160.0 - x).hypot((1.0 - v) * 90.0 - y) < 0.75)
+        }));
+        assert!(
+            identity > 0.95,
+            "{name}: straight STMap identity on {identity}"
+        );
+    }
 }

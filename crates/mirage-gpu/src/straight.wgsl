@@ -3,14 +3,17 @@
 // of meshes (SKY_DEPTH for sky and ground, as the march wants it). A full-screen pass draws
 // sky and ground per pixel; the meshes are rasterized over it with reversed depth.
 
+// `StraightBlock` in `blocks.rs`.
 struct View {
     camera: Camera,
-    // toward the sun (xyz), cosine of the sun disk's radius
-    sun: vec4<f32>,
-    // the plain ground's colour (xyz), haze distance (m)
-    plain: vec4<f32>,
-    // ground: 0 none, 1 plain, 2 road, 3 water; 0, 0, 0
-    ground: vec4<u32>,
+    // toward the sun, and the cosine of the sun disk's radius
+    sun_direction: vec3<f32>,
+    sun_cos_radius: f32,
+    // the plain ground's colour, and the haze distance (m)
+    plain_color: vec3<f32>,
+    haze_m: f32,
+    // a GROUND_* code
+    ground: u32,
 };
 
 struct Material {
@@ -27,8 +30,6 @@ struct Material {
 // Linear RGB texels as two packed f16 pairs (rg, b0).
 @group(0) @binding(4) var<storage, read> texels: array<vec2<u32>>;
 
-const PI: f32 = 3.14159265;
-const SUN_RADIANCE: vec3<f32> = vec3<f32>(40.0, 38.0, 34.0);
 
 struct Out {
     @location(0) color: vec4<f32>,
@@ -37,7 +38,7 @@ struct Out {
 
 // The sky toward a unit direction: the tabulated model (longitude, latitude) and the sun.
 fn sky(d: vec3<f32>) -> vec3<f32> {
-    if dot(d, view.sun.xyz) > view.sun.w {
+    if dot(d, view.sun_direction) > view.sun_cos_radius {
         return SUN_RADIANCE;
     }
     let uv = vec2<f32>(atan2(d.x, d.z) / (2.0 * PI) + 0.5, 0.5 - asin(clamp(d.y, -1.0, 1.0)) / PI);
@@ -45,13 +46,13 @@ fn sky(d: vec3<f32>) -> vec3<f32> {
 }
 
 fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    let sun = max(dot(n, view.sun.xyz), 0.0) * sqrt(max(view.sun.y, 0.0));
+    let sun = max(dot(n, view.sun_direction), 0.0) * sqrt(max(view.sun_direction.y, 0.0));
     return albedo * (0.35 + 0.9 * sun);
 }
 
 // Aerial perspective over `length` metres toward `incoming`.
 fn hazed(color: vec3<f32>, incoming: vec3<f32>, length: f32) -> vec3<f32> {
-    let haze = 1.0 - exp(-length / view.plain.w);
+    let haze = 1.0 - exp(-length / view.haze_m);
     let horizon = sky(normalize(vec3<f32>(incoming.x, 0.02, incoming.z)));
     return color * (1.0 - haze) + horizon * haze;
 }
@@ -63,8 +64,8 @@ fn srgb(c: vec3<f32>) -> vec4<f32> {
 }
 
 fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
-    switch view.ground.x {
-        case 2u: {
+    switch view.ground {
+        case GROUND_ROAD: {
             let x = abs(p.x);
             let dash = p.z - 12.0 * floor(p.z / 12.0) < 4.0;
             var c = vec3<f32>(0.55, 0.42, 0.28);
@@ -75,7 +76,7 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
             }
             return lit(c, vec3<f32>(0.0, 1.0, 0.0));
         }
-        case 3u: {
+        case GROUND_WATER: {
             let cos = clamp(-incoming.y, 0.0, 1.0);
             let fresnel = 0.02 + 0.6 * pow(1.0 - cos, 5.0);
             let reflected = normalize(vec3<f32>(incoming.x, max(-incoming.y, 0.03), incoming.z));
@@ -83,7 +84,7 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
             return deep * (1.0 - fresnel) + sky(reflected) * fresnel;
         }
         default: {
-            return lit(view.plain.xyz, vec3<f32>(0.0, 1.0, 0.0));
+            return lit(view.plain_color, vec3<f32>(0.0, 1.0, 0.0));
         }
     }
 }
@@ -98,9 +99,9 @@ fn background_vertex(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f
 @fragment
 fn background(@builtin(position) pixel: vec4<f32>) -> Out {
     let d = pixel_direction(view.camera, pixel.xy);
-    if view.ground.x > 0u && d.y < 0.0 {
+    if view.ground != GROUND_NONE && d.y < 0.0 {
         let t = -view.camera.position.y / d.y;
-        if t < view.camera.size.w {
+        if t < view.camera.s_max_m {
             let p = view.camera.position.xyz + d * t;
             return Out(srgb(hazed(ground_color(p, d), d, t)), SKY_DEPTH);
         }
@@ -130,9 +131,9 @@ const NEAR: f32 = 0.01;
 fn mesh_vertex(v: Vertex) -> Varying {
     let q = v.position - view.camera.position.xyz;
     let z = dot(q, view.camera.forward.xyz);
-    let k = 2.0 * view.camera.size.z;
+    let k = 2.0 * view.camera.focal_px;
     // Reversed depth (near/z) keeps precision over kilometres.
-    let clip = vec4<f32>(k * dot(q, view.camera.right.xyz) / view.camera.size.x, k * dot(q, view.camera.up.xyz) / view.camera.size.y, NEAR, z);
+    let clip = vec4<f32>(k * dot(q, view.camera.right.xyz) / view.camera.width, k * dot(q, view.camera.up.xyz) / view.camera.height, NEAR, z);
     return Varying(clip, q, v.normal, v.uv, v.material);
 }
 
@@ -156,9 +157,6 @@ fn sample(m: Material, uv: vec2<f32>) -> vec3<f32> {
     let bottom = mix(texel(m, i, j + 1), texel(m, i + 1, j + 1), fr.x);
     return mix(top, bottom, fr.y);
 }
-
-// The material's index; the top bit marks a triangle without texture coordinates.
-const NO_UV: u32 = 0x80000000u;
 
 @fragment
 fn mesh(in: Varying) -> Out {

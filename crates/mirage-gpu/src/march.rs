@@ -12,23 +12,16 @@
 //! Every model is on the GPU except layers combined with bumps, which the core traces by
 //! Snell's law ignoring the bumps' gradients; those use the CPU renderer.
 
-use super::common::{
-    bytes, camera_rows, entry, sampled, storage, texture_descriptor, uniform, with_camera,
-};
-use super::straight::StraightView;
-use egui_wgpu::wgpu;
+use crate::blocks::{CameraBlock, FieldBlock, MarchView};
+use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
+use crate::straight::StraightView;
+use crate::wgsl::{ModelCode, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
-use mirage_core::field::{IndexField, Model, Pressure};
+use mirage_core::field::{IndexField, Model};
 use mirage_render::render::LaunchElevations;
-use wgpu::util::DeviceExt;
-
-/// The shader source.
-pub const MARCH_WGSL: &str = with_camera!("march.wgsl");
 
 /// Longest table row the march keeps (samples along the step schedule).
 const MAX_SAMPLES: u32 = 2048;
-/// Tile edge of the nearest-depth grid, pixels (`TILE` in `march.wgsl`).
-const TILE: u32 = 16;
 /// RK4 substeps per schedule step in table rows.
 const TABLE_SUBSTEPS: u32 = 8;
 /// Largest path table, samples over all rows (8 bytes each, and 8 for the velocity).
@@ -38,7 +31,7 @@ const MAX_TABLE: u64 = 8 << 20;
 /// rows (profile nodes or layers, then two rows per bump).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GpuField {
-    model: u32,
+    model: ModelCode,
     params: [f32; 8],
     data: Vec<[f32; 4]>,
     nodes: u32,
@@ -62,25 +55,27 @@ impl GpuField {
         for (k, v) in p.iter().take(first.min(8)).enumerate() {
             params[k] = *v as f32;
         }
-        let (model, mut data) = match &field.model {
-            Model::Logistic => (0, Vec::new()),
-            Model::Apm(a) if a.pressure == Pressure::Hydrostatic => (1, Vec::new()),
-            Model::Apm(_) => (2, Vec::new()),
-            Model::Gradient => (3, Vec::new()),
-            Model::Profile(pr) => (
-                4,
-                pr.nodes()
-                    .map(|(h, n, dn)| [h as f32, (n - 1.0) as f32, dn as f32, 0.0])
-                    .collect(),
-            ),
-            Model::Layered(l) => (
-                5,
-                std::iter::once(f64::NEG_INFINITY)
-                    .chain(l.interfaces().iter().copied())
-                    .zip(&p[..first])
-                    .map(|(base, n)| [base as f32, (n - 1.0) as f32, 0.0, 0.0])
-                    .collect(),
-            ),
+        if let Model::Gradient = field.model {
+            // The shader keeps n in differences from 1.
+            params[0] = (p[0] - 1.0) as f32;
+        }
+        let mut data = match &field.model {
+            Model::Logistic | Model::Apm(_) | Model::Gradient => Vec::new(),
+            Model::Profile(pr) => {
+                let nodes: Vec<_> = pr.nodes().collect();
+                (0..nodes.len())
+                    .map(|i| {
+                        let (h, n, dn) = nodes[i];
+                        let step = nodes.get(i + 1).map_or(0.0, |next| next.1 - n);
+                        [h as f32, (n - 1.0) as f32, dn as f32, step as f32]
+                    })
+                    .collect()
+            }
+            Model::Layered(l) => std::iter::once(f64::NEG_INFINITY)
+                .chain(l.interfaces().iter().copied())
+                .zip(&p[..first])
+                .map(|(base, n)| [base as f32, (n - 1.0) as f32, 0.0, 0.0])
+                .collect(),
         };
         let nodes = data.len() as u32;
         for (b, a) in field.bumps.iter().zip(&p[first..]) {
@@ -89,24 +84,46 @@ impl GpuField {
             data.push([*a as f32, 0.0, 0.0, 0.0]);
         }
         Some(GpuField {
-            model,
+            model: ModelCode::of(&field.model),
             params,
             data,
             nodes,
             bumps: field.bumps.len() as u32,
         })
     }
+
+    /// The uniform block of the field, over the ground or not.
+    pub fn block(&self, ground: bool) -> FieldBlock {
+        let p = self.params;
+        FieldBlock {
+            model: self.model as u32,
+            ground: ground as u32,
+            nodes: self.nodes,
+            bumps: self.bumps,
+            p0: [p[0], p[1], p[2], p[3]],
+            p1: [p[4], p[5], p[6], p[7]],
+        }
+    }
+
+    /// The `data` rows (one zero row where there are none: a binding cannot be empty).
+    pub fn data_bytes(&self) -> Vec<u8> {
+        if self.data.is_empty() {
+            return vec![0; 16];
+        }
+        bytemuck::cast_slice(&self.data).to_vec()
+    }
 }
 
 /// One march over the straight view's camera: the field, the scene's ground and path length,
-/// and how many columns on the left show the straight view instead (the split view; 0 for
-/// none).
+/// how many columns on the left show the straight view instead (the split view; 0 for none),
+/// and whether to keep each pixel's depth and straight-view position ([`March::aov`]).
 #[derive(Clone, Copy)]
 pub struct Job<'a> {
     pub field: &'a GpuField,
     pub ground: bool,
     pub s_max_m: f64,
     pub straight_columns: u32,
+    pub write_aov: bool,
 }
 
 /// Why a march did not run.
@@ -138,14 +155,16 @@ pub struct March {
     scratch: Option<Scratch>,
 }
 
-/// The march's working buffers (table samples, velocities, row ends, tile minima), kept
+/// The march's working buffers (table samples, velocities, row ends, tile minima, the
+/// per-pixel depth and straight-view position where asked for), kept
 /// while their sizes hold so that a field change allocates nothing.
 struct Scratch {
-    sizes: [u64; 4],
+    sizes: [u64; 5],
     samples: wgpu::Buffer,
     velocities: wgpu::Buffer,
     ends: wgpu::Buffer,
     tiles: wgpu::Buffer,
+    aov: wgpu::Buffer,
 }
 
 impl Scratch {
@@ -153,7 +172,7 @@ impl Scratch {
     fn fit<'a>(
         held: &'a mut Option<Scratch>,
         device: &wgpu::Device,
-        sizes: [u64; 4],
+        sizes: [u64; 5],
     ) -> &'a Scratch {
         if held.as_ref().is_some_and(|s| s.sizes != sizes) {
             *held = None;
@@ -162,7 +181,7 @@ impl Scratch {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: size.max(16),
-                usage: wgpu::BufferUsages::STORAGE,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             })
         };
@@ -172,6 +191,7 @@ impl Scratch {
             velocities: buffer("velocities", sizes[1]),
             ends: buffer("ends", sizes[2]),
             tiles: buffer("tiles", sizes[3]),
+            aov: buffer("aov", sizes[4]),
         })
     }
 }
@@ -181,7 +201,9 @@ impl Scratch {
 fn schedule_samples(s_max: f32) -> u32 {
     let (mut s, mut n) = (0.0f32, 1);
     while s < s_max && n < MAX_SAMPLES {
-        s += (0.05 * s + 1.0).clamp(1.0, 500.0).min(s_max - s);
+        s += (STEP_FRACTION * s + STEP_MIN_M)
+            .clamp(STEP_MIN_M, STEP_MAX_M)
+            .min(s_max - s);
         n += 1;
     }
     (n + 1).min(MAX_SAMPLES)
@@ -201,7 +223,7 @@ impl March {
     pub fn new(device: &wgpu::Device) -> March {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("march.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(MARCH_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(crate::wgsl::march().into()),
         });
         let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -223,6 +245,7 @@ impl March {
                 entry(6, storage(false)),
                 entry(7, storage(false)),
                 entry(8, storage(false)),
+                entry(9, storage(false)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -263,6 +286,13 @@ impl March {
         ))
     }
 
+    /// After a [run](March::run) with `write_aov`: per pixel (row-major) the camera-space depth
+    /// of what it shows, the straight-view pixel (x, y) its colour comes from (−1 for none),
+    /// and 1 where that is geometry the depth buffer met, else 0 — four f32.
+    pub fn aov(&self) -> Option<&wgpu::Buffer> {
+        self.scratch.as_ref().map(|s| &s.aov)
+    }
+
     /// Sets the straight view that the following marches read.
     pub fn set_straight(&mut self, view: &StraightView) {
         let v = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
@@ -289,6 +319,7 @@ impl March {
             ground,
             s_max_m,
             straight_columns,
+            write_aov,
         } = job;
         let straight = self.straight.as_ref().ok_or(MarchError::NoStraightView)?;
         let camera = &straight.camera;
@@ -304,43 +335,36 @@ impl March {
         let reach = corner * straight.farthest_m as f64;
         let samples = schedule_samples(*s_max_m as f32);
         let elevations = table_rows(&LaunchElevations::of(camera), MAX_TABLE / samples as u64);
-        let bits = |v: [u32; 4]| v.map(f32::from_bits);
-        let p = field.params;
-        let mut values = camera_rows(camera, *s_max_m).to_vec();
-        values.extend([
-            bits([field.model, *ground as u32, field.nodes, field.bumps]),
-            [p[0], p[1], p[2], p[3]],
-            [p[4], p[5], p[6], p[7]],
-            [
-                elevations.first as f32,
-                elevations.step as f32,
-                reach as f32,
-                *straight_columns as f32,
-            ],
+        let block = MarchView {
+            camera: CameraBlock::new(camera, *s_max_m),
+            field: field.block(*ground),
+            first_elevation: elevations.first as f32,
+            elevation_step: elevations.step as f32,
+            reach_m: reach as f32,
+            straight_columns: *straight_columns as f32,
+            rows: elevations.count as u32,
+            samples,
             // Table rows are few, so they afford finer integration than per-pixel rays.
-            bits([elevations.count as u32, samples, TABLE_SUBSTEPS, 1]),
+            table_substeps: TABLE_SUBSTEPS,
+            pixel_substeps: 1,
+            top_m: straight.top_m - camera.position[1] as f32,
             // Near the frame's corners an angle moves a point up to corner² times as far.
-            [
-                straight.top_m - camera.position[1] as f32,
-                (corner * corner) as f32,
-                0.0,
-                0.0,
-            ],
-        ]);
-        let init = |label, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
+            corner2: (corner * corner) as f32,
+            write_aov: *write_aov as u32,
+            pad: 0,
         };
-        let view = init("view", &bytes(&values), wgpu::BufferUsages::UNIFORM);
-        let data = if field.data.is_empty() {
-            vec![[0.0; 4]]
-        } else {
-            field.data.clone()
-        };
-        let data = init("data", &bytes(&data), wgpu::BufferUsages::STORAGE);
+        let view = buffer_with(
+            device,
+            "view",
+            bytemuck::bytes_of(&block),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let data = buffer_with(
+            device,
+            "data",
+            &field.data_bytes(),
+            wgpu::BufferUsages::STORAGE,
+        );
         let rows = elevations.count as u64;
         let tile_grid = (w.div_ceil(TILE), h.div_ceil(TILE));
         let scratch = Scratch::fit(
@@ -351,6 +375,11 @@ impl March {
                 rows * samples as u64 * 8,
                 rows * 32,
                 tile_grid.0 as u64 * tile_grid.1 as u64 * 4,
+                if *write_aov {
+                    w as u64 * h as u64 * 16
+                } else {
+                    16
+                },
             ],
         );
         let ov = out.create_view(&wgpu::TextureViewDescriptor::default());
@@ -368,6 +397,7 @@ impl March {
                 resource(6, scratch.ends.as_entire_binding()),
                 resource(7, scratch.velocities.as_entire_binding()),
                 resource(8, scratch.tiles.as_entire_binding()),
+                resource(9, scratch.aov.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -1,0 +1,184 @@
+//! The uniform blocks as plain `#[repr(C)]` structs (`bytemuck`), field for field the WGSL
+//! structs of the same role; a test checks each against the shader's layout.
+
+use bytemuck::{Pod, Zeroable};
+use mirage_core::camera::Camera;
+
+/// `Camera` in `camera.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct CameraBlock {
+    pub position: [f32; 4],
+    pub forward: [f32; 4],
+    pub right: [f32; 4],
+    pub up: [f32; 4],
+    pub width: f32,
+    pub height: f32,
+    pub focal_px: f32,
+    pub s_max_m: f32,
+}
+
+impl CameraBlock {
+    /// `camera` with its longest path `s_max_m`.
+    pub fn new(camera: &Camera, s_max_m: f64) -> CameraBlock {
+        let (f, r, u) = camera.basis();
+        let v4 = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        CameraBlock {
+            position: v4(camera.position()),
+            forward: v4(f),
+            right: v4(r),
+            up: v4(u),
+            width: camera.width as f32,
+            height: camera.height as f32,
+            focal_px: camera.focal_px() as f32,
+            s_max_m: s_max_m as f32,
+        }
+    }
+}
+
+/// `Field` in `field.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FieldBlock {
+    /// A [`crate::wgsl::ModelCode`].
+    pub model: u32,
+    pub ground: u32,
+    pub nodes: u32,
+    pub bumps: u32,
+    pub p0: [f32; 4],
+    pub p1: [f32; 4],
+}
+
+/// `View` in `march.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct MarchView {
+    pub camera: CameraBlock,
+    pub field: FieldBlock,
+    pub first_elevation: f32,
+    pub elevation_step: f32,
+    pub reach_m: f32,
+    pub straight_columns: f32,
+    pub rows: u32,
+    pub samples: u32,
+    pub table_substeps: u32,
+    pub pixel_substeps: u32,
+    pub top_m: f32,
+    pub corner2: f32,
+    pub write_aov: u32,
+    pub pad: u32,
+}
+
+/// `View` in `straight.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct StraightBlock {
+    pub camera: CameraBlock,
+    pub sun_direction: [f32; 3],
+    pub sun_cos_radius: f32,
+    pub plain_color: [f32; 3],
+    pub haze_m: f32,
+    /// A [`crate::wgsl::GroundCode`].
+    pub ground: u32,
+    pub pad: [u32; 3],
+}
+
+/// `View` in `probe.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ProbeView {
+    pub camera: CameraBlock,
+    pub field: FieldBlock,
+    /// Points probed.
+    pub count: u32,
+    /// The RK4 step length (m).
+    pub step_m: f32,
+    pub pad: [u32; 2],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    /// The byte offset of every member of the WGSL struct `name` in `source`, and its size.
+    fn wgsl_layout(source: &str, name: &str) -> (Vec<(String, u32)>, u32) {
+        let module = naga::front::wgsl::parse_str(source).expect("valid WGSL");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter
+            .update(module.to_ctx())
+            .expect("the types have a layout");
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .expect("the struct");
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{name} is not a struct")
+        };
+        (
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect(),
+            layouter[handle].size,
+        )
+    }
+
+    macro_rules! offsets {
+        ($t:ty: $($f:ident),*) => {
+            vec![$((stringify!($f).to_string(), offset_of!($t, $f) as u32)),*]
+        };
+    }
+
+    #[test]
+    fn every_block_has_the_layout_of_its_wgsl_struct() {
+        let march = crate::wgsl::march();
+        let straight = crate::wgsl::straight();
+        let probe = crate::wgsl::probe();
+        let cases = [
+            (
+                &march,
+                "Camera",
+                offsets!(CameraBlock: position, forward, right, up, width, height, focal_px, s_max_m),
+                size_of::<CameraBlock>(),
+            ),
+            (
+                &march,
+                "Field",
+                offsets!(FieldBlock: model, ground, nodes, bumps, p0, p1),
+                size_of::<FieldBlock>(),
+            ),
+            (
+                &march,
+                "View",
+                offsets!(MarchView: camera, field, first_elevation, elevation_step, reach_m,
+                    straight_columns, rows, samples, table_substeps, pixel_substeps, top_m,
+                    corner2, write_aov, pad),
+                size_of::<MarchView>(),
+            ),
+            (
+                &straight,
+                "View",
+                offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, plain_color,
+                    haze_m, ground),
+                size_of::<StraightBlock>(),
+            ),
+            (
+                &probe,
+                "View",
+                offsets!(ProbeView: camera, field, count, step_m),
+                size_of::<ProbeView>(),
+            ),
+        ];
+        for (source, name, rust, rust_size) in cases {
+            let (wgsl, wgsl_size) = wgsl_layout(source, name);
+            assert_eq!(wgsl, rust, "{name}: members and offsets");
+            // Rust may pad the tail explicitly; the shader reads no further than its size.
+            assert!(
+                rust_size as u32 >= wgsl_size && rust_size % 16 == 0,
+                "{name}: {rust_size} bytes in Rust, {wgsl_size} in WGSL"
+            );
+        }
+    }
+}

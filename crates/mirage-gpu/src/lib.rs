@@ -1,0 +1,57 @@
+//! mirage on the GPU (wgpu, WGSL): the straight view rasterized with the CPU renderer's
+//! shading and the curved rays marched over it (thesis ch. 5), for the editor's viewport and
+//! for batch frames; the CPU renderer in `mirage-render` is the reference and the fallback.
+//!
+//! - [`wgsl`]: the shader sources, after a prelude generated from the Rust constants (model
+//!   codes [`wgsl::ModelCode`], physical constants, step schedule, tile sizes).
+//! - [`blocks`]: the uniform blocks as `#[repr(C)]` structs, checked against the WGSL layout.
+//! - [`straight`]: [`straight::Raster`] draws a [`straight::GpuWorld`] into colour and depth.
+//! - [`march`]: [`march::March`] bends each pixel's ray through a [`march::GpuField`] over it.
+//! - [`render`]: [`render::GpuRenderer`], whole frames read back as the renderer's `Frame`.
+//! - [`probe`]: the shaders' `n`, `∇n` and RK4 step at chosen points, for checking them.
+//! - [`device`]: a windowless [`device::Gpu`] and reading results back.
+//!
+//! The WGSL parts: `camera.wgsl` (the camera), `field.wgsl` (the core's models in f32:
+//! logistic Eq. 4.3, APM Eq. 4.2, gradient, PCHIP profile, layers, bumps), `ray.wgsl` (the
+//! ray equation of thesis §4.2 by RK4, Snell through layers, the step schedule),
+//! `march.wgsl`, `straight.wgsl`, `probe.wgsl`.
+//!
+//! Crates: `wgpu` 30 (the version egui-wgpu 0.37 uses, so the editor shares one device),
+//! `bytemuck` for the uniform blocks (plain `Pod` structs, no layout macros needed at this
+//! size), `half` for the f16 sky table and textures, `pollster` to wait on adapter requests,
+//! `naga` (tests) to check the WGSL and its struct layouts.
+
+pub mod blocks;
+mod common;
+pub mod device;
+pub mod march;
+pub mod probe;
+pub mod render;
+pub mod straight;
+pub mod wgsl;
+
+pub use device::{Gpu, GpuError};
+pub use march::{GpuField, Job, March, MarchError};
+pub use render::GpuRenderer;
+pub use straight::{GpuWorld, Raster, StraightView};
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_shaders_are_valid_wgsl() {
+        for source in [
+            super::wgsl::march(),
+            super::wgsl::straight(),
+            super::wgsl::probe(),
+        ] {
+            let module = naga::front::wgsl::parse_str(&source)
+                .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::all(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        }
+    }
+}

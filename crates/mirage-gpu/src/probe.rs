@@ -1,0 +1,146 @@
+//! The shaders' field models and ray step evaluated at chosen points (`probe.wgsl`), so that
+//! they can be checked against the core's: what the march computes, on the device it runs on.
+
+use crate::blocks::{CameraBlock, ProbeView};
+use crate::common::{buffer_with, entry, storage, uniform};
+use crate::device::{Gpu, GpuError};
+use crate::march::GpuField;
+use mirage_core::camera::Camera;
+
+/// A point to probe: its position relative to the camera, and `v` (n times the direction).
+#[derive(Clone, Copy, Debug)]
+pub struct ProbePoint {
+    pub x: [f32; 3],
+    pub v: [f32; 3],
+}
+
+/// What the shader gives at a point: `n − 1`, `∇n`, and the change of `x` and `v` over one
+/// RK4 step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probed {
+    pub n_minus_1: f32,
+    pub gradient: [f32; 3],
+    pub dx: [f32; 3],
+    pub dv: [f32; 3],
+}
+
+/// Evaluates `field` (with the camera of `camera` and the ground or not) at `points`, with
+/// RK4 steps of `step_m`.
+pub fn probe(
+    gpu: &Gpu,
+    field: &GpuField,
+    camera: &Camera,
+    ground: bool,
+    points: &[ProbePoint],
+    step_m: f32,
+) -> Result<Vec<Probed>, GpuError> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("probe.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(crate::wgsl::probe().into()),
+    });
+    let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("probe"),
+        entries: &[
+            entry(0, uniform()),
+            entry(1, storage(true)),
+            entry(2, storage(false)),
+            entry(4, storage(true)),
+        ],
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("probe"),
+        layout: Some(
+            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("probe"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            }),
+        ),
+        module: &module,
+        entry_point: Some("probe"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let block = ProbeView {
+        camera: CameraBlock::new(camera, 1e6),
+        field: field.block(ground),
+        count: points.len() as u32,
+        step_m,
+        pad: [0; 2],
+    };
+    let rows: Vec<[f32; 4]> = points
+        .iter()
+        .flat_map(|p| [[p.x[0], p.x[1], p.x[2], 0.0], [p.v[0], p.v[1], p.v[2], 0.0]])
+        .chain(std::iter::once([0.0; 4]))
+        .collect();
+    let size = (points.len().max(1) * 3 * 16) as u64;
+    let results = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("probed"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let buffers = [
+        buffer_with(
+            device,
+            "probe view",
+            bytemuck::bytes_of(&block),
+            wgpu::BufferUsages::UNIFORM,
+        ),
+        buffer_with(
+            device,
+            "points",
+            bytemuck::cast_slice(&rows),
+            wgpu::BufferUsages::STORAGE,
+        ),
+        buffer_with(
+            device,
+            "data",
+            &field.data_bytes(),
+            wgpu::BufferUsages::STORAGE,
+        ),
+    ];
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("probe"),
+        layout: &layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffers[0].as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: buffers[1].as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: results.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: buffers[2].as_entire_binding(),
+            },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups((points.len() as u32).div_ceil(64).max(1), 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    let out: Vec<[f32; 4]> = bytemuck::cast_slice(&gpu.read_buffer(&results, size)?).to_vec();
+    Ok(out
+        .chunks_exact(3)
+        .take(points.len())
+        .map(|r| Probed {
+            n_minus_1: r[0][0],
+            gradient: [r[0][1], r[0][2], r[0][3]],
+            dx: [r[1][0], r[1][1], r[1][2]],
+            dv: [r[2][0], r[2][1], r[2][2]],
+        })
+        .collect())
+}

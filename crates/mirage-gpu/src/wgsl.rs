@@ -1,0 +1,163 @@
+//! The shaders' sources, put together from their parts after a prelude of constants generated
+//! from the Rust ones — model codes, physical constants, the step schedule, tile sizes — so
+//! that each fact has one definition.
+
+use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
+use mirage_core::field::{Bump, Model, Pressure};
+use mirage_render::render::SKY_DEPTH_M;
+use mirage_render::sky::SUN_RADIANCE;
+use std::fmt::Write;
+
+/// The field model as the shaders' `Field.model` holds it.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelCode {
+    Logistic = 0,
+    ApmHydrostatic = 1,
+    ApmConstantPressure = 2,
+    Gradient = 3,
+    Profile = 4,
+    Layered = 5,
+}
+
+impl ModelCode {
+    pub const ALL: [ModelCode; 6] = [
+        ModelCode::Logistic,
+        ModelCode::ApmHydrostatic,
+        ModelCode::ApmConstantPressure,
+        ModelCode::Gradient,
+        ModelCode::Profile,
+        ModelCode::Layered,
+    ];
+
+    /// The code of a core model (a new core model does not compile here until it has one).
+    pub fn of(model: &Model) -> ModelCode {
+        match model {
+            Model::Logistic => ModelCode::Logistic,
+            Model::Apm(a) => match a.pressure {
+                Pressure::Hydrostatic => ModelCode::ApmHydrostatic,
+                Pressure::Constant => ModelCode::ApmConstantPressure,
+            },
+            Model::Gradient => ModelCode::Gradient,
+            Model::Profile(_) => ModelCode::Profile,
+            Model::Layered(_) => ModelCode::Layered,
+        }
+    }
+
+    fn wgsl_name(self) -> &'static str {
+        match self {
+            ModelCode::Logistic => "MODEL_LOGISTIC",
+            ModelCode::ApmHydrostatic => "MODEL_APM_HYDROSTATIC",
+            ModelCode::ApmConstantPressure => "MODEL_APM_CONSTANT_PRESSURE",
+            ModelCode::Gradient => "MODEL_GRADIENT",
+            ModelCode::Profile => "MODEL_PROFILE",
+            ModelCode::Layered => "MODEL_LAYERED",
+        }
+    }
+}
+
+/// The ground as the straight view's `View.ground` holds it.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GroundCode {
+    None = 0,
+    Plain = 1,
+    Road = 2,
+    Water = 3,
+}
+
+impl GroundCode {
+    const ALL: [(GroundCode, &'static str); 4] = [
+        (GroundCode::None, "GROUND_NONE"),
+        (GroundCode::Plain, "GROUND_PLAIN"),
+        (GroundCode::Road, "GROUND_ROAD"),
+        (GroundCode::Water, "GROUND_WATER"),
+    ];
+}
+
+/// The march's step schedule: a step is `STEP_FRACTION` of the distance travelled plus
+/// `STEP_MIN_M`, at most `STEP_MAX_M` (`step_length` in `ray.wgsl`).
+pub const STEP_FRACTION: f32 = 0.05;
+pub const STEP_MIN_M: f32 = 1.0;
+pub const STEP_MAX_M: f32 = 500.0;
+/// Most schedule steps a pixel integrates its own ray.
+pub const MAX_STEPS: u32 = 4096;
+/// Tile edge of the nearest-depth grid, pixels.
+pub const TILE: u32 = 16;
+/// Farthest a pixel looks for the nearest depth it could meet, in tiles either side.
+pub const TILE_REACH: i32 = 4;
+/// Marks a triangle without texture coordinates in its material index (top bit).
+pub const NO_UV: u32 = 0x8000_0000;
+
+/// A float as a WGSL literal (Rust's shortest round-trip form is valid WGSL).
+fn float(x: f64) -> String {
+    format!("{:?}", x as f32)
+}
+
+/// `const` declarations of every shared fact, in WGSL.
+pub fn prelude() -> String {
+    let mut s = String::from("// Generated from mirage-gpu's wgsl.rs: the Rust constants.\n");
+    // Writing to a String cannot fail.
+    let mut line = |decl: std::fmt::Arguments| {
+        let _ = writeln!(s, "{decl}");
+    };
+    for m in ModelCode::ALL {
+        line(format_args!(
+            "const {}: u32 = {}u;",
+            m.wgsl_name(),
+            m as u32
+        ));
+    }
+    for (g, name) in GroundCode::ALL {
+        line(format_args!("const {name}: u32 = {}u;", g as u32));
+    }
+    for (name, value) in [
+        ("PI", std::f64::consts::PI),
+        ("SKY_DEPTH", SKY_DEPTH_M as f64),
+        ("G_M_OVER_R", G_M_OVER_R),
+        ("GLADSTONE_DALE", GLADSTONE_DALE_PER_PA_K),
+        ("P_REF", P_REF_PA),
+        ("BUMP_CUTOFF_Q", Bump::CUTOFF_Q),
+        ("BUMP_REACH", Bump::CUTOFF_Q.sqrt()),
+        ("STEP_FRACTION", STEP_FRACTION as f64),
+        ("STEP_MIN_M", STEP_MIN_M as f64),
+        ("STEP_MAX_M", STEP_MAX_M as f64),
+    ] {
+        line(format_args!("const {name}: f32 = {};", float(value)));
+    }
+    let [r, g, b] = SUN_RADIANCE.map(|c| float(c as f64));
+    line(format_args!(
+        "const SUN_RADIANCE: vec3<f32> = vec3<f32>({r}, {g}, {b});"
+    ));
+    for (name, value) in [("MAX_STEPS", MAX_STEPS), ("TILE", TILE), ("NO_UV", NO_UV)] {
+        line(format_args!("const {name}: u32 = {value}u;"));
+    }
+    line(format_args!("const TILE_REACH: i32 = {TILE_REACH};"));
+    s
+}
+
+fn assemble(parts: &[&str]) -> String {
+    std::iter::once(prelude())
+        .chain(parts.iter().map(|p| p.to_string()))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+const CAMERA: &str = include_str!("camera.wgsl");
+const FIELD: &str = include_str!("field.wgsl");
+const RAY: &str = include_str!("ray.wgsl");
+
+/// `march.wgsl` with what it includes.
+pub fn march() -> String {
+    assemble(&[CAMERA, FIELD, RAY, include_str!("march.wgsl")])
+}
+
+/// `straight.wgsl` with what it includes.
+pub fn straight() -> String {
+    assemble(&[CAMERA, include_str!("straight.wgsl")])
+}
+
+/// `probe.wgsl` with what it includes.
+pub fn probe() -> String {
+    assemble(&[CAMERA, FIELD, RAY, include_str!("probe.wgsl")])
+}
