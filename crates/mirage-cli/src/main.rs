@@ -74,7 +74,10 @@ fn edit(scene: Option<PathBuf>) -> Result<ExitCode, run::Failure> {
         let path = scene.filter(|p| !p.to_string_lossy().starts_with("builtin:"));
         mirage_edit::run(s, path)
             .map(|_| ExitCode::SUCCESS)
-            .map_err(run::runtime)
+            .map_err(|e| match e {
+                mirage_edit::EditError::Scene(e) => run::input(e),
+                e => run::runtime(e),
+            })
     })
 }
 

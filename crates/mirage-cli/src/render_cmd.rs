@@ -4,9 +4,9 @@ use crate::run::{Failure, input, load_scene, runtime, solve_scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::Camera;
 use mirage_core::scene::Scene;
-use mirage_render::image_io::{self, Rgb};
-use mirage_render::output::write_atomic;
-use mirage_render::overlay::{self, Marker};
+use mirage_render::image_io;
+use mirage_render::output::{ImageFormat, frame_path, write_atomic, write_frame, write_image};
+use mirage_render::overlay::Marker;
 use mirage_render::render::{Aovs, Frame, Renderer};
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
@@ -109,28 +109,6 @@ impl Backend {
 
 const MAX_SIZE: u32 = 16_384;
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Format {
-    Png,
-    Exr,
-}
-
-fn format_of(path: &Path, field: &str) -> Result<Format, Failure> {
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("png") => Ok(Format::Png),
-        Some("exr") => Ok(Format::Exr),
-        _ => Err(input(format!(
-            "{}: field `{field}`: unsupported image format; use .png or .exr",
-            path.display()
-        ))),
-    }
-}
-
 /// `A-B` or `A`, with `A ≤ B`.
 fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
     let bad = |why: &str| {
@@ -158,38 +136,6 @@ fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
         return Err(bad("is absurdly long"));
     }
     Ok((a, b))
-}
-
-/// The file for `frame`: `####` in the name becomes the zero-padded number, else `.NNNN` is
-/// inserted before the extension.
-pub fn frame_path(out: &Path, frame: i64) -> PathBuf {
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let renamed = match (name.find('#'), name.rfind('#')) {
-        (Some(a), Some(b)) => format!(
-            "{}{:0width$}{}",
-            &name[..a],
-            frame,
-            &name[b + 1..],
-            width = b - a + 1
-        ),
-        _ => match name.rsplit_once('.') {
-            Some((stem, ext)) => format!("{stem}.{frame:04}.{ext}"),
-            None => format!("{name}.{frame:04}"),
-        },
-    };
-    out.with_file_name(renamed)
-}
-
-/// `dir/stem.suffix.exr` beside `out`.
-fn beside(out: &Path, suffix: &str) -> PathBuf {
-    let stem = out
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    out.with_file_name(format!("{stem}.{suffix}.exr"))
 }
 
 fn progress_bar(len: u64, label: &str) -> ProgressBar {
@@ -245,53 +191,8 @@ fn markers(scene: &Scene) -> Vec<Marker> {
         .collect()
 }
 
-fn to_rgb(frame: &Frame) -> Rgb {
-    Rgb {
-        width: frame.width,
-        height: frame.height,
-        pixels: frame.color.clone(),
-    }
-}
-
-fn srgb8(frame: &Frame) -> image::RgbImage {
-    let bytes: Vec<u8> = frame
-        .color
-        .iter()
-        .flat_map(|p| p.map(image_io::linear_to_srgb8))
-        .collect();
-    image::RgbImage::from_raw(frame.width as u32, frame.height as u32, bytes).unwrap_or_default()
-}
-
-/// Writes a frame and its planes.
-fn write_frame(
-    frame: &Frame,
-    out: &Path,
-    format: Format,
-    overlay_of: Option<(&Camera, &[Marker])>,
-) -> Result<(), Failure> {
-    match format {
-        Format::Exr => image_io::write_exr(out, &to_rgb(frame)).map_err(runtime)?,
-        Format::Png => {
-            let mut img = srgb8(frame);
-            if let Some((camera, markers)) = overlay_of {
-                overlay::draw(&mut img, camera, markers);
-            }
-            image_io::write_png8(out, frame.width, frame.height, img.as_raw()).map_err(runtime)?;
-        }
-    }
-    if let Some(depth) = &frame.depth {
-        image_io::write_depth_exr(&beside(out, "depth"), frame.width, frame.height, depth)
-            .map_err(runtime)?;
-    }
-    if let Some(stmap) = &frame.stmap {
-        image_io::write_stmap_exr(&beside(out, "stmap"), frame.width, frame.height, stmap)
-            .map_err(runtime)?;
-    }
-    Ok(())
-}
-
 pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
-    let format = format_of(&args.out, "--out")?;
+    let format = ImageFormat::of(&args.out, "--out")?;
     let mut aovs = Aovs::default();
     for a in args
         .aov
@@ -310,7 +211,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             }
         }
     }
-    if args.overlay && format != Format::Png {
+    if args.overlay && format != ImageFormat::Png {
         return Err(input(
             "field `--overlay`: markers are drawn into 8-bit images; use a .png output",
         ));
@@ -430,12 +331,12 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             format!("{name}-curved.png"),
             format!("{name}-overlay.png"),
         ];
-        write_frame(&straight, &args.out.join(&files[0]), Format::Png, None)?;
-        write_frame(&curved, &args.out.join(&files[1]), Format::Png, None)?;
+        write_frame(&straight, &args.out.join(&files[0]), ImageFormat::Png, None)?;
+        write_frame(&curved, &args.out.join(&files[1]), ImageFormat::Png, None)?;
         write_frame(
             &curved,
             &args.out.join(&files[2]),
-            Format::Png,
+            ImageFormat::Png,
             Some((&camera, &marks)),
         )?;
         let residual = solution.state.max_distance_m();
@@ -463,8 +364,8 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
                 .join(" | ")
         );
     }
-    write_atomic(&args.out.join("index.html"), html.as_bytes()).map_err(runtime)?;
-    write_atomic(&args.out.join("index.md"), md.as_bytes()).map_err(runtime)?;
+    write_atomic(&args.out.join("index.html"), html.as_bytes())?;
+    write_atomic(&args.out.join("index.md"), md.as_bytes())?;
     eprintln!(
         "mirage demo: wrote {}",
         args.out.join("index.html").display()
@@ -473,14 +374,10 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
 }
 
 pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure> {
-    let format = format_of(out, "--out")?;
-    let plate = image_io::read_image(plate).map_err(input)?;
-    let map = image_io::read_stmap(stmap).map_err(input)?;
+    ImageFormat::of(out, "--out")?;
+    let plate = image_io::read_image(plate)?;
+    let map = image_io::read_stmap(stmap)?;
     let (warped, _) = mirage_render::warp::warp(&plate, &map);
-    match format {
-        Format::Png => image_io::write_png(out, &warped),
-        Format::Exr => image_io::write_exr(out, &warped),
-    }
-    .map_err(runtime)?;
+    write_image(out, &warped, "--out")?;
     Ok(ExitCode::SUCCESS)
 }

@@ -22,6 +22,13 @@ pub struct Failure {
     pub message: String,
 }
 
+impl From<mirage_render::output::FileError> for Failure {
+    /// A bad input file exits 2, a failed write 1.
+    fn from(e: mirage_render::output::FileError) -> Failure {
+        if e.is_input() { input(e) } else { runtime(e) }
+    }
+}
+
 pub fn input(message: impl ToString) -> Failure {
     Failure {
         code: 2,
@@ -266,7 +273,7 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
     };
     let json = serde_json::to_string_pretty(&report).map_err(runtime)?;
     if let Some(out) = &args.out {
-        write_atomic(out, format!("{json}\n").as_bytes()).map_err(runtime)?;
+        write_atomic(out, format!("{json}\n").as_bytes())?;
     }
     if args.json {
         println!("{json}");
@@ -450,7 +457,7 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
                 }
             }
         };
-        write_atomic(out, &bytes).map_err(runtime)?;
+        write_atomic(out, &bytes)?;
     }
     Ok(ExitCode::SUCCESS)
 }

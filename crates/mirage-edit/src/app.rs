@@ -127,8 +127,8 @@ pub struct Markers {
 
 impl Editor {
     /// An editor on `scene` (read from `path`, if it came from a file).
-    pub fn new(scene: Scene, path: Option<PathBuf>) -> Result<Editor, String> {
-        let world = world(&scene).map_err(|e| e.to_string())?;
+    pub fn new(scene: Scene, path: Option<PathBuf>) -> Result<Editor, crate::EditError> {
+        let world = world(&scene)?;
         let mut session = Session::new(scene);
         // Show the scene's pairs solved from the start.
         session.solve();
@@ -226,15 +226,7 @@ impl Editor {
     pub fn save(&mut self, path: PathBuf) {
         let mut scene = self.session.scene.clone();
         scene.camera = self.session.scene.camera;
-        let text = scene.to_toml();
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .map_or_else(|| PathBuf::from("."), |d| d.to_path_buf());
-        let result = tempfile::NamedTempFile::new_in(&dir)
-            .and_then(|mut f| std::io::Write::write_all(&mut f, text.as_bytes()).map(|_| f))
-            .map_err(|e| e.to_string())
-            .and_then(|f| f.persist(&path).map_err(|e| e.error.to_string()));
+        let result = mirage_render::output::write_atomic(&path, scene.to_toml().as_bytes());
         match result {
             Ok(_) => {
                 self.note_recent(&path);
@@ -242,14 +234,14 @@ impl Editor {
                 self.path_text = path.display().to_string();
                 self.path = Some(path);
             }
-            Err(e) => self.error = Some(format!("{}: {e}", path.display())),
+            Err(e) => self.error = Some(e.to_string()),
         }
     }
 
     /// Renders the current view at the scene camera's full resolution with curved rays (or
     /// straight ones in the Straight mode) to `path` (.png or .exr), with its STMap beside it.
     pub fn export(&mut self, path: PathBuf) {
-        use mirage_render::image_io::{Rgb, write_exr, write_png, write_stmap_exr};
+        use mirage_render::output::{ImageFormat, write_frame};
         let s = &self.session.scene;
         let cam = Camera {
             width: s.camera.width,
@@ -264,35 +256,10 @@ impl Editor {
                 },
                 &|_| {},
             );
-        let image = Rgb {
-            width: frame.width,
-            height: frame.height,
-            pixels: frame.color.clone(),
-        };
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        let written = match ext.as_deref() {
-            Some("png") => write_png(&path, &image),
-            Some("exr") => write_exr(&path, &image),
-            _ => Err(format!("{}: export to .png or .exr", path.display())),
-        }
-        .and_then(|()| {
-            let stem = path
-                .file_stem()
-                .map(|x| x.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let stmap = frame.stmap.unwrap_or_default();
-            write_stmap_exr(
-                &path.with_file_name(format!("{stem}.stmap.exr")),
-                frame.width,
-                frame.height,
-                &stmap,
-            )
-        });
+        let written = ImageFormat::of(&path, "export")
+            .and_then(|format| write_frame(&frame, &path, format, None));
         if let Err(e) = written {
-            self.error = Some(e);
+            self.error = Some(e.to_string());
         }
     }
 

@@ -16,8 +16,19 @@ pub mod state;
 
 use std::path::PathBuf;
 
+/// Why the editor could not open.
+#[derive(Debug, thiserror::Error)]
+pub enum EditError {
+    /// The scene's meshes cannot be loaded (the user's input).
+    #[error(transparent)]
+    Scene(#[from] mirage_render::mesh::MeshError),
+    /// No window or no graphics for it.
+    #[error("cannot open the editor window: {0}")]
+    Window(#[from] eframe::Error),
+}
+
 /// Opens the editor window on `scene` (a built-in demo when `None`).
-pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<(), String> {
+pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<(), EditError> {
     let mut editor = app::Editor::new(scene, path)?;
     if let Some(config) = std::env::var_os("XDG_CONFIG_HOME")
         .map(PathBuf::from)
@@ -45,6 +56,6 @@ pub fn run(scene: mirage_core::scene::Scene, path: Option<PathBuf>) -> Result<()
             }
             Ok(Box::new(editor))
         }),
-    )
-    .map_err(|e| e.to_string())
+    )?;
+    Ok(())
 }

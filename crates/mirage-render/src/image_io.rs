@@ -3,7 +3,7 @@
 //! target's folder that is renamed into place, so no half-written image is ever left.
 
 use crate::mesh::srgb_to_linear;
-use crate::output::atomically;
+use crate::output::{FileError, atomically};
 use std::path::Path;
 
 /// An image in memory: linear RGB, row-major from the top-left.
@@ -33,19 +33,18 @@ pub fn to_srgba8(pixels: &[[f32; 3]]) -> Vec<u8> {
         .collect()
 }
 
-fn check_finite(path: &Path, values: impl Iterator<Item = f32>) -> Result<(), String> {
+fn check_finite(path: &Path, values: impl Iterator<Item = f32>) -> Result<(), FileError> {
     let mut values = values;
     if values.any(|v| v.is_nan()) {
-        return Err(format!(
-            "{}: refusing to write an image with NaN values",
-            path.display()
-        ));
+        return Err(FileError::NotANumber {
+            path: path.to_path_buf(),
+        });
     }
     Ok(())
 }
 
 /// Writes an 8-bit sRGB PNG.
-pub fn write_png(path: &Path, image: &Rgb) -> Result<(), String> {
+pub fn write_png(path: &Path, image: &Rgb) -> Result<(), FileError> {
     check_finite(path, image.pixels.iter().flatten().copied())?;
     let bytes: Vec<u8> = image
         .pixels
@@ -56,7 +55,7 @@ pub fn write_png(path: &Path, image: &Rgb) -> Result<(), String> {
 }
 
 /// Writes 8-bit RGB bytes as PNG.
-pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Result<(), String> {
+pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Result<(), FileError> {
     atomically(path, |tmp| {
         image::save_buffer_with_format(
             tmp,
@@ -66,12 +65,12 @@ pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Res
             image::ExtendedColorType::Rgb8,
             image::ImageFormat::Png,
         )
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| FileError::write(path, e))
     })
 }
 
 /// Writes linear RGB as a 32-bit float OpenEXR.
-pub fn write_exr(path: &Path, image: &Rgb) -> Result<(), String> {
+pub fn write_exr(path: &Path, image: &Rgb) -> Result<(), FileError> {
     check_finite(path, image.pixels.iter().flatten().copied())?;
     let w = image.width;
     atomically(path, |tmp| {
@@ -79,7 +78,7 @@ pub fn write_exr(path: &Path, image: &Rgb) -> Result<(), String> {
             let p = image.pixels[y * w + x];
             (p[0], p[1], p[2])
         })
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| FileError::write(path, e))
     })
 }
 
@@ -89,7 +88,7 @@ pub fn write_depth_exr(
     width: usize,
     height: usize,
     depth: &[f32],
-) -> Result<(), String> {
+) -> Result<(), FileError> {
     use exr::prelude::*;
     check_finite(path, depth.iter().copied())?;
     let channels = SpecificChannels::build()
@@ -99,7 +98,7 @@ pub fn write_depth_exr(
         Image::from_channels((width, height), channels)
             .write()
             .to_file(tmp)
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(|e| FileError::write(path, e))
     })
 }
 
@@ -110,20 +109,19 @@ pub fn write_stmap_exr(
     width: usize,
     height: usize,
     stmap: &[Option<[f32; 2]>],
-) -> Result<(), String> {
+) -> Result<(), FileError> {
     check_finite(path, stmap.iter().flatten().flatten().copied())?;
     atomically(path, |tmp| {
         exr::prelude::write_rgba_file(tmp, width, height, |x, y| match stmap[y * width + x] {
             Some([u, v]) => (u, v, 0.0f32, 1.0f32),
             None => (0.0, 0.0, 0.0, 0.0),
         })
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| FileError::write(path, e))
     })
 }
 
 /// Reads an image as linear RGB: OpenEXR as stored, PNG/JPEG decoded from sRGB.
-pub fn read_image(path: &Path) -> Result<Rgb, String> {
-    let name = path.display();
+pub fn read_image(path: &Path) -> Result<Rgb, FileError> {
     if is_exr(path) {
         let (w, h, px) = read_exr_rgba(path)?;
         return Ok(Rgb {
@@ -133,7 +131,7 @@ pub fn read_image(path: &Path) -> Result<Rgb, String> {
         });
     }
     let img = image::open(path)
-        .map_err(|e| format!("{name}: {e}"))?
+        .map_err(|e| FileError::read(path, e))?
         .to_rgb8();
     Ok(Rgb {
         width: img.width() as usize,
@@ -152,7 +150,7 @@ pub struct StMap {
 }
 
 /// Reads an STMap: an OpenEXR (`A = 0` marks undefined pixels) or a 16- or 8-bit PNG.
-pub fn read_stmap(path: &Path) -> Result<StMap, String> {
+pub fn read_stmap(path: &Path) -> Result<StMap, FileError> {
     if is_exr(path) {
         let (w, h, px) = read_exr_rgba(path)?;
         let uv = px
@@ -166,7 +164,7 @@ pub fn read_stmap(path: &Path) -> Result<StMap, String> {
         });
     }
     let img = image::open(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(|e| FileError::read(path, e))?
         .to_rgba16();
     let map = img
         .pixels()
@@ -185,7 +183,7 @@ fn is_exr(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
 }
 
-fn read_exr_rgba(path: &Path) -> Result<(usize, usize, Vec<[f32; 4]>), String> {
+fn read_exr_rgba(path: &Path) -> Result<(usize, usize, Vec<[f32; 4]>), FileError> {
     let image = exr::prelude::read_first_rgba_layer_from_file(
         path,
         |res, _| {
@@ -198,7 +196,7 @@ fn read_exr_rgba(path: &Path) -> Result<(usize, usize, Vec<[f32; 4]>), String> {
             px[pos.y() * *w + pos.x()] = [r, g, b, a]
         },
     )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    .map_err(|e| FileError::read(path, e))?;
     let (w, px) = image.layer_data.channel_data.pixels;
     let h = px.len() / w.max(1);
     Ok((w, h, px))

@@ -1,15 +1,60 @@
-//! Files written atomically: the contents go to a temp file beside the target, which is
-//! renamed into place only once it is complete, so a failed or interrupted run never leaves
-//! a half-written output. Every writer of the renderer and the CLI goes through here.
+//! Output files, one definition each: atomic writes (the contents go to a temp file beside
+//! the target, renamed into place only once complete, so a failed or interrupted run never
+//! leaves a half-written output), the image format a file name asks for, the names of a
+//! frame's planes (`NAME.depth.exr`, `NAME.stmap.exr`) and of a sequence's frames, writing a
+//! rendered frame with its planes, and the typed error of all file work.
 
-use std::path::Path;
+use crate::image_io::{self, Rgb};
+use crate::overlay::{self, Marker};
+use crate::render::Frame;
+use mirage_core::camera::Camera;
+use std::path::{Path, PathBuf};
+
+/// What went wrong with a file. [`FileError::Read`] and [`FileError::Format`] are the user's
+/// input; the others are the machine's.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FileError {
+    /// An input file that cannot be read or decoded.
+    #[error("{}: {message}", path.display())]
+    Read { path: PathBuf, message: String },
+    /// A file name whose extension names no format we write.
+    #[error("{}: field `{field}`: unsupported image format; use .png or .exr", path.display())]
+    Format { path: PathBuf, field: String },
+    /// An output that cannot be written.
+    #[error("{}: {message}", path.display())]
+    Write { path: PathBuf, message: String },
+    /// Pixels that are not numbers, which no output may carry.
+    #[error("{}: refusing to write an image with NaN values", path.display())]
+    NotANumber { path: PathBuf },
+}
+
+impl FileError {
+    pub fn read(path: &Path, e: impl ToString) -> FileError {
+        FileError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+
+    pub fn write(path: &Path, e: impl ToString) -> FileError {
+        FileError::Write {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+
+    /// Whether the error is in what the user gave (exit code 2) rather than in writing.
+    pub fn is_input(&self) -> bool {
+        matches!(self, FileError::Read { .. } | FileError::Format { .. })
+    }
+}
 
 /// Writes `path` by `write`, which fills the temp file whose path it is given (named
 /// `.mirage-*` with the target's extension, in the target's folder).
 pub fn atomically(
     path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), String> {
+    write: impl FnOnce(&Path) -> Result<(), FileError>,
+) -> Result<(), FileError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -23,23 +68,127 @@ pub fn atomically(
         .suffix(&suffix)
         .tempfile_in(dir)
         .map_err(|e| {
-            format!(
-                "{}: cannot create a file in {}: {e}",
-                path.display(),
-                dir.display()
+            FileError::write(
+                path,
+                format!("cannot create a file in {}: {e}", dir.display()),
             )
         })?;
     write(tmp.path())?;
     tmp.persist(path)
         .map(|_| ())
-        .map_err(|e| format!("{}: {}", path.display(), e.error))
+        .map_err(|e| FileError::write(path, e.error))
 }
 
 /// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     atomically(path, |tmp| {
-        std::fs::write(tmp, bytes).map_err(|e| format!("{}: {e}", path.display()))
+        std::fs::write(tmp, bytes).map_err(|e| FileError::write(path, e))
     })
+}
+
+/// An image format we write, by file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// 8-bit sRGB.
+    Png,
+    /// Linear 32-bit float.
+    Exr,
+}
+
+impl ImageFormat {
+    /// The format `path` asks for; `field` names the option or field it came from.
+    pub fn of(path: &Path, field: &str) -> Result<ImageFormat, FileError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("png") => Ok(ImageFormat::Png),
+            Some("exr") => Ok(ImageFormat::Exr),
+            _ => Err(FileError::Format {
+                path: path.to_path_buf(),
+                field: field.to_string(),
+            }),
+        }
+    }
+}
+
+/// Writes a linear image in the format its name asks for.
+pub fn write_image(path: &Path, image: &Rgb, field: &str) -> Result<(), FileError> {
+    match ImageFormat::of(path, field)? {
+        ImageFormat::Png => image_io::write_png(path, image),
+        ImageFormat::Exr => image_io::write_exr(path, image),
+    }
+}
+
+/// `dir/stem.PLANE.exr` beside the image `out`: where a frame's depth or STMap goes.
+pub fn plane_path(out: &Path, plane: &str) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.with_file_name(format!("{stem}.{plane}.exr"))
+}
+
+/// The file for `frame` of a sequence: `####` in the name becomes the zero-padded number,
+/// else `.NNNN` is inserted before the extension.
+pub fn frame_path(out: &Path, frame: i64) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let renamed = match (name.find('#'), name.rfind('#')) {
+        (Some(a), Some(b)) => format!(
+            "{}{:0width$}{}",
+            &name[..a],
+            frame,
+            &name[b + 1..],
+            width = b - a + 1
+        ),
+        _ => match name.rsplit_once('.') {
+            Some((stem, ext)) => format!("{stem}.{frame:04}.{ext}"),
+            None => format!("{name}.{frame:04}"),
+        },
+    };
+    out.with_file_name(renamed)
+}
+
+/// Writes a rendered frame to `out` in `format`, with the pair markers drawn in where
+/// `overlay` gives them (PNG only), and its depth and STMap planes where it has them.
+pub fn write_frame(
+    frame: &Frame,
+    out: &Path,
+    format: ImageFormat,
+    overlay: Option<(&Camera, &[Marker])>,
+) -> Result<(), FileError> {
+    let image = Rgb {
+        width: frame.width,
+        height: frame.height,
+        pixels: frame.color.clone(),
+    };
+    match (format, overlay) {
+        (ImageFormat::Exr, _) => image_io::write_exr(out, &image)?,
+        (ImageFormat::Png, None) => image_io::write_png(out, &image)?,
+        (ImageFormat::Png, Some((camera, markers))) => {
+            let bytes: Vec<u8> = frame
+                .color
+                .iter()
+                .flat_map(|p| p.map(image_io::linear_to_srgb8))
+                .collect();
+            let mut img = image::RgbImage::from_raw(frame.width as u32, frame.height as u32, bytes)
+                .unwrap_or_default();
+            overlay::draw(&mut img, camera, markers);
+            image_io::write_png8(out, frame.width, frame.height, img.as_raw())?;
+        }
+    }
+    if let Some(depth) = &frame.depth {
+        image_io::write_depth_exr(&plane_path(out, "depth"), frame.width, frame.height, depth)?;
+    }
+    if let Some(stmap) = &frame.stmap {
+        image_io::write_stmap_exr(&plane_path(out, "stmap"), frame.width, frame.height, stmap)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -50,11 +199,34 @@ mod tests {
     fn a_failed_write_leaves_neither_the_target_nor_a_temp_file() {
         let dir = tempfile::tempdir().expect("a temp dir");
         let target = dir.path().join("out.json");
-        let e = atomically(&target, |_| Err("encoder failed".into())).unwrap_err();
-        assert_eq!(e, "encoder failed");
+        let e = atomically(&target, |_| {
+            Err(FileError::write(&target, "encoder failed"))
+        })
+        .unwrap_err();
+        assert_eq!(e, FileError::write(&target, "encoder failed"));
+        assert!(!e.is_input());
         assert_eq!(std::fs::read_dir(dir.path()).expect("readable").count(), 0);
         write_atomic(&target, b"{}").expect("writes");
         assert_eq!(std::fs::read(&target).expect("written"), b"{}");
         assert_eq!(std::fs::read_dir(dir.path()).expect("readable").count(), 1);
+    }
+
+    #[test]
+    fn formats_planes_and_frames_are_named_from_the_output() {
+        let p = Path::new("out/shot.EXR");
+        assert_eq!(ImageFormat::of(p, "--out"), Ok(ImageFormat::Exr));
+        let e = ImageFormat::of(Path::new("a.tif"), "--out").unwrap_err();
+        assert!(e.is_input());
+        assert_eq!(
+            e.to_string(),
+            "a.tif: field `--out`: unsupported image format; use .png or .exr"
+        );
+        assert_eq!(plane_path(p, "depth"), Path::new("out/shot.depth.exr"));
+        assert_eq!(
+            frame_path(Path::new("f.####.png"), 7),
+            Path::new("f.0007.png")
+        );
+        assert_eq!(frame_path(Path::new("f.png"), 12), Path::new("f.0012.png"));
+        assert_eq!(frame_path(Path::new("f"), 3), Path::new("f.0003"));
     }
 }
