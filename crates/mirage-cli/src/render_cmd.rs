@@ -12,7 +12,8 @@ use mirage_render::scene_world::world;
 use mirage_render::world::World;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -52,6 +53,21 @@ pub struct RenderArgs {
     /// the straight view also sees.
     #[arg(long)]
     pub gpu: bool,
+    /// Give up on a frame that takes longer than this (seconds): an absurd scene or size
+    /// fails with exit code 2 instead of running for hours.
+    #[arg(long, default_value_t = DEFAULT_TIME_LIMIT_S, value_parser = positive_s)]
+    pub time_limit_s: f64,
+}
+
+/// How long one frame may take by default, seconds.
+pub const DEFAULT_TIME_LIMIT_S: f64 = 1800.0;
+
+/// A `--time-limit-s` value: a finite positive number of seconds.
+fn positive_s(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v < 1e9 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number of seconds")),
+    }
 }
 
 /// Where frames are rendered.
@@ -91,9 +107,10 @@ impl Backend {
         straight: bool,
         aovs: Aovs,
         label: &str,
+        limit_s: f64,
     ) -> Result<Frame, Failure> {
         match self {
-            Backend::Cpu => Ok(render_view(world, scene, camera, straight, aovs, label)),
+            Backend::Cpu => render_view(world, scene, camera, straight, aovs, label, limit_s),
             #[cfg(feature = "gpu")]
             Backend::Gpu(r) => r
                 .render(scene, camera, straight, aovs)
@@ -149,7 +166,7 @@ fn progress_bar(len: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// Renders one view on the CPU, with a progress bar.
+/// Renders one view on the CPU, with a progress bar, giving up after `limit_s` seconds.
 fn render_view(
     world: &World,
     scene: &Scene,
@@ -157,12 +174,36 @@ fn render_view(
     straight: bool,
     aovs: Aovs,
     label: &str,
-) -> Frame {
+    limit_s: f64,
+) -> Result<Frame, Failure> {
     let renderer = Renderer::of_scene(world, scene, camera, straight);
     let bar = progress_bar(camera.height as u64, label);
-    let frame = renderer.render(aovs, &|rows| bar.set_position(rows as u64));
+    let (cancel, done) = (AtomicBool::new(false), AtomicBool::new(false));
+    let frame = std::thread::scope(|scope| {
+        let watchdog = scope.spawn(|| {
+            let deadline = Instant::now() + Duration::from_secs_f64(limit_s);
+            while !done.load(Ordering::Relaxed) {
+                let now = Instant::now();
+                if now >= deadline {
+                    cancel.store(true, Ordering::Relaxed);
+                    return;
+                }
+                std::thread::park_timeout(deadline - now);
+            }
+        });
+        let frame = renderer.render_unless(aovs, &|rows| bar.set_position(rows as u64), &cancel);
+        done.store(true, Ordering::Relaxed);
+        watchdog.thread().unpark();
+        frame
+    });
     bar.finish_and_clear();
-    frame
+    frame.ok_or_else(|| {
+        input(format!(
+            "field `--time-limit-s`: the {}×{} render of {label} ran past {limit_s} s; \
+             give more with --time-limit-s, or render smaller",
+            camera.width, camera.height
+        ))
+    })
 }
 
 fn markers(scene: &Scene) -> Vec<Marker> {
@@ -268,7 +309,15 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let frame = backend.render(&world, &scene, camera, args.straight, aovs, &label)?;
+        let frame = backend.render(
+            &world,
+            &scene,
+            camera,
+            args.straight,
+            aovs,
+            &label,
+            args.time_limit_s,
+        )?;
         write_frame(
             &frame,
             &out,
@@ -317,7 +366,8 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             true,
             Aovs::default(),
             &format!("{name} straight"),
-        );
+            DEFAULT_TIME_LIMIT_S,
+        )?;
         let curved = render_view(
             &world,
             &scene,
@@ -325,7 +375,8 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             false,
             Aovs::default(),
             &format!("{name} curved"),
-        );
+            DEFAULT_TIME_LIMIT_S,
+        )?;
         let files = [
             format!("{name}-straight.png"),
             format!("{name}-curved.png"),

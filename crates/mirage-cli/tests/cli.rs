@@ -801,3 +801,37 @@ fn render_on_the_gpu_refuses_layers_with_bumps_naming_the_flag() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--gpu"));
     assert!(!out.exists());
 }
+
+#[test]
+fn a_render_past_its_time_limit_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.png");
+    let started = std::time::Instant::now();
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--width",
+        "8000",
+        "--height",
+        "6000",
+        "--time-limit-s",
+        "0.3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2, "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("--time-limit-s"), "{stderr}");
+    assert!(!out.exists());
+    // It stopped near the limit, not after the whole frame (minutes on this machine).
+    assert!(started.elapsed().as_secs_f64() < 60.0);
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--time-limit-s",
+        "-1",
+        "--out",
+        "x.png",
+    ]);
+    assert_eq!(code(&o), 2);
+}

@@ -185,7 +185,7 @@ trait System<T: Real, const N: usize> {
     fn sample(&self, s_m: f64, y: &SVector<T, N>, n: T) -> PathSample<T>;
 }
 
-/// The ray equation in 3D: `y = (x, v)`, `dy/ds = (v/n, ∇n)`.
+/// The ray equation (thesis §4.2) in 3D: `y = (x, v)`, `dy/ds = (v/n, ∇n)`.
 struct Free<'a, T> {
     field: &'a IndexField,
     p: &'a [T],
@@ -210,7 +210,8 @@ impl<T: Real> System<T, 6> for Free<'_, T> {
     }
 }
 
-/// The ray equation of a stratified field, `n = n(h)`, reduced to the ray's vertical plane.
+/// The ray equation (thesis §4.2) of a stratified field, `n = n(h)`, reduced to the ray's
+/// vertical plane.
 ///
 /// There `n·cos(elevation)` is conserved, so the horizontal part of `v` is the constant
 /// `β·ê` (`ê` the horizontal launch direction). The state is `y = (r, h, w)`: horizontal
