@@ -28,6 +28,17 @@
 //!   solver (`examples/solve-suite.rs`, `tests/suite.rs`).
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
 //!
+//! # Equations
+//! Each implementation of a thesis equation carries its tag (`Eq. 4.x`, or `§4.2` for the
+//! unnumbered ray equation) in a comment, Rust and WGSL alike:
+//!
+//! | thesis | what | where |
+//! |---|---|---|
+//! | §4.2 | ray equation `dv/ds = ∇n`, `dx/ds = v/n` | `mirage-core/src/path.rs` (`Free`, `Planar`); `mirage-gpu/src/ray.wgsl` (`rate`, `rk4`) |
+//! | Eq. 4.1 | `dist_i = inf_s ‖x(s) − x_src‖` and the cost `Σ dist_i` | `mirage-core/src/pairs.rs` (`closest_point`); `mirage-core/src/solver/mod.rs` (`Cost`, residuals) |
+//! | Eq. 4.2 | APM temperature `T(h)` | `mirage-core/src/field/apm.rs`; `mirage-gpu/src/field.wgsl` (`altitude`) |
+//! | Eq. 4.3 | logistic approximation `n(h)` | `mirage-core/src/field/logistic.rs`; `mirage-gpu/src/field.wgsl` (`logistic`, `altitude`) |
+//!
 //! ```
 //! use mirage_core::scene::Scene;
 //! use mirage_core::solver::solve;

@@ -1,0 +1,178 @@
+//! The [`IndexField`] from `[atmosphere]`: the model, its own keys, and the bumps.
+
+use super::SceneError;
+use super::raw::{RawAtmosphere, RawBump, S};
+use super::validate::Ctx;
+use crate::field::{Apm, Bump, IndexField, Layered, Model, Pressure, Profile};
+use std::path::Path;
+
+/// A model a scene file can name.
+struct ModelEntry {
+    name: &'static str,
+    /// The `[atmosphere]` key only this model takes.
+    key: Option<&'static str>,
+    build: fn(&Ctx<'_>, &RawAtmosphere, &Path) -> Result<Model, SceneError>,
+}
+
+/// The models in the order errors list them: the one place scene files' model names are
+/// read ([`Model::name`] writes them back).
+const MODELS: &[ModelEntry] = &[
+    ModelEntry {
+        name: "logistic",
+        key: None,
+        build: |_, _, _| Ok(Model::Logistic),
+    },
+    ModelEntry {
+        name: "apm",
+        key: Some("pressure"),
+        build: |ctx, atm, _| ctx.apm(atm),
+    },
+    ModelEntry {
+        name: "profile",
+        key: Some("profile"),
+        build: |ctx, atm, base_dir| ctx.profile(atm, base_dir),
+    },
+    ModelEntry {
+        name: "layered",
+        key: Some("layers"),
+        build: |ctx, atm, _| ctx.layered(atm),
+    },
+    ModelEntry {
+        name: "gradient",
+        key: None,
+        build: |_, _, _| Ok(Model::Gradient),
+    },
+];
+
+impl Ctx<'_> {
+    /// The field `[atmosphere]` describes; `base_dir` resolves a profile's path.
+    pub(super) fn field(
+        &self,
+        atm: &RawAtmosphere,
+        base_dir: &Path,
+    ) -> Result<IndexField, SceneError> {
+        let model = self.pick(&atm.model, "atmosphere.model", MODELS, |m| m.name)?;
+        for (key, span) in [
+            ("profile", atm.profile.as_ref().map(|p| p.span())),
+            ("pressure", atm.pressure.as_ref().map(|p| p.span())),
+            ("layers", atm.layers.as_ref().map(|p| p.span())),
+        ] {
+            if let Some(span) = span
+                && model.key != Some(key)
+            {
+                return Err(self.err(
+                    span,
+                    &format!("atmosphere.{key}"),
+                    format!("does not apply to model `{}`", model.name),
+                ));
+            }
+        }
+        let mut field = IndexField::new((model.build)(self, atm, base_dir)?);
+        field.bumps = self.bumps(&atm.bumps)?;
+        Ok(field)
+    }
+
+    fn apm(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {
+        let pressure = match &atm.pressure {
+            Some(p)
+                if self.choice(p, "atmosphere.pressure", &["hydrostatic", "constant"])?
+                    == "constant" =>
+            {
+                Pressure::Constant
+            }
+            _ => Pressure::Hydrostatic,
+        };
+        Ok(Model::Apm(Apm { pressure }))
+    }
+
+    fn profile(&self, atm: &RawAtmosphere, base_dir: &Path) -> Result<Model, SceneError> {
+        let file = atm.profile.as_ref().ok_or_else(|| {
+            self.err(
+                atm.model.span(),
+                "atmosphere.profile",
+                "model `profile` needs `profile = \"FILE.csv\"`".into(),
+            )
+        })?;
+        let path = base_dir.join(file.get_ref());
+        let profile = Profile::load(&path).map_err(|e| SceneError {
+            file: e.file,
+            line: e.line as usize,
+            column: 0,
+            field: e.field,
+            message: e.message,
+        })?;
+        Ok(Model::Profile(profile))
+    }
+
+    fn layered(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {
+        let layers = atm.layers.as_ref().ok_or_else(|| {
+            self.err(
+                atm.model.span(),
+                "atmosphere.layers",
+                "model `layered` needs `[[atmosphere.layers]]` with base_m and n".into(),
+            )
+        })?;
+        let mut values = Vec::new();
+        for (i, l) in layers.get_ref().iter().enumerate() {
+            let l = l.get_ref();
+            values.push((
+                self.finite(&l.base_m, &format!("atmosphere.layers[{i}].base_m"))?,
+                self.positive(&l.n, &format!("atmosphere.layers[{i}].n"))?,
+            ));
+        }
+        Ok(Model::Layered(Layered::new(&values).map_err(|m| {
+            self.err(layers.span(), "atmosphere.layers", m)
+        })?))
+    }
+
+    fn bumps(&self, raw: &[S<RawBump>]) -> Result<Vec<Bump>, SceneError> {
+        let mut bumps = Vec::new();
+        for (i, b) in raw.iter().enumerate() {
+            let rb = b.get_ref();
+            let at = |k: &str| format!("atmosphere.bumps[{i}].{k}");
+            let amplitude = self.finite(&rb.amplitude, &at("amplitude"))?;
+            let bound = Bump::AMPLITUDE_BOUND;
+            if amplitude.abs() > bound {
+                return Err(self.err(
+                    rb.amplitude.span(),
+                    &at("amplitude"),
+                    format!("{amplitude:e} is outside [−{bound}, {bound}] (Δn of air)"),
+                ));
+            }
+            bumps.push(Bump {
+                center: self.point(&rb.center, &at("center"))?,
+                radius_m: self.positive(&rb.radius_m, &at("radius_m"))?,
+                amplitude,
+            });
+        }
+        Ok(bumps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MODELS;
+    use crate::scene::Scene;
+    use std::path::Path;
+
+    /// The names read here and [`crate::field::Model::name`] must not drift apart.
+    #[test]
+    fn every_model_name_builds_the_model_of_that_name() {
+        let examples = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples"));
+        for m in MODELS {
+            let extra = match m.key {
+                Some("profile") => "profile = \"plume-sounding.csv\"",
+                Some("layers") => "[[atmosphere.layers]]\nbase_m = 0.0\nn = 1.00028",
+                _ => "",
+            };
+            let text = format!(
+                "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 100.0]\n\
+                 fov_y_deg = 3.0\nwidth = 64\nheight = 32\n\
+                 [atmosphere]\nmodel = \"{}\"\n{extra}\n",
+                m.name
+            );
+            let scene = Scene::parse(&text, "models.toml", examples).unwrap();
+            assert_eq!(scene.field.model.name(), m.name);
+        }
+    }
+}

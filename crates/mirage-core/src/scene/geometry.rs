@@ -1,0 +1,256 @@
+//! Cameras and what the renderer draws: `[camera]`, `[[cameras]]`, `[render]`, `[[meshes]]`
+//! and `[[camera_path]]`.
+
+use super::raw::{RawCamera, RawCameraKey, RawMesh, RawScale, RawScene, S};
+use super::validate::Ctx;
+use super::{BUILTIN_GEOMETRY, CameraKey, Geometry, MeshRef, NamedCamera, SceneError};
+use crate::camera::Camera;
+use nalgebra::Vector3;
+use std::ops::Range;
+use std::path::Path;
+
+impl Ctx<'_> {
+    /// The `[camera]` table, which is always `main`.
+    pub(super) fn main_camera(
+        &self,
+        raw: &S<RawCamera>,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Camera, SceneError> {
+        if let Some(n) = &raw.get_ref().name {
+            return Err(self.err(
+                n.span(),
+                "camera.name",
+                "the [camera] table is always called `main`; name only [[cameras]]".into(),
+            ));
+        }
+        self.camera(raw.get_ref(), raw.span(), "camera", None, inside)
+    }
+
+    /// A camera table at `at` (`camera`, `cameras[i]`); `size` is the main camera's, which
+    /// named cameras inherit unless they give their own.
+    fn camera(
+        &self,
+        c: &RawCamera,
+        span: Range<usize>,
+        at: &str,
+        size: Option<(u32, u32)>,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Camera, SceneError> {
+        let f = |k: &str| format!("{at}.{k}");
+        let position = self.point(&c.position, &f("position"))?;
+        let look_at = self.point(&c.look_at, &f("look_at"))?;
+        if (look_at - position).norm() == 0.0 {
+            return Err(self.err(
+                c.look_at.span(),
+                &f("look_at"),
+                format!("equals {at}.position, so there is no view direction"),
+            ));
+        }
+        let up = match &c.up {
+            Some(u) => self.point(u, &f("up"))?,
+            None => Vector3::y(),
+        };
+        let fwd = (look_at - position).normalize();
+        if up.norm() == 0.0 || fwd.cross(&up.normalize()).norm() < 1e-9 {
+            let span = c.up.as_ref().map_or(c.look_at.span(), |u| u.span());
+            return Err(self.err(
+                span,
+                &f("up"),
+                "is zero or parallel to the view direction".into(),
+            ));
+        }
+        let fov = self.fov(&c.fov_y_deg, &f("fov_y_deg"))?;
+        let dim =
+            |v: &Option<S<i64>>, k: &str, inherited: Option<u32>| -> Result<u32, SceneError> {
+                match (v, inherited) {
+                    (Some(v), _) => Ok(self.count(v, &f(k), 16_384)? as u32),
+                    (None, Some(x)) => Ok(x),
+                    (None, None) => {
+                        Err(self.err(span.clone(), &f(k), "missing (image size in pixels)".into()))
+                    }
+                }
+            };
+        let width = dim(&c.width, "width", size.map(|s| s.0))?;
+        let height = dim(&c.height, "height", size.map(|s| s.1))?;
+        if !inside(&position) {
+            return Err(self.err(
+                c.position.span(),
+                &f("position"),
+                "lies outside the world bounds or below the ground".into(),
+            ));
+        }
+        Ok(Camera {
+            position: position.into(),
+            look_at: look_at.into(),
+            up: up.into(),
+            fov_y_deg: fov,
+            width,
+            height,
+        })
+    }
+
+    fn fov(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
+        let fov = self.finite(v, field)?;
+        if fov > 0.0 && fov < 180.0 {
+            Ok(fov)
+        } else {
+            Err(self.err(
+                v.span(),
+                field,
+                format!("must be inside (0, 180) degrees, got {fov}"),
+            ))
+        }
+    }
+
+    /// The renderer's part of the scene; `main` is the `[camera]` the others default to.
+    pub(super) fn geometry(
+        &self,
+        raw: &RawScene,
+        main: &Camera,
+        base_dir: &Path,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Geometry, SceneError> {
+        let builtin = match raw.render.as_ref().and_then(|r| r.builtin.as_ref()) {
+            Some(b) => Some(
+                self.choice(b, "render.builtin", BUILTIN_GEOMETRY)?
+                    .to_string(),
+            ),
+            None => None,
+        };
+        Ok(Geometry {
+            builtin,
+            meshes: self.meshes(&raw.meshes, base_dir)?,
+            cameras: self.cameras(&raw.cameras, main, inside)?,
+            camera_path: self.camera_path(&raw.camera_path, main, inside)?,
+        })
+    }
+
+    /// `[[meshes]]`, their paths resolved against `base_dir`.
+    fn meshes(&self, raw: &[S<RawMesh>], base_dir: &Path) -> Result<Vec<MeshRef>, SceneError> {
+        let mut meshes = Vec::new();
+        for (i, m) in raw.iter().enumerate() {
+            let rm = m.get_ref();
+            let at = |k: &str| format!("meshes[{i}].{k}");
+            let translate = match &rm.translate {
+                Some(t) => self.point(t, &at("translate"))?.into(),
+                None => [0.0; 3],
+            };
+            let rotate_y_deg = match &rm.rotate_y_deg {
+                Some(r) => self.finite(r, &at("rotate_y_deg"))?,
+                None => 0.0,
+            };
+            let scale = match &rm.scale {
+                None => [1.0; 3],
+                Some(sc) => {
+                    let v = match sc.get_ref() {
+                        RawScale::Uniform(x) => [*x; 3],
+                        RawScale::Axes(a) => *a,
+                    };
+                    if !v.iter().all(|x| x.is_finite() && *x > 0.0) {
+                        return Err(self.err(
+                            sc.span(),
+                            &at("scale"),
+                            format!("{v:?} must be finite and positive"),
+                        ));
+                    }
+                    v
+                }
+            };
+            let loc = self.err(rm.path.span(), &at("path"), String::new());
+            meshes.push(MeshRef {
+                path: base_dir.join(rm.path.get_ref()),
+                translate,
+                rotate_y_deg,
+                scale,
+                origin: format!("{}:{}:{}: `{}`", loc.file, loc.line, loc.column, loc.field),
+            });
+        }
+        Ok(meshes)
+    }
+
+    /// `[[cameras]]`, each named uniquely and not `main`.
+    fn cameras(
+        &self,
+        raw: &[S<RawCamera>],
+        main: &Camera,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Vec<NamedCamera>, SceneError> {
+        let mut cameras: Vec<NamedCamera> = Vec::new();
+        for (i, c) in raw.iter().enumerate() {
+            let rc = c.get_ref();
+            let at = format!("cameras[{i}]");
+            let Some(name_s) = &rc.name else {
+                return Err(self.err(
+                    c.span(),
+                    &format!("{at}.name"),
+                    "missing: every extra camera needs a name".into(),
+                ));
+            };
+            let name = name_s.get_ref().clone();
+            if name == "main" || cameras.iter().any(|k| k.name == name) {
+                return Err(self.err(
+                    name_s.span(),
+                    &format!("{at}.name"),
+                    format!("`{name}` is taken (`main` is the [camera] table)"),
+                ));
+            }
+            let camera = self.camera(rc, c.span(), &at, Some((main.width, main.height)), inside)?;
+            cameras.push(NamedCamera { name, camera });
+        }
+        Ok(cameras)
+    }
+
+    /// `[[camera_path]]`, in increasing frames; a key without `fov_y_deg` keeps `main`'s.
+    fn camera_path(
+        &self,
+        raw: &[S<RawCameraKey>],
+        main: &Camera,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Vec<CameraKey>, SceneError> {
+        let mut camera_path: Vec<CameraKey> = Vec::new();
+        for (i, k) in raw.iter().enumerate() {
+            let rk = k.get_ref();
+            let at = |f: &str| format!("camera_path[{i}].{f}");
+            let frame = *rk.frame.get_ref();
+            if let Some(prev) = camera_path.last()
+                && frame <= prev.frame
+            {
+                return Err(self.err(
+                    rk.frame.span(),
+                    &at("frame"),
+                    format!(
+                        "keyframes must have increasing frames; {frame} follows {}",
+                        prev.frame
+                    ),
+                ));
+            }
+            let position = self.point(&rk.position, &at("position"))?;
+            let look_at = self.point(&rk.look_at, &at("look_at"))?;
+            if (look_at - position).norm() == 0.0 {
+                return Err(self.err(
+                    rk.look_at.span(),
+                    &at("look_at"),
+                    "equals the position".into(),
+                ));
+            }
+            if !inside(&position) {
+                return Err(self.err(
+                    rk.position.span(),
+                    &at("position"),
+                    "lies outside the world bounds or below the ground".into(),
+                ));
+            }
+            let fov_y_deg = match &rk.fov_y_deg {
+                Some(v) => self.fov(v, &at("fov_y_deg"))?,
+                None => main.fov_y_deg,
+            };
+            camera_path.push(CameraKey {
+                frame,
+                position: position.into(),
+                look_at: look_at.into(),
+                fov_y_deg,
+            });
+        }
+        Ok(camera_path)
+    }
+}

@@ -1,0 +1,264 @@
+//! The TOML scene format: camera, atmosphere, point pairs, world, integrator and solver.
+//!
+//! Parsing happens in two stages, as ripgrep does with flags: `serde` reads the text into raw
+//! structs that keep every value's byte span, then validation turns them into a [`Scene`] and
+//! reports any problem as a [`SceneError`] naming the file, line, column and field. See
+//! README.md for an annotated example of every key.
+//!
+//! - this module: the validated types and what a [`Scene`] does once it exists.
+//! - `raw`: the serde structs, spelled as the file format spells its tables and keys.
+//! - `validate`: `Ctx`, the checking helpers and `build`, which turns a raw scene into a
+//!   [`Scene`]; also the world, `[integrator]` (trace settings, not atmosphere), pairs,
+//!   `[solver]` and parameter checks.
+//! - `atmosphere`: the [`IndexField`] from `[atmosphere]`, and the one list of model names.
+//! - `geometry`: cameras, meshes and the camera path.
+//! - `save`: [`Scene::to_toml`].
+
+mod atmosphere;
+mod geometry;
+mod raw;
+mod save;
+mod validate;
+
+use crate::camera::Camera;
+use crate::field::IndexField;
+use crate::pairs::PointPair;
+use crate::path::TraceSettings;
+use crate::solver::{Problem, SolveError, SolveOptions, solve};
+use raw::RawScene;
+use std::collections::BTreeMap;
+use std::path::Path;
+use validate::{Ctx, key_at};
+
+/// A problem in an input file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}:{line}:{column}: `{field}`: {message}")]
+pub struct SceneError {
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub field: String,
+    pub message: String,
+}
+
+/// A named point pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedPair {
+    pub name: Option<String>,
+    pub pair: PointPair,
+}
+
+/// A validated scene.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub camera: Camera,
+    pub field: IndexField,
+    /// Start (or given) parameters, effective values.
+    pub params: Vec<f64>,
+    pub pairs: Vec<NamedPair>,
+    pub settings: TraceSettings,
+    pub solver: SolveOptions,
+    /// Indices of the parameters the solver may change.
+    pub free: Vec<usize>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// What the renderer draws.
+    pub geometry: Geometry,
+    /// The text the scene was parsed from, so that saving keeps its comments and layout.
+    pub source: String,
+}
+
+/// The renderer's part of a scene; the core validates it but loads nothing.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Geometry {
+    /// A built-in scene's generated geometry (`[render] builtin`).
+    pub builtin: Option<String>,
+    pub meshes: Vec<MeshRef>,
+    /// Further cameras, selectable by name.
+    pub cameras: Vec<NamedCamera>,
+    /// Camera keyframes for frame sequences, in frame order.
+    pub camera_path: Vec<CameraKey>,
+}
+
+/// A mesh file placed in the world: scaled, then turned about `y`, then moved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshRef {
+    /// Resolved against the scene file's folder.
+    pub path: std::path::PathBuf,
+    pub translate: [f64; 3],
+    pub rotate_y_deg: f64,
+    pub scale: [f64; 3],
+    /// Where the mesh is named, `FILE:LINE: meshes[i].path`, for load errors.
+    pub origin: String,
+}
+
+/// A camera with a name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedCamera {
+    pub name: String,
+    pub camera: Camera,
+}
+
+/// A keyframe of the camera path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraKey {
+    pub frame: i64,
+    pub position: [f64; 3],
+    pub look_at: [f64; 3],
+    pub fov_y_deg: f64,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: path.display().to_string(),
+            line: 0,
+            column: 0,
+            field: "scene".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Scene::parse(
+            &text,
+            &path.display().to_string(),
+            path.parent().unwrap_or(Path::new(".")),
+        )
+    }
+
+    /// Parses scene text; `file` names it in errors and `base_dir` resolves relative paths.
+    pub fn parse(text: &str, file: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+        let ctx = Ctx { file, text };
+        let raw: RawScene = toml::from_str(text).map_err(|e| {
+            let span = e.span().unwrap_or(0..0);
+            ctx.err(
+                span.clone(),
+                &key_at(text, span),
+                e.message().trim().to_string(),
+            )
+        })?;
+        let mut scene = ctx.build(raw, base_dir)?;
+        scene.source = text.to_string();
+        Ok(scene)
+    }
+
+    /// This scene with its parameters solved from its own as the start.
+    pub fn solved(mut self) -> Result<Scene, SolveError> {
+        self.params = solve(self.problem(), &self.params, &self.solver)?
+            .state
+            .params;
+        Ok(self)
+    }
+
+    /// The solver's problem for this scene.
+    pub fn problem(&self) -> Problem {
+        Problem {
+            field: self.field.clone(),
+            camera: self.camera.position(),
+            pairs: self.pairs.iter().map(|p| p.pair).collect(),
+            settings: self.settings,
+            free: self.free.clone(),
+            lower: self.lower.clone(),
+            upper: self.upper.clone(),
+            scale: self.field.param_specs().iter().map(|s| s.scale).collect(),
+        }
+    }
+
+    /// The parameter names in order.
+    pub fn param_names(&self) -> Vec<String> {
+        self.field
+            .param_specs()
+            .into_iter()
+            .map(|s| s.name)
+            .collect()
+    }
+
+    /// Replaces the parameters from a name → value map (a saved solution); `file` names the
+    /// source in errors.
+    pub fn set_params(
+        &mut self,
+        values: &BTreeMap<String, f64>,
+        file: &str,
+    ) -> Result<(), SceneError> {
+        let names = self.param_names();
+        let err = |field: &str, message: String| SceneError {
+            file: file.to_string(),
+            line: 0,
+            column: 0,
+            field: field.to_string(),
+            message,
+        };
+        for (name, &v) in values {
+            let i = names.iter().position(|n| n == name).ok_or_else(|| {
+                err(
+                    name,
+                    format!("unknown parameter for model `{}`", self.field.model.name()),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(err(name, format!("{v} is not finite")));
+            }
+            self.params[i] = v;
+        }
+        let (lo, hi) = self.y_range();
+        self.field
+            .validate(&self.params, lo, hi)
+            .map_err(|e| err(e.param.as_deref().unwrap_or("params"), e.message))
+    }
+
+    /// The camera called `name` (`"main"` is the `[camera]` table).
+    pub fn named_camera(&self, name: &str) -> Option<Camera> {
+        if name == "main" {
+            return Some(self.camera);
+        }
+        self.geometry
+            .cameras
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| c.camera)
+    }
+
+    /// The camera at `frame` of the camera path: keyframes interpolated linearly, held
+    /// before the first and after the last; the main camera when there is no path.
+    pub fn camera_at_frame(&self, frame: i64) -> Camera {
+        let keys = &self.geometry.camera_path;
+        let Some(first) = keys.first() else {
+            return self.camera;
+        };
+        let pose = |k: &CameraKey| Camera {
+            position: k.position,
+            look_at: k.look_at,
+            fov_y_deg: k.fov_y_deg,
+            ..self.camera
+        };
+        let i = keys.partition_point(|k| k.frame <= frame);
+        if i == 0 {
+            return pose(first);
+        }
+        let a = &keys[i - 1];
+        let Some(b) = keys.get(i) else { return pose(a) };
+        let t = (frame - a.frame) as f64 / (b.frame - a.frame) as f64;
+        let lerp = |x: [f64; 3], y: [f64; 3]| [0, 1, 2].map(|j| x[j] + t * (y[j] - x[j]));
+        Camera {
+            position: lerp(a.position, b.position),
+            look_at: lerp(a.look_at, b.look_at),
+            fov_y_deg: a.fov_y_deg + t * (b.fov_y_deg - a.fov_y_deg),
+            ..self.camera
+        }
+    }
+
+    /// The altitudes light can reach in this scene.
+    pub fn y_range(&self) -> (f64, f64) {
+        let b = &self.settings.bounds;
+        (
+            if self.settings.ground {
+                0.0_f64.max(b.min[1])
+            } else {
+                b.min[1]
+            },
+            b.max[1],
+        )
+    }
+}
+
+/// Names of the built-in geometries a scene may ask for in `[render] builtin`.
+pub const BUILTIN_GEOMETRY: &[&str] = &["road", "sea", "flat"];

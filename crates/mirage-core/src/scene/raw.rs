@@ -1,0 +1,140 @@
+//! The serde structs of the scene file, spelled exactly as the TOML format spells its tables
+//! and keys. Values the checks report on are [`Spanned`], so errors can point at them.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+pub(super) type S<T> = Spanned<T>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScene {
+    pub(super) camera: S<RawCamera>,
+    pub(super) atmosphere: S<RawAtmosphere>,
+    #[serde(default)]
+    pub(super) pairs: Vec<S<RawPair>>,
+    pub(super) world: Option<RawWorld>,
+    pub(super) integrator: Option<RawIntegrator>,
+    pub(super) solver: Option<RawSolver>,
+    pub(super) render: Option<RawRender>,
+    #[serde(default)]
+    pub(super) meshes: Vec<S<RawMesh>>,
+    #[serde(default)]
+    pub(super) cameras: Vec<S<RawCamera>>,
+    #[serde(default)]
+    pub(super) camera_path: Vec<S<RawCameraKey>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRender {
+    pub(super) builtin: Option<S<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+pub(super) enum RawScale {
+    Uniform(f64),
+    Axes([f64; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawMesh {
+    pub(super) path: S<String>,
+    pub(super) translate: Option<S<[f64; 3]>>,
+    pub(super) rotate_y_deg: Option<S<f64>>,
+    pub(super) scale: Option<S<RawScale>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCameraKey {
+    pub(super) frame: S<i64>,
+    pub(super) position: S<[f64; 3]>,
+    pub(super) look_at: S<[f64; 3]>,
+    pub(super) fov_y_deg: Option<S<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCamera {
+    /// Only in `[[cameras]]`; the `[camera]` table is `main`.
+    pub(super) name: Option<S<String>>,
+    pub(super) position: S<[f64; 3]>,
+    pub(super) look_at: S<[f64; 3]>,
+    pub(super) up: Option<S<[f64; 3]>>,
+    pub(super) fov_y_deg: S<f64>,
+    pub(super) width: Option<S<i64>>,
+    pub(super) height: Option<S<i64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawAtmosphere {
+    pub(super) model: S<String>,
+    pub(super) params: Option<BTreeMap<String, S<f64>>>,
+    pub(super) profile: Option<S<String>>,
+    pub(super) pressure: Option<S<String>>,
+    pub(super) layers: Option<S<Vec<S<RawLayer>>>>,
+    #[serde(default)]
+    pub(super) bumps: Vec<S<RawBump>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLayer {
+    pub(super) base_m: S<f64>,
+    pub(super) n: S<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBump {
+    pub(super) center: S<[f64; 3]>,
+    pub(super) radius_m: S<f64>,
+    pub(super) amplitude: S<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPair {
+    pub(super) name: Option<String>,
+    pub(super) source: S<[f64; 3]>,
+    pub(super) destination: S<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWorld {
+    pub(super) ground: Option<bool>,
+    pub(super) bounds_min: Option<S<[f64; 3]>>,
+    pub(super) bounds_max: Option<S<[f64; 3]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawIntegrator {
+    pub(super) method: Option<S<String>>,
+    pub(super) tolerance: Option<S<f64>>,
+    pub(super) step_m: Option<S<f64>>,
+    pub(super) max_step_m: Option<S<f64>>,
+    pub(super) max_steps: Option<S<i64>>,
+    pub(super) s_max_m: Option<S<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSolver {
+    pub(super) method: Option<S<String>>,
+    pub(super) cost: Option<S<String>>,
+    pub(super) free: Option<S<Vec<String>>>,
+    pub(super) converge_m: Option<S<f64>>,
+    pub(super) tolerance_m: Option<S<f64>>,
+    pub(super) max_iterations: Option<S<i64>>,
+    pub(super) max_evaluations: Option<S<i64>>,
+    pub(super) time_limit_ms: Option<S<f64>>,
+    pub(super) starts: Option<S<i64>>,
+    pub(super) bounds: Option<BTreeMap<String, S<[f64; 2]>>>,
+}

@@ -1,0 +1,57 @@
+//! Saving a scene back to TOML.
+
+use super::Scene;
+
+impl Scene {
+    /// The scene as TOML with its current parameters (as `[atmosphere.params]`) and pairs
+    /// (as `[[pairs]]`); everything else, comments included, is kept as it was written.
+    pub fn to_toml(&self) -> String {
+        use toml_edit::{ArrayOfTables, DocumentMut, Item, Table, value};
+        let mut doc: DocumentMut = self.source.parse().unwrap_or_default();
+        let mut params = Table::new();
+        for (name, v) in self.param_names().iter().zip(&self.params) {
+            params.insert(name, value(*v));
+        }
+        if let Some(atm) = doc.get_mut("atmosphere").and_then(Item::as_table_mut) {
+            atm.insert("params", Item::Table(params));
+        }
+        let mut pairs = ArrayOfTables::new();
+        for p in &self.pairs {
+            let mut t = Table::new();
+            if let Some(n) = &p.name {
+                t.insert("name", value(n.as_str()));
+            }
+            let arr = |x: [f64; 3]| value(toml_edit::Array::from_iter(x));
+            t.insert("source", arr(p.pair.source));
+            t.insert("destination", arr(p.pair.destination));
+            pairs.push(t);
+        }
+        doc.insert("pairs", Item::ArrayOfTables(pairs));
+        doc.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn saved_scenes_parse_back_with_their_pairs_and_params_and_keep_comments() {
+        let text = include_str!("../../../../examples/demo-road.toml");
+        let mut scene = Scene::parse(text, "demo-road.toml", Path::new(".")).unwrap();
+        scene.params[7] = 4.2e-5;
+        scene.pairs.pop();
+        scene.pairs[0].pair.destination = [0.5, 0.2, 310.0];
+        let saved = scene.to_toml();
+        assert!(
+            saved.contains("# Built-in demo: a hot desert road"),
+            "comments survive"
+        );
+        let back = Scene::parse(&saved, "saved.toml", Path::new(".")).unwrap();
+        assert_eq!(back.params, scene.params);
+        assert_eq!(back.pairs, scene.pairs);
+        assert_eq!(back.geometry, scene.geometry);
+        assert_eq!(back.camera, scene.camera);
+    }
+}

@@ -1,0 +1,490 @@
+//! Turning a raw scene into a [`Scene`]: the checking helpers every part uses, `build`, and
+//! the checks of the world, `[integrator]`, pairs, `[solver]` and the parameters.
+
+use super::raw::{RawAtmosphere, RawIntegrator, RawPair, RawScene, RawSolver, RawWorld, S};
+use super::{NamedPair, Scene, SceneError};
+use crate::camera::Camera;
+use crate::field::ParamSpec;
+use crate::pairs::PointPair;
+use crate::path::{Bounds, Integrator, TraceSettings};
+use crate::solver::{Cost, Method, SolveOptions};
+use nalgebra::Vector3;
+use std::ops::Range;
+use std::path::Path;
+
+/// The file being validated, for locating errors in it.
+pub(super) struct Ctx<'a> {
+    pub(super) file: &'a str,
+    pub(super) text: &'a str,
+}
+
+/// The field's parameters, for finding the ones a scene file names.
+struct ModelParams {
+    /// The model's name, for errors.
+    model: &'static str,
+    specs: Vec<ParamSpec>,
+}
+
+/// What `[solver]` says about the parameters.
+struct Limits {
+    /// Indices of the parameters the solver may change, sorted.
+    free: Vec<usize>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl Ctx<'_> {
+    pub(super) fn err(&self, span: Range<usize>, field: &str, message: String) -> SceneError {
+        let at = span.start.min(self.text.len());
+        let before = &self.text[..at];
+        let line = before.matches('\n').count() + 1;
+        let column = at - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+        SceneError {
+            file: self.file.to_string(),
+            line,
+            column,
+            field: field.to_string(),
+            message,
+        }
+    }
+
+    pub(super) fn finite(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
+        let x = *v.get_ref();
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, format!("{x} is not a finite number")))
+        }
+    }
+
+    pub(super) fn positive(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
+        let x = self.finite(v, field)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, format!("must be positive, got {x}")))
+        }
+    }
+
+    pub(super) fn point(&self, v: &S<[f64; 3]>, field: &str) -> Result<Vector3<f64>, SceneError> {
+        let p = v.get_ref();
+        if p.iter().all(|c| c.is_finite()) {
+            Ok(Vector3::from(*p))
+        } else {
+            Err(self.err(
+                v.span(),
+                field,
+                format!("{p:?} has a component that is not finite"),
+            ))
+        }
+    }
+
+    pub(super) fn count(&self, v: &S<i64>, field: &str, max: i64) -> Result<i64, SceneError> {
+        let x = *v.get_ref();
+        if (1..=max).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, format!("must be in 1..={max}, got {x}")))
+        }
+    }
+
+    pub(super) fn choice<'s>(
+        &self,
+        v: &S<String>,
+        field: &str,
+        options: &[&'s str],
+    ) -> Result<&'s str, SceneError> {
+        self.pick(v, field, options, |o| o).copied()
+    }
+
+    /// The entry of `options` whose `name` is `v`, else an error listing the names.
+    pub(super) fn pick<'o, T>(
+        &self,
+        v: &S<String>,
+        field: &str,
+        options: &'o [T],
+        name: impl Fn(&T) -> &str,
+    ) -> Result<&'o T, SceneError> {
+        options
+            .iter()
+            .find(|o| name(o) == v.get_ref())
+            .ok_or_else(|| {
+                let names: Vec<&str> = options.iter().map(&name).collect();
+                self.err(
+                    v.span(),
+                    field,
+                    format!("`{}` is not one of {}", v.get_ref(), names.join(", ")),
+                )
+            })
+    }
+
+    /// The checks run in this order and the first failure is the error, so keep it.
+    pub(super) fn build(&self, raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
+        let world = self.world(raw.world.as_ref())?;
+        let inside = |p: &Vector3<f64>| world.bounds.contains(p) && (!world.ground || p.y >= 0.0);
+        let camera = self.main_camera(&raw.camera, &inside)?;
+        let geometry = self.geometry(&raw, &camera, base_dir, &inside)?;
+        let settings = self.integrator(raw.integrator.as_ref(), world)?;
+        let pairs = self.pairs(&raw.pairs, &camera, &inside)?;
+        let atm = raw.atmosphere.get_ref();
+        let field = self.field(atm, base_dir)?;
+        let known = ModelParams {
+            model: field.model.name(),
+            specs: field.param_specs(),
+        };
+        let solver = self.solver_options(raw.solver.as_ref())?;
+        let limits = self.limits(raw.solver.as_ref(), &known, raw.atmosphere.span())?;
+        let params = self.param_values(atm, &known, &limits)?;
+        let scene = Scene {
+            camera,
+            field,
+            params,
+            pairs,
+            settings,
+            solver,
+            free: limits.free,
+            lower: limits.lower,
+            upper: limits.upper,
+            geometry,
+            source: String::new(),
+        };
+        self.check_field(&scene, atm)?;
+        Ok(scene)
+    }
+
+    /// The default trace settings with `[world]`'s ground and bounds.
+    fn world(&self, raw: Option<&RawWorld>) -> Result<TraceSettings, SceneError> {
+        let defaults = TraceSettings::default();
+        let bounds_min = raw.and_then(|w| w.bounds_min.as_ref());
+        let bounds_max = raw.and_then(|w| w.bounds_max.as_ref());
+        let bmin = match bounds_min {
+            Some(v) => self.point(v, "world.bounds_min")?,
+            None => Vector3::from(defaults.bounds.min),
+        };
+        let bmax = match bounds_max {
+            Some(v) => self.point(v, "world.bounds_max")?,
+            None => Vector3::from(defaults.bounds.max),
+        };
+        if let Some(axis) = (0..3).find(|&i| bmin[i] >= bmax[i]) {
+            let span = bounds_max.or(bounds_min).map_or(0..0, |s| s.span());
+            return Err(self.err(
+                span,
+                "world.bounds_max",
+                format!(
+                    "bounds are inverted or empty on axis {axis}: min {} ≥ max {}",
+                    bmin[axis], bmax[axis]
+                ),
+            ));
+        }
+        Ok(TraceSettings {
+            ground: raw.and_then(|w| w.ground).unwrap_or(true),
+            bounds: Bounds {
+                min: bmin.into(),
+                max: bmax.into(),
+            },
+            ..defaults
+        })
+    }
+
+    /// `base` with `[integrator]`'s method, step limits and path length.
+    fn integrator(
+        &self,
+        raw: Option<&RawIntegrator>,
+        base: TraceSettings,
+    ) -> Result<TraceSettings, SceneError> {
+        let Some(r) = raw else { return Ok(base) };
+        let Integrator::DormandPrince {
+            tolerance,
+            max_step_m,
+            max_steps,
+        } = Integrator::default()
+        else {
+            unreachable!("the default integrator is Dormand–Prince")
+        };
+        let opt = |v: &Option<S<f64>>, name: &str, default: f64| {
+            v.as_ref().map_or(Ok(default), |v| self.positive(v, name))
+        };
+        let max_steps = r.max_steps.as_ref().map_or(Ok(max_steps as i64), |v| {
+            self.count(v, "integrator.max_steps", 100_000_000)
+        })? as usize;
+        let method = r.method.as_ref().map_or(Ok("dormand_prince"), |m| {
+            self.choice(m, "integrator.method", &["dormand_prince", "rk4"])
+        })?;
+        let integrator = if method == "rk4" {
+            Integrator::Rk4 {
+                step_m: opt(&r.step_m, "integrator.step_m", 1.0)?,
+                max_steps,
+            }
+        } else {
+            let tolerance = opt(&r.tolerance, "integrator.tolerance", tolerance)?;
+            // Below 1e-14 a double cannot hold the error it asks for, so steps shrink to
+            // nothing and every ray crawls to its step limit.
+            if let Some(v) = &r.tolerance
+                && !(1e-14..=1e-2).contains(&tolerance)
+            {
+                return Err(self.err(
+                    v.span(),
+                    "integrator.tolerance",
+                    format!("{tolerance:e} is outside [1e-14, 1e-2]"),
+                ));
+            }
+            Integrator::DormandPrince {
+                tolerance,
+                max_step_m: opt(&r.max_step_m, "integrator.max_step_m", max_step_m)?,
+                max_steps,
+            }
+        };
+        Ok(TraceSettings {
+            integrator,
+            s_max_m: opt(&r.s_max_m, "integrator.s_max_m", base.s_max_m)?,
+            ..base
+        })
+    }
+
+    /// `[[pairs]]`, each point in front of `camera` and inside the world.
+    fn pairs(
+        &self,
+        raw: &[S<RawPair>],
+        camera: &Camera,
+        inside: &dyn Fn(&Vector3<f64>) -> bool,
+    ) -> Result<Vec<NamedPair>, SceneError> {
+        let (fwd, _, _) = camera.basis();
+        let mut pairs = Vec::new();
+        for (i, p) in raw.iter().enumerate() {
+            let rp = p.get_ref();
+            let mut points = [Vector3::zeros(); 2];
+            for (k, (v, what)) in [(&rp.source, "source"), (&rp.destination, "destination")]
+                .into_iter()
+                .enumerate()
+            {
+                let field = format!("pairs[{i}].{what}");
+                let x = self.point(v, &field)?;
+                if (x - camera.position()).dot(&fwd) <= 0.0 {
+                    return Err(self.err(
+                        v.span(),
+                        &field,
+                        format!("{x:?} is behind the camera (or in its plane)")
+                            .replace("[[", "[")
+                            .replace("]]", "]"),
+                    ));
+                }
+                if !inside(&x) {
+                    return Err(self.err(
+                        v.span(),
+                        &field,
+                        "lies outside the world bounds or below the ground".into(),
+                    ));
+                }
+                points[k] = x;
+            }
+            pairs.push(NamedPair {
+                name: rp.name.clone(),
+                pair: PointPair {
+                    source: points[0].into(),
+                    destination: points[1].into(),
+                },
+            });
+        }
+        Ok(pairs)
+    }
+
+    /// `[solver]`'s method, cost and limits.
+    fn solver_options(&self, raw: Option<&RawSolver>) -> Result<SolveOptions, SceneError> {
+        let mut solver = SolveOptions::default();
+        let Some(s) = raw else { return Ok(solver) };
+        if let Some(m) = &s.method {
+            solver.method = match self.choice(m, "solver.method", &["lm", "bobyqa"])? {
+                "lm" => Method::Lm,
+                _ => Method::Bobyqa,
+            };
+        }
+        if let Some(c) = &s.cost {
+            solver.cost = match self.choice(c, "solver.cost", &["least_squares", "thesis"])? {
+                "least_squares" => Cost::LeastSquares,
+                _ => Cost::Thesis,
+            };
+        }
+        if let Some(v) = &s.converge_m {
+            solver.converge_m = self.positive(v, "solver.converge_m")?;
+        }
+        if let Some(v) = &s.tolerance_m {
+            solver.tolerance_m = self.positive(v, "solver.tolerance_m")?;
+        }
+        if let Some(v) = &s.max_iterations {
+            solver.max_iterations = self.count(v, "solver.max_iterations", 1_000_000)? as usize;
+        }
+        if let Some(v) = &s.max_evaluations {
+            solver.max_evaluations = self.count(v, "solver.max_evaluations", 100_000_000)? as usize;
+        }
+        if let Some(v) = &s.time_limit_ms {
+            solver.time_limit_ms = self.positive(v, "solver.time_limit_ms")?;
+        }
+        if let Some(v) = &s.starts {
+            solver.starts = self.count(v, "solver.starts", 100_000)? as usize;
+        }
+        Ok(solver)
+    }
+
+    /// `solver.free` and `[solver.bounds]`; at most [`crate::real::MAX_FREE`] free
+    /// parameters, blamed on `solver.free` or, without one, on `atmosphere` (its span).
+    fn limits(
+        &self,
+        raw: Option<&RawSolver>,
+        known: &ModelParams,
+        atmosphere: Range<usize>,
+    ) -> Result<Limits, SceneError> {
+        let free_raw = raw.and_then(|s| s.free.as_ref());
+        let free = self.free(free_raw, known)?;
+        let (lower, upper) = self.bounds(raw, known)?;
+        if free.len() > crate::real::MAX_FREE {
+            return Err(self.err(
+                free_raw.map_or(atmosphere, |f| f.span()),
+                "solver.free",
+                format!(
+                    "{} parameters are free; list at most {} in `solver.free`",
+                    free.len(),
+                    crate::real::MAX_FREE
+                ),
+            ));
+        }
+        Ok(Limits { free, lower, upper })
+    }
+
+    /// `solver.free` as sorted indices without repeats; every parameter without the key.
+    fn free(
+        &self,
+        raw: Option<&S<Vec<String>>>,
+        known: &ModelParams,
+    ) -> Result<Vec<usize>, SceneError> {
+        let Some(f) = raw else {
+            return Ok((0..known.specs.len()).collect());
+        };
+        let mut free = Vec::new();
+        for name in f.get_ref() {
+            let i = self.param_index(known, name, f.span(), "solver.free")?;
+            if !free.contains(&i) {
+                free.push(i);
+            }
+        }
+        free.sort_unstable();
+        Ok(free)
+    }
+
+    /// The lower and upper parameter bounds: the model's, overridden by `[solver.bounds]`.
+    fn bounds(
+        &self,
+        raw: Option<&RawSolver>,
+        known: &ModelParams,
+    ) -> Result<(Vec<f64>, Vec<f64>), SceneError> {
+        let mut lower: Vec<f64> = known.specs.iter().map(|s| s.lower).collect();
+        let mut upper: Vec<f64> = known.specs.iter().map(|s| s.upper).collect();
+        for (name, b) in raw.and_then(|s| s.bounds.as_ref()).into_iter().flatten() {
+            let i = self.param_index(known, name, b.span(), "solver.bounds")?;
+            let [lo, hi] = *b.get_ref();
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(self.err(
+                    b.span(),
+                    &format!("solver.bounds.{name}"),
+                    format!("bounds [{lo}, {hi}] must be finite with lower < upper"),
+                ));
+            }
+            (lower[i], upper[i]) = (lo, hi);
+        }
+        Ok((lower, upper))
+    }
+
+    /// The model's defaults with `[atmosphere.params]` assigned; a free parameter must lie
+    /// within its solver bounds.
+    fn param_values(
+        &self,
+        atm: &RawAtmosphere,
+        known: &ModelParams,
+        limits: &Limits,
+    ) -> Result<Vec<f64>, SceneError> {
+        let mut params: Vec<f64> = known.specs.iter().map(|s| s.default).collect();
+        let (lower, upper) = (&limits.lower, &limits.upper);
+        for (name, v) in atm.params.iter().flatten() {
+            let i = self.param_index(known, name, v.span(), "atmosphere.params")?;
+            let field_name = format!("atmosphere.params.{name}");
+            params[i] = self.finite(v, &field_name)?;
+            if limits.free.contains(&i) && !(lower[i]..=upper[i]).contains(&params[i]) {
+                return Err(self.err(
+                    v.span(),
+                    &field_name,
+                    format!(
+                        "{} is outside the solver bounds [{}, {}] (widen them in [solver.bounds])",
+                        params[i], lower[i], upper[i]
+                    ),
+                ));
+            }
+        }
+        Ok(params)
+    }
+
+    /// The field's own checks of the parameters over the altitudes light can reach, blamed
+    /// on the parameter where it is in the file, else on `atmosphere.model`.
+    fn check_field(&self, scene: &Scene, atm: &RawAtmosphere) -> Result<(), SceneError> {
+        let (lo, hi) = scene.y_range();
+        scene.field.validate(&scene.params, lo, hi).map_err(|e| {
+            let span = e
+                .param
+                .as_ref()
+                .and_then(|p| atm.params.as_ref()?.get(p))
+                .map_or(atm.model.span(), |v| v.span());
+            self.err(
+                span,
+                &format!("atmosphere.params.{}", e.param.as_deref().unwrap_or("")),
+                e.message,
+            )
+        })
+    }
+
+    /// The index of parameter `key`, named at `at.key`.
+    fn param_index(
+        &self,
+        known: &ModelParams,
+        key: &str,
+        span: Range<usize>,
+        at: &str,
+    ) -> Result<usize, SceneError> {
+        known
+            .specs
+            .iter()
+            .position(|s| s.name == key)
+            .ok_or_else(|| {
+                let names: Vec<&str> = known.specs.iter().map(|s| s.name.as_str()).collect();
+                self.err(
+                    span,
+                    &format!("{at}.{key}"),
+                    format!(
+                        "unknown parameter for model `{}`; known: {}",
+                        known.model,
+                        names.join(", ")
+                    ),
+                )
+            })
+    }
+}
+
+/// The key a TOML error points at: the spanned text when it is a key, else the key of the
+/// line the error is on, else the enclosing table.
+pub(super) fn key_at(text: &str, span: Range<usize>) -> String {
+    let is_key =
+        |k: &str| !k.is_empty() && k.chars().all(|c| c.is_alphanumeric() || "_-.".contains(c));
+    let spanned = text.get(span.clone()).unwrap_or("").trim();
+    if is_key(spanned) {
+        return spanned.to_string();
+    }
+    let start = text[..span.start.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    match line.split_once('=') {
+        Some((k, _)) if is_key(k.trim()) => k.trim().to_string(),
+        _ => text[..start]
+            .lines()
+            .rev()
+            .find(|l| l.trim_start().starts_with('['))
+            .map_or("scene".into(), |l| l.trim().to_string()),
+    }
+}
