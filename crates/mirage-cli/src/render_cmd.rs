@@ -99,21 +99,12 @@ impl Backend {
         }
     }
 
-    fn render(
-        &mut self,
-        world: &World,
-        scene: &Scene,
-        camera: Camera,
-        straight: bool,
-        aovs: Aovs,
-        label: &str,
-        limit_s: f64,
-    ) -> Result<Frame, Failure> {
+    fn render(&mut self, world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
         match self {
-            Backend::Cpu => render_view(world, scene, camera, straight, aovs, label, limit_s),
+            Backend::Cpu => render_view(world, scene, view),
             #[cfg(feature = "gpu")]
             Backend::Gpu(r) => r
-                .render(scene, camera, straight, aovs)
+                .render(scene, view.camera, view.straight, view.aovs)
                 .map_err(|e| match e {
                     mirage_gpu::GpuError::Unsupported => {
                         input(format!("field `--gpu`: {e}; render without --gpu"))
@@ -166,16 +157,25 @@ fn progress_bar(len: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// Renders one view on the CPU, with a progress bar, giving up after `limit_s` seconds.
-fn render_view(
-    world: &World,
-    scene: &Scene,
+/// Renders one view on the CPU, with a progress bar, giving up after its time limit.
+/// One frame to render: through `camera`, curved or `straight`, with its planes; `label`
+/// names it in the progress bar, and `limit_s` is its time limit.
+struct View<'a> {
     camera: Camera,
     straight: bool,
     aovs: Aovs,
-    label: &str,
+    label: &'a str,
     limit_s: f64,
-) -> Result<Frame, Failure> {
+}
+
+fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
+    let View {
+        camera,
+        straight,
+        aovs,
+        label,
+        limit_s,
+    } = view;
     let renderer = Renderer::of_scene(world, scene, camera, straight);
     let bar = progress_bar(camera.height as u64, label);
     let (cancel, done) = (AtomicBool::new(false), AtomicBool::new(false));
@@ -309,15 +309,14 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let frame = backend.render(
-            &world,
-            &scene,
+        let view = View {
             camera,
-            args.straight,
+            straight: args.straight,
             aovs,
-            &label,
-            args.time_limit_s,
-        )?;
+            label: &label,
+            limit_s: args.time_limit_s,
+        };
+        let frame = backend.render(&world, &scene, view)?;
         write_frame(
             &frame,
             &out,
@@ -362,20 +361,24 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
         let straight = render_view(
             &world,
             &scene,
-            camera,
-            true,
-            Aovs::default(),
-            &format!("{name} straight"),
-            DEFAULT_TIME_LIMIT_S,
+            View {
+                camera,
+                straight: true,
+                aovs: Aovs::default(),
+                label: &format!("{name} straight"),
+                limit_s: DEFAULT_TIME_LIMIT_S,
+            },
         )?;
         let curved = render_view(
             &world,
             &scene,
-            camera,
-            false,
-            Aovs::default(),
-            &format!("{name} curved"),
-            DEFAULT_TIME_LIMIT_S,
+            View {
+                camera,
+                straight: false,
+                aovs: Aovs::default(),
+                label: &format!("{name} curved"),
+                limit_s: DEFAULT_TIME_LIMIT_S,
+            },
         )?;
         let files = [
             format!("{name}-straight.png"),

@@ -145,33 +145,9 @@ pub fn load_scene(
 
 /// Reads the `params` object of a saved solution.
 fn read_params(file: &Path) -> Result<BTreeMap<String, f64>, Failure> {
-    let name = file.display();
-    let text =
-        std::fs::read_to_string(file).map_err(|e| input(format!("{name}: cannot read: {e}")))?;
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-        input(format!(
-            "{name}:{}:{}: not valid JSON: {e}",
-            e.line(),
-            e.column()
-        ))
-    })?;
-    let params = value
-        .get("params")
-        .and_then(|p| p.as_object())
-        .ok_or_else(|| {
-            input(format!(
-                "{name}: field `params`: missing, or not an object of name → value"
-            ))
-        })?;
-    params
-        .iter()
-        .map(|(k, v)| match v.as_f64() {
-            Some(x) => Ok((k.clone(), x)),
-            None => Err(input(format!(
-                "{name}: field `params.{k}`: {v} is not a number"
-            ))),
-        })
-        .collect()
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| input(format!("{}: cannot read: {e}", file.display())))?;
+    mirage_core::scene::params_from_json(&text, &file.display().to_string()).map_err(input)
 }
 
 /// The JSON a solve prints and `--params` reads back.

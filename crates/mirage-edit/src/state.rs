@@ -5,11 +5,15 @@
 //! through a channel; every edit supersedes the running solve (its cancel flag is set and its
 //! channel dropped) and starts a new one warm from the current parameters, so dragging a
 //! point re-solves live.
+//!
+//! The pairs' light traces the viewport draws are cached here ([`Session::traces`]), so that
+//! painting a frame traces nothing unless the pairs or the parameters changed.
 
 use mirage_core::diagnostics::{Diagnosis, PairReport, diagnose, pair_reports};
-use mirage_core::pairs::PointPair;
+use mirage_core::pairs::{PointPair, closest_point};
 use mirage_core::scene::{NamedPair, Scene};
 use mirage_core::solver::{SolveOptions, SolveState, Termination, start};
+use nalgebra::Vector3;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
@@ -65,6 +69,55 @@ pub enum SolveStatus {
     Failed(String),
 }
 
+/// A pair's light path from the camera up to its closest approach to the source (what the
+/// viewport draws), or `None` where the path cannot be traced.
+pub type PairTrace = Option<Vec<Vector3<f64>>>;
+
+/// Every pair's trace, and the pairs and parameters it was traced with.
+struct Traces {
+    pairs: Vec<PointPair>,
+    params: Vec<f64>,
+    paths: Arc<[PairTrace]>,
+}
+
+impl Traces {
+    fn of(scene: &Scene) -> Traces {
+        Traces {
+            pairs: scene.pairs.iter().map(|p| p.pair).collect(),
+            params: scene.params.clone(),
+            paths: trace_pairs(scene).into(),
+        }
+    }
+
+    /// Whether these are the traces of `scene`'s pairs and parameters. The field, camera and
+    /// trace settings stay the scene's for a session's whole life (opening a scene starts a
+    /// new session), so nothing else changes a trace.
+    fn are_of(&self, scene: &Scene) -> bool {
+        self.params == scene.params && self.pairs.iter().eq(scene.pairs.iter().map(|p| &p.pair))
+    }
+}
+
+/// Traces every pair of `scene` afresh.
+fn trace_pairs(scene: &Scene) -> Vec<PairTrace> {
+    let problem = scene.problem();
+    scene
+        .pairs
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let path = problem.trace_pair::<f64>(&scene.params, i).ok()?;
+            let reach = closest_point(&path, &p.pair.source()).s_m;
+            Some(
+                path.samples
+                    .iter()
+                    .filter(|s| s.s_m <= reach)
+                    .map(|s| s.x)
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
 /// The whole editing session.
 pub struct Session {
     pub scene: Scene,
@@ -80,6 +133,8 @@ pub struct Session {
     pub diagnosis: Option<Diagnosis>,
     pub dirty: bool,
     job: Option<Job>,
+    /// The last traces handed out; `None` until the first are asked for.
+    traces: Option<Traces>,
 }
 
 impl Session {
@@ -95,6 +150,7 @@ impl Session {
             diagnosis: None,
             dirty: false,
             job: None,
+            traces: None,
         };
         s.rediagnose();
         s
@@ -319,6 +375,22 @@ impl Session {
         self.job.is_some()
     }
 
+    /// Every pair's light trace for the current pairs and parameters, traced afresh only when
+    /// they differ from what the last traces were traced with. Comparing them (a few floats
+    /// per pair) rather than counting edits keeps the traces current whatever changed
+    /// `scene`, whose fields are public.
+    pub fn traces(&mut self) -> Arc<[PairTrace]> {
+        match &self.traces {
+            Some(t) if t.are_of(&self.scene) => t.paths.clone(),
+            _ => {
+                let t = Traces::of(&self.scene);
+                let paths = t.paths.clone();
+                self.traces = Some(t);
+                paths
+            }
+        }
+    }
+
     /// Blocks until the running solve finishes (tests, batch use).
     pub fn wait(&mut self) {
         while self.solving() {
@@ -416,5 +488,76 @@ mod tests {
             [0.0, 14.0, 3000.0],
             "one drag is one undo step"
         );
+    }
+
+    /// The cached traces, checked against tracing the pairs afresh.
+    fn checked_traces(s: &mut Session) -> Arc<[PairTrace]> {
+        let cached = s.traces();
+        assert_eq!(
+            *cached,
+            *trace_pairs(&s.scene),
+            "the cached traces are stale"
+        );
+        cached
+    }
+
+    #[test]
+    fn the_traces_follow_every_kind_of_edit() {
+        let mut s = sea();
+        assert!(checked_traces(&mut s).is_empty());
+        s.add_pair([0.0, 6.0, 3000.0], [0.0, 14.0, 3000.0]);
+        s.add_pair([0.0, 1.0, 1200.0], [0.0, 1.0, 1200.0]);
+        let added = checked_traces(&mut s);
+        assert_eq!(added.len(), 2);
+        for (i, trace) in added.iter().enumerate() {
+            let path = s.scene.problem().trace_pair::<f64>(&s.scene.params, i);
+            let (path, trace) = (path.unwrap().points(), trace.as_ref().unwrap());
+            assert!(
+                trace.len() > 1 && trace.len() < path.len() && path.starts_with(trace),
+                "pair {i}'s trace is its path up to the closest approach, short of its end"
+            );
+        }
+        // Each edit changes the traces, and the cache follows it.
+        let mut last = added;
+        let mut edit = |s: &mut Session, what: &str, change: &dyn Fn(&mut Session)| {
+            change(s);
+            let now = checked_traces(s);
+            assert_ne!(*now, *last, "{what} changes the traces");
+            last = now;
+        };
+        edit(&mut s, "a finished solve", &|s| s.wait());
+        edit(&mut s, "moving a point", &|s| {
+            s.move_point(0, false, [0.0, 12.0, 3000.0], true)
+        });
+        edit(&mut s, "setting a parameter", &|s| {
+            let names = s.scene.param_names();
+            let i = names.iter().position(|n| n == "h_ciso").unwrap();
+            s.set_param(i, s.scene.params[i] + 1.0, true)
+        });
+        edit(&mut s, "an undo", &|s| s.undo());
+        edit(&mut s, "a redo", &|s| s.redo());
+        edit(&mut s, "deleting a pair", &|s| s.delete_pair(0));
+        assert_eq!(checked_traces(&mut s).len(), 1);
+    }
+
+    #[test]
+    fn the_traces_are_not_retraced_while_nothing_changes() {
+        let mut s = sea();
+        s.add_pair([0.0, 6.0, 3000.0], [0.0, 14.0, 3000.0]);
+        s.wait();
+        let first = s.traces();
+        assert!(Arc::ptr_eq(&first, &s.traces()), "asked twice");
+        // Edits that leave the pairs and parameters as they were.
+        s.poll();
+        s.click([0.0, 14.0, 2000.0], false);
+        let v = s.scene.params[0];
+        s.set_param(0, v, true);
+        s.undo();
+        assert!(
+            Arc::ptr_eq(&first, &s.traces()),
+            "after edits that change nothing"
+        );
+        s.move_point(0, true, [0.0, 7.0, 3000.0], true);
+        assert!(!Arc::ptr_eq(&first, &s.traces()), "after a move");
     }
 }

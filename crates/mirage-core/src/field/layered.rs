@@ -8,7 +8,7 @@
 //! # References
 //! - M. Berger, T. Trout, N. Levit, "Ray tracing mirages", IEEE CG&A 10(3), 1990.
 
-use super::ParamSpec;
+use super::{FieldError, ParamSpec};
 use crate::real::Real;
 
 /// Layer bases and the default index of each layer.
@@ -20,25 +20,33 @@ pub struct Layered {
 
 impl Layered {
     /// Layers from `(base_m, n)` pairs, bases strictly increasing.
-    pub fn new(layers: &[(f64, f64)]) -> Result<Layered, String> {
+    pub fn new(layers: &[(f64, f64)]) -> Result<Layered, FieldError> {
+        let invalid = |message: String| FieldError {
+            param: None,
+            message,
+        };
         if layers.is_empty() {
-            return Err("at least one layer is needed".into());
+            return Err(invalid("at least one layer is needed".into()));
         }
         if let Some(w) = layers
             .windows(2)
             .position(|w| w[1].0 <= w[0].0 || w[1].0.is_nan())
         {
-            return Err(format!("layer {} base must be above layer {}'s", w + 1, w));
+            return Err(invalid(format!(
+                "layer {} base must be above layer {}'s",
+                w + 1,
+                w
+            )));
         }
         if let Some((i, l)) = layers
             .iter()
             .enumerate()
             .find(|(_, l)| l.1 <= 0.0 || !l.1.is_finite())
         {
-            return Err(format!(
+            return Err(invalid(format!(
                 "layer {i} index {} must be positive and finite",
                 l.1
-            ));
+            )));
         }
         Ok(Layered {
             bases_m: layers.iter().map(|l| l.0).collect(),

@@ -11,6 +11,7 @@
 //! - F. N. Fritsch, R. E. Carlson, "Monotone piecewise cubic interpolation", SIAM J. Numer.
 //!   Anal. 17(2), 1980.
 
+use super::FieldError;
 use super::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use crate::real::Real;
 use std::path::Path;
@@ -35,20 +36,26 @@ pub struct ProfileError {
 
 impl Profile {
     /// A profile through `(height_m, n)` nodes; heights must increase strictly.
-    pub fn from_nodes(heights_m: Vec<f64>, n: Vec<f64>) -> Result<Profile, String> {
+    pub fn from_nodes(heights_m: Vec<f64>, n: Vec<f64>) -> Result<Profile, FieldError> {
+        let invalid = |message: String| FieldError {
+            param: None,
+            message,
+        };
         if heights_m.len() < 2 || heights_m.len() != n.len() {
-            return Err("a profile needs at least two (height, n) nodes".into());
+            return Err(invalid(
+                "a profile needs at least two (height, n) nodes".into(),
+            ));
         }
         if let Some(w) = heights_m
             .windows(2)
             .position(|w| w[1] <= w[0] || w[1].is_nan())
         {
-            return Err(format!(
+            return Err(invalid(format!(
                 "heights must increase strictly: node {} ({} m) follows {} m",
                 w + 1,
                 heights_m[w + 1],
                 heights_m[w]
-            ));
+            )));
         }
         let slopes = pchip_slopes(&heights_m, &n);
         Ok(Profile {
@@ -193,7 +200,7 @@ impl Profile {
                 .map(|(t, p)| 1.0 + GLADSTONE_DALE_PER_PA_K * p / t)
                 .collect()
         };
-        Profile::from_nodes(heights, n).map_err(|m| err(1, "height_m", m))
+        Profile::from_nodes(heights, n).map_err(|e| err(1, "height_m", e.message))
     }
 
     /// Reads a profile CSV file.

@@ -120,8 +120,8 @@ impl Ctx<'_> {
                 self.positive(&l.n, &format!("atmosphere.layers[{i}].n"))?,
             ));
         }
-        Ok(Model::Layered(Layered::new(&values).map_err(|m| {
-            self.err(layers.span(), "atmosphere.layers", m)
+        Ok(Model::Layered(Layered::new(&values).map_err(|e| {
+            self.err(layers.span(), "atmosphere.layers", e.message)
         })?))
     }
 

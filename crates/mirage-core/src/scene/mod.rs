@@ -12,13 +12,15 @@
 //!   `[solver]` and parameter checks.
 //! - `atmosphere`: the [`IndexField`] from `[atmosphere]`, and the one list of model names.
 //! - `geometry`: cameras, meshes and the camera path.
-//! - `save`: [`Scene::to_toml`].
+//! - `save`: [`Scene::to_toml`], and [`params_from_json`] for saved solutions.
 
 mod atmosphere;
 mod geometry;
 mod raw;
 mod save;
 mod validate;
+
+pub use save::params_from_json;
 
 use crate::camera::Camera;
 use crate::field::IndexField;
@@ -196,6 +198,15 @@ impl Scene {
             })?;
             if !v.is_finite() {
                 return Err(err(name, format!("{v} is not finite")));
+            }
+            if self.free.contains(&i) && !(self.lower[i]..=self.upper[i]).contains(&v) {
+                return Err(err(
+                    name,
+                    format!(
+                        "{v} is outside the solver bounds [{}, {}]",
+                        self.lower[i], self.upper[i]
+                    ),
+                ));
             }
             self.params[i] = v;
         }

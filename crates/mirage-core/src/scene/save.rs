@@ -1,6 +1,50 @@
-//! Saving a scene back to TOML.
+//! Saving a scene back to TOML, and reading the parameters of a saved solution.
 
-use super::Scene;
+use super::{Scene, SceneError};
+use std::collections::BTreeMap;
+
+/// The `params` object of a saved solution's JSON (what `mirage solve --json` writes): the
+/// effective value of each parameter by name. Apply it with [`Scene::set_params`].
+pub fn params_from_json(text: &str, file: &str) -> Result<BTreeMap<String, f64>, SceneError> {
+    let err = |line: usize, column: usize, field: &str, message: String| SceneError {
+        file: file.to_string(),
+        line,
+        column,
+        field: field.to_string(),
+        message,
+    };
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        err(
+            e.line(),
+            e.column(),
+            "params",
+            format!("not valid JSON: {e}"),
+        )
+    })?;
+    let params = value
+        .get("params")
+        .and_then(|p| p.as_object())
+        .ok_or_else(|| {
+            err(
+                1,
+                1,
+                "params",
+                "missing, or not an object of name → value".into(),
+            )
+        })?;
+    params
+        .iter()
+        .map(|(k, v)| match v.as_f64() {
+            Some(x) => Ok((k.clone(), x)),
+            None => Err(err(
+                1,
+                1,
+                &format!("params.{k}"),
+                format!("{v} is not a number"),
+            )),
+        })
+        .collect()
+}
 
 impl Scene {
     /// The scene as TOML with its current parameters (as `[atmosphere.params]`) and pairs

@@ -1,0 +1,251 @@
+//! The viewport: its rectangle, the picture in it (by the GPU or the CPU), the markers over
+//! it, and the pointer: navigation, grabbing and dragging markers, clicking points.
+
+use super::{Editor, ViewMode};
+use egui::{Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
+use mirage_core::camera::Camera;
+use mirage_render::render::Renderer;
+use nalgebra::Vector3;
+
+/// Where the viewport is and what the pointer holds in it.
+#[derive(Default)]
+pub(super) struct Viewport {
+    /// Where the viewport was drawn last frame.
+    pub(super) rect: Option<Rect>,
+    grab: Option<Grab>,
+}
+
+/// Which marker a drag holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Grab {
+    pair: usize,
+    source_end: bool,
+}
+
+/// The viewport's size in physical pixels (within what a picture may be).
+pub(super) fn pixel_size(ctx: &egui::Context, rect: Rect) -> [u32; 2] {
+    let ppp = ctx.pixels_per_point();
+    [
+        ((rect.width() * ppp) as u32).clamp(16, 3840),
+        ((rect.height() * ppp) as u32).clamp(9, 2160),
+    ]
+}
+
+impl Editor {
+    /// The camera sized to the viewport rectangle (in points).
+    fn view_camera(&self, rect: Rect) -> Camera {
+        Camera {
+            width: rect.width().max(1.0) as u32,
+            height: rect.height().max(1.0) as u32,
+            ..self.camera
+        }
+    }
+
+    /// The camera sized to `rect` and the direction of its ray through `pos`.
+    pub(super) fn ray(&self, rect: Rect, pos: Pos2) -> (Camera, Vector3<f64>) {
+        let cam = self.view_camera(rect);
+        let d = cam.direction((pos.x - rect.left()) as f64, (pos.y - rect.top()) as f64);
+        (cam, d)
+    }
+
+    /// The world point under a viewport position: the straight ray's first hit (mesh or ground).
+    fn pick(&self, rect: Rect, pos: Pos2) -> Option<[f64; 3]> {
+        let (cam, d) = self.ray(rect, pos);
+        let renderer = Renderer::of_scene(&self.world, &self.session.scene, cam, true);
+        renderer
+            .trace_direction(&d)
+            .point()
+            .map(|p| p.into())
+            .or_else(|| {
+                // Sky: a point on the ray as far as the farthest pair, so it can still be a target.
+                let reach = self
+                    .session
+                    .scene
+                    .pairs
+                    .iter()
+                    .map(|p| (p.pair.destination() - cam.position()).norm())
+                    .fold(500.0, f64::max);
+                let p = cam.position() + d * reach;
+                (p.y >= 0.0).then(|| p.into())
+            })
+    }
+
+    /// What the viewport's picture shows, at `size` pixels: equal keys, equal pictures.
+    pub(super) fn view_key(&self, size: [usize; 2]) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for v in self
+            .session
+            .scene
+            .params
+            .iter()
+            .chain(&self.camera.position)
+            .chain(&self.camera.look_at)
+        {
+            v.to_bits().hash(&mut h);
+        }
+        self.camera.fov_y_deg.to_bits().hash(&mut h);
+        (self.mode as u8).hash(&mut h);
+        size.hash(&mut h);
+        h.finish()
+    }
+
+    /// The viewport filling `ui`: the picture, the markers over it, and the pointer.
+    pub(super) fn draw_viewport(&mut self, ui: &mut egui::Ui) {
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        self.viewport.rect = Some(rect);
+        if !self.on_gpu() {
+            self.render_view(ui.ctx(), rect);
+        }
+        let gpu_texture = if self.on_gpu() {
+            self.render_gpu(ui.ctx(), rect)
+        } else {
+            None
+        };
+        if let Some(id) = gpu_texture.or(self.cpu.texture_id()) {
+            ui.painter().image(
+                id,
+                rect,
+                Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                Color32::WHITE,
+            );
+        }
+        // Markers are placed and grabbed where this frame's camera shows them.
+        let cam = self.view_camera(rect);
+        let to_screen = |p: &Vector3<f64>| {
+            cam.project(p)
+                .map(|[x, y]| Pos2::new(rect.left() + x as f32, rect.top() + y as f32))
+        };
+        let painter = ui.painter_at(rect);
+        self.paint_markers(&painter, &to_screen);
+        if self.mode == ViewMode::Split {
+            painter.line_segment(
+                [rect.center_top(), rect.center_bottom()],
+                Stroke::new(1.0, Color32::WHITE),
+            );
+        }
+        self.navigate(ui, &response);
+        self.pointer(ui, &response, rect, &to_screen);
+    }
+
+    /// The primary button: a press near a marker grabs it and a drag moves it; a click
+    /// elsewhere places a point.
+    fn pointer(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        rect: Rect,
+        to_screen: &impl Fn(&Vector3<f64>) -> Option<Pos2>,
+    ) {
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let near = |x: &Vector3<f64>| to_screen(x).is_some_and(|q| q.distance(pos) < 10.0);
+            self.viewport.grab = self
+                .session
+                .scene
+                .pairs
+                .iter()
+                .enumerate()
+                .find_map(|(i, p)| {
+                    if near(&p.pair.destination()) {
+                        Some(Grab {
+                            pair: i,
+                            source_end: false,
+                        })
+                    } else if near(&p.pair.source()) {
+                        Some(Grab {
+                            pair: i,
+                            source_end: true,
+                        })
+                    } else {
+                        None
+                    }
+                });
+            if let Some(g) = self.viewport.grab
+                && let Some(to) = self.pick(rect, pos)
+            {
+                self.session.move_point(g.pair, g.source_end, to, true);
+            }
+        } else if let (Some(g), true) = (
+            self.viewport.grab,
+            response.dragged_by(egui::PointerButton::Primary),
+        ) {
+            if response.drag_delta() != Vec2::ZERO
+                && let Some(to) = response
+                    .interact_pointer_pos()
+                    .and_then(|pos| self.pick(rect, pos))
+            {
+                self.session.move_point(g.pair, g.source_end, to, false);
+            }
+        } else if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+            && let Some(point) = self.pick(rect, pos)
+        {
+            self.session.click(point, shift);
+        }
+        if response.drag_stopped() {
+            self.viewport.grab = None;
+        }
+    }
+
+    /// Orbit, pan, zoom and fly.
+    fn navigate(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        let eye = Vector3::from(self.camera.position);
+        let target = Vector3::from(self.camera.look_at);
+        let mut offset = eye - target;
+        if response.dragged_by(egui::PointerButton::Secondary) {
+            let d = response.drag_delta();
+            let r = offset.norm();
+            let yaw = -d.x as f64 * 0.005;
+            let pitch = (offset.y / r).asin() + d.y as f64 * 0.005;
+            let horizontal = Vector3::new(offset.x, 0.0, offset.z).norm();
+            let (cy, sy) = (yaw.cos(), yaw.sin());
+            let (x, z) = (offset.x * cy - offset.z * sy, offset.x * sy + offset.z * cy);
+            let pitch = pitch.clamp(-1.4, 1.4);
+            let scale = if horizontal > 0.0 {
+                r * pitch.cos() / horizontal
+            } else {
+                1.0
+            };
+            offset = Vector3::new(x * scale, r * pitch.sin(), z * scale);
+        }
+        let (fwd, right, up) = self.camera.basis();
+        let mut shift = Vector3::zeros();
+        if response.dragged_by(egui::PointerButton::Middle) {
+            let d = response.drag_delta();
+            let k = offset.norm() / self.camera.focal_px().max(1.0) * 4.0;
+            shift += (-right * d.x as f64 + up * d.y as f64) * k;
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y) as f64;
+            if scroll != 0.0 {
+                offset *= (-scroll * 0.002).exp();
+            }
+        }
+        let step = offset.norm() * 0.02;
+        ui.input(|i| {
+            let keys = [
+                (Key::W, fwd),
+                (Key::S, -fwd),
+                (Key::D, right),
+                (Key::A, -right),
+                (Key::E, up),
+                (Key::Q, -up),
+            ];
+            for (k, dir) in keys {
+                if i.key_down(k) && !i.modifiers.any() {
+                    shift += dir * step;
+                }
+            }
+        });
+        let new_target = target + shift;
+        let mut new_eye = new_target + offset;
+        new_eye.y = new_eye.y.max(0.01);
+        if new_eye != eye || new_target != target {
+            self.camera.position = new_eye.into();
+            self.camera.look_at = new_target.into();
+        }
+    }
+}
