@@ -271,6 +271,13 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "integrator.tolerance",
         ),
         (
+            "fixed-param-out-of-bounds",
+            format!("{GOOD}[solver]\nfree = [\"k_s\"]\n")
+                .replace("k_s = 0.0003", "k_s = 0.0003\na_bg = 1e9"),
+            ":11:",
+            "atmosphere.params.a_bg",
+        ),
+        (
             "starts",
             format!("{GOOD}[solver]\nstarts = 0\n"),
             ":15:",

@@ -199,7 +199,7 @@ impl Scene {
             if !v.is_finite() {
                 return Err(err(name, format!("{v} is not finite")));
             }
-            if self.free.contains(&i) && !(self.lower[i]..=self.upper[i]).contains(&v) {
+            if !(self.lower[i]..=self.upper[i]).contains(&v) {
                 return Err(err(
                     name,
                     format!(

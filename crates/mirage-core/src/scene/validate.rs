@@ -393,8 +393,8 @@ impl Ctx<'_> {
         Ok((lower, upper))
     }
 
-    /// The model's defaults with `[atmosphere.params]` assigned; a free parameter must lie
-    /// within its solver bounds.
+    /// The model's defaults with `[atmosphere.params]` assigned; every given value must lie
+    /// within its bounds, free or not.
     fn param_values(
         &self,
         atm: &RawAtmosphere,
@@ -407,7 +407,8 @@ impl Ctx<'_> {
             let i = self.param_index(known, name, v.span(), "atmosphere.params")?;
             let field_name = format!("atmosphere.params.{name}");
             params[i] = self.finite(v, &field_name)?;
-            if limits.free.contains(&i) && !(lower[i]..=upper[i]).contains(&params[i]) {
+            // Fixed parameters too: the bounds are the model's physical range.
+            if !(lower[i]..=upper[i]).contains(&params[i]) {
                 return Err(self.err(
                     v.span(),
                     &field_name,
