@@ -278,6 +278,42 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "atmosphere.params.a_bg",
         ),
         (
+            "wavelength",
+            GOOD.replace(
+                "model = \"logistic\"",
+                "model = \"standard\"\nwavelength_nm = 2500.0",
+            )
+            .replace("k_s = 0.0003", "rh = 0.5"),
+            ":9:",
+            "atmosphere.wavelength_nm",
+        ),
+        (
+            "humidity",
+            GOOD.replace("model = \"logistic\"", "model = \"standard\"")
+                .replace("k_s = 0.0003", "rh = 1.5"),
+            ":10:",
+            "atmosphere.params.rh",
+        ),
+        (
+            "index-formula",
+            GOOD.replace(
+                "model = \"logistic\"",
+                "model = \"standard\"\nindex = \"lorentz\"",
+            )
+            .replace("k_s = 0.0003", "rh = 0.5"),
+            ":9:",
+            "atmosphere.index",
+        ),
+        (
+            "index-on-logistic",
+            GOOD.replace(
+                "model = \"logistic\"",
+                "model = \"logistic\"\nco2_ppm = 400.0",
+            ),
+            ":9:",
+            "atmosphere.co2_ppm",
+        ),
+        (
             "starts",
             format!("{GOOD}[solver]\nstarts = 0\n"),
             ":15:",

@@ -74,6 +74,7 @@
 //! The field models, the integrators and the solver logic are hand-written: they are the
 //! product.
 
+pub mod air;
 pub mod camera;
 pub mod diagnostics;
 pub mod field;

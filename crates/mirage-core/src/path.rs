@@ -482,8 +482,25 @@ fn integrate<T: Real, const N: usize>(
                 stop,
                 settings,
             );
-            let (y_end, _, _, n_end) = step(system, &y, &k1, tau * hs, &settings.integrator);
-            samples.push(system.sample(s + tau * hs, &y_end, n_end));
+            let mut end = step(system, &y, &k1, tau * hs, &settings.integrator);
+            // Where the step crossed a layer thinner than the interpolant resolves, the
+            // re-taken step can still end past the event: bisect on real steps instead.
+            if event(settings, &re3(&system.sample(s, &end.0, end.3).x)).is_some() {
+                let (mut lo, mut hi) = (0.0, tau);
+                for _ in 0..50 {
+                    let mid = 0.5 * (lo + hi);
+                    let (ym, _, _, nm) = step(system, &y, &k1, mid * hs, &settings.integrator);
+                    if event(settings, &re3(&system.sample(s, &ym, nm).x)).is_some() {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                end = step(system, &y, &k1, lo * hs, &settings.integrator);
+                samples.push(system.sample(s + lo * hs, &end.0, end.3));
+            } else {
+                samples.push(system.sample(s + tau * hs, &end.0, end.3));
+            }
             return Ok(LightPath {
                 samples,
                 stop,

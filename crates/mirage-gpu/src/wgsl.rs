@@ -31,6 +31,8 @@ impl ModelCode {
     ];
 
     /// The code of a core model (a new core model does not compile here until it has one).
+    /// The standard atmosphere is tabulated for the shader (`GpuField::new`) and read as a
+    /// profile.
     pub fn of(model: &Model) -> ModelCode {
         match model {
             Model::Logistic => ModelCode::Logistic,
@@ -41,6 +43,7 @@ impl ModelCode {
             Model::Gradient => ModelCode::Gradient,
             Model::Profile(_) => ModelCode::Profile,
             Model::Layered(_) => ModelCode::Layered,
+            Model::Standard(_) => ModelCode::Profile,
         }
     }
 

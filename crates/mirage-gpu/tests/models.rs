@@ -226,3 +226,27 @@ fn bumps_on_the_gpu_are_the_cores() {
     }
     check(&gpu, "logistic with bumps", &field, &p, &ROAD_HEIGHTS);
 }
+
+#[test]
+fn the_standard_atmosphere_on_the_gpu_is_the_cores() {
+    use mirage_core::air::{IndexFormula, Light};
+    use mirage_core::field::Standard;
+    let gpu = Gpu::new().unwrap();
+    // A hot road under an inversion, moist, in both index formulas.
+    let p = [295.0, 100_800.0, 0.5, 18.0, 0.25, 6.0, 3.0, 2.0];
+    for formula in [IndexFormula::Ciddor, IndexFormula::Edlen] {
+        let field = IndexField::new(Model::Standard(Standard {
+            light: Light {
+                formula,
+                ..Light::default()
+            },
+        }));
+        check(
+            &gpu,
+            &format!("standard, {formula:?}"),
+            &field,
+            &p,
+            &[0.02, 0.15, 0.7, 2.5, 3.2, 6.0],
+        );
+    }
+}

@@ -16,11 +16,13 @@ mod gradient;
 mod layered;
 mod logistic;
 mod profile;
+mod standard;
 
 pub use apm::{Apm, Pressure};
 pub use bump::Bump;
 pub use layered::Layered;
 pub use profile::{Profile, ProfileError};
+pub use standard::Standard;
 
 use crate::real::Real;
 use nalgebra::Vector3;
@@ -37,6 +39,9 @@ pub struct ParamSpec {
     /// Whether the parameter is a height in the scene (a layer's centre), so that starts
     /// for it are drawn where the light paths are.
     pub height: bool,
+    /// Whether the solver frees it when `[solver] free` does not list the free ones (the
+    /// standard atmosphere's ground state is given, its mirage terms are solved for).
+    pub free_by_default: bool,
 }
 
 impl ParamSpec {
@@ -48,12 +53,20 @@ impl ParamSpec {
             upper,
             scale,
             height: false,
+            free_by_default: true,
         }
     }
 
     fn height(self) -> Self {
         ParamSpec {
             height: true,
+            ..self
+        }
+    }
+
+    fn fixed(self) -> Self {
+        ParamSpec {
+            free_by_default: false,
             ..self
         }
     }
@@ -72,6 +85,8 @@ pub enum Model {
     Layered(Layered),
     /// `n² = n0² + α·h`, the constant-gradient atmosphere with exact parabolic rays.
     Gradient,
+    /// The US Standard Atmosphere 1976 with mirage terms, through the index of real air.
+    Standard(Standard),
 }
 
 impl Model {
@@ -83,6 +98,7 @@ impl Model {
             Model::Profile(_) => "profile",
             Model::Layered(_) => "layered",
             Model::Gradient => "gradient",
+            Model::Standard(_) => "standard",
         }
     }
 }
@@ -120,6 +136,7 @@ impl IndexField {
             Model::Profile(_) => Vec::new(),
             Model::Layered(l) => l.specs(),
             Model::Gradient => gradient::specs(),
+            Model::Standard(_) => standard::specs(),
         };
         specs.extend(self.bumps.iter().enumerate().map(|(i, b)| b.spec(i)));
         specs
@@ -156,6 +173,7 @@ impl IndexField {
             Model::Profile(pr) => pr.index(h),
             Model::Layered(l) => (l.index(p, h.val()), T::zero()),
             Model::Gradient => gradient::index(p, h),
+            Model::Standard(s) => s.index(p, h),
         }
     }
 
@@ -198,6 +216,7 @@ impl IndexField {
             Model::Logistic => logistic::validate(p),
             Model::Apm(a) => a.validate(p, h_lo, h_hi),
             Model::Gradient => gradient::validate(p, h_lo, h_hi),
+            Model::Standard(s) => s.validate(p, h_lo, h_hi),
             Model::Profile(_) | Model::Layered(_) => Ok(()),
         }
     }

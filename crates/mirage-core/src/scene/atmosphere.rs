@@ -3,14 +3,15 @@
 use super::SceneError;
 use super::raw::{RawAtmosphere, RawBump, S};
 use super::validate::Ctx;
-use crate::field::{Apm, Bump, IndexField, Layered, Model, Pressure, Profile};
+use crate::air::{IndexFormula, Light, WAVELENGTH_RANGE_NM};
+use crate::field::{Apm, Bump, IndexField, Layered, Model, Pressure, Profile, Standard};
 use std::path::Path;
 
 /// A model a scene file can name.
 struct ModelEntry {
     name: &'static str,
-    /// The `[atmosphere]` key only this model takes.
-    key: Option<&'static str>,
+    /// The `[atmosphere]` keys only this model takes.
+    keys: &'static [&'static str],
     build: fn(&Ctx<'_>, &RawAtmosphere, &Path) -> Result<Model, SceneError>,
 }
 
@@ -19,28 +20,33 @@ struct ModelEntry {
 const MODELS: &[ModelEntry] = &[
     ModelEntry {
         name: "logistic",
-        key: None,
+        keys: &[],
         build: |_, _, _| Ok(Model::Logistic),
     },
     ModelEntry {
         name: "apm",
-        key: Some("pressure"),
+        keys: &["pressure"],
         build: |ctx, atm, _| ctx.apm(atm),
     },
     ModelEntry {
         name: "profile",
-        key: Some("profile"),
+        keys: &["profile"],
         build: |ctx, atm, base_dir| ctx.profile(atm, base_dir),
     },
     ModelEntry {
         name: "layered",
-        key: Some("layers"),
+        keys: &["layers"],
         build: |ctx, atm, _| ctx.layered(atm),
     },
     ModelEntry {
         name: "gradient",
-        key: None,
+        keys: &[],
         build: |_, _, _| Ok(Model::Gradient),
+    },
+    ModelEntry {
+        name: "standard",
+        keys: &["index", "wavelength_nm", "co2_ppm"],
+        build: |ctx, atm, _| ctx.standard(atm),
     },
 ];
 
@@ -56,9 +62,15 @@ impl Ctx<'_> {
             ("profile", atm.profile.as_ref().map(|p| p.span())),
             ("pressure", atm.pressure.as_ref().map(|p| p.span())),
             ("layers", atm.layers.as_ref().map(|p| p.span())),
+            ("index", atm.index.as_ref().map(|p| p.span())),
+            (
+                "wavelength_nm",
+                atm.wavelength_nm.as_ref().map(|p| p.span()),
+            ),
+            ("co2_ppm", atm.co2_ppm.as_ref().map(|p| p.span())),
         ] {
             if let Some(span) = span
-                && model.key != Some(key)
+                && !model.keys.contains(&key)
             {
                 return Err(self.err(
                     span,
@@ -83,6 +95,39 @@ impl Ctx<'_> {
             _ => Pressure::Hydrostatic,
         };
         Ok(Model::Apm(Apm { pressure }))
+    }
+
+    fn standard(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {
+        let mut light = Light::default();
+        if let Some(f) = &atm.index {
+            light.formula = self
+                .pick(f, "atmosphere.index", &IndexFormula::NAMES, |n| n.0)?
+                .1;
+        }
+        if let Some(v) = &atm.wavelength_nm {
+            let nm = self.finite(v, "atmosphere.wavelength_nm")?;
+            let (lo, hi) = WAVELENGTH_RANGE_NM;
+            if !(lo..=hi).contains(&nm) {
+                return Err(self.err(
+                    v.span(),
+                    "atmosphere.wavelength_nm",
+                    format!("{nm} nm is outside {lo}–{hi} nm, where the index formulas hold"),
+                ));
+            }
+            light.wavelength_nm = nm;
+        }
+        if let Some(v) = &atm.co2_ppm {
+            let ppm = self.finite(v, "atmosphere.co2_ppm")?;
+            if !(0.0..=10_000.0).contains(&ppm) {
+                return Err(self.err(
+                    v.span(),
+                    "atmosphere.co2_ppm",
+                    format!("{ppm} ppm is outside 0–10 000 ppm"),
+                ));
+            }
+            light.co2_ppm = ppm;
+        }
+        Ok(Model::Standard(Standard { light }))
     }
 
     fn profile(&self, atm: &RawAtmosphere, base_dir: &Path) -> Result<Model, SceneError> {
@@ -160,9 +205,9 @@ mod tests {
     fn every_model_name_builds_the_model_of_that_name() {
         let examples = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples"));
         for m in MODELS {
-            let extra = match m.key {
-                Some("profile") => "profile = \"plume-sounding.csv\"",
-                Some("layers") => "[[atmosphere.layers]]\nbase_m = 0.0\nn = 1.00028",
+            let extra = match m.keys.first() {
+                Some(&"profile") => "profile = \"plume-sounding.csv\"",
+                Some(&"layers") => "[[atmosphere.layers]]\nbase_m = 0.0\nn = 1.00028",
                 _ => "",
             };
             let text = format!(

@@ -78,6 +78,9 @@ pub(super) struct RawAtmosphere {
     pub(super) profile: Option<S<String>>,
     pub(super) pressure: Option<S<String>>,
     pub(super) layers: Option<S<Vec<S<RawLayer>>>>,
+    pub(super) index: Option<S<String>>,
+    pub(super) wavelength_nm: Option<S<f64>>,
+    pub(super) co2_ppm: Option<S<f64>>,
     #[serde(default)]
     pub(super) bumps: Vec<S<RawBump>>,
 }

@@ -350,14 +350,17 @@ impl Ctx<'_> {
         Ok(Limits { free, lower, upper })
     }
 
-    /// `solver.free` as sorted indices without repeats; every parameter without the key.
+    /// `solver.free` as sorted indices without repeats; without the key, every parameter the
+    /// model frees by default.
     fn free(
         &self,
         raw: Option<&S<Vec<String>>>,
         known: &ModelParams,
     ) -> Result<Vec<usize>, SceneError> {
         let Some(f) = raw else {
-            return Ok((0..known.specs.len()).collect());
+            return Ok((0..known.specs.len())
+                .filter(|&i| known.specs[i].free_by_default)
+                .collect());
         };
         let mut free = Vec::new();
         for name in f.get_ref() {

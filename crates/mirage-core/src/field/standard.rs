@@ -1,0 +1,268 @@
+//! The US Standard Atmosphere 1976 (NOAA/NASA/USAF, 1976) to 86 km by geometric altitude,
+//! with mirage terms the solver can free, turned into `n` by the index of real air
+//! ([`crate::air`]).
+//!
+//! ```text
+//! T(h) = T76(h; t0_k)                          the standard layers, shifted by t0_k − 288.15
+//!      + dt_surface_k · e^(−h / d_surface_m)    a hot road or a cold sea (h ≥ 0)
+//!      + dt_inv_k · σ(4 (h − h_inv_m) / w_inv_m) an inversion: 12 % to 88 % of the step in w
+//! P(h) = P76(h; t0_k, p0_pa)                   hydrostatic through the shifted layers
+//! n(h) = 1 + N(T, P, rh; λ, CO₂)               Ciddor 1996 by default
+//! ```
+//! Pressure follows the standard layers alone: the mirage terms change `T` by degrees over
+//! metres, which would change `P` by under 10⁻⁴ of itself; `n` is set by `T` there. Above
+//! 86 km the air is held at the last layer's temperature (it is 10⁻⁵ of sea level's density
+//! there); the standard's molecular-weight correction above 80 km (at most 0.04 % of `T`) is
+//! left out.
+
+use super::{FieldError, ParamSpec};
+use crate::air::{Light, refractivity};
+use crate::real::{Real, sigmoid};
+
+/// The radius of the geopotential, km (USSA76's `r0`).
+const R0_KM: f64 = 6356.766;
+/// `g0·M0/R*`, K/km.
+const G_M_OVER_R_KM: f64 = 34.163_195;
+/// Base geopotential heights (km) and lapse rates (K/km) of the layers; the last, isothermal,
+/// starts at 86 km geometric (84.852 km geopotential).
+const LAYERS: [(f64, f64); 8] = [
+    (0.0, -6.5),
+    (11.0, 0.0),
+    (20.0, 1.0),
+    (32.0, 2.8),
+    (47.0, 0.0),
+    (51.0, -2.8),
+    (71.0, -2.0),
+    (84.852, 0.0),
+];
+/// Coldest temperature accepted anywhere in the scene.
+const T_MIN_K: f64 = 100.0;
+
+pub(super) fn specs() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new("t0_k", 288.15, 200.0, 340.0, 10.0).fixed(),
+        ParamSpec::new("p0_pa", 101_325.0, 30_000.0, 120_000.0, 1000.0).fixed(),
+        ParamSpec::new("rh", 0.0, 0.0, 1.0, 0.1).fixed(),
+        ParamSpec::new("dt_surface_k", 0.0, -30.0, 60.0, 1.0),
+        ParamSpec::new("d_surface_m", 0.5, 0.01, 100.0, 1.0),
+        ParamSpec::new("dt_inv_k", 0.0, -40.0, 40.0, 1.0),
+        ParamSpec::new("h_inv_m", 100.0, -10.0, 20_000.0, 10.0).height(),
+        ParamSpec::new("w_inv_m", 20.0, 0.1, 2000.0, 1.0),
+    ]
+}
+
+/// The standard atmosphere with the light its index is taken for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Standard {
+    pub light: Light,
+}
+
+/// Geopotential height (km) of geometric height `z` (m).
+fn geopotential_km<T: Real>(z: T) -> T {
+    let z_km = z * 1e-3;
+    z_km * R0_KM / (z_km + R0_KM)
+}
+
+/// USSA76 temperature (K) and pressure (Pa) at geometric height `z` (m), its layers shifted
+/// by `t0 − 288.15` and started from `p0` at sea level.
+pub fn ussa76<T: Real>(t0: T, p0: T, z: T) -> (T, T) {
+    let h = geopotential_km(z);
+    let (mut t_b, mut p_b) = (t0, p0);
+    let mut k = 0;
+    // Walk up to the layer holding h, carrying its base temperature and pressure.
+    while k + 1 < LAYERS.len() && h.val() >= LAYERS[k + 1].0 {
+        let (base, lapse) = LAYERS[k];
+        let thick = LAYERS[k + 1].0 - base;
+        let t_top = t_b + lapse * thick;
+        p_b = layer_pressure(p_b, t_b, lapse, T::cst(thick));
+        t_b = t_top;
+        k += 1;
+    }
+    let (base, lapse) = LAYERS[k];
+    let dh = h - base;
+    (t_b + dh * lapse, layer_pressure(p_b, t_b, lapse, dh))
+}
+
+/// The pressure `dh` km above a layer's base (temperature `t_b`, pressure `p_b`).
+fn layer_pressure<T: Real>(p_b: T, t_b: T, lapse: f64, dh: T) -> T {
+    if lapse == 0.0 {
+        p_b * (-dh * G_M_OVER_R_KM / t_b).exp()
+    } else {
+        p_b * ((t_b + dh * lapse) / t_b).powf(-G_M_OVER_R_KM / lapse)
+    }
+}
+
+impl Standard {
+    /// `T(h)` (K) of the parameters.
+    pub fn temperature<T: Real>(&self, p: &[T], h: T) -> T {
+        let (t76, _) = ussa76(p[0], p[1], h);
+        t76 + mirage_terms(p, h)
+    }
+
+    /// `n(h)` and `dn/dh`: the height enters as a dual, so `dn/dh` is exact.
+    pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
+        let dual = |x: T| num_dual::Dual::new(x, T::zero());
+        let q: Vec<num_dual::Dual<T>> = p.iter().map(|&x| dual(x)).collect();
+        let hd = num_dual::Dual::new(h, T::one());
+        let (t76, p76) = ussa76(q[0], q[1], hd);
+        let t = t76 + mirage_terms(&q, hd);
+        let n = refractivity(&self.light, t, p76, q[2]);
+        (n.re + 1.0, n.eps)
+    }
+
+    /// Rejects temperatures below 100 K in `[h_lo, h_hi]` (a lower bound of each term on the
+    /// interval: the standard layers at their ends and breaks, each mirage term's smaller
+    /// extreme) and humidity beyond saturation's formulas.
+    pub fn validate(&self, p: &[f64], h_lo: f64, h_hi: f64) -> Result<(), FieldError> {
+        let breaks = LAYERS
+            .iter()
+            .map(|l| l.0 * R0_KM / (R0_KM - l.0) * 1e3)
+            .filter(|&z| z > h_lo && z < h_hi);
+        let coldest = [h_lo, h_hi]
+            .into_iter()
+            .chain(breaks)
+            .map(|z| ussa76(p[0], p[1], z).0)
+            .fold(f64::INFINITY, f64::min);
+        let bound = coldest + p[3].min(0.0) + p[5].min(0.0);
+        if bound.is_nan() || bound < T_MIN_K {
+            return Err(FieldError {
+                param: Some("t0_k".into()),
+                message: format!(
+                    "the standard atmosphere's temperature can fall to {bound:.1} K inside the \
+                     scene's heights [{h_lo}, {h_hi}] m, below {T_MIN_K} K"
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The surface layer and the inversion, K. Below the surface (a scene without ground) the
+/// surface layer keeps its surface value rather than growing without bound.
+fn mirage_terms<T: Real>(p: &[T], h: T) -> T {
+    let [dt_s, d_s, dt_i, h_i, w_i] = [p[3], p[4], p[5], p[6], p[7]];
+    let above = if h.val() < 0.0 { h * 0.0 } else { h };
+    dt_s * (-above / d_s).exp() + dt_i * sigmoid((h - h_i) * 4.0 / w_i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{check_gradient, check_param_derivatives};
+    use super::super::{IndexField, Model};
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn ussa76_matches_the_published_table() {
+        for (z, t, p) in [
+            (0.0, 288.150, 101_325.0),
+            (1000.0, 281.651, 89_876.3),
+            (5000.0, 255.676, 54_048.3),
+            (11_000.0, 216.774, 22_699.9),
+            (20_000.0, 216.650, 5529.3),
+        ] {
+            let (tk, pa): (f64, f64) = ussa76(288.15, 101_325.0, z);
+            assert!((tk - t).abs() / t < 1e-5, "T({z}) = {tk}, table {t}");
+            assert!((pa - p).abs() / p < 1e-5, "P({z}) = {pa}, table {p}");
+        }
+        // Far above 86 km the air thins on, isothermal, without a NaN.
+        let (t, p): (f64, f64) = ussa76(288.15, 101_325.0, 1.0e6);
+        assert!(
+            (t - 186.946).abs() < 0.001 && (0.0..1e-3).contains(&p),
+            "{t} K, {p} Pa"
+        );
+    }
+
+    fn field(p: &[f64]) -> (IndexField, Vec<f64>) {
+        let field = IndexField::new(Model::Standard(Standard {
+            light: Light::default(),
+        }));
+        (field, p.to_vec())
+    }
+
+    #[test]
+    fn n_follows_temperature_and_its_derivatives_are_exact() {
+        // A hot road: 25 K at the ground, fading over 0.3 m; an inversion of 8 K at 60 m.
+        let p = [293.0, 100_500.0, 0.4, 25.0, 0.3, 8.0, 60.0, 15.0];
+        let (f, p) = field(&p);
+        let points: Vec<Vector3<f64>> = [0.02, 0.2, 1.0, 30.0, 58.0, 70.0, 900.0, 12_000.0]
+            .iter()
+            .map(|&h| Vector3::new(5.0, h, 300.0))
+            .collect();
+        check_gradient(&f, &p, &points);
+        check_param_derivatives(&f, &p, &points);
+        // Hotter air is thinner: n falls toward the road.
+        let n = |h: f64| f.index(&p, &Vector3::new(0.0, h, 0.0));
+        assert!(n(0.01) < n(1.0) && n(1.0) > n(100.0));
+        // At the standard sea level, dry, n − 1 is Ciddor's at 15 °C and 101 325 Pa.
+        let (f0, p0) = field(&[288.15, 101_325.0, 0.0, 0.0, 0.5, 0.0, 100.0, 20.0]);
+        let want = refractivity(&Light::default(), 288.15, 101_325.0, 0.0);
+        assert!((f0.index(&p0, &Vector3::zeros()) - 1.0 - want).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_cold_profile_is_rejected_naming_t0() {
+        let std = Standard {
+            light: Light::default(),
+        };
+        let p = [200.0, 101_325.0, 0.0, -30.0, 0.5, 0.0, 100.0, 20.0];
+        let e = std.validate(&p, 0.0, 20_000.0).unwrap_err();
+        assert_eq!(e.param.as_deref(), Some("t0_k"));
+        assert!(
+            std.validate(
+                &[288.15, 101_325.0, 0.0, 20.0, 0.5, 5.0, 50.0, 10.0],
+                0.0,
+                3e4
+            )
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn the_solver_designs_a_hot_road_and_an_inversion_that_make_the_wish_true() {
+        use crate::scene::Scene;
+        use crate::solver::solve;
+        // The truth: a road 14 K hotter than the air, fading over 0.3 m, under an inversion
+        // of 5 K at 25 m. Its light paths place the sources; the solve starts from no
+        // mirage at all.
+        let text = "[camera]\nposition = [0.0, 1.6, 0.0]\nlook_at = [0.0, 1.2, 300.0]\n\
+                    fov_y_deg = 2.0\nwidth = 1280\nheight = 720\n\
+                    [atmosphere]\nmodel = \"standard\"\n[atmosphere.params]\n\
+                    dt_surface_k = 14.0\nd_surface_m = 0.3\ndt_inv_k = 5.0\n\
+                    h_inv_m = 25.0\nw_inv_m = 8.0\n\
+                    [[pairs]]\nsource = [0.0, 1.0, 100.0]\ndestination = [0.0, 1.0, 100.0]\n";
+        let mut scene = Scene::parse(text, "truth.toml", std::path::Path::new(".")).unwrap();
+        let truth = scene.params.clone();
+        let problem = scene.problem();
+        let mut pairs = Vec::new();
+        for (destination, range) in [([0.0, 0.0, 400.0], 900.0), ([0.0, 60.0, 3000.0], 3000.0)] {
+            let source =
+                crate::suite::path_point_at_range(&problem, &truth, destination, range).unwrap();
+            pairs.push(crate::pairs::PointPair {
+                source: source.into(),
+                destination,
+            });
+        }
+        for (named, pair) in scene.pairs.iter_mut().zip(&pairs) {
+            named.pair = *pair;
+        }
+        scene.pairs.truncate(1);
+        scene.pairs.push(crate::scene::NamedPair {
+            name: None,
+            pair: pairs[1],
+        });
+        let start: Vec<f64> = scene
+            .field
+            .param_specs()
+            .iter()
+            .map(|s| s.default)
+            .collect();
+        let solution = solve(scene.problem(), &start, &scene.solver).unwrap();
+        assert!(
+            solution.state.max_distance_m() < 1e-3,
+            "worst pair {} m with {:?}",
+            solution.state.max_distance_m(),
+            solution.state.params
+        );
+    }
+}
