@@ -106,7 +106,7 @@ impl Backend {
             Backend::Gpu(r) => r
                 .render(scene, view.camera, view.straight, view.aovs)
                 .map_err(|e| match e {
-                    mirage_gpu::GpuError::Unsupported => {
+                    mirage_gpu::GpuError::Unsupported(_) => {
                         input(format!("field `--gpu`: {e}; render without --gpu"))
                     }
                     e => runtime(e),

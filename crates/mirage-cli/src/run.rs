@@ -163,6 +163,9 @@ struct SolutionReport<'a> {
     max_residual_m: f64,
     converged: bool,
     termination: mirage_core::solver::Termination,
+    /// The ground the air is stratified over: `{"shape": "flat"}` or
+    /// `{"shape": "sphere", "radius_m": R}`.
+    earth: mirage_core::earth::Earth,
     evaluations: usize,
     iterations: usize,
     /// Starts the global strategy tried.
@@ -241,6 +244,7 @@ pub fn solve(args: SolveArgs) -> Result<ExitCode, Failure> {
             .fold(0.0, f64::max),
         converged: diagnosis.all_met(),
         termination: solution.termination,
+        earth: scene.field.earth,
         evaluations: solution.state.evaluations,
         iterations: solution.state.iterations,
         starts: solution.state.starts,

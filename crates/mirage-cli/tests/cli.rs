@@ -314,6 +314,37 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "atmosphere.co2_ppm",
         ),
         (
+            "earth-radius-zero",
+            format!("{GOOD}[world]\nearth = \"sphere\"\nearth_radius_m = 0.0\n"),
+            ":16:",
+            "world.earth_radius_m",
+        ),
+        (
+            "earth-radius-absurd",
+            format!("{GOOD}[world]\nearth = \"sphere\"\nearth_radius_m = 1e12\n"),
+            ":16:",
+            "world.earth_radius_m",
+        ),
+        (
+            "earth-shape",
+            format!("{GOOD}[world]\nearth = \"torus\"\n"),
+            ":15:",
+            "world.earth",
+        ),
+        (
+            "radius-on-flat",
+            format!("{GOOD}[world]\nearth_radius_m = 6371000.0\n"),
+            ":15:",
+            "world.earth_radius_m",
+        ),
+        (
+            "camera-under-the-sphere",
+            format!("{GOOD}[world]\nearth = \"sphere\"\n")
+                .replace("position = [0.0, 1.7, 0.0]", "position = [0.0, -0.5, 0.0]"),
+            ":2:",
+            "camera.position",
+        ),
+        (
             "starts",
             format!("{GOOD}[solver]\nstarts = 0\n"),
             ":15:",
@@ -877,4 +908,25 @@ fn a_render_past_its_time_limit_exits_2_and_writes_nothing() {
         "x.png",
     ]);
     assert_eq!(code(&o), 2);
+}
+
+#[test]
+fn the_solution_json_says_which_earth_and_a_sphere_scene_solves() {
+    let o = mirage(&["solve", "--json"]);
+    assert_eq!(json(&o)["earth"]["shape"], "flat");
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(examples().join("sea-superior.toml")).unwrap();
+    assert!(text.contains("[world]\nground = true\n"));
+    let scene = dir.path().join("round.toml");
+    let round = text.replace(
+        "[world]\nground = true\n",
+        "[world]\nground = true\nearth = \"sphere\"\n",
+    );
+    std::fs::write(&scene, round).unwrap();
+    let o = mirage(&["solve", scene.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    assert_eq!(v["earth"]["shape"], "sphere");
+    assert_eq!(v["earth"]["radius_m"], 6_371_000.0);
+    assert!(residuals(&v).iter().all(|r| *r < 1e-3));
 }

@@ -14,6 +14,7 @@
 //!   "no field found meeting pairs 1 and 3 together after 64 starts; best miss 0.8 px".
 
 use crate::camera::Camera;
+use crate::earth::Earth;
 use crate::pairs::closest_point;
 use crate::solver::{Problem, SolveOptions, SolveState, solve};
 use serde::Serialize;
@@ -60,8 +61,10 @@ fn plane_offset(problem: &Problem, i: usize) -> Option<f64> {
     if !problem.field.is_stratified() {
         return None;
     }
+    // The plane of the line of sight and the vertical (over a sphere: the centre).
     let d = problem.pairs[i].destination() - problem.camera;
-    let normal = nalgebra::Vector3::new(-d.z, 0.0, d.x).try_normalize(0.0)?;
+    let up = problem.field.earth.up(&problem.camera);
+    let normal = up.cross(&d).try_normalize(0.0)?;
     Some(
         (problem.pairs[i].source() - problem.camera)
             .dot(&normal)
@@ -72,11 +75,12 @@ fn plane_offset(problem: &Problem, i: usize) -> Option<f64> {
 /// Why pair `i` cannot be met even alone, where that is proved.
 fn impossible_alone(problem: &Problem, i: usize, tolerance_m: f64) -> Option<String> {
     let pair = &problem.pairs[i];
+    let earth = &problem.field.earth;
     if problem.settings.ground {
-        if pair.destination[1] < 0.0 {
+        if earth.altitude(&pair.destination()) < 0.0 {
             return Some("its destination lies under the ground, which stops every ray".into());
         }
-        if pair.source[1] < -tolerance_m {
+        if earth.altitude(&pair.source()) < -tolerance_m {
             return Some("its source lies under the ground, which stops every ray".into());
         }
     }
@@ -98,15 +102,29 @@ fn impossible_together(problem: &Problem, i: usize, j: usize, tolerance_m: f64) 
     let cam = problem.camera;
     let (da, db) = (a.destination() - cam, b.destination() - cam);
     let same_ray = da.normalize().cross(&db.normalize()).norm() < 1e-12;
-    let range = |x: nalgebra::Vector3<f64>| (x - cam).xz().norm();
+    // How far out along the ground a point is: the horizontal distance, or over a sphere the
+    // arc of the central angle; along one ray it only grows (over a sphere by the
+    // conservation of n·r·sin ψ).
+    let earth = &problem.field.earth;
+    let range = |x: nalgebra::Vector3<f64>| match earth {
+        Earth::Flat => (x - cam).xz().norm(),
+        Earth::Sphere { radius_m } => radius_m * earth.up(&cam).angle(&earth.up(&x)),
+    };
     let (ra, rb) = (range(a.source()), range(b.source()));
-    let dh = (a.source[1] - b.source[1]).abs();
-    (same_ray && da.xz().norm() > 0.0 && (ra - rb).abs() <= tolerance_m && dh > 2.0 * tolerance_m)
+    let dh = (earth.altitude(&a.source()) - earth.altitude(&b.source())).abs();
+    let sideways = up_free(earth, &cam, &da);
+    (same_ray && sideways > 0.0 && (ra - rb).abs() <= tolerance_m && dh > 2.0 * tolerance_m)
         .then(|| {
             format!(
                 "they share one line of sight, and its ray passes {ra:.1} m out once, at one height, not at two {dh:.3} m apart"
             )
         })
+}
+
+/// The part of `d` across the vertical at `cam`: zero for a line of sight straight up or down.
+fn up_free(earth: &Earth, cam: &nalgebra::Vector3<f64>, d: &nalgebra::Vector3<f64>) -> f64 {
+    let up = earth.up(cam);
+    (d - up * up.dot(d)).norm()
 }
 
 /// A miss of `residual_m` at `source` as the camera sees it, pixels.

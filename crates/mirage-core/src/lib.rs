@@ -77,6 +77,7 @@
 pub mod air;
 pub mod camera;
 pub mod diagnostics;
+pub mod earth;
 pub mod field;
 pub mod pairs;
 pub mod path;

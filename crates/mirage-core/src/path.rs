@@ -21,6 +21,7 @@
 //! - J. R. Dormand, P. J. Prince, "A family of embedded Runge–Kutta formulae", J. Comp. Appl.
 //!   Math. 6(1), 1980.
 
+use crate::earth::Earth;
 use crate::field::IndexField;
 use crate::real::{Real, cst3, re3};
 use nalgebra::{SVector, Vector3};
@@ -78,7 +79,8 @@ pub struct TraceSettings {
     pub integrator: Integrator,
     /// Longest path traced, metres of arc length.
     pub s_max_m: f64,
-    /// Whether the plane `y = 0` stops light.
+    /// Whether the ground (the plane `y = 0`, or the sphere of the field's [`Earth`]) stops
+    /// light.
     pub ground: bool,
     pub bounds: Bounds,
 }
@@ -260,7 +262,8 @@ pub fn trace<T: Real>(
     if !(len > 0.0 && len.is_finite()) {
         return Err(TraceError::BadDirection);
     }
-    if !settings.bounds.contains(origin) || (settings.ground && origin.y < 0.0) {
+    if !settings.bounds.contains(origin) || (settings.ground && field.earth.altitude(origin) < 0.0)
+    {
         return Err(TraceError::StartsOutside);
     }
     let d = direction / len;
@@ -271,7 +274,9 @@ pub fn trace<T: Real>(
             let n0 = field.index(p, &x0);
             let horizontal = Vector3::new(d.x, 0.0, d.z);
             match horizontal.try_normalize(1e-12) {
-                Some(e) if field.is_stratified() => {
+                // Over a sphere the ray keeps to the plane through the centre, but not to a
+                // vertical plane of the flat frame: it is traced in full.
+                Some(e) if field.is_stratified() && field.earth == Earth::Flat => {
                     let system = Planar {
                         field,
                         p,
@@ -280,12 +285,12 @@ pub fn trace<T: Real>(
                         beta: n0 * horizontal.norm(),
                     };
                     let y0 = SVector::from([T::zero(), T::cst(origin.y), n0 * d.y]);
-                    integrate(&system, y0, n0, settings)
+                    integrate(&system, y0, n0, settings, &field.earth)
                 }
                 _ => {
                     let v0 = cst3::<T>(&d) * n0;
                     let y0 = SVector::from([x0.x, x0.y, x0.z, v0.x, v0.y, v0.z]);
-                    integrate(&Free { field, p }, y0, n0, settings)
+                    integrate(&Free { field, p }, y0, n0, settings, &field.earth)
                 }
             }
         }
@@ -293,8 +298,8 @@ pub fn trace<T: Real>(
 }
 
 /// Where a step ended the path, if it did.
-fn event(settings: &TraceSettings, x: &Vector3<f64>) -> Option<Stop> {
-    if settings.ground && x.y < 0.0 {
+fn event(settings: &TraceSettings, earth: &Earth, x: &Vector3<f64>) -> Option<Stop> {
+    if settings.ground && earth.altitude(x) < 0.0 {
         Some(Stop::Ground)
     } else if !settings.bounds.contains(x) {
         Some(Stop::Bounds)
@@ -310,13 +315,14 @@ fn event_fraction<T: Real>(
     b: &PathSample<T>,
     stop: Stop,
     settings: &TraceSettings,
+    earth: &Earth,
 ) -> f64 {
     let (ar, br) = (real_sample(a), real_sample(b));
     let outside = |tau: f64| {
         let x = hermite(&ar, &br, tau);
         match stop {
-            Stop::Ground => x.y < 0.0,
-            _ => event(settings, &x).is_some(),
+            Stop::Ground => earth.altitude(&x) < 0.0,
+            _ => event(settings, earth, &x).is_some(),
         }
     };
     let (mut lo, mut hi) = (0.0, 1.0);
@@ -437,6 +443,7 @@ fn integrate<T: Real, const N: usize>(
     mut y: SVector<T, N>,
     n0: T,
     settings: &TraceSettings,
+    earth: &Earth,
 ) -> Result<LightPath<T>, TraceError> {
     let mut s = 0.0;
     let mut samples = vec![system.sample(0.0, &y, n0)];
@@ -475,22 +482,23 @@ fn integrate<T: Real, const N: usize>(
         }
         taken += 1;
         let next = system.sample(s + hs, &y1, n_next);
-        if let Some(stop) = event(settings, &re3(&next.x)) {
+        if let Some(stop) = event(settings, earth, &re3(&next.x)) {
             let tau = event_fraction(
                 samples.last().expect("paths start with a sample"),
                 &next,
                 stop,
                 settings,
+                earth,
             );
             let mut end = step(system, &y, &k1, tau * hs, &settings.integrator);
             // Where the step crossed a layer thinner than the interpolant resolves, the
             // re-taken step can still end past the event: bisect on real steps instead.
-            if event(settings, &re3(&system.sample(s, &end.0, end.3).x)).is_some() {
+            if event(settings, earth, &re3(&system.sample(s, &end.0, end.3).x)).is_some() {
                 let (mut lo, mut hi) = (0.0, tau);
                 for _ in 0..50 {
                     let mid = 0.5 * (lo + hi);
                     let (ym, _, _, nm) = step(system, &y, &k1, mid * hs, &settings.integrator);
-                    if event(settings, &re3(&system.sample(s, &ym, nm).x)).is_some() {
+                    if event(settings, earth, &re3(&system.sample(s, &ym, nm).x)).is_some() {
                         hi = mid;
                     } else {
                         lo = mid;

@@ -12,10 +12,9 @@ pub enum GpuError {
     Readback(String),
     #[error("the scene's geometry or textures exceed the GPU's buffer limits")]
     WorldTooLarge,
-    #[error(
-        "layers combined with bumps are traced on the CPU only (Snell's law ignores the bumps)"
-    )]
-    Unsupported,
+    /// The field is not one the shaders evaluate (see `GpuField::unsupported`).
+    #[error("{0}")]
+    Unsupported(&'static str),
     #[error(transparent)]
     March(#[from] crate::march::MarchError),
 }

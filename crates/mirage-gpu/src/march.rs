@@ -17,6 +17,7 @@ use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, un
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
+use mirage_core::earth::Earth;
 use mirage_core::field::{IndexField, Model};
 use mirage_render::render::LaunchElevations;
 
@@ -39,9 +40,23 @@ pub struct GpuField {
 }
 
 impl GpuField {
-    /// Whether the shader has `field`: every model, except layers combined with bumps.
+    /// Whether the shader has `field`: every model over a flat Earth, except layers combined
+    /// with bumps.
     pub fn supports(field: &IndexField) -> bool {
-        !matches!(field.model, Model::Layered(_)) || field.bumps.is_empty()
+        GpuField::unsupported(field).is_none()
+    }
+
+    /// Why the shader does not have `field`, if it does not.
+    pub fn unsupported(field: &IndexField) -> Option<&'static str> {
+        if field.earth != Earth::Flat {
+            Some("the GPU passes are flat-Earth only so far")
+        } else if matches!(field.model, Model::Layered(_)) && !field.bumps.is_empty() {
+            Some(
+                "layers combined with bumps are traced on the CPU only (Snell's law ignores the bumps)",
+            )
+        } else {
+            None
+        }
     }
 
     /// The field with parameters `p` for the shader; `None` where it is not

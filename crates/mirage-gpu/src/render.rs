@@ -47,13 +47,16 @@ impl GpuRenderer {
         aovs: Aovs,
     ) -> Result<Frame, GpuError> {
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        if let Some(why) = GpuField::unsupported(&scene.field) {
+            return Err(GpuError::Unsupported(why));
+        }
         let field = if straight {
             let vacuum = IndexField::new(Model::Logistic);
             GpuField::new(&vacuum, &vec![0.0; vacuum.model_param_count()])
         } else {
             GpuField::new(&scene.field, &scene.params)
         }
-        .ok_or(GpuError::Unsupported)?;
+        .ok_or(GpuError::Unsupported("no GPU form of this field"))?;
         let (ground, s_max_m) = (scene.settings.ground, scene.settings.s_max_m);
         let view = self
             .raster

@@ -14,6 +14,7 @@
 
 use crate::world::{Ground, World};
 use mirage_core::camera::Camera;
+use mirage_core::earth::Earth;
 use mirage_core::field::IndexField;
 use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
 use mirage_core::scene::Scene;
@@ -297,6 +298,22 @@ pub struct Renderer<'a> {
     rays: Rays,
 }
 
+/// How far along the unit `dir` from `o` a straight ray meets the ground, if it does.
+fn ground_distance(earth: &Earth, o: &Vector3<f64>, dir: &Vector3<f64>) -> Option<f64> {
+    match *earth {
+        Earth::Flat => (dir.y < 0.0).then(|| -o.y / dir.y),
+        Earth::Sphere { radius_m } => {
+            // |o + t·dir − c| = R: t² + 2b·t + q = 0 with q = |o − c|² − R² (in the stable
+            // form of the altitude).
+            let oc = Vector3::new(o.x, o.y + radius_m, o.z);
+            let b = oc.dot(dir);
+            let q = earth.altitude(o) * (oc.norm() + radius_m);
+            let disc = b * b - q;
+            (b < 0.0 && disc >= 0.0).then(|| q / (-b + disc.sqrt()))
+        }
+    }
+}
+
 impl<'a> Renderer<'a> {
     /// A renderer; `straight` ignores the field (the comparison image).
     pub fn new(
@@ -309,7 +326,9 @@ impl<'a> Renderer<'a> {
     ) -> Renderer<'a> {
         let rays = if straight {
             Rays::Straight
-        } else if field.is_stratified() {
+        } else if field.is_stratified() && field.earth == Earth::Flat {
+            // Over a sphere the rays' symmetry is about the camera's radial, not `y`: traced
+            // per pixel there.
             let reach = world.bounds().map_or(0.0, |(lo, hi)| {
                 let c = camera.position();
                 [lo[0], hi[0]]
@@ -361,11 +380,11 @@ impl<'a> Renderer<'a> {
         let o = self.camera.position();
         let mut len = self.settings.s_max_m;
         let mut stop = Stop::Length;
-        if self.settings.ground && dir.y < 0.0 {
-            let t = -o.y / dir.y;
-            if t < len {
-                (len, stop) = (t, Stop::Ground);
-            }
+        if self.settings.ground
+            && let Some(t) = ground_distance(&self.field.earth, &o, dir)
+            && t < len
+        {
+            (len, stop) = (t, Stop::Ground);
         }
         Polyline {
             points: vec![o, o + dir * len],

@@ -24,6 +24,7 @@ pub use layered::Layered;
 pub use profile::{Profile, ProfileError};
 pub use standard::Standard;
 
+use crate::earth::Earth;
 use crate::real::Real;
 use nalgebra::Vector3;
 
@@ -108,6 +109,8 @@ impl Model {
 pub struct IndexField {
     pub model: Model,
     pub bumps: Vec<Bump>,
+    /// What the altitude model's `h` is measured from.
+    pub earth: Earth,
 }
 
 /// A parameter vector that makes the field unphysical over the scene.
@@ -125,6 +128,7 @@ impl IndexField {
         IndexField {
             model,
             bumps: Vec::new(),
+            earth: Earth::Flat,
         }
     }
 
@@ -179,8 +183,8 @@ impl IndexField {
 
     /// `n(x)` and `∇n(x)`.
     pub fn index_and_gradient<T: Real>(&self, p: &[T], x: &Vector3<T>) -> (T, Vector3<T>) {
-        let (mut n, dndh) = self.altitude_index(p, x.y);
-        let mut grad = Vector3::new(T::zero(), dndh, T::zero());
+        let (mut n, dndh) = self.altitude_index(p, self.earth.altitude(x));
+        let mut grad = self.earth.up(x) * dndh;
         // The bumps' amplitudes close the vector (`param_specs` order); counting them from the
         // end keeps this per-evaluation path free of the allocating `param_specs`.
         let first = p.len() - self.bumps.len();

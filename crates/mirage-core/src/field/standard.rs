@@ -225,44 +225,51 @@ mod tests {
         // The truth: a road 14 K hotter than the air, fading over 0.3 m, under an inversion
         // of 5 K at 25 m. Its light paths place the sources; the solve starts from no
         // mirage at all.
-        let text = "[camera]\nposition = [0.0, 1.6, 0.0]\nlook_at = [0.0, 1.2, 300.0]\n\
-                    fov_y_deg = 2.0\nwidth = 1280\nheight = 720\n\
+        // Over the flat Earth and over the sphere.
+        for world in ["", "[world]\nearth = \"sphere\"\n"] {
+            let text = format!(
+                "[camera]\nposition = [0.0, 1.6, 0.0]\nlook_at = [0.0, 1.2, 300.0]\n\
+                    fov_y_deg = 2.0\nwidth = 1280\nheight = 720\n{world}\
                     [atmosphere]\nmodel = \"standard\"\n[atmosphere.params]\n\
                     dt_surface_k = 14.0\nd_surface_m = 0.3\ndt_inv_k = 5.0\n\
                     h_inv_m = 25.0\nw_inv_m = 8.0\n\
-                    [[pairs]]\nsource = [0.0, 1.0, 100.0]\ndestination = [0.0, 1.0, 100.0]\n";
-        let mut scene = Scene::parse(text, "truth.toml", std::path::Path::new(".")).unwrap();
-        let truth = scene.params.clone();
-        let problem = scene.problem();
-        let mut pairs = Vec::new();
-        for (destination, range) in [([0.0, 0.0, 400.0], 900.0), ([0.0, 60.0, 3000.0], 3000.0)] {
-            let source =
-                crate::suite::path_point_at_range(&problem, &truth, destination, range).unwrap();
-            pairs.push(crate::pairs::PointPair {
-                source: source.into(),
-                destination,
+                    [[pairs]]\nsource = [0.0, 1.0, 100.0]\ndestination = [0.0, 1.0, 100.0]\n"
+            );
+            let mut scene = Scene::parse(&text, "truth.toml", std::path::Path::new(".")).unwrap();
+            let truth = scene.params.clone();
+            let problem = scene.problem();
+            let mut pairs = Vec::new();
+            for (destination, range) in [([0.0, 0.0, 400.0], 900.0), ([0.0, 60.0, 3000.0], 3000.0)]
+            {
+                let source =
+                    crate::suite::path_point_at_range(&problem, &truth, destination, range)
+                        .unwrap();
+                pairs.push(crate::pairs::PointPair {
+                    source: source.into(),
+                    destination,
+                });
+            }
+            for (named, pair) in scene.pairs.iter_mut().zip(&pairs) {
+                named.pair = *pair;
+            }
+            scene.pairs.truncate(1);
+            scene.pairs.push(crate::scene::NamedPair {
+                name: None,
+                pair: pairs[1],
             });
+            let start: Vec<f64> = scene
+                .field
+                .param_specs()
+                .iter()
+                .map(|s| s.default)
+                .collect();
+            let solution = solve(scene.problem(), &start, &scene.solver).unwrap();
+            assert!(
+                solution.state.max_distance_m() < 1e-3,
+                "{world}: worst pair {} m with {:?}",
+                solution.state.max_distance_m(),
+                solution.state.params
+            );
         }
-        for (named, pair) in scene.pairs.iter_mut().zip(&pairs) {
-            named.pair = *pair;
-        }
-        scene.pairs.truncate(1);
-        scene.pairs.push(crate::scene::NamedPair {
-            name: None,
-            pair: pairs[1],
-        });
-        let start: Vec<f64> = scene
-            .field
-            .param_specs()
-            .iter()
-            .map(|s| s.default)
-            .collect();
-        let solution = solve(scene.problem(), &start, &scene.solver).unwrap();
-        assert!(
-            solution.state.max_distance_m() < 1e-3,
-            "worst pair {} m with {:?}",
-            solution.state.max_distance_m(),
-            solution.state.params
-        );
     }
 }

@@ -23,10 +23,12 @@ mod validate;
 pub use save::params_from_json;
 
 use crate::camera::Camera;
+use crate::earth::Earth;
 use crate::field::IndexField;
 use crate::pairs::PointPair;
 use crate::path::TraceSettings;
 use crate::solver::{Problem, SolveError, SolveOptions, solve};
+use nalgebra::Vector3;
 use raw::RawScene;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -260,13 +262,33 @@ impl Scene {
     /// The altitudes light can reach in this scene.
     pub fn y_range(&self) -> (f64, f64) {
         let b = &self.settings.bounds;
+        let (lo, hi) = match self.field.earth {
+            Earth::Flat => (b.min[1], b.max[1]),
+            earth @ Earth::Sphere { radius_m } => {
+                // |x − c| is convex: largest at a corner, smallest at the box's point nearest
+                // the centre.
+                let corners = (0..8).map(|k| {
+                    Vector3::new(
+                        if k & 1 == 0 { b.min[0] } else { b.max[0] },
+                        if k & 2 == 0 { b.min[1] } else { b.max[1] },
+                        if k & 4 == 0 { b.min[2] } else { b.max[2] },
+                    )
+                });
+                let hi = corners
+                    .map(|c| earth.altitude(&c))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let centre = [0.0, -radius_m, 0.0];
+                let nearest = Vector3::from_fn(|i, _| centre[i].clamp(b.min[i], b.max[i]));
+                (earth.altitude(&nearest), hi)
+            }
+        };
         (
             if self.settings.ground {
-                0.0_f64.max(b.min[1])
+                lo.max(0.0)
             } else {
-                b.min[1]
+                lo
             },
-            b.max[1],
+            hi,
         )
     }
 }

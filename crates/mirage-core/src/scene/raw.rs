@@ -112,6 +112,8 @@ pub(super) struct RawPair {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawWorld {
     pub(super) ground: Option<bool>,
+    pub(super) earth: Option<S<String>>,
+    pub(super) earth_radius_m: Option<S<f64>>,
     pub(super) bounds_min: Option<S<[f64; 3]>>,
     pub(super) bounds_max: Option<S<[f64; 3]>>,
 }

@@ -4,6 +4,7 @@
 use super::raw::{RawAtmosphere, RawIntegrator, RawPair, RawScene, RawSolver, RawWorld, S};
 use super::{NamedPair, Scene, SceneError};
 use crate::camera::Camera;
+use crate::earth::{EARTH_RADIUS_M, Earth, RADIUS_RANGE_M};
 use crate::field::ParamSpec;
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
@@ -121,13 +122,25 @@ impl Ctx<'_> {
     /// The checks run in this order and the first failure is the error, so keep it.
     pub(super) fn build(&self, raw: RawScene, base_dir: &Path) -> Result<Scene, SceneError> {
         let world = self.world(raw.world.as_ref())?;
-        let inside = |p: &Vector3<f64>| world.bounds.contains(p) && (!world.ground || p.y >= 0.0);
+        let earth = self.earth(raw.world.as_ref())?;
+        let inside = |p: &Vector3<f64>| {
+            world.bounds.contains(p) && (!world.ground || earth.altitude(p) >= 0.0)
+        };
         let camera = self.main_camera(&raw.camera, &inside)?;
         let geometry = self.geometry(&raw, &camera, base_dir, &inside)?;
         let settings = self.integrator(raw.integrator.as_ref(), world)?;
         let pairs = self.pairs(&raw.pairs, &camera, &inside)?;
         let atm = raw.atmosphere.get_ref();
-        let field = self.field(atm, base_dir)?;
+        let mut field = self.field(atm, base_dir)?;
+        if earth != Earth::Flat && field.interfaces().is_some() {
+            return Err(self.err(
+                atm.model.span(),
+                "atmosphere.model",
+                "model `layered` is traced between flat interfaces; use it with earth = \"flat\""
+                    .into(),
+            ));
+        }
+        field.earth = earth;
         let known = ModelParams {
             model: field.model.name(),
             specs: field.param_specs(),
@@ -184,6 +197,41 @@ impl Ctx<'_> {
             },
             ..defaults
         })
+    }
+
+    /// `[world] earth` and `earth_radius_m`: flat unless it says sphere.
+    fn earth(&self, raw: Option<&RawWorld>) -> Result<Earth, SceneError> {
+        let shape = match raw.and_then(|w| w.earth.as_ref()) {
+            Some(e) => self.choice(e, "world.earth", &["flat", "sphere"])?,
+            None => "flat",
+        };
+        let radius = raw.and_then(|w| w.earth_radius_m.as_ref());
+        match (shape, radius) {
+            ("flat", Some(r)) => Err(self.err(
+                r.span(),
+                "world.earth_radius_m",
+                "applies to earth = \"sphere\" only".into(),
+            )),
+            ("flat", None) => Ok(Earth::Flat),
+            (_, r) => {
+                let radius_m = match r {
+                    Some(r) => {
+                        let v = self.positive(r, "world.earth_radius_m")?;
+                        let (lo, hi) = RADIUS_RANGE_M;
+                        if !(lo..=hi).contains(&v) {
+                            return Err(self.err(
+                                r.span(),
+                                "world.earth_radius_m",
+                                format!("{v} m is not a planet's radius ({lo:e}–{hi:e} m)"),
+                            ));
+                        }
+                        v
+                    }
+                    None => EARTH_RADIUS_M,
+                };
+                Ok(Earth::Sphere { radius_m })
+            }
+        }
     }
 
     /// `base` with `[integrator]`'s method, step limits and path length.

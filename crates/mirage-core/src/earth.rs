@@ -1,0 +1,86 @@
+//! The shape of the ground the air is stratified over: a plane, or a sphere whose centre is
+//! at `(0, −R, 0)`, so that near the origin the local frame is the flat one (`y` up, the
+//! ground through the origin). Every model reads the altitude `h = |x − c| − R` there, and the
+//! ground is the sphere.
+
+use crate::real::Real;
+use nalgebra::Vector3;
+
+/// The Earth's mean radius, m.
+pub const EARTH_RADIUS_M: f64 = 6_371_000.0;
+
+/// Radii a scene may give, m: from a small moon to far beyond any planet (wider is
+/// meaningless for a ray tracer of air).
+pub const RADIUS_RANGE_M: (f64, f64) = (1.0e3, 1.0e9);
+
+/// A flat or a spherical Earth.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum Earth {
+    /// The plane `y = 0`, the thesis's world.
+    #[default]
+    Flat,
+    /// A sphere of this radius centred at `(0, −radius_m, 0)`.
+    Sphere { radius_m: f64 },
+}
+
+impl Earth {
+    /// The name scene files use in `[world] earth`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Earth::Flat => "flat",
+            Earth::Sphere { .. } => "sphere",
+        }
+    }
+
+    /// The altitude of `x` above the surface. For the sphere, `(|x − c|² − R²)/(|x − c| + R)`,
+    /// which keeps the millimetres that `|x − c| − R` would lose to the radius's digits.
+    pub fn altitude<T: Real>(&self, x: &Vector3<T>) -> T {
+        match *self {
+            Earth::Flat => x.y,
+            Earth::Sphere { radius_m: r } => {
+                let above = x.x * x.x + x.z * x.z + x.y * (x.y + 2.0 * r);
+                above / (radius(x, r) + r)
+            }
+        }
+    }
+
+    /// The unit vector up (away from the centre) at `x`.
+    pub fn up<T: Real>(&self, x: &Vector3<T>) -> Vector3<T> {
+        match *self {
+            Earth::Flat => Vector3::new(T::zero(), T::one(), T::zero()),
+            Earth::Sphere { radius_m: r } => {
+                let d = Vector3::new(x.x, x.y + r, x.z);
+                d / radius(x, r)
+            }
+        }
+    }
+}
+
+/// `|x − c|` for the centre `(0, −r, 0)`.
+fn radius<T: Real>(x: &Vector3<T>, r: f64) -> T {
+    let y = x.y + r;
+    (x.x * x.x + y * y + x.z * x.z).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sphere_falls_away_from_the_flat_frame_as_it_should() {
+        let earth = Earth::Sphere {
+            radius_m: EARTH_RADIUS_M,
+        };
+        // At 10 km the sphere lies 7.85 m below the tangent plane.
+        let h: f64 = earth.altitude(&Vector3::new(0.0, 0.0, 10_000.0));
+        let exact = (EARTH_RADIUS_M.powi(2) + 1e8).sqrt() - EARTH_RADIUS_M;
+        assert!((h - exact).abs() < 1e-9 && (h - 7.848).abs() < 1e-3, "{h}");
+        // Millimetres survive near the surface.
+        let low: f64 = earth.altitude(&Vector3::new(0.0, 0.001, 0.0));
+        assert!((low - 0.001).abs() < 1e-12);
+        let up: Vector3<f64> = earth.up(&Vector3::new(0.0, 0.0, 10_000.0));
+        assert!((up.norm() - 1.0).abs() < 1e-15 && up.z > 0.0 && up.z < 2e-3);
+        assert_eq!(Earth::Flat.altitude(&Vector3::new(5.0, 2.0, 9.0)), 2.0);
+    }
+}
