@@ -298,6 +298,10 @@ pub struct Renderer<'a> {
     rays: Rays,
 }
 
+/// How far from the vertical through the origin a camera over a sphere may be and still use
+/// the path table, m.
+const TABLE_AXIS_M: f64 = 1.0;
+
 /// How far along the unit `dir` from `o` a straight ray meets the ground, if it does.
 fn ground_distance(earth: &Earth, o: &Vector3<f64>, dir: &Vector3<f64>) -> Option<f64> {
     match *earth {
@@ -326,9 +330,12 @@ impl<'a> Renderer<'a> {
     ) -> Renderer<'a> {
         let rays = if straight {
             Rays::Straight
-        } else if field.is_stratified() && field.earth == Earth::Flat {
-            // Over a sphere the rays' symmetry is about the camera's radial, not `y`: traced
-            // per pixel there.
+        } else if field.is_stratified()
+            && (field.earth == Earth::Flat || camera.position().xz().norm() <= TABLE_AXIS_M)
+        {
+            // The table's paths leave from the vertical through the origin and turn about it:
+            // over a sphere that is its radial, so a camera on it (or within a metre: 10⁻⁷ m
+            // of altitude, 10⁻⁷ rad of tilt) shares them; others trace each pixel.
             let reach = world.bounds().map_or(0.0, |(lo, hi)| {
                 let c = camera.position();
                 [lo[0], hi[0]]

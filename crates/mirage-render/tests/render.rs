@@ -344,3 +344,36 @@ fn a_cancelled_render_gives_nothing_and_an_uncancelled_one_the_same_frame() {
         .unwrap();
     assert_eq!(whole.color, renderer.render(Aovs::default(), &|_| {}).color);
 }
+
+#[test]
+fn over_a_sphere_the_path_table_draws_what_per_pixel_rays_draw() {
+    // The sea demo over the round Earth; a bump of zero amplitude leaves the field as it is
+    // but makes the renderer trace every pixel.
+    let mut scene = solved("sea");
+    scene.field.earth = mirage_core::earth::Earth::Sphere {
+        radius_m: mirage_core::earth::EARTH_RADIUS_M,
+    };
+    let w = world(&scene).unwrap();
+    let camera = small(scene.camera, 160, 90);
+    assert!(
+        camera.position().xz().norm() <= 1.0,
+        "the demo camera is on the axis"
+    );
+    let table = Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {});
+    let mut per_pixel = scene.clone();
+    per_pixel.field.bumps.push(mirage_core::field::Bump {
+        center: Vector3::new(0.0, 1.0, 100.0),
+        radius_m: 1.0,
+        amplitude: 0.0,
+    });
+    per_pixel.params.push(0.0);
+    let traced = Renderer::of_scene(&w, &per_pixel, camera, false).render(Aovs::default(), &|_| {});
+    let close = table
+        .color
+        .iter()
+        .zip(&traced.color)
+        .filter(|(a, b)| (0..3).all(|k| (a[k] - b[k]).abs() < 0.02))
+        .count();
+    let share = close as f64 / table.color.len() as f64;
+    assert!(share > 0.97, "{:.1} % of pixels agree", share * 100.0);
+}
