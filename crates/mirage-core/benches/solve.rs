@@ -135,7 +135,8 @@ fn bench_trace(c: &mut Criterion) {
 
 /// A 10 km superior-mirage path, values only: the reduced planar state at several
 /// Dormand–Prince tolerances against the full 3D state (a zero-amplitude bump, exactly zero,
-/// makes the field 3D to the tracer), each with its end-point error against a 1e-14 trace.
+/// makes the field 3D to the tracer) and the reduced spherical state over the round Earth,
+/// each with its end-point error against its own 1e-14 trace.
 fn bench_long_path(c: &mut Criterion) {
     let mut group = c.benchmark_group("path_10km");
     let planar = IndexField::new(Model::Logistic);
@@ -167,8 +168,17 @@ fn bench_long_path(c: &mut Criterion) {
             .expect("a path has samples")
             .x
     };
-    let reference = end(&planar, &p, 1e-14);
-    for (label, field, params) in [("planar", &planar, &p[..]), ("3d", &full, &pb[..])] {
+    // The same field over the round Earth, in its reduced spherical state.
+    let mut sphere = planar.clone();
+    sphere.earth = mirage_core::earth::Earth::Sphere {
+        radius_m: mirage_core::earth::EARTH_RADIUS_M,
+    };
+    for (label, field, params) in [
+        ("planar", &planar, &p[..]),
+        ("3d", &full, &pb[..]),
+        ("sphere", &sphere, &p[..]),
+    ] {
+        let reference = end(field, params, 1e-14);
         for tolerance in [1e-8, 1e-6, 1e-5] {
             eprintln!(
                 "10 km {label} tol {tolerance:e}: end error {:.2e} m",

@@ -246,6 +246,57 @@ impl<T: Real> System<T, 3> for Planar<'_, T> {
     }
 }
 
+/// The ray equation (thesis §4.2) of a spherically stratified field, `n = n(h)` with
+/// `h = |x − c| − R`, reduced to the ray's plane through the centre.
+///
+/// There Bouguer's `L = n·ρ·sin ψ` (`ρ = R + h`, `ψ` from the radial) is conserved. The state
+/// is `y = (φ, h, w)`: the central angle from the origin, the altitude and the radial part of
+/// `v`, with `dφ/ds = L/(n ρ²)`, `dh/ds = w/n`, `dw/ds = dn/dh + L²/(n ρ³)` — the altitude
+/// as a state keeps the millimetres that `ρ` would lose.
+struct Radial<'a, T> {
+    field: &'a IndexField,
+    p: &'a [T],
+    origin: Vector3<f64>,
+    /// The origin's altitude.
+    h0: f64,
+    radius_m: f64,
+    /// Up at the origin, and the launch direction's part across it (unit).
+    up: Vector3<f64>,
+    e: Vector3<f64>,
+    l: T,
+}
+
+impl<T: Real> System<T, 3> for Radial<'_, T> {
+    fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
+        let (n, dndh) = self.field.altitude_index(self.p, y[1]);
+        let inv = n.recip();
+        let rho = y[1] + self.radius_m;
+        let spin = self.l * inv / (rho * rho);
+        (
+            SVector::from([spin, y[2] * inv, dndh + self.l * spin / rho]),
+            n,
+        )
+    }
+
+    fn sample(&self, s_m: f64, y: &SVector<T, 3>, n: T) -> PathSample<T> {
+        let (phi, h, w) = (y[0], y[1], y[2]);
+        let rho = h + self.radius_m;
+        let (sin, cos) = (phi.sin(), phi.cos());
+        let half = (phi * 0.5).sin();
+        // x − o along up: (h − h0) − ρ(1 − cos φ), without the cancellation of ρ cos φ − ρ0.
+        let rise = h - self.h0 - rho * half * half * 2.0;
+        let (up, e) = (cst3::<T>(&self.up), cst3::<T>(&self.e));
+        let radial = up * cos + e * sin;
+        let along = e * cos - up * sin;
+        PathSample {
+            s_m,
+            x: cst3::<T>(&self.origin) + up * rise + e * (rho * sin),
+            v: radial * w + along * (self.l / rho),
+            n,
+        }
+    }
+}
+
 fn finite<T: Real, const N: usize>(y: &SVector<T, N>) -> bool {
     y.iter().all(|c| c.val().is_finite())
 }
@@ -272,19 +323,39 @@ pub fn trace<T: Real>(
         None => {
             let x0: Vector3<T> = cst3(origin);
             let n0 = field.index(p, &x0);
-            let horizontal = Vector3::new(d.x, 0.0, d.z);
-            match horizontal.try_normalize(1e-12) {
-                // Over a sphere the ray keeps to the plane through the centre, but not to a
-                // vertical plane of the flat frame: it is traced in full.
-                Some(e) if field.is_stratified() && field.earth == Earth::Flat => {
+            // A stratified field keeps the ray in the plane of its launch direction and the
+            // vertical (over a sphere, the centre): two reduced systems, else the full state.
+            let up = field.earth.up(origin);
+            let across = d - up * up.dot(&d);
+            match (
+                field.is_stratified(),
+                across.try_normalize(1e-12),
+                field.earth,
+            ) {
+                (true, Some(e), Earth::Flat) => {
                     let system = Planar {
                         field,
                         p,
                         origin: *origin,
                         e,
-                        beta: n0 * horizontal.norm(),
+                        beta: n0 * across.norm(),
                     };
                     let y0 = SVector::from([T::zero(), T::cst(origin.y), n0 * d.y]);
+                    integrate(&system, y0, n0, settings, &field.earth)
+                }
+                (true, Some(e), Earth::Sphere { radius_m }) => {
+                    let h0 = field.earth.altitude(origin);
+                    let system = Radial {
+                        field,
+                        p,
+                        origin: *origin,
+                        h0,
+                        radius_m,
+                        up,
+                        e,
+                        l: n0 * ((radius_m + h0) * across.norm()),
+                    };
+                    let y0 = SVector::from([T::zero(), T::cst(h0), n0 * up.dot(&d)]);
                     integrate(&system, y0, n0, settings, &field.earth)
                 }
                 _ => {

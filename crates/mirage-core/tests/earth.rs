@@ -70,9 +70,23 @@ fn a_horizontal_ray_in_a_uniform_medium_rises_as_the_sphere_falls_away() {
     }
 }
 
+/// `field` with a bump of zero amplitude: the same `n`, but traced in the full 3D state
+/// rather than the reduced one of a stratified field.
+fn in_full(field: &IndexField, p: &[f64]) -> (IndexField, Vec<f64>) {
+    let mut full = field.clone();
+    full.bumps.push(mirage_core::field::Bump {
+        center: Vector3::new(0.0, -1e5, 0.0),
+        radius_m: 1.0,
+        amplitude: 0.0,
+    });
+    (full, p.iter().copied().chain([0.0]).collect())
+}
+
 #[test]
 fn bougers_invariant_holds_in_a_spherically_stratified_field() {
+    // In the full 3D state, where nothing builds the invariant in (the reduced state does).
     let (field, p) = standard(IndexFormula::Ciddor, 550.0, 288.15);
+    let (field, p) = in_full(&field, &p);
     for e_deg in [-0.2f64, 0.0, 0.5, 3.0] {
         let e = e_deg.to_radians();
         let path = trace::<f64>(
@@ -206,4 +220,34 @@ fn astronomical_refraction_matches_the_refraction_integral() {
         (horizon / (32.0 + 58.0 / 60.0) - 1.0).abs() < 0.02,
         "{horizon}′"
     );
+}
+
+#[test]
+fn the_reduced_spherical_state_traces_the_full_states_path() {
+    let (field, p) = standard(IndexFormula::Ciddor, 550.0, 288.15);
+    let (full, pf) = in_full(&field, &p);
+    // Down to the ground, and up and away, from on and off the axis.
+    for (origin, e_deg, azimuth) in [
+        (Vector3::new(0.0, 1.7, 0.0), -0.05f64, 0.0f64),
+        (Vector3::new(300.0, 40.0, -200.0), 0.3, 0.7),
+        (Vector3::new(0.0, 5.0, 0.0), 8.0, 2.0),
+    ] {
+        let (e, a) = (e_deg.to_radians(), azimuth);
+        let d = Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos());
+        let set = settings(60_000.0, 1e6, 1e-12, 500.0);
+        let reduced = trace::<f64>(&field, &p, &origin, &d, &set).unwrap();
+        let traced = trace::<f64>(&full, &pf, &origin, &d, &set).unwrap();
+        assert_eq!(reduced.stop, traced.stop, "{origin:?} {e_deg}°");
+        let (a, b) = (
+            reduced.samples.last().unwrap(),
+            traced.samples.last().unwrap(),
+        );
+        let apart = (a.x - b.x).norm();
+        assert!(
+            apart < 1e-4 && (a.s_m - b.s_m).abs() < 1e-3,
+            "{origin:?} {e_deg}°: ends {apart} m apart after {} and {} m",
+            a.s_m,
+            b.s_m
+        );
+    }
 }
