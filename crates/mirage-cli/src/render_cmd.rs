@@ -7,7 +7,7 @@ use mirage_core::scene::Scene;
 use mirage_render::image_io;
 use mirage_render::output::{ImageFormat, frame_path, write_atomic, write_frame, write_image};
 use mirage_render::overlay::Marker;
-use mirage_render::render::{Aovs, Frame, Renderer};
+use mirage_render::render::{Aovs, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels};
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
 use std::path::{Path, PathBuf};
@@ -53,6 +53,11 @@ pub struct RenderArgs {
     /// the straight view also sees.
     #[arg(long)]
     pub gpu: bool,
+    /// Trace red, green and blue at their own wavelengths (612, 550, 465 nm), for the coloured
+    /// fringes of a mirage's edge; needs a model whose index depends on the wavelength
+    /// (`standard`). CPU only.
+    #[arg(long, conflicts_with = "gpu")]
+    pub dispersion: bool,
     /// Give up on a frame that takes longer than this (seconds): an absurd scene or size
     /// fails with exit code 2 instead of running for hours.
     #[arg(long, default_value_t = DEFAULT_TIME_LIMIT_S, value_parser = positive_s)]
@@ -163,18 +168,45 @@ fn progress_bar(len: u64, label: &str) -> ProgressBar {
 struct View<'a> {
     camera: Camera,
     straight: bool,
+    /// Red, green and blue at their own wavelengths.
+    dispersion: bool,
     aovs: Aovs,
     label: &'a str,
     limit_s: f64,
 }
 
 fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
+    if view.dispersion && !view.straight {
+        let mut frames = Vec::new();
+        for nm in RGB_WAVELENGTHS_NM {
+            let mut seen = scene.clone();
+            seen.field = scene.field.at_wavelength(nm).ok_or_else(|| {
+                input(format!(
+                    "field `--dispersion`: model `{}` has no wavelength; use model \"standard\"",
+                    scene.field.model.name()
+                ))
+            })?;
+            let label = format!("{} {nm} nm", view.label);
+            frames.push(render_view(
+                world,
+                &seen,
+                View {
+                    dispersion: false,
+                    label: &label,
+                    ..view
+                },
+            )?);
+        }
+        let [r, g, b]: [Frame; 3] = frames.try_into().map_err(|_| runtime("three channels"))?;
+        return Ok(combine_channels([r, g, b]));
+    }
     let View {
         camera,
         straight,
         aovs,
         label,
         limit_s,
+        ..
     } = view;
     let renderer = Renderer::of_scene(world, scene, camera, straight);
     let bar = progress_bar(camera.height as u64, label);
@@ -312,6 +344,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         let view = View {
             camera,
             straight: args.straight,
+            dispersion: args.dispersion,
             aovs,
             label: &label,
             limit_s: args.time_limit_s,
@@ -364,6 +397,7 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             View {
                 camera,
                 straight: true,
+                dispersion: false,
                 aovs: Aovs::default(),
                 label: &format!("{name} straight"),
                 limit_s: DEFAULT_TIME_LIMIT_S,
@@ -375,6 +409,7 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             View {
                 camera,
                 straight: false,
+                dispersion: false,
                 aovs: Aovs::default(),
                 label: &format!("{name} curved"),
                 limit_s: DEFAULT_TIME_LIMIT_S,

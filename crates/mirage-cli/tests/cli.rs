@@ -930,3 +930,64 @@ fn the_solution_json_says_which_earth_and_a_sphere_scene_solves() {
     assert_eq!(v["earth"]["radius_m"], 6_371_000.0);
     assert!(residuals(&v).iter().all(|r| *r < 1e-3));
 }
+
+#[test]
+fn dispersion_traces_each_channel_at_its_wavelength() {
+    let dir = tempfile::tempdir().unwrap();
+    // A hot road in the standard atmosphere (550 nm, the green channel's wavelength).
+    let scene = dir.path().join("hot.toml");
+    std::fs::write(
+        &scene,
+        "[render]\nbuiltin = \"road\"\n[camera]\nposition = [0.0, 1.5, 0.0]\n\
+         look_at = [0.0, 1.0, 500.0]\nfov_y_deg = 4.0\nwidth = 160\nheight = 90\n\
+         [atmosphere]\nmodel = \"standard\"\n[atmosphere.params]\ndt_surface_k = 25.0\n\
+         d_surface_m = 0.2\n",
+    )
+    .unwrap();
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = mirage(&args);
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+        mirage_render::image_io::read_image(&out).unwrap()
+    };
+    let plain = render("plain.exr", &[]);
+    let split = render("split.exr", &["--dispersion"]);
+    let channel = |img: &mirage_render::image_io::Rgb, k: usize| -> Vec<f32> {
+        img.pixels.iter().map(|p| p[k]).collect()
+    };
+    // Green is traced at the scene's own wavelength: exactly the plain render's.
+    assert_eq!(channel(&plain, 1), channel(&split, 1));
+    // Red and blue bend differently at the mirage: some pixels change, most do not.
+    for k in [0, 2] {
+        let changed = channel(&plain, k)
+            .iter()
+            .zip(channel(&split, k))
+            .filter(|(a, b)| (*a - b).abs() > 1e-4)
+            .count();
+        assert!(
+            changed > 0 && changed < plain.pixels.len() / 4,
+            "channel {k}: {changed} pixels"
+        );
+    }
+    // A model without a wavelength says so.
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--dispersion",
+        "--width",
+        "16",
+        "--height",
+        "9",
+        "--out",
+        dir.path().join("x.png").to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--dispersion"));
+}

@@ -298,6 +298,22 @@ pub struct Renderer<'a> {
     rays: Rays,
 }
 
+/// The vacuum wavelengths (nm) the red, green and blue channels are traced at for dispersion:
+/// about the dominant wavelengths of the sRGB primaries.
+pub const RGB_WAVELENGTHS_NM: [f64; 3] = [612.0, 550.0, 465.0];
+
+/// One frame from three traced at [`RGB_WAVELENGTHS_NM`]: each channel from its own, the
+/// planes (depth, STMap, what was hit) from the green one.
+pub fn combine_channels([red, green, blue]: [Frame; 3]) -> Frame {
+    let color = green
+        .color
+        .iter()
+        .zip(red.color.iter().zip(&blue.color))
+        .map(|(g, (r, b))| [r[0], g[1], b[2]])
+        .collect();
+    Frame { color, ..green }
+}
+
 /// How far from the vertical through the origin a camera over a sphere may be and still use
 /// the path table, m.
 const TABLE_AXIS_M: f64 = 1.0;

@@ -146,6 +146,20 @@ impl IndexField {
         specs
     }
 
+    /// The same field seen at another vacuum wavelength (nm), where its index depends on one
+    /// (the standard atmosphere); `None` where it does not.
+    pub fn at_wavelength(&self, wavelength_nm: f64) -> Option<IndexField> {
+        let Model::Standard(s) = &self.model else {
+            return None;
+        };
+        let mut light = s.light;
+        light.wavelength_nm = wavelength_nm;
+        Some(IndexField {
+            model: Model::Standard(Standard { light }),
+            ..self.clone()
+        })
+    }
+
     /// The default parameter vector.
     pub fn default_params(&self) -> Vec<f64> {
         self.param_specs().iter().map(|s| s.default).collect()
