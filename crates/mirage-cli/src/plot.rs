@@ -33,6 +33,8 @@ pub struct View {
     /// `(height_m, n)` samples of the altitude profile.
     pub profile: Vec<[f64; 2]>,
     pub ground: bool,
+    /// Over a round Earth: distance along the surface and height above it.
+    pub round: bool,
 }
 
 /// Round tick positions covering `[lo, hi]`.
@@ -214,8 +216,16 @@ pub fn svg(view: &View) -> String {
     );
     side.frame(
         &mut svg,
-        "horizontal distance from camera (m)",
-        Some("height (m)"),
+        if view.round {
+            "distance along the surface from the camera (m)"
+        } else {
+            "horizontal distance from camera (m)"
+        },
+        Some(if view.round {
+            "height above the surface (m)"
+        } else {
+            "height (m)"
+        }),
     );
     if view.ground && y0 < 0.0 {
         let (gx0, gy) = side.map(0.0, 0.0);

@@ -2,6 +2,7 @@
 
 use crate::plot;
 use mirage_core::diagnostics::{Diagnosis, diagnose};
+use mirage_core::earth::Earth;
 use mirage_core::path::trace as trace_path;
 use mirage_core::scene::Scene;
 use mirage_core::solver::{Cost, Method, Solution, SolveOptions, solve as run_solve};
@@ -394,9 +395,10 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
             });
         }
     }
+    let earth = scene.field.earth;
     let heights: Vec<f64> = paths
         .iter()
-        .flat_map(|p| p.points.iter().map(|q| q[1]))
+        .flat_map(|p| p.points.iter().map(|q| earth.altitude(&Vector3::from(*q))))
         .collect();
     let (hmin, hmax) = heights.iter().fold(
         (
@@ -444,20 +446,38 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
 
 fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
     let cam = scene.camera.position();
+    let earth = scene.field.earth;
+    // Distance out along the ground and height above it: over a sphere the arc of the central
+    // angle and the altitude, where a straight line of sight curves up away from the ground.
     let flat = |p: &[f64; 3]| {
-        let d = Vector3::from(*p) - cam;
-        [(d.x * d.x + d.z * d.z).sqrt(), p[1]]
+        let x = Vector3::from(*p);
+        match earth {
+            Earth::Flat => [(x - cam).xz().norm(), p[1]],
+            Earth::Sphere { radius_m } => [
+                radius_m * earth.up(&cam).angle(&earth.up(&x)),
+                earth.altitude(&x),
+            ],
+        }
     };
     let series = data
         .paths
         .iter()
-        .map(|p| plot::Series {
-            kind: match p.kind {
+        .map(|p| {
+            let kind = match p.kind {
                 "light" => plot::Kind::Light,
                 "sight" => plot::Kind::Sight,
                 _ => plot::Kind::Fan,
-            },
-            points: p.points.iter().map(flat).collect(),
+            };
+            let points: Vec<[f64; 2]> = match (kind, earth, &p.points[..]) {
+                (plot::Kind::Sight, Earth::Sphere { .. }, [a, b]) => (0..=64)
+                    .map(|k| {
+                        let t = k as f64 / 64.0;
+                        flat(&[0, 1, 2].map(|i| a[i] + t * (b[i] - a[i])))
+                    })
+                    .collect(),
+                _ => p.points.iter().map(flat).collect(),
+            };
+            plot::Series { kind, points }
         })
         .collect();
     plot::View {
@@ -475,5 +495,6 @@ fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
             Vec::new()
         },
         ground: scene.settings.ground,
+        round: earth != Earth::Flat,
     }
 }

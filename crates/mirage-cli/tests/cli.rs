@@ -929,6 +929,18 @@ fn the_solution_json_says_which_earth_and_a_sphere_scene_solves() {
     assert_eq!(v["earth"]["shape"], "sphere");
     assert_eq!(v["earth"]["radius_m"], 6_371_000.0);
     assert!(residuals(&v).iter().all(|r| *r < 1e-3));
+    // The side view over the sphere: distance along the surface, height above it.
+    let svg = dir.path().join("round.svg");
+    let o = mirage(&[
+        "trace",
+        scene.to_str().unwrap(),
+        "--solve",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("height above the surface") && text.contains("along the surface"));
 }
 
 #[test]
