@@ -37,7 +37,16 @@ fn bench_frames(c: &mut Criterion) {
         let gpu_world = GpuWorld::new(device, queue, &w).expect("the world fits the device");
         let camera = scene.camera;
         let (ground, s_max) = (scene.settings.ground, scene.settings.s_max_m);
-        let draw = || raster.draw(device, queue, &gpu_world, &camera, ground, s_max);
+        let draw = || {
+            raster.draw(
+                device,
+                queue,
+                &gpu_world,
+                &camera,
+                &scene.settings,
+                scene.field.earth,
+            )
+        };
         let out = March::output(device, camera.width, camera.height);
         let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
         let job = Job {

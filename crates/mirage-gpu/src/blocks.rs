@@ -47,6 +47,9 @@ pub struct FieldBlock {
     pub bumps: u32,
     pub p0: [f32; 4],
     pub p1: [f32; 4],
+    /// The sphere's radius (m), or 0 for the flat Earth.
+    pub radius_m: f32,
+    pub pad: [f32; 3],
 }
 
 /// `View` in `march.wgsl`.
@@ -80,7 +83,9 @@ pub struct StraightBlock {
     pub haze_m: f32,
     /// A [`crate::wgsl::GroundCode`].
     pub ground: u32,
-    pub pad: [u32; 3],
+    /// The sphere's radius (m), or 0 for the flat Earth.
+    pub radius_m: f32,
+    pub pad: [u32; 2],
 }
 
 /// `View` in `probe.wgsl`.
@@ -146,7 +151,7 @@ mod tests {
             (
                 &march,
                 "Field",
-                offsets!(FieldBlock: model, ground, nodes, bumps, p0, p1),
+                offsets!(FieldBlock: model, ground, nodes, bumps, p0, p1, radius_m),
                 size_of::<FieldBlock>(),
             ),
             (
@@ -161,7 +166,7 @@ mod tests {
                 &straight,
                 "View",
                 offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, plain_color,
-                    haze_m, ground),
+                    haze_m, ground, radius_m),
                 size_of::<StraightBlock>(),
             ),
             (

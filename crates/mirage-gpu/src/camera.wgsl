@@ -18,3 +18,22 @@ fn pixel_direction(c: Camera, p: vec2<f32>) -> vec3<f32> {
     let f = c.focal_px;
     return normalize(c.forward.xyz + c.right.xyz * ((p.x - 0.5 * c.width) / f) - c.up.xyz * ((p.y - 0.5 * c.height) / f));
 }
+
+// The altitude of point `p` over the ground: `p.y` over the flat Earth (radius 0), else
+// (|p − c|² − R²)/(|p − c| + R) for the sphere centred at (0, −R, 0), which f32 can hold to
+// the millimetre near the surface.
+fn altitude_over(radius: f32, p: vec3<f32>) -> f32 {
+    if radius == 0.0 {
+        return p.y;
+    }
+    let above = p.x * p.x + p.z * p.z + p.y * (p.y + 2.0 * radius);
+    return above / (length(vec3<f32>(p.x, p.y + radius, p.z)) + radius);
+}
+
+// Up at `p`: +y over the flat Earth, else away from the sphere's centre.
+fn up_over(radius: f32, p: vec3<f32>) -> vec3<f32> {
+    if radius == 0.0 {
+        return vec3<f32>(0.0, 1.0, 0.0);
+    }
+    return normalize(vec3<f32>(p.x, p.y + radius, p.z));
+}

@@ -11,6 +11,8 @@ struct Field {
     // the model's parameters in the core's order
     p0: vec4<f32>,
     p1: vec4<f32>,
+    // the sphere's radius (m), 0 for the flat Earth
+    radius_m: f32,
 };
 
 // Bumps the next `field` evaluates: `view.field.bumps`, or 0 for the altitude model alone.
@@ -131,8 +133,8 @@ fn altitude(h: f32) -> vec2<f32> {
 // n − 1 and ∇n at a camera-relative point: the altitude model plus the Gaussian bumps.
 fn field(x: vec3<f32>) -> vec4<f32> {
     let p = view.camera.position.xyz + x;
-    let m = altitude(p.y);
-    var out = vec4<f32>(m.x, 0.0, m.y, 0.0);
+    let m = altitude(altitude_over(view.field.radius_m, p));
+    var out = vec4<f32>(m.x, up_over(view.field.radius_m, p) * m.y);
     for (var b = 0u; b < bump_count; b++) {
         let c = data[view.field.nodes + 2u * b];
         let r2 = c.w * c.w;

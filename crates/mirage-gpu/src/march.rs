@@ -33,6 +33,7 @@ const MAX_TABLE: u64 = 8 << 20;
 #[derive(Clone, Debug, PartialEq)]
 pub struct GpuField {
     model: ModelCode,
+    radius_m: f32,
     params: [f32; 8],
     data: Vec<[f32; 4]>,
     nodes: u32,
@@ -40,16 +41,16 @@ pub struct GpuField {
 }
 
 impl GpuField {
-    /// Whether the shader has `field`: every model over a flat Earth, except layers combined
-    /// with bumps.
+    /// Whether the shader has `field`: every model over either Earth, except layers combined
+    /// with bumps or over a sphere.
     pub fn supports(field: &IndexField) -> bool {
         GpuField::unsupported(field).is_none()
     }
 
     /// Why the shader does not have `field`, if it does not.
     pub fn unsupported(field: &IndexField) -> Option<&'static str> {
-        if field.earth != Earth::Flat {
-            Some("the GPU passes are flat-Earth only so far")
+        if matches!(field.model, Model::Layered(_)) && field.earth != Earth::Flat {
+            Some("layers are traced between flat interfaces only")
         } else if matches!(field.model, Model::Layered(_)) && !field.bumps.is_empty() {
             Some(
                 "layers combined with bumps are traced on the CPU only (Snell's law ignores the bumps)",
@@ -92,6 +93,7 @@ impl GpuField {
         }
         Some(GpuField {
             model: ModelCode::of(&field.model),
+            radius_m: crate::straight::radius_of(field.earth),
             params,
             data,
             nodes,
@@ -109,6 +111,8 @@ impl GpuField {
             bumps: self.bumps,
             p0: [p[0], p[1], p[2], p[3]],
             p1: [p[4], p[5], p[6], p[7]],
+            radius_m: self.radius_m,
+            pad: [0.0; 3],
         }
     }
 

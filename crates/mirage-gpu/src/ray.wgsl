@@ -55,8 +55,10 @@ fn advance_smooth(r: Ray) -> Ray {
         out.x = x + step.dx;
         out.v += step.dv;
         out.s += h;
-        if view.field.ground == 1u && view.camera.position.y + out.x.y < 0.0 {
-            let t = clamp((view.camera.position.y + x.y) / (x.y - out.x.y), 0.0, 1.0);
+        let below = altitude_over(view.field.radius_m, view.camera.position.xyz + out.x);
+        if view.field.ground == 1u && below < 0.0 {
+            let above = altitude_over(view.field.radius_m, view.camera.position.xyz + x);
+            let t = clamp(above / (above - below), 0.0, 1.0);
             out.x = mix(x, out.x, t);
             out.s -= h * (1.0 - t);
             out.ground = true;

@@ -58,9 +58,14 @@ impl GpuRenderer {
         }
         .ok_or(GpuError::Unsupported("no GPU form of this field"))?;
         let (ground, s_max_m) = (scene.settings.ground, scene.settings.s_max_m);
-        let view = self
-            .raster
-            .draw(device, queue, &self.world, &camera, ground, s_max_m);
+        let view = self.raster.draw(
+            device,
+            queue,
+            &self.world,
+            &camera,
+            &scene.settings,
+            scene.field.earth,
+        );
         self.march.set_straight(&view);
         let out = March::output(device, camera.width, camera.height);
         self.march.run(

@@ -11,6 +11,8 @@ use crate::blocks::{CameraBlock, StraightBlock};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
 use crate::wgsl::{GroundCode, NO_UV};
 use mirage_core::camera::Camera;
+use mirage_core::earth::Earth;
+use mirage_core::path::TraceSettings;
 use mirage_render::render::HAZE_M;
 use mirage_render::sky::SUN_RADIUS_DEG;
 use mirage_render::world::{Ground, World};
@@ -255,11 +257,12 @@ impl Raster {
         queue: &wgpu::Queue,
         world: &GpuWorld,
         camera: &Camera,
-        ground: bool,
-        s_max_m: f64,
+        settings: &TraceSettings,
+        earth: Earth,
     ) -> StraightView {
         let (w, h) = (camera.width, camera.height);
-        let (ground, plain_color) = match (ground, world.ground) {
+        let s_max_m = settings.s_max_m;
+        let (ground, plain_color) = match (settings.ground, world.ground) {
             (false, _) => (GroundCode::None, [0.0; 3]),
             (true, None) => (GroundCode::Plain, [0.3; 3]),
             (true, Some(Ground::Plain(c))) => (GroundCode::Plain, c),
@@ -274,7 +277,8 @@ impl Raster {
             plain_color,
             haze_m: HAZE_M as f32,
             ground: ground as u32,
-            pad: [0; 3],
+            radius_m: radius_of(earth),
+            pad: [0; 2],
         };
         let view = buffer_with(
             device,
@@ -390,4 +394,12 @@ fn reach(camera: &Camera, bounds: Option<([f32; 3], [f32; 3])>) -> (f32, f32) {
         .fold(0.0, f64::max);
     let top = hi[1] as f64 + slope * (0.05 * farthest + 1.0);
     (farthest as f32, top as f32)
+}
+
+/// The radius the shaders read: the sphere's, or 0 for the flat Earth.
+pub(crate) fn radius_of(earth: Earth) -> f32 {
+    match earth {
+        Earth::Flat => 0.0,
+        Earth::Sphere { radius_m } => radius_m as f32,
+    }
 }

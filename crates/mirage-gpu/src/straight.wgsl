@@ -14,6 +14,8 @@ struct View {
     haze_m: f32,
     // a GROUND_* code
     ground: u32,
+    // the sphere's radius (m), 0 for the flat Earth
+    radius_m: f32,
 };
 
 struct Material {
@@ -89,6 +91,27 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
     }
 }
 
+// How far along the unit `d` the camera's straight ray meets the ground, or −1 where it does
+// not (as the CPU renderer's `ground_distance`).
+fn ground_distance(d: vec3<f32>) -> f32 {
+    let o = view.camera.position.xyz;
+    let r = view.radius_m;
+    if r == 0.0 {
+        if d.y < 0.0 {
+            return -o.y / d.y;
+        }
+        return -1.0;
+    }
+    let oc = vec3<f32>(o.x, o.y + r, o.z);
+    let b = dot(oc, d);
+    let q = altitude_over(r, o) * (length(oc) + r);
+    let disc = b * b - q;
+    if b >= 0.0 || disc < 0.0 {
+        return -1.0;
+    }
+    return q / (-b + sqrt(disc));
+}
+
 @vertex
 fn background_vertex(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
     let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
@@ -99,8 +122,8 @@ fn background_vertex(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f
 @fragment
 fn background(@builtin(position) pixel: vec4<f32>) -> Out {
     let d = pixel_direction(view.camera, pixel.xy);
-    if view.ground != GROUND_NONE && d.y < 0.0 {
-        let t = -view.camera.position.y / d.y;
+    let t = ground_distance(d);
+    if view.ground != GROUND_NONE && t >= 0.0 {
         if t < view.camera.s_max_m {
             let p = view.camera.position.xyz + d * t;
             return Out(srgb(hazed(ground_color(p, d), d, t)), SKY_DEPTH);

@@ -146,8 +146,8 @@ fn gpu_straight(gpu: &Gpu, world: &World, scene: &Scene, camera: &Camera) -> Str
         queue,
         &gpu_world,
         camera,
-        scene.settings.ground,
-        scene.settings.s_max_m,
+        &scene.settings,
+        scene.field.earth,
     )
 }
 
@@ -437,4 +437,31 @@ fn whole_gpu_frames_agree_with_the_cpu_render_in_colour_depth_and_stmap() {
             "{name}: straight STMap identity on {identity}"
         );
     }
+}
+
+/// The road over the sphere. Not the sea: its looming rays follow the curvature and meet the
+/// water beyond the straight view's horizon, which no straight view holds (README).
+#[test]
+fn gpu_frames_over_the_round_earth_agree_with_the_cpu_render() {
+    let gpu = gpu();
+    let mut scene = solved("road");
+    scene.field.earth = mirage_core::earth::Earth::Sphere {
+        radius_m: mirage_core::earth::EARTH_RADIUS_M,
+    };
+    let camera = Camera {
+        width: 160,
+        height: 90,
+        ..scene.camera
+    };
+    let w = world(&scene).unwrap();
+    straight_check("road over the sphere", &gpu, &w, &scene);
+    let frame = GpuRenderer::new(gpu.clone(), &w)
+        .unwrap()
+        .render(&scene, camera, false, Aovs::default())
+        .unwrap();
+    let (straight, curved) = cpu_frames(&w, &scene, camera);
+    check(
+        "road over the sphere",
+        &agreement(&to_srgba8(&frame.color), &straight, &curved, 160, 90),
+    );
 }

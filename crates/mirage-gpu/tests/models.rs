@@ -250,3 +250,38 @@ fn the_standard_atmosphere_on_the_gpu_is_the_cores() {
         );
     }
 }
+
+#[test]
+fn models_over_the_round_earth_on_the_gpu_are_the_cores() {
+    use mirage_core::earth::{EARTH_RADIUS_M, Earth};
+    let gpu = Gpu::new().unwrap();
+    let sphere = Earth::Sphere {
+        radius_m: EARTH_RADIUS_M,
+    };
+    // A thin hot layer, where the sphere's 1.3 cm fall over 400 m shows in n and ∇n.
+    let mut field = IndexField::new(Model::Logistic);
+    field.earth = sphere;
+    let road = mirage_render::demo::scene("road")
+        .unwrap()
+        .solved()
+        .unwrap();
+    check(
+        &gpu,
+        "logistic over the sphere",
+        &field,
+        &road.params,
+        &ROAD_HEIGHTS,
+    );
+    let mut standard = IndexField::new(Model::Standard(mirage_core::field::Standard {
+        light: Default::default(),
+    }));
+    standard.earth = sphere;
+    let p = [295.0, 100_800.0, 0.5, 18.0, 0.25, 6.0, 3.0, 2.0];
+    check(
+        &gpu,
+        "standard over the sphere",
+        &standard,
+        &p,
+        &[0.02, 0.15, 0.7, 2.5, 3.2, 6.0],
+    );
+}

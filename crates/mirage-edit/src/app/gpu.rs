@@ -88,14 +88,9 @@ impl Editor {
         if gpu.straight != Some(cam) {
             let (_, world) = gpu.world.as_ref()?;
             let world = world.as_ref()?;
-            let view = gpu.raster.draw(
-                device,
-                queue,
-                world,
-                &cam,
-                s.settings.ground,
-                s.settings.s_max_m,
-            );
+            let view = gpu
+                .raster
+                .draw(device, queue, world, &cam, &s.settings, s.field.earth);
             gpu.march.set_straight(&view);
             gpu.straight = Some(cam);
             gpu.shown = None;
