@@ -345,6 +345,12 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "camera.position",
         ),
         (
+            "sun-elevation",
+            format!("[render]\nsun_elevation_deg = 100.0\n{GOOD}"),
+            ":2:",
+            "render.sun_elevation_deg",
+        ),
+        (
             "starts",
             format!("{GOOD}[solver]\nstarts = 0\n"),
             ":15:",

@@ -40,8 +40,12 @@ struct Out {
 
 // The sky toward a unit direction: the tabulated model (longitude, latitude) and the sun.
 fn sky(d: vec3<f32>) -> vec3<f32> {
-    if dot(d, view.sun_direction) > view.sun_cos_radius {
-        return SUN_RADIANCE;
+    let c = dot(d, view.sun_direction);
+    if c > view.sun_cos_radius {
+        // Limb darkening, as the CPU's `sun_disk`.
+        let t = acos(min(c, 1.0)) / acos(view.sun_cos_radius);
+        let mu = sqrt(max(1.0 - t * t, 0.0));
+        return SUN_RADIANCE * (1.0 - LIMB_DARKENING * (1.0 - mu));
     }
     let uv = vec2<f32>(atan2(d.x, d.z) / (2.0 * PI) + 0.5, 0.5 - asin(clamp(d.y, -1.0, 1.0)) / PI);
     return textureSampleLevel(sky_map, sky_sampler, uv, 0.0).xyz;

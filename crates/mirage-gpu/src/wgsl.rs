@@ -5,7 +5,7 @@
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
 use mirage_render::render::SKY_DEPTH_M;
-use mirage_render::sky::SUN_RADIANCE;
+use mirage_render::sky::{LIMB_DARKENING, SUN_RADIANCE};
 use std::fmt::Write;
 
 /// The field model as the shaders' `Field.model` holds it.
@@ -125,6 +125,7 @@ pub fn prelude() -> String {
         ("STEP_FRACTION", STEP_FRACTION as f64),
         ("STEP_MIN_M", STEP_MIN_M as f64),
         ("STEP_MAX_M", STEP_MAX_M as f64),
+        ("LIMB_DARKENING", LIMB_DARKENING),
     ] {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }

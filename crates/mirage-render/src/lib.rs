@@ -38,7 +38,8 @@ pub mod scene_world {
     use crate::world::{Ground, World};
     use mirage_core::scene::Scene;
 
-    /// The scene's built-in geometry (if any) plus its meshes, its ground and a default sky.
+    /// The scene's built-in geometry (if any) plus its meshes, its ground and a default sky,
+    /// with the sun where `[render]` puts it.
     pub fn world(scene: &Scene) -> Result<World, MeshError> {
         let (mut mesh, mut ground, mut sky) = (
             Mesh::default(),
@@ -53,6 +54,9 @@ pub mod scene_world {
         }
         if !scene.settings.ground {
             ground = None;
+        }
+        if let Some((elevation, azimuth)) = scene.geometry.sun_deg {
+            sky = Sky::new(elevation, azimuth, sky.turbidity);
         }
         Ok(World::new(mesh, ground, sky))
     }

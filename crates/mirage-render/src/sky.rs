@@ -14,6 +14,22 @@ pub const SUN_RADIUS_DEG: f64 = 0.27;
 /// Linear-RGB radiance inside the sun disk.
 pub const SUN_RADIANCE: [f32; 3] = [40.0, 38.0, 34.0];
 
+/// The linear limb-darkening coefficient `u` of the sun in the visible (Cox 2000): the limb
+/// is `1 − u` as bright as the centre.
+pub const LIMB_DARKENING: f64 = 0.6;
+
+/// Inside the sun's disk (`cos_angle` the cosine from its centre), the limb darkening
+/// `1 − u(1 − μ)` with `μ = √(1 − (θ/θ_sun)²)`; `None` outside.
+pub fn sun_disk(cos_angle: f64) -> Option<f64> {
+    let radius = SUN_RADIUS_DEG.to_radians();
+    if cos_angle <= radius.cos() {
+        return None;
+    }
+    let theta = cos_angle.min(1.0).acos();
+    let mu = (1.0 - (theta / radius).powi(2)).max(0.0).sqrt();
+    Some(1.0 - LIMB_DARKENING * (1.0 - mu))
+}
+
 /// Sun direction, turbidity and exposure.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sky {
@@ -108,10 +124,10 @@ impl Sky {
 
     /// Linear-RGB radiance of the sky (and sun disk) toward `dir` (unit).
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        if dir.dot(&self.sun) > SUN_RADIUS_DEG.to_radians().cos() {
-            return SUN_RADIANCE;
+        match sun_disk(dir.dot(&self.sun)) {
+            Some(limb) => SUN_RADIANCE.map(|c| c * limb as f32),
+            None => self.radiance_without_sun(dir),
         }
-        self.radiance_without_sun(dir)
     }
 
     /// Linear-RGB radiance of the sky alone toward `dir` (unit): smooth, so it can be
@@ -132,6 +148,23 @@ impl Sky {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sun_darkens_toward_its_limb() {
+        let r = SUN_RADIUS_DEG.to_radians();
+        assert_eq!(sun_disk(1.0), Some(1.0));
+        let near_limb = sun_disk((0.999_999 * r).cos()).unwrap();
+        assert!(
+            (near_limb - (1.0 - LIMB_DARKENING)).abs() < 0.01,
+            "{near_limb}"
+        );
+        let half = sun_disk((0.5 * r).cos()).unwrap();
+        let mu = (1.0f64 - 0.25).sqrt();
+        assert!((half - (1.0 - LIMB_DARKENING * (1.0 - mu))).abs() < 1e-6);
+        assert_eq!(sun_disk((1.001 * r).cos()), None);
+        let sky = Sky::new(20.0, 30.0, 3.0);
+        assert_eq!(sky.radiance(&sky.sun), SUN_RADIANCE);
+    }
 
     #[test]
     fn sky_is_blue_overhead_brighter_at_the_horizon_and_finite_everywhere() {

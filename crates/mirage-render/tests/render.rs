@@ -377,3 +377,17 @@ fn over_a_sphere_the_path_table_draws_what_per_pixel_rays_draw() {
     let share = close as f64 / table.color.len() as f64;
     assert!(share > 0.97, "{:.1} % of pixels agree", share * 100.0);
 }
+
+#[test]
+fn the_scene_places_the_sun_and_its_disk_is_drawn_there() {
+    // A low sun straight ahead of the sea camera.
+    let mut scene = solved("sea");
+    scene.geometry.sun_deg = Some((0.4, 0.0));
+    let w = world(&scene).unwrap();
+    let want = Vector3::new(0.0, 0.4f64.to_radians().sin(), 0.4f64.to_radians().cos());
+    assert!((w.sky.sun - want).norm() < 1e-12);
+    // A straight ray at the disk's centre sees the sun's own radiance.
+    let r = Renderer::of_scene(&w, &scene, scene.camera, true);
+    let centre = r.shade(&r.trace_direction(&want));
+    assert_eq!(centre, mirage_render::sky::SUN_RADIANCE);
+}

@@ -117,8 +117,34 @@ impl Ctx<'_> {
             ),
             None => None,
         };
+        let render = raw.render.as_ref();
+        let elevation = render.and_then(|r| r.sun_elevation_deg.as_ref());
+        let azimuth = render.and_then(|r| r.sun_azimuth_deg.as_ref());
+        let sun_deg = match (elevation, azimuth) {
+            (None, None) => None,
+            (e, a) => {
+                let angle = |v: Option<&S<f64>>, field: &str, default: f64, limit: f64| {
+                    v.map_or(Ok(default), |v| {
+                        let x = self.finite(v, field)?;
+                        if x.abs() > limit {
+                            return Err(self.err(
+                                v.span(),
+                                field,
+                                format!("{x}° is outside ±{limit}°"),
+                            ));
+                        }
+                        Ok(x)
+                    })
+                };
+                Some((
+                    angle(e, "render.sun_elevation_deg", 45.0, 90.0)?,
+                    angle(a, "render.sun_azimuth_deg", 0.0, 360.0)?,
+                ))
+            }
+        };
         Ok(Geometry {
             builtin,
+            sun_deg,
             meshes: self.meshes(&raw.meshes, base_dir)?,
             cameras: self.cameras(&raw.cameras, main, inside)?,
             camera_path: self.camera_path(&raw.camera_path, main, inside)?,

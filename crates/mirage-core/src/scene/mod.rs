@@ -82,6 +82,10 @@ pub struct Geometry {
     pub cameras: Vec<NamedCamera>,
     /// Camera keyframes for frame sequences, in frame order.
     pub camera_path: Vec<CameraKey>,
+    /// Where the sun is: elevation above the horizon and azimuth from `+z` toward `+x`,
+    /// degrees (`[render] sun_elevation_deg`, `sun_azimuth_deg`); else the built-in
+    /// geometry's or the default sky's.
+    pub sun_deg: Option<(f64, f64)>,
 }
 
 /// A mesh file placed in the world: scaled, then turned about `y`, then moved.
