@@ -324,6 +324,10 @@ struct TraceJson<'a> {
     paths: Vec<PathJson>,
     /// `[height_m, n]` of the altitude profile.
     profile: Vec<[f64; 2]>,
+    /// `[height_m, T_k]` where the model has a temperature (APM, standard): the profile the
+    /// solve designed, in kelvin.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    temperature: Vec<[f64; 2]>,
 }
 
 pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
@@ -417,11 +421,16 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
             [h, scene.field.altitude_index(&scene.params, h).0]
         })
         .collect();
+    let temperature = profile
+        .iter()
+        .filter_map(|&[h, _]| Some([h, scene.field.temperature(&scene.params, h)?]))
+        .collect();
     let data = TraceJson {
         scene: &name,
         params: named_params(&scene, &scene.params),
         paths,
         profile,
+        temperature,
     };
     let json = || serde_json::to_string_pretty(&data).map_err(runtime);
     if args.json {

@@ -994,6 +994,12 @@ fn dispersion_traces_each_channel_at_its_wavelength() {
             "channel {k}: {changed} pixels"
         );
     }
+    // The trace of a standard atmosphere gives its temperature profile in kelvin.
+    let o = mirage(&["trace", scene.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let t = json(&o)["temperature"].as_array().unwrap().clone();
+    let ground = t.iter().find(|p| p[0].as_f64() == Some(0.0)).unwrap();
+    assert!((ground[1].as_f64().unwrap() - (288.15 + 25.0)).abs() < 1e-9);
     // A model without a wavelength says so.
     let o = mirage(&[
         "render",

@@ -210,6 +210,15 @@ impl IndexField {
         (n, grad)
     }
 
+    /// `T(h)` (K) where the model has a temperature (APM, the standard atmosphere).
+    pub fn temperature(&self, p: &[f64], h: f64) -> Option<f64> {
+        match &self.model {
+            Model::Apm(a) => Some(a.temperature(p, h).0),
+            Model::Standard(s) => Some(s.temperature(p, h)),
+            _ => None,
+        }
+    }
+
     /// `n(x)`.
     pub fn index<T: Real>(&self, p: &[T], x: &Vector3<T>) -> T {
         self.index_and_gradient(p, x).0

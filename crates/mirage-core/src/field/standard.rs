@@ -201,6 +201,21 @@ mod tests {
     }
 
     #[test]
+    fn the_field_reports_its_temperature_in_kelvin() {
+        let (f, p) = field(&[293.0, 100_500.0, 0.4, 25.0, 0.3, 8.0, 60.0, 15.0]);
+        // At the ground: the shifted sea-level temperature, the whole surface excess, and
+        // the inversion's tail σ(−16).
+        let t0 = f.temperature(&p, 0.0).unwrap();
+        let want = 293.0 + 25.0 + 8.0 * crate::real::sigmoid(-16.0f64);
+        assert!((t0 - want).abs() < 1e-9, "{t0} against {want}");
+        assert!(
+            IndexField::new(Model::Logistic)
+                .temperature(&[], 1.0)
+                .is_none()
+        );
+    }
+
+    #[test]
     fn a_cold_profile_is_rejected_naming_t0() {
         let std = Standard {
             light: Light::default(),

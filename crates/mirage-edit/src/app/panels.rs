@@ -5,7 +5,6 @@ use super::markers::UNMET;
 use super::{Editor, Pending, ViewMode};
 use crate::state::{Placing, SolveStatus};
 use egui::{Color32, Key, Pos2, Sense, Stroke, Vec2};
-use mirage_core::field::Model;
 use std::path::PathBuf;
 
 impl Editor {
@@ -163,7 +162,7 @@ impl Editor {
         self.profile_plot(ui);
     }
 
-    /// `n(h)` (thesis Fig. 4.2) and, for APM, the temperature.
+    /// `n(h)` (thesis Fig. 4.2) and, for models with one (APM, standard), the temperature.
     fn profile_plot(&self, ui: &mut egui::Ui) {
         let scene = &self.session.scene;
         let top = scene
@@ -188,12 +187,12 @@ impl Editor {
             Color32::LIGHT_GRAY,
             top,
         );
-        if let Model::Apm(apm) = &scene.field.model {
+        let t: Vec<(f64, f64)> = samples
+            .iter()
+            .filter_map(|&(h, _)| Some((h, scene.field.temperature(&scene.params, h)?)))
+            .collect();
+        if !t.is_empty() {
             ui.label("T(h): temperature (K) against height");
-            let t: Vec<(f64, f64)> = samples
-                .iter()
-                .map(|&(h, _)| (h, apm.temperature(&scene.params, h).0))
-                .collect();
             self.curve(ui, &t, Color32::from_rgb(240, 120, 80), top);
         }
     }
