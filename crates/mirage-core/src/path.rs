@@ -891,9 +891,9 @@ mod tests {
     fn stratified_fields_conserve_n_cos_elevation() {
         let logistic = IndexField::new(Model::Logistic);
         let p = [1.0, 2.0, 3.0, 6.0, 100.0, 1.0, 0.3, 5e-4];
-        let apm = IndexField::new(Model::Apm(crate::field::Apm {
-            pressure: crate::field::Pressure::Hydrostatic,
-        }));
+        let apm = IndexField::new(Model::Apm(crate::field::Apm::new(
+            crate::field::Pressure::Hydrostatic,
+        )));
         let pa = [300.0, -0.0065, -3.0, 15.0, 2.0, 20.0, 0.0, 0.4];
         let settings = TraceSettings {
             s_max_m: 3000.0,

@@ -187,9 +187,7 @@ fn truth(rng: &mut Pcg64, family: Family) -> (IndexField, Vec<f64>, f64) {
             (IndexField::new(Model::Logistic), p, h)
         }
         Family::ApmRoad | Family::ApmSea => {
-            let field = IndexField::new(Model::Apm(Apm {
-                pressure: Pressure::Hydrostatic,
-            }));
+            let field = IndexField::new(Model::Apm(Apm::new(Pressure::Hydrostatic)));
             let t0 = rng.random_range(275.0..315.0);
             let r_t = rng.random_range(-0.01..-0.002);
             let p = if family == Family::ApmRoad {

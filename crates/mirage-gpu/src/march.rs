@@ -16,6 +16,7 @@ use crate::blocks::{CameraBlock, FieldBlock, MarchView};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
+use mirage_core::air::IndexFormula;
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::field::{IndexField, Model};
@@ -76,6 +77,9 @@ impl GpuField {
             params[0] = (p[0] - 1.0) as f32;
         }
         let mut data = match &field.model {
+            Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => {
+                hermite_rows(&tabulate(field, p))
+            }
             Model::Logistic | Model::Apm(_) | Model::Gradient => Vec::new(),
             Model::Profile(pr) => hermite_rows(&pr.nodes().collect::<Vec<_>>()),
             Model::Standard(_) => hermite_rows(&tabulate(field, p)),
@@ -172,8 +176,9 @@ fn refine(
 ) {
     let mid = exact(0.5 * (a.0 + b.0));
     let dh = b.0 - a.0;
-    if mid.0 <= a.0 || mid.0 >= b.0 {
-        // No f32 height between them.
+    // No f32 height between them, or heights where the model has no air (APM's lapse
+    // reaching 0 K far above any scene, which validation keeps rays from).
+    if mid.0 <= a.0 || mid.0 >= b.0 || !(mid.1.is_finite() && mid.2.is_finite()) {
         nodes.push(b);
         return;
     }

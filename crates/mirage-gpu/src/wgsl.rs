@@ -2,6 +2,7 @@
 //! from the Rust ones — model codes, physical constants, the step schedule, tile sizes — so
 //! that each fact has one definition.
 
+use mirage_core::air::IndexFormula;
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
 use mirage_render::render::SKY_DEPTH_M;
@@ -36,6 +37,8 @@ impl ModelCode {
     pub fn of(model: &Model) -> ModelCode {
         match model {
             Model::Logistic => ModelCode::Logistic,
+            // Through Ciddor or Edlén, APM is tabulated like the standard atmosphere.
+            Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => ModelCode::Profile,
             Model::Apm(a) => match a.pressure {
                 Pressure::Hydrostatic => ModelCode::ApmHydrostatic,
                 Pressure::Constant => ModelCode::ApmConstantPressure,

@@ -143,7 +143,7 @@ fn the_apm_model_on_the_gpu_is_the_cores_under_both_pressures() {
     // Lapse, an inversion at 20 m and a hot spot at the ground.
     let p = [290.0, -0.0065, 6.0, 20.0, 3.0, 12.0, 0.0, 0.4];
     for pressure in [Pressure::Hydrostatic, Pressure::Constant] {
-        let field = IndexField::new(Model::Apm(Apm { pressure }));
+        let field = IndexField::new(Model::Apm(Apm::new(pressure)));
         check(
             &gpu,
             &format!("apm, {pressure:?}"),
@@ -284,4 +284,26 @@ fn models_over_the_round_earth_on_the_gpu_are_the_cores() {
         &p,
         &[0.02, 0.15, 0.7, 2.5, 3.2, 6.0],
     );
+}
+
+#[test]
+fn the_apm_model_through_ciddor_on_the_gpu_is_the_cores() {
+    use mirage_core::air::{IndexFormula, Light};
+    let gpu = Gpu::new().unwrap();
+    let p = [290.0, -0.0065, 6.0, 20.0, 3.0, 12.0, 0.0, 0.4];
+    for pressure in [Pressure::Hydrostatic, Pressure::Constant] {
+        let mut apm = Apm::new(pressure);
+        apm.light = Light {
+            formula: IndexFormula::Ciddor,
+            ..Light::default()
+        };
+        let field = IndexField::new(Model::Apm(apm));
+        check(
+            &gpu,
+            &format!("apm through Ciddor, {pressure:?}"),
+            &field,
+            &p,
+            &[0.02, 0.3, 1.0, 15.0, 20.0, 26.0],
+        );
+    }
 }

@@ -13,6 +13,7 @@
 //! scene, so no evaluation ever returns a NaN.
 
 use super::{FieldError, ParamSpec};
+use crate::air::{IndexFormula, Light, refractivity};
 use crate::real::{Real, sigmoid};
 
 /// `n − 1` at the reference state.
@@ -36,10 +37,12 @@ pub enum Pressure {
     Constant,
 }
 
-/// The APM model and its pressure assumption.
+/// The APM model, its pressure assumption, and the index formula that turns its `T` and `P`
+/// into `n` (Gladstone–Dale by default, as the thesis).
 #[derive(Clone, Debug)]
 pub struct Apm {
     pub pressure: Pressure,
+    pub light: Light,
 }
 
 pub(super) fn specs() -> Vec<ParamSpec> {
@@ -56,6 +59,17 @@ pub(super) fn specs() -> Vec<ParamSpec> {
 }
 
 impl Apm {
+    /// The thesis's model: `n` by Gladstone–Dale.
+    pub fn new(pressure: Pressure) -> Apm {
+        Apm {
+            pressure,
+            light: Light {
+                formula: IndexFormula::GladstoneDale,
+                ..Light::default()
+            },
+        }
+    }
+
     /// `T(h)` and `dT/dh`, Eq. 4.2.
     pub fn temperature<T: Real>(&self, p: &[T], h: T) -> (T, T) {
         let [t0, r_t, dt_inv, h_ciso, a, dt_hs, h_hs, d0] =
@@ -86,6 +100,18 @@ impl Apm {
 
     /// `n(h)` and `dn/dh`.
     pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
+        if self.light.formula != IndexFormula::GladstoneDale {
+            // Ciddor or Edlén: dn/dh through a dual in the height.
+            let q: Vec<num_dual::Dual<T>> = p
+                .iter()
+                .map(|&x| num_dual::Dual::new(x, T::zero()))
+                .collect();
+            let hd = num_dual::Dual::new(h, T::one());
+            let (t, _) = self.temperature(&q, hd);
+            let (pr, _) = self.pressure(&q, hd);
+            let n = refractivity(&self.light, t, pr, num_dual::Dual::from(0.0));
+            return (n.re + 1.0, n.eps);
+        }
         let (t, dt) = self.temperature(p, h);
         let (pr, dpr) = self.pressure(p, h);
         let k = GLADSTONE_DALE_PER_PA_K;
@@ -171,9 +197,7 @@ mod tests {
 
     #[test]
     fn reference_state_gives_reference_index() {
-        let apm = Apm {
-            pressure: Pressure::Constant,
-        };
+        let apm = Apm::new(Pressure::Constant);
         let p = [288.15, 0.0, 0.0, 10.0, 1.0, 0.0, 0.0, 0.5];
         let (n, dn): (f64, f64) = apm.index(&p, 5.0);
         assert!((n - 1.000_293).abs() < 1e-12 && dn.abs() < 1e-15);
@@ -182,9 +206,7 @@ mod tests {
     #[test]
     fn hydrostatic_pressure_matches_the_barometric_table_value() {
         // USSA-1976: 89 874.6 Pa at 1000 m.
-        let apm = Apm {
-            pressure: Pressure::Hydrostatic,
-        };
+        let apm = Apm::new(Pressure::Hydrostatic);
         let (pr, _): (f64, f64) = apm.pressure(&[288.15, -0.0065], 1000.0);
         assert!((pr - 89_874.6).abs() < 5.0, "{pr}");
     }
@@ -192,7 +214,7 @@ mod tests {
     #[test]
     fn gradients_match_central_differences() {
         for pressure in [Pressure::Hydrostatic, Pressure::Constant] {
-            let field = IndexField::new(Model::Apm(Apm { pressure }));
+            let field = IndexField::new(Model::Apm(Apm::new(pressure)));
             check_gradient(&field, &hot_road(), &sample_points());
             check_param_derivatives(&field, &hot_road(), &sample_points());
         }
@@ -200,27 +222,44 @@ mod tests {
 
     #[test]
     fn divergent_lapse_is_rejected_with_the_parameter_named() {
-        let apm = Apm {
-            pressure: Pressure::Constant,
-        };
+        let apm = Apm::new(Pressure::Constant);
         // The thesis's failure: a lapse that reaches 0 K inside the scene.
         let p = [288.15, -0.5, 0.0, 10.0, 1.0, 0.0, 0.0, 0.5];
         let err = apm.validate(&p, 0.0, 1000.0).unwrap_err();
         assert_eq!(err.param.as_deref(), Some("r_t"));
         assert!(apm.validate(&p, 0.0, 300.0).is_ok());
-        let hydro = Apm {
-            pressure: Pressure::Hydrostatic,
-        };
+        let hydro = Apm::new(Pressure::Hydrostatic);
         assert!(hydro.validate(&p, 0.0, 1000.0).is_err());
     }
 
     #[test]
     fn cold_hot_spot_is_rejected() {
-        let apm = Apm {
-            pressure: Pressure::Hydrostatic,
-        };
+        let apm = Apm::new(Pressure::Hydrostatic);
         let p = [288.15, -0.0065, 0.0, 10.0, 1.0, -40.0, 2.0, 0.3];
         let err = apm.validate(&p, 0.0, 100.0).unwrap_err();
         assert_eq!(err.param.as_deref(), Some("dt_hotspot"));
+    }
+
+    #[test]
+    fn through_ciddor_the_index_follows_the_air_and_its_derivatives_are_exact() {
+        use crate::air::{IndexFormula, Light, refractivity};
+        for pressure in [Pressure::Hydrostatic, Pressure::Constant] {
+            let mut apm = Apm::new(pressure);
+            apm.light = Light {
+                formula: IndexFormula::Ciddor,
+                ..Light::default()
+            };
+            let field = IndexField::new(Model::Apm(apm.clone()));
+            check_gradient(&field, &hot_road(), &sample_points());
+            check_param_derivatives(&field, &hot_road(), &sample_points());
+            // At the reference state n is Ciddor's there, not Gladstone–Dale's 1.000293.
+            let p = [288.15, 0.0, 0.0, 10.0, 1.0, 0.0, 0.0, 0.5];
+            let (n, _): (f64, f64) = apm.index(&p, 0.0);
+            let want = 1.0 + refractivity(&apm.light, 288.15, 101_325.0, 0.0);
+            assert!(
+                (n - want).abs() < 1e-15 && (n - 1.000_293).abs() > 1e-6,
+                "{n}"
+            );
+        }
     }
 }

@@ -24,6 +24,7 @@ pub use layered::Layered;
 pub use profile::{Profile, ProfileError};
 pub use standard::Standard;
 
+use crate::air::IndexFormula;
 use crate::earth::Earth;
 use crate::real::Real;
 use nalgebra::Vector3;
@@ -147,17 +148,16 @@ impl IndexField {
     }
 
     /// The same field seen at another vacuum wavelength (nm), where its index depends on one
-    /// (the standard atmosphere); `None` where it does not.
+    /// (the standard atmosphere; APM through Ciddor or Edlén); `None` where it does not.
     pub fn at_wavelength(&self, wavelength_nm: f64) -> Option<IndexField> {
-        let Model::Standard(s) = &self.model else {
-            return None;
+        let mut field = self.clone();
+        let light = match &mut field.model {
+            Model::Standard(s) => &mut s.light,
+            Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => &mut a.light,
+            _ => return None,
         };
-        let mut light = s.light;
         light.wavelength_nm = wavelength_nm;
-        Some(IndexField {
-            model: Model::Standard(Standard { light }),
-            ..self.clone()
-        })
+        Some(field)
     }
 
     /// The default parameter vector.

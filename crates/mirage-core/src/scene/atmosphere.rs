@@ -25,7 +25,7 @@ const MODELS: &[ModelEntry] = &[
     },
     ModelEntry {
         name: "apm",
-        keys: &["pressure"],
+        keys: &["pressure", "index", "wavelength_nm", "co2_ppm"],
         build: |ctx, atm, _| ctx.apm(atm),
     },
     ModelEntry {
@@ -94,11 +94,18 @@ impl Ctx<'_> {
             }
             _ => Pressure::Hydrostatic,
         };
-        Ok(Model::Apm(Apm { pressure }))
+        let mut apm = Apm::new(pressure);
+        apm.light = self.light(atm, apm.light)?;
+        Ok(Model::Apm(apm))
     }
 
     fn standard(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {
-        let mut light = Light::default();
+        let light = self.light(atm, Light::default())?;
+        Ok(Model::Standard(Standard { light }))
+    }
+
+    /// `index`, `wavelength_nm` and `co2_ppm` over `light`.
+    fn light(&self, atm: &RawAtmosphere, mut light: Light) -> Result<Light, SceneError> {
         if let Some(f) = &atm.index {
             light.formula = self
                 .pick(f, "atmosphere.index", &IndexFormula::NAMES, |n| n.0)?
@@ -127,7 +134,7 @@ impl Ctx<'_> {
             }
             light.co2_ppm = ppm;
         }
-        Ok(Model::Standard(Standard { light }))
+        Ok(light)
     }
 
     fn profile(&self, atm: &RawAtmosphere, base_dir: &Path) -> Result<Model, SceneError> {
@@ -218,6 +225,29 @@ mod tests {
             );
             let scene = Scene::parse(&text, "models.toml", examples).unwrap();
             assert_eq!(scene.field.model.name(), m.name);
+        }
+    }
+
+    #[test]
+    fn apm_and_standard_take_the_index_of_real_air() {
+        use crate::air::IndexFormula;
+        use crate::field::Model;
+        let scene = |model: &str| {
+            let text = format!(
+                "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 100.0]\n\
+                 fov_y_deg = 3.0\nwidth = 64\nheight = 32\n\
+                 [atmosphere]\nmodel = \"{model}\"\nindex = \"edlen\"\nwavelength_nm = 633.0\n"
+            );
+            Scene::parse(&text, "air.toml", Path::new(".")).unwrap()
+        };
+        let light = |m: &Model| match m {
+            Model::Apm(a) => a.light,
+            Model::Standard(s) => s.light,
+            _ => panic!("not a model with air"),
+        };
+        for model in ["apm", "standard"] {
+            let l = light(&scene(model).field.model);
+            assert_eq!((l.formula, l.wavelength_nm), (IndexFormula::Edlen, 633.0));
         }
     }
 }
