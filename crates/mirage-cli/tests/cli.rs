@@ -1015,3 +1015,22 @@ fn dispersion_traces_each_channel_at_its_wavelength() {
     assert_eq!(code(&o), 2);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--dispersion"));
 }
+
+#[test]
+fn a_standard_atmosphere_with_nothing_free_reports_nothing_to_solve() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("fixed.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0.0, 1.5, 0.0]\nlook_at = [0.0, 1.2, 200.0]\nfov_y_deg = 2.0\n\
+         width = 1280\nheight = 720\n[atmosphere]\nmodel = \"standard\"\n[solver]\nfree = []\n\
+         [[pairs]]\nsource = [0.0, 1.0, 150.0]\ndestination = [0.0, 1.0, 150.0]\n",
+    )
+    .unwrap();
+    let o = mirage(&["solve", scene.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    assert_eq!(v["termination"], "nothing_to_solve");
+    // The standard air alone bends the anchor's ray by well under the tolerance at 150 m.
+    assert!(residuals(&v)[0] < 1e-3);
+}
