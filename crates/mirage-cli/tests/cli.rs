@@ -38,6 +38,13 @@ fn residuals(v: &Value) -> Vec<f64> {
         .collect()
 }
 
+/// `mirage render SCENE --out OUT` with `extra` arguments.
+fn render_to(scene: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["render", scene, "--out", out.to_str().unwrap()];
+    args.extend(extra);
+    mirage(&args)
+}
+
 fn example(name: &str) -> String {
     examples().join(name).display().to_string()
 }
@@ -716,14 +723,7 @@ fn bad_render_inputs_exit_2_and_write_nothing() {
         } else {
             "out.png"
         });
-        let mut args = vec![
-            "render",
-            p.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = mirage(&args);
+        let o = render_to(p.to_str().unwrap(), &out, &extra);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(code(&o), 2, "{name}: {err}");
         assert!(err.contains(needle), "{name}: `{needle}` not in {err}");
@@ -794,9 +794,7 @@ fn the_time_limit_returns_the_best_field_found() {
 /// GPU or not.
 fn render_road(dir: &Path, name: &str, gpu: bool) -> Output {
     let out = dir.join(format!("{name}.png"));
-    let mut args = vec![
-        "render",
-        "builtin:road",
+    let mut extra = vec![
         "--solve",
         "--width",
         "160",
@@ -804,13 +802,11 @@ fn render_road(dir: &Path, name: &str, gpu: bool) -> Output {
         "90",
         "--aov",
         "depth,stmap",
-        "--out",
-        out.to_str().unwrap(),
     ];
     if gpu {
-        args.push("--gpu");
+        extra.push("--gpu");
     }
-    mirage(&args)
+    render_to("builtin:road", &out, &extra)
 }
 
 #[test]
@@ -964,14 +960,7 @@ fn dispersion_traces_each_channel_at_its_wavelength() {
     .unwrap();
     let render = |name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
-        let mut args = vec![
-            "render",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = mirage(&args);
+        let o = render_to(scene.to_str().unwrap(), &out, extra);
         assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
         mirage_render::image_io::read_image(&out).unwrap()
     };
