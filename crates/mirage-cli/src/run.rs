@@ -460,13 +460,7 @@ fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
     // angle and the altitude, where a straight line of sight curves up away from the ground.
     let flat = |p: &[f64; 3]| {
         let x = Vector3::from(*p);
-        match earth {
-            Earth::Flat => [(x - cam).xz().norm(), p[1]],
-            Earth::Sphere { radius_m } => [
-                radius_m * earth.up(&cam).angle(&earth.up(&x)),
-                earth.altitude(&x),
-            ],
-        }
+        [earth.distance_along(&cam, &x), earth.altitude(&x)]
     };
     let series = data
         .paths

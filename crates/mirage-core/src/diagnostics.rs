@@ -14,7 +14,6 @@
 //!   "no field found meeting pairs 1 and 3 together after 64 starts; best miss 0.8 px".
 
 use crate::camera::Camera;
-use crate::earth::Earth;
 use crate::pairs::closest_point;
 use crate::solver::{Problem, SolveOptions, SolveState, solve};
 use serde::Serialize;
@@ -102,29 +101,22 @@ fn impossible_together(problem: &Problem, i: usize, j: usize, tolerance_m: f64) 
     let cam = problem.camera;
     let (da, db) = (a.destination() - cam, b.destination() - cam);
     let same_ray = da.normalize().cross(&db.normalize()).norm() < 1e-12;
-    // How far out along the ground a point is: the horizontal distance, or over a sphere the
-    // arc of the central angle; along one ray it only grows (over a sphere by the
+    // How far out along the ground: along one ray it only grows (over a sphere by the
     // conservation of n·r·sin ψ).
     let earth = &problem.field.earth;
-    let range = |x: nalgebra::Vector3<f64>| match earth {
-        Earth::Flat => (x - cam).xz().norm(),
-        Earth::Sphere { radius_m } => radius_m * earth.up(&cam).angle(&earth.up(&x)),
-    };
-    let (ra, rb) = (range(a.source()), range(b.source()));
+    let (ra, rb) = (
+        earth.distance_along(&cam, &a.source()),
+        earth.distance_along(&cam, &b.source()),
+    );
     let dh = (earth.altitude(&a.source()) - earth.altitude(&b.source())).abs();
-    let sideways = up_free(earth, &cam, &da);
+    // A line of sight straight up or down has no ground distance to go by.
+    let sideways = earth.up(&cam).cross(&da).norm();
     (same_ray && sideways > 0.0 && (ra - rb).abs() <= tolerance_m && dh > 2.0 * tolerance_m)
         .then(|| {
             format!(
                 "they share one line of sight, and its ray passes {ra:.1} m out once, at one height, not at two {dh:.3} m apart"
             )
         })
-}
-
-/// The part of `d` across the vertical at `cam`: zero for a line of sight straight up or down.
-fn up_free(earth: &Earth, cam: &nalgebra::Vector3<f64>, d: &nalgebra::Vector3<f64>) -> f64 {
-    let up = earth.up(cam);
-    (d - up * up.dot(d)).norm()
 }
 
 /// A miss of `residual_m` at `source` as the camera sees it, pixels.

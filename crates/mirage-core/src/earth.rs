@@ -45,6 +45,15 @@ impl Earth {
         }
     }
 
+    /// How far out along the ground `x` lies from `from`: the horizontal distance, or over
+    /// the sphere the arc of the central angle between them.
+    pub fn distance_along(&self, from: &Vector3<f64>, x: &Vector3<f64>) -> f64 {
+        match *self {
+            Earth::Flat => (x - from).xz().norm(),
+            Earth::Sphere { radius_m } => radius_m * self.up(from).angle(&self.up(x)),
+        }
+    }
+
     /// The unit vector up (away from the centre) at `x`.
     pub fn up<T: Real>(&self, x: &Vector3<T>) -> Vector3<T> {
         match *self {

@@ -396,8 +396,14 @@ fn event_fraction<T: Real>(
             _ => event(settings, earth, &x).is_some(),
         }
     };
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..60 {
+    bisect(1.0, 60, outside).1
+}
+
+/// The last fraction in `[0, hi]` not `outside` and the first that is, to within `hi`/2ⁿ
+/// after `n` halvings (`outside(hi)` is taken to hold).
+fn bisect(hi: f64, n: usize, outside: impl Fn(f64) -> bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0, hi);
+    for _ in 0..n {
         let mid = 0.5 * (lo + hi);
         if outside(mid) {
             hi = mid;
@@ -405,7 +411,7 @@ fn event_fraction<T: Real>(
             lo = mid;
         }
     }
-    hi
+    (lo, hi)
 }
 
 fn real_sample<T: Real>(s: &PathSample<T>) -> PathSample<f64> {
@@ -561,25 +567,19 @@ fn integrate<T: Real, const N: usize>(
                 settings,
                 earth,
             );
-            let mut end = step(system, &y, &k1, tau * hs, &settings.integrator);
+            // The sample a step of fraction f of hs ends at, and whether it is past the event.
+            let at = |f: f64| {
+                let (yf, _, _, nf) = step(system, &y, &k1, f * hs, &settings.integrator);
+                system.sample(s + f * hs, &yf, nf)
+            };
+            let past = |x: &PathSample<T>| event(settings, earth, &re3(&x.x)).is_some();
+            let mut end = at(tau);
             // Where the step crossed a layer thinner than the interpolant resolves, the
             // re-taken step can still end past the event: bisect on real steps instead.
-            if event(settings, earth, &re3(&system.sample(s, &end.0, end.3).x)).is_some() {
-                let (mut lo, mut hi) = (0.0, tau);
-                for _ in 0..50 {
-                    let mid = 0.5 * (lo + hi);
-                    let (ym, _, _, nm) = step(system, &y, &k1, mid * hs, &settings.integrator);
-                    if event(settings, earth, &re3(&system.sample(s, &ym, nm).x)).is_some() {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                end = step(system, &y, &k1, lo * hs, &settings.integrator);
-                samples.push(system.sample(s + lo * hs, &end.0, end.3));
-            } else {
-                samples.push(system.sample(s + tau * hs, &end.0, end.3));
+            if past(&end) {
+                end = at(bisect(tau, 50, |f| past(&at(f))).0);
             }
+            samples.push(end);
             return Ok(LightPath {
                 samples,
                 stop,

@@ -58,6 +58,22 @@ pub fn cst3<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
     v.map(T::cst)
 }
 
+/// `f(p, h)` and its derivative in the height `h`, exactly: `h` enters as a dual over `T`,
+/// so the parameters' own derivatives ride inside. For models whose `n` comes through
+/// formulas too tangled to differentiate by hand (the index of real air).
+pub fn with_height_slope<T: Real>(
+    p: &[T],
+    h: T,
+    f: impl Fn(&[num_dual::Dual<T>], num_dual::Dual<T>) -> num_dual::Dual<T>,
+) -> (T, T) {
+    let q: Vec<num_dual::Dual<T>> = p
+        .iter()
+        .map(|&x| num_dual::Dual::new(x, T::zero()))
+        .collect();
+    let y = f(&q, num_dual::Dual::new(h, T::one()));
+    (y.re, y.eps)
+}
+
 /// `1 / (1 + e^(-z))`, without overflow for large `|z|` in either the value or its derivatives.
 pub fn sigmoid<T: Real>(z: T) -> T {
     if z.val() >= 0.0 {

@@ -16,7 +16,6 @@ use crate::blocks::{CameraBlock, FieldBlock, MarchView};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
-use mirage_core::air::IndexFormula;
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::field::{IndexField, Model};
@@ -77,12 +76,9 @@ impl GpuField {
             params[0] = (p[0] - 1.0) as f32;
         }
         let mut data = match &field.model {
-            Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => {
-                hermite_rows(&tabulate(field, p))
-            }
-            Model::Logistic | Model::Apm(_) | Model::Gradient => Vec::new(),
+            model if crate::wgsl::tabulated(model) => hermite_rows(&tabulate(field, p)),
+            Model::Logistic | Model::Apm(_) | Model::Gradient | Model::Standard(_) => Vec::new(),
             Model::Profile(pr) => hermite_rows(&pr.nodes().collect::<Vec<_>>()),
-            Model::Standard(_) => hermite_rows(&tabulate(field, p)),
             Model::Layered(l) => std::iter::once(f64::NEG_INFINITY)
                 .chain(l.interfaces().iter().copied())
                 .zip(&p[..first])

@@ -22,23 +22,27 @@ pub enum ModelCode {
 }
 
 impl ModelCode {
-    pub const ALL: [ModelCode; 6] = [
-        ModelCode::Logistic,
-        ModelCode::ApmHydrostatic,
-        ModelCode::ApmConstantPressure,
-        ModelCode::Gradient,
-        ModelCode::Profile,
-        ModelCode::Layered,
+    /// Every code with its name in WGSL.
+    const ALL: [(ModelCode, &'static str); 6] = [
+        (ModelCode::Logistic, "MODEL_LOGISTIC"),
+        (ModelCode::ApmHydrostatic, "MODEL_APM_HYDROSTATIC"),
+        (
+            ModelCode::ApmConstantPressure,
+            "MODEL_APM_CONSTANT_PRESSURE",
+        ),
+        (ModelCode::Gradient, "MODEL_GRADIENT"),
+        (ModelCode::Profile, "MODEL_PROFILE"),
+        (ModelCode::Layered, "MODEL_LAYERED"),
     ];
 
     /// The code of a core model (a new core model does not compile here until it has one).
-    /// The standard atmosphere is tabulated for the shader (`GpuField::new`) and read as a
-    /// profile.
+    /// A [tabulated] model is read as a profile.
     pub fn of(model: &Model) -> ModelCode {
+        if tabulated(model) {
+            return ModelCode::Profile;
+        }
         match model {
             Model::Logistic => ModelCode::Logistic,
-            // Through Ciddor or Edlén, APM is tabulated like the standard atmosphere.
-            Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => ModelCode::Profile,
             Model::Apm(a) => match a.pressure {
                 Pressure::Hydrostatic => ModelCode::ApmHydrostatic,
                 Pressure::Constant => ModelCode::ApmConstantPressure,
@@ -49,16 +53,15 @@ impl ModelCode {
             Model::Standard(_) => ModelCode::Profile,
         }
     }
+}
 
-    fn wgsl_name(self) -> &'static str {
-        match self {
-            ModelCode::Logistic => "MODEL_LOGISTIC",
-            ModelCode::ApmHydrostatic => "MODEL_APM_HYDROSTATIC",
-            ModelCode::ApmConstantPressure => "MODEL_APM_CONSTANT_PRESSURE",
-            ModelCode::Gradient => "MODEL_GRADIENT",
-            ModelCode::Profile => "MODEL_PROFILE",
-            ModelCode::Layered => "MODEL_LAYERED",
-        }
+/// Whether the shaders read `model` as a profile tabulated on the CPU (`GpuField::new`): its
+/// `n` comes through the index of real air, which the WGSL does not have.
+pub fn tabulated(model: &Model) -> bool {
+    match model {
+        Model::Standard(_) => true,
+        Model::Apm(a) => a.light.formula != IndexFormula::GladstoneDale,
+        _ => false,
     }
 }
 
@@ -107,12 +110,8 @@ pub fn prelude() -> String {
     let mut line = |decl: std::fmt::Arguments| {
         let _ = writeln!(s, "{decl}");
     };
-    for m in ModelCode::ALL {
-        line(format_args!(
-            "const {}: u32 = {}u;",
-            m.wgsl_name(),
-            m as u32
-        ));
+    for (m, name) in ModelCode::ALL {
+        line(format_args!("const {name}: u32 = {}u;", m as u32));
     }
     for (g, name) in GroundCode::ALL {
         line(format_args!("const {name}: u32 = {}u;", g as u32));

@@ -14,7 +14,7 @@
 
 use super::{FieldError, ParamSpec};
 use crate::air::{IndexFormula, Light, refractivity};
-use crate::real::{Real, sigmoid};
+use crate::real::{Real, sigmoid, with_height_slope};
 
 /// `n − 1` at the reference state.
 pub const N_REF_MINUS_1: f64 = 2.93e-4;
@@ -101,16 +101,12 @@ impl Apm {
     /// `n(h)` and `dn/dh`.
     pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
         if self.light.formula != IndexFormula::GladstoneDale {
-            // Ciddor or Edlén: dn/dh through a dual in the height.
-            let q: Vec<num_dual::Dual<T>> = p
-                .iter()
-                .map(|&x| num_dual::Dual::new(x, T::zero()))
-                .collect();
-            let hd = num_dual::Dual::new(h, T::one());
-            let (t, _) = self.temperature(&q, hd);
-            let (pr, _) = self.pressure(&q, hd);
-            let n = refractivity(&self.light, t, pr, num_dual::Dual::from(0.0));
-            return (n.re + 1.0, n.eps);
+            // Ciddor or Edlén, dry air.
+            let (dn, slope) = with_height_slope(p, h, |q, h| {
+                let (t, pr) = (self.temperature(q, h).0, self.pressure(q, h).0);
+                refractivity(&self.light, t, pr, num_dual::Dual::from(0.0))
+            });
+            return (dn + 1.0, slope);
         }
         let (t, dt) = self.temperature(p, h);
         let (pr, dpr) = self.pressure(p, h);

@@ -17,7 +17,7 @@
 
 use super::{FieldError, ParamSpec};
 use crate::air::{Light, refractivity};
-use crate::real::{Real, sigmoid};
+use crate::real::{Real, sigmoid, with_height_slope};
 
 /// The radius of the geopotential, km (USSA76's `r0`).
 const R0_KM: f64 = 6356.766;
@@ -99,20 +99,18 @@ impl Standard {
         t76 + mirage_terms(p, h)
     }
 
-    /// `n(h)` and `dn/dh`: the height enters as a dual, so `dn/dh` is exact.
+    /// `n(h)` and `dn/dh` (exact, through a dual in the height).
     pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
-        let dual = |x: T| num_dual::Dual::new(x, T::zero());
-        let q: Vec<num_dual::Dual<T>> = p.iter().map(|&x| dual(x)).collect();
-        let hd = num_dual::Dual::new(h, T::one());
-        let (t76, p76) = ussa76(q[0], q[1], hd);
-        let t = t76 + mirage_terms(&q, hd);
-        let n = refractivity(&self.light, t, p76, q[2]);
-        (n.re + 1.0, n.eps)
+        let (dn, slope) = with_height_slope(p, h, |q, h| {
+            let (t76, p76) = ussa76(q[0], q[1], h);
+            refractivity(&self.light, t76 + mirage_terms(q, h), p76, q[2])
+        });
+        (dn + 1.0, slope)
     }
 
     /// Rejects temperatures below 100 K in `[h_lo, h_hi]` (a lower bound of each term on the
     /// interval: the standard layers at their ends and breaks, each mirage term's smaller
-    /// extreme) and humidity beyond saturation's formulas.
+    /// extreme); humidity is held to 0–1 by its bounds.
     pub fn validate(&self, p: &[f64], h_lo: f64, h_hi: f64) -> Result<(), FieldError> {
         let breaks = LAYERS
             .iter()
