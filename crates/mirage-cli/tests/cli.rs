@@ -1023,3 +1023,59 @@ fn a_standard_atmosphere_with_nothing_free_reports_nothing_to_solve() {
     // The standard air alone bends the anchor's ray by well under the tolerance at 150 m.
     assert!(residuals(&v)[0] < 1e-3);
 }
+
+#[test]
+fn a_temperature_profile_takes_the_index_of_real_air_and_an_n_profile_refuses_it() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("t.csv"),
+        "height_m,temperature_k\n0,310\n0.5,296\n2,292\n50,291\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("n.csv"),
+        "height_m,n\n0,1.00027\n50,1.00028\n",
+    )
+    .unwrap();
+    let scene = |csv: &str, extra: &str| {
+        let path = dir.path().join(format!("{csv}{}.toml", extra.len()));
+        std::fs::write(
+            &path,
+            format!(
+                "[render]\nbuiltin = \"road\"\n[camera]\nposition = [0.0, 1.5, 0.0]\n\
+                 look_at = [0.0, 1.0, 500.0]\nfov_y_deg = 4.0\nwidth = 160\nheight = 90\n\
+                 [atmosphere]\nmodel = \"profile\"\nprofile = \"{csv}.csv\"\n{extra}"
+            ),
+        )
+        .unwrap();
+        path
+    };
+    let trace = |path: &Path| {
+        let o = mirage(&["trace", path.to_str().unwrap(), "--json"]);
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+        json(&o)
+    };
+    let n_at_ground = |v: &serde_json::Value| {
+        v["profile"].as_array().unwrap()[0][1].as_f64().unwrap()
+    };
+    let green = trace(&scene("t", ""));
+    let blue = trace(&scene("t", "wavelength_nm = 450.0\n"));
+    // Shorter light, higher index (Ciddor's dispersion of air, ~1.5 % of n − 1 at 450 nm).
+    let ratio = (n_at_ground(&blue) - 1.0) / (n_at_ground(&green) - 1.0);
+    assert!(ratio > 1.005 && ratio < 1.03, "{ratio}");
+    // The sounding's temperature comes back in kelvin.
+    let t = green["temperature"].as_array().unwrap();
+    assert!((t[0][1].as_f64().unwrap() - 310.0).abs() < 1e-9);
+    // Dispersion works for it.
+    let out = dir.path().join("d.png");
+    let o = render_to(scene("t", "").to_str().unwrap(), &out, &["--dispersion"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    // A profile of n has no temperatures for a formula to use.
+    let o = mirage(&[
+        "solve",
+        scene("n", "index = \"edlen\"\n").to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains(":12:") && e.contains("atmosphere.index"), "{e}");
+}

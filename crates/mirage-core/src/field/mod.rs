@@ -24,7 +24,7 @@ pub use layered::Layered;
 pub use profile::{Profile, ProfileError};
 pub use standard::Standard;
 
-use crate::air::IndexFormula;
+use crate::air::{IndexFormula, Light};
 use crate::earth::Earth;
 use crate::real::Real;
 use nalgebra::Vector3;
@@ -148,12 +148,21 @@ impl IndexField {
     }
 
     /// The same field seen at another vacuum wavelength (nm), where its index depends on one
-    /// (the standard atmosphere; APM through Ciddor or Edlén); `None` where it does not.
+    /// (the standard atmosphere; APM and temperature profiles through Ciddor or Edlén); `None`
+    /// where it does not.
     pub fn at_wavelength(&self, wavelength_nm: f64) -> Option<IndexField> {
         let mut field = self.clone();
         let light = match &mut field.model {
             Model::Standard(s) => &mut s.light,
             Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => &mut a.light,
+            Model::Profile(pr) => {
+                let light = pr.light().filter(|l| l.formula != IndexFormula::GladstoneDale)?;
+                *pr = pr.with_light(Light {
+                    wavelength_nm,
+                    ..light
+                })?;
+                return Some(field);
+            }
             _ => return None,
         };
         light.wavelength_nm = wavelength_nm;
@@ -215,6 +224,7 @@ impl IndexField {
         match &self.model {
             Model::Apm(a) => Some(a.temperature(p, h).0),
             Model::Standard(s) => Some(s.temperature(p, h)),
+            Model::Profile(pr) => pr.temperature(h),
             _ => None,
         }
     }

@@ -1,8 +1,10 @@
 //! A measured or hand-made altitude profile, read from CSV and interpolated monotonically.
 //!
 //! The CSV has a header row naming `height_m` and either `n` or `temperature_k` (optionally
-//! with `pressure_pa`). Temperatures become `n` through Gladstone–Dale; without a pressure
-//! column the pressure is integrated hydrostatically from 101 325 Pa at `h = 0`. The nodes are
+//! with `pressure_pa`). Temperatures become `n` through the index of real air
+//! ([`crate::air`], Ciddor at 550 nm by default, dry); without a pressure column the pressure
+//! is integrated hydrostatically from 101 325 Pa at `h = 0`. Such a profile keeps its
+//! sounding, so it can be re-evaluated at another wavelength or with another formula. The nodes are
 //! joined by a piecewise cubic Hermite interpolant with Fritsch–Carlson slopes (PCHIP): C1, and
 //! monotone on every interval where the data is. Outside the data the profile continues
 //! linearly with its end slopes, which keeps it C1.
@@ -12,7 +14,8 @@
 //!   Anal. 17(2), 1980.
 
 use super::FieldError;
-use super::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
+use super::apm::{G_M_OVER_R, P_REF_PA};
+use crate::air::{Light, refractivity};
 use crate::real::Real;
 use std::path::Path;
 
@@ -22,6 +25,17 @@ pub struct Profile {
     heights_m: Vec<f64>,
     n: Vec<f64>,
     slopes: Vec<f64>,
+    /// The temperatures and pressures at the nodes when the CSV gave a sounding, and the
+    /// light `n` was computed for.
+    sounding: Option<Sounding>,
+}
+
+/// A temperature sounding behind a profile's indices.
+#[derive(Clone, Debug, PartialEq)]
+struct Sounding {
+    temperatures_k: Vec<f64>,
+    pressures_pa: Vec<f64>,
+    light: Light,
 }
 
 /// A CSV problem, located by file, line and column name.
@@ -62,6 +76,66 @@ impl Profile {
             heights_m,
             n,
             slopes,
+            sounding: None,
+        })
+    }
+
+    /// The light a sounding's indices were computed for (`None` for a profile of `n`).
+    pub fn light(&self) -> Option<Light> {
+        self.sounding.as_ref().map(|s| s.light)
+    }
+
+    /// The same sounding's indices for `light`; `None` for a profile of `n`, which has no
+    /// temperatures to recompute from.
+    pub fn with_light(&self, light: Light) -> Option<Profile> {
+        let s = self.sounding.as_ref()?;
+        Some(Profile::from_sounding(
+            self.heights_m.clone(),
+            s.temperatures_k.clone(),
+            s.pressures_pa.clone(),
+            light,
+        ))
+    }
+
+    /// A profile through `(height, T, P)` nodes, already checked: heights increasing, values
+    /// physical.
+    fn from_sounding(
+        heights_m: Vec<f64>,
+        temperatures_k: Vec<f64>,
+        pressures_pa: Vec<f64>,
+        light: Light,
+    ) -> Profile {
+        let n: Vec<f64> = temperatures_k
+            .iter()
+            .zip(&pressures_pa)
+            .map(|(&t, &p)| 1.0 + refractivity(&light, t, p, 0.0))
+            .collect();
+        let slopes = pchip_slopes(&heights_m, &n);
+        Profile {
+            heights_m,
+            n,
+            slopes,
+            sounding: Some(Sounding {
+                temperatures_k,
+                pressures_pa,
+                light,
+            }),
+        }
+    }
+
+    /// The sounding's temperature at `h`, linear between nodes and held beyond them (`None`
+    /// for a profile of `n`).
+    pub fn temperature(&self, h: f64) -> Option<f64> {
+        let t = &self.sounding.as_ref()?.temperatures_k;
+        let hs = &self.heights_m;
+        let i = hs.partition_point(|&x| x <= h);
+        Some(match i {
+            0 => t[0],
+            i if i == hs.len() => t[i - 1],
+            i => {
+                let w = (h - hs[i - 1]) / (hs[i] - hs[i - 1]);
+                t[i - 1] + w * (t[i] - t[i - 1])
+            }
         })
     }
 
@@ -186,21 +260,20 @@ impl Profile {
             ));
         }
         let heights: Vec<f64> = rows.iter().map(|r| r.1).collect();
-        let n = if n_col.is_some() {
-            rows.iter().map(|r| r.2).collect()
-        } else {
-            let temps: Vec<f64> = rows.iter().map(|r| r.2).collect();
-            let pressures: Vec<f64> = match p_col {
-                Some(_) => rows.iter().filter_map(|r| r.3).collect(),
-                None => hydrostatic_pressures(&heights, &temps),
-            };
-            temps
-                .iter()
-                .zip(&pressures)
-                .map(|(t, p)| 1.0 + GLADSTONE_DALE_PER_PA_K * p / t)
-                .collect()
+        let values: Vec<f64> = rows.iter().map(|r| r.2).collect();
+        if n_col.is_some() {
+            return Profile::from_nodes(heights, values).map_err(|e| err(1, "height_m", e.message));
+        }
+        let pressures: Vec<f64> = match p_col {
+            Some(_) => rows.iter().filter_map(|r| r.3).collect(),
+            None => hydrostatic_pressures(&heights, &values),
         };
-        Profile::from_nodes(heights, n).map_err(|e| err(1, "height_m", e.message))
+        Ok(Profile::from_sounding(
+            heights,
+            values,
+            pressures,
+            Light::default(),
+        ))
     }
 
     /// Reads a profile CSV file.
@@ -314,6 +387,7 @@ mod tests {
     use super::super::tests::{check_gradient, sample_points};
     use super::super::{IndexField, Model};
     use super::*;
+    use crate::air::IndexFormula;
     use nalgebra::Vector3;
 
     fn csv_of(f: impl Fn(f64) -> f64, heights: &[f64]) -> String {
@@ -367,15 +441,36 @@ mod tests {
     }
 
     #[test]
-    fn temperature_profiles_become_gladstone_dale_indices() {
-        let text = "height_m,temperature_k,pressure_pa\n0,288.15,101325\n10,288.15,101325\n";
+    fn temperature_profiles_become_the_index_of_real_air() {
+        let text = "height_m,temperature_k,pressure_pa\n0,293.15,101325\n10,293.15,101325\n";
         let p = Profile::from_csv(text, "t.csv").unwrap();
-        assert!((p.index(5.0f64).0 - 1.000_293).abs() < 1e-12);
+        assert_eq!(p.light(), Some(Light::default()));
+        assert_eq!(p.temperature(5.0), Some(293.15));
+        // NIST's Ciddor value at 633 nm (the air module's own test holds the others).
+        let red = Light {
+            wavelength_nm: 633.0,
+            ..Light::default()
+        };
+        let p633 = p.with_light(red).unwrap();
+        assert!((p633.index(5.0f64).0 - 1.000_271_800).abs() < 3e-9);
+        // Gladstone–Dale as the thesis's models use it.
+        let gd = Light {
+            formula: IndexFormula::GladstoneDale,
+            ..Light::default()
+        };
+        let pgd = p.with_light(gd).unwrap();
+        assert!((pgd.index(5.0f64).0 - (1.0 + 2.93e-4 * 288.15 / 293.15)).abs() < 1e-12);
         // Without pressure: hydrostatic, so n falls with height even at constant T.
-        let p =
-            Profile::from_csv("height_m,temperature_k\n0,288.15\n1000,288.15\n", "t.csv").unwrap();
+        let p = Profile::from_csv("height_m,temperature_k\n0,288.15\n1000,288.15\n", "t.csv")
+            .unwrap()
+            .with_light(gd)
+            .unwrap();
         let expected = 1.0 + 2.93e-4 * (-G_M_OVER_R * 1000.0 / 288.15).exp();
         assert!((p.index(1000.0f64).0 - expected).abs() < 1e-12);
+        assert_eq!(p.temperature(-5.0), Some(288.15));
+        // A profile of n has no sounding to recompute.
+        let n = Profile::from_csv("height_m,n\n0,1.0003\n5,1.0002\n", "n.csv").unwrap();
+        assert_eq!((n.light(), n.with_light(gd), n.temperature(1.0)), (None, None, None));
     }
 
     #[test]

@@ -30,7 +30,7 @@ const MODELS: &[ModelEntry] = &[
     },
     ModelEntry {
         name: "profile",
-        keys: &["profile"],
+        keys: &["profile", "index", "wavelength_nm", "co2_ppm"],
         build: |ctx, atm, base_dir| ctx.profile(atm, base_dir),
     },
     ModelEntry {
@@ -153,7 +153,28 @@ impl Ctx<'_> {
             field: e.field,
             message: e.message,
         })?;
-        Ok(Model::Profile(profile))
+        let Some(light) = profile.light() else {
+            if let Some((key, span)) = [
+                ("index", atm.index.as_ref().map(|v| v.span())),
+                ("wavelength_nm", atm.wavelength_nm.as_ref().map(|v| v.span())),
+                ("co2_ppm", atm.co2_ppm.as_ref().map(|v| v.span())),
+            ]
+            .into_iter()
+            .find_map(|(k, s)| Some((k, s?)))
+            {
+                return Err(self.err(
+                    span,
+                    &format!("atmosphere.{key}"),
+                    format!(
+                        "`{key}` applies to a temperature profile; {} gives `n` itself",
+                        file.get_ref()
+                    ),
+                ));
+            }
+            return Ok(Model::Profile(profile));
+        };
+        let light = self.light(atm, light)?;
+        Ok(Model::Profile(profile.with_light(light).unwrap_or(profile)))
     }
 
     fn layered(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {
