@@ -201,11 +201,82 @@ fn bench_long_path(c: &mut Criterion) {
     group.finish();
 }
 
+/// A horizontal ray from 2 m through the standard atmosphere over the sphere, to 1000 km
+/// of arc (it leaves the air near 150 km up and runs straight on in long steps), and with
+/// it the end direction's error against a 1e-13 trace.
+fn bench_ray_to_space(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ray_to_space");
+    let mut field = IndexField::new(Model::Standard(Default::default()));
+    field.earth = mirage_core::earth::Earth::Sphere {
+        radius_m: mirage_core::earth::EARTH_RADIUS_M,
+    };
+    let p = field.default_params();
+    let o = Vector3::new(0.0, 2.0, 0.0);
+    let d = Vector3::new(0.0, 0.0, 1.0);
+    let settings = |tolerance| TraceSettings {
+        s_max_m: 1_000_000.0,
+        integrator: Integrator::DormandPrince {
+            tolerance,
+            max_step_m: 100_000.0,
+            max_steps: 1_000_000,
+        },
+        ground: true,
+        bounds: mirage_core::path::Bounds {
+            min: [-3e6; 3],
+            max: [3e6; 3],
+        },
+    };
+    let end = |tolerance| {
+        let path = trace::<f64>(&field, &p, &o, &d, &settings(tolerance)).expect("traces");
+        let last = *path.samples.last().expect("a path has samples");
+        (last.tangent(), path.samples.len())
+    };
+    let (reference, _) = end(1e-13);
+    for tolerance in [1e-8, 1e-6] {
+        let (t, steps) = end(tolerance);
+        eprintln!(
+            "to space tol {tolerance:e}: bend {:.3}′, direction error {:.2e} rad, {steps} samples",
+            reference.angle(&d).to_degrees() * 60.0,
+            t.angle(&reference)
+        );
+        group.bench_function(format!("tol{tolerance:e}"), |b| {
+            b.iter(|| trace::<f64>(&field, black_box(&p), &o, &d, &settings(tolerance)))
+        });
+    }
+    group.finish();
+}
+
+/// The same superior-mirage scene solved over the flat and the round Earth.
+fn bench_solve_earth(c: &mut Criterion) {
+    let mut group = c.benchmark_group("solve_earth");
+    group.sample_size(20);
+    let (_, flat) = scenes().into_iter().next().expect("two scenes");
+    let mut round = flat.clone();
+    round.field.earth = mirage_core::earth::Earth::Sphere {
+        radius_m: mirage_core::earth::EARTH_RADIUS_M,
+    };
+    for (label, scene) in [("flat", &flat), ("sphere", &round)] {
+        let problem = scene.problem();
+        let check = solve(problem.clone(), &scene.params, &scene.solver).expect("solvable");
+        eprintln!(
+            "{label}: max residual {:.2e} m after {} evaluations",
+            check.state.max_distance_m(),
+            check.state.evaluations
+        );
+        group.bench_function(label, |b| {
+            b.iter(|| solve(black_box(problem.clone()), &scene.params, &scene.solver))
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_solve,
     bench_drag,
     bench_trace,
-    bench_long_path
+    bench_long_path,
+    bench_ray_to_space,
+    bench_solve_earth
 );
 criterion_main!(benches);

@@ -4,12 +4,13 @@
 //! plus the re-solve after a 5 cm drag ([`Case::dragged`]) warm from the solution found.
 //!
 //! `cargo run --release -p mirage-core --example solve-suite -- [--count N] [--seed S]
-//! [--solver lm|bobyqa|both] [--write DIR]` (defaults: 500 cases from seed 0, `lm`). `--write`
-//! also saves every case as a scene file, `DIR/case-SEED.toml`, for `mirage solve`.
+//! [--solver lm|bobyqa|both] [--family NAME] [--write DIR]` (defaults: 500 cases from seed 0,
+//! `lm`, families drawn from [`Family::ALL`]; `--family standard-sea` draws that family only).
+//! `--write` also saves every case as a scene file, `DIR/case-SEED.toml`, for `mirage solve`.
 
 use mirage_core::diagnostics::diagnose;
 use mirage_core::solver::{Method, SolveOptions, solve};
-use mirage_core::suite::{Case, Family, suite};
+use mirage_core::suite::{Case, Family, suite, suite_of};
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -91,6 +92,7 @@ fn row(label: &str, outcomes: &[&Outcome]) {
 fn main() {
     let mut args = std::env::args().skip(1);
     let (mut count, mut seed, mut methods, mut write) = (500, 0u64, vec![Method::Lm], None);
+    let mut family = None;
     while let Some(a) = args.next() {
         let mut value = || args.next().expect("a value after the flag");
         match a.as_str() {
@@ -105,11 +107,20 @@ fn main() {
                 }
             }
             "--write" => write = Some(std::path::PathBuf::from(value())),
+            "--family" => {
+                let name = value();
+                family = Some(Family::from_name(&name).unwrap_or_else(|| {
+                    panic!("unknown family {name}")
+                }));
+            }
             other => panic!("unknown argument {other}"),
         }
     }
     let t0 = Instant::now();
-    let cases = suite(seed, count);
+    let cases = match family {
+        Some(f) => suite_of(f, seed, count),
+        None => suite(seed, count),
+    };
     eprintln!(
         "{} cases from seed {seed} in {:.1} s",
         cases.len(),

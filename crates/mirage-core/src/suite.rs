@@ -2,7 +2,8 @@
 //!
 //! A [`Case`] starts from a random *truth* field (logistic hot road, cold sea or both, a 2D
 //! backdrop scene, APM hot road or inversion, constant gradient; strong and weak; near and
-//! far), places 1–4 destinations, traces the truth's light path toward each and puts the
+//! far; the standard atmosphere's inversion over the round Earth on request), places 1–4
+//! destinations, traces the truth's light path toward each and puts the
 //! source on that path. Anchors are kept only where the truth's path passes within
 //! [`ANCHOR_MISS_M`] of the anchor point itself. The truth therefore meets every pair to
 //! within a tenth of a millimetre, so a solver that misses a pair (or calls it infeasible)
@@ -10,7 +11,8 @@
 //! scene does. Cases are reproducible from their seed (PCG64 from `rand_pcg`).
 
 use crate::camera::Camera;
-use crate::field::{Apm, IndexField, Model, Pressure};
+use crate::earth::{EARTH_RADIUS_M, Earth};
+use crate::field::{Apm, IndexField, Model, Pressure, Standard};
 use crate::pairs::PointPair;
 use crate::path::TraceSettings;
 use crate::solver::Problem;
@@ -39,6 +41,10 @@ pub enum Family {
     ApmSea,
     /// The constant-gradient model.
     Gradient,
+    /// The standard atmosphere over the sphere with an inversion 2–15 km out: the solver
+    /// designs its temperature terms. Not in [`Family::ALL`] (which fixes the seeds of the
+    /// logistic, APM and gradient suite); drawn by [`case_of`].
+    StandardSea,
 }
 
 impl Family {
@@ -61,7 +67,16 @@ impl Family {
             Family::ApmRoad => "apm-road",
             Family::ApmSea => "apm-sea",
             Family::Gradient => "gradient",
+            Family::StandardSea => "standard-sea",
         }
+    }
+
+    /// The family of a name [`Family::name`] gives.
+    pub fn from_name(name: &str) -> Option<Family> {
+        Family::ALL
+            .into_iter()
+            .chain([Family::StandardSea])
+            .find(|f| f.name() == name)
     }
 
     /// Whether destinations sit on the road (inferior) rather than above a layer (superior).
@@ -119,6 +134,12 @@ impl Case {
             c.height,
             self.problem.field.model.name()
         );
+        if let Earth::Sphere { radius_m } = self.problem.field.earth {
+            let _ = write!(
+                s,
+                "\n[world]\nearth = \"sphere\"\nearth_radius_m = {radius_m:?}\n"
+            );
+        }
         for p in &self.problem.pairs {
             let _ = write!(
                 s,
@@ -216,6 +237,24 @@ fn truth(rng: &mut Pcg64, family: Family) -> (IndexField, Vec<f64>, f64) {
             let h = p[3];
             (field, p, if family == Family::ApmRoad { 0.0 } else { h })
         }
+        Family::StandardSea => {
+            let mut field = IndexField::new(Model::Standard(Standard::default()));
+            field.earth = Earth::Sphere {
+                radius_m: EARTH_RADIUS_M,
+            };
+            let h = rng.random_range(5.0..40.0);
+            let p = vec![
+                288.15,
+                101_325.0,
+                0.0,
+                rng.random_range(-3.0..0.0),
+                log_uniform(rng, 0.5, 5.0),
+                rng.random_range(2.0..15.0),
+                h,
+                log_uniform(rng, 2.0, 20.0),
+            ];
+            (field, p, h)
+        }
         Family::Gradient => {
             let alpha =
                 log_uniform(rng, 1e-8, 2e-6) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
@@ -261,9 +300,15 @@ pub(crate) fn path_point_at_range(
     Some(path.position_in_segment(k - 1, 0.5 * (lo + hi)))
 }
 
-/// A point at horizontal range `range`, height `h` and azimuth `az` (radians, about +z).
-fn at(camera: &Vector3<f64>, range: f64, h: f64, az: f64) -> [f64; 3] {
-    [camera.x + range * az.sin(), h, camera.z + range * az.cos()]
+/// A point at horizontal range `range`, altitude `h` over `earth` and azimuth `az`
+/// (radians, about +z).
+fn at(earth: Earth, camera: &Vector3<f64>, range: f64, h: f64, az: f64) -> [f64; 3] {
+    let (x, z) = (camera.x + range * az.sin(), camera.z + range * az.cos());
+    let y = match earth {
+        Earth::Flat => h,
+        Earth::Sphere { radius_m: r } => ((r + h).powi(2) - x * x - z * z).sqrt() - r,
+    };
+    [x, y, z]
 }
 
 /// One non-anchor pair of the family, if the truth's path allows it.
@@ -280,15 +325,22 @@ fn lifted_pair(
     let az = rng.random_range(-0.08..0.08);
     let destination = if road {
         let range = rng.random_range(40.0..250.0);
-        at(&cam, range, rng.random_range(0.0..0.2), az)
+        at(
+            problem.field.earth,
+            &cam,
+            range,
+            rng.random_range(0.0..0.2),
+            az,
+        )
     } else {
-        let range = if family == Family::Backdrop {
-            backdrop
-        } else {
-            rng.random_range(800.0..5000.0)
+        let range = match family {
+            Family::Backdrop => backdrop,
+            Family::StandardSea => rng.random_range(2000.0..15_000.0),
+            _ => rng.random_range(800.0..5000.0),
         };
         let h = (layer_h + rng.random_range(-0.2..1.5) * (layer_h + 5.0)).max(0.5);
         at(
+            problem.field.earth,
             &cam,
             range,
             h,
@@ -328,12 +380,13 @@ fn anchor(
     for _ in 0..24 {
         let range = match family {
             Family::Backdrop => backdrop,
+            Family::StandardSea => log_uniform(rng, 500.0, 10_000.0),
             f if f.road() => rng.random_range(20.0..300.0),
             _ => log_uniform(rng, 100.0, 3000.0),
         };
         let h = rng.random_range(0.3..(cam.y + 3.0));
         let az = rng.random_range(-0.1..0.1);
-        let x = at(&cam, range, h, az);
+        let x = at(problem.field.earth, &cam, range, h, az);
         let mut probe = problem.clone();
         probe.pairs = vec![PointPair {
             source: x,
@@ -351,6 +404,15 @@ fn anchor(
 pub fn case(seed: u64) -> Option<Case> {
     let mut rng = Pcg64::seed_from_u64(seed);
     let family = Family::ALL[rng.random_range(0..Family::ALL.len())];
+    build(rng, seed, family)
+}
+
+/// The case of `seed` in `family`, or `None` as for [`case`].
+pub fn case_of(seed: u64, family: Family) -> Option<Case> {
+    build(Pcg64::seed_from_u64(seed), seed, family)
+}
+
+fn build(mut rng: Pcg64, seed: u64, family: Family) -> Option<Case> {
     let (field, truth, layer_h) = truth(&mut rng, family);
     let cam = Vector3::new(0.0, rng.random_range(1.2..3.0), 0.0);
     let mut problem = Problem::new(field, cam, Vec::new(), TraceSettings::default());
@@ -399,6 +461,14 @@ pub fn case(seed: u64) -> Option<Case> {
 /// `count` cases from the seeds `first, first + 1, …` (seeds that give no case are skipped).
 pub fn suite(first: u64, count: usize) -> Vec<Case> {
     (first..).filter_map(case).take(count).collect()
+}
+
+/// As [`suite`], every case of `family`.
+pub fn suite_of(family: Family, first: u64, count: usize) -> Vec<Case> {
+    (first..)
+        .filter_map(|seed| case_of(seed, family))
+        .take(count)
+        .collect()
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 
 use mirage_core::diagnostics::diagnose;
 use mirage_core::solver::{SolveOptions, Termination, solve};
-use mirage_core::suite::suite;
+use mirage_core::suite::{Case, Family, suite, suite_of};
 
 /// Seeds 1000…: not the seeds the benchmark's table starts from.
 const FIRST_SEED: u64 = 1000;
@@ -12,11 +12,33 @@ const CASES: usize = 50;
 
 #[test]
 fn fixed_seed_scenes_are_met_and_never_called_infeasible() {
-    let options = SolveOptions::default();
     let cases = suite(FIRST_SEED, CASES);
     assert_eq!(cases.len(), CASES);
+    let missed = misses(&cases);
+    // Measured share on these seeds: see README's solver table for the 500-scene figure.
+    assert!(
+        missed.len() <= 2,
+        "missed {} of {CASES}: {missed:?}",
+        missed.len()
+    );
+}
+
+#[test]
+fn standard_atmosphere_inversions_over_the_sphere_are_designed() {
+    let cases = suite_of(Family::StandardSea, FIRST_SEED, 20);
+    assert_eq!(cases.len(), 20);
+    assert!(cases.iter().all(|c| c.problem.field.earth != Default::default()));
+    let missed = misses(&cases);
+    // 19 of these 20 met when measured; the miss is a 4-pair case at the 2 s budget.
+    assert!(missed.len() <= 1, "missed {missed:?}");
+}
+
+/// Solves every case from its start; the cases missed, as `(seed, worst miss m)`, after
+/// checking that none of them was called infeasible.
+fn misses(cases: &[Case]) -> Vec<(u64, f64)> {
+    let options = SolveOptions::default();
     let mut missed = Vec::new();
-    for case in &cases {
+    for case in cases {
         let sol = solve(case.problem.clone(), &case.start, &options).expect("valid start");
         let worst = case
             .problem
@@ -47,12 +69,7 @@ fn fixed_seed_scenes_are_met_and_never_called_infeasible() {
             assert_ne!(sol.termination, Termination::TimeLimit);
         }
     }
-    // Measured share on these seeds: see README's solver table for the 500-scene figure.
-    assert!(
-        missed.len() <= 2,
-        "missed {} of {CASES}: {missed:?}",
-        missed.len()
-    );
+    missed
 }
 
 #[test]

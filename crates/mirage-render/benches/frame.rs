@@ -1,5 +1,6 @@
-//! Frame time at 1280×720, straight and curved, for every built-in demo, side by side in one
-//! run. The curved time includes building the frame's path table.
+//! Frame time at 1280×720, straight and curved (over the flat and the round Earth), for
+//! every built-in demo, side by side in one run. The curved time includes building the
+//! frame's path table.
 //!
 //! Run: `cargo bench -p mirage-render --bench frame`; `scripts/bench-table.py` prints the table.
 
@@ -25,6 +26,16 @@ fn bench_frames(c: &mut Criterion) {
                 })
             });
         }
+        // The same view over the round Earth (the sea demos' ranges are where it shows).
+        let mut round = scene.clone();
+        round.field.earth = mirage_core::earth::Earth::Sphere {
+            radius_m: mirage_core::earth::EARTH_RADIUS_M,
+        };
+        group.bench_function(format!("{name}/curved-sphere"), |b| {
+            b.iter(|| {
+                Renderer::of_scene(&w, &round, camera, false).render(Aovs::default(), &|_| {})
+            })
+        });
         // The editor's CPU viewport: a quarter of a 1280×720 view.
         let preview = mirage_core::camera::Camera {
             width: 320,

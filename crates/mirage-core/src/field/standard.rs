@@ -52,7 +52,7 @@ pub(super) fn specs() -> Vec<ParamSpec> {
 }
 
 /// The standard atmosphere with the light its index is taken for.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Standard {
     pub light: Light,
 }
