@@ -32,6 +32,10 @@ pub struct View {
     pub sources: Vec<[f64; 2]>,
     /// `(height_m, n)` samples of the altitude profile.
     pub profile: Vec<[f64; 2]>,
+    /// `(height_m, T_k)` where the model has a temperature: a third panel, T(h).
+    pub temperature: Vec<[f64; 2]>,
+    /// Whether the fan's rays set the frame too (rays followed to space).
+    pub frame_fan: bool,
     pub ground: bool,
     /// Over a round Earth: distance along the surface and height above it.
     pub round: bool,
@@ -52,7 +56,11 @@ fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     (first..=last).map(|k| k as f64 * step).collect()
 }
 
+/// A tick label: whole thousands of 10 000 and more as `k` (metres of a ray to space).
 fn fmt_tick(v: f64) -> String {
+    if v.abs() >= 1e4 && (v / 1e3).fract() == 0.0 {
+        return format!("{}k", v / 1e3);
+    }
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.into() }
@@ -162,12 +170,19 @@ pub fn svg(view: &View) -> String {
         legend::SOURCE,
     ]
     .map(legend::hex);
-    let (w, h) = (1100.0, 560.0);
-    // The pairs' paths set the frame; the fan is clipped to it.
+    let (w, h) = (
+        if view.temperature.is_empty() {
+            1100.0
+        } else {
+            1360.0
+        },
+        560.0,
+    );
+    // The pairs' paths set the frame; the fan is clipped to it unless it is the subject.
     let framing = view
         .series
         .iter()
-        .filter(|s| s.kind != Kind::Fan || view.destinations.is_empty());
+        .filter(|s| s.kind != Kind::Fan || view.destinations.is_empty() || view.frame_fan);
     let all = framing
         .flat_map(|s| s.points.iter())
         .chain(&view.destinations)
@@ -269,33 +284,52 @@ pub fn svg(view: &View) -> String {
             y + 7.0
         );
     }
-    if !view.profile.is_empty() {
-        let dev: Vec<[f64; 2]> = view
-            .profile
+    // Beside the side view, on its height axis: n(h), then T(h) where there is one.
+    let panels = [
+        (
+            view.profile
+                .iter()
+                .map(|p| [(p[1] - 1.0) * 1e6, p[0]])
+                .collect::<Vec<_>>(),
+            "(n − 1) · 10⁶",
+            "n(h) profile",
+            "prof",
+        ),
+        (
+            view.temperature.iter().map(|p| [p[1], p[0]]).collect(),
+            "temperature (K)",
+            "T(h) profile",
+            "temp",
+        ),
+    ];
+    for (k, (curve, x_label, title, id)) in panels.iter().enumerate() {
+        if curve.is_empty() {
+            continue;
+        }
+        let (lo, hi) = curve
             .iter()
-            .map(|p| [(p[1] - 1.0) * 1e6, p[0]])
-            .collect();
-        let (lo, hi) = dev.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-            (a.0.min(p[0]), a.1.max(p[0]))
-        });
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+                (a.0.min(p[0]), a.1.max(p[0]))
+            });
         let margin = 0.1 * (hi - lo).max(1e-3);
-        let prof = Axes {
+        let left = 840.0 + 260.0 * k as f64;
+        let axes = Axes {
             x0: lo - margin,
             x1: hi + margin,
             y0,
             y1,
-            left: 840.0,
-            right: w - 20.0,
+            left,
+            right: left + 240.0,
             top: 40.0,
             bottom: h - 60.0,
         };
-        prof.frame(&mut svg, "(n − 1) · 10⁶", None);
-        prof.begin_clip(&mut svg, "prof");
-        prof.polyline(&mut svg, &dev, "#333", 1.6);
+        axes.frame(&mut svg, x_label, None);
+        axes.begin_clip(&mut svg, id);
+        axes.polyline(&mut svg, curve, "#333", 1.6);
         svg.push_str("</g>");
         let _ = write!(
             svg,
-            r##"<text x="840" y="34" font-size="12">n(h) profile</text>"##
+            r##"<text x="{left}" y="34" font-size="12">{title}</text>"##
         );
     }
     for (i, (c, label)) in [(&c_light, "light trace"), (&c_sight, "line of sight")]
@@ -356,5 +390,9 @@ mod tests {
         let t = ticks(-0.3, 2.7, 6);
         assert_eq!(t.first(), Some(&0.0));
         assert!(t.windows(2).all(|w| (w[1] - w[0] - 0.5).abs() < 1e-12));
+        let labels: Vec<String> = [0.0, 0.25, -0.0, 5000.0, 600_000.0, 12_500.0]
+            .map(fmt_tick)
+            .into();
+        assert_eq!(labels, ["0", "0.25", "0", "5000", "600k", "12500"]);
     }
 }

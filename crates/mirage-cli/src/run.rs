@@ -102,7 +102,15 @@ pub struct TraceArgs {
     /// Extra rays fanned over the camera's vertical field of view.
     #[arg(long, default_value_t = 9)]
     pub rays: usize,
+    /// Follow the fan's rays out of the air: 2000 km of arc, long steps where the air is
+    /// thin. Each fan ray's total bend is in the JSON (`bend_arcmin`); over the round Earth
+    /// that is the astronomical refraction at its elevation.
+    #[arg(long)]
+    pub to_space: bool,
 }
+
+/// How far `--to-space` follows a ray, metres of arc: far past the top of any model's air.
+const TO_SPACE_M: f64 = 2_000_000.0;
 
 pub fn load_scene(
     path: &Option<PathBuf>,
@@ -315,6 +323,12 @@ struct PathJson {
     kind: &'static str,
     pair: Option<usize>,
     points: Vec<[f64; 3]>,
+    /// A fan ray's elevation at the camera and its total bend (between the first and last
+    /// tangent), arcminutes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    elevation_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bend_arcmin: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -367,11 +381,15 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
             kind: "light",
             pair: Some(i),
             points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
+            elevation_deg: None,
+            bend_arcmin: None,
         });
         paths.push(PathJson {
             kind: "sight",
             pair: Some(i),
             points: vec![scene.camera.position, problem.pairs[i].destination],
+            elevation_deg: None,
+            bend_arcmin: None,
         });
     }
     let reach = problem
@@ -383,19 +401,44 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
                 .max((p.source() - cam).norm())
         })
         .fold(0.0, f64::max);
-    let fan_settings = mirage_core::path::TraceSettings {
-        s_max_m: if reach > 0.0 { 1.3 * reach } else { 3000.0 },
-        ..scene.settings
+    let fan_settings = if args.to_space {
+        let reach = TO_SPACE_M * 3.0;
+        mirage_core::path::TraceSettings {
+            s_max_m: TO_SPACE_M,
+            // Adaptive steps whatever the scene integrates with: in thin air they grow long.
+            integrator: mirage_core::path::Integrator::DormandPrince {
+                tolerance: match scene.settings.integrator {
+                    mirage_core::path::Integrator::DormandPrince { tolerance, .. } => tolerance,
+                    mirage_core::path::Integrator::Rk4 { .. } => 1e-8,
+                },
+                max_step_m: TO_SPACE_M / 10.0,
+                max_steps: 1_000_000,
+            },
+            bounds: mirage_core::path::Bounds {
+                min: [-reach; 3],
+                max: [reach; 3],
+            },
+            ..scene.settings
+        }
+    } else {
+        mirage_core::path::TraceSettings {
+            s_max_m: if reach > 0.0 { 1.3 * reach } else { 3000.0 },
+            ..scene.settings
+        }
     };
+    let up = scene.field.earth.up(&cam);
     for k in 0..args.rays {
         let py = scene.camera.height as f64 * (k as f64 + 0.5) / args.rays as f64;
         let dir = scene.camera.direction(0.5 * scene.camera.width as f64, py);
         if let Ok(path) = trace_path::<f64>(&scene.field, &scene.params, &cam, &dir, &fan_settings)
         {
+            let last = path.samples.last().map_or(dir, |s| s.tangent());
             paths.push(PathJson {
                 kind: "fan",
                 pair: None,
                 points: path.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
+                elevation_deg: Some(dir.dot(&up).clamp(-1.0, 1.0).asin().to_degrees()),
+                bend_arcmin: Some(last.angle(&dir).to_degrees() * 60.0),
             });
         }
     }
@@ -440,7 +483,7 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
         let bytes = match format.as_str() {
             "json" => json()?.into_bytes(),
             f => {
-                let svg = plot::svg(&side_view(&data, &scene, &name));
+                let svg = plot::svg(&side_view(&data, &scene, &name, args.to_space));
                 if f == "svg" {
                     svg.into_bytes()
                 } else {
@@ -453,7 +496,7 @@ pub fn trace(args: TraceArgs) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
+fn side_view(data: &TraceJson, scene: &Scene, name: &str, frame_fan: bool) -> plot::View {
     let cam = scene.camera.position();
     let earth = scene.field.earth;
     // Distance out along the ground and height above it: over a sphere the arc of the central
@@ -497,6 +540,8 @@ fn side_view(data: &TraceJson, scene: &Scene, name: &str) -> plot::View {
         } else {
             Vec::new()
         },
+        temperature: data.temperature.clone(),
+        frame_fan,
         ground: scene.settings.ground,
         round: earth != Earth::Flat,
     }

@@ -1055,9 +1055,8 @@ fn a_temperature_profile_takes_the_index_of_real_air_and_an_n_profile_refuses_it
         assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
         json(&o)
     };
-    let n_at_ground = |v: &serde_json::Value| {
-        v["profile"].as_array().unwrap()[0][1].as_f64().unwrap()
-    };
+    let n_at_ground =
+        |v: &serde_json::Value| v["profile"].as_array().unwrap()[0][1].as_f64().unwrap();
     let green = trace(&scene("t", ""));
     let blue = trace(&scene("t", "wavelength_nm = 450.0\n"));
     // Shorter light, higher index (Ciddor's dispersion of air, ~1.5 % of n − 1 at 450 nm).
@@ -1071,11 +1070,60 @@ fn a_temperature_profile_takes_the_index_of_real_air_and_an_n_profile_refuses_it
     let o = render_to(scene("t", "").to_str().unwrap(), &out, &["--dispersion"]);
     assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
     // A profile of n has no temperatures for a formula to use.
-    let o = mirage(&[
-        "solve",
-        scene("n", "index = \"edlen\"\n").to_str().unwrap(),
-    ]);
+    let o = mirage(&["solve", scene("n", "index = \"edlen\"\n").to_str().unwrap()]);
     assert_eq!(code(&o), 2);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains(":12:") && e.contains("atmosphere.index"), "{e}");
+}
+
+#[test]
+fn trace_follows_a_ray_to_space_and_plots_the_temperature() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("space.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 1000.0]\nfov_y_deg = 2.0\n\
+         width = 160\nheight = 90\n[atmosphere]\nmodel = \"standard\"\n[world]\nearth = \"sphere\"\n\
+         [solver]\nfree = []\n",
+    )
+    .unwrap();
+    let o = mirage(&[
+        "trace",
+        scene.to_str().unwrap(),
+        "--to-space",
+        "--rays",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    let fan = v["paths"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["kind"] == "fan")
+        .unwrap();
+    assert!(fan["elevation_deg"].as_f64().unwrap().abs() < 1e-9);
+    // The horizon's astronomical refraction, ~33′ (the core's test checks it to 0.5 %
+    // against the refraction integral).
+    let bend = fan["bend_arcmin"].as_f64().unwrap();
+    assert!((31.0..35.0).contains(&bend), "{bend}′");
+    // The ray left the air: its last point is over 100 km above the sphere.
+    let last = fan["points"].as_array().unwrap().last().unwrap().clone();
+    let p: Vec<f64> = (0..3).map(|k| last[k].as_f64().unwrap()).collect();
+    let r = 6_371_000.0;
+    let altitude = (p[0] * p[0] + (p[1] + r) * (p[1] + r) + p[2] * p[2]).sqrt() - r;
+    assert!(altitude > 100_000.0, "{altitude} m");
+    // The side view has the T(h) panel beside n(h).
+    let svg = dir.path().join("space.svg");
+    let o = mirage(&[
+        "trace",
+        scene.to_str().unwrap(),
+        "--to-space",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("T(h) profile") && text.contains("temperature (K)"));
 }

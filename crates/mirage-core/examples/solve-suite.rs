@@ -109,9 +109,9 @@ fn main() {
             "--write" => write = Some(std::path::PathBuf::from(value())),
             "--family" => {
                 let name = value();
-                family = Some(Family::from_name(&name).unwrap_or_else(|| {
-                    panic!("unknown family {name}")
-                }));
+                family = Some(
+                    Family::from_name(&name).unwrap_or_else(|| panic!("unknown family {name}")),
+                );
             }
             other => panic!("unknown argument {other}"),
         }

@@ -27,7 +27,11 @@ fn fixed_seed_scenes_are_met_and_never_called_infeasible() {
 fn standard_atmosphere_inversions_over_the_sphere_are_designed() {
     let cases = suite_of(Family::StandardSea, FIRST_SEED, 20);
     assert_eq!(cases.len(), 20);
-    assert!(cases.iter().all(|c| c.problem.field.earth != Default::default()));
+    assert!(
+        cases
+            .iter()
+            .all(|c| c.problem.field.earth != Default::default())
+    );
     let missed = misses(&cases);
     // 19 of these 20 met when measured; the miss is a 4-pair case at the 2 s budget.
     assert!(missed.len() <= 1, "missed {missed:?}");

@@ -156,7 +156,9 @@ impl IndexField {
             Model::Standard(s) => &mut s.light,
             Model::Apm(a) if a.light.formula != IndexFormula::GladstoneDale => &mut a.light,
             Model::Profile(pr) => {
-                let light = pr.light().filter(|l| l.formula != IndexFormula::GladstoneDale)?;
+                let light = pr
+                    .light()
+                    .filter(|l| l.formula != IndexFormula::GladstoneDale)?;
                 *pr = pr.with_light(Light {
                     wavelength_nm,
                     ..light

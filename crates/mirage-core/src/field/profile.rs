@@ -470,7 +470,10 @@ mod tests {
         assert_eq!(p.temperature(-5.0), Some(288.15));
         // A profile of n has no sounding to recompute.
         let n = Profile::from_csv("height_m,n\n0,1.0003\n5,1.0002\n", "n.csv").unwrap();
-        assert_eq!((n.light(), n.with_light(gd), n.temperature(1.0)), (None, None, None));
+        assert_eq!(
+            (n.light(), n.with_light(gd), n.temperature(1.0)),
+            (None, None, None)
+        );
     }
 
     #[test]

@@ -156,7 +156,10 @@ impl Ctx<'_> {
         let Some(light) = profile.light() else {
             if let Some((key, span)) = [
                 ("index", atm.index.as_ref().map(|v| v.span())),
-                ("wavelength_nm", atm.wavelength_nm.as_ref().map(|v| v.span())),
+                (
+                    "wavelength_nm",
+                    atm.wavelength_nm.as_ref().map(|v| v.span()),
+                ),
                 ("co2_ppm", atm.co2_ppm.as_ref().map(|v| v.span())),
             ]
             .into_iter()
