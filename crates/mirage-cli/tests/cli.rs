@@ -321,6 +321,12 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "atmosphere.co2_ppm",
         ),
         (
+            "moon-elevation",
+            format!("{GOOD}[render]\nmoon_elevation_deg = 95.0\n"),
+            ":15:",
+            "render.moon_elevation_deg",
+        ),
+        (
             "earth-radius-zero",
             format!("{GOOD}[world]\nearth = \"sphere\"\nearth_radius_m = 0.0\n"),
             ":16:",

@@ -79,6 +79,9 @@ pub struct StraightBlock {
     pub camera: CameraBlock,
     pub sun_direction: [f32; 3],
     pub sun_cos_radius: f32,
+    pub moon_direction: [f32; 3],
+    /// Above 1 where there is no moon.
+    pub moon_cos_radius: f32,
     pub plain_color: [f32; 3],
     pub haze_m: f32,
     /// A [`crate::wgsl::GroundCode`].
@@ -165,7 +168,8 @@ mod tests {
             (
                 &straight,
                 "View",
-                offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, plain_color,
+                offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, moon_direction,
+                    moon_cos_radius, plain_color,
                     haze_m, ground, radius_m),
                 size_of::<StraightBlock>(),
             ),

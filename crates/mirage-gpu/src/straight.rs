@@ -14,7 +14,7 @@ use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::path::TraceSettings;
 use mirage_render::render::HAZE_M;
-use mirage_render::sky::SUN_RADIUS_DEG;
+use mirage_render::sky::{MOON_RADIUS_DEG, SUN_RADIUS_DEG};
 use mirage_render::world::{Ground, World};
 use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
@@ -34,6 +34,7 @@ pub struct GpuWorld {
     sky_map: wgpu::TextureView,
     sampler: wgpu::Sampler,
     sun: Vector3<f64>,
+    moon: Option<Vector3<f64>>,
     ground: Option<Ground>,
     bounds: Option<([f32; 3], [f32; 3])>,
 }
@@ -143,6 +144,7 @@ impl GpuWorld {
             sky_map: sky_map.create_view(&wgpu::TextureViewDescriptor::default()),
             sampler,
             sun: world.sky.sun,
+            moon: world.sky.moon,
             ground: world.ground,
             bounds: world.bounds(),
         })
@@ -270,10 +272,17 @@ impl Raster {
             (true, Some(Ground::Water)) => (GroundCode::Water, [0.0; 3]),
         };
         let sun = world.sun.map(|x| x as f32);
+        let moon = world.moon.map(|m| m.map(|x| x as f32));
         let block = StraightBlock {
             camera: CameraBlock::new(camera, s_max_m),
             sun_direction: [sun.x, sun.y, sun.z],
             sun_cos_radius: SUN_RADIUS_DEG.to_radians().cos() as f32,
+            moon_direction: moon.map_or([0.0; 3], |m| [m.x, m.y, m.z]),
+            moon_cos_radius: if world.moon.is_some() {
+                MOON_RADIUS_DEG.to_radians().cos() as f32
+            } else {
+                2.0
+            },
             plain_color,
             haze_m: HAZE_M as f32,
             ground: ground as u32,

@@ -9,6 +9,9 @@ struct View {
     // toward the sun, and the cosine of the sun disk's radius
     sun_direction: vec3<f32>,
     sun_cos_radius: f32,
+    // toward the moon, and the cosine of its radius (above 1: no moon)
+    moon_direction: vec3<f32>,
+    moon_cos_radius: f32,
     // the plain ground's colour, and the haze distance (m)
     plain_color: vec3<f32>,
     haze_m: f32,
@@ -38,7 +41,8 @@ struct Out {
     @location(1) depth: f32,
 };
 
-// The sky toward a unit direction: the tabulated model (longitude, latitude) and the sun.
+// The sky toward a unit direction: the tabulated model (longitude, latitude), the sun and
+// the moon (as the CPU's `Sky::radiance`).
 fn sky(d: vec3<f32>) -> vec3<f32> {
     let c = dot(d, view.sun_direction);
     if c > view.sun_cos_radius {
@@ -46,6 +50,9 @@ fn sky(d: vec3<f32>) -> vec3<f32> {
         let t = acos(min(c, 1.0)) / acos(view.sun_cos_radius);
         let mu = sqrt(max(1.0 - t * t, 0.0));
         return SUN_RADIANCE * (1.0 - LIMB_DARKENING * (1.0 - mu));
+    }
+    if dot(d, view.moon_direction) > view.moon_cos_radius {
+        return MOON_RADIANCE;
     }
     let uv = vec2<f32>(atan2(d.x, d.z) / (2.0 * PI) + 0.5, 0.5 - asin(clamp(d.y, -1.0, 1.0)) / PI);
     return textureSampleLevel(sky_map, sky_sampler, uv, 0.0).xyz;

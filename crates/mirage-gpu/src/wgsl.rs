@@ -6,7 +6,7 @@ use mirage_core::air::IndexFormula;
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
 use mirage_render::render::SKY_DEPTH_M;
-use mirage_render::sky::{LIMB_DARKENING, SUN_RADIANCE};
+use mirage_render::sky::{LIMB_DARKENING, MOON_RADIANCE, SUN_RADIANCE};
 use std::fmt::Write;
 
 /// The field model as the shaders' `Field.model` holds it.
@@ -131,10 +131,12 @@ pub fn prelude() -> String {
     ] {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }
-    let [r, g, b] = SUN_RADIANCE.map(|c| float(c as f64));
-    line(format_args!(
-        "const SUN_RADIANCE: vec3<f32> = vec3<f32>({r}, {g}, {b});"
-    ));
+    for (name, rgb) in [("SUN_RADIANCE", SUN_RADIANCE), ("MOON_RADIANCE", MOON_RADIANCE)] {
+        let [r, g, b] = rgb.map(|c| float(c as f64));
+        line(format_args!(
+            "const {name}: vec3<f32> = vec3<f32>({r}, {g}, {b});"
+        ));
+    }
     for (name, value) in [("MAX_STEPS", MAX_STEPS), ("TILE", TILE), ("NO_UV", NO_UV)] {
         line(format_args!("const {name}: u32 = {value}u;"));
     }

@@ -465,3 +465,49 @@ fn gpu_frames_over_the_round_earth_agree_with_the_cpu_render() {
         &agreement(&to_srgba8(&frame.color), &straight, &curved, 160, 90),
     );
 }
+
+#[test]
+fn the_gpu_draws_the_moon_where_the_cpu_does() {
+    let gpu = gpu();
+    let mut scene = solved("sea");
+    let camera = Camera {
+        width: 160,
+        height: 90,
+        ..scene.camera
+    };
+    // The moon a little above the view's centre, where the field bends little.
+    let d = camera.direction(80.0, 30.0);
+    scene.geometry.moon_deg = Some((
+        d.y.asin().to_degrees(),
+        d.x.atan2(d.z).to_degrees(),
+    ));
+    let w = world(&scene).unwrap();
+    let mut renderer = GpuRenderer::new(gpu.clone(), &w).unwrap();
+    let frame = renderer.render(&scene, camera, false, Aovs::default()).unwrap();
+    let cpu = Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {});
+    let at = |f: &Frame, x: usize, y: usize| f.color[y * 160 + x].map(linear_to_srgb8);
+    let moon = mirage_render::sky::MOON_RADIANCE.map(linear_to_srgb8);
+    assert_eq!(at(&cpu, 80, 30), moon);
+    let gpu_moon = at(&frame, 80, 30);
+    assert!(
+        (0..3).all(|k| (gpu_moon[k] as i32 - moon[k] as i32).abs() <= 2),
+        "{gpu_moon:?} against {moon:?}"
+    );
+    // The disk's extent agrees: pixels of moon colour in each frame, counted in the rows
+    // around it.
+    let count = |f: &Frame| {
+        (15..45)
+            .flat_map(|y| (60..100).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let c = at(f, x, y);
+                (0..3).all(|k| (c[k] as i32 - moon[k] as i32).abs() <= 2)
+            })
+            .count()
+    };
+    let (n_cpu, n_gpu) = (count(&cpu), count(&frame));
+    assert!(n_cpu > 50, "{n_cpu} moon pixels");
+    assert!(
+        (n_gpu as f64 / n_cpu as f64 - 1.0).abs() < 0.15,
+        "{n_gpu} against {n_cpu}"
+    );
+}

@@ -34,12 +34,12 @@ pub mod scene_world {
     //! Building the renderable world a scene describes.
     use crate::demo::builtin;
     use crate::mesh::{Mesh, MeshError};
-    use crate::sky::Sky;
+    use crate::sky::{self, Sky};
     use crate::world::{Ground, World};
     use mirage_core::scene::Scene;
 
     /// The scene's built-in geometry (if any) plus its meshes, its ground and a default sky,
-    /// with the sun where `[render]` puts it.
+    /// with the sun and the moon where `[render]` puts them.
     pub fn world(scene: &Scene) -> Result<World, MeshError> {
         let (mut mesh, mut ground, mut sky) = (
             Mesh::default(),
@@ -58,6 +58,10 @@ pub mod scene_world {
         if let Some((elevation, azimuth)) = scene.geometry.sun_deg {
             sky = Sky::new(elevation, azimuth, sky.turbidity);
         }
+        sky.moon = scene
+            .geometry
+            .moon_deg
+            .map(|(elevation, azimuth)| sky::direction(elevation, azimuth));
         Ok(World::new(mesh, ground, sky))
     }
 }

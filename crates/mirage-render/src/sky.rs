@@ -14,6 +14,13 @@ pub const SUN_RADIUS_DEG: f64 = 0.27;
 /// Linear-RGB radiance inside the sun disk.
 pub const SUN_RADIANCE: [f32; 3] = [40.0, 38.0, 34.0];
 
+/// Angular radius of the moon disk, degrees (its mean apparent radius).
+pub const MOON_RADIUS_DEG: f64 = 0.259;
+/// Linear-RGB radiance of the full moon's disk: set for the picture, not photometry (the
+/// real moon is ~4·10⁵ times fainter than the sun, a pale disk in a day sky and the
+/// brightest thing in a dusk one; here it is a little brighter than the horizon sky).
+pub const MOON_RADIANCE: [f32; 3] = [0.95, 0.93, 0.86];
+
 /// The linear limb-darkening coefficient `u` of the sun in the visible (Cox 2000): the limb
 /// is `1 − u` as bright as the centre.
 pub const LIMB_DARKENING: f64 = 0.6;
@@ -30,11 +37,21 @@ pub fn sun_disk(cos_angle: f64) -> Option<f64> {
     Some(1.0 - LIMB_DARKENING * (1.0 - mu))
 }
 
+/// The unit vector at `elevation_deg` above the horizon and `azimuth_deg` from `+z` toward
+/// `+x`.
+pub fn direction(elevation_deg: f64, azimuth_deg: f64) -> Vector3<f64> {
+    let (e, a) = (elevation_deg.to_radians(), azimuth_deg.to_radians());
+    Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos())
+}
+
 /// Sun direction, turbidity and exposure.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sky {
     /// Unit vector toward the sun.
     pub sun: Vector3<f64>,
+    /// Unit vector toward the moon, if the scene has one (in front of the sky, behind the
+    /// sun).
+    pub moon: Option<Vector3<f64>>,
     pub turbidity: f64,
     /// Per-channel factors from the model's luminance (kcd/m²) to the renderer's linear
     /// units: an exposure and a white balance.
@@ -44,10 +61,10 @@ pub struct Sky {
 impl Sky {
     /// A sun at `elevation_deg` above the horizon and `azimuth_deg` from `+z` toward `+x`.
     pub fn new(elevation_deg: f64, azimuth_deg: f64, turbidity: f64) -> Sky {
-        let (e, a) = (elevation_deg.to_radians(), azimuth_deg.to_radians());
-        let sun = Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos());
+        let sun = direction(elevation_deg, azimuth_deg);
         let mut sky = Sky {
             sun,
+            moon: None,
             turbidity,
             exposure: [1.0; 3],
         };
@@ -122,16 +139,19 @@ impl Sky {
         .map(|c| c.max(0.0))
     }
 
-    /// Linear-RGB radiance of the sky (and sun disk) toward `dir` (unit).
+    /// Linear-RGB radiance of the sky (and sun and moon disks) toward `dir` (unit).
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        match sun_disk(dir.dot(&self.sun)) {
-            Some(limb) => SUN_RADIANCE.map(|c| c * limb as f32),
-            None => self.radiance_without_sun(dir),
+        if let Some(limb) = sun_disk(dir.dot(&self.sun)) {
+            return SUN_RADIANCE.map(|c| c * limb as f32);
+        }
+        match self.moon {
+            Some(m) if dir.dot(&m) > MOON_RADIUS_DEG.to_radians().cos() => MOON_RADIANCE,
+            _ => self.radiance_without_sun(dir),
         }
     }
 
     /// Linear-RGB radiance of the sky alone toward `dir` (unit): smooth, so it can be
-    /// tabulated (the GPU viewport does), with the sun disk added after.
+    /// tabulated (the GPU viewport does), with the disks added after.
     pub fn radiance_without_sun(&self, dir: &Vector3<f64>) -> [f32; 3] {
         let raw = self.radiance_raw(dir);
         [0, 1, 2].map(|k| (raw[k] * self.exposure[k]) as f32)

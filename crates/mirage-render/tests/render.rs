@@ -391,3 +391,30 @@ fn the_scene_places_the_sun_and_its_disk_is_drawn_there() {
     let centre = r.shade(&r.trace_direction(&want));
     assert_eq!(centre, mirage_render::sky::SUN_RADIANCE);
 }
+
+#[test]
+fn the_scene_places_the_moon_behind_the_sun() {
+    let mut scene = solved("sea");
+    scene.geometry.moon_deg = Some((2.0, 10.0));
+    let w = world(&scene).unwrap();
+    let moon = mirage_render::sky::direction(2.0, 10.0);
+    assert!((w.sky.moon.unwrap() - moon).norm() < 1e-12);
+    let r = Renderer::of_scene(&w, &scene, scene.camera, true);
+    let sees = |d: &Vector3<f64>| r.shade(&r.trace_direction(d));
+    assert_eq!(sees(&moon), mirage_render::sky::MOON_RADIANCE);
+    // Just outside its radius, the sky.
+    let beside = mirage_render::sky::direction(
+        2.0 + 1.05 * mirage_render::sky::MOON_RADIUS_DEG,
+        10.0,
+    );
+    assert_ne!(sees(&beside), mirage_render::sky::MOON_RADIANCE);
+    assert_eq!(sees(&beside), w.sky.radiance_without_sun(&beside));
+    // An eclipse: the sun is in front.
+    scene.geometry.sun_deg = Some((2.0, 10.0));
+    let w = world(&scene).unwrap();
+    let r = Renderer::of_scene(&w, &scene, scene.camera, true);
+    assert_eq!(
+        r.shade(&r.trace_direction(&moon)),
+        mirage_render::sky::SUN_RADIANCE
+    );
+}

@@ -118,33 +118,20 @@ impl Ctx<'_> {
             None => None,
         };
         let render = raw.render.as_ref();
-        let elevation = render.and_then(|r| r.sun_elevation_deg.as_ref());
-        let azimuth = render.and_then(|r| r.sun_azimuth_deg.as_ref());
-        let sun_deg = match (elevation, azimuth) {
-            (None, None) => None,
-            (e, a) => {
-                let angle = |v: Option<&S<f64>>, field: &str, default: f64, limit: f64| {
-                    v.map_or(Ok(default), |v| {
-                        let x = self.finite(v, field)?;
-                        if x.abs() > limit {
-                            return Err(self.err(
-                                v.span(),
-                                field,
-                                format!("{x}° is outside ±{limit}°"),
-                            ));
-                        }
-                        Ok(x)
-                    })
-                };
-                Some((
-                    angle(e, "render.sun_elevation_deg", 45.0, 90.0)?,
-                    angle(a, "render.sun_azimuth_deg", 0.0, 360.0)?,
-                ))
-            }
-        };
+        let sun_deg = self.disk(
+            "sun",
+            render.and_then(|r| r.sun_elevation_deg.as_ref()),
+            render.and_then(|r| r.sun_azimuth_deg.as_ref()),
+        )?;
+        let moon_deg = self.disk(
+            "moon",
+            render.and_then(|r| r.moon_elevation_deg.as_ref()),
+            render.and_then(|r| r.moon_azimuth_deg.as_ref()),
+        )?;
         Ok(Geometry {
             builtin,
             sun_deg,
+            moon_deg,
             meshes: self.meshes(&raw.meshes, base_dir)?,
             cameras: self.cameras(&raw.cameras, main, inside)?,
             camera_path: self.camera_path(&raw.camera_path, main, inside)?,
@@ -152,6 +139,33 @@ impl Ctx<'_> {
     }
 
     /// `[[meshes]]`, their paths resolved against `base_dir`.
+    /// A disk at infinity from `[render] {body}_elevation_deg` and `{body}_azimuth_deg`
+    /// (defaults 45° and 0° for the one not given); `None` when neither is.
+    fn disk(
+        &self,
+        body: &str,
+        elevation: Option<&S<f64>>,
+        azimuth: Option<&S<f64>>,
+    ) -> Result<Option<(f64, f64)>, SceneError> {
+        if elevation.is_none() && azimuth.is_none() {
+            return Ok(None);
+        }
+        let angle = |v: Option<&S<f64>>, key: &str, default: f64, limit: f64| {
+            let field = format!("render.{body}_{key}");
+            v.map_or(Ok(default), |v| {
+                let x = self.finite(v, &field)?;
+                if x.abs() > limit {
+                    return Err(self.err(v.span(), &field, format!("{x}° is outside ±{limit}°")));
+                }
+                Ok(x)
+            })
+        };
+        Ok(Some((
+            angle(elevation, "elevation_deg", 45.0, 90.0)?,
+            angle(azimuth, "azimuth_deg", 0.0, 360.0)?,
+        )))
+    }
+
     fn meshes(&self, raw: &[S<RawMesh>], base_dir: &Path) -> Result<Vec<MeshRef>, SceneError> {
         let mut meshes = Vec::new();
         for (i, m) in raw.iter().enumerate() {

@@ -86,6 +86,9 @@ pub struct Geometry {
     /// degrees (`[render] sun_elevation_deg`, `sun_azimuth_deg`); else the built-in
     /// geometry's or the default sky's.
     pub sun_deg: Option<(f64, f64)>,
+    /// Where the moon is, as `sun_deg` (`[render] moon_elevation_deg`, `moon_azimuth_deg`);
+    /// no moon when neither is given.
+    pub moon_deg: Option<(f64, f64)>,
 }
 
 /// A mesh file placed in the world: scaled, then turned about `y`, then moved.

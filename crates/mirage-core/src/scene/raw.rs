@@ -32,6 +32,8 @@ pub(super) struct RawRender {
     pub(super) builtin: Option<S<String>>,
     pub(super) sun_elevation_deg: Option<S<f64>>,
     pub(super) sun_azimuth_deg: Option<S<f64>>,
+    pub(super) moon_elevation_deg: Option<S<f64>>,
+    pub(super) moon_azimuth_deg: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
