@@ -1133,3 +1133,27 @@ fn trace_follows_a_ray_to_space_and_plots_the_temperature() {
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("T(h) profile") && text.contains("temperature (K)"));
 }
+
+#[cfg(unix)]
+#[test]
+fn outputs_follow_the_process_umask() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    for (umask, mode) in [("022", 0o644), ("077", 0o600)] {
+        let out = dir.path().join(format!("u{umask}.png"));
+        let o = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "umask {umask} && exec \"$0\" render builtin:flat --width 32 --height 18 --aov depth --out \"$1\""
+            ))
+            .arg(env!("CARGO_BIN_EXE_mirage"))
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+        for file in [out.clone(), out.with_extension("depth.exr")] {
+            let got = std::fs::metadata(&file).unwrap().permissions().mode() & 0o777;
+            assert_eq!(got, mode, "{} under umask {umask}", file.display());
+        }
+    }
+}

@@ -82,6 +82,9 @@ pub struct StraightBlock {
     pub moon_direction: [f32; 3],
     /// Above 1 where there is no moon.
     pub moon_cos_radius: f32,
+    /// The sky's vertical optical depth per channel, for the sun's colour.
+    pub sun_tau: [f32; 3],
+    pub pad_tau: u32,
     pub plain_color: [f32; 3],
     pub haze_m: f32,
     /// A [`crate::wgsl::GroundCode`].
@@ -169,7 +172,7 @@ mod tests {
                 &straight,
                 "View",
                 offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, moon_direction,
-                    moon_cos_radius, plain_color,
+                    moon_cos_radius, sun_tau, plain_color,
                     haze_m, ground, radius_m),
                 size_of::<StraightBlock>(),
             ),

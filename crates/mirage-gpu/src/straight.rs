@@ -35,6 +35,7 @@ pub struct GpuWorld {
     sampler: wgpu::Sampler,
     sun: Vector3<f64>,
     moon: Option<Vector3<f64>>,
+    tau: [f64; 3],
     ground: Option<Ground>,
     bounds: Option<([f32; 3], [f32; 3])>,
 }
@@ -145,6 +146,7 @@ impl GpuWorld {
             sampler,
             sun: world.sky.sun,
             moon: world.sky.moon,
+            tau: world.sky.tau,
             ground: world.ground,
             bounds: world.bounds(),
         })
@@ -278,6 +280,8 @@ impl Raster {
             sun_direction: [sun.x, sun.y, sun.z],
             sun_cos_radius: SUN_RADIUS_DEG.to_radians().cos() as f32,
             moon_direction: moon.map_or([0.0; 3], |m| [m.x, m.y, m.z]),
+            sun_tau: world.tau.map(|t| t as f32),
+            pad_tau: 0,
             moon_cos_radius: if world.moon.is_some() {
                 MOON_RADIUS_DEG.to_radians().cos() as f32
             } else {

@@ -12,6 +12,8 @@ struct View {
     // toward the moon, and the cosine of its radius (above 1: no moon)
     moon_direction: vec3<f32>,
     moon_cos_radius: f32,
+    // the sky's vertical optical depth per channel
+    sun_tau: vec3<f32>,
     // the plain ground's colour, and the haze distance (m)
     plain_color: vec3<f32>,
     haze_m: f32,
@@ -49,7 +51,11 @@ fn sky(d: vec3<f32>) -> vec3<f32> {
         // Limb darkening, as the CPU's `sun_disk`.
         let t = acos(min(c, 1.0)) / acos(view.sun_cos_radius);
         let mu = sqrt(max(1.0 - t * t, 0.0));
-        return SUN_RADIANCE * (1.0 - LIMB_DARKENING * (1.0 - mu));
+        // Reddened along the Kasten–Young air mass of `d`, as the CPU's `Sky::sun_radiance`.
+        let e = max(degrees(asin(clamp(d.y, -1.0, 1.0))), -3.0);
+        let m = 1.0 / (sin(radians(e)) + 0.50572 * pow(e + 6.07995, -1.6364));
+        return SUN_RADIANCE * (1.0 - LIMB_DARKENING * (1.0 - mu))
+            * exp(-EXTINCTION_SCALE * view.sun_tau * m);
     }
     if dot(d, view.moon_direction) > view.moon_cos_radius {
         return MOON_RADIANCE;
@@ -200,6 +206,12 @@ fn mesh(in: Varying) -> Out {
         albedo *= sample(m, in.uv);
     }
     let incoming = normalize(in.q);
+    // Behind the ground along the straight ray (past the horizon of a round Earth, or under
+    // the surface): the background pass's ground shows, as on the CPU.
+    let t = ground_distance(incoming);
+    if view.ground != GROUND_NONE && t >= 0.0 && t < length(in.q) {
+        discard;
+    }
     var n = in.normal;
     if dot(n, incoming) > 0.0 {
         n = -n;

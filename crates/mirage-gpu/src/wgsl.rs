@@ -6,7 +6,7 @@ use mirage_core::air::IndexFormula;
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
 use mirage_render::render::SKY_DEPTH_M;
-use mirage_render::sky::{LIMB_DARKENING, MOON_RADIANCE, SUN_RADIANCE};
+use mirage_render::sky::{EXTINCTION_SCALE, LIMB_DARKENING, MOON_RADIANCE, SUN_RADIANCE};
 use std::fmt::Write;
 
 /// The field model as the shaders' `Field.model` holds it.
@@ -128,10 +128,14 @@ pub fn prelude() -> String {
         ("STEP_MIN_M", STEP_MIN_M as f64),
         ("STEP_MAX_M", STEP_MAX_M as f64),
         ("LIMB_DARKENING", LIMB_DARKENING),
+        ("EXTINCTION_SCALE", EXTINCTION_SCALE),
     ] {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }
-    for (name, rgb) in [("SUN_RADIANCE", SUN_RADIANCE), ("MOON_RADIANCE", MOON_RADIANCE)] {
+    for (name, rgb) in [
+        ("SUN_RADIANCE", SUN_RADIANCE),
+        ("MOON_RADIANCE", MOON_RADIANCE),
+    ] {
         let [r, g, b] = rgb.map(|c| float(c as f64));
         line(format_args!(
             "const {name}: vec3<f32> = vec3<f32>({r}, {g}, {b});"

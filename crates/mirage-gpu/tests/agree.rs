@@ -477,13 +477,12 @@ fn the_gpu_draws_the_moon_where_the_cpu_does() {
     };
     // The moon a little above the view's centre, where the field bends little.
     let d = camera.direction(80.0, 30.0);
-    scene.geometry.moon_deg = Some((
-        d.y.asin().to_degrees(),
-        d.x.atan2(d.z).to_degrees(),
-    ));
+    scene.geometry.moon_deg = Some((d.y.asin().to_degrees(), d.x.atan2(d.z).to_degrees()));
     let w = world(&scene).unwrap();
     let mut renderer = GpuRenderer::new(gpu.clone(), &w).unwrap();
-    let frame = renderer.render(&scene, camera, false, Aovs::default()).unwrap();
+    let frame = renderer
+        .render(&scene, camera, false, Aovs::default())
+        .unwrap();
     let cpu = Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {});
     let at = |f: &Frame, x: usize, y: usize| f.color[y * 160 + x].map(linear_to_srgb8);
     let moon = mirage_render::sky::MOON_RADIANCE.map(linear_to_srgb8);

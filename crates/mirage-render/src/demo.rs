@@ -1,5 +1,6 @@
 //! Built-in scenes, with geometry generated in code (no downloads): a hot desert road, a cold
-//! sea (with a Fata Morgana variant) and a flat 2D backdrop (thesis Fig. 6.6). Each demo is a
+//! sea (with a Fata Morgana variant), a flat 2D backdrop (thesis Fig. 6.6), and over the
+//! round Earth a ship hull-down beyond the horizon and a sunset at sea. Each demo is a
 //! scene file in `examples/` that names its geometry with `[render] builtin = "…"` and
 //! carries point pairs the solver satisfies.
 
@@ -9,7 +10,7 @@ use crate::world::Ground;
 use mirage_core::scene::Scene;
 
 /// The demos, as `(name, scene text)`.
-pub const DEMOS: [(&str, &str); 4] = [
+pub const DEMOS: [(&str, &str); 6] = [
     ("road", include_str!("../../../examples/demo-road.toml")),
     ("sea", include_str!("../../../examples/demo-sea.toml")),
     (
@@ -17,6 +18,11 @@ pub const DEMOS: [(&str, &str); 4] = [
         include_str!("../../../examples/demo-fata-morgana.toml"),
     ),
     ("flat", include_str!("../../../examples/demo-flat.toml")),
+    (
+        "hull-down",
+        include_str!("../../../examples/demo-hull-down.toml"),
+    ),
+    ("sunset", include_str!("../../../examples/demo-sunset.toml")),
 ];
 
 /// The demos' names.
@@ -85,6 +91,31 @@ fn ship(x: f32, z: f32, length: f32, beam: f32, hull_h: f32, top_h: f32) -> Mesh
     m
 }
 
+/// A ship seen broadside over the round Earth: hull, superstructure and funnel, centred on
+/// `x`, its near side at `z`, its keel on the sphere's surface there.
+fn ship_on_sphere(x: f32, z: f32, length: f32, hull_h: f32) -> Mesh {
+    let r = mirage_core::earth::EARTH_RADIUS_M;
+    let y = -(r - (r * r - (z as f64).powi(2)).sqrt()) as f32;
+    let (half, beam) = (0.5 * length, 0.12 * length);
+    let mut m = Mesh::cuboid(
+        [x - half, y - 2.0, z],
+        [x + half, y + hull_h, z + beam],
+        [0.1, 0.1, 0.12],
+    );
+    let deck = y + hull_h;
+    m.append(Mesh::cuboid(
+        [x - 0.05 * length, deck, z + 0.2 * beam],
+        [x + 0.25 * length, deck + 1.2 * hull_h, z + 0.8 * beam],
+        [0.85, 0.85, 0.82],
+    ));
+    m.append(Mesh::cuboid(
+        [x + 0.02 * length, deck + 1.2 * hull_h, z + 0.35 * beam],
+        [x + 0.1 * length, deck + 2.0 * hull_h, z + 0.65 * beam],
+        [0.55, 0.12, 0.08],
+    ));
+    m
+}
+
 /// A flat polygon in the plane `z`, fanned from its first vertex.
 fn flat_polygon(z: f32, points: &[[f32; 2]], rgb: [f32; 3]) -> Mesh {
     let mut m = Mesh {
@@ -136,6 +167,14 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
             ));
             m.append(mound([700.0, 9000.0], 1400.0, 90.0, [0.2, 0.28, 0.16]));
             Some((m, Some(Ground::Water), Sky::new(35.0, 160.0, 2.2)))
+        }
+        "hull-down" => {
+            m.append(ship_on_sphere(0.0, 16_000.0, 150.0, 10.0));
+            Some((m, Some(Ground::Water), Sky::new(25.0, 200.0, 2.2)))
+        }
+        "sunset" => {
+            m.append(ship_on_sphere(-250.0, 30_000.0, 180.0, 12.0));
+            Some((m, Some(Ground::Water), Sky::new(0.0, 0.0, 2.2)))
         }
         "flat" => {
             let z = 2000.0;

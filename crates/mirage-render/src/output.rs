@@ -63,9 +63,13 @@ pub fn atomically(
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    let tmp = tempfile::Builder::new()
-        .prefix(".mirage-")
-        .suffix(&suffix)
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".mirage-").suffix(&suffix);
+    // Created as any new file is (0666 less the umask), not tempfile's private 0600, so that
+    // a compositor or farm user other than the one who rendered can read it.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let tmp = builder
         .tempfile_in(dir)
         .map_err(|e| {
             FileError::write(

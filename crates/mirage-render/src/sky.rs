@@ -3,6 +3,14 @@
 //! CIE xyY to linear sRGB. Mirages mostly show sky, and this model's brightening toward the
 //! horizon is what an inferior mirage reflects onto a road.
 //!
+//! Low suns: the model's exposure is fixed from a sky with the sun at least
+//! [`EXPOSURE_SUN_MIN_DEG`] up (so a setting sun dims the sky instead of being exposed up to
+//! a glare), dimmed further as it sets until the glow beside the sun fits the picture, and the sun's disk is reddened by the air it crosses: the transmittance
+//! `exp(−s·τ(λ)·m)` of Rayleigh and aerosol optical depths (Preetham's appendix) along the
+//! Kasten–Young air mass `m` of the direction a pixel's ray leaves in, so a refracted,
+//! flattened or stacked sun is redder where its light came lower. `s` =
+//! [`EXTINCTION_SCALE`] compresses it as [`SUN_RADIANCE`] is compressed.
+//!
 //! # References
 //! - A. J. Preetham, P. Shirley, B. Smits, "A practical analytic model for daylight",
 //!   SIGGRAPH 1999.
@@ -20,6 +28,35 @@ pub const MOON_RADIUS_DEG: f64 = 0.259;
 /// real moon is ~4·10⁵ times fainter than the sun, a pale disk in a day sky and the
 /// brightest thing in a dusk one; here it is a little brighter than the horizon sky).
 pub const MOON_RADIANCE: [f32; 3] = [0.95, 0.93, 0.86];
+
+/// The lowest sun the sky's exposure is set from, degrees.
+pub const EXPOSURE_SUN_MIN_DEG: f64 = 15.0;
+/// How much of the optical depth the disk's colour takes: the renderer's sun is ~10⁴ times
+/// too faint for the sky (so it fits a picture), and the full extinction would make a
+/// horizon sun darker than the sky around it.
+pub const EXTINCTION_SCALE: f64 = 0.6;
+/// As [`EXTINCTION_SCALE`] for the dusk sky's reddening (relative to green), where the sun
+/// has set.
+pub const DUSK_REDDENING: f64 = 0.3;
+
+/// Vertical optical depth of clear air at each channel's wavelength for `turbidity`:
+/// Rayleigh (Hansen & Travis 1974, sea level) plus Ångström aerosol `β·λ^−1.3` with Preetham's
+/// `β = 0.04608·T − 0.04586`.
+pub fn optical_depth(turbidity: f64) -> [f64; 3] {
+    let beta = (0.046_083_65 * turbidity - 0.045_860_25).max(0.0);
+    crate::render::RGB_WAVELENGTHS_NM.map(|nm| {
+        let l = nm * 1e-3;
+        let l2 = l * l;
+        0.008_569 / (l2 * l2) * (1.0 + 0.0113 / l2 + 0.000_13 / (l2 * l2)) + beta * l.powf(-1.3)
+    })
+}
+
+/// Kasten & Young's (1989) relative air mass at apparent elevation `elevation_deg` (clamped
+/// to −3°, where it stays finite): 1 at the zenith, about 38 at the horizon.
+pub fn air_mass(elevation_deg: f64) -> f64 {
+    let e = elevation_deg.max(-3.0);
+    1.0 / (e.to_radians().sin() + 0.505_72 * (e + 6.079_95).powf(-1.6364))
+}
 
 /// The linear limb-darkening coefficient `u` of the sun in the visible (Cox 2000): the limb
 /// is `1 − u` as bright as the centre.
@@ -56,24 +93,44 @@ pub struct Sky {
     /// Per-channel factors from the model's luminance (kcd/m²) to the renderer's linear
     /// units: an exposure and a white balance.
     pub exposure: [f64; 3],
+    /// Vertical optical depth per channel ([`optical_depth`] of the turbidity).
+    pub tau: [f64; 3],
+    /// How far the sun is set, 0 at [`EXPOSURE_SUN_MIN_DEG`] and above, 1 at the horizon:
+    /// the weight of the dusk reddening of the low sky.
+    pub dusk: f64,
 }
 
 impl Sky {
     /// A sun at `elevation_deg` above the horizon and `azimuth_deg` from `+z` toward `+x`.
     pub fn new(elevation_deg: f64, azimuth_deg: f64, turbidity: f64) -> Sky {
-        let sun = direction(elevation_deg, azimuth_deg);
-        let mut sky = Sky {
-            sun,
+        let sky = |elevation_deg: f64, exposure| Sky {
+            sun: direction(elevation_deg, azimuth_deg),
             moon: None,
             turbidity,
-            exposure: [1.0; 3],
+            exposure,
+            tau: optical_depth(turbidity),
+            dusk: 0.0,
         };
         // Expose so that the horizon opposite the sun is mid-bright and white-balance it to a
         // faint blue (the model's raw horizon is lilac); the zenith stays a deeper blue.
-        let reference = sky.radiance_raw(&Vector3::new(-sun.x, 0.02, -sun.z).normalize());
+        let reference = sky(elevation_deg.max(EXPOSURE_SUN_MIN_DEG), [1.0; 3]);
+        let sun = reference.sun;
+        let raw = reference.radiance_raw(&Vector3::new(-sun.x, 0.02, -sun.z).normalize());
         let target = [0.55, 0.6, 0.68];
-        sky.exposure = [0, 1, 2].map(|k| target[k] / reference[k].max(1e-6));
-        sky
+        let exposure = [0, 1, 2].map(|k| target[k] / raw[k].max(1e-6));
+        let mut low = sky(elevation_deg, exposure);
+        // Below that, dim further toward the glow around the sun just fitting a picture: the
+        // model's circumsolar term grows as the sun sets, and a clipped glow is flat yellow.
+        let below = ((EXPOSURE_SUN_MIN_DEG - elevation_deg) / EXPOSURE_SUN_MIN_DEG).clamp(0.0, 1.0);
+        low.dusk = below;
+        if below > 0.0 {
+            let glow =
+                low.radiance_without_sun(&direction(elevation_deg.max(0.0) + 1.0, azimuth_deg));
+            let fit = (0.6 / glow.iter().copied().fold(1e-6, f32::max) as f64).min(1.0);
+            let dim = 1.0 - below * (1.0 - fit);
+            low.exposure = exposure.map(|e| e * dim);
+        }
+        low
     }
 
     fn perez(coef: &[f64; 5], theta: f64, gamma: f64) -> f64 {
@@ -141,8 +198,8 @@ impl Sky {
 
     /// Linear-RGB radiance of the sky (and sun and moon disks) toward `dir` (unit).
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        if let Some(limb) = sun_disk(dir.dot(&self.sun)) {
-            return SUN_RADIANCE.map(|c| c * limb as f32);
+        if let Some(sun) = self.sun_radiance(dir) {
+            return sun;
         }
         match self.moon {
             Some(m) if dir.dot(&m) > MOON_RADIUS_DEG.to_radians().cos() => MOON_RADIANCE,
@@ -150,11 +207,31 @@ impl Sky {
         }
     }
 
+    /// The sun disk's radiance toward `dir` (unit), limb-darkened and reddened along the air
+    /// mass of `dir`; `None` outside the disk.
+    pub fn sun_radiance(&self, dir: &Vector3<f64>) -> Option<[f32; 3]> {
+        let limb = sun_disk(dir.dot(&self.sun))?;
+        let m = air_mass(dir.y.clamp(-1.0, 1.0).asin().to_degrees());
+        Some(
+            [0, 1, 2].map(|k| {
+                SUN_RADIANCE[k] * (limb * (-EXTINCTION_SCALE * self.tau[k] * m).exp()) as f32
+            }),
+        )
+    }
+
     /// Linear-RGB radiance of the sky alone toward `dir` (unit): smooth, so it can be
     /// tabulated (the GPU viewport does), with the disks added after.
     pub fn radiance_without_sun(&self, dir: &Vector3<f64>) -> [f32; 3] {
         let raw = self.radiance_raw(dir);
-        [0, 1, 2].map(|k| (raw[k] * self.exposure[k]) as f32)
+        // At dusk the light scattered toward a low view has crossed more air: redden it by the
+        // colour of that extinction relative to green (which the exposure keeps).
+        let m = if self.dusk > 0.0 {
+            self.dusk * DUSK_REDDENING * air_mass(dir.y.clamp(-1.0, 1.0).asin().to_degrees())
+        } else {
+            0.0
+        };
+        [0, 1, 2]
+            .map(|k| (raw[k] * self.exposure[k] * (-(self.tau[k] - self.tau[1]) * m).exp()) as f32)
     }
 
     /// A diffuse surface of colour `albedo` with normal `n`, under this sun and sky.
@@ -183,7 +260,35 @@ mod tests {
         assert!((half - (1.0 - LIMB_DARKENING * (1.0 - mu))).abs() < 1e-6);
         assert_eq!(sun_disk((1.001 * r).cos()), None);
         let sky = Sky::new(20.0, 30.0, 3.0);
-        assert_eq!(sky.radiance(&sky.sun), SUN_RADIANCE);
+        assert_eq!(Some(sky.radiance(&sky.sun)), sky.sun_radiance(&sky.sun));
+    }
+
+    #[test]
+    fn a_low_sun_is_redder_and_fainter_and_the_sky_dims_rather_than_glares() {
+        // Optical depths: Rayleigh alone at 550 nm is ~0.097 (Hansen & Travis); the aerosol
+        // term adds Preetham's β·λ^−1.3; blue is deepest.
+        let clear = optical_depth(1.0);
+        assert!((clear[1] - 0.097).abs() < 0.003, "{clear:?}");
+        let tau = optical_depth(3.0);
+        assert!(tau[2] > tau[1] && tau[1] > tau[0]);
+        // Kasten–Young: 1 at the zenith, 2 at 30°, ~38 at the horizon.
+        assert!((air_mass(90.0) - 1.0).abs() < 1e-3);
+        assert!((air_mass(30.0) - 2.0).abs() < 0.01);
+        assert!((air_mass(0.0) - 38.0).abs() < 0.2);
+        let high = Sky::new(60.0, 0.0, 3.0);
+        let low = Sky::new(0.3, 0.0, 3.0);
+        let h = high.sun_radiance(&high.sun).unwrap();
+        let l = low.sun_radiance(&low.sun).unwrap();
+        assert!(l[0] / l[2] > 10.0 * h[0] / h[2], "{h:?} {l:?}");
+        assert!(l[1] < 0.2 * h[1]);
+        // The setting sun's sky is no brighter than a high sun's (it was exposed to a glare).
+        let away = |s: &Sky| s.radiance(&Vector3::new(-s.sun.x, 0.1, -s.sun.z).normalize());
+        assert!(away(&low)[1] <= away(&high)[1], "{:?}", away(&low));
+        // The bottom of a disk whose light comes lower is redder than its top.
+        let r = SUN_RADIUS_DEG * 0.8;
+        let top = low.sun_radiance(&direction(0.3 + r, 0.0)).unwrap();
+        let bottom = low.sun_radiance(&direction(0.3 - r, 0.0)).unwrap();
+        assert!(bottom[0] / bottom[1] > top[0] / top[1]);
     }
 
     #[test]

@@ -389,7 +389,7 @@ fn the_scene_places_the_sun_and_its_disk_is_drawn_there() {
     // A straight ray at the disk's centre sees the sun's own radiance.
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     let centre = r.shade(&r.trace_direction(&want));
-    assert_eq!(centre, mirage_render::sky::SUN_RADIANCE);
+    assert_eq!(Some(centre), w.sky.sun_radiance(&want));
 }
 
 #[test]
@@ -403,10 +403,8 @@ fn the_scene_places_the_moon_behind_the_sun() {
     let sees = |d: &Vector3<f64>| r.shade(&r.trace_direction(d));
     assert_eq!(sees(&moon), mirage_render::sky::MOON_RADIANCE);
     // Just outside its radius, the sky.
-    let beside = mirage_render::sky::direction(
-        2.0 + 1.05 * mirage_render::sky::MOON_RADIUS_DEG,
-        10.0,
-    );
+    let beside =
+        mirage_render::sky::direction(2.0 + 1.05 * mirage_render::sky::MOON_RADIUS_DEG, 10.0);
     assert_ne!(sees(&beside), mirage_render::sky::MOON_RADIANCE);
     assert_eq!(sees(&beside), w.sky.radiance_without_sun(&beside));
     // An eclipse: the sun is in front.
@@ -414,7 +412,7 @@ fn the_scene_places_the_moon_behind_the_sun() {
     let w = world(&scene).unwrap();
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     assert_eq!(
-        r.shade(&r.trace_direction(&moon)),
-        mirage_render::sky::SUN_RADIANCE
+        Some(r.shade(&r.trace_direction(&moon))),
+        w.sky.sun_radiance(&moon)
     );
 }

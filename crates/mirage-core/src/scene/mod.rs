@@ -301,4 +301,4 @@ impl Scene {
 }
 
 /// Names of the built-in geometries a scene may ask for in `[render] builtin`.
-pub const BUILTIN_GEOMETRY: &[&str] = &["road", "sea", "flat"];
+pub const BUILTIN_GEOMETRY: &[&str] = &["road", "sea", "flat", "hull-down", "sunset"];
