@@ -5,7 +5,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::Camera;
 use mirage_core::scene::Scene;
 use mirage_render::image_io;
-use mirage_render::output::{ImageFormat, frame_path, write_atomic, write_frame, write_image};
+use mirage_render::image_io::ExrOptions;
+use mirage_render::output::{
+    FrameFiles, ImageFormat, frame_path, write_atomic, write_frame, write_image,
+};
 use mirage_render::overlay::Marker;
 use mirage_render::render::{Aovs, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels};
 use mirage_render::scene_world::world;
@@ -62,6 +65,13 @@ pub struct RenderArgs {
     /// fails with exit code 2 instead of running for hours.
     #[arg(long, default_value_t = DEFAULT_TIME_LIMIT_S, value_parser = positive_s)]
     pub time_limit_s: f64,
+    /// Write one multi-layer EXR (beauty `R G B A`, `depth.Z`, `stmap.R G B A`) instead of
+    /// separate plane files; implies `--aov depth,stmap`. EXR output only.
+    #[arg(long)]
+    pub exr_layers: bool,
+    /// Store EXR channels as 16-bit half floats (EXR output only).
+    #[arg(long)]
+    pub half: bool,
 }
 
 /// How long one frame may take by default, seconds.
@@ -289,6 +299,21 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             "field `--overlay`: markers are drawn into 8-bit images; use a .png output",
         ));
     }
+    for (set, name) in [(args.exr_layers, "--exr-layers"), (args.half, "--half")] {
+        if set && format != ImageFormat::Exr {
+            return Err(input(format!(
+                "field `{name}`: applies to OpenEXR output; use a .exr output"
+            )));
+        }
+    }
+    if args.exr_layers {
+        (aovs.depth, aovs.stmap) = (true, true);
+    }
+    let files = FrameFiles {
+        format,
+        exr: ExrOptions { half: args.half },
+        layers: args.exr_layers,
+    };
     for (v, name) in [(args.width, "--width"), (args.height, "--height")] {
         if let Some(v) = v
             && !(1..=MAX_SIZE).contains(&v)
@@ -353,7 +378,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         write_frame(
             &frame,
             &out,
-            format,
+            files,
             args.overlay.then_some((&camera, &marks[..])),
         )?;
         eprintln!(
@@ -420,12 +445,13 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             format!("{name}-curved.png"),
             format!("{name}-overlay.png"),
         ];
-        write_frame(&straight, &args.out.join(&files[0]), ImageFormat::Png, None)?;
-        write_frame(&curved, &args.out.join(&files[1]), ImageFormat::Png, None)?;
+        let png = FrameFiles::plain(ImageFormat::Png);
+        write_frame(&straight, &args.out.join(&files[0]), png, None)?;
+        write_frame(&curved, &args.out.join(&files[1]), png, None)?;
         write_frame(
             &curved,
             &args.out.join(&files[2]),
-            ImageFormat::Png,
+            png,
             Some((&camera, &marks)),
         )?;
         let residual = solution.state.max_distance_m();

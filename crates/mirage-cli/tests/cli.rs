@@ -1157,3 +1157,111 @@ fn outputs_follow_the_process_umask() {
         }
     }
 }
+
+/// The channels of an EXR file as `(name, samples)`, with whether every channel is half.
+fn exr_channels(path: &Path) -> (Vec<(String, Vec<f32>)>, bool, exr::prelude::Compression) {
+    use exr::prelude::*;
+    let image = read_all_flat_layers_from_file(path).unwrap();
+    let layer = &image.layer_data[0];
+    let half = layer
+        .channel_data
+        .list
+        .iter()
+        .all(|c| matches!(c.sample_data, FlatSamples::F16(_)));
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| {
+            (
+                c.name.to_string(),
+                c.sample_data.values_as_f32().collect::<Vec<f32>>(),
+            )
+        })
+        .collect();
+    (channels, half, layer.encoding.compression)
+}
+
+#[test]
+fn exr_layers_put_beauty_depth_and_stmap_in_one_zip_file_half_or_full() {
+    let dir = tempfile::tempdir().unwrap();
+    let size = ["--width", "64", "--height", "36"];
+    let plain = dir.path().join("plain.exr");
+    let mut extra = size.to_vec();
+    extra.extend(["--aov", "depth,stmap"]);
+    let o = render_to("builtin:road", &plain, &extra);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    for (name, half) in [("layers.exr", false), ("half.exr", true)] {
+        let out = dir.path().join(name);
+        let mut extra = size.to_vec();
+        extra.push("--exr-layers");
+        if half {
+            extra.push("--half");
+        }
+        let o = render_to("builtin:road", &out, &extra);
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+        // One file: no plane files beside it.
+        assert!(!out.with_extension("depth.exr").exists());
+        let (channels, is_half, compression) = exr_channels(&out);
+        assert_eq!(is_half, half);
+        assert_eq!(compression, exr::prelude::Compression::ZIP16);
+        let names: Vec<&str> = channels.iter().map(|c| c.0.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "A", "B", "G", "R", "depth.Z", "stmap.A", "stmap.B", "stmap.G", "stmap.R"
+            ]
+        );
+        // The same values as the separate files, to half's precision where half.
+        let get = |list: &[(String, Vec<f32>)], n: &str| {
+            list.iter().find(|c| c.0 == n).unwrap().1.clone()
+        };
+        let (beauty, _, zip) = exr_channels(&plain);
+        assert_eq!(zip, exr::prelude::Compression::ZIP16);
+        let (depth, _, _) = exr_channels(&plain.with_extension("depth.exr"));
+        let (stmap, _, _) = exr_channels(&plain.with_extension("stmap.exr"));
+        for (layer, plane, from) in [
+            ("R", "R", &beauty),
+            ("G", "G", &beauty),
+            ("depth.Z", "Z", &depth),
+            ("stmap.R", "R", &stmap),
+            ("stmap.A", "A", &stmap),
+        ] {
+            let (a, b) = (get(&channels, layer), get(from, plane));
+            for (x, y) in a.iter().zip(&b) {
+                let y = if half { y.min(65504.0) } else { *y };
+                let tolerance = if half { 1e-3 * y.abs().max(1.0) } else { 0.0 };
+                assert!((x - y).abs() <= tolerance, "{layer}: {x} against {y}");
+            }
+        }
+        // An independent reader (OpenEXR's own exrheader) sees the same channels; CI installs
+        // it (scripts/test.sh sets MIRAGE_REQUIRE_EXR_TOOLS).
+        match Command::new("exrheader").arg(&out).output() {
+            Ok(o) => {
+                let text = String::from_utf8_lossy(&o.stdout);
+                assert!(o.status.success(), "{text}");
+                for n in &names {
+                    assert!(text.contains(&format!("    {n}, ")), "{n} in {text}");
+                }
+                assert!(text.contains(if half {
+                    "16-bit floating-point"
+                } else {
+                    "32-bit floating-point"
+                }));
+                assert!(text.contains("compression (type compression): zip"));
+            }
+            Err(_) => assert!(
+                std::env::var_os("MIRAGE_REQUIRE_EXR_TOOLS").is_none(),
+                "exrheader is not installed"
+            ),
+        }
+    }
+    // They apply to EXR only.
+    for flag in ["--exr-layers", "--half"] {
+        let mut extra = size.to_vec();
+        extra.push(flag);
+        let o = render_to("builtin:road", &dir.path().join("x.png"), &extra);
+        assert_eq!(code(&o), 2);
+        assert!(String::from_utf8_lossy(&o.stderr).contains(flag));
+    }
+}

@@ -69,55 +69,142 @@ pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Res
     })
 }
 
-/// Writes linear RGB as a 32-bit float OpenEXR.
-pub fn write_exr(path: &Path, image: &Rgb) -> Result<(), FileError> {
-    check_finite(path, image.pixels.iter().flatten().copied())?;
-    let w = image.width;
-    atomically(path, |tmp| {
-        exr::prelude::write_rgb_file(tmp, w, image.height, |x, y| {
-            let p = image.pixels[y * w + x];
-            (p[0], p[1], p[2])
-        })
-        .map_err(|e| FileError::write(path, e))
-    })
+/// How OpenEXR files are written. Every file is ZIP-compressed (16 scanlines a block, as
+/// Nuke and the OpenEXR tools write it); `half` stores 16-bit floats instead of 32-bit,
+/// clamped to half's ±65 504 (so the sky's depth reads 65 504 m).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ExrOptions {
+    pub half: bool,
 }
 
-/// Writes a depth plane as a one-channel (`Z`) float OpenEXR.
-pub fn write_depth_exr(
+/// One named channel of an OpenEXR file, row-major from the top-left.
+pub struct Channel {
+    pub name: String,
+    pub samples: Vec<f32>,
+}
+
+impl Channel {
+    pub fn new(name: &str, samples: Vec<f32>) -> Channel {
+        Channel {
+            name: name.to_string(),
+            samples,
+        }
+    }
+}
+
+/// The channels of linear RGB: `R`, `G`, `B`, with `prefix` (e.g. `"stmap."`) before each.
+pub fn rgb_channels(prefix: &str, pixels: &[[f32; 3]]) -> Vec<Channel> {
+    ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            Channel::new(
+                &format!("{prefix}{c}"),
+                pixels.iter().map(|p| p[k]).collect(),
+            )
+        })
+        .collect()
+}
+
+/// The channels of an STMap: `R = u`, `G = v`, `B = 0`, `A = 1` where the map is defined and
+/// all zero where it is not, named with `prefix`.
+pub fn stmap_channels(prefix: &str, stmap: &[Option<[f32; 2]>]) -> Vec<Channel> {
+    let part = |f: fn(&Option<[f32; 2]>) -> f32| stmap.iter().map(f).collect();
+    vec![
+        Channel::new(&format!("{prefix}R"), part(|p| p.map_or(0.0, |q| q[0]))),
+        Channel::new(&format!("{prefix}G"), part(|p| p.map_or(0.0, |q| q[1]))),
+        Channel::new(&format!("{prefix}B"), vec![0.0; stmap.len()]),
+        Channel::new(&format!("{prefix}A"), part(|p| p.map_or(0.0, |_| 1.0))),
+    ]
+}
+
+/// Writes `channels` (each `width × height` samples) as one OpenEXR layer.
+pub fn write_exr_channels(
     path: &Path,
     width: usize,
     height: usize,
-    depth: &[f32],
+    channels: Vec<Channel>,
+    options: ExrOptions,
 ) -> Result<(), FileError> {
     use exr::prelude::*;
-    check_finite(path, depth.iter().copied())?;
-    let channels = SpecificChannels::build()
-        .with_channel("Z")
-        .with_pixel_fn(|p: Vec2<usize>| (depth[p.y() * width + p.x()],));
+    check_finite(
+        path,
+        channels.iter().flat_map(|c| c.samples.iter().copied()),
+    )?;
+    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
+        .into_iter()
+        .map(|c| {
+            let samples = if options.half {
+                // Beyond half's range (the sky's depth), its largest finite value, not ∞.
+                let max = f16::MAX.to_f32();
+                FlatSamples::F16(
+                    c.samples
+                        .into_iter()
+                        .map(|v| f16::from_f32(v.clamp(-max, max)))
+                        .collect(),
+                )
+            } else {
+                FlatSamples::F32(c.samples)
+            };
+            AnyChannel::new(c.name.as_str(), samples)
+        })
+        .collect();
+    let encoding = Encoding {
+        compression: Compression::ZIP16,
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
+    let layer = Layer::new(
+        (width, height),
+        LayerAttributes::default(),
+        encoding,
+        AnyChannels::sort(list),
+    );
     atomically(path, |tmp| {
-        Image::from_channels((width, height), channels)
+        Image::from_layer(layer)
             .write()
             .to_file(tmp)
             .map_err(|e| FileError::write(path, e))
     })
 }
 
-/// Writes an STMap as a float OpenEXR: `R = u`, `G = v`, `B = 0`, `A = 1` where the map is
-/// defined and all zero where it is not.
+/// Writes linear RGB as an OpenEXR (`R`, `G`, `B`).
+pub fn write_exr(path: &Path, image: &Rgb, options: ExrOptions) -> Result<(), FileError> {
+    write_exr_channels(
+        path,
+        image.width,
+        image.height,
+        rgb_channels("", &image.pixels),
+        options,
+    )
+}
+
+/// Writes a depth plane as a one-channel (`Z`) OpenEXR.
+pub fn write_depth_exr(
+    path: &Path,
+    width: usize,
+    height: usize,
+    depth: &[f32],
+    options: ExrOptions,
+) -> Result<(), FileError> {
+    write_exr_channels(
+        path,
+        width,
+        height,
+        vec![Channel::new("Z", depth.to_vec())],
+        options,
+    )
+}
+
+/// Writes an STMap as an OpenEXR ([`stmap_channels`] without a prefix).
 pub fn write_stmap_exr(
     path: &Path,
     width: usize,
     height: usize,
     stmap: &[Option<[f32; 2]>],
+    options: ExrOptions,
 ) -> Result<(), FileError> {
-    check_finite(path, stmap.iter().flatten().flatten().copied())?;
-    atomically(path, |tmp| {
-        exr::prelude::write_rgba_file(tmp, width, height, |x, y| match stmap[y * width + x] {
-            Some([u, v]) => (u, v, 0.0f32, 1.0f32),
-            None => (0.0, 0.0, 0.0, 0.0),
-        })
-        .map_err(|e| FileError::write(path, e))
-    })
+    write_exr_channels(path, width, height, stmap_channels("", stmap), options)
 }
 
 /// Reads an image as linear RGB: OpenEXR as stored, PNG/JPEG decoded from sRGB.

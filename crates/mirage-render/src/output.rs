@@ -4,7 +4,7 @@
 //! frame's planes (`NAME.depth.exr`, `NAME.stmap.exr`) and of a sequence's frames, writing a
 //! rendered frame with its planes, and the typed error of all file work.
 
-use crate::image_io::{self, Rgb};
+use crate::image_io::{self, Channel, ExrOptions, Rgb};
 use crate::overlay::{self, Marker};
 use crate::render::Frame;
 use mirage_core::camera::Camera;
@@ -69,14 +69,12 @@ pub fn atomically(
     // a compositor or farm user other than the one who rendered can read it.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let tmp = builder
-        .tempfile_in(dir)
-        .map_err(|e| {
-            FileError::write(
-                path,
-                format!("cannot create a file in {}: {e}", dir.display()),
-            )
-        })?;
+    let tmp = builder.tempfile_in(dir).map_err(|e| {
+        FileError::write(
+            path,
+            format!("cannot create a file in {}: {e}", dir.display()),
+        )
+    })?;
     write(tmp.path())?;
     tmp.persist(path)
         .map(|_| ())
@@ -122,7 +120,29 @@ impl ImageFormat {
 pub fn write_image(path: &Path, image: &Rgb, field: &str) -> Result<(), FileError> {
     match ImageFormat::of(path, field)? {
         ImageFormat::Png => image_io::write_png(path, image),
-        ImageFormat::Exr => image_io::write_exr(path, image),
+        ImageFormat::Exr => image_io::write_exr(path, image, ExrOptions::default()),
+    }
+}
+
+/// How a frame's files are written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameFiles {
+    pub format: ImageFormat,
+    pub exr: ExrOptions,
+    /// One multi-layer EXR: beauty `R`, `G`, `B`, `A`, then `depth.Z` and `stmap.R`…`stmap.A`
+    /// where the frame has them (Nuke's Read splits them into layers), in place of the
+    /// separate plane files.
+    pub layers: bool,
+}
+
+impl FrameFiles {
+    /// Separate files in `format`, 32-bit EXRs.
+    pub fn plain(format: ImageFormat) -> FrameFiles {
+        FrameFiles {
+            format,
+            exr: ExrOptions::default(),
+            layers: false,
+        }
     }
 }
 
@@ -163,16 +183,28 @@ pub fn frame_path(out: &Path, frame: i64) -> PathBuf {
 pub fn write_frame(
     frame: &Frame,
     out: &Path,
-    format: ImageFormat,
+    files: FrameFiles,
     overlay: Option<(&Camera, &[Marker])>,
 ) -> Result<(), FileError> {
+    let (w, h) = (frame.width, frame.height);
+    if files.layers {
+        let mut channels = image_io::rgb_channels("", &frame.color);
+        channels.push(Channel::new("A", vec![1.0; w * h]));
+        if let Some(depth) = &frame.depth {
+            channels.push(Channel::new("depth.Z", depth.clone()));
+        }
+        if let Some(stmap) = &frame.stmap {
+            channels.extend(image_io::stmap_channels("stmap.", stmap));
+        }
+        return image_io::write_exr_channels(out, w, h, channels, files.exr);
+    }
     let image = Rgb {
-        width: frame.width,
-        height: frame.height,
+        width: w,
+        height: h,
         pixels: frame.color.clone(),
     };
-    match (format, overlay) {
-        (ImageFormat::Exr, _) => image_io::write_exr(out, &image)?,
+    match (files.format, overlay) {
+        (ImageFormat::Exr, _) => image_io::write_exr(out, &image, files.exr)?,
         (ImageFormat::Png, None) => image_io::write_png(out, &image)?,
         (ImageFormat::Png, Some((camera, markers))) => {
             let bytes: Vec<u8> = frame
@@ -187,10 +219,10 @@ pub fn write_frame(
         }
     }
     if let Some(depth) = &frame.depth {
-        image_io::write_depth_exr(&plane_path(out, "depth"), frame.width, frame.height, depth)?;
+        image_io::write_depth_exr(&plane_path(out, "depth"), w, h, depth, files.exr)?;
     }
     if let Some(stmap) = &frame.stmap {
-        image_io::write_stmap_exr(&plane_path(out, "stmap"), frame.width, frame.height, stmap)?;
+        image_io::write_stmap_exr(&plane_path(out, "stmap"), w, h, stmap, files.exr)?;
     }
     Ok(())
 }

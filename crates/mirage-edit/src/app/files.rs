@@ -85,7 +85,7 @@ impl Editor {
     /// Renders the current view at the scene camera's full resolution with curved rays (or
     /// straight ones in the Straight mode) to `path` (.png or .exr), with its STMap beside it.
     pub fn export(&mut self, path: PathBuf) {
-        use mirage_render::output::{ImageFormat, write_frame};
+        use mirage_render::output::{FrameFiles, ImageFormat, write_frame};
         let s = &self.session.scene;
         let cam = Camera {
             width: s.camera.width,
@@ -101,7 +101,7 @@ impl Editor {
                 &|_| {},
             );
         let written = ImageFormat::of(&path, "export")
-            .and_then(|format| write_frame(&frame, &path, format, None));
+            .and_then(|format| write_frame(&frame, &path, FrameFiles::plain(format), None));
         if let Err(e) = written {
             self.error = Some(e.to_string());
         }
