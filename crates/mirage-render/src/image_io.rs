@@ -309,7 +309,7 @@ mod tests {
             ],
         };
         let exr = dir.path().join("a.exr");
-        write_exr(&exr, &img).unwrap();
+        write_exr(&exr, &img, ExrOptions::default()).unwrap();
         assert_eq!(
             read_image(&exr).unwrap(),
             img,
@@ -335,7 +335,7 @@ mod tests {
             Some([0.5, 0.5]),
         ];
         let st = dir.path().join("s.exr");
-        write_stmap_exr(&st, 3, 2, &map).unwrap();
+        write_stmap_exr(&st, 3, 2, &map, ExrOptions::default()).unwrap();
         assert_eq!(
             read_stmap(&st).unwrap(),
             StMap {
@@ -348,7 +348,7 @@ mod tests {
             pixels: vec![[f32::NAN; 3]; 6],
             ..img
         };
-        assert!(write_exr(&dir.path().join("n.exr"), &nan).is_err());
+        assert!(write_exr(&dir.path().join("n.exr"), &nan, ExrOptions::default()).is_err());
         assert!(!dir.path().join("n.exr").exists());
         let leftovers = std::fs::read_dir(dir.path())
             .unwrap()
