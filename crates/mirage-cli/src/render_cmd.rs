@@ -3,14 +3,16 @@
 use crate::run::{Failure, input, load_scene, runtime, solve_scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::Camera;
-use mirage_core::scene::Scene;
+use mirage_core::scene::{MAX_SPP, Scene};
 use mirage_render::image_io;
 use mirage_render::image_io::ExrOptions;
 use mirage_render::output::{
     FrameFiles, ImageFormat, frame_path, write_atomic, write_frame, write_image,
 };
 use mirage_render::overlay::Marker;
-use mirage_render::render::{Aovs, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels};
+use mirage_render::render::{
+    Aovs, DEFAULT_SPP, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels,
+};
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
 use std::path::{Path, PathBuf};
@@ -72,6 +74,9 @@ pub struct RenderArgs {
     /// Store EXR channels as 16-bit half floats (EXR output only).
     #[arg(long)]
     pub half: bool,
+    /// Samples per pixel, stratified (else `[render] spp`, else 4); the GPU takes one.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
+    pub spp: Option<u32>,
 }
 
 /// How long one frame may take by default, seconds.
@@ -181,6 +186,8 @@ struct View<'a> {
     /// Red, green and blue at their own wavelengths.
     dispersion: bool,
     aovs: Aovs,
+    /// Samples per pixel (the CPU renderer's; the GPU takes one).
+    spp: u32,
     label: &'a str,
     limit_s: f64,
 }
@@ -214,11 +221,12 @@ fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failur
         camera,
         straight,
         aovs,
+        spp,
         label,
         limit_s,
         ..
     } = view;
-    let renderer = Renderer::of_scene(world, scene, camera, straight);
+    let renderer = Renderer::of_scene(world, scene, camera, straight).with_spp(spp);
     let bar = progress_bar(camera.height as u64, label);
     let (cancel, done) = (AtomicBool::new(false), AtomicBool::new(false));
     let frame = std::thread::scope(|scope| {
@@ -325,6 +333,12 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
     }
     let frames = args.frames.as_deref().map(parse_frames).transpose()?;
     let (mut scene, _) = load_scene(&Some(args.scene.clone()), &args.params)?;
+    if args.gpu && args.spp.is_some_and(|n| n > 1) {
+        return Err(input(
+            "field `--spp`: the GPU renderer takes one sample per pixel; render without --gpu",
+        ));
+    }
+    let spp = args.spp.or(scene.geometry.spp).unwrap_or(DEFAULT_SPP);
     let base_camera = match &args.camera {
         Some(name) => scene.named_camera(name).ok_or_else(|| {
             let names: Vec<&str> = std::iter::once("main")
@@ -371,6 +385,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             straight: args.straight,
             dispersion: args.dispersion,
             aovs,
+            spp,
             label: &label,
             limit_s: args.time_limit_s,
         };
@@ -424,6 +439,7 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
                 straight: true,
                 dispersion: false,
                 aovs: Aovs::default(),
+                spp: DEFAULT_SPP,
                 label: &format!("{name} straight"),
                 limit_s: DEFAULT_TIME_LIMIT_S,
             },
@@ -436,6 +452,7 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
                 straight: false,
                 dispersion: false,
                 aovs: Aovs::default(),
+                spp: DEFAULT_SPP,
                 label: &format!("{name} curved"),
                 limit_s: DEFAULT_TIME_LIMIT_S,
             },

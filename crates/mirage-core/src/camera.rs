@@ -17,6 +17,26 @@ pub struct Camera {
     pub height: u32,
 }
 
+/// A camera's directions through image points: its basis and the angle of a pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pinhole {
+    forward: Vector3<f64>,
+    right: Vector3<f64>,
+    up: Vector3<f64>,
+    per_px: f64,
+    centre: [f64; 2],
+}
+
+impl Pinhole {
+    /// The (unit) direction through image point `(px, py)`.
+    pub fn direction(&self, px: f64, py: f64) -> Vector3<f64> {
+        let k = self.per_px;
+        (self.forward + self.right * ((px - self.centre[0]) * k)
+            - self.up * ((py - self.centre[1]) * k))
+            .normalize()
+    }
+}
+
 impl Camera {
     pub fn position(&self) -> Vector3<f64> {
         Vector3::from(self.position)
@@ -52,10 +72,19 @@ impl Camera {
 
     /// The (unit) direction through image point `(px, py)`.
     pub fn direction(&self, px: f64, py: f64) -> Vector3<f64> {
-        let (f, r, u) = self.basis();
-        let k = 1.0 / self.focal_px();
-        (f + r * ((px - 0.5 * self.width as f64) * k) - u * ((py - 0.5 * self.height as f64) * k))
-            .normalize()
+        self.pinhole().direction(px, py)
+    }
+
+    /// The camera's basis and scale, computed once for many pixels' directions.
+    pub fn pinhole(&self) -> Pinhole {
+        let (forward, right, up) = self.basis();
+        Pinhole {
+            forward,
+            right,
+            up,
+            per_px: 1.0 / self.focal_px(),
+            centre: [0.5 * self.width as f64, 0.5 * self.height as f64],
+        }
     }
 
     /// A miss of `residual_m` metres at a point `distance_m` from the camera, in pixels:

@@ -3,8 +3,8 @@
 //! rasterized triangles, into the colour and depth textures that the march reads. With it the
 //! whole viewport stays on the GPU while the camera moves.
 //!
-//! The sky is the renderer's own model tabulated once per world ([`SKY_MAP`], longitude ×
-//! latitude, bilinear), with the sun disk added exactly; everything else is evaluated per
+//! The sky is the world's own table ([`mirage_render::background`], longitude × latitude,
+//! bilinear), with the sun and moon disks added exactly; everything else is evaluated per
 //! pixel as the CPU does.
 
 use crate::blocks::{CameraBlock, StraightBlock};
@@ -18,9 +18,6 @@ use mirage_render::sky::{MOON_RADIUS_DEG, SUN_RADIUS_DEG};
 use mirage_render::world::{Ground, World};
 use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
-
-/// Size of the tabulated sky, texels (longitude, latitude).
-pub const SKY_MAP: (u32, u32) = (1024, 512);
 
 /// Bytes per vertex: position, normal, uv, material.
 const VERTEX_BYTES: u64 = 36;
@@ -104,16 +101,12 @@ impl GpuWorld {
             bytes.resize(bytes.len().max(32), 0);
             buffer_with(device, label, &bytes, wgpu::BufferUsages::STORAGE)
         };
-        let (w, h) = SKY_MAP;
-        let sky: Vec<u8> = (0..h)
-            .flat_map(|j| (0..w).map(move |i| (i, j)))
-            .flat_map(|(i, j)| {
-                let a = ((i as f64 + 0.5) / w as f64 - 0.5) * std::f64::consts::TAU;
-                let e = (0.5 - (j as f64 + 0.5) / h as f64) * std::f64::consts::PI;
-                let d = Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos());
-                let c = world.sky.radiance_without_sun(&d);
-                [c[0], c[1], c[2], 1.0].map(|x| half::f16::from_f32(x).to_le_bytes())
-            })
+        let background = &world.background;
+        let (w, h) = (background.width as u32, background.height as u32);
+        let sky: Vec<u8> = background
+            .texels
+            .iter()
+            .flat_map(|c| [c[0], c[1], c[2], 1.0].map(|x| half::f16::from_f32(x).to_le_bytes()))
             .flatten()
             .collect();
         let sky_map = device.create_texture_with_data(

@@ -1,5 +1,5 @@
-//! Frame time at 1280×720, straight and curved (over the flat and the round Earth), for
-//! every built-in demo, side by side in one run. The curved time includes building the
+//! Frame time at 1280×720, straight and curved (over the flat and the round Earth), at 1 and
+//! 4 samples per pixel, for every built-in demo, side by side in one run. The curved time includes building the
 //! frame's path table.
 //!
 //! Run: `cargo bench -p mirage-render --bench frame`; `scripts/bench-table.py` prints the table.
@@ -19,12 +19,20 @@ fn bench_frames(c: &mut Criterion) {
         let w = world(&scene).expect("demo geometry builds");
         let camera = scene.camera;
         for (mode, straight) in [("straight", true), ("curved", false)] {
-            group.bench_function(format!("{name}/{mode}"), |b| {
-                b.iter(|| {
-                    Renderer::of_scene(&w, &scene, camera, straight)
-                        .render(Aovs::default(), &|_| {})
-                })
-            });
+            for spp in [1, 4] {
+                let suffix = if spp == 1 {
+                    String::new()
+                } else {
+                    format!("-{spp}spp")
+                };
+                group.bench_function(format!("{name}/{mode}{suffix}"), |b| {
+                    b.iter(|| {
+                        Renderer::of_scene(&w, &scene, camera, straight)
+                            .with_spp(spp)
+                            .render(Aovs::default(), &|_| {})
+                    })
+                });
+            }
         }
         // The same view over the round Earth (the sea demos' ranges are where it shows).
         let mut round = scene.clone();

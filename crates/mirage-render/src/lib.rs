@@ -4,7 +4,9 @@
 //! - [`mesh`]: [`mesh::Mesh`] — triangles, base colours and textures from glTF 2.0 (`gltf`)
 //!   and OBJ (`tobj`), or boxes and cones generated in code.
 //! - [`world`]: [`world::World`] — the triangles in a BVH (`obvhs`), the ground plane, the sky.
-//! - [`sky`]: [`sky::Sky`] — Preetham's analytic daylight sky and the sun.
+//! - [`sky`]: [`sky::Sky`] — Preetham's analytic daylight sky, the sun and the moon.
+//! - [`background`]: [`background::Background`] — the sky tabulated in latitude and
+//!   longitude, as both renderers look it up.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
@@ -20,6 +22,7 @@
 //! BVH's vector type). The ray marching through the field, the path tables, the shading and the
 //! STMap logic are written here.
 
+pub mod background;
 pub mod demo;
 pub mod image_io;
 pub mod mesh;

@@ -13,11 +13,11 @@
 //! or [`SAGITTA_M`], whichever is larger.
 
 use crate::world::{Ground, World};
-use mirage_core::camera::Camera;
+use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
 use mirage_core::field::IndexField;
 use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
-use mirage_core::scene::Scene;
+use mirage_core::scene::{MAX_SPP, Scene};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -295,7 +295,47 @@ pub struct Renderer<'a> {
     pub params: &'a [f64],
     pub settings: TraceSettings,
     pub camera: Camera,
+    /// Samples per pixel (1 unless [`Renderer::with_spp`] sets more).
+    pub spp: u32,
     rays: Rays,
+}
+
+/// Samples per pixel of final renders (`mirage render`, `demo`, the editor's export) where
+/// neither the command nor the scene sets them; the editor's moving view takes one.
+pub const DEFAULT_SPP: u32 = 4;
+
+/// The radical inverse of `i` in base 2 (van der Corput).
+fn radical_inverse(i: u32) -> f64 {
+    i.reverse_bits() as f64 / (1u64 << 32) as f64
+}
+
+/// A per-pixel offset in `[0, 1)²` from the pixel's coordinates (a hash), fixed from frame
+/// to frame so that a sequence does not crawl.
+fn pixel_rotation(x: u32, y: u32) -> [f64; 2] {
+    let mut h = (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    h ^= h >> 31;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h ^= h >> 29;
+    [
+        (h >> 40) as f64 / (1u64 << 24) as f64,
+        (h & 0xFF_FFFF) as f64 / (1u64 << 24) as f64,
+    ]
+}
+
+/// Where pixel `(x, y)`'s `spp` samples fall inside it, in `[0, 1)²`: the Hammersley set
+/// (stratified in both axes for powers of two) turned by the pixel's own offset
+/// (Cranley–Patterson), so neighbouring pixels do not share a pattern. A single sample is the
+/// pixel's centre.
+pub fn sample_offsets(spp: u32, x: u32, y: u32) -> impl Iterator<Item = [f64; 2]> {
+    let turn = pixel_rotation(x, y);
+    (0..spp).map(move |i| {
+        if spp == 1 {
+            return [0.5, 0.5];
+        }
+        let p = [(i as f64 + 0.5) / spp as f64, radical_inverse(i)];
+        [0, 1].map(|k| (p[k] + turn[k]).fract())
+    })
 }
 
 /// The vacuum wavelengths (nm) the red, green and blue channels are traced at for dispersion:
@@ -378,8 +418,16 @@ impl<'a> Renderer<'a> {
             params,
             settings,
             camera,
+            spp: 1,
             rays,
         }
+    }
+
+    /// The same renderer taking `spp` samples per pixel (clamped to 1–[`MAX_SPP`]); they
+    /// share the frame's path table.
+    pub fn with_spp(mut self, spp: u32) -> Renderer<'a> {
+        self.spp = spp.clamp(1, MAX_SPP);
+        self
     }
 
     /// A renderer of `scene`'s field, parameters and trace settings (see [`Renderer::new`]).
@@ -462,7 +510,7 @@ impl<'a> Renderer<'a> {
     /// The colour an outcome shows.
     pub fn shade(&self, outcome: &Outcome) -> [f32; 3] {
         let (color, incoming, length) = match *outcome {
-            Outcome::Sky { direction } => return self.world.sky.radiance(&direction),
+            Outcome::Sky { direction } => return self.world.radiance(&direction),
             Outcome::Surface {
                 point,
                 triangle,
@@ -494,14 +542,13 @@ impl<'a> Renderer<'a> {
         let haze = 1.0 - (-length / HAZE_M).exp();
         let horizon = self
             .world
-            .sky
             .radiance(&Vector3::new(incoming.x, 0.02, incoming.z).normalize());
         [0, 1, 2].map(|k| color[k] * (1.0 - haze as f32) + horizon[k] * haze as f32)
     }
 
     /// Renders the frame; `progress` is called with the number of rows finished.
     pub fn render(&self, aovs: Aovs, progress: &(dyn Fn(usize) + Sync)) -> Frame {
-        self.assemble(aovs, self.trace_rows(progress, None))
+        self.assemble(aovs, self.trace_rows(aovs, progress, None))
     }
 
     /// Renders the frame unless `cancel` is set before it is done (an interactive view that
@@ -512,17 +559,44 @@ impl<'a> Renderer<'a> {
         progress: &(dyn Fn(usize) + Sync),
         cancel: &AtomicBool,
     ) -> Option<Frame> {
-        let rows = self.trace_rows(progress, Some(cancel));
+        let rows = self.trace_rows(aovs, progress, Some(cancel));
         (!cancel.load(Ordering::Relaxed)).then(|| self.assemble(aovs, rows))
+    }
+
+    /// Pixel `(x, y)`'s outcome and colour: the mean of its samples' colours, and the
+    /// outcome of its centre's ray (traced once more where the planes need it).
+    fn pixel(&self, pinhole: &Pinhole, x: u32, y: u32, aovs: Aovs) -> (Outcome, [f32; 3]) {
+        let at = |[sx, sy]: [f64; 2]| {
+            self.trace_direction(&pinhole.direction(x as f64 + sx, y as f64 + sy))
+        };
+        if self.spp == 1 {
+            let o = at([0.5, 0.5]);
+            return (o, self.shade(&o));
+        }
+        let mut sum = [0.0f32; 3];
+        let mut first = None;
+        for offset in sample_offsets(self.spp, x, y) {
+            let o = at(offset);
+            let c = self.shade(&o);
+            (0..3).for_each(|k| sum[k] += c[k]);
+            first.get_or_insert(o);
+        }
+        let outcome = match first {
+            Some(o) if !(aovs.depth || aovs.stmap) => o,
+            _ => at([0.5, 0.5]),
+        };
+        (outcome, sum.map(|c| c / self.spp as f32))
     }
 
     /// Every pixel's outcome and colour, row by row.
     fn trace_rows(
         &self,
+        aovs: Aovs,
         progress: &(dyn Fn(usize) + Sync),
         cancel: Option<&AtomicBool>,
     ) -> Vec<Vec<(Outcome, [f32; 3])>> {
-        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let (w, h) = (self.camera.width, self.camera.height);
+        let pinhole = self.camera.pinhole();
         let done = AtomicUsize::new(0);
         (0..h)
             .into_par_iter()
@@ -530,13 +604,7 @@ impl<'a> Renderer<'a> {
                 if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                     return Vec::new();
                 }
-                let row = (0..w)
-                    .map(|x| {
-                        let dir = self.camera.direction(x as f64 + 0.5, y as f64 + 0.5);
-                        let o = self.trace_direction(&dir);
-                        (o, self.shade(&o))
-                    })
-                    .collect();
+                let row = (0..w).map(|x| self.pixel(&pinhole, x, y, aovs)).collect();
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                 row
             })

@@ -198,13 +198,18 @@ impl Sky {
 
     /// Linear-RGB radiance of the sky (and sun and moon disks) toward `dir` (unit).
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        if let Some(sun) = self.sun_radiance(dir) {
-            return sun;
-        }
-        match self.moon {
-            Some(m) if dir.dot(&m) > MOON_RADIUS_DEG.to_radians().cos() => MOON_RADIANCE,
-            _ => self.radiance_without_sun(dir),
-        }
+        self.disk_radiance(dir)
+            .unwrap_or_else(|| self.radiance_without_sun(dir))
+    }
+
+    /// The sun's radiance toward `dir` (unit) if it is in its disk, else the moon's if in
+    /// its; `None` for sky.
+    pub fn disk_radiance(&self, dir: &Vector3<f64>) -> Option<[f32; 3]> {
+        self.sun_radiance(dir).or_else(|| {
+            self.moon
+                .filter(|m| dir.dot(m) > MOON_RADIUS_DEG.to_radians().cos())
+                .map(|_| MOON_RADIANCE)
+        })
     }
 
     /// The sun disk's radiance toward `dir` (unit), limb-darkened and reddened along the air

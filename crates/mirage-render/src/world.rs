@@ -2,6 +2,7 @@
 //! with SIMD traversal whose rays carry `tmin`/`tmax`, which is exactly a segment query), an
 //! optional ground plane `y = 0` with a procedural material, and the sky.
 
+use crate::background::Background;
 use crate::mesh::Mesh;
 use crate::sky::Sky;
 use glam::Vec3A;
@@ -39,6 +40,9 @@ pub struct World {
     bvh: Option<CwBvh>,
     pub ground: Option<Ground>,
     pub sky: Sky,
+    /// What rays that leave see besides the sun and moon (the sky tabulated by
+    /// [`World::new`]).
+    pub background: Background,
 }
 
 fn v3a(v: &Vector3<f64>) -> Vec3A {
@@ -68,6 +72,7 @@ impl World {
             tris,
             bvh,
             ground,
+            background: Background::of_sky(&sky),
             sky,
         }
     }
@@ -117,6 +122,14 @@ impl World {
     }
 
     /// The geometric normal of a triangle, facing against `incoming`.
+    /// The radiance toward the unit `dir` from infinity: the sun's or the moon's disk, else
+    /// the background.
+    pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
+        self.sky
+            .disk_radiance(dir)
+            .unwrap_or_else(|| self.background.radiance(dir))
+    }
+
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
         let n = self.tris[triangle].compute_normal();
         let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);
@@ -164,7 +177,7 @@ impl World {
                 let fresnel = (0.02 + 0.6 * (1.0 - cos).powi(5)) as f32;
                 let reflected =
                     Vector3::new(incoming.x, (-incoming.y).max(0.03), incoming.z).normalize();
-                let sky = self.sky.radiance(&reflected);
+                let sky = self.radiance(&reflected);
                 let deep = self.sky.lit([0.01, 0.035, 0.05], &Vector3::y());
                 [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel)
             }

@@ -406,7 +406,7 @@ fn the_scene_places_the_moon_behind_the_sun() {
     let beside =
         mirage_render::sky::direction(2.0 + 1.05 * mirage_render::sky::MOON_RADIUS_DEG, 10.0);
     assert_ne!(sees(&beside), mirage_render::sky::MOON_RADIANCE);
-    assert_eq!(sees(&beside), w.sky.radiance_without_sun(&beside));
+    assert_eq!(sees(&beside), w.background.radiance(&beside));
     // An eclipse: the sun is in front.
     scene.geometry.sun_deg = Some((2.0, 10.0));
     let w = world(&scene).unwrap();
@@ -415,4 +415,83 @@ fn the_scene_places_the_moon_behind_the_sun() {
         Some(r.shade(&r.trace_direction(&moon))),
         w.sky.sun_radiance(&moon)
     );
+}
+
+#[test]
+fn samples_per_pixel_soften_edges_and_converge_to_a_supersampled_reference() {
+    let scene = solved("road");
+    let w = world(&scene).unwrap();
+    let (cw, ch) = (64u32, 36u32);
+    let camera = small(scene.camera, cw, ch);
+    let at = |spp: u32, camera: Camera| {
+        Renderer::of_scene(&w, &scene, camera, false)
+            .with_spp(spp)
+            .render(Aovs::default(), &|_| {})
+    };
+    let one = at(1, camera);
+    let four = at(4, camera);
+    // More distinct colours at 4 spp: edges take values between the sides'.
+    let distinct = |f: &Frame| {
+        f.color
+            .iter()
+            .map(|c| c.map(image_io::linear_to_srgb8))
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
+    };
+    eprintln!(
+        "distinct 8-bit colours: {} at 1 spp, {} at 4",
+        distinct(&one),
+        distinct(&four)
+    );
+    assert!(
+        distinct(&four) as f64 > 1.5 * distinct(&one) as f64,
+        "{} against {}",
+        distinct(&four),
+        distinct(&one)
+    );
+    // The reference: one centre sample per sub-pixel of an 8× larger image, box-filtered.
+    let k = 8u32;
+    let big = at(1, small(scene.camera, cw * k, ch * k));
+    let reference: Vec<[f32; 3]> = (0..ch)
+        .flat_map(|y| (0..cw).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let mut sum = [0.0f32; 3];
+            for j in 0..k {
+                for i in 0..k {
+                    let c = big.color[((y * k + j) * cw * k + x * k + i) as usize];
+                    (0..3).for_each(|c_| sum[c_] += c[c_]);
+                }
+            }
+            sum.map(|s| s / (k * k) as f32)
+        })
+        .collect();
+    let mean_error = |f: &Frame| {
+        f.color
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).sum::<f32>() / 3.0)
+            .sum::<f32>()
+            / f.color.len() as f32
+    };
+    let (e1, e4, e64) = (
+        mean_error(&one),
+        mean_error(&four),
+        mean_error(&at(64, camera)),
+    );
+    eprintln!("mean |Δ| from the 8× supersampled frame: {e1} at 1 spp, {e4} at 4, {e64} at 64");
+    assert!(e4 < 0.7 * e1 && e64 < 0.35 * e1, "{e1} {e4} {e64}");
+    assert!(e64 < 0.004, "{e64}");
+    // Edge pixels of the 64-spp frame hold intermediate values: not every pixel is one of
+    // the 1-spp frame's colours.
+    let ones: std::collections::BTreeSet<_> = one
+        .color
+        .iter()
+        .map(|c| c.map(|v| (v * 4096.0) as i32))
+        .collect();
+    let between = at(64, camera)
+        .color
+        .iter()
+        .filter(|c| !ones.contains(&c.map(|v| (v * 4096.0) as i32)))
+        .count();
+    assert!(between > 20, "{between}");
 }

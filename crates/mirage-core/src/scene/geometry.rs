@@ -3,7 +3,7 @@
 
 use super::raw::{RawCamera, RawCameraKey, RawMesh, RawScale, RawScene, S};
 use super::validate::Ctx;
-use super::{BUILTIN_GEOMETRY, CameraKey, Geometry, MeshRef, NamedCamera, SceneError};
+use super::{BUILTIN_GEOMETRY, CameraKey, Geometry, MAX_SPP, MeshRef, NamedCamera, SceneError};
 use crate::camera::Camera;
 use nalgebra::Vector3;
 use std::ops::Range;
@@ -128,10 +128,15 @@ impl Ctx<'_> {
             render.and_then(|r| r.moon_elevation_deg.as_ref()),
             render.and_then(|r| r.moon_azimuth_deg.as_ref()),
         )?;
+        let spp = match render.and_then(|r| r.spp.as_ref()) {
+            Some(v) => Some(self.count(v, "render.spp", MAX_SPP as i64)? as u32),
+            None => None,
+        };
         Ok(Geometry {
             builtin,
             sun_deg,
             moon_deg,
+            spp,
             meshes: self.meshes(&raw.meshes, base_dir)?,
             cameras: self.cameras(&raw.cameras, main, inside)?,
             camera_path: self.camera_path(&raw.camera_path, main, inside)?,

@@ -89,6 +89,9 @@ pub struct Geometry {
     /// Where the moon is, as `sun_deg` (`[render] moon_elevation_deg`, `moon_azimuth_deg`);
     /// no moon when neither is given.
     pub moon_deg: Option<(f64, f64)>,
+    /// Samples per pixel for final renders (`[render] spp`, 1–256); `None`: the renderer's
+    /// default.
+    pub spp: Option<u32>,
 }
 
 /// A mesh file placed in the world: scaled, then turned about `y`, then moved.
@@ -299,6 +302,9 @@ impl Scene {
         )
     }
 }
+
+/// The most samples per pixel a scene or a render may ask for.
+pub const MAX_SPP: u32 = 256;
 
 /// Names of the built-in geometries a scene may ask for in `[render] builtin`.
 pub const BUILTIN_GEOMETRY: &[&str] = &["road", "sea", "flat", "hull-down", "sunset"];

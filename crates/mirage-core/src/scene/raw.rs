@@ -34,6 +34,7 @@ pub(super) struct RawRender {
     pub(super) sun_azimuth_deg: Option<S<f64>>,
     pub(super) moon_elevation_deg: Option<S<f64>>,
     pub(super) moon_azimuth_deg: Option<S<f64>>,
+    pub(super) spp: Option<S<i64>>,
 }
 
 #[derive(Deserialize)]

@@ -86,6 +86,7 @@ impl Editor {
     /// straight ones in the Straight mode) to `path` (.png or .exr), with its STMap beside it.
     pub fn export(&mut self, path: PathBuf) {
         use mirage_render::output::{FrameFiles, ImageFormat, write_frame};
+        use mirage_render::render::DEFAULT_SPP;
         let s = &self.session.scene;
         let cam = Camera {
             width: s.camera.width,
@@ -93,6 +94,7 @@ impl Editor {
             ..self.camera
         };
         let frame = Renderer::of_scene(&self.world, s, cam, self.mode == ViewMode::Straight)
+            .with_spp(s.geometry.spp.unwrap_or(DEFAULT_SPP))
             .render(
                 Aovs {
                     depth: false,
