@@ -351,10 +351,10 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         })?,
         None => scene.camera,
     };
-    if frames.is_some() && scene.geometry.camera_path.is_empty() {
-        return Err(input(
-            "field `--frames`: the scene has no [[camera_path]] keyframes",
-        ));
+    if args.gpu && scene.field.turbulence.is_some() {
+        eprintln!(
+            "mirage: note: --gpu renders the mean field; the shimmer of [atmosphere.turbulence] is drawn by the CPU renderer only"
+        );
     }
     let world = world(&scene).map_err(input)?;
     let mut backend = Backend::new(args.gpu, &world)?;
@@ -368,13 +368,26 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         c
     };
     let marks = markers(&scene);
-    let jobs: Vec<(Camera, PathBuf)> = match frames {
+    // Frame f is seen at f / fps seconds (the shimmer's time); without keyframes the camera
+    // stands still.
+    let fps = scene.geometry.fps;
+    let jobs: Vec<(Camera, PathBuf, f64)> = match frames {
         Some((a, b)) => (a..=b)
-            .map(|f| (sized(scene.camera_at_frame(f)), frame_path(&args.out, f)))
+            .map(|f| {
+                let camera = if scene.geometry.camera_path.is_empty() {
+                    base_camera
+                } else {
+                    scene.camera_at_frame(f)
+                };
+                (sized(camera), frame_path(&args.out, f), f as f64 / fps)
+            })
             .collect(),
-        None => vec![(sized(base_camera), args.out.clone())],
+        None => vec![(sized(base_camera), args.out.clone(), 0.0)],
     };
-    for (camera, out) in jobs {
+    for (camera, out, time_s) in jobs {
+        if let Some(t) = &mut scene.field.turbulence {
+            t.time_s = time_s;
+        }
         let t0 = Instant::now();
         let label = out
             .file_name()
@@ -405,6 +418,54 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Frames of a demo's shimmer animation.
+const ANIMATION_FRAMES: i64 = 16;
+
+/// The curved view of `scene`'s shimmer over [`ANIMATION_FRAMES`] frames at its fps, at a
+/// quarter of `camera`'s size and two samples a pixel, as an animated PNG.
+fn shimmer_animation(
+    world: &World,
+    scene: &Scene,
+    camera: Camera,
+    out: &Path,
+) -> Result<(), Failure> {
+    let small = Camera {
+        width: (camera.width / 4).max(1),
+        height: (camera.height / 4).max(1),
+        ..camera
+    };
+    let mut seen = scene.clone();
+    let mut frames = Vec::new();
+    for f in 0..ANIMATION_FRAMES {
+        if let Some(t) = &mut seen.field.turbulence {
+            t.time_s = f as f64 / scene.geometry.fps;
+        }
+        frames.push(
+            render_view(
+                world,
+                &seen,
+                View {
+                    camera: small,
+                    straight: false,
+                    dispersion: false,
+                    aovs: Aovs::default(),
+                    spp: 2,
+                    label: "shimmer",
+                    limit_s: DEFAULT_TIME_LIMIT_S,
+                },
+            )?
+            .color,
+        );
+    }
+    Ok(mirage_render::image_io::write_apng(
+        out,
+        small.width as usize,
+        small.height as usize,
+        &frames,
+        scene.geometry.fps,
+    )?)
 }
 
 pub struct DemoArgs {
@@ -457,11 +518,15 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
                 limit_s: DEFAULT_TIME_LIMIT_S,
             },
         )?;
-        let files = [
+        let mut files = vec![
             format!("{name}-straight.png"),
             format!("{name}-curved.png"),
             format!("{name}-overlay.png"),
         ];
+        if scene.field.turbulence.is_some() {
+            files.push(format!("{name}-shimmer.png"));
+            shimmer_animation(&world, &scene, camera, &args.out.join(&files[3]))?;
+        }
         let png = FrameFiles::plain(ImageFormat::Png);
         write_frame(&straight, &args.out.join(&files[0]), png, None)?;
         write_frame(&curved, &args.out.join(&files[1]), png, None)?;
@@ -481,14 +546,21 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
             scene.pairs.len()
         );
         html += &format!(
-            "<h2>{caption}</h2><p>straight · curved · curved with markers</p><p>{}</p>\n",
+            "<h2>{caption}</h2><p>straight · curved · curved with markers{}</p><p>{}</p>\n",
+            if files.len() > 3 {
+                " · the shimmer, animated"
+            } else {
+                ""
+            },
             files
                 .iter()
                 .map(|f| format!("<img src=\"{f}\" alt=\"{f}\">"))
                 .collect::<String>()
         );
         md += &format!(
-            "## {caption}\n\n| straight | curved | with markers |\n|---|---|---|\n| {} |\n\n",
+            "## {caption}\n\n| straight | curved | with markers |{} \n|---|---|---|{}\n| {} |\n\n",
+            if files.len() > 3 { " shimmer |" } else { "" },
+            if files.len() > 3 { "---|" } else { "" },
             files
                 .iter()
                 .map(|f| format!("![{f}]({f})"))

@@ -650,12 +650,29 @@ fn demo_solves_and_renders_every_built_in_scene_with_an_index() {
     ]);
     assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
     let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
-    for name in ["road", "sea", "fata-morgana", "flat"] {
-        for kind in ["straight", "curved", "overlay"] {
+    for name in ["road", "sea", "fata-morgana", "flat", "hull-down", "sunset"] {
+        for kind in ["straight", "curved", "overlay", "shimmer"] {
             let f = format!("{name}-{kind}.png");
             assert!(dir.path().join(&f).exists() && html.contains(&f), "{f}");
         }
     }
+    // The shimmer is an animated PNG whose frames move (decoded with the png crate).
+    let file = std::fs::File::open(dir.path().join("road-shimmer.png")).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let frames = reader.info().animation_control().unwrap().num_frames;
+    assert_eq!(frames, 16);
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let mut decoded = Vec::new();
+    for _ in 0..frames {
+        reader.next_frame(&mut buf).unwrap();
+        decoded.push(buf.clone());
+    }
+    assert!(
+        decoded.windows(2).any(|w| w[0] != w[1]),
+        "the road's shimmer moves"
+    );
     assert!(dir.path().join("index.md").exists());
 }
 

@@ -229,3 +229,30 @@ fn the_editor_window_matches_its_snapshot() {
     // Rendered by wgpu (lavapipe in CI); accept a deliberate change with scripts/accept-golden.sh.
     h.snapshot("sea_editor");
 }
+
+#[test]
+fn the_play_toggle_runs_the_shimmer_and_the_view_follows() {
+    let mut h = harness(editor("road"));
+    assert!(h.state().session.scene.field.turbulence.is_some());
+    assert_eq!(h.state().time_s, 0.0);
+    // The toggle is there for a shimmering scene; clicking it plays.
+    h.get_by_label("Play shimmer").click();
+    h.run_steps(4);
+    assert!(h.state().playing);
+    let t = h.state().time_s;
+    assert!(t > 0.0, "{t}");
+    // The view is redrawn for the new time: its key moved on, and the CPU renders it.
+    let rect = h.state().viewport_rect().unwrap();
+    let size = [rect.width() as usize, rect.height() as usize];
+    let key = h.state().view_key(size);
+    h.run_steps(2);
+    assert!(h.state().time_s > t);
+    assert_ne!(h.state().view_key(size), key);
+    assert!(!h.state().on_gpu());
+    // Stopped, time stands.
+    h.get_by_label("Play shimmer").click();
+    h.run_steps(2);
+    let stopped = h.state().time_s;
+    h.run_steps(3);
+    assert_eq!(h.state().time_s, stopped);
+}

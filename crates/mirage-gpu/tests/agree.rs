@@ -238,8 +238,11 @@ fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
     );
 }
 
+/// The demo solved, without its shimmer (the GPU draws the mean field).
 fn solved(name: &str) -> Scene {
-    mirage_render::demo::scene(name).unwrap().solved().unwrap()
+    let mut scene = mirage_render::demo::scene(name).unwrap().solved().unwrap();
+    scene.field = scene.field.mean();
+    scene
 }
 
 #[test]

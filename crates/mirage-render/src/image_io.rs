@@ -168,6 +168,35 @@ pub fn write_exr_channels(
     })
 }
 
+/// Writes frames of linear RGB (all `width × height`) as an animated PNG (APNG, shown by
+/// every current browser) at `fps`, looping.
+pub fn write_apng(
+    path: &Path,
+    width: usize,
+    height: usize,
+    frames: &[Vec<[f32; 3]>],
+    fps: f64,
+) -> Result<(), FileError> {
+    check_finite(path, frames.iter().flatten().flatten().copied())?;
+    let fail = |e: png::EncodingError| FileError::write(path, e);
+    atomically(path, |tmp| {
+        let file = std::fs::File::create(tmp).map_err(|e| FileError::write(path, e))?;
+        let mut encoder =
+            png::Encoder::new(std::io::BufWriter::new(file), width as u32, height as u32);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_animated(frames.len() as u32, 0).map_err(fail)?;
+        let delay = (1000.0 / fps).round().clamp(1.0, 65_535.0) as u16;
+        encoder.set_frame_delay(delay, 1000).map_err(fail)?;
+        let mut writer = encoder.write_header().map_err(fail)?;
+        for frame in frames {
+            let bytes: Vec<u8> = frame.iter().flat_map(|p| p.map(linear_to_srgb8)).collect();
+            writer.write_image_data(&bytes).map_err(fail)?;
+        }
+        writer.finish().map_err(fail)
+    })
+}
+
 /// Writes linear RGB as an OpenEXR (`R`, `G`, `B`).
 pub fn write_exr(path: &Path, image: &Rgb, options: ExrOptions) -> Result<(), FileError> {
     write_exr_channels(

@@ -15,7 +15,8 @@
 use crate::world::{Ground, World};
 use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
-use mirage_core::field::IndexField;
+use mirage_core::field::turbulence::Bend;
+use mirage_core::field::{IndexField, Turbulence};
 use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
 use mirage_core::scene::{MAX_SPP, Scene};
 use nalgebra::Vector3;
@@ -281,6 +282,99 @@ impl PathTable {
     }
 }
 
+/// Grid spacing of the shimmer's bends, pixels: eddies span tens of pixels at the distances
+/// where shimmer shows, so their bending is smooth across four.
+pub const SHIMMER_GRID_PX: u32 = 4;
+/// Integration steps of each grid ray's bend.
+pub const SHIMMER_SAMPLES: usize = 48;
+/// Pieces the bent stretch of a path is walked in at least.
+const SHIMMER_PIECES: f64 = 6.0;
+
+/// The heat shimmer of a frame: the first-order bends ([`Turbulence::bend`]) of the mean paths
+/// through a grid of image points every [`SHIMMER_GRID_PX`], interpolated for every sample
+/// between them.
+struct Shimmer {
+    camera: Camera,
+    cols: usize,
+    rows: usize,
+    bends: Vec<Bend>,
+}
+
+impl Shimmer {
+    /// The bends of the paths `line` gives for the grid's directions.
+    fn new(
+        turbulence: &Turbulence,
+        earth: &Earth,
+        camera: &Camera,
+        line: &(dyn Fn(&Vector3<f64>) -> Polyline + Sync),
+    ) -> Shimmer {
+        let g = SHIMMER_GRID_PX;
+        let cols = (camera.width / g + 2) as usize;
+        let rows = (camera.height / g + 2) as usize;
+        let pinhole = camera.pinhole();
+        let bends = (0..cols * rows)
+            .into_par_iter()
+            .map(|k| {
+                let (i, j) = ((k % cols) as u32, (k / cols) as u32);
+                let dir = pinhole.direction((i * g) as f64, (j * g) as f64);
+                let path = line(&dir);
+                turbulence.bend(earth, &path.points, SHIMMER_SAMPLES, f64::INFINITY)
+            })
+            .collect();
+        Shimmer {
+            camera: *camera,
+            cols,
+            rows,
+            bends,
+        }
+    }
+
+    /// `line` bent by the shimmer of the grid rays around `dir`.
+    fn bend(&self, line: Polyline, dir: &Vector3<f64>) -> Polyline {
+        let Some([px, py]) = self.camera.project(&(self.camera.position() + dir)) else {
+            return line;
+        };
+        let g = SHIMMER_GRID_PX as f64;
+        let fx = (px / g).clamp(0.0, (self.cols - 1) as f64 - 1e-9);
+        let fy = (py / g).clamp(0.0, (self.rows - 1) as f64 - 1e-9);
+        let (i, j) = (fx.floor() as usize, fy.floor() as usize);
+        let (wx, wy) = (fx - i as f64, fy - j as f64);
+        let node = |di: usize, dj: usize| &self.bends[(j + dj) * self.cols + i + di];
+        let corners = [
+            (node(0, 0), (1.0 - wx) * (1.0 - wy)),
+            (node(1, 0), wx * (1.0 - wy)),
+            (node(0, 1), (1.0 - wx) * wy),
+            (node(1, 1), wx * wy),
+        ];
+        let span = corners.iter().map(|c| c.0.span_m()).fold(0.0, f64::max);
+        if span == 0.0 {
+            return line;
+        }
+        let at = |s: f64| {
+            corners
+                .iter()
+                .fold(Vector3::zeros(), |acc, (b, w)| acc + b.at(s) * *w)
+        };
+        let piece = span / SHIMMER_PIECES;
+        let mut points = vec![line.points[0]];
+        let mut s = 0.0;
+        for w in line.points.windows(2) {
+            let len = (w[1] - w[0]).norm();
+            let inside = (span - s).clamp(0.0, len);
+            let n = ((inside / piece).ceil() as usize).clamp(1, 64);
+            for k in 1..=n {
+                let t = k as f64 / n as f64;
+                points.push(w[0] + (w[1] - w[0]) * t + at(s + len * t));
+            }
+            s += len;
+        }
+        Polyline {
+            points,
+            stop: line.stop,
+        }
+    }
+}
+
 /// How rays leave the camera.
 enum Rays {
     Straight,
@@ -298,6 +392,7 @@ pub struct Renderer<'a> {
     /// Samples per pixel (1 unless [`Renderer::with_spp`] sets more).
     pub spp: u32,
     rays: Rays,
+    shimmer: Option<Shimmer>,
 }
 
 /// Samples per pixel of final renders (`mirage render`, `demo`, the editor's export) where
@@ -384,9 +479,12 @@ impl<'a> Renderer<'a> {
         camera: Camera,
         straight: bool,
     ) -> Renderer<'a> {
+        // A shimmering field's mean paths come from the table and are bent to first order;
+        // with 3D terms as well, every pixel is traced through the whole field.
+        let mean = field.mean();
         let rays = if straight {
             Rays::Straight
-        } else if field.is_stratified()
+        } else if mean.is_stratified()
             && (field.earth == Earth::Flat || camera.position().xz().norm() <= TABLE_AXIS_M)
         {
             // The table's paths leave from the vertical through the origin and turn about it:
@@ -403,7 +501,7 @@ impl<'a> Renderer<'a> {
                     .fold(0.0, f64::max)
             });
             Rays::Table(PathTable::new(
-                field,
+                &mean,
                 params,
                 &settings,
                 &camera,
@@ -411,6 +509,15 @@ impl<'a> Renderer<'a> {
             ))
         } else {
             Rays::PerPixel
+        };
+        let shimmer = match (&field.turbulence, &rays) {
+            (Some(t), Rays::Table(table)) => {
+                let origin = camera.position();
+                Some(Shimmer::new(t, &field.earth, &camera, &|d| {
+                    table.polyline(&origin, d)
+                }))
+            }
+            _ => None,
         };
         Renderer {
             world,
@@ -420,6 +527,7 @@ impl<'a> Renderer<'a> {
             camera,
             spp: 1,
             rays,
+            shimmer,
         }
     }
 
@@ -467,7 +575,13 @@ impl<'a> Renderer<'a> {
     pub fn trace_direction(&self, dir: &Vector3<f64>) -> Outcome {
         let line = match &self.rays {
             Rays::Straight => self.straight_line(dir),
-            Rays::Table(table) => table.polyline(&self.camera.position(), dir),
+            Rays::Table(table) => {
+                let line = table.polyline(&self.camera.position(), dir);
+                match &self.shimmer {
+                    Some(s) => s.bend(line, dir),
+                    None => line,
+                }
+            }
             Rays::PerPixel => match trace::<f64>(
                 self.field,
                 self.params,

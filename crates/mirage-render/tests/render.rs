@@ -495,3 +495,73 @@ fn samples_per_pixel_soften_edges_and_converge_to_a_supersampled_reference() {
         .count();
     assert!(between > 20, "{between}");
 }
+
+#[test]
+fn shimmer_moves_smoothly_in_time_and_is_the_seeds_own() {
+    let mut scene = solved("road");
+    let camera = small(scene.camera, 96, 54);
+    let w = world(&scene).unwrap();
+    let frame = |scene: &Scene, t: f64, straight: bool| {
+        let mut seen = scene.clone();
+        if let Some(turbulence) = &mut seen.field.turbulence {
+            turbulence.time_s = t;
+        }
+        Renderer::of_scene(&w, &seen, camera, straight).render(Aovs::default(), &|_| {})
+    };
+    // The demo's own shimmer off: the mean field's frame.
+    scene.field = scene.field.mean();
+    let still = frame(&scene, 0.0, false);
+    scene.field.turbulence = Some(mirage_core::field::Turbulence::new(
+        4e-6,
+        0.3,
+        [0.3, 0.0, 0.0],
+        0.5,
+        1,
+    ));
+    let mad = |a: &Frame, b: &Frame| {
+        a.color
+            .iter()
+            .zip(&b.color)
+            .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).abs()).sum::<f32>())
+            .sum::<f32>()
+            / a.color.len() as f32
+    };
+    let frames: Vec<Frame> = (0..6)
+        .map(|f| frame(&scene, f as f64 / 24.0, false))
+        .collect();
+    // Frames differ, and consecutive ones less than frames further apart.
+    let near = mad(&frames[0], &frames[1]);
+    let far = mad(&frames[0], &frames[5]);
+    eprintln!("shimmer: mean |Δ| {near} between consecutive frames, {far} five apart");
+    assert!(near > 0.0 && far > 2.0 * near, "{near} {far}");
+    // The shimmer moves the picture but keeps it: close to the still frame.
+    assert!(mad(&frames[0], &still) < 0.05);
+    // The same seed gives the same frames; another seed others.
+    assert_eq!(frame(&scene, 2.0 / 24.0, false).color, frames[2].color);
+    let mut other = scene.clone();
+    other.field.turbulence = Some(mirage_core::field::Turbulence::new(
+        4e-6,
+        0.3,
+        [0.3, 0.0, 0.0],
+        0.5,
+        2,
+    ));
+    assert_ne!(frame(&other, 0.0, false).color, frames[0].color);
+    // Straight rays see no air: their frames are all the same.
+    assert_eq!(
+        frame(&scene, 0.0, true).color,
+        frame(&scene, 0.2, true).color
+    );
+    // No strength, no shimmer: the still frame.
+    let mut calm = scene.clone();
+    calm.field.turbulence = Some(mirage_core::field::Turbulence::new(
+        0.0,
+        0.3,
+        [0.3, 0.0, 0.0],
+        0.5,
+        1,
+    ));
+    assert_eq!(frame(&calm, 0.5, false).color, still.color);
+    // The solver works on the mean field.
+    assert!(scene.problem().field.turbulence.is_none());
+}

@@ -1,7 +1,8 @@
 //! Refractive-index fields `n(x)` with exact gradients `∇n(x)`.
 //!
 //! An [`IndexField`] is one altitude model ([`Model`]) plus any number of localized 3D
-//! [`Bump`]s. Every field is parametric: [`IndexField::param_specs`] lists the parameters in the
+//! [`Bump`]s, and optionally the heat shimmer of a [`Turbulence`] (not solved for: see
+//! [`IndexField::mean`]). Every field is parametric: [`IndexField::param_specs`] lists the parameters in the
 //! order the evaluation functions take them, with defaults and the bounds the solvers respect.
 //! Parameter values are always the *effective* ones that enter the model equations directly;
 //! [`ParamSpec::scale`] is only the optimizer's internal scaling (thesis ch. 5).
@@ -17,16 +18,18 @@ mod layered;
 mod logistic;
 mod profile;
 mod standard;
+pub mod turbulence;
 
 pub use apm::{Apm, Pressure};
 pub use bump::Bump;
 pub use layered::Layered;
 pub use profile::{Profile, ProfileError};
 pub use standard::Standard;
+pub use turbulence::Turbulence;
 
 use crate::air::{IndexFormula, Light};
 use crate::earth::Earth;
-use crate::real::Real;
+use crate::real::{Real, re3};
 use nalgebra::Vector3;
 
 /// One parameter of a field: its name, default and bounds (effective values) and the factor
@@ -112,6 +115,8 @@ pub struct IndexField {
     pub bumps: Vec<Bump>,
     /// What the altitude model's `h` is measured from.
     pub earth: Earth,
+    /// Heat shimmer added to `n`, at its own time.
+    pub turbulence: Option<Turbulence>,
 }
 
 /// A parameter vector that makes the field unphysical over the scene.
@@ -130,6 +135,16 @@ impl IndexField {
             model,
             bumps: Vec::new(),
             earth: Earth::Flat,
+            turbulence: None,
+        }
+    }
+
+    /// The field without its shimmer: what the solver, the diagnostics and the renderer's
+    /// path tables work on.
+    pub fn mean(&self) -> IndexField {
+        IndexField {
+            turbulence: None,
+            ..self.clone()
         }
     }
 
@@ -178,7 +193,7 @@ impl IndexField {
 
     /// Whether `n` depends on altitude alone, so rays stay in their vertical plane.
     pub fn is_stratified(&self) -> bool {
-        self.bumps.is_empty()
+        self.bumps.is_empty() && self.turbulence.is_none()
     }
 
     /// Interface heights where `n` jumps, for fields traced by Snell's law instead of the ODE.
@@ -217,6 +232,13 @@ impl IndexField {
             let (dn, g) = b.index_and_gradient(*amp, x);
             n += dn;
             grad += g;
+        }
+        if let Some(t) = &self.turbulence {
+            // Evaluated on the real position: no parameter enters it, and the solver never
+            // sees it (it works on `mean`).
+            let (dn, g) = t.delta_n(&self.earth, &re3(x));
+            n += T::cst(dn);
+            grad += g.map(T::cst);
         }
         (n, grad)
     }

@@ -1,10 +1,12 @@
 //! The [`IndexField`] from `[atmosphere]`: the model, its own keys, and the bumps.
 
 use super::SceneError;
-use super::raw::{RawAtmosphere, RawBump, S};
+use super::raw::{RawAtmosphere, RawBump, RawTurbulence, S};
 use super::validate::Ctx;
 use crate::air::{IndexFormula, Light, WAVELENGTH_RANGE_NM};
-use crate::field::{Apm, Bump, IndexField, Layered, Model, Pressure, Profile, Standard};
+use crate::field::{
+    Apm, Bump, IndexField, Layered, Model, Pressure, Profile, Standard, Turbulence,
+};
 use std::path::Path;
 
 /// A model a scene file can name.
@@ -81,7 +83,62 @@ impl Ctx<'_> {
         }
         let mut field = IndexField::new((model.build)(self, atm, base_dir)?);
         field.bumps = self.bumps(&atm.bumps)?;
+        field.turbulence = match &atm.turbulence {
+            Some(t) => Some(self.turbulence(t.get_ref())?),
+            None => None,
+        };
         Ok(field)
+    }
+
+    /// `[atmosphere.turbulence]`: defaults scale 0.5 m, no wind, height 1 m, seed 0.
+    fn turbulence(&self, t: &RawTurbulence) -> Result<Turbulence, SceneError> {
+        let at = |k: &str| format!("atmosphere.turbulence.{k}");
+        let within = |v: &S<f64>, key: &str, lo: f64, hi: f64, what: &str| {
+            let x = self.finite(v, &at(key))?;
+            if (lo..=hi).contains(&x) {
+                Ok(x)
+            } else {
+                Err(self.err(
+                    v.span(),
+                    &at(key),
+                    format!("{x} is outside [{lo}, {hi}] ({what})"),
+                ))
+            }
+        };
+        let strength = within(&t.strength, "strength", 0.0, 1e-4, "rms Δn of air")?;
+        let scale_m = match &t.scale_m {
+            Some(v) => within(v, "scale_m", 1e-3, 1e4, "metres")?,
+            None => 0.5,
+        };
+        let height_m = match &t.height_m {
+            Some(v) => within(v, "height_m", 1e-3, 1e5, "metres")?,
+            None => 1.0,
+        };
+        let wind_m_s = match &t.wind_m_s {
+            Some(v) => {
+                let w = self.point(v, &at("wind_m_s"))?;
+                if w.norm() > 200.0 {
+                    return Err(self.err(
+                        v.span(),
+                        &at("wind_m_s"),
+                        format!(
+                            "{:.1} m/s is faster than any wind (200 m/s at most)",
+                            w.norm()
+                        ),
+                    ));
+                }
+                w.into()
+            }
+            None => [0.0; 3],
+        };
+        let seed = match &t.seed {
+            Some(v) if *v.get_ref() < 0 => {
+                return Err(self.err(v.span(), &at("seed"), "must be 0 or more".into()));
+            }
+            Some(v) => *v.get_ref() as u64,
+            None => 0,
+        };
+        Ok(Turbulence::new(strength, scale_m, wind_m_s, height_m, seed))
     }
 
     fn apm(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {

@@ -132,11 +132,26 @@ impl Ctx<'_> {
             Some(v) => Some(self.count(v, "render.spp", MAX_SPP as i64)? as u32),
             None => None,
         };
+        let fps = match render.and_then(|r| r.fps.as_ref()) {
+            Some(v) => {
+                let f = self.positive(v, "render.fps")?;
+                if f > 1000.0 {
+                    return Err(self.err(
+                        v.span(),
+                        "render.fps",
+                        format!("{f} is over 1000 frames per second"),
+                    ));
+                }
+                f
+            }
+            None => 24.0,
+        };
         Ok(Geometry {
             builtin,
             sun_deg,
             moon_deg,
             spp,
+            fps,
             meshes: self.meshes(&raw.meshes, base_dir)?,
             cameras: self.cameras(&raw.cameras, main, inside)?,
             camera_path: self.camera_path(&raw.camera_path, main, inside)?,

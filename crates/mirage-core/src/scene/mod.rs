@@ -92,6 +92,9 @@ pub struct Geometry {
     /// Samples per pixel for final renders (`[render] spp`, 1–256); `None`: the renderer's
     /// default.
     pub spp: Option<u32>,
+    /// Frames per second of sequences (`[render] fps`, default 24): frame `f` is seen at
+    /// `f / fps` seconds, which moves the shimmer.
+    pub fps: f64,
 }
 
 /// A mesh file placed in the world: scaled, then turned about `y`, then moved.
@@ -166,7 +169,8 @@ impl Scene {
     /// The solver's problem for this scene.
     pub fn problem(&self) -> Problem {
         Problem {
-            field: self.field.clone(),
+            // The solver works on the mean field: the shimmer is not designed.
+            field: self.field.mean(),
             camera: self.camera.position(),
             pairs: self.pairs.iter().map(|p| p.pair).collect(),
             settings: self.settings,

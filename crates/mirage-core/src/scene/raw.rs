@@ -35,6 +35,7 @@ pub(super) struct RawRender {
     pub(super) moon_elevation_deg: Option<S<f64>>,
     pub(super) moon_azimuth_deg: Option<S<f64>>,
     pub(super) spp: Option<S<i64>>,
+    pub(super) fps: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -88,6 +89,17 @@ pub(super) struct RawAtmosphere {
     pub(super) co2_ppm: Option<S<f64>>,
     #[serde(default)]
     pub(super) bumps: Vec<S<RawBump>>,
+    pub(super) turbulence: Option<S<RawTurbulence>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawTurbulence {
+    pub(super) strength: S<f64>,
+    pub(super) scale_m: Option<S<f64>>,
+    pub(super) wind_m_s: Option<S<[f64; 3]>>,
+    pub(super) height_m: Option<S<f64>>,
+    pub(super) seed: Option<S<i64>>,
 }
 
 #[derive(Deserialize)]

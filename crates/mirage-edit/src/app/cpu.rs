@@ -115,13 +115,12 @@ impl Editor {
             ..self.camera
         };
         let s = &self.session.scene;
-        let (world, field, params, settings, mode) = (
-            self.world.clone(),
-            s.field.clone(),
-            s.params.clone(),
-            s.settings,
-            self.mode,
-        );
+        let mut field = s.field.clone();
+        if let Some(t) = &mut field.turbulence {
+            t.time_s = self.time_s;
+        }
+        let (world, params, settings, mode) =
+            (self.world.clone(), s.params.clone(), s.settings, self.mode);
         let (tx, rx) = channel();
         let repaint = ctx.clone();
         let stop = cancel.clone();

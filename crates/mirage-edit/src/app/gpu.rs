@@ -54,6 +54,8 @@ impl Editor {
                 .as_ref()
                 .is_none_or(|(w, on_gpu)| !Arc::ptr_eq(w, &self.world) || on_gpu.is_some())
         }) && mirage_gpu::GpuField::supports(&self.session.scene.field)
+            // The GPU draws the mean field: a playing shimmer is the CPU renderer's.
+            && !(self.playing && self.session.scene.field.turbulence.is_some())
     }
 
     /// The view by the GPU: the straight view rasterized whenever the camera (or the view's

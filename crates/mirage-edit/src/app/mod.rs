@@ -65,6 +65,10 @@ pub struct Editor {
     pub camera: Camera,
     pub mode: ViewMode,
     pub show: Markers,
+    /// The shimmer plays: its time runs on with the clock (the CPU renderer draws it).
+    pub playing: bool,
+    /// The shimmer's time, s.
+    pub time_s: f64,
 
     // The viewport: where it is and what the pointer holds, and its picture by the CPU
     // renderer or, where eframe runs on wgpu, by the GPU.
@@ -100,6 +104,8 @@ impl Editor {
             session,
             world: Arc::new(world),
             mode: ViewMode::Curved,
+            playing: false,
+            time_s: 0.0,
             show: Markers {
                 destinations: true,
                 sources: true,
@@ -126,6 +132,10 @@ impl Editor {
     /// The whole editor inside `ui`.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         if self.session.poll() || self.session.solving() {
+            ui.ctx().request_repaint();
+        }
+        if self.playing && self.session.scene.field.turbulence.is_some() {
+            self.time_s += ui.input(|i| i.stable_dt).min(0.1) as f64;
             ui.ctx().request_repaint();
         }
         self.keys(ui);

@@ -135,6 +135,11 @@ impl Editor {
             }
         }
         ui.separator();
+        if self.session.scene.field.turbulence.is_some() {
+            ui.checkbox(&mut self.playing, "Play shimmer")
+                .on_hover_text("run the shimmer's time (drawn by the CPU renderer)");
+            ui.separator();
+        }
         ui.heading("Markers");
         ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.show.destinations, "destinations");

@@ -71,7 +71,7 @@ impl Editor {
     }
 
     /// What the viewport's picture shows, at `size` pixels: equal keys, equal pictures.
-    pub(super) fn view_key(&self, size: [usize; 2]) -> u64 {
+    pub fn view_key(&self, size: [usize; 2]) -> u64 {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
         for v in self
@@ -85,6 +85,7 @@ impl Editor {
             v.to_bits().hash(&mut h);
         }
         self.camera.fov_y_deg.to_bits().hash(&mut h);
+        self.time_s.to_bits().hash(&mut h);
         (self.mode as u8).hash(&mut h);
         size.hash(&mut h);
         h.finish()
