@@ -37,14 +37,18 @@ for bench in sorted(p.parent.parent for p in root.glob("path_10km/*/new/estimate
 
 frames = {}
 for bench in sorted(p.parent.parent for p in root.glob("frame_1280x720/*/new/estimates.json")):
-    scene, mode = bench.name.rsplit("_", 1)
-    frames.setdefault(scene, {})[mode] = median_ms(bench)
+    parts = bench.name.split("_")
+    if len(parts) != 3:
+        continue
+    scene, mode, spp = parts
+    frames.setdefault(scene, {})[f"{mode}/{spp}"] = median_ms(bench)
 if frames:
     print()
-    print("| demo | straight frame | curved frame | curved / straight | curved rays/s | editor preview 320×180 |")
-    print("|---|---|---|---|---|---|")
+    print("| demo | straight | curved | straight 4 spp | curved 4 spp | curved / straight, 4 spp | shimmer 4 spp | curved over the sphere | editor preview 320×180 |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    cell = lambda v, f="{:.0f} ms": f.format(v) if v else "–"
     for scene, m in sorted(frames.items()):
-        s, c, p = m.get("straight"), m.get("curved"), m.get("preview320")
-        if s and c:
-            preview = f"{p:.1f} ms" if p else "–"
-            print(f"| {scene} | {s:.0f} ms | {c:.0f} ms | {c / s:.2f}× | {1280 * 720 / (c / 1e3) / 1e6:.2f} M | {preview} |")
+        s1, c1 = m.get("straight/1spp"), m.get("curved/1spp")
+        s4, c4 = m.get("straight/4spp"), m.get("curved/4spp")
+        ratio = f"{c4 / s4:.2f}×" if s4 and c4 else "–"
+        print(f"| {scene} | {cell(s1)} | {cell(c1)} | {cell(s4)} | {cell(c4)} | {ratio} | {cell(m.get('shimmer/4spp'))} | {cell(m.get('curved-sphere/1spp'))} | {cell(m.get('preview320/1spp'), '{:.1f} ms')} |")
