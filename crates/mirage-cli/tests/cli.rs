@@ -1282,3 +1282,36 @@ fn exr_layers_put_beauty_depth_and_stmap_in_one_zip_file_half_or_full() {
         assert!(String::from_utf8_lossy(&o.stderr).contains(flag));
     }
 }
+
+#[test]
+fn a_bad_environment_map_exits_2_naming_the_file_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("junk.exr"), "not an exr").unwrap();
+    for (env, needle) in [
+        ("environment = \"none.hdr\"", "none.hdr"),
+        ("environment = \"junk.exr\"", "junk.exr"),
+        (
+            "environment_intensity = 2.0",
+            "render.environment_intensity",
+        ),
+    ] {
+        let scene = dir.path().join("env.toml");
+        std::fs::write(
+            &scene,
+            format!("{GOOD}[render]\nbuiltin = \"sea\"\n{env}\n"),
+        )
+        .unwrap();
+        let o = render_to(
+            scene.to_str().unwrap(),
+            &dir.path().join("out.png"),
+            &["--width", "16", "--height", "9"],
+        );
+        assert_eq!(code(&o), 2, "{env}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains(needle) && e.contains("env.toml:16:"),
+            "{env}: {e}"
+        );
+        assert!(!dir.path().join("out.png").exists());
+    }
+}

@@ -91,7 +91,11 @@ pub struct StraightBlock {
     pub ground: u32,
     /// The sphere's radius (m), or 0 for the flat Earth.
     pub radius_m: f32,
-    pub pad: [u32; 2],
+    /// 1 where an environment map lights the scene (through `sh`), 0 for the analytic sky.
+    pub environment: u32,
+    pub pad: u32,
+    /// The environment's cosine-convolved spherical harmonics (xyz; `w` unused).
+    pub sh: [[f32; 4]; 9],
 }
 
 /// `View` in `probe.wgsl`.
@@ -173,7 +177,7 @@ mod tests {
                 "View",
                 offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, moon_direction,
                     moon_cos_radius, sun_tau, plain_color,
-                    haze_m, ground, radius_m),
+                    haze_m, ground, radius_m, environment, sh),
                 size_of::<StraightBlock>(),
             ),
             (

@@ -33,6 +33,7 @@ pub struct GpuWorld {
     sun: Vector3<f64>,
     moon: Option<Vector3<f64>>,
     tau: [f64; 3],
+    environment: Option<[[f32; 3]; 9]>,
     ground: Option<Ground>,
     bounds: Option<([f32; 3], [f32; 3])>,
 }
@@ -101,7 +102,11 @@ impl GpuWorld {
             bytes.resize(bytes.len().max(32), 0);
             buffer_with(device, label, &bytes, wgpu::BufferUsages::STORAGE)
         };
-        let background = &world.background;
+        // A map wider than the device's textures is halved (box filter) until it fits.
+        let background = world
+            .background
+            .fitting(limits.max_texture_dimension_2d as usize);
+        let background = &background;
         let (w, h) = (background.width as u32, background.height as u32);
         let sky: Vec<u8> = background
             .texels
@@ -140,6 +145,7 @@ impl GpuWorld {
             sun: world.sky.sun,
             moon: world.sky.moon,
             tau: world.sky.tau,
+            environment: world.environment,
             ground: world.ground,
             bounds: world.bounds(),
         })
@@ -271,7 +277,12 @@ impl Raster {
         let block = StraightBlock {
             camera: CameraBlock::new(camera, s_max_m),
             sun_direction: [sun.x, sun.y, sun.z],
-            sun_cos_radius: SUN_RADIUS_DEG.to_radians().cos() as f32,
+            // An environment map has its own sun.
+            sun_cos_radius: if world.environment.is_some() {
+                2.0
+            } else {
+                SUN_RADIUS_DEG.to_radians().cos() as f32
+            },
             moon_direction: moon.map_or([0.0; 3], |m| [m.x, m.y, m.z]),
             sun_tau: world.tau.map(|t| t as f32),
             pad_tau: 0,
@@ -284,7 +295,11 @@ impl Raster {
             haze_m: HAZE_M as f32,
             ground: ground as u32,
             radius_m: radius_of(earth),
-            pad: [0; 2],
+            environment: world.environment.is_some() as u32,
+            pad: 0,
+            sh: world
+                .environment
+                .map_or([[0.0; 4]; 9], |sh| sh.map(|c| [c[0], c[1], c[2], 0.0])),
         };
         let view = buffer_with(
             device,

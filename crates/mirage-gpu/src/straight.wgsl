@@ -21,6 +21,10 @@ struct View {
     ground: u32,
     // the sphere's radius (m), 0 for the flat Earth
     radius_m: f32,
+    // 1 where an environment map lights the scene through `sh`
+    environment: u32,
+    // its cosine-convolved spherical harmonics (background::irradiance_sh)
+    sh: array<vec4<f32>, 9>,
 };
 
 struct Material {
@@ -64,7 +68,27 @@ fn sky(d: vec3<f32>) -> vec3<f32> {
     return textureSampleLevel(sky_map, sky_sampler, uv, 0.0).xyz;
 }
 
+// A diffuse surface, as the CPU's `World::lit`: the environment's irradiance (the nine
+// harmonics of `background::sh_basis`), else the analytic sun and sky.
 fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    if view.environment == 1u {
+        let y = array<f32, 9>(
+            0.282095,
+            0.488603 * n.y,
+            0.488603 * n.z,
+            0.488603 * n.x,
+            1.092548 * n.x * n.y,
+            1.092548 * n.y * n.z,
+            0.315392 * (3.0 * n.z * n.z - 1.0),
+            1.092548 * n.x * n.z,
+            0.546274 * (n.x * n.x - n.y * n.y),
+        );
+        var e = vec3<f32>(0.0);
+        for (var k = 0; k < 9; k++) {
+            e += view.sh[k].xyz * y[k];
+        }
+        return albedo * max(e, vec3<f32>(0.0)) / PI;
+    }
     let sun = max(dot(n, view.sun_direction), 0.0) * sqrt(max(view.sun_direction.y, 0.0));
     return albedo * (0.35 + 0.9 * sun);
 }

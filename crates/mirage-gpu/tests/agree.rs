@@ -513,3 +513,50 @@ fn the_gpu_draws_the_moon_where_the_cpu_does() {
         "{n_gpu} against {n_cpu}"
     );
 }
+
+#[test]
+fn the_gpu_straight_view_under_an_environment_map_is_the_cpus() {
+    let gpu = gpu();
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("env.exr");
+    // A map with structure in longitude and latitude: a warm band low in the east, sky blue
+    // above, dark ground below.
+    let (w, h) = (512usize, 256usize);
+    let pixels = (0..w * h)
+        .map(|k| {
+            let (i, j) = (k % w, k / w);
+            if j >= h / 2 {
+                [0.05, 0.04, 0.03]
+            } else if j > h / 3 && i > w / 2 {
+                [1.2, 0.6, 0.2]
+            } else {
+                [0.3, 0.5, 0.9 * (1.0 - j as f32 / h as f32)]
+            }
+        })
+        .collect();
+    mirage_render::image_io::write_exr(
+        &map,
+        &mirage_render::image_io::Rgb {
+            width: w,
+            height: h,
+            pixels,
+        },
+        Default::default(),
+    )
+    .unwrap();
+    let mut scene = solved("sea");
+    scene.camera.look_at = [2000.0, 60.0, 2000.0];
+    scene.camera.fov_y_deg = 20.0;
+    scene.geometry.environment = Some(mirage_core::scene::EnvironmentRef {
+        path: map,
+        rotate_deg: 30.0,
+        intensity: 0.8,
+        origin: "test".into(),
+    });
+    straight_check(
+        "sea under an environment",
+        &gpu,
+        &world(&scene).unwrap(),
+        &scene,
+    );
+}

@@ -236,7 +236,8 @@ pub fn write_stmap_exr(
     write_exr_channels(path, width, height, stmap_channels("", stmap), options)
 }
 
-/// Reads an image as linear RGB: OpenEXR as stored, PNG/JPEG decoded from sRGB.
+/// Reads an image as linear RGB: OpenEXR and Radiance HDR as stored, PNG/JPEG decoded from
+/// sRGB.
 pub fn read_image(path: &Path) -> Result<Rgb, FileError> {
     if is_exr(path) {
         let (w, h, px) = read_exr_rgba(path)?;
@@ -246,9 +247,20 @@ pub fn read_image(path: &Path) -> Result<Rgb, FileError> {
             pixels: px.into_iter().map(|p| [p[0], p[1], p[2]]).collect(),
         });
     }
-    let img = image::open(path)
-        .map_err(|e| FileError::read(path, e))?
-        .to_rgb8();
+    let img = image::open(path).map_err(|e| FileError::read(path, e))?;
+    if matches!(
+        img,
+        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
+    ) {
+        // Radiance HDR: linear floats as stored.
+        let img = img.into_rgb32f();
+        return Ok(Rgb {
+            width: img.width() as usize,
+            height: img.height() as usize,
+            pixels: img.pixels().map(|p| p.0).collect(),
+        });
+    }
+    let img = img.to_rgb8();
     Ok(Rgb {
         width: img.width() as usize,
         height: img.height() as usize,

@@ -35,14 +35,17 @@ pub mod world;
 
 pub mod scene_world {
     //! Building the renderable world a scene describes.
+    use crate::background::Background;
     use crate::demo::builtin;
+    use crate::image_io::read_image;
     use crate::mesh::{Mesh, MeshError};
+    use crate::output::FileError;
     use crate::sky::{self, Sky};
     use crate::world::{Ground, World};
     use mirage_core::scene::Scene;
 
     /// The scene's built-in geometry (if any) plus its meshes, its ground and a default sky,
-    /// with the sun and the moon where `[render]` puts them.
+    /// with the sun and the moon where `[render]` puts them, or its environment map.
     pub fn world(scene: &Scene) -> Result<World, MeshError> {
         let (mut mesh, mut ground, mut sky) = (
             Mesh::default(),
@@ -65,6 +68,23 @@ pub mod scene_world {
             .geometry
             .moon_deg
             .map(|(elevation, azimuth)| sky::direction(elevation, azimuth));
-        Ok(World::new(mesh, ground, sky))
+        let world = World::new(mesh, ground, sky);
+        let Some(env) = &scene.geometry.environment else {
+            return Ok(world);
+        };
+        let fail = |message: String| MeshError {
+            origin: env.origin.clone(),
+            path: env.path.clone(),
+            message,
+        };
+        let image = read_image(&env.path).map_err(|e| {
+            fail(match e {
+                FileError::Read { message, .. } => message,
+                e => e.to_string(),
+            })
+        })?;
+        let background =
+            Background::from_equirect(&image, env.rotate_deg, env.intensity).map_err(fail)?;
+        Ok(world.with_environment(background))
     }
 }

@@ -83,7 +83,7 @@ pub struct Mesh {
     pub materials: Vec<Material>,
 }
 
-/// A mesh file that could not be used.
+/// A file the scene names — a mesh or an environment map — that could not be used.
 #[derive(Debug, thiserror::Error)]
 #[error("{origin}: {}: {message}", path.display())]
 pub struct MeshError {

@@ -634,7 +634,6 @@ impl<'a> Renderer<'a> {
                 let albedo = self.world.albedo(triangle, &point);
                 (
                     self.world
-                        .sky
                         .lit(albedo, &self.world.normal(triangle, &incoming)),
                     incoming,
                     length_m,

@@ -205,11 +205,14 @@ impl Sky {
     /// The sun's radiance toward `dir` (unit) if it is in its disk, else the moon's if in
     /// its; `None` for sky.
     pub fn disk_radiance(&self, dir: &Vector3<f64>) -> Option<[f32; 3]> {
-        self.sun_radiance(dir).or_else(|| {
-            self.moon
-                .filter(|m| dir.dot(m) > MOON_RADIUS_DEG.to_radians().cos())
-                .map(|_| MOON_RADIANCE)
-        })
+        self.sun_radiance(dir).or_else(|| self.moon_radiance(dir))
+    }
+
+    /// The moon's radiance toward `dir` (unit) if it is in its disk.
+    pub fn moon_radiance(&self, dir: &Vector3<f64>) -> Option<[f32; 3]> {
+        self.moon
+            .filter(|m| dir.dot(m) > MOON_RADIUS_DEG.to_radians().cos())
+            .map(|_| MOON_RADIANCE)
     }
 
     /// The sun disk's radiance toward `dir` (unit), limb-darkened and reddened along the air

@@ -2,7 +2,7 @@
 //! with SIMD traversal whose rays carry `tmin`/`tmax`, which is exactly a segment query), an
 //! optional ground plane `y = 0` with a procedural material, and the sky.
 
-use crate::background::Background;
+use crate::background::{Background, irradiance};
 use crate::mesh::Mesh;
 use crate::sky::Sky;
 use glam::Vec3A;
@@ -41,8 +41,11 @@ pub struct World {
     pub ground: Option<Ground>,
     pub sky: Sky,
     /// What rays that leave see besides the sun and moon (the sky tabulated by
-    /// [`World::new`]).
+    /// [`World::new`], or an environment map).
     pub background: Background,
+    /// With an environment map: its cosine-convolved spherical harmonics, which light
+    /// diffuse surfaces in place of the analytic sun and sky (and the map has its own sun).
+    pub environment: Option<[[f32; 3]; 9]>,
 }
 
 fn v3a(v: &Vector3<f64>) -> Vec3A {
@@ -73,7 +76,27 @@ impl World {
             bvh,
             ground,
             background: Background::of_sky(&sky),
+            environment: None,
             sky,
+        }
+    }
+
+    /// The same world under an environment map: its background, its light, no analytic sun.
+    pub fn with_environment(mut self, background: Background) -> World {
+        self.environment = Some(background.irradiance_sh());
+        self.background = background;
+        self
+    }
+
+    /// A diffuse surface of colour `albedo` with normal `n`: lit by the environment's
+    /// irradiance where there is one, else by the analytic sun and sky.
+    pub fn lit(&self, albedo: [f32; 3], n: &Vector3<f64>) -> [f32; 3] {
+        match &self.environment {
+            Some(sh) => {
+                let e = irradiance(sh, n);
+                [0, 1, 2].map(|k| albedo[k] * e[k] / std::f32::consts::PI)
+            }
+            None => self.sky.lit(albedo, n),
         }
     }
 
@@ -125,9 +148,12 @@ impl World {
     /// The radiance toward the unit `dir` from infinity: the sun's or the moon's disk, else
     /// the background.
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        self.sky
-            .disk_radiance(dir)
-            .unwrap_or_else(|| self.background.radiance(dir))
+        let disk = match self.environment {
+            // An environment map holds its own sun; the moon still shows where placed.
+            Some(_) => self.sky.moon_radiance(dir),
+            None => self.sky.disk_radiance(dir),
+        };
+        disk.unwrap_or_else(|| self.background.radiance(dir))
     }
 
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
@@ -157,7 +183,7 @@ impl World {
         incoming: &Vector3<f64>,
     ) -> [f32; 3] {
         match ground {
-            Ground::Plain(c) => self.sky.lit(c, &Vector3::y()),
+            Ground::Plain(c) => self.lit(c, &Vector3::y()),
             Ground::Road => {
                 let x = point.x.abs();
                 let dash = point.z.rem_euclid(12.0) < 4.0;
@@ -168,7 +194,7 @@ impl World {
                 } else {
                     [0.55, 0.42, 0.28]
                 };
-                self.sky.lit(c, &Vector3::y())
+                self.lit(c, &Vector3::y())
             }
             Ground::Water => {
                 let cos = (-incoming.y).clamp(0.0, 1.0);
@@ -178,7 +204,7 @@ impl World {
                 let reflected =
                     Vector3::new(incoming.x, (-incoming.y).max(0.03), incoming.z).normalize();
                 let sky = self.radiance(&reflected);
-                let deep = self.sky.lit([0.01, 0.035, 0.05], &Vector3::y());
+                let deep = self.lit([0.01, 0.035, 0.05], &Vector3::y());
                 [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel)
             }
         }

@@ -565,3 +565,90 @@ fn shimmer_moves_smoothly_in_time_and_is_the_seeds_own() {
     // The solver works on the mean field.
     assert!(scene.problem().field.turbulence.is_none());
 }
+
+/// A `w × w/2` latitude–longitude map: `up_left`/`up_right` above the horizon (the left half
+/// of the image is longitudes −180°…0°, toward −x), `down` below.
+fn env_map(w: usize, up_left: [f32; 3], up_right: [f32; 3], down: [f32; 3]) -> image_io::Rgb {
+    let h = w / 2;
+    image_io::Rgb {
+        width: w,
+        height: h,
+        pixels: (0..w * h)
+            .map(|k| match (k / w < h / 2, k % w < w / 2) {
+                (true, true) => up_left,
+                (true, false) => up_right,
+                (false, _) => down,
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("env.exr");
+    let (red, yellow, green) = ([1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]);
+    image_io::write_exr(&map, &env_map(256, red, yellow, green), Default::default()).unwrap();
+    let mut scene = solved("sea");
+    scene.field = scene.field.mean();
+    scene.geometry.environment = Some(mirage_core::scene::EnvironmentRef {
+        path: map.clone(),
+        rotate_deg: 0.0,
+        intensity: 1.0,
+        origin: "test".into(),
+    });
+    let w = world(&scene).unwrap();
+    let r = Renderer::of_scene(&w, &scene, scene.camera, true);
+    let sees = |r: &Renderer, d: Vector3<f64>| r.shade(&r.trace_direction(&d.normalize()));
+    // Up and toward −x: the upper left quarter, red; toward +x, yellow (no sun disk).
+    assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), red);
+    assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), yellow);
+    // The water 20 m ahead reflects the upper half at Fresnel's weight over its own deep
+    // colour (lit by the map's irradiance: from above, red and yellow).
+    let d = Vector3::new(-0.3, -2.0 / 20.0, 1.0).normalize();
+    let cos = -d.y;
+    let fresnel = (0.02 + 0.6 * (1.0f64 - cos).powi(5)) as f32;
+    let got = sees(&r, d);
+    let reflected = w.background.radiance(&Vector3::new(d.x, -d.y, d.z));
+    let deep = w.lit([0.01, 0.035, 0.05], &Vector3::y());
+    for k in 0..3 {
+        let want = deep[k] * (1.0 - fresnel) + reflected[k] * fresnel;
+        assert!((got[k] - want).abs() < 2e-3, "{k}: {got:?} against {want}");
+    }
+    assert!(
+        got[0] > got[2] + 0.05,
+        "the red sky shows in the water: {got:?}"
+    );
+    // The map lights the scene: a surface facing up sees about π·(mean of red and yellow).
+    let up = w.lit([1.0; 3], &Vector3::y());
+    assert!(
+        (up[0] - 1.0).abs() < 0.1 && (up[1] - 0.5).abs() < 0.1,
+        "{up:?}"
+    );
+    // Turned 180°, the halves swap.
+    scene.geometry.environment.as_mut().unwrap().rotate_deg = 180.0;
+    let w = world(&scene).unwrap();
+    let r = Renderer::of_scene(&w, &scene, scene.camera, true);
+    assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), yellow);
+    assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), red);
+    // Bad maps name the file: missing, not 2:1, not an image.
+    let bad = |name: &str| {
+        let mut s = scene.clone();
+        s.geometry.environment.as_mut().unwrap().path = dir.path().join(name);
+        world(&s).err().unwrap().to_string()
+    };
+    image_io::write_exr(
+        &dir.path().join("square.exr"),
+        &image_io::Rgb {
+            width: 8,
+            height: 8,
+            pixels: vec![[1.0; 3]; 64],
+        },
+        Default::default(),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("junk.hdr"), "not an image").unwrap();
+    assert!(bad("none.exr").contains("none.exr"));
+    assert!(bad("square.exr").contains("twice its height"));
+    assert!(bad("junk.hdr").contains("junk.hdr"));
+}

@@ -3,7 +3,10 @@
 
 use super::raw::{RawCamera, RawCameraKey, RawMesh, RawScale, RawScene, S};
 use super::validate::Ctx;
-use super::{BUILTIN_GEOMETRY, CameraKey, Geometry, MAX_SPP, MeshRef, NamedCamera, SceneError};
+use super::{
+    BUILTIN_GEOMETRY, CameraKey, EnvironmentRef, Geometry, MAX_SPP, MeshRef, NamedCamera,
+    SceneError,
+};
 use crate::camera::Camera;
 use nalgebra::Vector3;
 use std::ops::Range;
@@ -146,12 +149,60 @@ impl Ctx<'_> {
             }
             None => 24.0,
         };
+        let environment = match render.and_then(|r| r.environment.as_ref().map(|e| (r, e))) {
+            Some((r, file)) => {
+                let rotate_deg = match &r.environment_rotate_deg {
+                    Some(v) => self.finite(v, "render.environment_rotate_deg")?,
+                    None => 0.0,
+                };
+                let intensity = match &r.environment_intensity {
+                    Some(v) => {
+                        let x = self.finite(v, "render.environment_intensity")?;
+                        if !(0.0..=1e6).contains(&x) {
+                            return Err(self.err(
+                                v.span(),
+                                "render.environment_intensity",
+                                format!("{x} is outside [0, 10⁶]"),
+                            ));
+                        }
+                        x
+                    }
+                    None => 1.0,
+                };
+                let loc = self.err(file.span(), "render.environment", String::new());
+                Some(EnvironmentRef {
+                    path: base_dir.join(file.get_ref()),
+                    rotate_deg,
+                    intensity,
+                    origin: format!("{}:{}:{}: `{}`", loc.file, loc.line, loc.column, loc.field),
+                })
+            }
+            None => {
+                let stray = render.and_then(|r| {
+                    [
+                        (r.environment_rotate_deg.as_ref(), "environment_rotate_deg"),
+                        (r.environment_intensity.as_ref(), "environment_intensity"),
+                    ]
+                    .into_iter()
+                    .find_map(|(v, key)| Some((v?, key)))
+                });
+                if let Some((v, key)) = stray {
+                    return Err(self.err(
+                        v.span(),
+                        &format!("render.{key}"),
+                        "applies with `environment = \"FILE.hdr|exr\"`".into(),
+                    ));
+                }
+                None
+            }
+        };
         Ok(Geometry {
             builtin,
             sun_deg,
             moon_deg,
             spp,
             fps,
+            environment,
             meshes: self.meshes(&raw.meshes, base_dir)?,
             cameras: self.cameras(&raw.cameras, main, inside)?,
             camera_path: self.camera_path(&raw.camera_path, main, inside)?,

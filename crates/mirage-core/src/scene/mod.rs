@@ -95,6 +95,23 @@ pub struct Geometry {
     /// Frames per second of sequences (`[render] fps`, default 24): frame `f` is seen at
     /// `f / fps` seconds, which moves the shimmer.
     pub fps: f64,
+    /// An equirectangular environment map in place of the analytic sky (`[render]
+    /// environment`).
+    pub environment: Option<EnvironmentRef>,
+}
+
+/// An environment map the scene names: a latitude–longitude image (`+y` up, its centre
+/// looking along `+z`), turned about `+y` and scaled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvironmentRef {
+    /// Resolved against the scene file's folder.
+    pub path: std::path::PathBuf,
+    /// `[render] environment_rotate_deg`: the map turned about `+y`, from `+z` toward `+x`.
+    pub rotate_deg: f64,
+    /// `[render] environment_intensity`: its radiance scale.
+    pub intensity: f64,
+    /// Where it is named, `FILE:LINE: render.environment`, for load errors.
+    pub origin: String,
 }
 
 /// A mesh file placed in the world: scaled, then turned about `y`, then moved.

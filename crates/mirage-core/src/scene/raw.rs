@@ -36,6 +36,9 @@ pub(super) struct RawRender {
     pub(super) moon_azimuth_deg: Option<S<f64>>,
     pub(super) spp: Option<S<i64>>,
     pub(super) fps: Option<S<f64>>,
+    pub(super) environment: Option<S<String>>,
+    pub(super) environment_rotate_deg: Option<S<f64>>,
+    pub(super) environment_intensity: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
