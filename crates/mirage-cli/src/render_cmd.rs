@@ -188,6 +188,8 @@ struct View<'a> {
     aovs: Aovs,
     /// Samples per pixel (the CPU renderer's; the GPU takes one).
     spp: u32,
+    /// The time shown, s (the waves'; the shimmer's is the scene's field's own).
+    time_s: f64,
     label: &'a str,
     limit_s: f64,
 }
@@ -222,11 +224,14 @@ fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failur
         straight,
         aovs,
         spp,
+        time_s,
         label,
         limit_s,
         ..
     } = view;
-    let renderer = Renderer::of_scene(world, scene, camera, straight).with_spp(spp);
+    let renderer = Renderer::of_scene(world, scene, camera, straight)
+        .with_spp(spp)
+        .with_time(time_s);
     let bar = progress_bar(camera.height as u64, label);
     let (cancel, done) = (AtomicBool::new(false), AtomicBool::new(false));
     let frame = std::thread::scope(|scope| {
@@ -399,6 +404,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             dispersion: args.dispersion,
             aovs,
             spp,
+            time_s,
             label: &label,
             limit_s: args.time_limit_s,
         };
@@ -439,8 +445,9 @@ fn shimmer_animation(
     let mut seen = scene.clone();
     let mut frames = Vec::new();
     for f in 0..ANIMATION_FRAMES {
+        let time_s = f as f64 / scene.geometry.fps;
         if let Some(t) = &mut seen.field.turbulence {
-            t.time_s = f as f64 / scene.geometry.fps;
+            t.time_s = time_s;
         }
         frames.push(
             render_view(
@@ -452,6 +459,7 @@ fn shimmer_animation(
                     dispersion: false,
                     aovs: Aovs::default(),
                     spp: 2,
+                    time_s,
                     label: "shimmer",
                     limit_s: DEFAULT_TIME_LIMIT_S,
                 },
@@ -501,6 +509,7 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
                 dispersion: false,
                 aovs: Aovs::default(),
                 spp: DEFAULT_SPP,
+                time_s: 0.0,
                 label: &format!("{name} straight"),
                 limit_s: DEFAULT_TIME_LIMIT_S,
             },
@@ -514,6 +523,7 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
                 dispersion: false,
                 aovs: Aovs::default(),
                 spp: DEFAULT_SPP,
+                time_s: 0.0,
                 label: &format!("{name} curved"),
                 limit_s: DEFAULT_TIME_LIMIT_S,
             },

@@ -321,6 +321,12 @@ fn bad_scenes_exit_2_naming_file_line_and_field() {
             "atmosphere.co2_ppm",
         ),
         (
+            "water-wind",
+            format!("{GOOD}[render]\nwater_wind_m_s = 90.0\n"),
+            ":15:",
+            "render.water_wind_m_s",
+        ),
+        (
             "moon-elevation",
             format!("{GOOD}[render]\nmoon_elevation_deg = 95.0\n"),
             ":15:",

@@ -3,6 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use mirage_core::camera::Camera;
+use mirage_render::ocean::WAVES;
 
 /// `Camera` in `camera.wgsl`.
 #[repr(C)]
@@ -93,9 +94,12 @@ pub struct StraightBlock {
     pub radius_m: f32,
     /// 1 where an environment map lights the scene (through `sh`), 0 for the analytic sky.
     pub environment: u32,
-    pub pad: u32,
+    /// The time the waves are at, s.
+    pub time_s: f32,
     /// The environment's cosine-convolved spherical harmonics (xyz; `w` unused).
     pub sh: [[f32; 4]; 9],
+    /// The water's waves: wave vector (x, z), amplitude (m), phase.
+    pub waves: [[f32; 4]; WAVES],
 }
 
 /// `View` in `probe.wgsl`.
@@ -177,7 +181,7 @@ mod tests {
                 "View",
                 offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, moon_direction,
                     moon_cos_radius, sun_tau, plain_color,
-                    haze_m, ground, radius_m, environment, sh),
+                    haze_m, ground, radius_m, environment, time_s, sh, waves),
                 size_of::<StraightBlock>(),
             ),
             (

@@ -34,6 +34,7 @@ pub struct GpuWorld {
     moon: Option<Vector3<f64>>,
     tau: [f64; 3],
     environment: Option<[[f32; 3]; 9]>,
+    waves: Vec<mirage_render::ocean::Wave>,
     ground: Option<Ground>,
     bounds: Option<([f32; 3], [f32; 3])>,
 }
@@ -146,6 +147,7 @@ impl GpuWorld {
             moon: world.sky.moon,
             tau: world.sky.tau,
             environment: world.environment,
+            waves: world.ocean.waves.clone(),
             ground: world.ground,
             bounds: world.bounds(),
         })
@@ -296,10 +298,14 @@ impl Raster {
             ground: ground as u32,
             radius_m: radius_of(earth),
             environment: world.environment.is_some() as u32,
-            pad: 0,
+            time_s: 0.0,
             sh: world
                 .environment
                 .map_or([[0.0; 4]; 9], |sh| sh.map(|c| [c[0], c[1], c[2], 0.0])),
+            waves: std::array::from_fn(|i| {
+                let w = &world.waves[i];
+                [w.k[0], w.k[1], w.amplitude_m, w.phase].map(|v| v as f32)
+            }),
         };
         let view = buffer_with(
             device,

@@ -23,8 +23,12 @@ struct View {
     radius_m: f32,
     // 1 where an environment map lights the scene through `sh`
     environment: u32,
+    // the time the waves are at (s)
+    time_s: f32,
     // its cosine-convolved spherical harmonics (background::irradiance_sh)
     sh: array<vec4<f32>, 9>,
+    // the water's waves (ocean::Wave): wave vector (x, z), amplitude (m), phase
+    waves: array<vec4<f32>, WAVES>,
 };
 
 struct Material {
@@ -61,6 +65,12 @@ fn sky(d: vec3<f32>) -> vec3<f32> {
         return SUN_RADIANCE * (1.0 - LIMB_DARKENING * (1.0 - mu))
             * exp(-EXTINCTION_SCALE * view.sun_tau * m);
     }
+    return sky_without_sun(d);
+}
+
+// The moon, else the tabulated background, toward `d`: what the water mirrors (its sun is
+// the glitter).
+fn sky_without_sun(d: vec3<f32>) -> vec3<f32> {
     if dot(d, view.moon_direction) > view.moon_cos_radius {
         return MOON_RADIANCE;
     }
@@ -106,7 +116,53 @@ fn srgb(c: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(s, 1.0);
 }
 
-fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
+// Schlick's Fresnel reflectance of water (ocean::fresnel).
+fn fresnel(cos: f32) -> f32 {
+    return WATER_F0 + (1.0 - WATER_F0) * pow(1.0 - clamp(cos, 0.0, 1.0), 5.0);
+}
+
+// The sea as the CPU's `World::ground_color` draws it (crate `ocean`): the waves longer than
+// the footprint tilt the mirror, the shorter ones spread the sun's glitter.
+fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
+    var dx = 0.0;
+    var dz = 0.0;
+    var unresolved = 0.0;
+    for (var i = 0; i < WAVES; i++) {
+        let w = view.waves[i];
+        let k = length(w.xy);
+        let slope = w.z * k;
+        let resolved = clamp(2.0 * PI / k / max(footprint, 1e-6) - 1.0, 0.0, 1.0);
+        let s = sin(w.x * p.x + w.y * p.z - sqrt(GRAVITY * k) * view.time_s + w.w);
+        dx -= resolved * w.z * w.x * s;
+        dz -= resolved * w.z * w.y * s;
+        unresolved += (1.0 - resolved * resolved) * 0.5 * slope * slope;
+    }
+    let n = normalize(vec3<f32>(-dx, 1.0, -dz));
+    let f = fresnel(-dot(incoming, n));
+    var reflected = incoming - n * (2.0 * dot(incoming, n));
+    reflected.y = max(reflected.y, 0.01);
+    reflected = normalize(reflected);
+    let deep = lit(WATER_ALBEDO, vec3<f32>(0.0, 1.0, 0.0));
+    var glint = vec3<f32>(0.0);
+    if view.environment == 0u {
+        // Cox and Munk's glitter (ocean::glitter).
+        let v = -incoming;
+        let sun = view.sun_direction;
+        let h = normalize(sun + v);
+        let cos_b = dot(h, n);
+        let cos_v = dot(v, n);
+        if cos_b > 0.0 && cos_v > 0.0 && dot(sun, n) > 0.0 {
+            let variance = max(unresolved, 1e-4);
+            let tan2 = (1.0 - cos_b * cos_b) / (cos_b * cos_b);
+            let density = exp(-tan2 / (2.0 * variance)) / (2.0 * PI * variance);
+            let g = fresnel(dot(h, v)) * density * SUN_SOLID_ANGLE / (4.0 * cos_v * pow(cos_b, 4.0));
+            glint = sky(sun) * g;
+        }
+    }
+    return deep * (1.0 - f) + sky_without_sun(reflected) * f + glint;
+}
+
+fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     switch view.ground {
         case GROUND_ROAD: {
             let x = abs(p.x);
@@ -120,11 +176,7 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
             return lit(c, vec3<f32>(0.0, 1.0, 0.0));
         }
         case GROUND_WATER: {
-            let cos = clamp(-incoming.y, 0.0, 1.0);
-            let fresnel = 0.02 + 0.6 * pow(1.0 - cos, 5.0);
-            let reflected = normalize(vec3<f32>(incoming.x, max(-incoming.y, 0.03), incoming.z));
-            let deep = lit(vec3<f32>(0.01, 0.035, 0.05), vec3<f32>(0.0, 1.0, 0.0));
-            return deep * (1.0 - fresnel) + sky(reflected) * fresnel;
+            return water(p, incoming, footprint);
         }
         default: {
             return lit(view.plain_color, vec3<f32>(0.0, 1.0, 0.0));
@@ -167,7 +219,9 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
     if view.ground != GROUND_NONE && t >= 0.0 {
         if t < view.camera.s_max_m {
             let p = view.camera.position.xyz + d * t;
-            return Out(srgb(hazed(ground_color(p, d), d, t)), SKY_DEPTH);
+            // A pixel's footprint on the ground, drawn out along the view at grazing.
+            let footprint = t / view.camera.focal_px / max(-d.y, 0.01);
+            return Out(srgb(hazed(ground_color(p, d, footprint), d, t)), SKY_DEPTH);
         }
     }
     return Out(srgb(sky(d)), SKY_DEPTH);

@@ -129,12 +129,16 @@ pub fn prelude() -> String {
         ("STEP_MAX_M", STEP_MAX_M as f64),
         ("LIMB_DARKENING", LIMB_DARKENING),
         ("EXTINCTION_SCALE", EXTINCTION_SCALE),
+        ("WATER_F0", mirage_render::ocean::F0),
+        ("GRAVITY", mirage_render::ocean::GRAVITY_M_S2),
+        ("SUN_SOLID_ANGLE", mirage_render::world::SUN_SOLID_ANGLE),
     ] {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }
     for (name, rgb) in [
         ("SUN_RADIANCE", SUN_RADIANCE),
         ("MOON_RADIANCE", MOON_RADIANCE),
+        ("WATER_ALBEDO", mirage_render::world::WATER_ALBEDO),
     ] {
         let [r, g, b] = rgb.map(|c| float(c as f64));
         line(format_args!(
@@ -145,6 +149,10 @@ pub fn prelude() -> String {
         line(format_args!("const {name}: u32 = {value}u;"));
     }
     line(format_args!("const TILE_REACH: i32 = {TILE_REACH};"));
+    line(format_args!(
+        "const WAVES: i32 = {};",
+        mirage_render::ocean::WAVES
+    ));
     s
 }
 

@@ -7,6 +7,7 @@
 //! - [`sky`]: [`sky::Sky`] — Preetham's analytic daylight sky, the sun and the moon.
 //! - [`background`]: [`background::Background`] — the sky tabulated in latitude and
 //!   longitude, as both renderers look it up.
+//! - [`ocean`]: [`ocean::Ocean`] — wave slopes from a wind's spectrum, Fresnel, the glitter.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
@@ -26,6 +27,7 @@ pub mod background;
 pub mod demo;
 pub mod image_io;
 pub mod mesh;
+pub mod ocean;
 pub mod output;
 pub mod overlay;
 pub mod render;
@@ -68,7 +70,10 @@ pub mod scene_world {
             .geometry
             .moon_deg
             .map(|(elevation, azimuth)| sky::direction(elevation, azimuth));
-        let world = World::new(mesh, ground, sky);
+        let mut world = World::new(mesh, ground, sky);
+        if let Some((speed, direction)) = scene.geometry.water_wind {
+            world.ocean = crate::ocean::Ocean::new(speed, direction);
+        }
         let Some(env) = &scene.geometry.environment else {
             return Ok(world);
         };

@@ -391,6 +391,8 @@ pub struct Renderer<'a> {
     pub camera: Camera,
     /// Samples per pixel (1 unless [`Renderer::with_spp`] sets more).
     pub spp: u32,
+    /// The time the frame shows, s: the waves' (the shimmer's is its field's own).
+    pub time_s: f64,
     rays: Rays,
     shimmer: Option<Shimmer>,
 }
@@ -526,9 +528,16 @@ impl<'a> Renderer<'a> {
             settings,
             camera,
             spp: 1,
+            time_s: 0.0,
             rays,
             shimmer,
         }
+    }
+
+    /// The same renderer showing time `time_s` (s).
+    pub fn with_time(mut self, time_s: f64) -> Renderer<'a> {
+        self.time_s = time_s;
+        self
     }
 
     /// The same renderer taking `spp` samples per pixel (clamped to 1–[`MAX_SPP`]); they
@@ -645,8 +654,11 @@ impl<'a> Renderer<'a> {
                 length_m,
             } => {
                 let ground = self.world.ground.unwrap_or(Ground::Plain([0.3, 0.3, 0.3]));
+                // A pixel's footprint on the ground, drawn out along the view at grazing.
+                let footprint = length_m / self.camera.focal_px() / (-incoming.y).max(0.01);
                 (
-                    self.world.ground_color(ground, &point, &incoming),
+                    self.world
+                        .ground_color(ground, &point, &incoming, footprint, self.time_s),
                     incoming,
                     length_m,
                 )

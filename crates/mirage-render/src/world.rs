@@ -3,6 +3,10 @@
 //! optional ground plane `y = 0` with a procedural material, and the sky.
 
 use crate::background::{Background, irradiance};
+use crate::ocean::{self, Ocean};
+
+/// The wind over the water where the scene sets none, m/s.
+pub const DEFAULT_WIND_M_S: f64 = 5.0;
 use crate::mesh::Mesh;
 use crate::sky::Sky;
 use glam::Vec3A;
@@ -46,7 +50,14 @@ pub struct World {
     /// With an environment map: its cosine-convolved spherical harmonics, which light
     /// diffuse surfaces in place of the analytic sun and sky (and the map has its own sun).
     pub environment: Option<[[f32; 3]; 9]>,
+    /// The waves of [`Ground::Water`].
+    pub ocean: Ocean,
 }
+
+/// The water's own colour under the light (what Fresnel leaves to it).
+pub const WATER_ALBEDO: [f32; 3] = [0.01, 0.035, 0.05];
+/// The sun disk's solid angle, sr.
+pub const SUN_SOLID_ANGLE: f64 = 6.98e-5;
 
 fn v3a(v: &Vector3<f64>) -> Vec3A {
     Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
@@ -77,6 +88,7 @@ impl World {
             ground,
             background: Background::of_sky(&sky),
             environment: None,
+            ocean: Ocean::new(DEFAULT_WIND_M_S, 0.0),
             sky,
         }
     }
@@ -156,6 +168,14 @@ impl World {
         disk.unwrap_or_else(|| self.background.radiance(dir))
     }
 
+    /// The radiance toward `dir` (unit) without the sun's disk, whose mirror image on the
+    /// water is its glitter: the moon, else the background.
+    pub fn background_radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
+        self.sky
+            .moon_radiance(dir)
+            .unwrap_or_else(|| self.background.radiance(dir))
+    }
+
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
         let n = self.tris[triangle].compute_normal();
         let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);
@@ -175,12 +195,15 @@ impl World {
         [0, 1, 2].map(|k| tex[k] * material.base_color[k])
     }
 
-    /// Colour of the ground at `point` seen along `incoming` (unit).
+    /// Colour of the ground at `point` seen along `incoming` (unit), by a pixel whose
+    /// footprint there is `footprint_m` wide, at time `time_s` (the waves move).
     pub fn ground_color(
         &self,
         ground: Ground,
         point: &Vector3<f64>,
         incoming: &Vector3<f64>,
+        footprint_m: f64,
+        time_s: f64,
     ) -> [f32; 3] {
         match ground {
             Ground::Plain(c) => self.lit(c, &Vector3::y()),
@@ -197,15 +220,28 @@ impl World {
                 self.lit(c, &Vector3::y())
             }
             Ground::Water => {
-                let cos = (-incoming.y).clamp(0.0, 1.0);
-                // Small waves: a rough surface reflects less at grazing angles than a mirror,
-                // and reflects sky from somewhat above the mirror direction.
-                let fresnel = (0.02 + 0.6 * (1.0 - cos).powi(5)) as f32;
-                let reflected =
-                    Vector3::new(incoming.x, (-incoming.y).max(0.03), incoming.z).normalize();
-                let sky = self.radiance(&reflected);
-                let deep = self.lit([0.01, 0.035, 0.05], &Vector3::y());
-                [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel)
+                // The waves longer than the footprint tilt the mirror; the shorter ones
+                // spread the sun's glitter ([`crate::ocean`]).
+                let (n, variance) = self.ocean.surface(point.x, point.z, time_s, footprint_m);
+                let cos = (-incoming.dot(&n)).clamp(0.0, 1.0);
+                let fresnel = ocean::fresnel(cos) as f32;
+                let mut reflected = incoming - n * (2.0 * incoming.dot(&n));
+                // A facet turned so far that it mirrors the sea shows the sky just above it.
+                reflected.y = reflected.y.max(0.01);
+                let reflected = reflected.normalize();
+                let sky = self.background_radiance(&reflected);
+                let deep = self.lit(WATER_ALBEDO, &Vector3::y());
+                let glint = match self.environment {
+                    Some(_) => [0.0; 3],
+                    None => {
+                        let sun = self.sky.sun_radiance(&self.sky.sun).unwrap_or([0.0; 3]);
+                        let g =
+                            ocean::glitter(&n, incoming, &self.sky.sun, variance, SUN_SOLID_ANGLE)
+                                as f32;
+                        sun.map(|c| c * g)
+                    }
+                };
+                [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel + glint[k])
             }
         }
     }

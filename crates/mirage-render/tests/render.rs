@@ -652,3 +652,47 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
     assert!(bad("square.exr").contains("twice its height"));
     assert!(bad("junk.hdr").contains("junk.hdr"));
 }
+
+#[test]
+fn the_sea_glitters_under_the_sun_and_its_waves_move() {
+    let mut scene = solved("sea");
+    scene.field = scene.field.mean();
+    scene.geometry.sun_deg = Some((10.0, 0.0));
+    let camera = Camera {
+        position: [0.0, 10.0, 0.0],
+        look_at: [0.0, 0.0, 300.0],
+        fov_y_deg: 40.0,
+        width: 120,
+        height: 68,
+        ..scene.camera
+    };
+    let w = world(&scene).unwrap();
+    let frame = |t: f64| {
+        Renderer::of_scene(&w, &scene, camera, true)
+            .with_time(t)
+            .render(Aovs::default(), &|_| {})
+    };
+    let f = frame(0.0);
+    // Mean brightness of the water below the horizon in a column band.
+    let band = |f: &Frame, x0: usize, x1: usize| {
+        let rows = 40..68;
+        let n = (rows.len() * (x1 - x0)) as f32;
+        rows.flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .map(|(x, y)| f.color[y * 120 + x].iter().sum::<f32>())
+            .sum::<f32>()
+            / n
+    };
+    // Under the sun (straight ahead) the glitter path; off to the side, the sky's mirror.
+    let path = band(&f, 55, 65);
+    let aside = band(&f, 0, 10);
+    assert!(path > 1.3 * aside, "{path} against {aside}");
+    // The waves move: a later frame differs on the water, not in the sky.
+    let later = frame(0.5);
+    let changed = |y0: usize, y1: usize| {
+        (y0 * 120..y1 * 120)
+            .filter(|&i| f.color[i] != later.color[i])
+            .count()
+    };
+    assert!(changed(40, 68) > 500);
+    assert_eq!(changed(0, 20), 0);
+}

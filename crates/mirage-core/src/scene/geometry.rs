@@ -196,7 +196,32 @@ impl Ctx<'_> {
                 None
             }
         };
+        let water_wind = match render {
+            Some(r) if r.water_wind_m_s.is_some() || r.water_wind_direction_deg.is_some() => {
+                let speed = match &r.water_wind_m_s {
+                    Some(v) => {
+                        let x = self.finite(v, "render.water_wind_m_s")?;
+                        if !(0.5..=40.0).contains(&x) {
+                            return Err(self.err(
+                                v.span(),
+                                "render.water_wind_m_s",
+                                format!("{x} m/s is outside 0.5–40 m/s (calm to a storm)"),
+                            ));
+                        }
+                        x
+                    }
+                    None => 5.0,
+                };
+                let direction = match &r.water_wind_direction_deg {
+                    Some(v) => self.finite(v, "render.water_wind_direction_deg")?,
+                    None => 0.0,
+                };
+                Some((speed, direction))
+            }
+            _ => None,
+        };
         Ok(Geometry {
+            water_wind,
             builtin,
             sun_deg,
             moon_deg,

@@ -98,6 +98,10 @@ pub struct Geometry {
     /// An equirectangular environment map in place of the analytic sky (`[render]
     /// environment`).
     pub environment: Option<EnvironmentRef>,
+    /// The wind over water (`[render] water_wind_m_s`, 0.5–40, and
+    /// `water_wind_direction_deg`, toward which it blows from `+z` toward `+x`); `None`: the
+    /// renderer's default.
+    pub water_wind: Option<(f64, f64)>,
 }
 
 /// An environment map the scene names: a latitude–longitude image (`+y` up, its centre

@@ -39,6 +39,8 @@ pub(super) struct RawRender {
     pub(super) environment: Option<S<String>>,
     pub(super) environment_rotate_deg: Option<S<f64>>,
     pub(super) environment_intensity: Option<S<f64>>,
+    pub(super) water_wind_m_s: Option<S<f64>>,
+    pub(super) water_wind_direction_deg: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
