@@ -65,55 +65,247 @@ fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
     m
 }
 
-/// A car: body and cabin boxes, its rear face at `z`.
-fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
-    let mut m = Mesh::cuboid([x - 0.9, 0.3, z], [x + 0.9, 1.45, z + 4.5], rgb);
-    m.append(Mesh::cuboid(
-        [x - 0.8, 1.45, z + 1.0],
-        [x + 0.8, 1.95, z + 3.5],
-        [0.08, 0.1, 0.12],
-    ));
+/// One colour's mesh.
+fn coloured(rgb: [f32; 3]) -> Mesh {
+    Mesh {
+        materials: vec![crate::mesh::Material::color(rgb)],
+        ..Mesh::default()
+    }
+}
+
+/// A prism: the polygon `footprint` (x, z; convex, in order) extruded from `y0` to `y1`,
+/// with its caps.
+fn prism(footprint: &[[f32; 2]], y0: f32, y1: f32, rgb: [f32; 3]) -> Mesh {
+    let mut m = coloured(rgb);
+    let n = footprint.len();
+    let at = |k: usize, y: f32| [footprint[k % n][0], y, footprint[k % n][1]];
+    for k in 0..n {
+        m.push([at(k, y0), at(k + 1, y0), at(k + 1, y1)], 0);
+        m.push([at(k, y0), at(k + 1, y1), at(k, y1)], 0);
+    }
+    for k in 1..n - 1 {
+        m.push([at(0, y0), at(k, y0), at(k + 1, y0)], 0);
+        m.push([at(0, y1), at(k, y1), at(k + 1, y1)], 0);
+    }
     m
 }
 
-/// A ship: hull and superstructure boxes, both with their sterns at `z`.
-fn ship(x: f32, z: f32, length: f32, beam: f32, hull_h: f32, top_h: f32) -> Mesh {
-    let mut m = Mesh::cuboid(
-        [x - beam, 0.0, z],
-        [x + beam, hull_h, z + length],
+/// A cylinder of `radius` along `x` from `x0` to `x1`, centred on `(y, z)` (a wheel, an
+/// axle), with `sides` faces.
+fn cylinder_x(x0: f32, x1: f32, y: f32, z: f32, radius: f32, sides: usize, rgb: [f32; 3]) -> Mesh {
+    let mut m = coloured(rgb);
+    let rim = |k: usize, x: f32| {
+        let t = k as f32 / sides as f32 * std::f32::consts::TAU;
+        [x, y + radius * t.cos(), z + radius * t.sin()]
+    };
+    for k in 0..sides {
+        m.push([rim(k, x0), rim(k + 1, x0), rim(k + 1, x1)], 0);
+        m.push([rim(k, x0), rim(k + 1, x1), rim(k, x1)], 0);
+        m.push([[x0, y, z], rim(k + 1, x0), rim(k, x0)], 0);
+        m.push([[x1, y, z], rim(k, x1), rim(k + 1, x1)], 0);
+    }
+    m
+}
+
+/// A vertical cylinder (a pole, a mast) of `radius` from `y0` to `y1` at `(x, z)`.
+fn pole(x: f32, z: f32, y0: f32, y1: f32, radius: f32, rgb: [f32; 3]) -> Mesh {
+    let ring: Vec<[f32; 2]> = (0..8)
+        .map(|k| {
+            let t = k as f32 / 8.0 * std::f32::consts::TAU;
+            [x + radius * t.cos(), z + radius * t.sin()]
+        })
+        .collect();
+    prism(&ring, y0, y1, rgb)
+}
+
+/// A bush: an octahedron subdivided twice, pushed out to a lumpy sphere, its base at `y0`.
+fn bush(x: f32, z: f32, radius: f32, seed: u32, rgb: [f32; 3]) -> Mesh {
+    let mut tris: Vec<[[f32; 3]; 3]> = Vec::new();
+    let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for sx in [-1.0f32, 1.0] {
+        for sy in [-1.0f32, 1.0] {
+            for sz in [-1.0f32, 1.0] {
+                let v = |a: [f32; 3], s: f32| a.map(|c| c * s);
+                tris.push([v(axes[0], sx), v(axes[1], sy), v(axes[2], sz)]);
+            }
+        }
+    }
+    for _ in 0..2 {
+        let mid = |a: [f32; 3], b: [f32; 3]| [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]));
+        tris = tris
+            .iter()
+            .flat_map(|&[a, b, c]| {
+                let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+                [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    let mut m = coloured(rgb);
+    for t in tris {
+        let place = |p: [f32; 3]| {
+            let len = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            // A lump per direction, from a hash of it and the seed.
+            let h = ((p[0] * 12.9898 + p[1] * 78.233 + p[2] * 37.719 + seed as f32).sin()
+                * 43_758.547)
+                .fract()
+                .abs();
+            let r = radius * (0.85 + 0.3 * h) / len;
+            [x + p[0] * r, radius * 0.8 + p[1] * r * 0.8, z + p[2] * r]
+        };
+        m.push(t.map(place), 0);
+    }
+    m
+}
+
+/// A car seen from behind or ahead: a body with a tapered cabin, dark windows, four wheels,
+/// red tail lights; its rear at `z`.
+fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
+    let (half, length) = (0.9, 4.5);
+    let mut m = prism(
+        &[
+            [x - half, z],
+            [x + half, z],
+            [x + half, z + length],
+            [x - half, z + length],
+        ],
+        0.35,
+        1.0,
+        rgb,
+    );
+    // The cabin narrows toward its roof.
+    let cabin = |w: f32, z0: f32, z1: f32| [[x - w, z0], [x + w, z0], [x + w, z1], [x - w, z1]];
+    m.append(prism(
+        &cabin(0.82, z + 1.1, z + 3.4),
+        1.0,
+        1.45,
+        [0.07, 0.08, 0.1],
+    ));
+    m.append(prism(&cabin(0.72, z + 1.35, z + 3.2), 1.45, 1.5, rgb));
+    for (wx0, wx1) in [
+        (x - half - 0.02, x - half + 0.22),
+        (x + half - 0.22, x + half + 0.02),
+    ] {
+        for wz in [z + 0.85, z + length - 0.85] {
+            m.append(cylinder_x(wx0, wx1, 0.34, wz, 0.34, 12, [0.03, 0.03, 0.03]));
+        }
+    }
+    for lx in [x - half + 0.1, x + half - 0.35] {
+        m.append(Mesh::cuboid(
+            [lx, 0.75, z - 0.01],
+            [lx + 0.25, 0.9, z],
+            [0.7, 0.05, 0.04],
+        ));
+    }
+    m
+}
+
+/// A ship with its stern at `z`, `length` long along `+z` and `2·beam` wide: a hull tapering
+/// to a bow, a bridge with windows, a funnel and a mast, standing on `y_water`.
+#[allow(clippy::too_many_arguments)]
+fn ship_hull(
+    x: f32,
+    y_water: f32,
+    z: f32,
+    length: f32,
+    beam: f32,
+    hull_h: f32,
+    top_h: f32,
+) -> Mesh {
+    let outline = [
+        [x - beam, z],
+        [x + beam, z],
+        [x + beam, z + 0.7 * length],
+        [x + 0.4 * beam, z + 0.92 * length],
+        [x, z + length],
+        [x - 0.4 * beam, z + 0.92 * length],
+        [x - beam, z + 0.7 * length],
+    ];
+    let mut m = prism(
+        &outline,
+        y_water - 1.0,
+        y_water + hull_h,
         [0.12, 0.12, 0.13],
     );
-    m.append(Mesh::cuboid(
-        [x - beam * 0.3, hull_h, z],
-        [x + beam * 0.3, top_h, z + length * 0.4],
-        [0.8, 0.8, 0.78],
+    // A red boot top at the waterline.
+    let boot: Vec<[f32; 2]> = outline
+        .iter()
+        .map(|p| [x + (p[0] - x) * 1.01, z + (p[1] - z) * 1.0])
+        .collect();
+    m.append(prism(
+        &boot,
+        y_water - 0.2,
+        y_water + 0.15 * hull_h,
+        [0.45, 0.07, 0.05],
+    ));
+    let deck = y_water + hull_h;
+    let block = |w: f32, z0: f32, z1: f32| [[x - w, z0], [x + w, z0], [x + w, z1], [x - w, z1]];
+    let white = [0.82, 0.82, 0.8];
+    m.append(prism(
+        &block(0.6 * beam, z, z + 0.3 * length),
+        deck,
+        top_h,
+        white,
+    ));
+    m.append(prism(
+        &block(0.45 * beam, z + 0.04 * length, z + 0.26 * length),
+        top_h,
+        top_h + 0.25 * (top_h - deck),
+        white,
+    ));
+    // The bridge windows: a dark band around the top deck.
+    m.append(prism(
+        &block(0.46 * beam, z + 0.035 * length, z + 0.265 * length),
+        top_h + 0.12 * (top_h - deck),
+        top_h + 0.2 * (top_h - deck),
+        [0.05, 0.07, 0.1],
+    ));
+    m.append(pole(
+        x,
+        z + 0.18 * length,
+        top_h,
+        top_h + 0.6 * (top_h - deck),
+        0.1 * beam,
+        [0.6, 0.15, 0.1],
+    ));
+    m.append(pole(
+        x,
+        z + 0.55 * length,
+        deck,
+        top_h + 0.9 * (top_h - deck),
+        0.03 * beam,
+        white,
     ));
     m
 }
 
-/// A ship seen broadside over the round Earth: hull, superstructure and funnel, centred on
-/// `x`, its near side at `z`, its keel on the sphere's surface there.
+/// A ship on the flat sea (see [`ship_hull`]).
+fn ship(x: f32, z: f32, length: f32, beam: f32, hull_h: f32, top_h: f32) -> Mesh {
+    ship_hull(x, 0.0, z, length, beam, hull_h, top_h)
+}
+
+/// A ship seen broadside over the round Earth (bow toward `+x`), centred on `x`, its near
+/// side at `z`, its waterline on the sphere's surface there.
 fn ship_on_sphere(x: f32, z: f32, length: f32, hull_h: f32) -> Mesh {
     let r = mirage_core::earth::EARTH_RADIUS_M;
     let y = -(r - (r * r - (z as f64).powi(2)).sqrt()) as f32;
-    let (half, beam) = (0.5 * length, 0.12 * length);
-    let mut m = Mesh::cuboid(
-        [x - half, y - 2.0, z],
-        [x + half, y + hull_h, z + beam],
-        [0.1, 0.1, 0.12],
+    let beam = 0.07 * length;
+    // Built along +z about the origin, then turned to lie along +x.
+    let ship = ship_hull(
+        0.0,
+        y,
+        -0.5 * length,
+        length,
+        beam,
+        hull_h,
+        y + 2.2 * hull_h,
     );
-    let deck = y + hull_h;
-    m.append(Mesh::cuboid(
-        [x - 0.05 * length, deck, z + 0.2 * beam],
-        [x + 0.25 * length, deck + 1.2 * hull_h, z + 0.8 * beam],
-        [0.85, 0.85, 0.82],
-    ));
-    m.append(Mesh::cuboid(
-        [x + 0.02 * length, deck + 1.2 * hull_h, z + 0.35 * beam],
-        [x + 0.1 * length, deck + 2.0 * hull_h, z + 0.65 * beam],
-        [0.55, 0.12, 0.08],
-    ));
-    m
+    ship.transformed(&mirage_core::scene::MeshRef {
+        path: Default::default(),
+        translate: [x as f64, 0.0, (z + beam) as f64],
+        rotate_y_deg: 90.0,
+        scale: [1.0; 3],
+        origin: String::new(),
+    })
 }
 
 /// A flat polygon in the plane `z`, fanned from its first vertex.
@@ -146,6 +338,23 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                         [0.85, 0.85, 0.85],
                     ));
                 }
+            }
+            // Telegraph poles with their cross-arms on the left, desert bushes either side.
+            for k in 0..24 {
+                let z = 40.0 + 60.0 * k as f32;
+                m.append(pole(-9.0, z, 0.0, 7.5, 0.13, [0.32, 0.22, 0.14]));
+                m.append(Mesh::cuboid(
+                    [-10.0, 6.8, z - 0.06],
+                    [-8.0, 6.95, z + 0.06],
+                    [0.32, 0.22, 0.14],
+                ));
+            }
+            for k in 0..60u32 {
+                let h = |i: u32| ((k * 7 + i) as f32 * 12.9898).sin().abs().fract();
+                let side = if k % 2 == 0 { -1.0 } else { 1.0 };
+                let x = side * (7.0 + 20.0 * h(1));
+                let z = 30.0 + 1400.0 * h(2);
+                m.append(bush(x, z, 0.4 + 0.8 * h(3), k, [0.22, 0.27, 0.12]));
             }
             m.append(mound([-900.0, 4500.0], 900.0, 70.0, [0.45, 0.3, 0.18]));
             m.append(mound([700.0, 5200.0], 1100.0, 110.0, [0.5, 0.34, 0.2]));

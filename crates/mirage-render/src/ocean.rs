@@ -3,9 +3,11 @@
 //!
 //! The surface is a sum of [`WAVES`] sinusoids whose wavenumbers are spread logarithmically
 //! from half the spectral peak to 5 cm waves, with amplitudes from the Pierson–Moskowitz
-//! elevation spectrum `F(k) = α/(2k³)·exp(−1.25 (k_p/k)²)` (`α = 0.0081`,
-//! `k_p = 0.77 g/U²`) and directions spread about the wind by `cos²`. Its total slope
-//! variance is close to Cox & Munk's measured `0.003 + 0.00512 U` (checked in the tests).
+//! elevation spectrum `F(k) ∝ k⁻³·exp(−1.25 (k_p/k)²)` (`k_p = 0.77 g/U²`) and directions
+//! spread about the wind by `cos²`. The spectrum's level is set so that the total slope
+//! variance is Cox & Munk's measured `0.003 + 0.00512 U` (Phillips' `α = 0.0081` gives it
+//! within 15 % at 3–5 m/s but half of it at 10 m/s, where capillary waves shorter than ours
+//! carry the rest).
 //! Waves shorter than a pixel's footprint on the water are not drawn as slopes: their
 //! variance widens the glitter lobe instead (as in LEAN mapping), so a distant sea shows a
 //! glitter path rather than aliased sparkles. The light paths still end on the plane (or the
@@ -79,7 +81,12 @@ impl Ocean {
                 }
             })
             .collect();
-        Ocean { wind_m_s: u, waves }
+        let mut sea = Ocean { wind_m_s: u, waves };
+        let scale = (cox_munk_variance(u) / sea.slope_variance()).sqrt();
+        for w in &mut sea.waves {
+            w.amplitude_m *= scale;
+        }
+        sea
     }
 
     /// The mean-square slope of the whole surface (both directions).
@@ -123,6 +130,11 @@ fn spread_angle(s: f64) -> f64 {
     t
 }
 
+/// Cox & Munk's mean-square slope of a clean sea under a wind of `u` m/s.
+pub fn cox_munk_variance(u: f64) -> f64 {
+    0.003 + 0.005_12 * u
+}
+
 /// Schlick's Fresnel reflectance of water at `cos` of the incidence angle.
 pub fn fresnel(cos: f64) -> f64 {
     F0 + (1.0 - F0) * (1.0 - cos.clamp(0.0, 1.0)).powi(5)
@@ -159,12 +171,30 @@ mod tests {
     fn the_slopes_are_cox_and_munks_and_fade_with_the_footprint() {
         for u in [3.0, 5.0, 10.0] {
             let sea = Ocean::new(u, 30.0);
-            let measured = 0.003 + 0.005_12 * u;
             let ours = sea.slope_variance();
             assert!(
-                (ours / measured - 1.0).abs() < 0.35,
-                "U {u}: {ours} against {measured}"
+                (ours / cox_munk_variance(u) - 1.0).abs() < 1e-9,
+                "U {u}: {ours}"
             );
+            // The waves lie about the wind (cos² spreading: most within ±45°).
+            let along = sea
+                .waves
+                .iter()
+                .filter(|w| {
+                    let a = (w.k[0].atan2(w.k[1]).to_degrees() - 30.0 + 180.0).rem_euclid(360.0);
+                    (a - 180.0).abs() < 45.0
+                })
+                .count();
+            assert!(along > WAVES / 2, "{along}");
+            // The peak: the largest waves near k_p = 0.77 g/U².
+            let biggest = sea
+                .waves
+                .iter()
+                .max_by(|a, b| a.amplitude_m.total_cmp(&b.amplitude_m))
+                .unwrap();
+            let k = biggest.k[0].hypot(biggest.k[1]);
+            let kp = 0.77 * 9.81 / (u * u);
+            assert!(k > 0.5 * kp && k < 2.0 * kp, "{k} against {kp}");
             // Seen from close, every wave is a slope; from far, none is and all of the
             // variance is in the lobe.
             let (n, rest) = sea.surface(1.3, 2.7, 0.0, 1e-4);

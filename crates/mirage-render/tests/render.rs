@@ -603,21 +603,28 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
     // Up and toward −x: the upper left quarter, red; toward +x, yellow (no sun disk).
     assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), red);
     assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), yellow);
-    // The water 20 m ahead reflects the upper half at Fresnel's weight over its own deep
-    // colour (lit by the map's irradiance: from above, red and yellow).
+    // The water reflects the upper half at Fresnel's weight over its own deep colour (lit
+    // by the map's irradiance). Seen in a footprint wider than every wave, its mirror is
+    // level; the rendered water shows the red sky too.
     let d = Vector3::new(-0.3, -2.0 / 20.0, 1.0).normalize();
-    let cos = -d.y;
-    let fresnel = (0.02 + 0.6 * (1.0f64 - cos).powi(5)) as f32;
-    let got = sees(&r, d);
+    let fresnel = (0.02 + 0.98 * (1.0f64 + d.y).powi(5)) as f32;
+    let got = w.ground_color(
+        mirage_render::world::Ground::Water,
+        &Vector3::new(0.0, 0.0, 20.0),
+        &d,
+        1e6,
+        0.0,
+    );
     let reflected = w.background.radiance(&Vector3::new(d.x, -d.y, d.z));
-    let deep = w.lit([0.01, 0.035, 0.05], &Vector3::y());
+    let deep = w.lit(mirage_render::world::WATER_ALBEDO, &Vector3::y());
     for k in 0..3 {
         let want = deep[k] * (1.0 - fresnel) + reflected[k] * fresnel;
-        assert!((got[k] - want).abs() < 2e-3, "{k}: {got:?} against {want}");
+        assert!((got[k] - want).abs() < 1e-5, "{k}: {got:?} against {want}");
     }
+    let seen = sees(&r, d);
     assert!(
-        got[0] > got[2] + 0.05,
-        "the red sky shows in the water: {got:?}"
+        seen[0] > seen[2] + 0.05,
+        "the red sky shows in the water: {seen:?}"
     );
     // The map lights the scene: a surface facing up sees about π·(mean of red and yellow).
     let up = w.lit([1.0; 3], &Vector3::y());
