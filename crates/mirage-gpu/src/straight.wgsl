@@ -116,6 +116,72 @@ fn srgb(c: vec3<f32>) -> vec4<f32> {
     return vec4<f32>(s, 1.0);
 }
 
+// The lattice hash of `materials::lattice_hash`, in the same 32-bit arithmetic.
+fn lattice_hash(i: i32, j: i32, seed: u32) -> f32 {
+    var h = (bitcast<u32>(i) * 0x8da6b343u) ^ (bitcast<u32>(j) * 0xd8163841u) ^ (seed * 0xcb1ab31fu);
+    h ^= h >> 16u;
+    h *= 0x7feb352du;
+    h ^= h >> 15u;
+    h *= 0x846ca68bu;
+    h ^= h >> 16u;
+    return f32(h >> 8u) / 16777216.0;
+}
+
+// `materials::value_noise`: faded to ½ as the footprint passes the cell.
+fn value_noise(x: f32, z: f32, cell: f32, footprint: f32, seed: u32) -> f32 {
+    let detail = clamp(2.0 - footprint / cell, 0.0, 1.0);
+    if detail == 0.0 {
+        return 0.5;
+    }
+    let u = x / cell;
+    let v = z / cell;
+    let i = floor(u);
+    let j = floor(v);
+    let fx = smoothstep(0.0, 1.0, u - i);
+    let fz = smoothstep(0.0, 1.0, v - j);
+    let ii = i32(i);
+    let jj = i32(j);
+    let a = lattice_hash(ii, jj, seed);
+    let b = lattice_hash(ii + 1, jj, seed);
+    let c = lattice_hash(ii, jj + 1, seed);
+    let d = lattice_hash(ii + 1, jj + 1, seed);
+    let top = a + (b - a) * fx;
+    let bottom = c + (d - c) * fx;
+    return 0.5 + (top + (bottom - top) * fz - 0.5) * detail;
+}
+
+// `materials::road_albedo`.
+fn road_albedo(x: f32, z: f32, footprint: f32) -> vec3<f32> {
+    let ax = abs(x);
+    if ax < 0.08 && z - 12.0 * floor(z / 12.0) < 4.0 {
+        return PAINT;
+    }
+    if ax < 3.5 {
+        let stones = 0.7 + 0.6 * value_noise(x, z, AGGREGATE_M, footprint, 1u);
+        let wear = 0.85 + 0.3 * value_noise(x, z, WEAR_M, footprint, 2u);
+        return ASPHALT * stones * wear;
+    }
+    let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3u);
+    let ripple = sin(2.0 * PI * z / RIPPLE_M + wander);
+    let fade = clamp(2.0 - footprint / RIPPLE_M, 0.0, 1.0);
+    let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4u);
+    return SAND * (1.0 + 0.08 * ripple * fade) * grain;
+}
+
+// `materials::sheen`: a level GGX asphalt's share of the sun toward the viewer.
+fn sheen(incoming: vec3<f32>, sun: vec3<f32>) -> f32 {
+    let v = -incoming;
+    if v.y <= 0.0 || sun.y <= 0.0 {
+        return 0.0;
+    }
+    let h = normalize(sun + v);
+    let f = ASPHALT_F0 + (1.0 - ASPHALT_F0) * pow(1.0 - clamp(dot(h, v), 0.0, 1.0), 5.0);
+    let a2 = ASPHALT_ALPHA * ASPHALT_ALPHA;
+    let dd = h.y * h.y * (a2 - 1.0) + 1.0;
+    let ggx = a2 / (PI * dd * dd);
+    return f * ggx * SUN_SOLID_ANGLE / (4.0 * max(v.y, 0.02));
+}
+
 // Schlick's Fresnel reflectance of water (ocean::fresnel).
 fn fresnel(cos: f32) -> f32 {
     return WATER_F0 + (1.0 - WATER_F0) * pow(1.0 - clamp(cos, 0.0, 1.0), 5.0);
@@ -165,15 +231,11 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
 fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     switch view.ground {
         case GROUND_ROAD: {
-            let x = abs(p.x);
-            let dash = p.z - 12.0 * floor(p.z / 12.0) < 4.0;
-            var c = vec3<f32>(0.55, 0.42, 0.28);
-            if x < 0.08 && dash {
-                c = vec3<f32>(0.75, 0.72, 0.6);
-            } else if x < 3.5 {
-                c = vec3<f32>(0.045, 0.045, 0.05);
+            let c = lit(road_albedo(p.x, p.z, footprint), vec3<f32>(0.0, 1.0, 0.0));
+            if abs(p.x) >= 3.5 || view.environment == 1u {
+                return c;
             }
-            return lit(c, vec3<f32>(0.0, 1.0, 0.0));
+            return c + sky(view.sun_direction) * sheen(incoming, view.sun_direction);
         }
         case GROUND_WATER: {
             return water(p, incoming, footprint);

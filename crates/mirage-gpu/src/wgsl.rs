@@ -132,6 +132,12 @@ pub fn prelude() -> String {
         ("WATER_F0", mirage_render::ocean::F0),
         ("GRAVITY", mirage_render::ocean::GRAVITY_M_S2),
         ("SUN_SOLID_ANGLE", mirage_render::world::SUN_SOLID_ANGLE),
+        ("AGGREGATE_M", mirage_render::materials::AGGREGATE_M),
+        ("WEAR_M", mirage_render::materials::WEAR_M),
+        ("GRAIN_M", mirage_render::materials::GRAIN_M),
+        ("RIPPLE_M", mirage_render::materials::RIPPLE_M),
+        ("ASPHALT_ALPHA", mirage_render::materials::ASPHALT_ALPHA),
+        ("ASPHALT_F0", mirage_render::materials::ASPHALT_F0),
     ] {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }
@@ -139,6 +145,9 @@ pub fn prelude() -> String {
         ("SUN_RADIANCE", SUN_RADIANCE),
         ("MOON_RADIANCE", MOON_RADIANCE),
         ("WATER_ALBEDO", mirage_render::world::WATER_ALBEDO),
+        ("ASPHALT", mirage_render::materials::ASPHALT),
+        ("PAINT", mirage_render::materials::PAINT),
+        ("SAND", mirage_render::materials::SAND),
     ] {
         let [r, g, b] = rgb.map(|c| float(c as f64));
         line(format_args!(

@@ -319,8 +319,9 @@ fn the_gpu_view_agrees_with_the_cpu_render_for_profiles_layers_and_bumps() {
     march_and_check("layered", &gpu, &layered);
 
     let mut bumped = road.clone();
+    // Over the road in front of the red car, clear of the poles and bushes beside it.
     bumped.field.bumps.push(Bump {
-        center: nalgebra::Vector3::new(0.0, 1.0, 350.0),
+        center: nalgebra::Vector3::new(0.0, 1.0, 550.0),
         radius_m: 15.0,
         amplitude: 5e-4,
     });

@@ -7,6 +7,7 @@
 //! - [`sky`]: [`sky::Sky`] — Preetham's analytic daylight sky, the sun and the moon.
 //! - [`background`]: [`background::Background`] — the sky tabulated in latitude and
 //!   longitude, as both renderers look it up.
+//! - [`materials`]: procedural asphalt and sand, filtered by the pixel's footprint.
 //! - [`ocean`]: [`ocean::Ocean`] — wave slopes from a wind's spectrum, Fresnel, the glitter.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
@@ -26,6 +27,7 @@
 pub mod background;
 pub mod demo;
 pub mod image_io;
+pub mod materials;
 pub mod mesh;
 pub mod ocean;
 pub mod output;

@@ -3,6 +3,7 @@
 //! optional ground plane `y = 0` with a procedural material, and the sky.
 
 use crate::background::{Background, irradiance};
+use crate::materials;
 use crate::ocean::{self, Ocean};
 
 /// The wind over the water where the scene sets none, m/s.
@@ -208,16 +209,15 @@ impl World {
         match ground {
             Ground::Plain(c) => self.lit(c, &Vector3::y()),
             Ground::Road => {
-                let x = point.x.abs();
-                let dash = point.z.rem_euclid(12.0) < 4.0;
-                let c = if x < 0.08 && dash {
-                    [0.75, 0.72, 0.6]
-                } else if x < 3.5 {
-                    [0.045, 0.045, 0.05]
-                } else {
-                    [0.55, 0.42, 0.28]
-                };
-                self.lit(c, &Vector3::y())
+                let c = materials::road_albedo(point.x, point.z, footprint_m);
+                let lit = self.lit(c, &Vector3::y());
+                if point.x.abs() >= 3.5 || self.environment.is_some() {
+                    return lit;
+                }
+                // The asphalt's sheen of the analytic sun (a map's sun is in its light).
+                let sun = self.sky.sun_radiance(&self.sky.sun).unwrap_or([0.0; 3]);
+                let s = materials::sheen(incoming, &self.sky.sun, SUN_SOLID_ANGLE) as f32;
+                [0, 1, 2].map(|k| lit[k] + sun[k] * s)
             }
             Ground::Water => {
                 // The waves longer than the footprint tilt the mirror; the shorter ones
