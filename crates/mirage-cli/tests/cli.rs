@@ -823,6 +823,12 @@ fn the_time_limit_returns_the_best_field_found() {
 /// GPU or not.
 fn render_road(dir: &Path, name: &str, gpu: bool) -> Output {
     let out = dir.join(format!("{name}.png"));
+    // The demo without its shimmer, which only the CPU draws, at the GPU's one sample.
+    let text = std::fs::read_to_string(examples().join("demo-road.toml")).unwrap();
+    let (head, rest) = text.split_once("[atmosphere.turbulence]").unwrap();
+    let calm = format!("{head}{}", &rest[rest.find("[[pairs]]").unwrap()..]);
+    let scene = dir.join("calm-road.toml");
+    std::fs::write(&scene, calm).unwrap();
     let mut extra = vec![
         "--solve",
         "--width",
@@ -834,8 +840,10 @@ fn render_road(dir: &Path, name: &str, gpu: bool) -> Output {
     ];
     if gpu {
         extra.push("--gpu");
+    } else {
+        extra.extend(["--spp", "1"]);
     }
-    render_to("builtin:road", &out, &extra)
+    render_to(scene.to_str().unwrap(), &out, &extra)
 }
 
 #[test]

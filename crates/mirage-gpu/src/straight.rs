@@ -87,8 +87,9 @@ impl GpuWorld {
                 None => (0, 1, 1, 0),
             };
             materials.extend(le(&m.base_color));
-            materials.extend(0f32.to_le_bytes());
+            materials.extend(m.roughness.to_le_bytes());
             materials.extend([first, w, h, has].iter().flat_map(|x| x.to_le_bytes()));
+            materials.extend(le(&[m.metallic, 0.0, 0.0, 0.0]));
         }
         let limits = device.limits();
         let binding = limits.max_storage_buffer_binding_size as usize;

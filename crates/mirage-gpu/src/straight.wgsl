@@ -32,10 +32,12 @@ struct View {
 };
 
 struct Material {
-    // base colour (xyz), 0
+    // base colour (xyz), roughness (w)
     color: vec4<f32>,
     // first texel in `texels`, width, height, has a texture (0/1)
     texture: vec4<u32>,
+    // metallic (x)
+    params: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
@@ -356,6 +358,35 @@ fn mesh(in: Varying) -> Out {
     if dot(n, incoming) > 0.0 {
         n = -n;
     }
-    let c = hazed(lit(albedo, n), incoming, length(in.q));
+    let c = hazed(surface(albedo, m.color.w, m.params.x, n, incoming), incoming, length(in.q));
     return Out(srgb(c), dot(in.q, view.camera.forward.xyz));
+}
+
+// `World::surface_color` (without normal maps, which only the CPU renderer reads).
+fn surface(albedo: vec3<f32>, roughness: f32, metallic_in: f32, n: vec3<f32>, incoming: vec3<f32>) -> vec3<f32> {
+    if roughness >= 1.0 {
+        return lit(albedo, n);
+    }
+    let metallic = clamp(metallic_in, 0.0, 1.0);
+    let r0 = max(roughness, 0.03);
+    let alpha = r0 * r0;
+    let f0 = vec3<f32>(0.04) + (albedo - vec3<f32>(0.04)) * metallic;
+    let v = -incoming;
+    let diffuse = lit(albedo * (1.0 - metallic), n);
+    let reflected = normalize(incoming - n * (2.0 * dot(incoming, n)));
+    let mirror = sky_without_sun(reflected);
+    let blur = lit(vec3<f32>(1.0), n);
+    let r = clamp(roughness, 0.0, 1.0);
+    let fv = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(v, n), 0.0, 1.0), 5.0);
+    var c = diffuse + fv * (mirror * (1.0 - r) + blur * r);
+    if view.environment == 0u && dot(n, view.sun_direction) > 0.0 {
+        let h = normalize(view.sun_direction + v);
+        let a2 = alpha * alpha;
+        let dd = dot(h, n) * dot(h, n) * (a2 - 1.0) + 1.0;
+        let d = a2 / (PI * dd * dd);
+        let fh = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(h, v), 0.0, 1.0), 5.0);
+        let g = d * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
+        c += sky(view.sun_direction) * fh * g;
+    }
+    return c;
 }

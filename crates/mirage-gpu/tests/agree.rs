@@ -272,6 +272,7 @@ fn the_gpu_straight_view_agrees_with_the_cpu_render() {
             height: 4,
             texels,
         }),
+        ..Material::color([1.0, 0.9, 0.8])
     });
     let [a, b, c, d] = [
         [-2.0, 0.6, 80.0],
@@ -356,6 +357,7 @@ fn a_world_too_big_for_the_device_is_refused_not_a_crash() {
                 height: side,
                 texels: vec![[0.5; 3]; side * side],
             }),
+            ..Material::color([1.0; 3])
         });
         board.push([[0.0, 1.0, 50.0], [1.0, 1.0, 50.0], [1.0, 2.0, 50.0]], 0);
         mesh.append(board);
@@ -560,4 +562,33 @@ fn the_gpu_straight_view_under_an_environment_map_is_the_cpus() {
         &world(&scene).unwrap(),
         &scene,
     );
+}
+
+#[test]
+fn the_gpu_shades_metallic_rough_materials_as_the_cpu_does() {
+    let gpu = gpu();
+    let scene = solved("road");
+    let base = world(&scene).unwrap();
+    let mut mesh = base.mesh.clone();
+    // A polished copper panel and a rough plastic one beside the road, facing the camera
+    // and tilted up toward the sun.
+    for (x, metallic, roughness) in [(-3.0, 1.0, 0.25), (3.0, 0.0, 0.6)] {
+        let mut board = Mesh::default();
+        board.materials.push(Material {
+            metallic,
+            roughness,
+            ..Material::color([0.9, 0.5, 0.3])
+        });
+        let [a, b, c, d] = [
+            [x - 1.5, 0.2, 60.0],
+            [x + 1.5, 0.2, 60.0],
+            [x + 1.5, 2.4, 61.5],
+            [x - 1.5, 2.4, 61.5],
+        ];
+        board.push([a, b, c], 0);
+        board.push([a, c, d], 0);
+        mesh.append(board);
+    }
+    let w = World::new(mesh, base.ground, base.sky);
+    straight_check("metallic and rough panels", &gpu, &w, &scene);
 }

@@ -36,9 +36,24 @@ impl Texture {
     }
 
     fn from_rgb8(width: usize, height: usize, bytes: &[u8], channels: usize) -> Texture {
+        Texture::decoded(width, height, bytes, channels, srgb_to_linear)
+    }
+
+    /// A texture of data, not colour (a normal map): bytes scaled to `[0, 1]`, no sRGB curve.
+    fn from_data8(width: usize, height: usize, bytes: &[u8], channels: usize) -> Texture {
+        Texture::decoded(width, height, bytes, channels, |v| v as f32 / 255.0)
+    }
+
+    fn decoded(
+        width: usize,
+        height: usize,
+        bytes: &[u8],
+        channels: usize,
+        value: fn(u8) -> f32,
+    ) -> Texture {
         let texels = bytes
             .chunks(channels)
-            .map(|p| [0, 1, 2].map(|k| srgb_to_linear(p[k.min(channels - 1)])))
+            .map(|p| [0, 1, 2].map(|k| value(p[k.min(channels - 1)])))
             .collect();
         Texture {
             width,
@@ -58,11 +73,18 @@ pub fn srgb_to_linear(v: u8) -> f32 {
     }
 }
 
-/// A surface's look: linear base colour, times the texture where there is one.
+/// A surface's look: linear base colour, times the texture where there is one, and glTF's
+/// metallic–roughness parameters. A `roughness` of 1 (the generated meshes', OBJ's) is
+/// matte: diffuse only; below it the surface has a GGX highlight of the sun and reflects
+/// the sky ([`crate::materials::shade`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub base_color: [f32; 3],
     pub texture: Option<Texture>,
+    pub metallic: f32,
+    pub roughness: f32,
+    /// A tangent-space normal map (linear RGB = 0.5·(n + 1)), where the material has one.
+    pub normal_map: Option<Texture>,
 }
 
 impl Material {
@@ -70,6 +92,9 @@ impl Material {
         Material {
             base_color: rgb,
             texture: None,
+            metallic: 0.0,
+            roughness: 1.0,
+            normal_map: None,
         }
     }
 }
@@ -198,23 +223,30 @@ fn load_gltf(path: &Path) -> Result<Mesh, String> {
     for m in doc.materials() {
         let pbr = m.pbr_metallic_roughness();
         let f = pbr.base_color_factor();
-        let texture = pbr.base_color_texture().and_then(|t| {
-            let img = images.get(t.texture().source().index())?;
+        let image = |index: usize, decode: fn(usize, usize, &[u8], usize) -> Texture| {
+            let img = images.get(index)?;
             let channels = match img.format {
                 gltf::image::Format::R8G8B8 => 3,
                 gltf::image::Format::R8G8B8A8 => 4,
                 _ => return None,
             };
-            Some(Texture::from_rgb8(
+            Some(decode(
                 img.width as usize,
                 img.height as usize,
                 &img.pixels,
                 channels,
             ))
-        });
+        };
         mesh.materials.push(Material {
             base_color: [f[0], f[1], f[2]],
-            texture,
+            texture: pbr
+                .base_color_texture()
+                .and_then(|t| image(t.texture().source().index(), Texture::from_rgb8)),
+            metallic: pbr.metallic_factor(),
+            roughness: pbr.roughness_factor(),
+            normal_map: m
+                .normal_texture()
+                .and_then(|t| image(t.texture().source().index(), Texture::from_data8)),
         });
     }
     let default_material = mesh.materials.len() as u32;
@@ -285,8 +317,8 @@ fn load_obj(path: &Path) -> Result<Mesh, String> {
             ))
         });
         mesh.materials.push(Material {
-            base_color: base,
             texture,
+            ..Material::color(base)
         });
     }
     let default_material = mesh.materials.len() as u32;

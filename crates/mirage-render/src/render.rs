@@ -639,15 +639,11 @@ impl<'a> Renderer<'a> {
                 triangle,
                 incoming,
                 length_m,
-            } => {
-                let albedo = self.world.albedo(triangle, &point);
-                (
-                    self.world
-                        .lit(albedo, &self.world.normal(triangle, &incoming)),
-                    incoming,
-                    length_m,
-                )
-            }
+            } => (
+                self.world.surface_color(triangle, &point, &incoming),
+                incoming,
+                length_m,
+            ),
             Outcome::Ground {
                 point,
                 incoming,

@@ -183,6 +183,89 @@ impl World {
         if n.dot(incoming) > 0.0 { -n } else { n }
     }
 
+    /// The colour of a triangle at `point` seen along `incoming` (unit): diffuse under the
+    /// world's light, and for materials rougher than matte's 1 the metallic–roughness
+    /// model: Schlick's Fresnel from `F0 = mix(0.04, base, metallic)`, a GGX highlight
+    /// (`α = roughness²`) of the analytic sun, and the sky reflected about the (normal-mapped)
+    /// normal, blurred toward the light's irradiance as the roughness grows.
+    pub fn surface_color(
+        &self,
+        triangle: usize,
+        point: &Vector3<f64>,
+        incoming: &Vector3<f64>,
+    ) -> [f32; 3] {
+        let material = &self.mesh.materials[self.mesh.material_of[triangle] as usize];
+        let albedo = self.albedo(triangle, point);
+        let n = self.shading_normal(triangle, point, incoming);
+        if material.roughness >= 1.0 {
+            return self.lit(albedo, &n);
+        }
+        let metallic = material.metallic.clamp(0.0, 1.0);
+        let alpha = (material.roughness.max(0.03) as f64).powi(2);
+        let f0 = albedo.map(|a| 0.04 + (a - 0.04) * metallic);
+        let v = -incoming;
+        let schlick = |cos: f64| {
+            let w = (1.0 - cos.clamp(0.0, 1.0)).powi(5) as f32;
+            f0.map(|f| f + (1.0 - f) * w)
+        };
+        let diffuse = self.lit(albedo.map(|a| a * (1.0 - metallic)), &n);
+        let mut reflected = incoming - n * (2.0 * incoming.dot(&n));
+        reflected = reflected.normalize();
+        let mirror = self.background_radiance(&reflected);
+        let blur = self.lit([1.0; 3], &n);
+        let r = material.roughness.clamp(0.0, 1.0);
+        let fv = schlick(v.dot(&n));
+        let mut c = [0, 1, 2].map(|k| diffuse[k] + fv[k] * (mirror[k] * (1.0 - r) + blur[k] * r));
+        if self.environment.is_none() && n.dot(&self.sky.sun) > 0.0 {
+            let h = (self.sky.sun + v).normalize();
+            let d = materials::ggx(h.dot(&n), alpha);
+            let fh = schlick(h.dot(&v));
+            let sun = self.sky.sun_radiance(&self.sky.sun).unwrap_or([0.0; 3]);
+            let g = (d * SUN_SOLID_ANGLE / (4.0 * v.dot(&n).max(0.05))) as f32;
+            (0..3).for_each(|k| c[k] += sun[k] * fh[k] * g);
+        }
+        c
+    }
+
+    /// The normal a triangle shades with at `point`, facing `-incoming`: its face normal,
+    /// turned by its material's normal map where it has one (tangents from the UVs).
+    fn shading_normal(
+        &self,
+        triangle: usize,
+        point: &Vector3<f64>,
+        incoming: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let n = self.normal(triangle, incoming);
+        let material = &self.mesh.materials[self.mesh.material_of[triangle] as usize];
+        let (Some(map), Some(uv)) = (&material.normal_map, self.mesh.uvs[triangle]) else {
+            return n;
+        };
+        let t = &self.tris[triangle];
+        let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
+        let (e1, e2) = (p(t.v1 - t.v0), p(t.v2 - t.v0));
+        let (du1, dv1) = ((uv[1][0] - uv[0][0]) as f64, (uv[1][1] - uv[0][1]) as f64);
+        let (du2, dv2) = ((uv[2][0] - uv[0][0]) as f64, (uv[2][1] - uv[0][1]) as f64);
+        let det = du1 * dv2 - du2 * dv1;
+        if det.abs() < 1e-12 {
+            return n;
+        }
+        let tangent = (e1 * dv2 - e2 * dv1) / det;
+        // glTF's v runs down the image: its bitangent is the surface's −v direction.
+        let bitangent = (e2 * du1 - e1 * du2) / -det;
+        let tangent = (tangent - n * tangent.dot(&n))
+            .try_normalize(1e-12)
+            .unwrap_or_default();
+        let bitangent = (bitangent - n * bitangent.dot(&n) - tangent * bitangent.dot(&tangent))
+            .try_normalize(1e-12)
+            .unwrap_or_default();
+        let bary = barycentric(t, &v3a(point));
+        let st = [0, 1].map(|k| uv[0][k] * bary[0] + uv[1][k] * bary[1] + uv[2][k] * bary[2]);
+        let m = map.sample(st).map(|c| 2.0 * c as f64 - 1.0);
+        (tangent * m[0] + bitangent * m[1] + n * m[2])
+            .try_normalize(1e-12)
+            .unwrap_or(n)
+    }
+
     /// Diffuse colour of a triangle at a point on it.
     pub fn albedo(&self, triangle: usize, point: &Vector3<f64>) -> [f32; 3] {
         let material = &self.mesh.materials[self.mesh.material_of[triangle] as usize];

@@ -130,7 +130,9 @@ fn curved_rays_in_a_uniform_field_render_the_straight_image() {
 #[test]
 fn after_solving_each_destination_shows_the_object_at_its_source() {
     for name in ["road", "sea", "fata-morgana", "flat"] {
-        let scene = solved(name);
+        // The solve is of the mean field: without the demo's shimmer.
+        let mut scene = solved(name);
+        scene.field = scene.field.mean();
         let w = world(&scene).unwrap();
         let renderer = Renderer::of_scene(&w, &scene, scene.camera, false);
         let straight = Renderer::of_scene(&w, &scene, scene.camera, true);
@@ -702,4 +704,95 @@ fn the_sea_glitters_under_the_sun_and_its_waves_move() {
     };
     assert!(changed(40, 68) > 500);
     assert_eq!(changed(0, 20), 0);
+}
+
+/// Writes a glTF quad (y = 0, 2 m square about the origin, UVs over it) whose material is
+/// `metallic`/`roughness` with a 2×2 normal map of one normal `map` (RGB bytes).
+fn gltf_quad(dir: &Path, metallic: f32, roughness: f32, map: [u8; 3]) -> PathBuf {
+    let positions: [[f32; 3]; 4] = [
+        [-1.0, 0.0, -1.0],
+        [1.0, 0.0, -1.0],
+        [1.0, 0.0, 1.0],
+        [-1.0, 0.0, 1.0],
+    ];
+    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let indices: [u16; 6] = [0, 2, 1, 0, 3, 2];
+    let mut bin = Vec::new();
+    positions
+        .iter()
+        .flatten()
+        .for_each(|v| bin.extend(v.to_le_bytes()));
+    uvs.iter()
+        .flatten()
+        .for_each(|v| bin.extend(v.to_le_bytes()));
+    indices.iter().for_each(|v| bin.extend(v.to_le_bytes()));
+    std::fs::write(dir.join("quad.bin"), &bin).unwrap();
+    let img = image::RgbImage::from_fn(2, 2, |_, _| image::Rgb(map));
+    img.save(dir.join("normal.png")).unwrap();
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1}},"indices":2,"material":0}}]}}],
+"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[0.8,0.3,0.1,1.0],"metallicFactor":{metallic},"roughnessFactor":{roughness}}},"normalTexture":{{"index":0}}}}],
+"textures":[{{"source":0}}],"images":[{{"uri":"normal.png"}}],
+"buffers":[{{"uri":"quad.bin","byteLength":{}}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":32}},{{"buffer":0,"byteOffset":80,"byteLength":12}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,0,-1],"max":[1,0,1]}},{{"bufferView":1,"componentType":5126,"count":4,"type":"VEC2"}},{{"bufferView":2,"componentType":5123,"count":6,"type":"SCALAR"}}]}}"#,
+        bin.len()
+    );
+    let path = dir.join("quad.gltf");
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+#[test]
+fn gltf_metallic_roughness_materials_shade_with_ggx_and_their_normal_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let load = |metallic, roughness, map| {
+        let path = gltf_quad(dir.path(), metallic, roughness, map);
+        Mesh::load(&mirage_core::scene::MeshRef {
+            path,
+            translate: [0.0; 3],
+            rotate_y_deg: 0.0,
+            scale: [1.0; 3],
+            origin: "test".into(),
+        })
+        .unwrap()
+    };
+    let flat = [128, 128, 255];
+    let mesh = load(1.0, 0.3, flat);
+    let m = &mesh.materials[mesh.material_of[0] as usize];
+    assert_eq!((m.metallic, m.roughness), (1.0, 0.3));
+    assert_eq!(m.base_color, [0.8, 0.3, 0.1]);
+    assert_eq!(
+        m.normal_map.as_ref().map(|t| (t.width, t.height)),
+        Some((2, 2))
+    );
+    // A sun 30° up toward +z over the quad.
+    let sky = Sky::new(30.0, 0.0, 3.0);
+    let world_of = |mesh: Mesh| World::new(mesh, None, sky);
+    let w = world_of(mesh);
+    let at = Vector3::new(0.1, 0.0, 0.2);
+    let looking = |e_deg: f64, az_deg: f64| -mirage_render::sky::direction(e_deg, az_deg);
+    // Looking down from the sun's mirror direction: the GGX highlight; away from it, none.
+    let mirror = w.surface_color(0, &at, &looking(30.0, 180.0));
+    let aside = w.surface_color(0, &at, &looking(30.0, 90.0));
+    assert!(mirror[0] > 3.0 * aside[0], "{mirror:?} against {aside:?}");
+    // A metal tints its reflection with its base colour.
+    assert!(aside[0] > aside[2]);
+    // A flat normal map leaves the normal as it is; a tilted one turns it.
+    let bumped = world_of(load(1.0, 0.3, [230, 128, 180]));
+    let turned = bumped.surface_color(0, &at, &looking(30.0, 180.0));
+    assert!(
+        (turned[0] - mirror[0]).abs() > 0.05 * mirror[0],
+        "{turned:?} {mirror:?}"
+    );
+    // Roughness 1 is matte: the diffuse light alone, as for generated meshes.
+    let matte = world_of(load(0.0, 1.0, flat));
+    let c = matte.surface_color(0, &at, &looking(30.0, 180.0));
+    // (128/255 is not quite 0: the map's own normal leans by 0.4 %.)
+    let diffuse = matte.lit([0.8, 0.3, 0.1], &Vector3::y());
+    assert!(
+        (0..3).all(|k| (c[k] - diffuse[k]).abs() < 0.01 * diffuse[k]),
+        "{c:?} {diffuse:?}"
+    );
 }
