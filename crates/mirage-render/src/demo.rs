@@ -169,18 +169,18 @@ fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
             [x - half, z + length],
         ],
         0.35,
-        1.0,
+        1.2,
         rgb,
     );
     // The cabin narrows toward its roof.
     let cabin = |w: f32, z0: f32, z1: f32| [[x - w, z0], [x + w, z0], [x + w, z1], [x - w, z1]];
     m.append(prism(
         &cabin(0.82, z + 1.1, z + 3.4),
-        1.0,
-        1.45,
+        1.2,
+        1.6,
         [0.07, 0.08, 0.1],
     ));
-    m.append(prism(&cabin(0.72, z + 1.35, z + 3.2), 1.45, 1.5, rgb));
+    m.append(prism(&cabin(0.72, z + 1.35, z + 3.2), 1.6, 1.66, rgb));
     for (wx0, wx1) in [
         (x - half - 0.02, x - half + 0.22),
         (x + half - 0.22, x + half + 0.02),
@@ -191,7 +191,7 @@ fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
     }
     for lx in [x - half + 0.1, x + half - 0.35] {
         m.append(Mesh::cuboid(
-            [lx, 0.75, z - 0.01],
+            [lx, 0.85, z - 0.01],
             [lx + 0.25, 0.9, z],
             [0.7, 0.05, 0.04],
         ));
