@@ -38,13 +38,18 @@ pub struct Wave {
     pub amplitude_m: f64,
     pub phase: f64,
     pub omega: f64,
+    /// `2π/|k|`, m.
+    pub wavelength_m: f64,
 }
 
 /// A sea surface under a wind.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ocean {
     pub wind_m_s: f64,
+    /// From the longest to the shortest.
     pub waves: Vec<Wave>,
+    /// The slope variance of the waves from each on to the shortest.
+    tail: Vec<f64>,
 }
 
 /// A fraction in `[0, 1)` from `i` (a hash), for the waves' phases and directions.
@@ -78,14 +83,30 @@ impl Ocean {
                     amplitude_m: (2.0 * f * dk).sqrt(),
                     phase: unit(2 * i as u64 + 1) * std::f64::consts::TAU,
                     omega: (G * k).sqrt(),
+                    wavelength_m: std::f64::consts::TAU / k,
                 }
             })
             .collect();
-        let mut sea = Ocean { wind_m_s: u, waves };
+        let mut sea = Ocean {
+            wind_m_s: u,
+            waves,
+            tail: Vec::new(),
+        };
         let scale = (cox_munk_variance(u) / sea.slope_variance()).sqrt();
         for w in &mut sea.waves {
             w.amplitude_m *= scale;
         }
+        let mut rest = 0.0;
+        sea.tail = sea
+            .waves
+            .iter()
+            .rev()
+            .map(|w| {
+                rest += 0.5 * (w.amplitude_m * w.k[0].hypot(w.k[1])).powi(2);
+                rest
+            })
+            .collect();
+        sea.tail.reverse();
         sea
     }
 
@@ -102,12 +123,16 @@ impl Ocean {
     /// ones.
     pub fn surface(&self, x: f64, z: f64, t_s: f64, footprint_m: f64) -> (Vector3<f64>, f64) {
         let (mut dx, mut dz, mut unresolved) = (0.0, 0.0, 0.0);
-        for w in &self.waves {
-            let k = w.k[0].hypot(w.k[1]);
-            let slope = w.amplitude_m * k;
+        let per_footprint = 1.0 / footprint_m.max(1e-6);
+        for (i, w) in self.waves.iter().enumerate() {
             // Fade a wave out over an octave of wavelength around the footprint.
-            let resolved =
-                (std::f64::consts::TAU / k / footprint_m.max(1e-6) - 1.0).clamp(0.0, 1.0);
+            let resolved = (w.wavelength_m * per_footprint - 1.0).clamp(0.0, 1.0);
+            if resolved == 0.0 {
+                // This wave and every shorter one are all lobe.
+                unresolved += self.tail[i];
+                break;
+            }
+            let slope = w.amplitude_m * std::f64::consts::TAU / w.wavelength_m;
             let s = (w.k[0] * x + w.k[1] * z - w.omega * t_s + w.phase).sin();
             dx -= resolved * w.amplitude_m * w.k[0] * s;
             dz -= resolved * w.amplitude_m * w.k[1] * s;

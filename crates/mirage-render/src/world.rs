@@ -53,6 +53,10 @@ pub struct World {
     pub environment: Option<[[f32; 3]; 9]>,
     /// The waves of [`Ground::Water`].
     pub ocean: Ocean,
+    /// The sun disk's radiance at its centre, and the deep water's colour under the light:
+    /// constant over a frame, kept rather than recomputed for every sample.
+    sun_centre: [f32; 3],
+    deep_water: [f32; 3],
 }
 
 /// The water's own colour under the light (what Fresnel leaves to it).
@@ -90,6 +94,8 @@ impl World {
             background: Background::of_sky(&sky),
             environment: None,
             ocean: Ocean::new(DEFAULT_WIND_M_S, 0.0),
+            sun_centre: sky.sun_radiance(&sky.sun).unwrap_or([0.0; 3]),
+            deep_water: sky.lit(WATER_ALBEDO, &Vector3::y()),
             sky,
         }
     }
@@ -98,6 +104,7 @@ impl World {
     pub fn with_environment(mut self, background: Background) -> World {
         self.environment = Some(background.irradiance_sh());
         self.background = background;
+        self.deep_water = self.lit(WATER_ALBEDO, &Vector3::y());
         self
     }
 
@@ -220,7 +227,7 @@ impl World {
             let h = (self.sky.sun + v).normalize();
             let d = materials::ggx(h.dot(&n), alpha);
             let fh = schlick(h.dot(&v));
-            let sun = self.sky.sun_radiance(&self.sky.sun).unwrap_or([0.0; 3]);
+            let sun = self.sun_centre;
             let g = (d * SUN_SOLID_ANGLE / (4.0 * v.dot(&n).max(0.05))) as f32;
             (0..3).for_each(|k| c[k] += sun[k] * fh[k] * g);
         }
@@ -298,7 +305,7 @@ impl World {
                     return lit;
                 }
                 // The asphalt's sheen of the analytic sun (a map's sun is in its light).
-                let sun = self.sky.sun_radiance(&self.sky.sun).unwrap_or([0.0; 3]);
+                let sun = self.sun_centre;
                 let s = materials::sheen(incoming, &self.sky.sun, SUN_SOLID_ANGLE) as f32;
                 [0, 1, 2].map(|k| lit[k] + sun[k] * s)
             }
@@ -313,11 +320,11 @@ impl World {
                 reflected.y = reflected.y.max(0.01);
                 let reflected = reflected.normalize();
                 let sky = self.background_radiance(&reflected);
-                let deep = self.lit(WATER_ALBEDO, &Vector3::y());
+                let deep = self.deep_water;
                 let glint = match self.environment {
                     Some(_) => [0.0; 3],
                     None => {
-                        let sun = self.sky.sun_radiance(&self.sky.sun).unwrap_or([0.0; 3]);
+                        let sun = self.sun_centre;
                         let g =
                             ocean::glitter(&n, incoming, &self.sky.sun, variance, SUN_SOLID_ANGLE)
                                 as f32;
