@@ -94,16 +94,9 @@ impl Ctx<'_> {
     fn turbulence(&self, t: &RawTurbulence) -> Result<Turbulence, SceneError> {
         let at = |k: &str| format!("atmosphere.turbulence.{k}");
         let within = |v: &S<f64>, key: &str, lo: f64, hi: f64, what: &str| {
-            let x = self.finite(v, &at(key))?;
-            if (lo..=hi).contains(&x) {
-                Ok(x)
-            } else {
-                Err(self.err(
-                    v.span(),
-                    &at(key),
-                    format!("{x} is outside [{lo}, {hi}] ({what})"),
-                ))
-            }
+            self.bounded(v, &at(key), (lo, hi), |x| {
+                format!("{x} is outside [{lo}, {hi}] ({what})")
+            })
         };
         let strength = within(&t.strength, "strength", 0.0, 1e-4, "rms Δn of air")?;
         let scale_m = match &t.scale_m {
@@ -169,27 +162,15 @@ impl Ctx<'_> {
                 .1;
         }
         if let Some(v) = &atm.wavelength_nm {
-            let nm = self.finite(v, "atmosphere.wavelength_nm")?;
             let (lo, hi) = WAVELENGTH_RANGE_NM;
-            if !(lo..=hi).contains(&nm) {
-                return Err(self.err(
-                    v.span(),
-                    "atmosphere.wavelength_nm",
-                    format!("{nm} nm is outside {lo}–{hi} nm, where the index formulas hold"),
-                ));
-            }
-            light.wavelength_nm = nm;
+            light.wavelength_nm = self.bounded(v, "atmosphere.wavelength_nm", (lo, hi), |nm| {
+                format!("{nm} nm is outside {lo}–{hi} nm, where the index formulas hold")
+            })?;
         }
         if let Some(v) = &atm.co2_ppm {
-            let ppm = self.finite(v, "atmosphere.co2_ppm")?;
-            if !(0.0..=10_000.0).contains(&ppm) {
-                return Err(self.err(
-                    v.span(),
-                    "atmosphere.co2_ppm",
-                    format!("{ppm} ppm is outside 0–10 000 ppm"),
-                ));
-            }
-            light.co2_ppm = ppm;
+            light.co2_ppm = self.bounded(v, "atmosphere.co2_ppm", (0.0, 10_000.0), |ppm| {
+                format!("{ppm} ppm is outside 0–10 000 ppm")
+            })?;
         }
         Ok(light)
     }

@@ -157,15 +157,9 @@ impl Ctx<'_> {
                 };
                 let intensity = match &r.environment_intensity {
                     Some(v) => {
-                        let x = self.finite(v, "render.environment_intensity")?;
-                        if !(0.0..=1e6).contains(&x) {
-                            return Err(self.err(
-                                v.span(),
-                                "render.environment_intensity",
-                                format!("{x} is outside [0, 10⁶]"),
-                            ));
-                        }
-                        x
+                        self.bounded(v, "render.environment_intensity", (0.0, 1e6), |x| {
+                            format!("{x} is outside [0, 10⁶]")
+                        })?
                     }
                     None => 1.0,
                 };
@@ -199,17 +193,9 @@ impl Ctx<'_> {
         let water_wind = match render {
             Some(r) if r.water_wind_m_s.is_some() || r.water_wind_direction_deg.is_some() => {
                 let speed = match &r.water_wind_m_s {
-                    Some(v) => {
-                        let x = self.finite(v, "render.water_wind_m_s")?;
-                        if !(0.5..=40.0).contains(&x) {
-                            return Err(self.err(
-                                v.span(),
-                                "render.water_wind_m_s",
-                                format!("{x} m/s is outside 0.5–40 m/s (calm to a storm)"),
-                            ));
-                        }
-                        x
-                    }
+                    Some(v) => self.bounded(v, "render.water_wind_m_s", (0.5, 40.0), |x| {
+                        format!("{x} m/s is outside 0.5–40 m/s (calm to a storm)")
+                    })?,
                     None => 5.0,
                 };
                 let direction = match &r.water_wind_direction_deg {
@@ -249,11 +235,9 @@ impl Ctx<'_> {
         let angle = |v: Option<&S<f64>>, key: &str, default: f64, limit: f64| {
             let field = format!("render.{body}_{key}");
             v.map_or(Ok(default), |v| {
-                let x = self.finite(v, &field)?;
-                if x.abs() > limit {
-                    return Err(self.err(v.span(), &field, format!("{x}° is outside ±{limit}°")));
-                }
-                Ok(x)
+                self.bounded(v, &field, (-limit, limit), |x| {
+                    format!("{x}° is outside ±{limit}°")
+                })
             })
         };
         Ok(Some((

@@ -58,6 +58,22 @@ impl Ctx<'_> {
         }
     }
 
+    /// A finite number in `[lo, hi]`; outside, the error `why(x)` gives.
+    pub(super) fn bounded(
+        &self,
+        v: &S<f64>,
+        field: &str,
+        (lo, hi): (f64, f64),
+        why: impl FnOnce(f64) -> String,
+    ) -> Result<f64, SceneError> {
+        let x = self.finite(v, field)?;
+        if (lo..=hi).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), field, why(x)))
+        }
+    }
+
     pub(super) fn positive(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
         let x = self.finite(v, field)?;
         if x > 0.0 {
