@@ -72,26 +72,28 @@ pub mod scene_world {
             .geometry
             .moon_deg
             .map(|(elevation, azimuth)| sky::direction(elevation, azimuth));
-        let mut world = World::new(mesh, ground, sky);
+        let mut world = match &scene.geometry.environment {
+            None => World::new(mesh, ground, sky),
+            Some(env) => {
+                let fail = |message: String| MeshError {
+                    origin: env.origin.clone(),
+                    path: env.path.clone(),
+                    message,
+                };
+                let image = read_image(&env.path).map_err(|e| {
+                    fail(match e {
+                        FileError::Read { message, .. } => message,
+                        e => e.to_string(),
+                    })
+                })?;
+                let background = Background::from_equirect(&image, env.rotate_deg, env.intensity)
+                    .map_err(fail)?;
+                World::with_environment(mesh, ground, sky, background)
+            }
+        };
         if let Some((speed, direction)) = scene.geometry.water_wind {
             world.ocean = crate::ocean::Ocean::new(speed, direction);
         }
-        let Some(env) = &scene.geometry.environment else {
-            return Ok(world);
-        };
-        let fail = |message: String| MeshError {
-            origin: env.origin.clone(),
-            path: env.path.clone(),
-            message,
-        };
-        let image = read_image(&env.path).map_err(|e| {
-            fail(match e {
-                FileError::Read { message, .. } => message,
-                e => e.to_string(),
-            })
-        })?;
-        let background =
-            Background::from_equirect(&image, env.rotate_deg, env.intensity).map_err(fail)?;
-        Ok(world.with_environment(background))
+        Ok(world)
     }
 }

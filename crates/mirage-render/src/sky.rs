@@ -196,12 +196,6 @@ impl Sky {
         .map(|c| c.max(0.0))
     }
 
-    /// Linear-RGB radiance of the sky (and sun and moon disks) toward `dir` (unit).
-    pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        self.disk_radiance(dir)
-            .unwrap_or_else(|| self.radiance_without_sun(dir))
-    }
-
     /// The sun's radiance toward `dir` (unit) if it is in its disk, else the moon's if in
     /// its; `None` for sky.
     pub fn disk_radiance(&self, dir: &Vector3<f64>) -> Option<[f32; 3]> {
@@ -268,7 +262,7 @@ mod tests {
         assert!((half - (1.0 - LIMB_DARKENING * (1.0 - mu))).abs() < 1e-6);
         assert_eq!(sun_disk((1.001 * r).cos()), None);
         let sky = Sky::new(20.0, 30.0, 3.0);
-        assert_eq!(Some(sky.radiance(&sky.sun)), sky.sun_radiance(&sky.sun));
+        assert_eq!(sky.disk_radiance(&sky.sun), sky.sun_radiance(&sky.sun));
     }
 
     #[test]
@@ -290,7 +284,8 @@ mod tests {
         assert!(l[0] / l[2] > 10.0 * h[0] / h[2], "{h:?} {l:?}");
         assert!(l[1] < 0.2 * h[1]);
         // The setting sun's sky is no brighter than a high sun's (it was exposed to a glare).
-        let away = |s: &Sky| s.radiance(&Vector3::new(-s.sun.x, 0.1, -s.sun.z).normalize());
+        let away =
+            |s: &Sky| s.radiance_without_sun(&Vector3::new(-s.sun.x, 0.1, -s.sun.z).normalize());
         assert!(away(&low)[1] <= away(&high)[1], "{:?}", away(&low));
         // The bottom of a disk whose light comes lower is redder than its top.
         let r = SUN_RADIUS_DEG * 0.8;
@@ -302,16 +297,19 @@ mod tests {
     #[test]
     fn sky_is_blue_overhead_brighter_at_the_horizon_and_finite_everywhere() {
         let sky = Sky::new(35.0, 150.0, 3.0);
-        let zenith = sky.radiance(&Vector3::y());
+        let zenith = sky.radiance_without_sun(&Vector3::y());
         assert!(zenith[2] > zenith[0], "blue above: {zenith:?}");
         let away = Vector3::new(-sky.sun.x, 0.0, -sky.sun.z).normalize();
-        let horizon = sky.radiance(&Vector3::new(away.x, 0.02, away.z).normalize());
-        let high = sky.radiance(&Vector3::new(away.x, 0.7, away.z).normalize());
+        let horizon = sky.radiance_without_sun(&Vector3::new(away.x, 0.02, away.z).normalize());
+        let high = sky.radiance_without_sun(&Vector3::new(away.x, 0.7, away.z).normalize());
         assert!(horizon[1] > high[1], "horizon {horizon:?} vs {high:?}");
         for i in 0..200 {
             let a = i as f64 * 0.1;
             let d = Vector3::new(a.cos(), (a * 0.37).sin(), a.sin()).normalize();
-            assert!(sky.radiance(&d).iter().all(|c| c.is_finite() && *c >= 0.0));
+            let seen = sky
+                .disk_radiance(&d)
+                .unwrap_or_else(|| sky.radiance_without_sun(&d));
+            assert!(seen.iter().all(|c| c.is_finite() && *c >= 0.0));
         }
     }
 }

@@ -69,7 +69,27 @@ fn v3a(v: &Vector3<f64>) -> Vec3A {
 }
 
 impl World {
+    /// A world under the analytic sky (tabulated once, here).
     pub fn new(mesh: Mesh, ground: Option<Ground>, sky: Sky) -> World {
+        World::build(mesh, ground, sky, None)
+    }
+
+    /// A world under an environment map: its background, its light, no analytic sun.
+    pub fn with_environment(
+        mesh: Mesh,
+        ground: Option<Ground>,
+        sky: Sky,
+        background: Background,
+    ) -> World {
+        World::build(mesh, ground, sky, Some(background))
+    }
+
+    fn build(
+        mesh: Mesh,
+        ground: Option<Ground>,
+        sky: Sky,
+        environment: Option<Background>,
+    ) -> World {
         let tris: Vec<Triangle> = mesh
             .triangles
             .iter()
@@ -86,26 +106,21 @@ impl World {
                 &mut Duration::default(),
             )
         });
-        World {
+        let sh = environment.as_ref().map(Background::irradiance_sh);
+        let mut world = World {
             mesh,
             tris,
             bvh,
             ground,
-            background: Background::of_sky(&sky),
-            environment: None,
+            background: environment.unwrap_or_else(|| Background::of_sky(&sky)),
+            environment: sh,
             ocean: Ocean::new(DEFAULT_WIND_M_S, 0.0),
             sun_centre: sky.sun_radiance(&sky.sun).unwrap_or([0.0; 3]),
-            deep_water: sky.lit(WATER_ALBEDO, &Vector3::y()),
+            deep_water: [0.0; 3],
             sky,
-        }
-    }
-
-    /// The same world under an environment map: its background, its light, no analytic sun.
-    pub fn with_environment(mut self, background: Background) -> World {
-        self.environment = Some(background.irradiance_sh());
-        self.background = background;
-        self.deep_water = self.lit(WATER_ALBEDO, &Vector3::y());
-        self
+        };
+        world.deep_water = world.lit(WATER_ALBEDO, &Vector3::y());
+        world
     }
 
     /// A diffuse surface of colour `albedo` with normal `n`: lit by the environment's
