@@ -131,8 +131,8 @@ fn lattice_hash(i: i32, j: i32, seed: u32) -> f32 {
 
 // `materials::value_noise`: faded to ½ as the footprint passes the cell.
 fn value_noise(x: f32, z: f32, cell: f32, footprint: f32, seed: u32) -> f32 {
-    let detail = clamp(2.0 - footprint / cell, 0.0, 1.0);
-    if detail == 0.0 {
+    let resolved = detail(cell, footprint);
+    if resolved == 0.0 {
         return 0.5;
     }
     let u = x / cell;
@@ -149,7 +149,7 @@ fn value_noise(x: f32, z: f32, cell: f32, footprint: f32, seed: u32) -> f32 {
     let d = lattice_hash(ii + 1, jj + 1, seed);
     let top = a + (b - a) * fx;
     let bottom = c + (d - c) * fx;
-    return 0.5 + (top + (bottom - top) * fz - 0.5) * detail;
+    return 0.5 + (top + (bottom - top) * fz - 0.5) * resolved;
 }
 
 // `materials::road_albedo`.
@@ -165,7 +165,7 @@ fn road_albedo(x: f32, z: f32, footprint: f32) -> vec3<f32> {
     }
     let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3u);
     let ripple = sin(2.0 * PI * z / RIPPLE_M + wander);
-    let fade = clamp(2.0 - footprint / RIPPLE_M, 0.0, 1.0);
+    let fade = detail(RIPPLE_M, footprint);
     let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4u);
     return SAND * (1.0 + 0.08 * ripple * fade) * grain;
 }
@@ -177,16 +177,30 @@ fn sheen(incoming: vec3<f32>, sun: vec3<f32>) -> f32 {
         return 0.0;
     }
     let h = normalize(sun + v);
-    let f = ASPHALT_F0 + (1.0 - ASPHALT_F0) * pow(1.0 - clamp(dot(h, v), 0.0, 1.0), 5.0);
-    let a2 = ASPHALT_ALPHA * ASPHALT_ALPHA;
-    let dd = h.y * h.y * (a2 - 1.0) + 1.0;
-    let ggx = a2 / (PI * dd * dd);
-    return f * ggx * SUN_SOLID_ANGLE / (4.0 * max(v.y, 0.02));
+    let f = ASPHALT_F0 + (1.0 - ASPHALT_F0) * schlick_weight(dot(h, v));
+    return f * ggx(h.y, ASPHALT_ALPHA) * SUN_SOLID_ANGLE / (4.0 * max(v.y, 0.02));
+}
+
+// `materials::detail`: the share of a pattern of `cell` metres a footprint resolves.
+fn detail(cell: f32, footprint: f32) -> f32 {
+    return clamp(2.0 - footprint / cell, 0.0, 1.0);
+}
+
+// `materials::schlick_weight`: (1 − cos)⁵.
+fn schlick_weight(cos: f32) -> f32 {
+    return pow(1.0 - clamp(cos, 0.0, 1.0), 5.0);
+}
+
+// `materials::ggx`: GGX's normal distribution at `cos` of the half vector's angle.
+fn ggx(cos: f32, alpha: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let dd = cos * cos * (a2 - 1.0) + 1.0;
+    return a2 / (PI * dd * dd);
 }
 
 // Schlick's Fresnel reflectance of water (ocean::fresnel).
 fn fresnel(cos: f32) -> f32 {
-    return WATER_F0 + (1.0 - WATER_F0) * pow(1.0 - clamp(cos, 0.0, 1.0), 5.0);
+    return WATER_F0 + (1.0 - WATER_F0) * schlick_weight(cos);
 }
 
 // The sea as the CPU's `World::ground_color` draws it (crate `ocean`): the waves longer than
@@ -377,15 +391,12 @@ fn surface(albedo: vec3<f32>, roughness: f32, metallic_in: f32, n: vec3<f32>, in
     let mirror = sky_without_sun(reflected);
     let blur = lit(vec3<f32>(1.0), n);
     let r = clamp(roughness, 0.0, 1.0);
-    let fv = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(v, n), 0.0, 1.0), 5.0);
+    let fv = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(v, n));
     var c = diffuse + fv * (mirror * (1.0 - r) + blur * r);
     if view.environment == 0u && dot(n, view.sun_direction) > 0.0 {
         let h = normalize(view.sun_direction + v);
-        let a2 = alpha * alpha;
-        let dd = dot(h, n) * dot(h, n) * (a2 - 1.0) + 1.0;
-        let d = a2 / (PI * dd * dd);
-        let fh = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - clamp(dot(h, v), 0.0, 1.0), 5.0);
-        let g = d * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
+        let fh = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(h, v));
+        let g = ggx(dot(h, n), alpha) * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
         c += sky(view.sun_direction) * fh * g;
     }
     return c;

@@ -41,10 +41,27 @@ pub fn lattice_hash(i: i32, j: i32, seed: u32) -> f32 {
     (h >> 8) as f32 / (1u32 << 24) as f32
 }
 
+/// How much of a pattern of `cell` metres a pixel's `footprint` resolves: all of it up to
+/// the cell, fading to none at twice it.
+pub fn detail(cell: f64, footprint: f64) -> f64 {
+    (2.0 - footprint / cell).clamp(0.0, 1.0)
+}
+
+/// Schlick's weight of the grazing reflectance, `(1 − cos)⁵`.
+pub fn schlick_weight(cos: f64) -> f64 {
+    (1.0 - cos.clamp(0.0, 1.0)).powi(5)
+}
+
+/// Schlick's Fresnel reflectance of a surface reflecting `f0` at normal incidence, at `cos`
+/// of the incidence angle.
+pub fn schlick(f0: f64, cos: f64) -> f64 {
+    f0 + (1.0 - f0) * schlick_weight(cos)
+}
+
 /// Value noise in `[0, 1]` at `(x, z)` for cells of `cell` metres, faded to its mean ½ as the
 /// footprint grows past the cell (fully at twice it).
 pub fn value_noise(x: f64, z: f64, cell: f64, footprint: f64, seed: u32) -> f32 {
-    let detail = (2.0 - footprint / cell).clamp(0.0, 1.0) as f32;
+    let detail = detail(cell, footprint) as f32;
     if detail == 0.0 {
         return 0.5;
     }
@@ -73,7 +90,7 @@ pub fn road_albedo(x: f64, z: f64, footprint: f64) -> [f32; 3] {
         // Ripples across the wind (along x), their crests wandering with the noise.
         let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3) as f64;
         let ripple = (std::f64::consts::TAU * z / RIPPLE_M + wander).sin();
-        let fade = (2.0 - footprint / RIPPLE_M).clamp(0.0, 1.0);
+        let fade = detail(RIPPLE_M, footprint);
         let ripples = 1.0 + (0.08 * ripple * fade) as f32;
         let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4);
         SAND.map(|c| c * ripples * grain)
@@ -97,7 +114,7 @@ pub fn sheen(incoming: &Vector3<f64>, sun: &Vector3<f64>, omega: f64) -> f64 {
         return 0.0;
     }
     let h = (sun + v).normalize();
-    let f = ASPHALT_F0 + (1.0 - ASPHALT_F0) * (1.0 - h.dot(&v).clamp(0.0, 1.0)).powi(5);
+    let f = schlick(ASPHALT_F0, h.dot(&v));
     f * ggx(h.y, ASPHALT_ALPHA) * omega / (4.0 * v.y.max(0.02))
 }
 

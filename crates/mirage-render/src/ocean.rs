@@ -162,7 +162,7 @@ pub fn cox_munk_variance(u: f64) -> f64 {
 
 /// Schlick's Fresnel reflectance of water at `cos` of the incidence angle.
 pub fn fresnel(cos: f64) -> f64 {
-    F0 + (1.0 - F0) * (1.0 - cos.clamp(0.0, 1.0)).powi(5)
+    crate::materials::schlick(F0, cos)
 }
 
 /// The sun's glitter toward the viewer: the share of a sun of solid angle `omega_sun`

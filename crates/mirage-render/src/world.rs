@@ -227,7 +227,7 @@ impl World {
         let f0 = albedo.map(|a| 0.04 + (a - 0.04) * metallic);
         let v = -incoming;
         let schlick = |cos: f64| {
-            let w = (1.0 - cos.clamp(0.0, 1.0)).powi(5) as f32;
+            let w = materials::schlick_weight(cos) as f32;
             f0.map(|f| f + (1.0 - f) * w)
         };
         let diffuse = self.lit(albedo.map(|a| a * (1.0 - metallic)), &n);
