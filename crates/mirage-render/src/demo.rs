@@ -45,10 +45,7 @@ pub fn scene(name: &str) -> Option<Scene> {
 
 /// A mound: a cone of `radius` and `height` made of `sides` triangles.
 fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
-    let mut m = Mesh {
-        materials: vec![crate::mesh::Material::color(rgb)],
-        ..Mesh::default()
-    };
+    let mut m = coloured(rgb);
     let sides = 24;
     let top = [center[0], height, center[1]];
     for i in 0..sides {
@@ -71,6 +68,17 @@ fn coloured(rgb: [f32; 3]) -> Mesh {
         materials: vec![crate::mesh::Material::color(rgb)],
         ..Mesh::default()
     }
+}
+
+/// The rectangle `x ± half` by `z0…z1` in the ground plane, in order (a footprint for
+/// [`prism`]).
+fn rect(x: f32, half: f32, z0: f32, z1: f32) -> [[f32; 2]; 4] {
+    [
+        [x - half, z0],
+        [x + half, z0],
+        [x + half, z1],
+        [x - half, z1],
+    ]
 }
 
 /// A prism: the polygon `footprint` (x, z; convex, in order) extruded from `y0` to `y1`,
@@ -161,26 +169,15 @@ fn bush(x: f32, z: f32, radius: f32, seed: u32, rgb: [f32; 3]) -> Mesh {
 /// red tail lights; its rear at `z`.
 fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
     let (half, length) = (0.9, 4.5);
-    let mut m = prism(
-        &[
-            [x - half, z],
-            [x + half, z],
-            [x + half, z + length],
-            [x - half, z + length],
-        ],
-        0.35,
-        1.2,
-        rgb,
-    );
+    let mut m = prism(&rect(x, half, z, z + length), 0.35, 1.2, rgb);
     // The cabin narrows toward its roof.
-    let cabin = |w: f32, z0: f32, z1: f32| [[x - w, z0], [x + w, z0], [x + w, z1], [x - w, z1]];
     m.append(prism(
-        &cabin(0.82, z + 1.1, z + 3.4),
+        &rect(x, 0.82, z + 1.1, z + 3.4),
         1.2,
         1.6,
         [0.07, 0.08, 0.1],
     ));
-    m.append(prism(&cabin(0.72, z + 1.35, z + 3.2), 1.6, 1.66, rgb));
+    m.append(prism(&rect(x, 0.72, z + 1.35, z + 3.2), 1.6, 1.66, rgb));
     for (wx0, wx1) in [
         (x - half - 0.02, x - half + 0.22),
         (x + half - 0.22, x + half + 0.02),
@@ -238,23 +235,22 @@ fn ship_hull(
         [0.45, 0.07, 0.05],
     ));
     let deck = y_water + hull_h;
-    let block = |w: f32, z0: f32, z1: f32| [[x - w, z0], [x + w, z0], [x + w, z1], [x - w, z1]];
     let white = [0.82, 0.82, 0.8];
     m.append(prism(
-        &block(0.6 * beam, z, z + 0.3 * length),
+        &rect(x, 0.6 * beam, z, z + 0.3 * length),
         deck,
         top_h,
         white,
     ));
     m.append(prism(
-        &block(0.45 * beam, z + 0.04 * length, z + 0.26 * length),
+        &rect(x, 0.45 * beam, z + 0.04 * length, z + 0.26 * length),
         top_h,
         top_h + 0.25 * (top_h - deck),
         white,
     ));
     // The bridge windows: a dark band around the top deck.
     m.append(prism(
-        &block(0.46 * beam, z + 0.035 * length, z + 0.265 * length),
+        &rect(x, 0.46 * beam, z + 0.035 * length, z + 0.265 * length),
         top_h + 0.12 * (top_h - deck),
         top_h + 0.2 * (top_h - deck),
         [0.05, 0.07, 0.1],
@@ -310,10 +306,7 @@ fn ship_on_sphere(x: f32, z: f32, length: f32, hull_h: f32) -> Mesh {
 
 /// A flat polygon in the plane `z`, fanned from its first vertex.
 fn flat_polygon(z: f32, points: &[[f32; 2]], rgb: [f32; 3]) -> Mesh {
-    let mut m = Mesh {
-        materials: vec![crate::mesh::Material::color(rgb)],
-        ..Mesh::default()
-    };
+    let mut m = coloured(rgb);
     for i in 1..points.len() - 1 {
         let p = |k: usize| [points[k][0], points[k][1], z];
         m.push([p(0), p(i), p(i + 1)], 0);
