@@ -301,13 +301,8 @@ struct Shimmer {
 }
 
 impl Shimmer {
-    /// The bends of the paths `line` gives for the grid's directions.
-    fn new(
-        turbulence: &Turbulence,
-        earth: &Earth,
-        camera: &Camera,
-        line: &(dyn Fn(&Vector3<f64>) -> Polyline + Sync),
-    ) -> Shimmer {
+    /// The bends of `table`'s mean paths for the grid's directions.
+    fn new(turbulence: &Turbulence, earth: &Earth, camera: &Camera, table: &PathTable) -> Shimmer {
         let g = SHIMMER_GRID_PX;
         let cols = (camera.width / g + 2) as usize;
         let rows = (camera.height / g + 2) as usize;
@@ -317,7 +312,7 @@ impl Shimmer {
             .map(|k| {
                 let (i, j) = ((k % cols) as u32, (k / cols) as u32);
                 let dir = pinhole.direction((i * g) as f64, (j * g) as f64);
-                let path = line(&dir);
+                let path = table.polyline(&camera.position(), &dir);
                 turbulence.bend(earth, &path.points, SHIMMER_SAMPLES, f64::INFINITY)
             })
             .collect();
@@ -513,12 +508,7 @@ impl<'a> Renderer<'a> {
             Rays::PerPixel
         };
         let shimmer = match (&field.turbulence, &rays) {
-            (Some(t), Rays::Table(table)) => {
-                let origin = camera.position();
-                Some(Shimmer::new(t, &field.earth, &camera, &|d| {
-                    table.polyline(&origin, d)
-                }))
-            }
+            (Some(t), Rays::Table(table)) => Some(Shimmer::new(t, &field.earth, &camera, table)),
             _ => None,
         };
         Renderer {
