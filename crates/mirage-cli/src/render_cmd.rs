@@ -361,6 +361,11 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             "mirage: note: --gpu renders the mean field; the shimmer of [atmosphere.turbulence] is drawn by the CPU renderer only"
         );
     }
+    if args.gpu && scene.plate.is_some() {
+        return Err(input(
+            "field `--gpu`: a plate is projected onto its proxy by the CPU renderer only; render without --gpu",
+        ));
+    }
     let world = world(&scene).map_err(input)?;
     let mut backend = Backend::new(args.gpu, &world)?;
     if args.solve {
@@ -490,94 +495,14 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
     );
     let mut md = String::from("# mirage demos\n\n");
     for name in mirage_render::demo::names() {
-        let Some(mut scene) = mirage_render::demo::scene(name) else {
+        let Some(scene) = mirage_render::demo::scene(name) else {
             continue;
         };
-        let (solution, solve_ms) = solve_scene(&scene, &scene.solver)?;
-        scene.params = solution.state.params.clone();
-        let world = world(&scene).map_err(input)?;
-        let mut camera = scene.camera;
-        camera.width = args.width.unwrap_or(camera.width);
-        camera.height = args.height.unwrap_or(camera.height);
-        let marks = markers(&scene);
-        let straight = render_view(
-            &world,
-            &scene,
-            View {
-                camera,
-                straight: true,
-                dispersion: false,
-                aovs: Aovs::default(),
-                spp: DEFAULT_SPP,
-                time_s: 0.0,
-                label: &format!("{name} straight"),
-                limit_s: DEFAULT_TIME_LIMIT_S,
-            },
-        )?;
-        let curved = render_view(
-            &world,
-            &scene,
-            View {
-                camera,
-                straight: false,
-                dispersion: false,
-                aovs: Aovs::default(),
-                spp: DEFAULT_SPP,
-                time_s: 0.0,
-                label: &format!("{name} curved"),
-                limit_s: DEFAULT_TIME_LIMIT_S,
-            },
-        )?;
-        let mut files = vec![
-            format!("{name}-straight.png"),
-            format!("{name}-curved.png"),
-            format!("{name}-overlay.png"),
-        ];
-        if scene.field.turbulence.is_some() {
-            files.push(format!("{name}-shimmer.png"));
-            shimmer_animation(&world, &scene, camera, &args.out.join(&files[3]))?;
-        }
-        let png = FrameFiles::plain(ImageFormat::Png);
-        write_frame(&straight, &args.out.join(&files[0]), png, None)?;
-        write_frame(&curved, &args.out.join(&files[1]), png, None)?;
-        write_frame(
-            &curved,
-            &args.out.join(&files[2]),
-            png,
-            Some((&camera, &marks)),
-        )?;
-        let residual = solution.state.max_distance_m();
-        eprintln!(
-            "mirage demo: {name}: solved in {solve_ms:.1} ms (worst pair {residual:.1e} m), rendered {}×{}",
-            camera.width, camera.height
-        );
-        let caption = format!(
-            "{name}: {} pairs, worst residual {residual:.1e} m, solved in {solve_ms:.1} ms",
-            scene.pairs.len()
-        );
-        html += &format!(
-            "<h2>{caption}</h2><p>straight · curved · curved with markers{}</p><p>{}</p>\n",
-            if files.len() > 3 {
-                " · the shimmer, animated"
-            } else {
-                ""
-            },
-            files
-                .iter()
-                .map(|f| format!("<img src=\"{f}\" alt=\"{f}\">"))
-                .collect::<String>()
-        );
-        md += &format!(
-            "## {caption}\n\n| straight | curved | with markers |{} \n|---|---|---|{}\n| {} |\n\n",
-            if files.len() > 3 { " shimmer |" } else { "" },
-            if files.len() > 3 { "---|" } else { "" },
-            files
-                .iter()
-                .map(|f| format!("![{f}]({f})"))
-                .collect::<Vec<_>>()
-                .join(" | ")
-        );
+        demo_entry(name, scene, &args, (&mut html, &mut md))?;
     }
+    // The plate demo: the shipped photograph warped, before and after.
+    let plate = mirage_render::demo::plate_scene(&args.out).map_err(input)?;
+    demo_entry("plate", plate, &args, (&mut html, &mut md))?;
     write_atomic(&args.out.join("index.html"), html.as_bytes())?;
     write_atomic(&args.out.join("index.md"), md.as_bytes())?;
     eprintln!(
@@ -585,6 +510,100 @@ pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
         args.out.join("index.html").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// One demo's solve and renders into `args.out`, and its section of the index pages.
+fn demo_entry(
+    name: &str,
+    mut scene: Scene,
+    args: &DemoArgs,
+    (html, md): (&mut String, &mut String),
+) -> Result<(), Failure> {
+    let (solution, solve_ms) = solve_scene(&scene, &scene.solver)?;
+    scene.params = solution.state.params.clone();
+    let world = world(&scene).map_err(input)?;
+    let mut camera = scene.camera;
+    camera.width = args.width.unwrap_or(camera.width);
+    camera.height = args.height.unwrap_or(camera.height);
+    let marks = markers(&scene);
+    let straight = render_view(
+        &world,
+        &scene,
+        View {
+            camera,
+            straight: true,
+            dispersion: false,
+            aovs: Aovs::default(),
+            spp: DEFAULT_SPP,
+            time_s: 0.0,
+            label: &format!("{name} straight"),
+            limit_s: DEFAULT_TIME_LIMIT_S,
+        },
+    )?;
+    let curved = render_view(
+        &world,
+        &scene,
+        View {
+            camera,
+            straight: false,
+            dispersion: false,
+            aovs: Aovs::default(),
+            spp: DEFAULT_SPP,
+            time_s: 0.0,
+            label: &format!("{name} curved"),
+            limit_s: DEFAULT_TIME_LIMIT_S,
+        },
+    )?;
+    let mut files = vec![
+        format!("{name}-straight.png"),
+        format!("{name}-curved.png"),
+        format!("{name}-overlay.png"),
+    ];
+    if scene.field.turbulence.is_some() {
+        files.push(format!("{name}-shimmer.png"));
+        shimmer_animation(&world, &scene, camera, &args.out.join(&files[3]))?;
+    }
+    let png = FrameFiles::plain(ImageFormat::Png);
+    write_frame(&straight, &args.out.join(&files[0]), png, None)?;
+    write_frame(&curved, &args.out.join(&files[1]), png, None)?;
+    write_frame(
+        &curved,
+        &args.out.join(&files[2]),
+        png,
+        Some((&camera, &marks)),
+    )?;
+    let residual = solution.state.max_distance_m();
+    eprintln!(
+        "mirage demo: {name}: solved in {solve_ms:.1} ms (worst pair {residual:.1e} m), rendered {}×{}",
+        camera.width, camera.height
+    );
+    let caption = format!(
+        "{name}: {} pairs, worst residual {residual:.1e} m, solved in {solve_ms:.1} ms",
+        scene.pairs.len()
+    );
+    *html += &format!(
+        "<h2>{caption}</h2><p>straight · curved · curved with markers{}</p><p>{}</p>\n",
+        if files.len() > 3 {
+            " · the shimmer, animated"
+        } else {
+            ""
+        },
+        files
+            .iter()
+            .map(|f| format!("<img src=\"{f}\" alt=\"{f}\">"))
+            .collect::<String>()
+    );
+    *md += &format!(
+        "## {caption}\n\n| straight | curved | with markers |{} \n|---|---|---|{}\n| {} |\n\n",
+        if files.len() > 3 { " shimmer |" } else { "" },
+        if files.len() > 3 { "---|" } else { "" },
+        files
+            .iter()
+            .map(|f| format!("![{f}]({f})"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    Ok(())
 }
 
 pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure> {

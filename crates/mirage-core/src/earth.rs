@@ -54,6 +54,31 @@ impl Earth {
         }
     }
 
+    /// How far along the unit `dir` from `o` a straight ray meets the ground, if it does.
+    pub fn ray_to_ground(&self, o: &Vector3<f64>, dir: &Vector3<f64>) -> Option<f64> {
+        match *self {
+            Earth::Flat => (dir.y < 0.0).then(|| -o.y / dir.y),
+            Earth::Sphere { radius_m } => {
+                // |o + t·dir − c| = R: t² + 2b·t + q = 0 with q = |o − c|² − R² (in the stable
+                // form of the altitude).
+                let oc = Vector3::new(o.x, o.y + radius_m, o.z);
+                let b = oc.dot(dir);
+                let q = self.altitude(o) * (oc.norm() + radius_m);
+                let disc = b * b - q;
+                (b < 0.0 && disc >= 0.0).then(|| q / (-b + disc.sqrt()))
+            }
+        }
+    }
+
+    /// How far below the horizontal the straight line of sight to the horizon lies from
+    /// height `h` above the ground, radians: `acos(R/(R + h))` over a sphere, 0 over a plane.
+    pub fn dip(&self, h: f64) -> f64 {
+        match *self {
+            Earth::Flat => 0.0,
+            Earth::Sphere { radius_m } => (radius_m / (radius_m + h.max(0.0))).acos(),
+        }
+    }
+
     /// The unit vector up (away from the centre) at `x`.
     pub fn up<T: Real>(&self, x: &Vector3<T>) -> Vector3<T> {
         match *self {

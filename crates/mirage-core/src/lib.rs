@@ -26,6 +26,8 @@
 //!   impossible (`unreachable`, `conflicts`) or `unresolved` by the search.
 //! - [`suite`]: scenes solvable by construction from random truth fields, for measuring the
 //!   solver (`examples/solve-suite.rs`, `tests/suite.rs`).
+//! - [`plate`]: a photograph as the scene: its camera from the horizon row, and the proxy
+//!   (ground, backdrop, cards) that places pairs given in pixels.
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
 //!
 //! # Equations
@@ -69,7 +71,7 @@
 //! for exact path derivatives), `bobyqa` (a maintained pure-Rust port of PRIMA's BOBYQA),
 //! `toml`/`serde` (scene files with spans for error locations), `csv` (profiles), `thiserror`,
 //! `rayon` (the global strategy's parallel runs and start screening), `sobol` (Joe–Kuo
-//! direction numbers for the generated starts), `rand`/`rand_pcg` (the suite's reproducible
+//! direction numbers for the generated starts), `imagesize` (a plate's size from its file's header, without decoding it), `rand`/`rand_pcg` (the suite's reproducible
 //! random scenes: PCG64 is specified, so a seed means the same scene on every platform).
 //! The field models, the integrators and the solver logic are hand-written: they are the
 //! product.
@@ -81,6 +83,7 @@ pub mod earth;
 pub mod field;
 pub mod pairs;
 pub mod path;
+pub mod plate;
 pub mod real;
 pub mod scene;
 pub mod solver;

@@ -237,6 +237,8 @@ impl Session {
                 source,
                 destination,
             },
+            source_px: self.scene.plate_pixel(&source),
+            destination_px: self.scene.plate_pixel(&destination),
         });
         self.solve();
     }
@@ -257,13 +259,16 @@ impl Session {
         if begin {
             self.checkpoint();
         }
-        let p = &mut self.scene.pairs[i].pair;
-        let anchor = p.is_anchor();
+        let px = self.scene.plate_pixel(&to);
+        let named = &mut self.scene.pairs[i];
+        let anchor = named.pair.is_anchor();
         if source_end || anchor {
-            p.source = to;
+            named.pair.source = to;
+            named.source_px = px;
         }
         if !source_end || anchor {
-            p.destination = to;
+            named.pair.destination = to;
+            named.destination_px = px;
         }
         self.dirty = true;
         self.solve();

@@ -43,6 +43,23 @@ pub fn scene(name: &str) -> Option<Scene> {
     Some(scene.expect("built-in demo scenes are valid"))
 }
 
+/// The plate example (`examples/plate-road.toml`): its scene and its photograph, a straight
+/// render of the road demo saved as an sRGB JPEG.
+pub const PLATE: (&str, &[u8]) = (
+    include_str!("../../../examples/plate-road.toml"),
+    include_bytes!("../../../examples/plate-road.jpg"),
+);
+
+/// The plate example as a scene whose photograph is written into `dir` (where it is read
+/// from, as a user's plate would be).
+pub fn plate_scene(dir: &std::path::Path) -> Result<Scene, crate::output::FileError> {
+    let (text, jpeg) = PLATE;
+    crate::output::write_atomic(&dir.join("plate-road.jpg"), jpeg)?;
+    let file = "<built-in plate-road.toml>";
+    // The example parses: the CLI's tests solve and render it.
+    Ok(Scene::parse(text, file, dir).expect("the plate example is valid"))
+}
+
 /// A mound: a cone of `radius` and `height` made of `sides` triangles.
 fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
     let mut m = coloured(rgb);

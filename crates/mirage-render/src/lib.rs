@@ -11,6 +11,7 @@
 //! - [`ocean`]: [`ocean::Ocean`] — wave slopes from a wind's spectrum, Fresnel, the glitter.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
+//! - [`plate`]: a photograph's world: the proxy's triangles, the plate projected onto them.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
 //! - [`output`]: atomic writes (temp file, then rename) for every output file.
 //! - [`overlay`]: the thesis's Table 6.1 markers drawn into an image, and the one definition
@@ -32,6 +33,7 @@ pub mod mesh;
 pub mod ocean;
 pub mod output;
 pub mod overlay;
+pub mod plate;
 pub mod render;
 pub mod sky;
 pub mod warp;
@@ -44,13 +46,18 @@ pub mod scene_world {
     use crate::image_io::read_image;
     use crate::mesh::{Mesh, MeshError};
     use crate::output::FileError;
+    use crate::plate::{PlateImage, proxy_mesh};
     use crate::sky::{self, Sky};
     use crate::world::{Ground, World};
+    use mirage_core::plate::Plate;
     use mirage_core::scene::Scene;
 
     /// The scene's built-in geometry (if any) plus its meshes, its ground and a default sky,
     /// with the sun and the moon where `[render]` puts them, or its environment map.
     pub fn world(scene: &Scene) -> Result<World, MeshError> {
+        if let Some(plate) = &scene.plate {
+            return plate_world(scene, plate);
+        }
         let (mut mesh, mut ground, mut sky) = (
             Mesh::default(),
             Some(Ground::Plain([0.35, 0.33, 0.3])),
@@ -94,6 +101,46 @@ pub mod scene_world {
         if let Some((speed, direction)) = scene.geometry.water_wind {
             world.ocean = crate::ocean::Ocean::new(speed, direction);
         }
+        Ok(world)
+    }
+
+    /// A plate's world: its proxy, coloured by the photograph seen from the scene's camera.
+    fn plate_world(scene: &Scene, plate: &Plate) -> Result<World, MeshError> {
+        let fail = |message: String| MeshError {
+            origin: plate.origin.clone(),
+            path: plate.image.clone(),
+            message,
+        };
+        let image = read_image(&plate.image).map_err(|e| {
+            fail(match e {
+                FileError::Read { message, .. } => message,
+                e => e.to_string(),
+            })
+        })?;
+        if (image.width, image.height) != (plate.width as usize, plate.height as usize) {
+            return Err(fail(format!(
+                "decodes as {}×{}, not the {}×{} its header gave",
+                image.width, image.height, plate.width, plate.height
+            )));
+        }
+        if image.pixels.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(fail("has pixels that are not finite numbers".into()));
+        }
+        let mesh = proxy_mesh(plate, &scene.camera, &scene.field.earth);
+        let ground = scene.settings.ground.then_some(Ground::Plain([1.0; 3]));
+        // Nothing is shaded (the plate colours everything), so a black 2×1 background
+        // spares tabulating a sky.
+        let background = Background {
+            width: 2,
+            height: 1,
+            texels: vec![[0.0; 3]; 2],
+        };
+        let sky = Sky::new(45.0, 135.0, 3.0);
+        let mut world = World::with_environment(mesh, ground, sky, background);
+        world.plate = Some(PlateImage {
+            image,
+            camera: scene.camera,
+        });
         Ok(world)
     }
 }

@@ -64,6 +64,15 @@ impl Outcome {
             Outcome::Sky { .. } => None,
         }
     }
+
+    /// Where the straight view from `camera` (its position) sees what the ray met: the point
+    /// hit, or for the sky a point 10⁷ m out along the direction it left in.
+    pub fn target(&self, camera: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Outcome::Sky { direction } => camera + direction * 1e7,
+            Outcome::Surface { point, .. } | Outcome::Ground { point, .. } => *point,
+        }
+    }
 }
 
 /// A rendered image with its optional planes, row-major from the top-left pixel.
@@ -450,22 +459,6 @@ pub fn combine_channels([red, green, blue]: [Frame; 3]) -> Frame {
 /// the path table, m.
 const TABLE_AXIS_M: f64 = 1.0;
 
-/// How far along the unit `dir` from `o` a straight ray meets the ground, if it does.
-fn ground_distance(earth: &Earth, o: &Vector3<f64>, dir: &Vector3<f64>) -> Option<f64> {
-    match *earth {
-        Earth::Flat => (dir.y < 0.0).then(|| -o.y / dir.y),
-        Earth::Sphere { radius_m } => {
-            // |o + t·dir − c| = R: t² + 2b·t + q = 0 with q = |o − c|² − R² (in the stable
-            // form of the altitude).
-            let oc = Vector3::new(o.x, o.y + radius_m, o.z);
-            let b = oc.dot(dir);
-            let q = earth.altitude(o) * (oc.norm() + radius_m);
-            let disc = b * b - q;
-            (b < 0.0 && disc >= 0.0).then(|| q / (-b + disc.sqrt()))
-        }
-    }
-}
-
 impl<'a> Renderer<'a> {
     /// A renderer; `straight` ignores the field (the comparison image).
     pub fn new(
@@ -559,7 +552,7 @@ impl<'a> Renderer<'a> {
         let mut len = self.settings.s_max_m;
         let mut stop = Stop::Length;
         if self.settings.ground
-            && let Some(t) = ground_distance(&self.field.earth, &o, dir)
+            && let Some(t) = self.field.earth.ray_to_ground(&o, dir)
             && t < len
         {
             (len, stop) = (t, Stop::Ground);
@@ -620,8 +613,27 @@ impl<'a> Renderer<'a> {
         }
     }
 
+    /// The colour an outcome shows to a sample at `offset` in its pixel (`[0.5, 0.5]` its
+    /// centre): a plate's where the world is one (see [`crate::plate::PlateImage::sample`]),
+    /// else [`Renderer::shade`]'s.
+    fn shade_sample(&self, outcome: &Outcome, offset: [f64; 2]) -> [f32; 3] {
+        match &self.world.plate {
+            Some(plate) => {
+                let scale = [
+                    plate.camera.width as f64 / self.camera.width as f64,
+                    plate.camera.height as f64 / self.camera.height as f64,
+                ];
+                plate.sample(outcome, [0, 1].map(|k| (offset[k] - 0.5) * scale[k]))
+            }
+            None => self.shade(outcome),
+        }
+    }
+
     /// The colour an outcome shows.
     pub fn shade(&self, outcome: &Outcome) -> [f32; 3] {
+        if let Some(plate) = &self.world.plate {
+            return plate.sample(outcome, [0.0; 2]);
+        }
         let (color, incoming, length) = match *outcome {
             Outcome::Sky { direction } => return self.world.radiance(&direction),
             Outcome::Surface {
@@ -688,7 +700,7 @@ impl<'a> Renderer<'a> {
         let mut first = None;
         for offset in sample_offsets(self.spp, x, y) {
             let o = at(offset);
-            let c = self.shade(&o);
+            let c = self.shade_sample(&o, offset);
             (0..3).for_each(|k| sum[k] += c[k]);
             first.get_or_insert(o);
         }
@@ -741,12 +753,8 @@ impl<'a> Renderer<'a> {
             pixels
                 .iter()
                 .map(|(o, _)| {
-                    let target = match o {
-                        Outcome::Sky { direction } => cam + direction * 1e7,
-                        _ => o.point().unwrap_or(cam),
-                    };
                     self.camera
-                        .project(&target)
+                        .project(&o.target(&cam))
                         .map(|[px, py]| [(px / w as f64) as f32, (1.0 - py / h as f64) as f32])
                 })
                 .collect()

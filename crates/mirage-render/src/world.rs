@@ -53,6 +53,9 @@ pub struct World {
     pub environment: Option<[[f32; 3]; 9]>,
     /// The waves of [`Ground::Water`].
     pub ocean: Ocean,
+    /// A plate's photograph, which colours everything in place of the shading
+    /// ([`crate::plate`]).
+    pub plate: Option<crate::plate::PlateImage>,
     /// The sun disk's radiance at its centre, and the deep water's colour under the light:
     /// constant over a frame, kept rather than recomputed for every sample.
     sun_centre: [f32; 3],
@@ -115,6 +118,7 @@ impl World {
             background: environment.unwrap_or_else(|| Background::of_sky(&sky)),
             environment: sh,
             ocean: Ocean::new(DEFAULT_WIND_M_S, 0.0),
+            plate: None,
             sun_centre: sky.sun_radiance(&sky.sun).unwrap_or([0.0; 3]),
             deep_water: [0.0; 3],
             sky,

@@ -266,10 +266,9 @@ mod tests {
                 named.pair = *pair;
             }
             scene.pairs.truncate(1);
-            scene.pairs.push(crate::scene::NamedPair {
-                name: None,
-                pair: pairs[1],
-            });
+            scene
+                .pairs
+                .push(crate::scene::NamedPair::metric(None, pairs[1]));
             let start: Vec<f64> = scene
                 .field
                 .param_specs()

@@ -13,10 +13,12 @@ use std::ops::Range;
 use std::path::Path;
 
 impl Ctx<'_> {
-    /// The `[camera]` table, which is always `main`.
+    /// The `[camera]` table, which is always `main`; `size` is the plate's, which it takes
+    /// unless it gives its own.
     pub(super) fn main_camera(
         &self,
         raw: &S<RawCamera>,
+        size: Option<(u32, u32)>,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Camera, SceneError> {
         if let Some(n) = &raw.get_ref().name {
@@ -26,7 +28,7 @@ impl Ctx<'_> {
                 "the [camera] table is always called `main`; name only [[cameras]]".into(),
             ));
         }
-        self.camera(raw.get_ref(), raw.span(), "camera", None, inside)
+        self.camera(raw.get_ref(), raw.span(), "camera", size, inside)
     }
 
     /// A camera table at `at` (`camera`, `cameras[i]`); `size` is the main camera's, which
@@ -92,7 +94,7 @@ impl Ctx<'_> {
         })
     }
 
-    fn fov(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
+    pub(super) fn fov(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
         let fov = self.finite(v, field)?;
         if fov > 0.0 && fov < 180.0 {
             Ok(fov)

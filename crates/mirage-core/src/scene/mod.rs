@@ -12,10 +12,12 @@
 //!   `[solver]` and parameter checks.
 //! - `atmosphere`: the [`IndexField`] from `[atmosphere]`, and the one list of model names.
 //! - `geometry`: cameras, meshes and the camera path.
+//! - `plate`: `[plate]`, the camera it gives, its cards, and the pairs given in pixels.
 //! - `save`: [`Scene::to_toml`], and [`params_from_json`] for saved solutions.
 
 mod atmosphere;
 mod geometry;
+mod plate;
 mod raw;
 mod save;
 mod validate;
@@ -27,6 +29,7 @@ use crate::earth::Earth;
 use crate::field::IndexField;
 use crate::pairs::PointPair;
 use crate::path::TraceSettings;
+use crate::plate::{Horizon, Plate, ProxySurface};
 use crate::solver::{Problem, SolveError, SolveOptions, solve};
 use nalgebra::Vector3;
 use raw::RawScene;
@@ -50,6 +53,23 @@ pub struct SceneError {
 pub struct NamedPair {
     pub name: Option<String>,
     pub pair: PointPair,
+    /// The plate pixel the source was given at (`source_px`), which places it through the
+    /// plate's proxy; `None` for a source given in metres.
+    pub source_px: Option<[f64; 2]>,
+    /// As `source_px`, for the destination.
+    pub destination_px: Option<[f64; 2]>,
+}
+
+impl NamedPair {
+    /// A pair given in metres.
+    pub fn metric(name: Option<String>, pair: PointPair) -> NamedPair {
+        NamedPair {
+            name,
+            pair,
+            source_px: None,
+            destination_px: None,
+        }
+    }
 }
 
 /// A validated scene.
@@ -68,6 +88,8 @@ pub struct Scene {
     pub upper: Vec<f64>,
     /// What the renderer draws.
     pub geometry: Geometry,
+    /// The photograph the scene is, with its proxy (`[plate]`).
+    pub plate: Option<Plate>,
     /// The text the scene was parsed from, so that saving keeps its comments and layout.
     pub source: String,
 }
@@ -199,6 +221,56 @@ impl Scene {
             lower: self.lower.clone(),
             upper: self.upper.clone(),
             scale: self.field.param_specs().iter().map(|s| s.scale).collect(),
+        }
+    }
+
+    /// Where the straight line of sight through plate pixel `px` meets the proxy; `None`
+    /// without a plate or where it meets nothing.
+    pub fn plate_point(&self, px: [f64; 2]) -> Option<(Vector3<f64>, ProxySurface)> {
+        self.plate
+            .as_ref()?
+            .place(&self.camera, &self.field.earth, self.settings.ground, px)
+    }
+
+    /// The plate pixel where the camera sees `x`, for a point placed on a plate (the editor's
+    /// clicks), so that it is kept in pixels; `None` without a plate.
+    pub fn plate_pixel(&self, x: &[f64; 3]) -> Option<[f64; 2]> {
+        self.plate.as_ref()?;
+        self.camera.project(&Vector3::from(*x))
+    }
+
+    /// Moves the plate's camera to a new horizon row and height (the editor's sliders) and
+    /// places the pairs given in pixels again through the proxy it now sees; a pixel that no
+    /// longer lands inside the world keeps its point. Does nothing for a plate whose camera
+    /// is `[camera]`, or without a plate.
+    pub fn set_horizon(&mut self, horizon_px: f64, camera_height_m: f64) {
+        let Some(plate) = self.plate.as_mut() else {
+            return;
+        };
+        let Some(h) = plate.horizon.as_mut() else {
+            return;
+        };
+        *h = Horizon {
+            horizon_px,
+            camera_height_m,
+            ..*h
+        };
+        self.camera = h.camera(plate.width, plate.height, &self.field.earth);
+        for i in 0..self.pairs.len() {
+            let p = &self.pairs[i];
+            for (px, source) in [(p.source_px, true), (p.destination_px, false)] {
+                let Some((x, _)) = px.and_then(|px| self.plate_point(px)) else {
+                    continue;
+                };
+                if self.settings.bounds.contains(&x) {
+                    let pair = &mut self.pairs[i].pair;
+                    *(if source {
+                        &mut pair.source
+                    } else {
+                        &mut pair.destination
+                    }) = x.into();
+                }
+            }
         }
     }
 

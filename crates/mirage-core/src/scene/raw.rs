@@ -10,7 +10,9 @@ pub(super) type S<T> = Spanned<T>;
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScene {
-    pub(super) camera: S<RawCamera>,
+    /// Optional only with `[plate]`, whose horizon can give the camera.
+    pub(super) camera: Option<S<RawCamera>>,
+    pub(super) plate: Option<S<RawPlate>>,
     pub(super) atmosphere: S<RawAtmosphere>,
     #[serde(default)]
     pub(super) pairs: Vec<S<RawPair>>,
@@ -126,8 +128,32 @@ pub(super) struct RawBump {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawPair {
     pub(super) name: Option<String>,
-    pub(super) source: S<[f64; 3]>,
-    pub(super) destination: S<[f64; 3]>,
+    pub(super) source: Option<S<[f64; 3]>>,
+    pub(super) destination: Option<S<[f64; 3]>>,
+    pub(super) source_px: Option<S<[f64; 2]>>,
+    pub(super) destination_px: Option<S<[f64; 2]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPlate {
+    pub(super) image: S<String>,
+    pub(super) horizon_px: Option<S<f64>>,
+    pub(super) camera_height_m: Option<S<f64>>,
+    pub(super) fov_y_deg: Option<S<f64>>,
+    pub(super) focal_mm: Option<S<f64>>,
+    pub(super) sensor_height_mm: Option<S<f64>>,
+    pub(super) backdrop_m: Option<S<f64>>,
+    #[serde(default)]
+    pub(super) cards: Vec<S<RawCard>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCard {
+    pub(super) name: Option<String>,
+    pub(super) rect_px: S<[f64; 4]>,
+    pub(super) distance_m: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]

@@ -65,12 +65,25 @@ impl Scene {
             if let Some(n) = &p.name {
                 t.insert("name", value(n.as_str()));
             }
-            let arr = |x: [f64; 3]| value(toml_edit::Array::from_iter(x));
-            t.insert("source", arr(p.pair.source));
-            t.insert("destination", arr(p.pair.destination));
+            let arr = |x: &[f64]| value(toml_edit::Array::from_iter(x.iter().copied()));
+            // A point given in plate pixels stays in pixels, so it follows the camera.
+            match p.source_px {
+                Some(px) => t.insert("source_px", arr(&px)),
+                None => t.insert("source", arr(&p.pair.source)),
+            };
+            match p.destination_px {
+                Some(px) => t.insert("destination_px", arr(&px)),
+                None => t.insert("destination", arr(&p.pair.destination)),
+            };
             pairs.push(t);
         }
         doc.insert("pairs", Item::ArrayOfTables(pairs));
+        if let Some(h) = self.plate.as_ref().and_then(|p| p.horizon)
+            && let Some(plate) = doc.get_mut("plate").and_then(Item::as_table_mut)
+        {
+            plate.insert("horizon_px", value(h.horizon_px));
+            plate.insert("camera_height_m", value(h.camera_height_m));
+        }
         doc.to_string()
     }
 }

@@ -8,6 +8,7 @@ use crate::earth::{EARTH_RADIUS_M, Earth, RADIUS_RANGE_M};
 use crate::field::ParamSpec;
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
+use crate::plate::Plate;
 use crate::solver::{Cost, Method, SolveOptions};
 use nalgebra::Vector3;
 use std::ops::Range;
@@ -142,10 +143,15 @@ impl Ctx<'_> {
         let inside = |p: &Vector3<f64>| {
             world.bounds.contains(p) && (!world.ground || earth.altitude(p) >= 0.0)
         };
-        let camera = self.main_camera(&raw.camera, &inside)?;
+        let (camera, plate) = self.camera_and_plate(&raw, base_dir, &earth, &world, &inside)?;
         let geometry = self.geometry(&raw, &camera, base_dir, &inside)?;
         let settings = self.integrator(raw.integrator.as_ref(), world)?;
-        let pairs = self.pairs(&raw.pairs, &camera, &inside)?;
+        let pairs = self.pairs(
+            &raw.pairs,
+            &camera,
+            (plate.as_ref(), &earth, world.ground),
+            &inside,
+        )?;
         let atm = raw.atmosphere.get_ref();
         let mut field = self.field(atm, base_dir)?;
         if earth != Earth::Flat && field.interfaces().is_some() {
@@ -175,6 +181,7 @@ impl Ctx<'_> {
             lower: limits.lower,
             upper: limits.upper,
             geometry,
+            plate,
             source: String::new(),
         };
         self.check_field(&scene, atm)?;
@@ -305,11 +312,13 @@ impl Ctx<'_> {
         })
     }
 
-    /// `[[pairs]]`, each point in front of `camera` and inside the world.
+    /// `[[pairs]]`, each point in front of `camera` and inside the world; points given in
+    /// pixels are placed through `plate`'s proxy.
     fn pairs(
         &self,
         raw: &[S<RawPair>],
         camera: &Camera,
+        (plate, earth, ground): (Option<&Plate>, &Earth, bool),
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Vec<NamedPair>, SceneError> {
         let (fwd, _, _) = camera.basis();
@@ -317,15 +326,45 @@ impl Ctx<'_> {
         for (i, p) in raw.iter().enumerate() {
             let rp = p.get_ref();
             let mut points = [Vector3::zeros(); 2];
-            for (k, (v, what)) in [(&rp.source, "source"), (&rp.destination, "destination")]
-                .into_iter()
-                .enumerate()
+            let mut pixels = [None; 2];
+            for (k, (metres, px, what)) in [
+                (&rp.source, &rp.source_px, "source"),
+                (&rp.destination, &rp.destination_px, "destination"),
+            ]
+            .into_iter()
+            .enumerate()
             {
                 let field = format!("pairs[{i}].{what}");
-                let x = self.point(v, &field)?;
+                let (x, span) = match (metres, px) {
+                    (Some(v), None) => (self.point(v, &field)?, v.span()),
+                    (None, Some(v)) => {
+                        let at = format!("{field}_px");
+                        let x = self.pixel_point(v, &at, camera, plate, earth, ground)?;
+                        pixels[k] = Some(*v.get_ref());
+                        (x, v.span())
+                    }
+                    (Some(_), Some(v)) => {
+                        return Err(self.err(
+                            v.span(),
+                            &format!("{field}_px"),
+                            format!(
+                                "give `{what}` (metres) or `{what}_px` (plate pixels), not both"
+                            ),
+                        ));
+                    }
+                    (None, None) => {
+                        return Err(self.err(
+                            p.span(),
+                            &field,
+                            format!(
+                                "missing: give `{what}` (metres) or `{what}_px` (plate pixels)"
+                            ),
+                        ));
+                    }
+                };
                 if (x - camera.position()).dot(&fwd) <= 0.0 {
                     return Err(self.err(
-                        v.span(),
+                        span,
                         &field,
                         format!("{x:?} is behind the camera (or in its plane)")
                             .replace("[[", "[")
@@ -334,7 +373,7 @@ impl Ctx<'_> {
                 }
                 if !inside(&x) {
                     return Err(self.err(
-                        v.span(),
+                        span,
                         &field,
                         "lies outside the world bounds or below the ground".into(),
                     ));
@@ -347,6 +386,8 @@ impl Ctx<'_> {
                     source: points[0].into(),
                     destination: points[1].into(),
                 },
+                source_px: pixels[0],
+                destination_px: pixels[1],
             });
         }
         Ok(pairs)
