@@ -50,8 +50,9 @@ pub struct Card {
     pub name: Option<String>,
     /// `[left, top, right, bottom]`, pixels.
     pub rect_px: [f64; 4],
-    /// Horizontal distance from the camera, m; `None`: where the rectangle's bottom edge
-    /// meets the ground, so that the card stands on it.
+    /// Distance from the camera along the card's normal (the horizontal through the
+    /// rectangle's centre), m; `None`: where the middle of the rectangle's bottom edge meets
+    /// the ground, so that the card stands on it.
     pub distance_m: Option<f64>,
 }
 
@@ -101,13 +102,17 @@ impl Plate {
         if let Some(d) = card.distance_m {
             return Some(d);
         }
-        let [l, _, r, b] = card.rect_px;
+        let [l, t, r, b] = card.rect_px;
         let dir = camera.direction(0.5 * (l + r), b);
-        let t = earth.ray_to_ground(&camera.position(), &dir)?;
-        Some((dir * t).xz().norm())
+        let hit = earth.ray_to_ground(&camera.position(), &dir)?;
+        // Along the card's normal, so that the card's plane passes through that point.
+        let centre = camera.direction(0.5 * (l + r), 0.5 * (t + b));
+        let normal = Vector3::new(centre.x, 0.0, centre.z).try_normalize(1e-9)?;
+        Some((dir * hit).dot(&normal))
     }
 
-    /// Card `i`'s plane: its unit horizontal normal toward the camera's view and its distance.
+    /// Card `i`'s plane: its unit horizontal normal (the azimuth of the rectangle's centre)
+    /// and its distance along it.
     fn card_plane(&self, i: usize, camera: &Camera, earth: &Earth) -> Option<(Vector3<f64>, f64)> {
         let [l, t, r, b] = self.cards[i].rect_px;
         let centre = camera.direction(0.5 * (l + r), 0.5 * (t + b));
@@ -224,7 +229,7 @@ mod tests {
         let d = cam.direction(320.0, 150.0);
         let t = sphere.ray_to_ground(
             &cam.position(),
-            &(d - Vector3::new(0.0, 1e-7, 0.0)).normalize(),
+            &(d - Vector3::new(0.0, 1e-9, 0.0)).normalize(),
         );
         assert!(t.is_some_and(|t| (t - (2.0 * EARTH_RADIUS_M * 1.6).sqrt()).abs() < 60.0));
     }
@@ -264,11 +269,12 @@ mod tests {
         assert_eq!(what, ProxySurface::Card(0));
         let [px, py] = cam.project(&x).unwrap();
         assert!((px - 425.0).abs() < 1e-9 && (py - 170.0).abs() < 1e-9);
-        let corners = p.card_corners(0, &cam, &Earth::Flat, 0.0).unwrap();
+        let (foot, _) = p.place(&cam, &Earth::Flat, true, [425.0, 190.0]).unwrap();
         assert!(
-            corners[2].y.abs() < 1e-9,
-            "the bottom edge is on the ground"
+            foot.y.abs() < 1e-9,
+            "the bottom edge stands on the ground: {foot:?}"
         );
+        let corners = p.card_corners(0, &cam, &Earth::Flat, 0.0).unwrap();
         let [qx, qy] = cam.project(&corners[0]).unwrap();
         assert!((qx - 400.0).abs() < 1e-9 && (qy - 150.0).abs() < 1e-9);
     }
