@@ -32,6 +32,8 @@ pub enum Placing {
 pub struct Snapshot {
     pub pairs: Vec<NamedPair>,
     pub params: Vec<f64>,
+    /// A plate's horizon row and camera height, where the plate gives the camera.
+    pub horizon: Option<(f64, f64)>,
 }
 
 /// A message from the solver thread.
@@ -77,6 +79,8 @@ pub type PairTrace = Option<Vec<Vector3<f64>>>;
 struct Traces {
     pairs: Vec<PointPair>,
     params: Vec<f64>,
+    /// A plate's camera moves with its horizon.
+    camera: [f64; 3],
     paths: Arc<[PairTrace]>,
 }
 
@@ -85,15 +89,19 @@ impl Traces {
         Traces {
             pairs: scene.pairs.iter().map(|p| p.pair).collect(),
             params: scene.params.clone(),
+            camera: scene.camera.position,
             paths: trace_pairs(scene).into(),
         }
     }
 
-    /// Whether these are the traces of `scene`'s pairs and parameters. The field, camera and
-    /// trace settings stay the scene's for a session's whole life (opening a scene starts a
-    /// new session), so nothing else changes a trace.
+    /// Whether these are the traces of `scene`'s pairs, parameters and camera position. The
+    /// field and trace settings stay the scene's for a session's whole life (opening a scene
+    /// starts a new session), and only a plate's horizon moves the camera, so nothing else
+    /// changes a trace.
     fn are_of(&self, scene: &Scene) -> bool {
-        self.params == scene.params && self.pairs.iter().eq(scene.pairs.iter().map(|p| &p.pair))
+        self.params == scene.params
+            && self.camera == scene.camera.position
+            && self.pairs.iter().eq(scene.pairs.iter().map(|p| &p.pair))
     }
 }
 
@@ -160,10 +168,34 @@ impl Session {
         Snapshot {
             pairs: self.scene.pairs.clone(),
             params: self.scene.params.clone(),
+            horizon: self.horizon(),
         }
     }
 
+    /// The plate's horizon row and camera height, where a plate gives the camera.
+    pub fn horizon(&self) -> Option<(f64, f64)> {
+        let h = self.scene.plate.as_ref()?.horizon?;
+        Some((h.horizon_px, h.camera_height_m))
+    }
+
+    /// Moves a plate's horizon row and camera height (its sliders): the camera follows and
+    /// the pairs placed in pixels are placed again; `begin` starts a drag (one undo step).
+    pub fn set_horizon(&mut self, horizon_px: f64, camera_height_m: f64, begin: bool) {
+        if self.horizon().is_none() {
+            return;
+        }
+        if begin {
+            self.checkpoint();
+        }
+        self.scene.set_horizon(horizon_px, camera_height_m);
+        self.dirty = true;
+        self.solve();
+    }
+
     fn restore(&mut self, s: Snapshot) {
+        if let Some((row, height)) = s.horizon {
+            self.scene.set_horizon(row, height);
+        }
         self.scene.pairs = s.pairs;
         self.scene.params = s.params;
         self.dirty = true;

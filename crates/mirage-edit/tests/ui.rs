@@ -256,3 +256,66 @@ fn the_play_toggle_runs_the_shimmer_and_the_view_follows() {
     h.run_steps(3);
     assert_eq!(h.state().time_s, stopped);
 }
+
+#[test]
+fn a_plate_shows_its_photograph_takes_pixel_pairs_and_its_horizon_moves_the_camera() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/plate-road.toml");
+    let mut scene = mirage_core::scene::Scene::load(&path).unwrap();
+    scene.pairs.clear();
+    let mut h = harness(Editor::new(scene, None).unwrap());
+    settle(&mut h);
+    // The viewport keeps the photograph's shape and shows it: a straight ray anywhere meets
+    // the proxy (ground, card or backdrop), never the sky.
+    let rect = h.state().viewport_rect().unwrap();
+    assert!(
+        (rect.width() / rect.height() - 960.0 / 540.0).abs() < 1e-3,
+        "{rect:?}"
+    );
+    let at = |px: [f32; 2]| rect.min + Vec2::new(px[0], px[1]) * (rect.width() / 960.0);
+    h.state_mut().mode = ViewMode::Straight;
+    for px in [[10.0, 10.0], [480.5, 296.0], [950.0, 530.0]] {
+        let o = h.state().outcome_at(rect, at(px));
+        assert!(o.point().is_some(), "{px:?}: {o:?}");
+    }
+    assert!(h.query_all_by_label_contains("horizon row").count() > 0);
+    // Clicks place a destination on the road and a source on the red car, kept in pixels.
+    click(&mut h, at([480.5, 296.0]));
+    click(&mut h, at([480.5, 270.0]));
+    settle(&mut h);
+    let pair = h.state().session.scene.pairs[0].clone();
+    for (got, want) in [
+        (pair.destination_px.unwrap(), [480.5, 296.0]),
+        (pair.source_px.unwrap(), [480.5, 270.0]),
+    ] {
+        assert!(
+            (got[0] - want[0]).abs() < 0.01 && (got[1] - want[1]).abs() < 0.01,
+            "{got:?}"
+        );
+    }
+    assert!(
+        pair.pair.destination[1].abs() < 1e-6,
+        "on the road: {:?}",
+        pair.pair
+    );
+    let (_, on) = h
+        .state()
+        .session
+        .scene
+        .plate_point(pair.source_px.unwrap())
+        .unwrap();
+    assert_eq!(on, mirage_core::plate::ProxySurface::Card(0));
+    // A higher camera: the view and the proxy follow, the pixel pair keeps its pixels and
+    // its point moves out; undo brings the camera back.
+    let before = h.state().camera;
+    h.state_mut().session.set_horizon(262.3, 3.0, true);
+    h.run_steps(2);
+    let scene = &h.state().session.scene;
+    assert_eq!(h.state().camera, scene.camera);
+    assert!((scene.camera.position[1] - 3.0).abs() < 1e-12);
+    assert!(scene.pairs[0].pair.destination[2] > 1.9 * pair.pair.destination[2]);
+    assert_eq!(scene.pairs[0].destination_px, pair.destination_px);
+    h.get_by_label("Undo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().camera, before);
+}

@@ -43,7 +43,7 @@ pub mod scene_world {
     //! Building the renderable world a scene describes.
     use crate::background::Background;
     use crate::demo::builtin;
-    use crate::image_io::read_image;
+    use crate::image_io::{Rgb, read_image};
     use crate::mesh::{Mesh, MeshError};
     use crate::output::FileError;
     use crate::plate::{PlateImage, proxy_mesh};
@@ -126,7 +126,16 @@ pub mod scene_world {
         if image.pixels.iter().flatten().any(|c| !c.is_finite()) {
             return Err(fail("has pixels that are not finite numbers".into()));
         }
-        let mesh = proxy_mesh(plate, &scene.camera, &scene.field.earth);
+        Ok(plate_world_of(scene, image))
+    }
+
+    /// A plate scene's world from its photograph, already read: its proxy as the scene's
+    /// camera now sees it (the editor rebuilds it when the horizon or camera height moves).
+    pub fn plate_world_of(scene: &Scene, image: Rgb) -> World {
+        let mesh = match &scene.plate {
+            Some(plate) => proxy_mesh(plate, &scene.camera, &scene.field.earth),
+            None => Mesh::default(),
+        };
         let ground = scene.settings.ground.then_some(Ground::Plain([1.0; 3]));
         // Nothing is shaded (the plate colours everything), so a black 2×1 background
         // spares tabulating a sky.
@@ -141,6 +150,6 @@ pub mod scene_world {
             image,
             camera: scene.camera,
         });
-        Ok(world)
+        world
     }
 }

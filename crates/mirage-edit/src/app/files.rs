@@ -55,6 +55,7 @@ impl Editor {
         match loaded {
             Ok((scene, w)) => {
                 self.camera = scene.camera;
+                self.plate_camera = scene.plate.as_ref().map(|_| scene.camera);
                 self.session = Session::new(scene);
                 self.session.solve();
                 self.world = Arc::new(w);

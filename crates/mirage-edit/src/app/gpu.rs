@@ -54,6 +54,8 @@ impl Editor {
                 .as_ref()
                 .is_none_or(|(w, on_gpu)| !Arc::ptr_eq(w, &self.world) || on_gpu.is_some())
         }) && mirage_gpu::GpuField::supports(&self.session.scene.field)
+            // A plate is projected onto its proxy by the CPU renderer only.
+            && self.session.scene.plate.is_none()
             // The GPU draws the mean field: a playing shimmer is the CPU renderer's.
             && !(self.playing && self.session.scene.field.turbulence.is_some())
     }

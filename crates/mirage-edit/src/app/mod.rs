@@ -34,7 +34,7 @@ use gpu::GpuView;
 use mirage_core::camera::Camera;
 use mirage_core::scene::Scene;
 use mirage_render::render::{Outcome, Renderer};
-use mirage_render::scene_world::world;
+use mirage_render::scene_world::{plate_world_of, world};
 use mirage_render::world::World;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -69,6 +69,9 @@ pub struct Editor {
     pub playing: bool,
     /// The shimmer's time, s.
     pub time_s: f64,
+    /// A plate's camera that `world`'s proxy was built for: the horizon sliders move the
+    /// scene's, and the world follows.
+    plate_camera: Option<Camera>,
 
     // The viewport: where it is and what the pointer holds, and its picture by the CPU
     // renderer or, where eframe runs on wgpu, by the GPU.
@@ -96,6 +99,7 @@ impl Editor {
     /// An editor on `scene` (read from `path`, if it came from a file).
     pub fn new(scene: Scene, path: Option<PathBuf>) -> Result<Editor, crate::EditError> {
         let world = world(&scene)?;
+        let plate_camera = scene.plate.as_ref().map(|_| scene.camera);
         let mut session = Session::new(scene);
         // Show the scene's pairs solved from the start.
         session.solve();
@@ -106,6 +110,7 @@ impl Editor {
             mode: ViewMode::Curved,
             playing: false,
             time_s: 0.0,
+            plate_camera,
             show: Markers {
                 destinations: true,
                 sources: true,
@@ -139,6 +144,7 @@ impl Editor {
             ui.ctx().request_repaint();
         }
         self.keys(ui);
+        self.follow_plate_camera();
         if ui.input(|i| i.viewport().close_requested()) && self.session.dirty && !self.quitting {
             ui.ctx()
                 .send_viewport_cmd(egui::ViewportCommand::CancelClose);
@@ -152,6 +158,21 @@ impl Editor {
             });
         egui::CentralPanel::default().show(ui, |ui| self.draw_viewport(ui));
         self.dialogs(ui);
+    }
+
+    /// Rebuilds a plate's proxy and view where its camera has moved (a horizon slider, undo):
+    /// the photograph stays, the proxy is placed anew.
+    fn follow_plate_camera(&mut self) {
+        let camera = self.session.scene.camera;
+        if self.plate_camera.is_none_or(|c| c == camera) {
+            return;
+        }
+        if let Some(plate) = &self.world.plate {
+            let world = plate_world_of(&self.session.scene, plate.image.clone());
+            self.world = Arc::new(world);
+        }
+        self.plate_camera = Some(camera);
+        self.camera = camera;
     }
 
     /// Whether the viewport shows the current view, with no solve or render pending.

@@ -140,6 +140,22 @@ impl Editor {
                 .on_hover_text("run the shimmer's time (drawn by the CPU renderer)");
             ui.separator();
         }
+        if let Some((row, height)) = self.session.horizon() {
+            ui.heading("Plate");
+            let rows = self.session.scene.plate.as_ref().map_or(1, |p| p.height) as f64;
+            let (mut r, mut h) = (row, height);
+            let a = ui.add(egui::Slider::new(&mut r, 0.0..=rows).text("horizon row (px)"));
+            let b = ui.add(
+                egui::Slider::new(&mut h, 0.05..=500.0)
+                    .logarithmic(true)
+                    .text("camera height (m)"),
+            );
+            if a.changed() || b.changed() {
+                let begin = [&a, &b].iter().any(|r| r.drag_started() || !r.dragged());
+                self.session.set_horizon(r, h, begin);
+            }
+            ui.separator();
+        }
         ui.heading("Markers");
         ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.show.destinations, "destinations");

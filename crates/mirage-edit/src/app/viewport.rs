@@ -32,8 +32,12 @@ pub(super) fn pixel_size(ctx: &egui::Context, rect: Rect) -> [u32; 2] {
 }
 
 impl Editor {
-    /// The camera sized to the viewport rectangle (in points).
+    /// The camera sized to the viewport rectangle (in points); a plate's camera as it is,
+    /// so that the viewport maps exactly onto the photograph's pixels.
     fn view_camera(&self, rect: Rect) -> Camera {
+        if self.session.scene.plate.is_some() {
+            return self.camera;
+        }
         Camera {
             width: rect.width().max(1.0) as u32,
             height: rect.height().max(1.0) as u32,
@@ -41,15 +45,51 @@ impl Editor {
         }
     }
 
+    /// Image points of the view camera per viewport point, across and down.
+    fn scale(cam: &Camera, rect: Rect) -> [f64; 2] {
+        [
+            cam.width as f64 / rect.width().max(1.0) as f64,
+            cam.height as f64 / rect.height().max(1.0) as f64,
+        ]
+    }
+
     /// The camera sized to `rect` and the direction of its ray through `pos`.
     pub(super) fn ray(&self, rect: Rect, pos: Pos2) -> (Camera, Vector3<f64>) {
         let cam = self.view_camera(rect);
-        let d = cam.direction((pos.x - rect.left()) as f64, (pos.y - rect.top()) as f64);
+        let [sx, sy] = Editor::scale(&cam, rect);
+        let d = cam.direction(
+            (pos.x - rect.left()) as f64 * sx,
+            (pos.y - rect.top()) as f64 * sy,
+        );
         (cam, d)
     }
 
-    /// The world point under a viewport position: the straight ray's first hit (mesh or ground).
+    /// Where the view camera `cam` shows image point `[x, y]` in `rect`.
+    fn on_screen(cam: &Camera, rect: Rect, [x, y]: [f64; 2]) -> Pos2 {
+        let [sx, sy] = Editor::scale(cam, rect);
+        Pos2::new(rect.left() + (x / sx) as f32, rect.top() + (y / sy) as f32)
+    }
+
+    /// Where a plate's horizon is in the viewport: the straight line of sight ahead at the
+    /// horizon's dip; `None` without a plate.
+    fn horizon_row(&self, rect: Rect) -> Option<f32> {
+        self.session.scene.plate.as_ref()?;
+        let cam = self.view_camera(rect);
+        let (forward, _, _) = cam.basis();
+        let ahead = Vector3::new(forward.x, 0.0, forward.z).try_normalize(1e-9)?;
+        let h = self.session.scene.field.earth.altitude(&cam.position());
+        let dip = self.session.scene.field.earth.dip(h);
+        let dir = ahead * dip.cos() - Vector3::y() * dip.sin();
+        let p = cam.project(&(cam.position() + dir * 1e6))?;
+        Some(Editor::on_screen(&cam, rect, p).y)
+    }
+
+    /// The world point under a viewport position: the straight ray's first hit (mesh or ground);
+    /// on a plate only inside the photograph.
     fn pick(&self, rect: Rect, pos: Pos2) -> Option<[f64; 3]> {
+        if self.session.scene.plate.is_some() && !rect.contains(pos) {
+            return None;
+        }
         let (cam, d) = self.ray(rect, pos);
         let renderer = Renderer::of_scene(&self.world, &self.session.scene, cam, true);
         renderer
@@ -91,9 +131,23 @@ impl Editor {
         h.finish()
     }
 
-    /// The viewport filling `ui`: the picture, the markers over it, and the pointer.
+    /// The viewport filling `ui`: the picture, the markers over it, and the pointer. A
+    /// plate's picture keeps the photograph's shape, centred in the space.
     pub(super) fn draw_viewport(&mut self, ui: &mut egui::Ui) {
-        let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        let (space, response) =
+            ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        let rect = match &self.session.scene.plate {
+            Some(p) => {
+                let aspect = p.width as f32 / p.height as f32;
+                let size = if space.width() / space.height() > aspect {
+                    Vec2::new(space.height() * aspect, space.height())
+                } else {
+                    Vec2::new(space.width(), space.width() / aspect)
+                };
+                Rect::from_center_size(space.center(), size)
+            }
+            None => space,
+        };
         self.viewport.rect = Some(rect);
         if !self.on_gpu() {
             self.render_view(ui.ctx(), rect);
@@ -113,10 +167,7 @@ impl Editor {
         }
         // Markers are placed and grabbed where this frame's camera shows them.
         let cam = self.view_camera(rect);
-        let to_screen = |p: &Vector3<f64>| {
-            cam.project(p)
-                .map(|[x, y]| Pos2::new(rect.left() + x as f32, rect.top() + y as f32))
-        };
+        let to_screen = |p: &Vector3<f64>| cam.project(p).map(|q| Editor::on_screen(&cam, rect, q));
         let painter = ui.painter_at(rect);
         self.paint_markers(&painter, &to_screen);
         if self.mode == ViewMode::Split {
@@ -125,7 +176,16 @@ impl Editor {
                 Stroke::new(1.0, Color32::WHITE),
             );
         }
-        self.navigate(ui, &response);
+        if let Some(y) = self.horizon_row(rect) {
+            painter.line_segment(
+                [Pos2::new(rect.left(), y), Pos2::new(rect.right(), y)],
+                Stroke::new(1.0, Color32::from_rgb(255, 200, 0)),
+            );
+        }
+        // A plate is seen from the camera that took it: no navigation.
+        if self.session.scene.plate.is_none() {
+            self.navigate(ui, &response);
+        }
         self.pointer(ui, &response, rect, &to_screen);
     }
 
