@@ -52,3 +52,12 @@ if frames:
         s4, c4 = m.get("straight/4spp"), m.get("curved/4spp")
         ratio = f"{c4 / s4:.2f}×" if s4 and c4 else "–"
         print(f"| {scene} | {cell(s1)} | {cell(c1)} | {cell(s4)} | {cell(c4)} | {ratio} | {cell(m.get('shimmer/4spp'))} | {cell(m.get('curved-sphere/1spp'))} | {cell(m.get('preview320/1spp'), '{:.1f} ms')} |")
+
+plates = {}
+for bench in sorted(p.parent.parent for p in root.glob("plate_1920x1080/*/new/estimates.json")):
+    plates[bench.name.split("_")[0]] = median_ms(bench)
+if plates:
+    print()
+    print("| 1920×1080 plate, 4 spp | straight | curved | shimmer |")
+    print("|---|---|---|---|")
+    print("| plate-road | " + " | ".join(f"{plates[k]:.0f} ms" if k in plates else "–" for k in ("straight", "curved", "shimmer")) + " |")

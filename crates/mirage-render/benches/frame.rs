@@ -60,5 +60,71 @@ fn bench_frames(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_frames);
+/// The plate example at 1920×1080: its photograph doubled (bilinearly) and everything given in
+/// its pixels doubled with it, the proxy placed anew.
+fn full_hd_plate(dir: &std::path::Path) -> mirage_core::scene::Scene {
+    use mirage_render::image_io::{Rgb, write_png};
+    use mirage_render::warp::sample_bilinear;
+    let mut scene = mirage_render::demo::plate_scene(dir)
+        .expect("the plate example")
+        .solved()
+        .expect("the plate example solves");
+    let plate = scene.plate.as_mut().expect("a plate scene");
+    let small = mirage_render::image_io::read_image(&plate.image).expect("the plate reads");
+    let (w, h) = (2 * small.width, 2 * small.height);
+    let big = Rgb {
+        width: w,
+        height: h,
+        pixels: (0..w * h)
+            .map(|k| {
+                sample_bilinear(
+                    &small,
+                    (k % w) as f32 / 2.0 + 0.25,
+                    (k / w) as f32 / 2.0 + 0.25,
+                )
+            })
+            .collect(),
+    };
+    plate.image = dir.join("plate-1080.png");
+    write_png(&plate.image, &big).expect("the doubled plate writes");
+    (plate.width, plate.height) = (w as u32, h as u32);
+    for card in &mut plate.cards {
+        card.rect_px = card.rect_px.map(|x| 2.0 * x);
+    }
+    let horizon = plate.horizon.expect("the example gives its horizon");
+    for pair in &mut scene.pairs {
+        pair.source_px = pair.source_px.map(|p| p.map(|x| 2.0 * x));
+        pair.destination_px = pair.destination_px.map(|p| p.map(|x| 2.0 * x));
+    }
+    scene.set_horizon(2.0 * horizon.horizon_px, horizon.camera_height_m);
+    scene
+}
+
+/// A 1920×1080 plate warped: straight (the plate as it went in), curved, and shimmering, at
+/// 4 samples per pixel; the curved time includes the path table, as for the demos.
+fn bench_plate(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let shimmering = full_hd_plate(dir.path());
+    let mut scene = shimmering.clone();
+    scene.field = scene.field.mean();
+    let w = world(&scene).expect("the plate world builds");
+    let mut group = c.benchmark_group("plate_1920x1080");
+    group.sample_size(10);
+    for (name, scene, straight) in [
+        ("straight", &scene, true),
+        ("curved", &scene, false),
+        ("shimmer", &shimmering, false),
+    ] {
+        group.bench_function(format!("{name}/4spp"), |b| {
+            b.iter(|| {
+                Renderer::of_scene(&w, scene, scene.camera, straight)
+                    .with_spp(4)
+                    .render(Aovs::default(), &|_| {})
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_frames, bench_plate);
 criterion_main!(benches);

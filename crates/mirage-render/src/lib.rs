@@ -46,7 +46,7 @@ pub mod scene_world {
     use crate::image_io::{Rgb, read_image};
     use crate::mesh::{Mesh, MeshError};
     use crate::output::FileError;
-    use crate::plate::{PlateImage, proxy_mesh};
+    use crate::plate::{PlateImage, backdrop, card_mesh};
     use crate::sky::{self, Sky};
     use crate::world::{Ground, World};
     use mirage_core::plate::Plate;
@@ -132,8 +132,9 @@ pub mod scene_world {
     /// A plate scene's world from its photograph, already read: its proxy as the scene's
     /// camera now sees it (the editor rebuilds it when the horizon or camera height moves).
     pub fn plate_world_of(scene: &Scene, image: Rgb) -> World {
+        let (earth, camera) = (&scene.field.earth, &scene.camera);
         let mesh = match &scene.plate {
-            Some(plate) => proxy_mesh(plate, &scene.camera, &scene.field.earth),
+            Some(plate) => card_mesh(plate, camera, earth),
             None => Mesh::default(),
         };
         let ground = scene.settings.ground.then_some(Ground::Plain([1.0; 3]));
@@ -146,6 +147,7 @@ pub mod scene_world {
         };
         let sky = Sky::new(45.0, 135.0, 3.0);
         let mut world = World::with_environment(mesh, ground, sky, background);
+        world.backdrop = scene.plate.as_ref().map(|p| backdrop(p, camera, earth));
         world.plate = Some(PlateImage {
             image,
             camera: scene.camera,

@@ -1,5 +1,6 @@
-//! A plate's world: its proxy (the backdrop and the cards as triangles; the ground is the
-//! world's) textured by projecting the photograph back through its camera, unlit.
+//! A plate's world: its proxy (the cards as triangles, the backdrop a cylinder met
+//! analytically, the ground the world's) textured by projecting the photograph back through
+//! its camera, unlit.
 //!
 //! Whatever a curved ray meets, or wherever it leaves for the sky, the pixel shows the
 //! plate where the straight line of sight sees that point or direction: the STMap's lookup
@@ -11,6 +12,7 @@ use crate::image_io::Rgb;
 use crate::mesh::{Material, Mesh};
 use crate::render::Outcome;
 use crate::warp::sample_bilinear;
+use crate::world::Backdrop;
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::plate::Plate;
@@ -18,11 +20,9 @@ use nalgebra::Vector3;
 
 /// How far cards are sunk below the ground, m, so that no gap shows under one.
 const CARD_SINK_M: f64 = 5.0;
-/// Azimuths the backdrop spans beyond the camera's view on either side, degrees: rays that
-/// a shimmer or a wide render camera turns still find it.
-const BACKDROP_MARGIN_DEG: f64 = 15.0;
-/// Facets of the backdrop cylinder per degree of azimuth.
-const FACETS_PER_DEG: f64 = 1.0;
+/// How far above the image's top the backdrop reaches, degrees: rays that a mirage lifts
+/// still find it.
+const CEILING_MARGIN_DEG: f64 = 5.0;
 
 /// The photograph and the camera that took it.
 pub struct PlateImage {
@@ -48,65 +48,40 @@ impl PlateImage {
     }
 }
 
-/// The proxy's triangles for `plate` seen by `camera`: the backdrop's facets over the view's
-/// azimuths (sunk to the ground's level at its distance) up to past the image's top, and the
-/// cards.
-pub fn proxy_mesh(plate: &Plate, camera: &Camera, earth: &Earth) -> Mesh {
-    let mut mesh = Mesh {
-        materials: vec![Material::color([1.0; 3])],
-        ..Mesh::default()
-    };
+/// The proxy's backdrop for `plate` seen by `camera`: a cylinder about the camera's vertical
+/// from below the ground at its distance (the sphere's drop there included) to past the
+/// image's top.
+pub fn backdrop(plate: &Plate, camera: &Camera, earth: &Earth) -> Backdrop {
     let o = camera.position();
-    let (forward, _, _) = camera.basis();
-    let ahead = forward.x.atan2(forward.z);
-    let (mut lo, mut hi, mut top) = (f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
     let (w, h) = (camera.width as f64, camera.height as f64);
     let n = 32;
-    for i in 0..=n {
-        let f = i as f64 / n as f64;
-        for (px, py) in [(w * f, 0.0), (w * f, h), (0.0, h * f), (w, h * f)] {
-            let d = camera.direction(px, py);
-            // Relative to the view's azimuth, so that a view along −z does not wrap.
-            let turn = d.x.atan2(d.z) - ahead;
-            let azimuth = turn.sin().atan2(turn.cos());
-            lo = lo.min(azimuth);
-            hi = hi.max(azimuth);
-            top = top.max(d.y.asin());
-        }
-    }
-    let margin = BACKDROP_MARGIN_DEG.to_radians();
-    let (lo, hi) = if hi - lo + 2.0 * margin >= std::f64::consts::TAU {
-        (0.0, std::f64::consts::TAU)
-    } else {
-        (lo - margin, hi + margin)
-    };
+    let top = (0..=n)
+        .flat_map(|i| {
+            let f = i as f64 / n as f64;
+            [(w * f, 0.0), (0.0, h * f), (w, h * f)]
+        })
+        .map(|(px, py)| camera.direction(px, py).y.asin())
+        .fold(f64::NEG_INFINITY, f64::max);
     let r = plate.backdrop_m;
     let drop = match *earth {
         Earth::Flat => 0.0,
         Earth::Sphere { radius_m } => radius_m - (radius_m * radius_m - r * r).max(0.0).sqrt(),
     };
-    let bottom = o.y.min(0.0) - drop - CARD_SINK_M;
-    let elevation = (top + 5f64.to_radians()).min(80f64.to_radians());
-    let ceiling = o.y + r * elevation.tan();
-    let facets = (((hi - lo).to_degrees() * FACETS_PER_DEG).ceil() as usize).max(8);
-    let at = |k: usize, y: f64| {
-        let a = ahead + lo + (hi - lo) * k as f64 / facets as f64;
-        [
-            (o.x + r * a.sin()) as f32,
-            y as f32,
-            (o.z + r * a.cos()) as f32,
-        ]
-    };
-    for k in 0..facets {
-        let quad = [
-            at(k, bottom),
-            at(k + 1, bottom),
-            at(k + 1, ceiling),
-            at(k, ceiling),
-        ];
-        mesh.push([quad[0], quad[1], quad[2]], 0);
-        mesh.push([quad[0], quad[2], quad[3]], 0);
+    let elevation = (top + CEILING_MARGIN_DEG.to_radians()).min(80f64.to_radians());
+    Backdrop {
+        axis: [o.x, o.z],
+        radius_m: r,
+        bottom_m: o.y.min(0.0) - drop - CARD_SINK_M,
+        top_m: o.y + r * elevation.tan(),
     }
+}
+
+/// The proxy's cards for `plate` seen by `camera`, as triangles.
+pub fn card_mesh(plate: &Plate, camera: &Camera, earth: &Earth) -> Mesh {
+    let mut mesh = Mesh {
+        materials: vec![Material::color([1.0; 3])],
+        ..Mesh::default()
+    };
     for i in 0..plate.cards.len() {
         // Validation checked that every card has a distance, so every card has corners.
         if let Some(c) = plate.card_corners(i, camera, earth, CARD_SINK_M) {

@@ -51,6 +51,11 @@ pub enum Outcome {
         incoming: Vector3<f64>,
         length_m: f64,
     },
+    /// A plate's backdrop ([`crate::world::Backdrop`]).
+    Backdrop {
+        point: Vector3<f64>,
+        length_m: f64,
+    },
     Sky {
         direction: Vector3<f64>,
     },
@@ -60,7 +65,9 @@ impl Outcome {
     /// The point hit, if any.
     pub fn point(&self) -> Option<Vector3<f64>> {
         match self {
-            Outcome::Surface { point, .. } | Outcome::Ground { point, .. } => Some(*point),
+            Outcome::Surface { point, .. }
+            | Outcome::Ground { point, .. }
+            | Outcome::Backdrop { point, .. } => Some(*point),
             Outcome::Sky { .. } => None,
         }
     }
@@ -70,7 +77,9 @@ impl Outcome {
     pub fn target(&self, camera: &Vector3<f64>) -> Vector3<f64> {
         match self {
             Outcome::Sky { direction } => camera + direction * 1e7,
-            Outcome::Surface { point, .. } | Outcome::Ground { point, .. } => *point,
+            Outcome::Surface { point, .. }
+            | Outcome::Ground { point, .. }
+            | Outcome::Backdrop { point, .. } => *point,
         }
     }
 }
@@ -298,6 +307,8 @@ pub const SHIMMER_GRID_PX: u32 = 4;
 pub const SHIMMER_SAMPLES: usize = 48;
 /// Pieces the bent stretch of a path is walked in at least.
 const SHIMMER_PIECES: f64 = 6.0;
+/// A bend that moves nothing by more than this part of a pixel is not walked.
+const SHIMMER_INVISIBLE_PX: f64 = 0.01;
 
 /// The heat shimmer of a frame: the first-order bends ([`Turbulence::bend`]) of the mean paths
 /// through a grid of image points every [`SHIMMER_GRID_PX`], interpolated for every sample
@@ -351,7 +362,8 @@ impl Shimmer {
             (node(1, 1), wx * wy),
         ];
         let span = corners.iter().map(|c| c.0.span_m()).fold(0.0, f64::max);
-        if span == 0.0 {
+        let angle = corners.iter().map(|c| c.0.max_angle()).fold(0.0, f64::max);
+        if span == 0.0 || angle * self.camera.focal_px() < SHIMMER_INVISIBLE_PX {
             return line;
         }
         let at = |s: f64| {
@@ -596,6 +608,13 @@ impl<'a> Renderer<'a> {
                     length_m: length_m + hit.t,
                 };
             }
+            if let Some(t) = self.world.backdrop.and_then(|b| b.meets(&w[0], &w[1])) {
+                let dir = (w[1] - w[0]).normalize();
+                return Outcome::Backdrop {
+                    point: w[0] + dir * t,
+                    length_m: length_m + t,
+                };
+            }
             length_m += (w[1] - w[0]).norm();
         }
         let n = line.points.len();
@@ -636,6 +655,8 @@ impl<'a> Renderer<'a> {
         }
         let (color, incoming, length) = match *outcome {
             Outcome::Sky { direction } => return self.world.radiance(&direction),
+            // Only a plate has a backdrop, and a plate is its photograph (above).
+            Outcome::Backdrop { .. } => return [0.0; 3],
             Outcome::Surface {
                 point,
                 triangle,

@@ -38,6 +38,43 @@ pub struct Hit {
     pub triangle: usize,
 }
 
+/// A plate's backdrop: a vertical cylinder about the camera's vertical, seen from inside,
+/// met analytically (as a triangle in the BVH its box would hold every other, so that no
+/// segment query could skip the tree).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Backdrop {
+    /// The axis's `x` and `z`, m.
+    pub axis: [f64; 2],
+    pub radius_m: f64,
+    /// Its lowest and highest `y`, m.
+    pub bottom_m: f64,
+    pub top_m: f64,
+}
+
+impl Backdrop {
+    /// Where the segment `a → b` leaves the cylinder, as a distance from `a`, if it does
+    /// between the bottom and the top.
+    pub fn meets(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<f64> {
+        let r2 = self.radius_m * self.radius_m;
+        let off = |p: &Vector3<f64>| [p.x - self.axis[0], p.z - self.axis[1]];
+        let (pa, pb) = (off(a), off(b));
+        let outside = |p: [f64; 2]| p[0] * p[0] + p[1] * p[1] >= r2;
+        if !outside(pb) || outside(pa) {
+            return None;
+        }
+        // |pa + t·(pb − pa)|² = r² for t in (0, 1]: the root where it leaves.
+        let d = [pb[0] - pa[0], pb[1] - pa[1]];
+        let qa = d[0] * d[0] + d[1] * d[1];
+        let qb = pa[0] * d[0] + pa[1] * d[1];
+        let qc = pa[0] * pa[0] + pa[1] * pa[1] - r2;
+        let t = (-qb + (qb * qb - qa * qc).max(0.0).sqrt()) / qa;
+        let y = a.y + (b.y - a.y) * t;
+        (self.bottom_m..=self.top_m)
+            .contains(&y)
+            .then(|| t * (b - a).norm())
+    }
+}
+
 /// Geometry, ground and sky.
 pub struct World {
     pub mesh: Mesh,
@@ -56,6 +93,8 @@ pub struct World {
     /// A plate's photograph, which colours everything in place of the shading
     /// ([`crate::plate`]).
     pub plate: Option<crate::plate::PlateImage>,
+    /// A plate's backdrop, met after the triangles.
+    pub backdrop: Option<Backdrop>,
     /// The sun disk's radiance at its centre, and the deep water's colour under the light:
     /// constant over a frame, kept rather than recomputed for every sample.
     sun_centre: [f32; 3],
@@ -119,6 +158,7 @@ impl World {
             environment: sh,
             ocean: Ocean::new(DEFAULT_WIND_M_S, 0.0),
             plate: None,
+            backdrop: None,
             sun_centre: sky.sun_radiance(&sky.sun).unwrap_or([0.0; 3]),
             deep_water: [0.0; 3],
             sky,
@@ -139,11 +179,25 @@ impl World {
         }
     }
 
-    /// The bounding box of the triangles.
+    /// The bounding box of the triangles and the backdrop.
     pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
-        self.bvh
+        let tris = self
+            .bvh
             .as_ref()
-            .map(|b| (b.total_aabb.min.into(), b.total_aabb.max.into()))
+            .map(|b| (b.total_aabb.min.into(), b.total_aabb.max.into()));
+        let Some(b) = self.backdrop else { return tris };
+        let r = b.radius_m;
+        let (lo, hi) = (
+            [b.axis[0] - r, b.bottom_m, b.axis[1] - r].map(|v| v as f32),
+            [b.axis[0] + r, b.top_m, b.axis[1] + r].map(|v| v as f32),
+        );
+        Some(match tris {
+            None => (lo, hi),
+            Some((a, c)) => (
+                [0, 1, 2].map(|k: usize| a[k].min(lo[k])),
+                [0, 1, 2].map(|k: usize| c[k].max(hi[k])),
+            ),
+        })
     }
 
     /// The first triangle on the segment `a → b` (both ends included).

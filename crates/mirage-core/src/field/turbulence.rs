@@ -228,6 +228,7 @@ impl Turbulence {
             step_m: 0.0,
             d: vec![[0.0; 3]],
             theta_end: [0.0; 3],
+            max_angle: 0.0,
         };
         if span <= 0.0 || samples == 0 || self.strength == 0.0 {
             return bend;
@@ -251,9 +252,11 @@ impl Turbulence {
             d += (theta + next) * (0.5 * step);
             theta = next;
             bend.d.push(f32s(&d));
+            bend.max_angle = bend.max_angle.max(d.norm() / ((k + 1) as f64 * step));
         }
         bend.step_m = step;
         bend.theta_end = f32s(&theta);
+        bend.max_angle = bend.max_angle.max(theta.norm());
         bend
     }
 }
@@ -281,6 +284,9 @@ pub struct Bend {
     d: Vec<[f32; 3]>,
     /// `θ` at the end of the table, carrying `D` on linearly beyond it.
     theta_end: [f32; 3],
+    /// The largest angle the displacement subtends from the path's start, `|D(s)|/s` or
+    /// `|θ|`, radians: what the camera can see of it.
+    max_angle: f64,
 }
 
 impl Bend {
@@ -298,6 +304,12 @@ impl Bend {
         let k = u.max(0.0).floor() as usize;
         let w = u.max(0.0) - k as f64;
         v(&self.d[k]) * (1.0 - w) + v(&self.d[k + 1]) * w
+    }
+
+    /// The largest angle, radians, by which the bend moves any point of the path as seen from
+    /// its start: under a small part of a pixel, the bend cannot show.
+    pub fn max_angle(&self) -> f64 {
+        self.max_angle
     }
 
     /// How far along the path the table reaches, m.
