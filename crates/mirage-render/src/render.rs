@@ -344,15 +344,12 @@ impl Shimmer {
         }
     }
 
-    /// `line` bent by the shimmer of the grid rays around `dir`.
-    fn bend(&self, line: Polyline, dir: &Vector3<f64>) -> Polyline {
-        let Some([px, py]) = self.camera.project(&(self.camera.position() + dir)) else {
-            return line;
-        };
+    /// `line` bent by the shimmer of the grid rays around image point `[px, py]`.
+    fn bend(&self, line: Polyline, [px, py]: [f64; 2]) -> Polyline {
         let g = SHIMMER_GRID_PX as f64;
         let fx = (px / g).clamp(0.0, (self.cols - 1) as f64 - 1e-9);
         let fy = (py / g).clamp(0.0, (self.rows - 1) as f64 - 1e-9);
-        let (i, j) = (fx.floor() as usize, fy.floor() as usize);
+        let (i, j) = (fx as usize, fy as usize);
         let (wx, wy) = (fx - i as f64, fy - j as f64);
         let node = |di: usize, dj: usize| &self.bends[(j + dj) * self.cols + i + di];
         let corners = [
@@ -577,13 +574,20 @@ impl<'a> Renderer<'a> {
 
     /// What the ray leaving the camera along `dir` (unit) meets.
     pub fn trace_direction(&self, dir: &Vector3<f64>) -> Outcome {
+        self.trace(dir, None)
+    }
+
+    /// What the ray along `dir` meets; `at` is its image point where the caller knows it
+    /// (the shimmer's grid is looked up there), else it is found from `dir`.
+    fn trace(&self, dir: &Vector3<f64>, at: Option<[f64; 2]>) -> Outcome {
         let line = match &self.rays {
             Rays::Straight => self.straight_line(dir),
             Rays::Table(table) => {
                 let line = table.polyline(&self.camera.position(), dir);
-                match &self.shimmer {
-                    Some(s) => s.bend(line, dir),
-                    None => line,
+                let at = || at.or_else(|| self.camera.project(&(self.camera.position() + dir)));
+                match (&self.shimmer, self.shimmer.as_ref().and_then(|_| at())) {
+                    (Some(s), Some(px)) => s.bend(line, px),
+                    _ => line,
                 }
             }
             Rays::PerPixel => match trace::<f64>(
@@ -711,7 +715,8 @@ impl<'a> Renderer<'a> {
     /// outcome of its centre's ray (traced once more where the planes need it).
     fn pixel(&self, pinhole: &Pinhole, x: u32, y: u32, aovs: Aovs) -> (Outcome, [f32; 3]) {
         let at = |[sx, sy]: [f64; 2]| {
-            self.trace_direction(&pinhole.direction(x as f64 + sx, y as f64 + sy))
+            let p = [x as f64 + sx, y as f64 + sy];
+            self.trace(&pinhole.direction(p[0], p[1]), Some(p))
         };
         if self.spp == 1 {
             let o = at([0.5, 0.5]);

@@ -15,7 +15,8 @@ use crate::image_io::{Rgb, StMap};
 pub fn sample_bilinear(img: &Rgb, x: f32, y: f32) -> [f32; 3] {
     let x = (x - 0.5).clamp(0.0, (img.width - 1) as f32);
     let y = (y - 0.5).clamp(0.0, (img.height - 1) as f32);
-    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    // Truncation is the floor here (both clamped to ≥ 0), without a call into libm.
+    let (x0, y0) = (x as usize, y as usize);
     let (x1, y1) = ((x0 + 1).min(img.width - 1), (y0 + 1).min(img.height - 1));
     let (fx, fy) = (x - x0 as f32, y - y0 as f32);
     let p = |i: usize, j: usize| img.pixels[j * img.width + i];

@@ -301,7 +301,8 @@ impl Bend {
         if u >= last as f64 {
             return v(&self.d[last]) + v(&self.theta_end) * (s - last as f64 * self.step_m);
         }
-        let k = u.max(0.0).floor() as usize;
+        // Truncation is the floor here (u ≥ 0), without a call into libm.
+        let k = u.max(0.0) as usize;
         let w = u.max(0.0) - k as f64;
         v(&self.d[k]) * (1.0 - w) + v(&self.d[k + 1]) * w
     }
