@@ -8,7 +8,9 @@
 //!    drawn from the start box ([`Problem::start_point`]: the free variables' bounds in
 //!    the solver's coordinates — logarithmic widths, layer amplitudes spread over their
 //!    decades, layer heights where the paths are), each is scored by one value-only trace
-//!    of every pair (in parallel), and the best-scored become the starts.
+//!    of every pair (in parallel), and the best-scored become the starts. After
+//!    [`WIDEN_AFTER`] of them have failed, [`WIDEN`] more points per remaining start join
+//!    the screened pool, once.
 //! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
 //!    then the others advance [`BATCH`] at a time, one iteration each per [`Solver::step`],
 //!    in parallel (rayon). A run that stops with every pair within `tolerance_m` is
@@ -28,8 +30,8 @@
 //! moved from each path's closest point to the source in stages, warm-started: it won 12
 //! of 200 scenes, yet without it the screened starts met the same 199 of 200, in 30 %
 //! less time overall) and adding pairs one at a time (it won none of the 200). Screening,
-//! looser search tracing, layer heights drawn where the paths are and the closing BOBYQA
-//! each raised the share met or cut the time; figures in README.md.
+//! looser search tracing, layer heights drawn where the paths are, the closing BOBYQA and the
+//! widened pool each raised the share met or cut the time; figures in README.md.
 //!
 //! # References
 //! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
@@ -51,6 +53,13 @@ pub const BATCH: usize = 4;
 
 /// Sobol points screened per generated start.
 const SCREEN: usize = 4;
+
+/// Generated starts that may fail before the screening widens, once, by [`WIDEN`] further
+/// points per remaining start: a scene whose best-screened starts all fail is a hard one,
+/// whose solution's valley a larger pool finds more often; an easy one never pays for it.
+const WIDEN_AFTER: usize = 16;
+/// Further Sobol points per remaining start once the screening widens.
+const WIDEN: usize = 12;
 
 /// Most Sobol points screened at once; a queue used up is refilled from the next ones, so a
 /// scene asking for very many starts screens them in steps, not in one long step.
@@ -85,8 +94,12 @@ pub struct Global {
     /// The caller's start: the values of the parameters that are not free in every start.
     start: Vec<f64>,
     sobol: Sobol<f64>,
-    /// Screened generated starts, the best last ([`Global::next_start`]).
-    queue: Vec<Vec<f64>>,
+    /// Screened generated starts with their scores and Sobol indices, the best last
+    /// ([`Global::next_start`]).
+    queue: Vec<(f64, usize, Vec<f64>)>,
+    /// Sobol points drawn so far, and whether the screening has widened.
+    drawn: usize,
+    widened: bool,
     /// Live runs with their start index.
     runs: Vec<(usize, Box<dyn Solver>)>,
     tried: usize,
@@ -129,6 +142,8 @@ impl Global {
             sobol: Sobol::<f64>::new(dims, &JoeKuoD6::minimal()),
             start: start.to_vec(),
             queue: Vec::new(),
+            drawn: 0,
+            widened: false,
             runs: vec![(0, Box::new(first))],
             tried: 1,
             state: SolveState {
@@ -149,38 +164,48 @@ impl Global {
     }
 
     /// The next generated start. With the queue empty, [`SCREEN`] times as many Sobol points
-    /// as starts remain (at most [`MAX_SCREEN`]) are mapped into the start box, over the
-    /// caller's start for the parameters that are not free, scored by one value-only trace
-    /// of every pair each (in parallel) and queued best first: a start whose light paths
-    /// already pass near their sources is more often in the solution's valley.
+    /// as starts remain (at most [`MAX_SCREEN`]) are screened; after [`WIDEN_AFTER`]
+    /// generated starts, [`WIDEN`] times as many more join them, once. The best-scored
+    /// start left is next.
     fn next_start(&mut self) -> Option<Vec<f64>> {
+        let remaining = self.options.starts.saturating_sub(self.tried);
         if self.queue.is_empty() {
-            let base = &self.start;
-            let count = (SCREEN * self.options.starts.saturating_sub(self.tried)).min(MAX_SCREEN);
-            if count == 0 {
-                return None;
-            }
-            let candidates: Vec<Vec<f64>> = (&mut self.sobol)
-                .take(count)
-                .map(|t| {
-                    self.problem
-                        .from_internal(&self.problem.start_point(&t), base)
-                })
-                .collect();
-            let search = &self.search;
-            let mut scored: Vec<(f64, usize, Vec<f64>)> = candidates
-                .into_par_iter()
-                .enumerate()
-                .filter_map(|(k, p)| {
-                    search.check_start(&p).ok()?;
-                    let d = search.distances(&p).ok()?;
-                    Some((d.iter().map(|x| x * x).sum::<f64>(), k, p))
-                })
-                .collect();
-            scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            self.queue = scored.into_iter().map(|(_, _, p)| p).rev().collect();
+            self.screen((SCREEN * remaining).min(MAX_SCREEN));
+        } else if !self.widened && self.tried > WIDEN_AFTER {
+            self.widened = true;
+            self.screen((WIDEN * remaining).min(MAX_SCREEN));
         }
-        self.queue.pop()
+        self.queue.pop().map(|(_, _, p)| p)
+    }
+
+    /// Draws `count` more Sobol points, mapped into the start box over the caller's start for
+    /// the parameters that are not free, scores each by one value-only trace of every pair
+    /// (in parallel) and queues them with those already queued, best last: a start whose
+    /// light paths already pass near their sources is more often in the solution's valley.
+    fn screen(&mut self, count: usize) {
+        let base = &self.start;
+        let first = self.drawn;
+        let candidates: Vec<Vec<f64>> = (&mut self.sobol)
+            .take(count)
+            .map(|t| {
+                self.problem
+                    .from_internal(&self.problem.start_point(&t), base)
+            })
+            .collect();
+        self.drawn += candidates.len();
+        let search = &self.search;
+        let scored: Vec<(f64, usize, Vec<f64>)> = candidates
+            .into_par_iter()
+            .enumerate()
+            .filter_map(|(k, p)| {
+                search.check_start(&p).ok()?;
+                let d = search.distances(&p).ok()?;
+                Some((d.iter().map(|x| x * x).sum::<f64>(), first + k, p))
+            })
+            .collect();
+        self.queue.extend(scored);
+        self.queue
+            .sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)));
     }
 
     /// Tops the batch up with runs from new starts (those the field rejects are skipped).
