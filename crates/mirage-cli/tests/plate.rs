@@ -1,23 +1,10 @@
 //! End-to-end runs of plate scenes: a photograph warped by a solved mirage.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::{code, examples, mirage};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn mirage(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mirage"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().expect("exited normally, not by a signal")
-}
-
-fn examples() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
 
 /// The example plate scene and its photograph copied into `dir`, the scene's text changed
 /// by `edit`.

@@ -82,19 +82,13 @@ pub mod scene_world {
         let mut world = match &scene.geometry.environment {
             None => World::new(mesh, ground, sky),
             Some(env) => {
-                let fail = |message: String| MeshError {
+                let image = read_named(&env.path, &env.origin)?;
+                let background = Background::from_equirect(&image, env.rotate_deg, env.intensity)
+                    .map_err(|message| MeshError {
                     origin: env.origin.clone(),
                     path: env.path.clone(),
                     message,
-                };
-                let image = read_image(&env.path).map_err(|e| {
-                    fail(match e {
-                        FileError::Read { message, .. } => message,
-                        e => e.to_string(),
-                    })
                 })?;
-                let background = Background::from_equirect(&image, env.rotate_deg, env.intensity)
-                    .map_err(fail)?;
                 World::with_environment(mesh, ground, sky, background)
             }
         };
@@ -104,6 +98,19 @@ pub mod scene_world {
         Ok(world)
     }
 
+    /// An image the scene names at `origin` (an environment map, a plate), its errors
+    /// blamed there.
+    fn read_named(path: &std::path::Path, origin: &str) -> Result<Rgb, MeshError> {
+        read_image(path).map_err(|e| MeshError {
+            origin: origin.to_string(),
+            path: path.to_path_buf(),
+            message: match e {
+                FileError::Read { message, .. } => message,
+                e => e.to_string(),
+            },
+        })
+    }
+
     /// A plate's world: its proxy, coloured by the photograph seen from the scene's camera.
     fn plate_world(scene: &Scene, plate: &Plate) -> Result<World, MeshError> {
         let fail = |message: String| MeshError {
@@ -111,12 +118,7 @@ pub mod scene_world {
             path: plate.image.clone(),
             message,
         };
-        let image = read_image(&plate.image).map_err(|e| {
-            fail(match e {
-                FileError::Read { message, .. } => message,
-                e => e.to_string(),
-            })
-        })?;
+        let image = read_named(&plate.image, &plate.origin)?;
         if (image.width, image.height) != (plate.width as usize, plate.height as usize) {
             return Err(fail(format!(
                 "decodes as {}×{}, not the {}×{} its header gave",
