@@ -796,3 +796,88 @@ fn gltf_metallic_roughness_materials_shade_with_ggx_and_their_normal_maps() {
         "{c:?} {diffuse:?}"
     );
 }
+
+#[test]
+fn a_low_sun_is_lifted_most_in_blue_and_least_in_red_by_the_ratio_of_the_refractivities() {
+    // The green flash's order: a sun 3° over the horizon seen through the standard atmosphere
+    // over the round Earth, traced at the red, green and blue wavelengths. Refraction scales
+    // with the refractivity n − 1 for a given air (Ciddor: 1.1 % more in blue than in red at
+    // these wavelengths), so the upper limb's lift in each channel must differ in that ratio,
+    // blue's the most: the green-blue rim on top.
+    let text = "[render]\nsun_elevation_deg = 3.0\nsun_azimuth_deg = 0.0\n\
+        [camera]\nposition = [0.0, 10.0, 0.0]\nlook_at = [0.0, 69.2, 1000.0]\n\
+        fov_y_deg = 0.5\nwidth = 96\nheight = 512\n\
+        [atmosphere]\nmodel = \"standard\"\n[world]\nearth = \"sphere\"\nground = false\n\
+        bounds_min = [-600000.0, -30000.0, -600000.0]\nbounds_max = [600000.0, 300000.0, 600000.0]\n\
+        [integrator]\ns_max_m = 600000.0\nmax_step_m = 5000.0\n";
+    let scene = Scene::parse(text, "flash.toml", Path::new(".")).unwrap();
+    let w = world(&scene).unwrap();
+    // The row (fractional, from 8 samples a pixel) where the centre column, from the top,
+    // first gets a tenth of the way from the sky above the sun to the disk's brightest in
+    // channel `k`: the limb (40 % of the centre, limb-darkened) is brighter than that, so the
+    // level is crossed inside the pixel the edge is in, not inside the disk.
+    let top_edge = |field: &IndexField, straight: bool, k: usize| -> f64 {
+        let frame = Renderer::new(
+            &w,
+            field,
+            &scene.params,
+            scene.settings,
+            scene.camera,
+            straight,
+        )
+        .with_spp(8)
+        .render(Aovs::default(), &|_| {});
+        let column: Vec<f64> = (0..frame.height)
+            .map(|y| frame.color[y * frame.width + frame.width / 2][k] as f64)
+            .collect();
+        let (sky, peak) = (column[0], column.iter().copied().fold(0.0, f64::max));
+        assert!(
+            peak > 2.0 * sky,
+            "the disk outshines the sky: {peak} vs {sky}"
+        );
+        let level = sky + 0.1 * (peak - sky);
+        let y = column.iter().position(|v| *v > level).unwrap();
+        let (a, b) = (column[y - 1], column[y]);
+        (y - 1) as f64 + (level - a) / (b - a) + 0.5
+    };
+    let lift: Vec<f64> = mirage_render::render::RGB_WAVELENGTHS_NM
+        .iter()
+        .enumerate()
+        .map(|(k, &nm)| {
+            top_edge(&scene.field, true, k)
+                - top_edge(&scene.field.at_wavelength(nm).unwrap(), false, k)
+        })
+        .collect();
+    let refractivity = |nm: f64| {
+        let light = mirage_core::air::Light {
+            wavelength_nm: nm,
+            ..Default::default()
+        };
+        mirage_core::air::refractivity(&light, 288.15, 101_325.0, 0.0)
+    };
+    let [r, g, b] = mirage_render::render::RGB_WAVELENGTHS_NM.map(refractivity);
+    let want = (b - r) / g;
+    let got = (lift[2] - lift[0]) / lift[1];
+    // Green's lift is the refraction at the upper limb: Bennett's (1982) formula,
+    // `R = cot(h + 7.31/(h + 4.4))′` at apparent altitude `h`, scaled from his 1010 hPa and
+    // 10 °C to the standard atmosphere's 1013.25 hPa and 15 °C, puts it at 12.7′.
+    let per_px = scene.camera.fov_y_deg / scene.camera.height as f64;
+    let bennett = |h: f64| {
+        let r = 1.0 / (h + 7.31 / (h + 4.4)).to_radians().tan();
+        r * (1013.25 / 1010.0) * (283.15 / 288.15) / 60.0
+    };
+    let limb = 3.0 + mirage_render::sky::SUN_RADIUS_DEG;
+    let apparent = (0..20).fold(limb, |h, _| limb + bennett(h));
+    let refraction = apparent - limb;
+    assert!(
+        (lift[1] * per_px - refraction).abs() < 0.03 * refraction,
+        "{:.2}′ vs Bennett's {:.2}′",
+        lift[1] * per_px * 60.0,
+        refraction * 60.0
+    );
+    assert!(lift[2] > lift[1] && lift[1] > lift[0], "{lift:?}");
+    assert!(
+        (got - want).abs() < 0.2 * want,
+        "blue − red over green: {got:.4} vs {want:.4}"
+    );
+}
