@@ -182,6 +182,17 @@ impl Editor {
                 Stroke::new(1.0, Color32::from_rgb(255, 200, 0)),
             );
         }
+        // A plate's cards, outlined where they stand in the photograph.
+        for card in self.session.scene.plate.iter().flat_map(|p| &p.cards) {
+            let [l, t, r, b] = card.rect_px;
+            let corner = |x, y| Editor::on_screen(&cam, rect, [x, y]);
+            painter.rect_stroke(
+                Rect::from_two_pos(corner(l, t), corner(r, b)),
+                0.0,
+                Stroke::new(1.0, Color32::from_rgb(255, 200, 0)),
+                egui::StrokeKind::Middle,
+            );
+        }
         // A plate is seen from the camera that took it: no navigation.
         if self.session.scene.plate.is_none() {
             self.navigate(ui, &response);
