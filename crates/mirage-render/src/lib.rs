@@ -9,6 +9,8 @@
 //!   longitude, as both renderers look it up.
 //! - [`materials`]: procedural asphalt and sand, filtered by the pixel's footprint.
 //! - [`ocean`]: [`ocean::Ocean`] — wave slopes from a wind's spectrum, Fresnel, the glitter.
+//! - [`azimuths`]: [`azimuths::Azimuths`] — which azimuths around the camera hold
+//!   triangles, so that paths launched elsewhere skip the BVH.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
 //! - [`plate`]: a photograph's world: the proxy's triangles, the plate projected onto them.
@@ -25,6 +27,7 @@
 //! BVH's vector type). The ray marching through the field, the path tables, the shading and the
 //! STMap logic are written here.
 
+pub mod azimuths;
 pub mod background;
 pub mod demo;
 pub mod image_io;

@@ -12,6 +12,7 @@
 //! chord strays from the curve by at most a quarter of a pixel's footprint at its distance
 //! or [`SAGITTA_M`], whichever is larger.
 
+use crate::azimuths::Azimuths;
 use crate::world::{Ground, World};
 use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
@@ -408,6 +409,9 @@ pub struct Renderer<'a> {
     pub time_s: f64,
     rays: Rays,
     shimmer: Option<Shimmer>,
+    /// Where paths stay in their launch azimuth's vertical plane (straight rays, path tables
+    /// without shimmer): the azimuths that hold triangles.
+    azimuths: Option<Azimuths>,
 }
 
 /// Samples per pixel of final renders (`mirage render`, `demo`, the editor's export) where
@@ -513,6 +517,9 @@ impl<'a> Renderer<'a> {
             (Some(t), Rays::Table(table)) => Some(Shimmer::new(t, &field.earth, &camera, table)),
             _ => None,
         };
+        let planar = matches!(rays, Rays::Straight | Rays::Table(_)) && shimmer.is_none();
+        let azimuths = (planar && !world.mesh.triangles.is_empty())
+            .then(|| Azimuths::of(world, &camera.position(), 1.0 / camera.focal_px()));
         Renderer {
             world,
             field,
@@ -523,6 +530,7 @@ impl<'a> Renderer<'a> {
             time_s: 0.0,
             rays,
             shimmer,
+            azimuths,
         }
     }
 
@@ -601,9 +609,13 @@ impl<'a> Renderer<'a> {
                 Err(_) => return Outcome::Sky { direction: *dir },
             },
         };
+        // Chords that no triangle of their azimuth reaches skip the BVH.
+        let extent = self.azimuths.as_ref().map(|a| (a, a.at(dir)));
         let mut length_m = 0.0;
         for w in line.points.windows(2) {
-            if let Some(hit) = self.world.intersect_segment(&w[0], &w[1]) {
+            if extent.is_none_or(|(a, e)| a.may_meet(&e, &w[0], &w[1]))
+                && let Some(hit) = self.world.intersect_segment(&w[0], &w[1])
+            {
                 let incoming = (w[1] - w[0]).normalize();
                 return Outcome::Surface {
                     point: hit.point,

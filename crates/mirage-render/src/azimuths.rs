@@ -1,0 +1,205 @@
+//! Where around the camera the triangles are: a light path of an altitude-only field, and a
+//! straight ray, stay in the vertical plane of their launch azimuth, so a chord of one can
+//! meet a triangle only if the triangles of that azimuth reach its distances from the
+//! camera's vertical and its heights. Every other chord skips the BVH. The sea demos' ships
+//! and coast stand kilometres out in a few degrees of the view; their sky and water walked
+//! kilometres of chords through the BVH for nothing otherwise.
+
+use crate::world::World;
+use nalgebra::Vector3;
+use std::f64::consts::{PI, TAU};
+
+/// Distances from the axis and heights that the triangles of one azimuth bin reach:
+/// `[d_min, d_max, y_min, y_max]`, empty (`d_min > d_max`) where there are none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extent([f64; 4]);
+
+impl Extent {
+    const EMPTY: Extent = Extent([
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ]);
+
+    fn join(&mut self, o: &Extent) {
+        let (a, b) = (&mut self.0, o.0);
+        a[0] = a[0].min(b[0]);
+        a[1] = a[1].max(b[1]);
+        a[2] = a[2].min(b[2]);
+        a[3] = a[3].max(b[3]);
+    }
+
+    /// Whether a chord running out from the axis between distances `d` and heights `y`
+    /// (either order) can reach these triangles.
+    pub fn may_meet(&self, d: [f64; 2], y: [f64; 2]) -> bool {
+        let [dl, dh, yl, yh] = self.0;
+        d[0].min(d[1]) <= dh && d[0].max(d[1]) >= dl && y[0].min(y[1]) <= yh && y[0].max(y[1]) >= yl
+    }
+}
+
+/// Azimuth bins around a vertical axis, each with the [`Extent`] of the triangles in it.
+pub struct Azimuths {
+    axis: [f64; 2],
+    per_bin: f64,
+    bins: Vec<Extent>,
+}
+
+/// The angle `a` wrapped into `(−π, π]`.
+fn wrap(a: f64) -> f64 {
+    a.sin().atan2(a.cos())
+}
+
+/// How far the nearest point of segment `a`–`b` is from the origin (2D).
+fn segment_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    let t = if len2 > 0.0 {
+        (-(a[0] * d[0] + a[1] * d[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a[0] + t * d[0]).hypot(a[1] + t * d[1])
+}
+
+impl Azimuths {
+    /// The triangles of `world` binned by azimuth around the vertical through `camera`, in
+    /// bins of `bin_rad` (a pixel's angle: a path's own azimuth is exact, so finer bins only
+    /// cost memory), each triangle widened by a bin either side and a centimetre in
+    /// distance and height.
+    pub fn of(world: &World, camera: &Vector3<f64>, bin_rad: f64) -> Azimuths {
+        let count = ((TAU / bin_rad).ceil() as usize).clamp(64, 1 << 20);
+        let per_bin = TAU / count as f64;
+        let mut bins = vec![Extent::EMPTY; count];
+        let axis = [camera.x, camera.z];
+        let bin = |a: f64| (((a + PI) / per_bin) as isize).rem_euclid(count as isize) as usize;
+        const SLACK_M: f64 = 0.01;
+        for t in &world.mesh.triangles {
+            let p = t.map(|v| [v[0] as f64 - axis[0], v[2] as f64 - axis[1]]);
+            let ys = t.map(|v| v[1] as f64);
+            let around = contains_origin(&p);
+            let near = if around {
+                0.0
+            } else {
+                (0..3)
+                    .map(|i| segment_distance(p[i], p[(i + 1) % 3]))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let far = p.iter().map(|q| q[0].hypot(q[1])).fold(0.0, f64::max);
+            let extent = Extent([
+                near - SLACK_M,
+                far + SLACK_M,
+                ys.iter().copied().fold(f64::INFINITY, f64::min) - SLACK_M,
+                ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) + SLACK_M,
+            ]);
+            let (first, span) = if around {
+                (0, count)
+            } else {
+                // Not around the axis, the triangle spans less than half a turn: its azimuths
+                // relative to its first vertex's have no wrap.
+                let a0 = p[0][0].atan2(p[0][1]);
+                let rel = p.map(|q| wrap(q[0].atan2(q[1]) - a0));
+                let lo = rel.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = rel.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let span = ((hi - lo) / per_bin).ceil() as usize + 3;
+                ((bin(a0 + lo) + count - 1) % count, span.min(count))
+            };
+            for k in 0..span {
+                bins[(first + k) % count].join(&extent);
+            }
+        }
+        Azimuths {
+            axis,
+            per_bin,
+            bins,
+        }
+    }
+
+    /// The extent of the triangles at the azimuth of `dir` (a direction from the axis).
+    pub fn at(&self, dir: &Vector3<f64>) -> Extent {
+        if dir.x == 0.0 && dir.z == 0.0 {
+            // Straight up or down: every azimuth's.
+            return self.bins.iter().fold(Extent::EMPTY, |mut e, b| {
+                e.join(b);
+                e
+            });
+        }
+        let a = dir.x.atan2(dir.z);
+        self.bins[(((a + PI) / self.per_bin) as usize).min(self.bins.len() - 1)]
+    }
+
+    /// Whether the chord `a → b` of a path launched at `extent`'s azimuth can meet a
+    /// triangle.
+    pub fn may_meet(&self, extent: &Extent, a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+        let d = |p: &Vector3<f64>| (p.x - self.axis[0]).hypot(p.z - self.axis[1]);
+        extent.may_meet([d(a), d(b)], [a.y, b.y])
+    }
+}
+
+/// Whether the 2D triangle `p` contains (or touches) the origin.
+fn contains_origin(p: &[[f64; 2]; 3]) -> bool {
+    let side = |a: [f64; 2], b: [f64; 2]| a[0] * b[1] - a[1] * b[0];
+    let s = [side(p[0], p[1]), side(p[1], p[2]), side(p[2], p[0])];
+    s.iter().all(|x| *x >= 0.0) || s.iter().all(|x| *x <= 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use crate::sky::Sky;
+
+    fn around(mesh: Mesh) -> Azimuths {
+        let world = World::new(mesh, None, Sky::new(45.0, 0.0, 3.0));
+        Azimuths::of(&world, &Vector3::new(0.0, 1.5, 0.0), 1e-4)
+    }
+
+    fn heading(deg: f64) -> Vector3<f64> {
+        let a = deg.to_radians();
+        Vector3::new(a.sin(), 0.0, a.cos())
+    }
+
+    #[test]
+    fn a_chord_may_meet_only_the_triangles_of_its_azimuth_distances_and_heights() {
+        // A box 1 km out along +z, 20 m wide (±0.57°), 5 m tall.
+        let az = around(Mesh::cuboid(
+            [-10.0, 0.0, 1000.0],
+            [10.0, 5.0, 1010.0],
+            [1.0; 3],
+        ));
+        let chord = |deg: f64, d: [f64; 2], y: [f64; 2]| {
+            let (a, b) = (heading(deg) * d[0], heading(deg) * d[1]);
+            let (a, b) = (Vector3::new(a.x, y[0], a.z), Vector3::new(b.x, y[1], b.z));
+            az.may_meet(&az.at(&heading(deg)), &a, &b)
+        };
+        assert!(chord(0.0, [900.0, 1100.0], [2.0, 2.0]));
+        assert!(chord(0.5, [1005.0, 1006.0], [4.0, 6.0]));
+        assert!(!chord(0.0, [100.0, 900.0], [2.0, 2.0]), "short of it");
+        assert!(!chord(0.0, [1100.0, 2000.0], [2.0, 2.0]), "beyond it");
+        assert!(!chord(0.0, [900.0, 1100.0], [6.0, 9.0]), "above it");
+        assert!(!chord(0.7, [900.0, 1100.0], [2.0, 2.0]), "beside it");
+        assert!(
+            !chord(180.0, [900.0, 1100.0], [2.0, 2.0]),
+            "behind the camera"
+        );
+        // Around the ±180° seam, behind the camera.
+        let az = around(Mesh::cuboid(
+            [-10.0, 0.0, -1010.0],
+            [10.0, 5.0, -1000.0],
+            [1.0; 3],
+        ));
+        let holds = |deg: f64| az.at(&heading(deg)).may_meet([0.0, 2000.0], [0.0, 3.0]);
+        assert!(holds(180.0) && holds(179.5) && holds(-179.5));
+        assert!(!holds(178.0) && !holds(0.0));
+        // A box around the axis holds every azimuth, from the axis out.
+        let az = around(Mesh::cuboid(
+            [-10.0, 0.0, -10.0],
+            [10.0, 5.0, 10.0],
+            [1.0; 3],
+        ));
+        assert!((0..36).all(|k| {
+            az.at(&heading(k as f64 * 10.0))
+                .may_meet([0.0, 1.0], [2.0, 2.0])
+        }));
+    }
+}
