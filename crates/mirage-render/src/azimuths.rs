@@ -9,8 +9,9 @@ use crate::world::World;
 use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};
 
-/// Distances from the axis and heights that the triangles of one azimuth bin reach:
-/// `[d_min, d_max, y_min, y_max]`, empty (`d_min > d_max`) where there are none.
+/// Squared distances from the axis and heights that the triangles of one azimuth bin reach:
+/// `[d_min², d_max², y_min, y_max]`, empty (`d_min > d_max`) where there are none (squares, so
+/// that a chord is screened without a square root).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Extent([f64; 4]);
 
@@ -30,11 +31,14 @@ impl Extent {
         a[3] = a[3].max(b[3]);
     }
 
-    /// Whether a chord running out from the axis between distances `d` and heights `y`
-    /// (either order) can reach these triangles.
-    pub fn may_meet(&self, d: [f64; 2], y: [f64; 2]) -> bool {
+    /// Whether a chord running out from the axis between squared distances `d2` and heights
+    /// `y` (either order) can reach these triangles.
+    pub fn may_meet(&self, d2: [f64; 2], y: [f64; 2]) -> bool {
         let [dl, dh, yl, yh] = self.0;
-        d[0].min(d[1]) <= dh && d[0].max(d[1]) >= dl && y[0].min(y[1]) <= yh && y[0].max(y[1]) >= yl
+        y[0].min(y[1]) <= yh
+            && y[0].max(y[1]) >= yl
+            && d2[0].min(d2[1]) <= dh
+            && d2[0].max(d2[1]) >= dl
     }
 }
 
@@ -87,8 +91,8 @@ impl Azimuths {
             };
             let far = p.iter().map(|q| q[0].hypot(q[1])).fold(0.0, f64::max);
             let extent = Extent([
-                near - SLACK_M,
-                far + SLACK_M,
+                (near - SLACK_M).max(0.0).powi(2),
+                (far + SLACK_M).powi(2),
                 ys.iter().copied().fold(f64::INFINITY, f64::min) - SLACK_M,
                 ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) + SLACK_M,
             ]);
@@ -131,8 +135,8 @@ impl Azimuths {
     /// Whether the chord `a → b` of a path launched at `extent`'s azimuth can meet a
     /// triangle.
     pub fn may_meet(&self, extent: &Extent, a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
-        let d = |p: &Vector3<f64>| (p.x - self.axis[0]).hypot(p.z - self.axis[1]);
-        extent.may_meet([d(a), d(b)], [a.y, b.y])
+        let d2 = |p: &Vector3<f64>| (p.x - self.axis[0]).powi(2) + (p.z - self.axis[1]).powi(2);
+        extent.may_meet([d2(a), d2(b)], [a.y, b.y])
     }
 }
 
@@ -188,7 +192,7 @@ mod tests {
             [10.0, 5.0, -1000.0],
             [1.0; 3],
         ));
-        let holds = |deg: f64| az.at(&heading(deg)).may_meet([0.0, 2000.0], [0.0, 3.0]);
+        let holds = |deg: f64| az.at(&heading(deg)).may_meet([0.0, 4e6], [0.0, 3.0]);
         assert!(holds(180.0) && holds(179.5) && holds(-179.5));
         assert!(!holds(178.0) && !holds(0.0));
         // A box around the axis holds every azimuth, from the axis out.

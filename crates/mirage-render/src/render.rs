@@ -409,7 +409,7 @@ pub struct Renderer<'a> {
     pub time_s: f64,
     rays: Rays,
     shimmer: Option<Shimmer>,
-    /// Where paths stay in their launch azimuth's vertical plane (straight rays, path tables
+    /// Where paths walk several chords in their launch azimuth's vertical plane (path tables
     /// without shimmer): the azimuths that hold triangles.
     azimuths: Option<Azimuths>,
 }
@@ -517,7 +517,9 @@ impl<'a> Renderer<'a> {
             (Some(t), Rays::Table(table)) => Some(Shimmer::new(t, &field.earth, &camera, table)),
             _ => None,
         };
-        let planar = matches!(rays, Rays::Straight | Rays::Table(_)) && shimmer.is_none();
+        // Only where paths walk several chords does the test pay for itself: a straight ray's
+        // one chord is cheaper to query than to screen.
+        let planar = matches!(rays, Rays::Table(_)) && shimmer.is_none();
         let azimuths = (planar && !world.mesh.triangles.is_empty())
             .then(|| Azimuths::of(world, &camera.position(), 1.0 / camera.focal_px()));
         Renderer {
