@@ -1,7 +1,9 @@
 //! Where around the camera the triangles are: a light path of an altitude-only field, and a
 //! straight ray, stay in the vertical plane of their launch azimuth, so a chord of one can
 //! meet a triangle only if the triangles of that azimuth reach its distances from the
-//! camera's vertical and its heights. Every other chord skips the BVH. The sea demos' ships
+//! camera's vertical and its heights. Every other chord skips the BVH (the renderer screens
+//! its path tables' chords so; a straight ray's one chord is cheaper to query than to
+//! screen). The sea demos' ships
 //! and coast stand kilometres out in a few degrees of the view; their sky and water walked
 //! kilometres of chords through the BVH for nothing otherwise.
 
