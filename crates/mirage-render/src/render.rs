@@ -370,7 +370,9 @@ impl Shimmer {
                 .fold(Vector3::zeros(), |acc, (b, w)| acc + b.at(s) * *w)
         };
         let piece = span / SHIMMER_PIECES;
-        let mut points = vec![line.points[0]];
+        // Room for every chord, and the pieces the bent stretch adds to them.
+        let mut points = Vec::with_capacity(line.points.len() + 2 * SHIMMER_PIECES as usize);
+        points.push(line.points[0]);
         let mut s = 0.0;
         for w in line.points.windows(2) {
             let len = (w[1] - w[0]).norm();
