@@ -265,4 +265,9 @@ fn bad_plates_are_refused_naming_file_line_and_field() {
         let line = text.lines().position(|l| l.starts_with(key)).unwrap() + 1;
         assert_eq!(e.line, line, "{e}");
     }
+    // A lens whose field of view is no camera's.
+    let text = plate_text(&[], "").replace("fov_y_deg = 4.0", "focal_mm = 1e-9");
+    let e = Scene::parse(&text, "road-plate.toml", dir.path()).unwrap_err();
+    assert_eq!((e.field.as_str(), e.line), ("plate.focal_mm", 5), "{e}");
+    assert!(e.message.contains("outside 10⁻⁴–170°"), "{e}");
 }

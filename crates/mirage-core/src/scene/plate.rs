@@ -156,7 +156,18 @@ impl Ctx<'_> {
                     Some(v) => self.positive(v, "plate.sensor_height_mm")?,
                     None => FULL_FRAME_HEIGHT_MM,
                 };
-                (2.0 * (0.5 * sensor / focal).atan()).to_degrees()
+                let fov = (2.0 * (0.5 * sensor / focal).atan()).to_degrees();
+                if !(1e-4..=170.0).contains(&fov) {
+                    return Err(self.err(
+                        f.span(),
+                        "plate.focal_mm",
+                        format!(
+                            "a {focal} mm lens on a {sensor} mm sensor sees {fov:.3e}°, \
+                             outside 10⁻⁴–170°"
+                        ),
+                    ));
+                }
+                fov
             }
             (Some(_), Some(f)) => {
                 return Err(self.err(
