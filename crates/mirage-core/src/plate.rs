@@ -94,66 +94,58 @@ impl Horizon {
     }
 }
 
-impl Plate {
-    /// The horizontal distance of card `i`: given, or where its bottom edge's line of sight
-    /// meets the ground; `None` where that line never does.
-    pub fn card_distance(&self, i: usize, camera: &Camera, earth: &Earth) -> Option<f64> {
-        let card = &self.cards[i];
-        if let Some(d) = card.distance_m {
+impl Card {
+    /// The card's unit horizontal normal: the azimuth of its rectangle's centre.
+    fn normal(&self, camera: &Camera) -> Option<Vector3<f64>> {
+        let [l, t, r, b] = self.rect_px;
+        let centre = camera.direction(0.5 * (l + r), 0.5 * (t + b));
+        Vector3::new(centre.x, 0.0, centre.z).try_normalize(1e-9)
+    }
+
+    /// The card's distance along its normal: given, or where the middle of its bottom edge's
+    /// line of sight meets the ground (so that the card's plane passes through that point);
+    /// `None` where that line never does.
+    pub fn distance(&self, camera: &Camera, earth: &Earth) -> Option<f64> {
+        if let Some(d) = self.distance_m {
             return Some(d);
         }
-        let [l, t, r, b] = card.rect_px;
+        let [l, _, r, b] = self.rect_px;
         let dir = camera.direction(0.5 * (l + r), b);
         let hit = earth.ray_to_ground(&camera.position(), &dir)?;
-        // Along the card's normal, so that the card's plane passes through that point.
-        let centre = camera.direction(0.5 * (l + r), 0.5 * (t + b));
-        let normal = Vector3::new(centre.x, 0.0, centre.z).try_normalize(1e-9)?;
-        Some((dir * hit).dot(&normal))
+        Some((dir * hit).dot(&self.normal(camera)?))
     }
 
-    /// Card `i`'s plane: its unit horizontal normal (the azimuth of the rectangle's centre)
-    /// and its distance along it.
-    fn card_plane(&self, i: usize, camera: &Camera, earth: &Earth) -> Option<(Vector3<f64>, f64)> {
-        let [l, t, r, b] = self.cards[i].rect_px;
-        let centre = camera.direction(0.5 * (l + r), 0.5 * (t + b));
-        let normal = Vector3::new(centre.x, 0.0, centre.z).try_normalize(1e-9)?;
-        Some((normal, self.card_distance(i, camera, earth)?))
+    /// Where the unit line of sight `dir` meets the card's plane, whether or not inside its
+    /// rectangle: the distance along it.
+    fn hit(&self, camera: &Camera, earth: &Earth, dir: &Vector3<f64>) -> Option<f64> {
+        let along = dir.dot(&self.normal(camera)?);
+        if along <= 1e-9 {
+            return None;
+        }
+        Some(self.distance(camera, earth)? / along)
     }
 
-    /// Where the line of sight through image point `px` meets card `i`'s plane, whether or
-    /// not inside its rectangle: the distance along the unit direction.
-    fn card_hit(
-        &self,
-        i: usize,
-        camera: &Camera,
-        earth: &Earth,
-        dir: &Vector3<f64>,
-    ) -> Option<f64> {
-        let (normal, d) = self.card_plane(i, camera, earth)?;
-        let along = dir.dot(&normal);
-        (along > 1e-9).then(|| d / along)
-    }
-
-    /// Card `i`'s corners in the world: the rectangle's corners projected onto its plane,
+    /// The card's corners in the world: the rectangle's corners projected onto its plane,
     /// top-left, top-right, bottom-right, bottom-left; the bottom edge lowered by `extend_m`
     /// (the renderer sinks cards into the ground so that no gap shows under them).
-    pub fn card_corners(
+    pub fn corners(
         &self,
-        i: usize,
         camera: &Camera,
         earth: &Earth,
         extend_m: f64,
     ) -> Option<[Vector3<f64>; 4]> {
-        let [l, t, r, b] = self.cards[i].rect_px;
+        let [l, t, r, b] = self.rect_px;
         let o = camera.position();
         let at = |x: f64, y: f64| {
             let dir = camera.direction(x, y);
-            Some(o + dir * self.card_hit(i, camera, earth, &dir)?)
+            Some(o + dir * self.hit(camera, earth, &dir)?)
         };
         let down = Vector3::new(0.0, extend_m, 0.0);
         Some([at(l, t)?, at(r, t)?, at(r, b)? - down, at(l, b)? - down])
     }
+}
 
+impl Plate {
     /// The first proxy surface on the straight line of sight through image point `px` of
     /// `camera`, and the point there.
     pub fn place(
@@ -175,7 +167,7 @@ impl Plate {
             let [l, t, r, b] = card.rect_px;
             if (l..=r).contains(&px[0])
                 && (t..=b).contains(&px[1])
-                && let Some(d) = self.card_hit(i, camera, earth, &dir)
+                && let Some(d) = card.hit(camera, earth, &dir)
             {
                 offer(d, ProxySurface::Card(i));
             }
@@ -263,7 +255,7 @@ mod tests {
         assert_eq!(what, ProxySurface::Backdrop);
         assert!((x.xz().norm() - 800.0).abs() < 1e-9);
         // The card stands on the ground where its bottom edge's sight meets it.
-        let d = p.card_distance(0, &cam, &Earth::Flat).unwrap();
+        let d = p.cards[0].distance(&cam, &Earth::Flat).unwrap();
         assert!((d - 2.0 / (10.5 / cam.focal_px()).atan().tan()).abs() < 0.05 * d);
         let (x, what) = p.place(&cam, &Earth::Flat, true, [425.0, 170.0]).unwrap();
         assert_eq!(what, ProxySurface::Card(0));
@@ -274,7 +266,7 @@ mod tests {
             foot.y.abs() < 1e-9,
             "the bottom edge stands on the ground: {foot:?}"
         );
-        let corners = p.card_corners(0, &cam, &Earth::Flat, 0.0).unwrap();
+        let corners = p.cards[0].corners(&cam, &Earth::Flat, 0.0).unwrap();
         let [qx, qy] = cam.project(&corners[0]).unwrap();
         assert!((qx - 400.0).abs() < 1e-9 && (qy - 150.0).abs() < 1e-9);
     }

@@ -131,17 +131,15 @@ pub mod scene_world {
         if image.pixels.iter().flatten().any(|c| !c.is_finite()) {
             return Err(fail("has pixels that are not finite numbers".into()));
         }
-        Ok(plate_world_of(scene, image))
+        Ok(plate_world_of(scene, plate, image))
     }
 
-    /// A plate scene's world from its photograph, already read: its proxy as the scene's
-    /// camera now sees it (the editor rebuilds it when the horizon or camera height moves).
-    pub fn plate_world_of(scene: &Scene, image: Rgb) -> World {
+    /// The world of `scene`'s `plate` from its photograph, already read: its proxy as the
+    /// scene's camera now sees it (the editor rebuilds it when the horizon or camera height
+    /// moves).
+    pub fn plate_world_of(scene: &Scene, plate: &Plate, image: Rgb) -> World {
         let (earth, camera) = (&scene.field.earth, &scene.camera);
-        let mesh = match &scene.plate {
-            Some(plate) => card_mesh(plate, camera, earth),
-            None => Mesh::default(),
-        };
+        let mesh = card_mesh(plate, camera, earth);
         let ground = scene.settings.ground.then_some(Ground::Plain([1.0; 3]));
         // Nothing is shaded (the plate colours everything), so a black 2×1 background
         // spares tabulating a sky.
@@ -152,7 +150,7 @@ pub mod scene_world {
         };
         let sky = Sky::new(45.0, 135.0, 3.0);
         let mut world = World::with_environment(mesh, ground, sky, background);
-        world.backdrop = scene.plate.as_ref().map(|p| backdrop(p, camera, earth));
+        world.backdrop = Some(backdrop(plate, camera, earth));
         world.plate = Some(PlateImage {
             image,
             camera: scene.camera,

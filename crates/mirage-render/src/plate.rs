@@ -10,7 +10,7 @@
 
 use crate::image_io::Rgb;
 use crate::mesh::{Material, Mesh};
-use crate::render::Outcome;
+use crate::render::{Outcome, elevation_span};
 use crate::warp::sample_bilinear;
 use crate::world::Backdrop;
 use mirage_core::camera::Camera;
@@ -53,15 +53,7 @@ impl PlateImage {
 /// image's top.
 pub fn backdrop(plate: &Plate, camera: &Camera, earth: &Earth) -> Backdrop {
     let o = camera.position();
-    let (w, h) = (camera.width as f64, camera.height as f64);
-    let n = 32;
-    let top = (0..=n)
-        .flat_map(|i| {
-            let f = i as f64 / n as f64;
-            [(w * f, 0.0), (0.0, h * f), (w, h * f)]
-        })
-        .map(|(px, py)| camera.direction(px, py).y.asin())
-        .fold(f64::NEG_INFINITY, f64::max);
+    let (_, top) = elevation_span(camera);
     let r = plate.backdrop_m;
     let drop = match *earth {
         Earth::Flat => 0.0,
@@ -82,9 +74,9 @@ pub fn card_mesh(plate: &Plate, camera: &Camera, earth: &Earth) -> Mesh {
         materials: vec![Material::color([1.0; 3])],
         ..Mesh::default()
     };
-    for i in 0..plate.cards.len() {
+    for card in &plate.cards {
         // Validation checked that every card has a distance, so every card has corners.
-        if let Some(c) = plate.card_corners(i, camera, earth, CARD_SINK_M) {
+        if let Some(c) = card.corners(camera, earth, CARD_SINK_M) {
             let c = c.map(|p: Vector3<f64>| [p.x as f32, p.y as f32, p.z as f32]);
             mesh.push([c[0], c[1], c[2]], 0);
             mesh.push([c[0], c[2], c[3]], 0);

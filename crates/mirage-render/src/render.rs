@@ -182,25 +182,32 @@ pub struct LaunchElevations {
     pub count: usize,
 }
 
+/// The lowest and highest elevations (radians) that `camera`'s pixels look at: its edges and
+/// centre column sampled at 17 points each.
+pub fn elevation_span(camera: &Camera) -> (f64, f64) {
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let n = 16;
+    for i in 0..=n {
+        for (px, py) in [
+            (w * i as f64 / n as f64, 0.0),
+            (w * i as f64 / n as f64, h),
+            (0.0, h * i as f64 / n as f64),
+            (w, h * i as f64 / n as f64),
+            (w / 2.0, h * i as f64 / n as f64),
+        ] {
+            let e = camera.direction(px, py).y.clamp(-1.0, 1.0).asin();
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+    }
+    (lo, hi)
+}
+
 impl LaunchElevations {
     pub fn of(camera: &Camera) -> LaunchElevations {
-        let (w, h) = (camera.width as f64, camera.height as f64);
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        let n = 16;
-        for i in 0..=n {
-            for (px, py) in [
-                (w * i as f64 / n as f64, 0.0),
-                (w * i as f64 / n as f64, h),
-                (0.0, h * i as f64 / n as f64),
-                (w, h * i as f64 / n as f64),
-                (w / 2.0, h * i as f64 / n as f64),
-            ] {
-                let e = camera.direction(px, py).y.clamp(-1.0, 1.0).asin();
-                lo = lo.min(e);
-                hi = hi.max(e);
-            }
-        }
+        let (lo, hi) = elevation_span(camera);
         let step = 1.0 / camera.focal_px() / 4.0;
         LaunchElevations {
             first: lo - step,
@@ -596,10 +603,14 @@ impl<'a> Renderer<'a> {
             Rays::Straight => self.straight_line(dir),
             Rays::Table(table) => {
                 let line = table.polyline(&self.camera.position(), dir);
-                let at = || at.or_else(|| self.camera.project(&(self.camera.position() + dir)));
-                match (&self.shimmer, self.shimmer.as_ref().and_then(|_| at())) {
-                    (Some(s), Some(px)) => s.bend(line, px),
-                    _ => line,
+                match &self.shimmer {
+                    None => line,
+                    Some(s) => {
+                        match at.or_else(|| self.camera.project(&(self.camera.position() + dir))) {
+                            Some(px) => s.bend(line, px),
+                            None => line,
+                        }
+                    }
                 }
             }
             Rays::PerPixel => match trace::<f64>(
@@ -654,7 +665,7 @@ impl<'a> Renderer<'a> {
 
     /// The colour an outcome shows to a sample at `offset` in its pixel (`[0.5, 0.5]` its
     /// centre): a plate's where the world is one (see [`crate::plate::PlateImage::sample`]),
-    /// else [`Renderer::shade`]'s.
+    /// else its shading.
     fn shade_sample(&self, outcome: &Outcome, offset: [f64; 2]) -> [f32; 3] {
         match &self.world.plate {
             Some(plate) => {
@@ -664,18 +675,20 @@ impl<'a> Renderer<'a> {
                 ];
                 plate.sample(outcome, [0, 1].map(|k| (offset[k] - 0.5) * scale[k]))
             }
-            None => self.shade(outcome),
+            None => self.shaded(outcome),
         }
     }
 
-    /// The colour an outcome shows.
+    /// The colour an outcome shows to its pixel's centre.
     pub fn shade(&self, outcome: &Outcome) -> [f32; 3] {
-        if let Some(plate) = &self.world.plate {
-            return plate.sample(outcome, [0.0; 2]);
-        }
+        self.shade_sample(outcome, [0.5; 2])
+    }
+
+    /// The colour of what a ray met under the world's light, haze included.
+    fn shaded(&self, outcome: &Outcome) -> [f32; 3] {
         let (color, incoming, length) = match *outcome {
             Outcome::Sky { direction } => return self.world.radiance(&direction),
-            // Only a plate has a backdrop, and a plate is its photograph (above).
+            // Only a plate has a backdrop, and a plate is its photograph (`shade_sample`).
             Outcome::Backdrop { .. } => return [0.0; 3],
             Outcome::Surface {
                 point,

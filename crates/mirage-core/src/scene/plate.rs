@@ -277,12 +277,8 @@ impl Ctx<'_> {
             rect_px: [l, t, r, b],
             distance_m,
         };
-        let probe = Plate {
-            cards: vec![card.clone()],
-            ..plate.clone()
-        };
         let span = rc.distance_m.as_ref().map_or(c.span(), |v| v.span());
-        let Some(d) = probe.card_distance(0, camera, earth) else {
+        let Some(d) = card.distance(camera, earth) else {
             return Err(self.err(
                 span,
                 &at("distance_m"),

@@ -167,9 +167,9 @@ impl Editor {
         if self.plate_camera.is_none_or(|c| c == camera) {
             return;
         }
-        if let Some(plate) = &self.world.plate {
-            let world = plate_world_of(&self.session.scene, plate.image.clone());
-            self.world = Arc::new(world);
+        let scene = &self.session.scene;
+        if let (Some(shown), Some(plate)) = (&self.world.plate, &scene.plate) {
+            self.world = Arc::new(plate_world_of(scene, plate, shown.image.clone()));
         }
         self.plate_camera = Some(camera);
         self.camera = camera;
