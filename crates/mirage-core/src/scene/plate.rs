@@ -11,6 +11,10 @@ use crate::plate::{Card, DEFAULT_BACKDROP_M, Horizon, Plate};
 use nalgebra::Vector3;
 use std::path::Path;
 
+/// What places a point given in plate pixels: the plate, if any, the Earth and whether there
+/// is a ground.
+pub(super) type Proxy<'a> = (Option<&'a Plate>, &'a Earth, bool);
+
 /// The largest plate side, pixels (as for cameras).
 const MAX_SIDE: usize = 16_384;
 /// A full-frame sensor's height, mm: `sensor_height_mm` where `focal_mm` is given alone.
@@ -302,15 +306,12 @@ impl Ctx<'_> {
 
     /// A point given as plate pixel `v`, at field `at`: inside the image, placed on the
     /// proxy surface its line of sight meets first.
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn pixel_point(
         &self,
         v: &S<[f64; 2]>,
         at: &str,
         camera: &Camera,
-        plate: Option<&Plate>,
-        earth: &Earth,
-        ground: bool,
+        (plate, earth, ground): Proxy,
     ) -> Result<Vector3<f64>, SceneError> {
         let Some(plate) = plate else {
             return Err(self.err(

@@ -1,6 +1,7 @@
 //! Turning a raw scene into a [`Scene`]: the checking helpers every part uses, `build`, and
 //! the checks of the world, `[integrator]`, pairs, `[solver]` and the parameters.
 
+use super::plate::Proxy;
 use super::raw::{RawAtmosphere, RawIntegrator, RawPair, RawScene, RawSolver, RawWorld, S};
 use super::{NamedPair, Scene, SceneError};
 use crate::camera::Camera;
@@ -8,7 +9,6 @@ use crate::earth::{EARTH_RADIUS_M, Earth, RADIUS_RANGE_M};
 use crate::field::ParamSpec;
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
-use crate::plate::Plate;
 use crate::solver::{Cost, Method, SolveOptions};
 use nalgebra::Vector3;
 use std::ops::Range;
@@ -318,7 +318,7 @@ impl Ctx<'_> {
         &self,
         raw: &[S<RawPair>],
         camera: &Camera,
-        (plate, earth, ground): (Option<&Plate>, &Earth, bool),
+        proxy: Proxy,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Vec<NamedPair>, SceneError> {
         let (fwd, _, _) = camera.basis();
@@ -339,7 +339,7 @@ impl Ctx<'_> {
                     (Some(v), None) => (self.point(v, &field)?, v.span()),
                     (None, Some(v)) => {
                         let at = format!("{field}_px");
-                        let x = self.pixel_point(v, &at, camera, plate, earth, ground)?;
+                        let x = self.pixel_point(v, &at, camera, proxy)?;
                         pixels[k] = Some(*v.get_ref());
                         (x, v.span())
                     }
