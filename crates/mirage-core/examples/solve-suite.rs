@@ -4,9 +4,10 @@
 //! plus the re-solve after a 5 cm drag ([`Case::dragged`]) warm from the solution found.
 //!
 //! `cargo run --release -p mirage-core --example solve-suite -- [--count N] [--seed S]
-//! [--solver lm|bobyqa|both] [--family NAME] [--write DIR]` (defaults: 500 cases from seed 0,
+//! [--solver lm|bobyqa|both] [--family NAME] [--write DIR] [--slowest N]` (defaults: 500 cases from seed 0,
 //! `lm`, families drawn from [`Family::ALL`]; `--family standard-sea` draws that family only).
-//! `--write` also saves every case as a scene file, `DIR/case-SEED.toml`, for `mirage solve`.
+//! `--write` also saves every case as a scene file, `DIR/case-SEED.toml`, for `mirage solve`;
+//! `--slowest N` lists the N slowest solves with their starts and evaluations.
 
 use mirage_core::diagnostics::diagnose;
 use mirage_core::solver::{Method, SolveOptions, solve};
@@ -23,6 +24,8 @@ struct Outcome {
     worst_m: f64,
     drag_ms: Option<f64>,
     drag_met: bool,
+    starts: usize,
+    evaluations: usize,
 }
 
 fn run(case: &Case, options: &SolveOptions) -> Outcome {
@@ -33,6 +36,7 @@ fn run(case: &Case, options: &SolveOptions) -> Outcome {
         .map(|s| s.state)
         .expect("suite cases start from valid parameters");
     let params = state.params.clone();
+    let (starts, evaluations) = (state.starts, state.evaluations);
     // Met is judged by an independent retrace, not by the solver's own report.
     let worst_m = case
         .problem
@@ -64,6 +68,8 @@ fn run(case: &Case, options: &SolveOptions) -> Outcome {
         worst_m,
         drag_ms,
         drag_met,
+        starts,
+        evaluations,
     }
 }
 
@@ -92,7 +98,7 @@ fn row(label: &str, outcomes: &[&Outcome]) {
 fn main() {
     let mut args = std::env::args().skip(1);
     let (mut count, mut seed, mut methods, mut write) = (500, 0u64, vec![Method::Lm], None);
-    let mut family = None;
+    let (mut family, mut slowest) = (None, 0);
     while let Some(a) = args.next() {
         let mut value = || args.next().expect("a value after the flag");
         match a.as_str() {
@@ -106,6 +112,7 @@ fn main() {
                     other => panic!("unknown solver {other}"),
                 }
             }
+            "--slowest" => slowest = value().parse().expect("--slowest N"),
             "--write" => write = Some(std::path::PathBuf::from(value())),
             "--family" => {
                 let name = value();
@@ -168,6 +175,21 @@ fn main() {
             percentile(&drag, 0.95),
             drag.last().copied().unwrap_or(f64::NAN)
         );
+        let mut order: Vec<usize> = (0..outcomes.len()).collect();
+        order.sort_by(|&a, &b| outcomes[b].ms.total_cmp(&outcomes[a].ms));
+        for &k in order.iter().take(slowest) {
+            let o = &outcomes[k];
+            println!(
+                "slow: seed {} {} {} pairs {:.1} ms, {} starts, {} evaluations, worst {:.1e} m",
+                cases[k].seed,
+                o.family.name(),
+                o.pairs,
+                o.ms,
+                o.starts,
+                o.evaluations,
+                o.worst_m
+            );
+        }
         let misses: Vec<String> = cases
             .iter()
             .zip(&outcomes)

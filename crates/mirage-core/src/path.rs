@@ -127,6 +127,9 @@ pub enum Stop {
     Bounds,
     /// Took the integrator's maximum number of steps.
     StepLimit,
+    /// Passed the point it was traced toward ([`trace_toward`]): every later point is
+    /// farther from it than some point already traced.
+    Past,
 }
 
 /// A sampled light path.
@@ -185,6 +188,12 @@ trait System<T: Real, const N: usize> {
     /// `dy/ds` and `n` at `y`.
     fn rate(&self, y: &SVector<T, N>) -> (SVector<T, N>, T);
     fn sample(&self, s_m: f64, y: &SVector<T, N>, n: T) -> PathSample<T>;
+    /// A lower bound on the squared distance to `target` of every point the path reaches
+    /// from state `y` on, where the system has one: the reduced systems move monotonically
+    /// along their plane, so once past the target they only draw away from it.
+    fn beyond(&self, _y: &SVector<T, N>, _target: &Vector3<f64>) -> Option<f64> {
+        None
+    }
 }
 
 /// The ray equation (thesis §4.2) in 3D: `y = (x, v)`, `dy/ds = (v/n, ∇n)`.
@@ -244,6 +253,16 @@ impl<T: Real> System<T, 3> for Planar<'_, T> {
             n,
         }
     }
+
+    /// `r` only grows (`dr/ds = β/n > 0`), and a point at `r` is at least `r − r_t` from the
+    /// target along `ê` and its offset `ℓ` across the plane.
+    fn beyond(&self, y: &SVector<T, 3>, target: &Vector3<f64>) -> Option<f64> {
+        let rel = target - self.origin;
+        let r_t = rel.x * self.e.x + rel.z * self.e.z;
+        let along = y[0].val() - r_t;
+        let across2 = rel.x * rel.x + rel.z * rel.z - r_t * r_t;
+        (along > 0.0).then(|| along * along + across2.max(0.0))
+    }
 }
 
 /// The ray equation (thesis §4.2) of a spherically stratified field, `n = n(h)` with
@@ -295,6 +314,19 @@ impl<T: Real> System<T, 3> for Radial<'_, T> {
             n,
         }
     }
+
+    /// `φ` only grows (`dφ/ds = L/(n ρ²) > 0`). The target's in-plane part is at angle `φ_t`
+    /// and distance `ρ_t` from the centre: a point at angle `φ > φ_t` is at least
+    /// `ρ_t·sin(min(φ − φ_t, π/2))` from it in the plane, besides its offset across the plane.
+    fn beyond(&self, y: &SVector<T, 3>, target: &Vector3<f64>) -> Option<f64> {
+        let centre = self.origin - self.up * (self.radius_m + self.h0);
+        let q = target - centre;
+        let (a, b) = (q.dot(&self.up), q.dot(&self.e));
+        let ahead = y[0].val() - b.atan2(a);
+        let rho2 = a * a + b * b;
+        let sin = ahead.min(std::f64::consts::FRAC_PI_2).sin();
+        (ahead > 0.0).then(|| rho2 * sin * sin + (q.norm_squared() - rho2).max(0.0))
+    }
 }
 
 fn finite<T: Real, const N: usize>(y: &SVector<T, N>) -> bool {
@@ -308,6 +340,32 @@ pub fn trace<T: Real>(
     origin: &Vector3<f64>,
     direction: &Vector3<f64>,
     settings: &TraceSettings,
+) -> Result<LightPath<T>, TraceError> {
+    trace_with(field, p, origin, direction, settings, None)
+}
+
+/// [`trace`], ending early ([`Stop::Past`]) once no later point can come closer to `target`
+/// than one already traced, so the path's closest point to `target` is the full path's.
+/// Stratified fields only (their reduced states know where the ray is going); other paths
+/// run their full length.
+pub fn trace_toward<T: Real>(
+    field: &IndexField,
+    p: &[T],
+    origin: &Vector3<f64>,
+    direction: &Vector3<f64>,
+    settings: &TraceSettings,
+    target: &Vector3<f64>,
+) -> Result<LightPath<T>, TraceError> {
+    trace_with(field, p, origin, direction, settings, Some(target))
+}
+
+fn trace_with<T: Real>(
+    field: &IndexField,
+    p: &[T],
+    origin: &Vector3<f64>,
+    direction: &Vector3<f64>,
+    settings: &TraceSettings,
+    target: Option<&Vector3<f64>>,
 ) -> Result<LightPath<T>, TraceError> {
     let len = direction.norm();
     if !(len > 0.0 && len.is_finite()) {
@@ -341,7 +399,7 @@ pub fn trace<T: Real>(
                         beta: n0 * across.norm(),
                     };
                     let y0 = SVector::from([T::zero(), T::cst(origin.y), n0 * d.y]);
-                    integrate(&system, y0, n0, settings, &field.earth)
+                    integrate(&system, y0, n0, settings, &field.earth, target)
                 }
                 (true, Some(e), Earth::Sphere { radius_m }) => {
                     let h0 = field.earth.altitude(origin);
@@ -356,12 +414,12 @@ pub fn trace<T: Real>(
                         l: n0 * ((radius_m + h0) * across.norm()),
                     };
                     let y0 = SVector::from([T::zero(), T::cst(h0), n0 * up.dot(&d)]);
-                    integrate(&system, y0, n0, settings, &field.earth)
+                    integrate(&system, y0, n0, settings, &field.earth, target)
                 }
                 _ => {
                     let v0 = cst3::<T>(&d) * n0;
                     let y0 = SVector::from([x0.x, x0.y, x0.z, v0.x, v0.y, v0.z]);
-                    integrate(&Free { field, p }, y0, n0, settings, &field.earth)
+                    integrate(&Free { field, p }, y0, n0, settings, &field.earth, None)
                 }
             }
         }
@@ -514,16 +572,21 @@ fn step<T: Real, const N: usize>(
     }
 }
 
-/// Integrates `system` from `y` (where the index is `n0`) until the path stops.
+/// Integrates `system` from `y` (where the index is `n0`) until the path stops, or has
+/// passed `target` ([`trace_toward`]).
 fn integrate<T: Real, const N: usize>(
     system: &impl System<T, N>,
     mut y: SVector<T, N>,
     n0: T,
     settings: &TraceSettings,
     earth: &Earth,
+    target: Option<&Vector3<f64>>,
 ) -> Result<LightPath<T>, TraceError> {
     let mut s = 0.0;
     let mut samples = vec![system.sample(0.0, &y, n0)];
+    // The squared distance to `target` of the nearest sample so far.
+    let near = |x: &PathSample<T>| target.map_or(f64::INFINITY, |t| (re3(&x.x) - t).norm_squared());
+    let mut nearest = near(&samples[0]);
     let (mut h, max_step, max_steps) = match settings.integrator {
         Integrator::Rk4 { step_m, max_steps } => (step_m, step_m, max_steps),
         Integrator::DormandPrince {
@@ -586,10 +649,20 @@ fn integrate<T: Real, const N: usize>(
                 smooth: true,
             });
         }
+        nearest = nearest.min(near(&next));
         samples.push(next);
         s += hs;
         y = y1;
         k1 = k_next;
+        if let Some(t) = target
+            && system.beyond(&y, t).is_some_and(|bound| bound > nearest)
+        {
+            return Ok(LightPath {
+                samples,
+                stop: Stop::Past,
+                smooth: true,
+            });
+        }
         if remaining - hs <= 1e-9 {
             return Ok(LightPath {
                 samples,
@@ -853,6 +926,56 @@ mod tests {
             assert_eq!(planar.stop, full.stop);
             assert!((a.x - b.x).norm() < 1e-5, "{:?} vs {:?}", a.x, b.x);
             assert!((a.v - b.v).norm() < 1e-9);
+        }
+    }
+
+    /// A path traced toward a point ends soon past it with the same closest point, value and
+    /// derivatives, as the full path, over a plane and a sphere, for points on, above and
+    /// beside the path.
+    #[test]
+    fn trace_toward_ends_past_its_target_with_the_full_paths_closest_point() {
+        use crate::pairs::closest_point;
+        use crate::real::Dual;
+        let p = [1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4];
+        let pd: Vec<Dual> = p
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| Dual::from_re(v).derivative(k))
+            .collect();
+        let o = Vector3::new(0.0, 2.0, 0.0);
+        let d = Vector3::new(0.1, 0.0008, 1.0);
+        let settings = TraceSettings {
+            s_max_m: 10_000.0,
+            ..open_sky()
+        };
+        for earth in [
+            Earth::Flat,
+            Earth::Sphere {
+                radius_m: crate::earth::EARTH_RADIUS_M,
+            },
+        ] {
+            let mut field = IndexField::new(Model::Logistic);
+            field.earth = earth;
+            let full = trace::<Dual>(&field, &pd, &o, &d, &settings).unwrap();
+            for (k, offset) in [
+                (40, Vector3::zeros()),
+                (60, Vector3::new(0.0, 2.0, 0.0)),
+                (70, Vector3::new(3.0, -1.0, 0.0)),
+            ] {
+                let target = re3(&full.samples[k].x) + offset;
+                let short = trace_toward::<Dual>(&field, &pd, &o, &d, &settings, &target).unwrap();
+                assert_eq!(short.stop, Stop::Past, "{earth:?} {k}");
+                assert!(short.samples.len() < full.samples.len());
+                let (a, b) = (
+                    closest_point(&full, &target),
+                    closest_point(&short, &target),
+                );
+                assert!(!b.at_end);
+                for c in 0..3 {
+                    assert_eq!(a.point[c].re, b.point[c].re);
+                    assert_eq!(a.point[c].eps, b.point[c].eps);
+                }
+            }
         }
     }
 

@@ -28,7 +28,7 @@ pub use self::lm::Lm;
 
 use crate::field::{FieldError, IndexField};
 use crate::pairs::{Closest, PointPair, closest_point};
-use crate::path::{LightPath, TraceError, TraceSettings, trace};
+use crate::path::{Integrator, LightPath, TraceError, TraceSettings, trace, trace_toward};
 use crate::real::{Dual, MAX_FREE, Real};
 use nalgebra::{Const, DMatrix, DVector, Matrix3, U1, Vector3};
 use serde::{Deserialize, Serialize};
@@ -250,14 +250,20 @@ impl Problem {
     }
 
     /// Trace settings for pair `i`: the path need not be much longer than the pair is far
-    /// (mirage paths are nearly horizontal, so arc length and distance differ little).
+    /// (mirage paths are nearly horizontal, so arc length and distance differ little), and
+    /// an adaptive path ends after [`SOLVE_MAX_STEPS`].
     fn pair_settings(&self, i: usize) -> TraceSettings {
         let pair = &self.pairs[i];
         let reach = (pair.source() - self.camera)
             .norm()
             .max((pair.destination() - self.camera).norm());
+        let mut integrator = self.settings.integrator;
+        if let Integrator::DormandPrince { max_steps, .. } = &mut integrator {
+            *max_steps = (*max_steps).min(SOLVE_MAX_STEPS);
+        }
         TraceSettings {
             s_max_m: self.settings.s_max_m.min(1.5 * reach + 10.0),
+            integrator,
             ..self.settings
         }
     }
@@ -268,17 +274,26 @@ impl Problem {
         trace(&self.field, p, &self.camera, &dir, &self.pair_settings(i))
     }
 
-    /// The closest point of every pair's path to its source.
+    /// The closest point of every pair's path to its source, each path traced only until it
+    /// has passed its source ([`trace_toward`]).
     ///
     /// Serial on purpose: a path takes ~0.1 ms, and handing the pairs to a thread pool was
     /// measured slower than tracing them in turn on the two-core machine.
     pub fn closest_points<T: Real>(&self, p: &[T]) -> Result<Vec<Closest<T>>, SolveError> {
         (0..self.pairs.len())
             .map(|i| {
-                let path = self
-                    .trace_pair(p, i)
-                    .map_err(|error| SolveError::Trace { pair: i, error })?;
-                Ok(closest_point(&path, &self.pairs[i].source()))
+                let (pair, source) = (&self.pairs[i], self.pairs[i].source());
+                let dir = pair.destination() - self.camera;
+                let path = trace_toward(
+                    &self.field,
+                    p,
+                    &self.camera,
+                    &dir,
+                    &self.pair_settings(i),
+                    &source,
+                )
+                .map_err(|error| SolveError::Trace { pair: i, error })?;
+                Ok(closest_point(&path, &source))
             })
             .collect()
     }
@@ -511,6 +526,13 @@ impl Problem {
         })
     }
 }
+
+/// Most adaptive steps of a solver's path. A path of the suite takes tens; a trial step
+/// into an extreme field (an APM hot spot `e^((h_hotspot − h)/d0)` of thousands of kelvin
+/// under a centimetre-thin `d0`) made the integrator crawl in millimetre steps to the scene's
+/// 100 000 and cost a quarter of a second per pair. Cut short, such a path ends far from its
+/// source and the trial is rejected like any worse one.
+const SOLVE_MAX_STEPS: usize = 5000;
 
 /// Internal amplitudes are `A_j / AMPLITUDE_SCALE`, so that typical ones are of order one.
 const AMPLITUDE_SCALE: f64 = 1e-4;
