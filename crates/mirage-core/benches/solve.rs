@@ -179,7 +179,7 @@ fn bench_long_path(c: &mut Criterion) {
         ("sphere", &sphere, &p[..]),
     ] {
         let reference = end(field, params, 1e-14);
-        for tolerance in [1e-8, 1e-6, 1e-5] {
+        for tolerance in [1e-8, 1e-6, 1e-5, 3e-5, 1e-4] {
             eprintln!(
                 "10 km {label} tol {tolerance:e}: end error {:.2e} m",
                 (end(field, params, tolerance) - reference).norm()

@@ -25,10 +25,12 @@ pub(super) fn specs() -> Vec<ParamSpec> {
     ]
 }
 
-/// `f_logistic(L, k, x0, x)` and its derivative in `x`.
-fn f_logistic<T: Real>(l: T, k: T, x0: T, x: T) -> (T, T) {
-    let s = sigmoid((x - x0) / k);
-    (l * s, l * s * (T::one() - s) / k)
+/// `f_logistic(L, k, x0, x)` and its derivative in `x`, given `1/k` (one reciprocal in place
+/// of two divisions: this runs six times per integrator step).
+fn f_logistic<T: Real>(l: T, inv_k: T, x0: T, x: T) -> (T, T) {
+    let s = sigmoid((x - x0) * inv_k);
+    let ls = l * s;
+    (ls, ls * (T::one() - s) * inv_k)
 }
 
 /// `n(h)` and `dn/dh`, Eq. 4.3.
@@ -40,9 +42,9 @@ pub(super) fn index<T: Real>(p: &[T], h: T) -> (T, T) {
         // Every term is zero as well: the field is the baseline.
         return (T::one(), T::zero());
     }
-    let (bg, dbg) = f_logistic(n_bg, a_bg, T::zero(), h);
-    let (inv, dinv) = f_logistic(n_inv, -a_inv, h_ciso, h);
-    let (hs, dhs) = f_logistic(n_hs, a_hs, T::zero(), h);
+    let (bg, dbg) = f_logistic(n_bg, a_bg.recip(), T::zero(), h);
+    let (inv, dinv) = f_logistic(n_inv, -a_inv.recip(), h_ciso, h);
+    let (hs, dhs) = f_logistic(n_hs, a_hs.recip(), T::zero(), h);
     let k = k_s / norm;
     (k * (bg + inv + hs) + T::one(), k * (dbg + dinv + dhs))
 }
