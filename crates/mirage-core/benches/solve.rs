@@ -9,7 +9,7 @@ use mirage_core::field::{Bump, IndexField, Model};
 use mirage_core::path::{Integrator, TraceSettings, trace};
 use mirage_core::real::Dual;
 use mirage_core::scene::Scene;
-use mirage_core::solver::{Method, Problem, SolveOptions, solve};
+use mirage_core::solver::{Lm, Method, Problem, SolveOptions, Solver, solve};
 use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::Path;
@@ -259,12 +259,35 @@ fn bench_solve_earth(c: &mut Criterion) {
         let problem = scene.problem();
         let check = solve(problem.clone(), &scene.params, &scene.solver).expect("solvable");
         eprintln!(
-            "{label}: max residual {:.2e} m after {} evaluations",
+            "{label}: max residual {:.2e} m after {} evaluations, {} iterations, {} starts",
             check.state.max_distance_m(),
-            check.state.evaluations
+            check.state.evaluations,
+            check.state.iterations,
+            check.state.starts
         );
         group.bench_function(label, |b| {
             b.iter(|| solve(black_box(problem.clone()), &scene.params, &scene.solver))
+        });
+        // The same work over both Earths: one Levenberg–Marquardt run of ten iterations from
+        // the scene's start (the whole solves above differ in their starts and screening).
+        let ten = SolveOptions {
+            starts: 1,
+            max_iterations: 10,
+            converge_m: 0.0,
+            ..scene.solver
+        };
+        let ten_iterations = || {
+            let mut lm = Lm::new(black_box(problem.clone()), &scene.params, &ten).expect("runs");
+            while lm.step().is_none() {}
+            lm.state().clone()
+        };
+        let run = ten_iterations();
+        eprintln!(
+            "{label}, ten iterations: {} iterations, {} evaluations",
+            run.iterations, run.evaluations
+        );
+        group.bench_function(format!("{label}/ten_iterations"), |b| {
+            b.iter(ten_iterations)
         });
     }
     group.finish();

@@ -289,10 +289,10 @@ impl<T: Real> System<T, 3> for Radial<'_, T> {
     fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
         let (n, dndh) = self.field.altitude_index(self.p, y[1]);
         let inv = n.recip();
-        let rho = y[1] + self.radius_m;
-        let spin = self.l * inv / (rho * rho);
+        let inv_rho = (y[1] + self.radius_m).recip();
+        let spin = self.l * inv * inv_rho * inv_rho;
         (
-            SVector::from([spin, y[2] * inv, dndh + self.l * spin / rho]),
+            SVector::from([spin, y[2] * inv, dndh + self.l * spin * inv_rho]),
             n,
         )
     }
@@ -300,10 +300,12 @@ impl<T: Real> System<T, 3> for Radial<'_, T> {
     fn sample(&self, s_m: f64, y: &SVector<T, 3>, n: T) -> PathSample<T> {
         let (phi, h, w) = (y[0], y[1], y[2]);
         let rho = h + self.radius_m;
-        let (sin, cos) = (phi.sin(), phi.cos());
-        let half = (phi * 0.5).sin();
+        // One sine and cosine, of φ/2: sin φ = 2 s c and 1 − cos φ = 2 s².
+        let (half_sin, half_cos) = (phi * 0.5).sin_cos();
+        let versine = half_sin * half_sin * 2.0;
+        let (sin, cos) = (half_sin * half_cos * 2.0, T::one() - versine);
         // x − o along up: (h − h0) − ρ(1 − cos φ), without the cancellation of ρ cos φ − ρ0.
-        let rise = h - self.h0 - rho * half * half * 2.0;
+        let rise = h - self.h0 - rho * versine;
         let (up, e) = (cst3::<T>(&self.up), cst3::<T>(&self.e));
         let radial = up * cos + e * sin;
         let along = e * cos - up * sin;
@@ -317,15 +319,22 @@ impl<T: Real> System<T, 3> for Radial<'_, T> {
 
     /// `φ` only grows (`dφ/ds = L/(n ρ²) > 0`). The target's in-plane part is at angle `φ_t`
     /// and distance `ρ_t` from the centre: a point at angle `φ > φ_t` is at least
-    /// `ρ_t·sin(min(φ − φ_t, π/2))` from it in the plane, besides its offset across the plane.
+    /// `ρ_t·sin(φ − φ_t)` from it in the plane, or `ρ_t` once `φ − φ_t > π/2`, besides its
+    /// offset across the plane. With the target at `(a, b)` along (up, `ê`),
+    /// `ρ_t·sin(φ − φ_t) = a sin φ − b cos φ` and `ρ_t·cos(φ − φ_t) = a cos φ + b sin φ`.
     fn beyond(&self, y: &SVector<T, 3>, target: &Vector3<f64>) -> Option<f64> {
         let centre = self.origin - self.up * (self.radius_m + self.h0);
         let q = target - centre;
         let (a, b) = (q.dot(&self.up), q.dot(&self.e));
-        let ahead = y[0].val() - b.atan2(a);
+        let (sin, cos) = y[0].val().sin_cos();
+        let ahead = a * sin - b * cos;
         let rho2 = a * a + b * b;
-        let sin = ahead.min(std::f64::consts::FRAC_PI_2).sin();
-        (ahead > 0.0).then(|| rho2 * sin * sin + (q.norm_squared() - rho2).max(0.0))
+        let in_plane = if a * cos + b * sin > 0.0 {
+            ahead * ahead
+        } else {
+            rho2
+        };
+        (ahead > 0.0).then(|| in_plane + (q.norm_squared() - rho2).max(0.0))
     }
 }
 
