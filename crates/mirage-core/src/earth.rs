@@ -56,16 +56,54 @@ impl Earth {
 
     /// How far along the unit `dir` from `o` a straight ray meets the ground, if it does.
     pub fn ray_to_ground(&self, o: &Vector3<f64>, dir: &Vector3<f64>) -> Option<f64> {
+        self.ray_to_level(o, dir, 0.0, false)
+    }
+
+    /// How far along the unit `dir` from `o` a straight ray meets the level surface at
+    /// altitude `b` — the plane `y = b`, or the sphere's shell of radius `R + b` — that lies
+    /// `above` or below `o`, if it does. In any scalar, so that a layered path's
+    /// derivatives follow its hits.
+    pub fn ray_to_level<T: Real>(
+        &self,
+        o: &Vector3<T>,
+        dir: &Vector3<T>,
+        b: f64,
+        above: bool,
+    ) -> Option<T> {
         match *self {
-            Earth::Flat => (dir.y < 0.0).then(|| -o.y / dir.y),
+            Earth::Flat => {
+                let t = (T::cst(b) - o.y) / dir.y;
+                (if above {
+                    dir.y.val() > 0.0
+                } else {
+                    dir.y.val() < 0.0
+                })
+                .then(|| ahead(t))
+            }
             Earth::Sphere { radius_m } => {
-                // |o + t·dir − c| = R: t² + 2b·t + q = 0 with q = |o − c|² − R² (in the stable
-                // form of the altitude).
+                // |o + t·dir − c| = R + b: t² + 2k·t + q = 0 with q = |o − c|² − (R + b)²
+                // = (h − b)(|o − c| + R + b), the altitude keeping its millimetres; each root
+                // in the form without cancellation.
                 let oc = Vector3::new(o.x, o.y + radius_m, o.z);
-                let b = oc.dot(dir);
-                let q = self.altitude(o) * (oc.norm() + radius_m);
-                let disc = b * b - q;
-                (b < 0.0 && disc >= 0.0).then(|| q / (-b + disc.sqrt()))
+                let k = oc.dot(dir);
+                let q = (self.altitude(o) - b) * (radius(o, radius_m) + radius_m + b);
+                let disc = k * k - q;
+                if disc.val() < 0.0 {
+                    return None;
+                }
+                let root = disc.sqrt();
+                let t = if above {
+                    if k.val() > 0.0 {
+                        -q / (root + k)
+                    } else {
+                        root - k
+                    }
+                } else if k.val() < 0.0 {
+                    q / (root - k)
+                } else {
+                    return None;
+                };
+                Some(ahead(t))
             }
         }
     }
@@ -89,6 +127,11 @@ impl Earth {
             }
         }
     }
+}
+
+/// A distance along a ray, not behind its start (rounding on a surface the ray leaves).
+fn ahead<T: Real>(t: T) -> T {
+    if t.val() < 0.0 { T::zero() } else { t }
 }
 
 /// `|x − c|` for the centre `(0, −r, 0)`.

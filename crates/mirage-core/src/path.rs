@@ -687,8 +687,10 @@ fn integrate<T: Real, const N: usize>(
 }
 
 /// Exact tracing through constant-index layers: straight segments, Snell refraction
-/// (`n1·cos e1 = n2·cos e2`, i.e. the horizontal part of `v` is kept) or total internal
-/// reflection (the vertical part of `v` flips) at each interface.
+/// (the part of `v` along the interface is kept, `n1·sin ψ1 = n2·sin ψ2` from its normal) or
+/// total internal reflection (the part along the normal flips) at each interface. The
+/// interfaces are level surfaces of the field's [`Earth`]: planes, or shells about the
+/// sphere's centre, where the kept part makes Bouguer's `n·ρ·sin ψ` constant.
 fn trace_layered<T: Real>(
     field: &IndexField,
     p: &[T],
@@ -697,7 +699,8 @@ fn trace_layered<T: Real>(
     interfaces: &[f64],
     settings: &TraceSettings,
 ) -> Result<LightPath<T>, TraceError> {
-    let mut layer = interfaces.partition_point(|&b| b <= origin.y);
+    let earth = field.earth;
+    let mut layer = interfaces.partition_point(|&b| b <= earth.altitude(origin));
     let mut x: Vector3<T> = cst3(origin);
     let mut n = field.index(p, &x);
     let mut v = cst3::<T>(d) * n;
@@ -711,31 +714,27 @@ fn trace_layered<T: Real>(
     for _ in 0..max_steps {
         let dir = v / n;
         let (xr, dr) = (re3(&x), re3(&dir));
-        // Candidate ends of this straight run, as (distance, what happens there).
-        let mut best = (settings.s_max_m - s, Stop::Length, None::<usize>);
-        let mut consider = |t: f64, what: Stop, to: Option<usize>| {
-            if t >= 0.0 && t < best.0 {
+        // Candidate ends of this straight run, as (distance, what happens there, the layer
+        // entered); the distance to a level surface in `T`, so the parameters' derivatives
+        // follow where the run ends.
+        let mut best = (T::cst(settings.s_max_m - s), Stop::Length, None::<usize>);
+        let mut consider = |t: Option<T>, what: Stop, to: Option<usize>| {
+            if let Some(t) = t
+                && t.val() < best.0.val()
+            {
                 best = (t, what, to);
             }
         };
-        if dr.y > 0.0 && layer < interfaces.len() {
-            consider(
-                (interfaces[layer] - xr.y) / dr.y,
-                Stop::StepLimit,
-                Some(layer + 1),
-            );
+        if layer < interfaces.len() {
+            let t = earth.ray_to_level(&x, &dir, interfaces[layer], true);
+            consider(t, Stop::StepLimit, Some(layer + 1));
         }
-        if dr.y < 0.0 {
-            if layer > 0 {
-                consider(
-                    (interfaces[layer - 1] - xr.y) / dr.y,
-                    Stop::StepLimit,
-                    Some(layer - 1),
-                );
-            }
-            if settings.ground {
-                consider(-xr.y / dr.y, Stop::Ground, None);
-            }
+        if layer > 0 {
+            let t = earth.ray_to_level(&x, &dir, interfaces[layer - 1], false);
+            consider(t, Stop::StepLimit, Some(layer - 1));
+        }
+        if settings.ground {
+            consider(earth.ray_to_level(&x, &dir, 0.0, false), Stop::Ground, None);
         }
         for i in 0..3 {
             if dr[i] != 0.0 {
@@ -744,32 +743,27 @@ fn trace_layered<T: Real>(
                 } else {
                     settings.bounds.min[i]
                 };
-                consider((wall - xr[i]) / dr[i], Stop::Bounds, None);
+                let t = (wall - xr[i]) / dr[i];
+                consider((t >= 0.0).then(|| T::cst(t)), Stop::Bounds, None);
             }
         }
         let (t, what, to) = best;
-        // Distance as a function of the parameters where the end is a plane y = const.
-        let t_t = match (what, to) {
-            (Stop::Ground, _) => -x.y / dir.y,
-            (_, Some(next)) => {
-                let plane = interfaces[next.min(layer)];
-                (T::cst(plane) - x.y) / dir.y
-            }
-            _ => T::cst(t),
-        };
-        x += dir * t_t;
-        s += t;
+        x += dir * t;
+        s += t.val();
         match to {
             Some(next) => {
                 let n2 = p[next];
-                let vh2 = v.x * v.x + v.z * v.z;
+                let up = earth.up(&x);
+                let along = v.dot(&up);
+                let kept = v - up * along;
+                let vh2 = kept.dot(&kept);
                 if vh2.val() < (n2 * n2).val() {
-                    let vy = (n2 * n2 - vh2).sqrt();
-                    v.y = if v.y.val() > 0.0 { vy } else { -vy };
+                    let normal = (n2 * n2 - vh2).sqrt();
+                    v = kept + up * if along.val() > 0.0 { normal } else { -normal };
                     n = n2;
                     layer = next;
                 } else {
-                    v.y = -v.y;
+                    v = kept - up * along;
                 }
                 samples.push(PathSample { s_m: s, x, v, n });
             }
@@ -1091,6 +1085,108 @@ mod tests {
         let path = trace::<f64>(&field, &[1.0003, 0.0], &o, &up, &settings).unwrap();
         assert_eq!(path.stop, Stop::Bounds);
         assert!((path.samples.last().unwrap().x.z - 123.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn layered_paths_over_the_sphere_keep_bouguers_invariant_and_duct_around_it() {
+        use crate::earth::EARTH_RADIUS_M;
+        let sphere = Earth::Sphere {
+            radius_m: EARTH_RADIUS_M,
+        };
+        let centre = Vector3::new(0.0, -EARTH_RADIUS_M, 0.0);
+        let bouguer = |s: &PathSample<f64>| (s.x - centre).cross(&s.v).norm();
+        let settings = TraceSettings {
+            s_max_m: 60_000.0,
+            bounds: Bounds {
+                min: [-1e6; 3],
+                max: [1e6; 3],
+            },
+            ..TraceSettings::default()
+        };
+        let o = Vector3::new(0.0, 5.0, 0.0);
+        let level = Vector3::new(0.0, 0.0, 1.0);
+        // Equal indices: the shells bend nothing, the path is the straight line, whose
+        // altitude at arc a is (R + h0)/cos(a/R) − R.
+        let mut field = IndexField::new(Model::Layered(
+            Layered::new(&[(0.0, 1.0003), (10.0, 1.0003), (200.0, 1.0003)]).unwrap(),
+        ));
+        field.earth = sphere;
+        let p = [1.0003, 1.0003, 1.0003];
+        let path = trace::<f64>(&field, &p, &o, &level, &settings).unwrap();
+        assert_eq!(path.samples.len(), 4, "two crossings and the end");
+        for s in &path.samples {
+            let arc = EARTH_RADIUS_M * sphere.up(&o).angle(&sphere.up(&s.x));
+            let exact = (EARTH_RADIUS_M + 5.0) / (arc / EARTH_RADIUS_M).cos() - EARTH_RADIUS_M;
+            assert!((sphere.altitude(&s.x) - exact).abs() < 1e-6, "{s:?}");
+            assert!((s.v / s.n - level).norm() < 1e-12);
+        }
+        // A duct: a level ray 5 m up under a layer of lower index is reflected back at
+        // 10 m again and again, so it follows the curve of the Earth where the straight
+        // line is 283 m up after 60 km; Snell keeps n·ρ·sin ψ at every shell.
+        field.model =
+            Model::Layered(Layered::new(&[(0.0, 1.0003), (10.0, 1.0), (200.0, 1.0)]).unwrap());
+        let p = [1.0003, 1.0, 1.0];
+        let path = trace::<f64>(&field, &p, &o, &level, &settings).unwrap();
+        assert_eq!(path.stop, Stop::Length);
+        // Each straight chord is mirrored at 10 m, so its lowest point is at 5 m again: the
+        // k-th reflection is at arc (2k + 1)·R·acos((R + 5)/(R + 10)), 8.0, 24.0, 40.1 and
+        // 56.1 km.
+        let a0 = EARTH_RADIUS_M * ((EARTH_RADIUS_M + 5.0) / (EARTH_RADIUS_M + 10.0)).acos();
+        assert_eq!(path.samples.len(), 6, "start, four reflections, end");
+        let l0 = bouguer(&path.samples[0]);
+        for (k, s) in path.samples.iter().enumerate() {
+            let h = sphere.altitude(&s.x);
+            let arc = EARTH_RADIUS_M * sphere.up(&o).angle(&sphere.up(&s.x));
+            if (1..5).contains(&k) {
+                assert!((h - 10.0).abs() < 1e-6, "reflection {k} at {h} m");
+                assert!(
+                    (arc - (2 * k - 1) as f64 * a0).abs() < 1e-3,
+                    "reflection {k} at {arc} m"
+                );
+            }
+            assert!((0.0..=10.0 + 1e-6).contains(&h), "altitude {h}");
+            assert!((bouguer(s) - l0).abs() < 1e-9 * l0);
+            assert!((s.v.norm() - s.n).abs() < 1e-12);
+        }
+        // A steeper ray refracts out of the duct, still keeping the invariant, and its
+        // derivatives in the layers' indices are the finite differences'.
+        let steep = Vector3::new(0.0, 0.03, 1.0);
+        let dual: Vec<crate::real::Dual> = p
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| crate::real::Dual::from_re(v).derivative(k))
+            .collect();
+        let path = trace::<crate::real::Dual>(&field, &dual, &o, &steep, &settings).unwrap();
+        let real = trace::<f64>(&field, &p, &o, &steep, &settings).unwrap();
+        assert_eq!(path.samples.len(), 4);
+        let l1 = bouguer(&real.samples[0]);
+        assert!(
+            real.samples
+                .iter()
+                .all(|s| (bouguer(s) - l1).abs() < 1e-9 * l1)
+        );
+        let end = |q: &[f64]| {
+            trace::<f64>(&field, q, &o, &steep, &settings)
+                .unwrap()
+                .samples[2]
+                .x
+        };
+        for k in 0..2 {
+            let eps = 1e-7;
+            let (mut hi, mut lo) = (p, p);
+            hi[k] += eps;
+            lo[k] -= eps;
+            let fd = (end(&hi) - end(&lo)) / (2.0 * eps);
+            for c in 0..3 {
+                let exact = path.samples[2].x[c]
+                    .eps
+                    .unwrap_generic(nalgebra::Const::<{ crate::real::MAX_FREE }>, nalgebra::U1)[k];
+                assert!(
+                    (exact - fd[c]).abs() <= 1e-5 * fd[c].abs().max(1.0),
+                    "d x{c}/d n{k}: {exact} vs {fd:?}"
+                );
+            }
+        }
     }
 
     #[test]

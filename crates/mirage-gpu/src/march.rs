@@ -10,7 +10,8 @@
 //! field — a slider, a solve step — costs one [`March::run`].
 //!
 //! Every model is on the GPU except layers combined with bumps, which the core traces by
-//! Snell's law ignoring the bumps' gradients; those use the CPU renderer.
+//! Snell's law ignoring the bumps' gradients, and layers over a sphere, whose shells the
+//! shader does not have; those use the CPU renderer.
 
 use crate::blocks::{CameraBlock, FieldBlock, MarchView};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
@@ -50,7 +51,7 @@ impl GpuField {
     /// Why the shader does not have `field`, if it does not.
     pub fn unsupported(field: &IndexField) -> Option<&'static str> {
         if matches!(field.model, Model::Layered(_)) && field.earth != Earth::Flat {
-            Some("layers are traced between flat interfaces only")
+            Some("layers over a sphere are traced on the CPU only (the shader has flat interfaces)")
         } else if matches!(field.model, Model::Layered(_)) && !field.bumps.is_empty() {
             Some(
                 "layers combined with bumps are traced on the CPU only (Snell's law ignores the bumps)",
@@ -421,7 +422,10 @@ impl March {
             (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
         let reach = corner * straight.farthest_m as f64;
         let samples = schedule_samples(*s_max_m as f32);
-        let elevations = table_rows(&LaunchElevations::of(camera), MAX_TABLE / samples as u64);
+        let elevations = table_rows(
+            &LaunchElevations::of(camera, &nalgebra::Vector3::y()),
+            MAX_TABLE / samples as u64,
+        );
         let block = MarchView {
             camera: CameraBlock::new(camera, *s_max_m),
             field: field.block(*ground),

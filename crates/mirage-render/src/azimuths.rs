@@ -1,17 +1,19 @@
 //! Where around the camera the triangles are: a light path of an altitude-only field, and a
-//! straight ray, stay in the vertical plane of their launch azimuth, so a chord of one can
-//! meet a triangle only if the triangles of that azimuth reach its distances from the
-//! camera's vertical and its heights. Every other chord skips the BVH (the renderer screens
+//! straight ray, stay in the vertical plane of their launch azimuth (about the camera's up,
+//! [`Upright`]), so a chord of one can meet a triangle only if the triangles of that azimuth
+//! reach its distances from the camera's vertical and its heights. Every other chord skips the BVH (the renderer screens
 //! its path tables' chords so; a straight ray's one chord is cheaper to query than to
 //! screen). The sea demos' ships
 //! and coast stand kilometres out in a few degrees of the view; their sky and water walked
 //! kilometres of chords through the BVH for nothing otherwise.
 
+use crate::upright::Upright;
 use crate::world::World;
 use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};
 
-/// Squared distances from the axis and heights that the triangles of one azimuth bin reach:
+/// Squared distances from the axis and heights (along up, from the camera) that the
+/// triangles of one azimuth bin reach:
 /// `[d_min², d_max², y_min, y_max]`, empty (`d_min > d_max`) where there are none (squares, so
 /// that a chord is screened without a square root).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,9 +46,9 @@ impl Extent {
     }
 }
 
-/// Azimuth bins around a vertical axis, each with the [`Extent`] of the triangles in it.
+/// Azimuth bins around the camera's up, each with the [`Extent`] of the triangles in it.
 pub struct Azimuths {
-    axis: [f64; 2],
+    frame: Upright,
     per_bin: f64,
     bins: Vec<Extent>,
 }
@@ -69,20 +71,20 @@ fn segment_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 impl Azimuths {
-    /// The triangles of `world` binned by azimuth around the vertical through `camera`, in
+    /// The triangles of `world` binned by azimuth around the up of `frame`, in
     /// bins of `bin_rad` (a pixel's angle: a path's own azimuth is exact, so finer bins only
     /// cost memory), each triangle widened by a bin either side and a centimetre in
     /// distance and height.
-    pub fn of(world: &World, camera: &Vector3<f64>, bin_rad: f64) -> Azimuths {
+    pub fn of(world: &World, frame: &Upright, bin_rad: f64) -> Azimuths {
         let count = ((TAU / bin_rad).ceil() as usize).clamp(64, 1 << 20);
         let per_bin = TAU / count as f64;
         let mut bins = vec![Extent::EMPTY; count];
-        let axis = [camera.x, camera.z];
         let bin = |a: f64| (((a + PI) / per_bin) as isize).rem_euclid(count as isize) as usize;
         const SLACK_M: f64 = 0.01;
         for t in &world.mesh.triangles {
-            let p = t.map(|v| [v[0] as f64 - axis[0], v[2] as f64 - axis[1]]);
-            let ys = t.map(|v| v[1] as f64);
+            let local = t.map(|v| frame.local(&Vector3::new(v[0], v[1], v[2]).cast()));
+            let p = local.map(|l| l.0);
+            let ys = local.map(|l| l.1);
             let around = contains_origin(&p);
             let near = if around {
                 0.0
@@ -115,7 +117,7 @@ impl Azimuths {
             }
         }
         Azimuths {
-            axis,
+            frame: *frame,
             per_bin,
             bins,
         }
@@ -123,22 +125,24 @@ impl Azimuths {
 
     /// The extent of the triangles at the azimuth of `dir` (a direction from the axis).
     pub fn at(&self, dir: &Vector3<f64>) -> Extent {
-        if dir.x == 0.0 && dir.z == 0.0 {
+        let (x, z) = (dir.dot(&self.frame.east), dir.dot(&self.frame.north));
+        if x == 0.0 && z == 0.0 {
             // Straight up or down: every azimuth's.
             return self.bins.iter().fold(Extent::EMPTY, |mut e, b| {
                 e.join(b);
                 e
             });
         }
-        let a = dir.x.atan2(dir.z);
+        let a = x.atan2(z);
         self.bins[(((a + PI) / self.per_bin) as usize).min(self.bins.len() - 1)]
     }
 
     /// Whether the chord `a → b` of a path launched at `extent`'s azimuth can meet a
     /// triangle.
     pub fn may_meet(&self, extent: &Extent, a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
-        let d2 = |p: &Vector3<f64>| (p.x - self.axis[0]).powi(2) + (p.z - self.axis[1]).powi(2);
-        extent.may_meet([d2(a), d2(b)], [a.y, b.y])
+        let ([ax, az], ah) = self.frame.local(a);
+        let ([bx, bz], bh) = self.frame.local(b);
+        extent.may_meet([ax * ax + az * az, bx * bx + bz * bz], [ah, bh])
     }
 }
 
@@ -157,7 +161,11 @@ mod tests {
 
     fn around(mesh: Mesh) -> Azimuths {
         let world = World::new(mesh, None, Sky::new(45.0, 0.0, 3.0));
-        Azimuths::of(&world, &Vector3::new(0.0, 1.5, 0.0), 1e-4)
+        let frame = Upright::of(
+            &mirage_core::earth::Earth::Flat,
+            &Vector3::new(0.0, 1.5, 0.0),
+        );
+        Azimuths::of(&world, &frame, 1e-4)
     }
 
     fn heading(deg: f64) -> Vector3<f64> {

@@ -9,6 +9,8 @@
 //!   longitude, as both renderers look it up.
 //! - [`materials`]: procedural asphalt and sand, filtered by the pixel's footprint.
 //! - [`ocean`]: [`ocean::Ocean`] — wave slopes from a wind's spectrum, Fresnel, the glitter.
+//! - [`upright`]: [`upright::Upright`] — the camera's frame about the Earth's radial, which
+//!   the path tables and the azimuth bins turn about.
 //! - [`azimuths`]: [`azimuths::Azimuths`] — which azimuths around the camera hold
 //!   triangles, so that paths launched elsewhere skip the BVH.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
@@ -39,6 +41,7 @@ pub mod overlay;
 pub mod plate;
 pub mod render;
 pub mod sky;
+pub mod upright;
 pub mod warp;
 pub mod world;
 

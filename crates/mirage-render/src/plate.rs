@@ -53,7 +53,7 @@ impl PlateImage {
 /// image's top.
 pub fn backdrop(plate: &Plate, camera: &Camera, earth: &Earth) -> Backdrop {
     let o = camera.position();
-    let (_, top) = elevation_span(camera);
+    let (_, top) = elevation_span(camera, &nalgebra::Vector3::y());
     let r = plate.backdrop_m;
     let drop = match *earth {
         Earth::Flat => 0.0,

@@ -3,7 +3,8 @@
 //!
 //! The field's structure is used: in an altitude-only field a ray stays in its vertical
 //! plane and its path depends only on its launch elevation (the camera height is fixed per
-//! frame), so [`PathTable`] traces paths once per frame at four elevations per pixel row of
+//! frame; elevations and azimuths about the camera's up, [`Upright`]), so [`PathTable`]
+//! traces paths once per frame at four elevations per pixel row of
 //! the image and every pixel reuses the nearest one, turned into its own azimuth (peers such as
 //! atm-raytracer trace one path per image row). Fields with 3D terms trace every pixel.
 //!
@@ -13,6 +14,7 @@
 //! or [`SAGITTA_M`], whichever is larger.
 
 use crate::azimuths::Azimuths;
+use crate::upright::Upright;
 use crate::world::{Ground, World};
 use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
@@ -182,9 +184,9 @@ pub struct LaunchElevations {
     pub count: usize,
 }
 
-/// The lowest and highest elevations (radians) that `camera`'s pixels look at: its edges and
-/// centre column sampled at 17 points each.
-pub fn elevation_span(camera: &Camera) -> (f64, f64) {
+/// The lowest and highest elevations (radians, above the plane normal to `up`) that
+/// `camera`'s pixels look at: its edges and centre column sampled at 17 points each.
+pub fn elevation_span(camera: &Camera, up: &Vector3<f64>) -> (f64, f64) {
     let (w, h) = (camera.width as f64, camera.height as f64);
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
@@ -197,7 +199,7 @@ pub fn elevation_span(camera: &Camera) -> (f64, f64) {
             (w, h * i as f64 / n as f64),
             (w / 2.0, h * i as f64 / n as f64),
         ] {
-            let e = camera.direction(px, py).y.clamp(-1.0, 1.0).asin();
+            let e = camera.direction(px, py).dot(up).clamp(-1.0, 1.0).asin();
             lo = lo.min(e);
             hi = hi.max(e);
         }
@@ -206,8 +208,9 @@ pub fn elevation_span(camera: &Camera) -> (f64, f64) {
 }
 
 impl LaunchElevations {
-    pub fn of(camera: &Camera) -> LaunchElevations {
-        let (lo, hi) = elevation_span(camera);
+    /// The elevations above the plane normal to `up`.
+    pub fn of(camera: &Camera, up: &Vector3<f64>) -> LaunchElevations {
+        let (lo, hi) = elevation_span(camera, up);
         let step = 1.0 / camera.focal_px() / 4.0;
         LaunchElevations {
             first: lo - step,
@@ -217,8 +220,10 @@ impl LaunchElevations {
     }
 }
 
-/// Paths of one frame, tabulated by launch elevation, in the `(distance, height)` plane.
+/// Paths of one frame, tabulated by launch elevation, in the `(distance, height)` plane of
+/// the camera's upright frame.
 pub struct PathTable {
+    frame: Upright,
     elevation0: f64,
     step: f64,
     paths: Vec<Vec<[f64; 2]>>,
@@ -236,50 +241,51 @@ impl PathTable {
         camera: &Camera,
         reach_m: f64,
     ) -> PathTable {
+        let frame = Upright::of(&field.earth, &camera.position());
         let LaunchElevations {
             first: elevation0,
             step,
             count,
-        } = LaunchElevations::of(camera);
+        } = LaunchElevations::of(camera, &frame.up);
         let pixel_angle = 1.0 / camera.focal_px();
-        let origin = Vector3::new(0.0, camera.position[1], 0.0);
+        let plane = |p: &Vector3<f64>| {
+            let ([_, d], h) = frame.local(p);
+            [d, h]
+        };
         let traced: Vec<(Vec<[f64; 2]>, Stop)> = (0..count)
             .into_par_iter()
             .map(|i| {
                 let e = elevation0 + step * i as f64;
-                let dir = Vector3::new(0.0, e.sin(), e.cos());
-                match trace::<f64>(field, params, &origin, &dir, settings) {
+                let dir = frame.up * e.sin() + frame.north * e.cos();
+                match trace::<f64>(field, params, &frame.origin, &dir, settings) {
                     Ok(path) => {
                         let line = polyline(&path, pixel_angle);
-                        let inside = line.points.iter().take_while(|p| p.z <= reach_m).count();
-                        let mut pts: Vec<[f64; 2]> = line
+                        let inside = line
                             .points
                             .iter()
-                            .take(inside + 1)
-                            .map(|p| [p.z, p.y])
-                            .collect();
+                            .take_while(|p| plane(p)[0] <= reach_m)
+                            .count();
+                        let mut pts: Vec<[f64; 2]> =
+                            line.points.iter().take(inside + 1).map(plane).collect();
                         if inside + 1 < line.points.len() {
                             let end = line.points[line.points.len() - 1];
                             let before = line.points[line.points.len() - 2];
                             // Keep the final direction: the last point, preceded by a point on
                             // the last chord's line.
                             let dir = (end - before).normalize();
-                            let near_end = end - dir * 1.0;
-                            pts.push([near_end.z, near_end.y]);
-                            pts.push([end.z, end.y]);
+                            pts.push(plane(&(end - dir * 1.0)));
+                            pts.push(plane(&end));
                         }
                         (pts, line.stop)
                     }
                     // A field broken along this path renders it as sky from the camera.
-                    Err(_) => (
-                        vec![[0.0, origin.y], [1.0 * e.cos(), origin.y + e.sin()]],
-                        Stop::Length,
-                    ),
+                    Err(_) => (vec![[0.0, 0.0], [e.cos(), e.sin()]], Stop::Length),
                 }
             })
             .collect();
         let (paths, stops): (Vec<Vec<[f64; 2]>>, Vec<Stop>) = traced.into_iter().unzip();
         PathTable {
+            frame,
             elevation0,
             step,
             paths,
@@ -287,19 +293,14 @@ impl PathTable {
         }
     }
 
-    /// The 3D polyline for a launch direction from the camera at `origin`.
-    fn polyline(&self, origin: &Vector3<f64>, dir: &Vector3<f64>) -> Polyline {
-        let e = dir.y.clamp(-1.0, 1.0).asin();
+    /// The 3D polyline for a launch direction from the camera.
+    fn polyline(&self, dir: &Vector3<f64>) -> Polyline {
+        let (e, horizontal) = self.frame.split(dir);
         let i = (((e - self.elevation0) / self.step).round().max(0.0) as usize)
             .min(self.paths.len() - 1);
-        let horizontal = Vector3::new(dir.x, 0.0, dir.z)
-            .try_normalize(1e-12)
-            .unwrap_or_else(Vector3::z);
         let points = self.paths[i]
             .iter()
-            .map(|[d, h]| {
-                Vector3::new(origin.x + d * horizontal.x, *h, origin.z + d * horizontal.z)
-            })
+            .map(|[d, h]| self.frame.point(&horizontal, *d, *h))
             .collect();
         Polyline {
             points,
@@ -340,7 +341,7 @@ impl Shimmer {
             .map(|k| {
                 let (i, j) = ((k % cols) as u32, (k / cols) as u32);
                 let dir = pinhole.direction((i * g) as f64, (j * g) as f64);
-                let path = table.polyline(&camera.position(), &dir);
+                let path = table.polyline(&dir);
                 turbulence.bend(earth, &path.points, SHIMMER_SAMPLES, f64::INFINITY)
             })
             .collect();
@@ -477,10 +478,6 @@ pub fn combine_channels([red, green, blue]: [Frame; 3]) -> Frame {
     Frame { color, ..green }
 }
 
-/// How far from the vertical through the origin a camera over a sphere may be and still use
-/// the path table, m.
-const TABLE_AXIS_M: f64 = 1.0;
-
 impl<'a> Renderer<'a> {
     /// A renderer; `straight` ignores the field (the comparison image).
     pub fn new(
@@ -496,12 +493,7 @@ impl<'a> Renderer<'a> {
         let mean = field.mean();
         let rays = if straight {
             Rays::Straight
-        } else if mean.is_stratified()
-            && (field.earth == Earth::Flat || camera.position().xz().norm() <= TABLE_AXIS_M)
-        {
-            // The table's paths leave from the vertical through the origin and turn about it:
-            // over a sphere that is its radial, so a camera on it (or within a metre: 10⁻⁷ m
-            // of altitude, 10⁻⁷ rad of tilt) shares them; others trace each pixel.
+        } else if mean.is_stratified() {
             let reach = world.bounds().map_or(0.0, |(lo, hi)| {
                 let c = camera.position();
                 [lo[0], hi[0]]
@@ -529,8 +521,10 @@ impl<'a> Renderer<'a> {
         // Only where paths walk several chords does the test pay for itself: a straight ray's
         // one chord is cheaper to query than to screen.
         let planar = matches!(rays, Rays::Table(_)) && shimmer.is_none();
-        let azimuths = (planar && !world.mesh.triangles.is_empty())
-            .then(|| Azimuths::of(world, &camera.position(), 1.0 / camera.focal_px()));
+        let azimuths = (planar && !world.mesh.triangles.is_empty()).then(|| {
+            let frame = Upright::of(&field.earth, &camera.position());
+            Azimuths::of(world, &frame, 1.0 / camera.focal_px())
+        });
         Renderer {
             world,
             field,
@@ -602,7 +596,7 @@ impl<'a> Renderer<'a> {
         let line = match &self.rays {
             Rays::Straight => self.straight_line(dir),
             Rays::Table(table) => {
-                let line = table.polyline(&self.camera.position(), dir);
+                let line = table.polyline(dir);
                 match &self.shimmer {
                     None => line,
                     Some(s) => {

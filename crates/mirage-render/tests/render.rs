@@ -349,35 +349,47 @@ fn a_cancelled_render_gives_nothing_and_an_uncancelled_one_the_same_frame() {
 
 #[test]
 fn over_a_sphere_the_path_table_draws_what_per_pixel_rays_draw() {
-    // The sea demo over the round Earth; a bump of zero amplitude leaves the field as it is
-    // but makes the renderer trace every pixel.
+    // The sea demo over the round Earth, seen from its camera and from 4.3 km aside at the
+    // same altitude (its radial tilted 0.7 mrad from the world's vertical: the table turns
+    // about the camera's own radial); a bump of zero amplitude leaves the field as it is but
+    // makes the renderer trace every pixel.
     let mut scene = solved("sea");
-    scene.field.earth = mirage_core::earth::Earth::Sphere {
+    let earth = mirage_core::earth::Earth::Sphere {
         radius_m: mirage_core::earth::EARTH_RADIUS_M,
     };
+    scene.field.earth = earth;
     let w = world(&scene).unwrap();
-    let camera = small(scene.camera, 160, 90);
-    assert!(
-        camera.position().xz().norm() <= 1.0,
-        "the demo camera is on the axis"
-    );
-    let table = Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {});
-    let mut per_pixel = scene.clone();
-    per_pixel.field.bumps.push(mirage_core::field::Bump {
-        center: Vector3::new(0.0, 1.0, 100.0),
-        radius_m: 1.0,
-        amplitude: 0.0,
-    });
-    per_pixel.params.push(0.0);
-    let traced = Renderer::of_scene(&w, &per_pixel, camera, false).render(Aovs::default(), &|_| {});
-    let close = table
-        .color
-        .iter()
-        .zip(&traced.color)
-        .filter(|(a, b)| (0..3).all(|k| (a[k] - b[k]).abs() < 0.02))
-        .count();
-    let share = close as f64 / table.color.len() as f64;
-    assert!(share > 0.97, "{:.1} % of pixels agree", share * 100.0);
+    let home = small(scene.camera, 160, 90);
+    for (dx, dz) in [(0.0, 0.0), (4000.0, -1500.0)] {
+        let mut camera = home;
+        let r = mirage_core::earth::EARTH_RADIUS_M + earth.altitude(&home.position());
+        camera.position[0] += dx;
+        camera.position[2] += dz;
+        let (x, z) = (camera.position[0], camera.position[2]);
+        camera.position[1] = (r * r - x * x - z * z).sqrt() - mirage_core::earth::EARTH_RADIUS_M;
+        let table = Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {});
+        let mut per_pixel = scene.clone();
+        per_pixel.field.bumps.push(mirage_core::field::Bump {
+            center: Vector3::new(0.0, 1.0, 100.0),
+            radius_m: 1.0,
+            amplitude: 0.0,
+        });
+        per_pixel.params.push(0.0);
+        let traced =
+            Renderer::of_scene(&w, &per_pixel, camera, false).render(Aovs::default(), &|_| {});
+        let close = table
+            .color
+            .iter()
+            .zip(&traced.color)
+            .filter(|(a, b)| (0..3).all(|k| (a[k] - b[k]).abs() < 0.02))
+            .count();
+        let share = close as f64 / table.color.len() as f64;
+        assert!(
+            share > 0.97,
+            "camera {dx}, {dz} m aside: {:.1} % of pixels agree",
+            share * 100.0
+        );
+    }
 }
 
 #[test]

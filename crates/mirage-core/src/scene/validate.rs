@@ -154,14 +154,6 @@ impl Ctx<'_> {
         )?;
         let atm = raw.atmosphere.get_ref();
         let mut field = self.field(atm, base_dir)?;
-        if earth != Earth::Flat && field.interfaces().is_some() {
-            return Err(self.err(
-                atm.model.span(),
-                "atmosphere.model",
-                "model `layered` is traced between flat interfaces; use it with earth = \"flat\""
-                    .into(),
-            ));
-        }
         field.earth = earth;
         let known = ModelParams {
             model: field.model.name(),
