@@ -136,14 +136,6 @@ impl Azimuths {
         let a = x.atan2(z);
         self.bins[(((a + PI) / self.per_bin) as usize).min(self.bins.len() - 1)]
     }
-
-    /// Whether the chord `a → b` of a path launched at `extent`'s azimuth can meet a
-    /// triangle.
-    pub fn may_meet(&self, extent: &Extent, a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
-        let ([ax, az], ah) = self.frame.local(a);
-        let ([bx, bz], bh) = self.frame.local(b);
-        extent.may_meet([ax * ax + az * az, bx * bx + bz * bz], [ah, bh])
-    }
 }
 
 /// Whether the 2D triangle `p` contains (or touches) the origin.
@@ -181,10 +173,10 @@ mod tests {
             [10.0, 5.0, 1010.0],
             [1.0; 3],
         ));
+        // Heights from the camera, 1.5 m up.
         let chord = |deg: f64, d: [f64; 2], y: [f64; 2]| {
-            let (a, b) = (heading(deg) * d[0], heading(deg) * d[1]);
-            let (a, b) = (Vector3::new(a.x, y[0], a.z), Vector3::new(b.x, y[1], b.z));
-            az.may_meet(&az.at(&heading(deg)), &a, &b)
+            az.at(&heading(deg))
+                .may_meet([d[0] * d[0], d[1] * d[1]], [y[0] - 1.5, y[1] - 1.5])
         };
         assert!(chord(0.0, [900.0, 1100.0], [2.0, 2.0]));
         assert!(chord(0.5, [1005.0, 1006.0], [4.0, 6.0]));

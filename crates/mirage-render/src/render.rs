@@ -293,8 +293,9 @@ impl PathTable {
         }
     }
 
-    /// The 3D polyline for a launch direction from the camera.
-    fn polyline(&self, dir: &Vector3<f64>) -> Polyline {
+    /// The 3D polyline for a launch direction from the camera, and its points' distances
+    /// out and heights in the upright frame.
+    fn polyline(&self, dir: &Vector3<f64>) -> (Polyline, &[[f64; 2]]) {
         let (e, horizontal) = self.frame.split(dir);
         let i = (((e - self.elevation0) / self.step).round().max(0.0) as usize)
             .min(self.paths.len() - 1);
@@ -302,10 +303,11 @@ impl PathTable {
             .iter()
             .map(|[d, h]| self.frame.point(&horizontal, *d, *h))
             .collect();
-        Polyline {
+        let line = Polyline {
             points,
             stop: self.stops[i],
-        }
+        };
+        (line, &self.paths[i])
     }
 }
 
@@ -341,7 +343,7 @@ impl Shimmer {
             .map(|k| {
                 let (i, j) = ((k % cols) as u32, (k / cols) as u32);
                 let dir = pinhole.direction((i * g) as f64, (j * g) as f64);
-                let path = table.polyline(&dir);
+                let (path, _) = table.polyline(&dir);
                 turbulence.bend(earth, &path.points, SHIMMER_SAMPLES, f64::INFINITY)
             })
             .collect();
@@ -593,16 +595,17 @@ impl<'a> Renderer<'a> {
     /// What the ray along `dir` meets; `at` is its image point where the caller knows it
     /// (the shimmer's grid is looked up there), else it is found from `dir`.
     fn trace(&self, dir: &Vector3<f64>, at: Option<[f64; 2]>) -> Outcome {
-        let line = match &self.rays {
-            Rays::Straight => self.straight_line(dir),
+        // A table's unbent points come with their distances out and heights.
+        let (line, plane) = match &self.rays {
+            Rays::Straight => (self.straight_line(dir), None),
             Rays::Table(table) => {
-                let line = table.polyline(dir);
+                let (line, plane) = table.polyline(dir);
                 match &self.shimmer {
-                    None => line,
+                    None => (line, Some(plane)),
                     Some(s) => {
                         match at.or_else(|| self.camera.project(&(self.camera.position() + dir))) {
-                            Some(px) => s.bend(line, px),
-                            None => line,
+                            Some(px) => (s.bend(line, px), None),
+                            None => (line, Some(plane)),
                         }
                     }
                 }
@@ -614,16 +617,18 @@ impl<'a> Renderer<'a> {
                 dir,
                 &self.settings,
             ) {
-                Ok(path) => polyline(&path, 1.0 / self.camera.focal_px()),
+                Ok(path) => (polyline(&path, 1.0 / self.camera.focal_px()), None),
                 Err(_) => return Outcome::Sky { direction: *dir },
             },
         };
         // Chords that no triangle of their azimuth reaches skip the BVH.
-        let extent = self.azimuths.as_ref().map(|a| (a, a.at(dir)));
+        let screen = plane.zip(self.azimuths.as_ref().map(|a| a.at(dir)));
         let mut length_m = 0.0;
-        for w in line.points.windows(2) {
-            if extent.is_none_or(|(a, e)| a.may_meet(&e, &w[0], &w[1]))
-                && let Some(hit) = self.world.intersect_segment(&w[0], &w[1])
+        for (k, w) in line.points.windows(2).enumerate() {
+            if screen.is_none_or(|(plane, e)| {
+                let ([d0, h0], [d1, h1]) = (plane[k], plane[k + 1]);
+                e.may_meet([d0 * d0, d1 * d1], [h0, h1])
+            }) && let Some(hit) = self.world.intersect_segment(&w[0], &w[1])
             {
                 let incoming = (w[1] - w[0]).normalize();
                 return Outcome::Surface {
