@@ -11,9 +11,11 @@
 //! Two integrators ([`Integrator`]): fixed-step classical RK4 as in the thesis, and adaptive
 //! Dormand–Prince 5(4) with error control. Layered fields have no smooth gradient; they are
 //! traced exactly, straight within each layer with Snell refraction or total internal
-//! reflection at every interface. A path stops at its length limit, on reaching the ground
-//! plane `y = 0` (when the scene has one), or on leaving the scene bounds; the stopping point
-//! is located within the last step and the path ends exactly there.
+//! reflection at every interface (planes, or shells about a round Earth's centre). A path
+//! stops at its length limit, on reaching the ground (when the scene has one), or on leaving
+//! the scene bounds; the stopping point is located within the last step and the path ends
+//! exactly there. Traced toward a point ([`trace_toward`], as the solver traces each pair
+//! toward its source), a stratified field's path also stops once it has passed it.
 //!
 //! # References
 //! - M. Ament, C. Bergmann, D. Weiskopf, "Refractive radiative transfer equation", ACM TOG
@@ -121,7 +123,7 @@ impl<T: Real> PathSample<T> {
 pub enum Stop {
     /// Reached its length limit.
     Length,
-    /// Hit the ground plane.
+    /// Hit the ground (the plane, or the sphere).
     Ground,
     /// Left the scene bounds.
     Bounds,
