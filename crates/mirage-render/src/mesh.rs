@@ -76,7 +76,7 @@ pub fn srgb_to_linear(v: u8) -> f32 {
 /// A surface's look: linear base colour, times the texture where there is one, and glTF's
 /// metallic–roughness parameters. A `roughness` of 1 (the generated meshes', OBJ's) is
 /// matte: diffuse only; below it the surface has a GGX highlight of the sun and reflects
-/// the sky ([`crate::materials::shade`]).
+/// the sky ([`crate::world::World::surface_color`], with [`crate::materials::ggx`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub base_color: [f32; 3],
