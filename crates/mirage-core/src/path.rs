@@ -184,16 +184,24 @@ pub enum TraceError {
 
 /// A ray equation in some state: its rate, and the path sample a state stands for.
 ///
-/// Two systems share one integrator: [`Free`], the full 3D state `(x, v)`, and [`Planar`],
-/// the reduced state of a stratified field.
+/// Three systems share one integrator: [`Free`], the full 3D state `(x, v)`, [`Planar`],
+/// the reduced state of a stratified field, and [`Radial`], that of a spherically
+/// stratified one.
 trait System<T: Real, const N: usize> {
     /// `dy/ds` and `n` at `y`.
     fn rate(&self, y: &SVector<T, N>) -> (SVector<T, N>, T);
     fn sample(&self, s_m: f64, y: &SVector<T, N>, n: T) -> PathSample<T>;
-    /// A lower bound on the squared distance to `target` of every point the path reaches
-    /// from state `y` on, where the system has one: the reduced systems move monotonically
-    /// along their plane, so once past the target they only draw away from it.
-    fn beyond(&self, _y: &SVector<T, N>, _target: &Vector3<f64>) -> Option<f64> {
+    /// What [`System::beyond`] reads of a target, found once per path.
+    type Aim;
+    /// `target` as [`System::beyond`] reads it, where the system bounds the distance to it:
+    /// the reduced systems move monotonically along their plane, so once past the target
+    /// they only draw away from it.
+    fn aim(&self, _target: &Vector3<f64>) -> Option<Self::Aim> {
+        None
+    }
+    /// Once the path is past the aimed target, a lower bound on the squared distance to it
+    /// of every point the path reaches from state `y` on.
+    fn beyond(&self, _aim: &Self::Aim, _y: &SVector<T, N>) -> Option<f64> {
         None
     }
 }
@@ -205,6 +213,8 @@ struct Free<'a, T> {
 }
 
 impl<T: Real> System<T, 6> for Free<'_, T> {
+    type Aim = ();
+
     fn rate(&self, y: &SVector<T, 6>) -> (SVector<T, 6>, T) {
         let x = Vector3::new(y[0], y[1], y[2]);
         let v = Vector3::new(y[3], y[4], y[5]);
@@ -256,14 +266,20 @@ impl<T: Real> System<T, 3> for Planar<'_, T> {
         }
     }
 
-    /// `r` only grows (`dr/ds = β/n > 0`), and a point at `r` is at least `r − r_t` from the
-    /// target along `ê` and its offset `ℓ` across the plane.
-    fn beyond(&self, y: &SVector<T, 3>, target: &Vector3<f64>) -> Option<f64> {
+    /// The target's distance `r_t` along `ê` and its squared offset `ℓ²` across the plane.
+    type Aim = (f64, f64);
+
+    fn aim(&self, target: &Vector3<f64>) -> Option<(f64, f64)> {
         let rel = target - self.origin;
         let r_t = rel.x * self.e.x + rel.z * self.e.z;
+        Some((r_t, (rel.x * rel.x + rel.z * rel.z - r_t * r_t).max(0.0)))
+    }
+
+    /// `r` only grows (`dr/ds = β/n > 0`), and a point at `r` is at least `r − r_t` from the
+    /// target along `ê`, besides `ℓ` across the plane.
+    fn beyond(&self, &(r_t, across2): &(f64, f64), y: &SVector<T, 3>) -> Option<f64> {
         let along = y[0].val() - r_t;
-        let across2 = rel.x * rel.x + rel.z * rel.z - r_t * r_t;
-        (along > 0.0).then(|| along * along + across2.max(0.0))
+        (along > 0.0).then_some(along * along + across2)
     }
 }
 
@@ -319,24 +335,32 @@ impl<T: Real> System<T, 3> for Radial<'_, T> {
         }
     }
 
-    /// `φ` only grows (`dφ/ds = L/(n ρ²) > 0`). The target's in-plane part is at angle `φ_t`
-    /// and distance `ρ_t` from the centre: a point at angle `φ > φ_t` is at least
-    /// `ρ_t·sin(φ − φ_t)` from it in the plane, or `ρ_t` once `φ − φ_t > π/2`, besides its
-    /// offset across the plane. With the target at `(a, b)` along (up, `ê`),
-    /// `ρ_t·sin(φ − φ_t) = a sin φ − b cos φ` and `ρ_t·cos(φ − φ_t) = a cos φ + b sin φ`.
-    fn beyond(&self, y: &SVector<T, 3>, target: &Vector3<f64>) -> Option<f64> {
+    /// The target from the centre: its parts `(a, b)` along (up, `ê`), `ρ_t² = a² + b²`,
+    /// and its squared offset across the plane.
+    type Aim = [f64; 4];
+
+    fn aim(&self, target: &Vector3<f64>) -> Option<[f64; 4]> {
         let centre = self.origin - self.up * (self.radius_m + self.h0);
         let q = target - centre;
         let (a, b) = (q.dot(&self.up), q.dot(&self.e));
+        let rho2 = a * a + b * b;
+        Some([a, b, rho2, (q.norm_squared() - rho2).max(0.0)])
+    }
+
+    /// `φ` only grows (`dφ/ds = L/(n ρ²) > 0`). The target's in-plane part is at angle `φ_t`
+    /// and distance `ρ_t` from the centre: a point at angle `φ > φ_t` is at least
+    /// `ρ_t·sin(φ − φ_t)` from it in the plane, or `ρ_t` once `φ − φ_t > π/2`, besides its
+    /// offset across the plane; `ρ_t·sin(φ − φ_t) = a sin φ − b cos φ` and
+    /// `ρ_t·cos(φ − φ_t) = a cos φ + b sin φ`.
+    fn beyond(&self, &[a, b, rho2, across2]: &[f64; 4], y: &SVector<T, 3>) -> Option<f64> {
         let (sin, cos) = y[0].val().sin_cos();
         let ahead = a * sin - b * cos;
-        let rho2 = a * a + b * b;
         let in_plane = if a * cos + b * sin > 0.0 {
             ahead * ahead
         } else {
             rho2
         };
-        (ahead > 0.0).then(|| in_plane + (q.norm_squared() - rho2).max(0.0))
+        (ahead > 0.0).then_some(in_plane + across2)
     }
 }
 
@@ -430,7 +454,7 @@ fn trace_with<T: Real>(
                 _ => {
                     let v0 = cst3::<T>(&d) * n0;
                     let y0 = SVector::from([x0.x, x0.y, x0.z, v0.x, v0.y, v0.z]);
-                    integrate(&Free { field, p }, y0, n0, settings, &field.earth, None)
+                    integrate(&Free { field, p }, y0, n0, settings, &field.earth, target)
                 }
             }
         }
@@ -595,8 +619,13 @@ fn integrate<T: Real, const N: usize>(
 ) -> Result<LightPath<T>, TraceError> {
     let mut s = 0.0;
     let mut samples = vec![system.sample(0.0, &y, n0)];
-    // The squared distance to `target` of the nearest sample so far.
-    let near = |x: &PathSample<T>| target.map_or(f64::INFINITY, |t| (re3(&x.x) - t).norm_squared());
+    // The target where the system bounds the distance to it, and the squared distance to
+    // it of the nearest sample so far.
+    let aim = target.and_then(|t| Some((t, system.aim(t)?)));
+    let near = |x: &PathSample<T>| {
+        aim.as_ref()
+            .map_or(f64::INFINITY, |(t, _)| (re3(&x.x) - *t).norm_squared())
+    };
     let mut nearest = near(&samples[0]);
     let (mut h, max_step, max_steps) = match settings.integrator {
         Integrator::Rk4 { step_m, max_steps } => (step_m, step_m, max_steps),
@@ -665,8 +694,8 @@ fn integrate<T: Real, const N: usize>(
         s += hs;
         y = y1;
         k1 = k_next;
-        if let Some(t) = target
-            && system.beyond(&y, t).is_some_and(|bound| bound > nearest)
+        if let Some((_, a)) = &aim
+            && system.beyond(a, &y).is_some_and(|bound| bound > nearest)
         {
             return Ok(LightPath {
                 samples,
