@@ -521,12 +521,13 @@ impl<'a> Renderer<'a> {
             _ => None,
         };
         // Only where paths walk several chords does the test pay for itself: a straight ray's
-        // one chord is cheaper to query than to screen.
-        let planar = matches!(rays, Rays::Table(_)) && shimmer.is_none();
-        let azimuths = (planar && !world.mesh.triangles.is_empty()).then(|| {
-            let frame = Upright::of(&field.earth, &camera.position());
-            Azimuths::of(world, &frame, 1.0 / camera.focal_px())
-        });
+        // one chord is cheaper to query than to screen. The bins turn about the table's frame.
+        let azimuths = match &rays {
+            Rays::Table(table) if shimmer.is_none() && !world.mesh.triangles.is_empty() => {
+                Some(Azimuths::of(world, &table.frame, 1.0 / camera.focal_px()))
+            }
+            _ => None,
+        };
         Renderer {
             world,
             field,
