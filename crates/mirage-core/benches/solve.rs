@@ -120,7 +120,7 @@ fn bench_trace(c: &mut Criterion) {
         let pd: Vec<Dual> = params
             .iter()
             .enumerate()
-            .map(|(i, &v)| Dual::from_re(v).derivative(i))
+            .map(|(i, &v)| Dual::constant(v).derivative(i))
             .collect();
         group.bench_function(format!("{label}/dual8"), |b| {
             b.iter(|| {
@@ -192,7 +192,7 @@ fn bench_long_path(c: &mut Criterion) {
         let dual: Vec<Dual> = params
             .iter()
             .enumerate()
-            .map(|(i, &v)| Dual::from_re(v).derivative(i.min(7)))
+            .map(|(i, &v)| Dual::constant(v).derivative(i.min(7)))
             .collect();
         group.bench_function(format!("{label}/dual8tol1e-8"), |b| {
             b.iter(|| trace::<Dual>(field, black_box(&dual), &o, &d, &settings(1e-8)))

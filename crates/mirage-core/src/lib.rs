@@ -19,6 +19,7 @@
 //! - [`path`]: [`path::trace`], the ray equation by RK4 or Dormand–Prince 5(4) — in stratified
 //!   fields on the reduced state of the ray's vertical plane (`n·cos e` conserved) — Snell
 //!   tracing for layers, into a [`path::LightPath`].
+//! - [`jet`]: [`jet::Jet`], the fixed-size dual number the solver differentiates paths in.
 //! - [`pairs`]: [`pairs::PointPair`] and the distance of Eq. 4.1.
 //! - [`solver`]: [`solver::Problem`] and the stepwise solvers: Levenberg–Marquardt under the
 //!   multi-start global strategy ([`solver::Global`]), BOBYQA.
@@ -67,8 +68,10 @@
 //! ```
 //!
 //! # Crates
-//! `nalgebra` (small vectors and the LM linear solves), `num-dual` (forward-mode dual numbers
-//! for exact path derivatives), `bobyqa` (a maintained pure-Rust port of PRIMA's BOBYQA),
+//! `nalgebra` (small vectors and the LM linear solves), `num-dual` (the dual-number trait
+//! the physics is written against, and nested duals for height slopes; the solver's own
+//! dual vector is [`jet::Jet`], hand-written because num-dual's optional derivative part
+//! made the Jacobian traces 1.7–2× slower), `bobyqa` (a maintained pure-Rust port of PRIMA's BOBYQA),
 //! `toml`/`serde` (scene files with spans for error locations), `csv` (profiles), `thiserror`,
 //! `rayon` (the global strategy's parallel runs and start screening), `sobol` (Joe–Kuo
 //! direction numbers for the generated starts), `imagesize` (a plate's size from its file's header, without decoding it), `rand`/`rand_pcg` (the suite's reproducible
@@ -81,6 +84,7 @@ pub mod camera;
 pub mod diagnostics;
 pub mod earth;
 pub mod field;
+pub mod jet;
 pub mod pairs;
 pub mod path;
 pub mod plate;

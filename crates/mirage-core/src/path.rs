@@ -974,7 +974,7 @@ mod tests {
         let pd: Vec<Dual> = p
             .iter()
             .enumerate()
-            .map(|(k, &v)| Dual::from_re(v).derivative(k))
+            .map(|(k, &v)| Dual::constant(v).derivative(k))
             .collect();
         let o = Vector3::new(0.0, 2.0, 0.0);
         let d = Vector3::new(0.1, 0.0008, 1.0);
@@ -1185,7 +1185,7 @@ mod tests {
         let dual: Vec<crate::real::Dual> = p
             .iter()
             .enumerate()
-            .map(|(k, &v)| crate::real::Dual::from_re(v).derivative(k))
+            .map(|(k, &v)| crate::real::Dual::constant(v).derivative(k))
             .collect();
         let path = trace::<crate::real::Dual>(&field, &dual, &o, &steep, &settings).unwrap();
         let real = trace::<f64>(&field, &p, &o, &steep, &settings).unwrap();
@@ -1209,9 +1209,7 @@ mod tests {
             lo[k] -= eps;
             let fd = (end(&hi) - end(&lo)) / (2.0 * eps);
             for c in 0..3 {
-                let exact = path.samples[2].x[c]
-                    .eps
-                    .unwrap_generic(nalgebra::Const::<{ crate::real::MAX_FREE }>, nalgebra::U1)[k];
+                let exact = path.samples[2].x[c].eps[k];
                 assert!(
                     (exact - fd[c]).abs() <= 1e-5 * fd[c].abs().max(1.0),
                     "d x{c}/d n{k}: {exact} vs {fd:?}"

@@ -1,19 +1,20 @@
 //! The scalar type every physics function is generic over.
 //!
 //! Fields and the integrator are written once for a [`Real`]: plain `f64` when only values are
-//! needed (rendering, BOBYQA), or a forward-mode dual number [`Dual`] from `num-dual` when the
+//! needed (rendering, BOBYQA), or a forward-mode dual number [`Dual`] (a [`Jet`]) when the
 //! Levenberg–Marquardt solver needs exact derivatives of a light path with respect to the field
 //! parameters. Step sizes and stopping decisions are always taken on the real part, so a dual
 //! trace differentiates the same discrete path that a plain trace computes.
 
+pub use crate::jet::Jet;
 use nalgebra::Vector3;
-use num_dual::{DualNum, DualSVec64};
+use num_dual::DualNum;
 
 /// Most free parameters one solve can differentiate at once.
 pub const MAX_FREE: usize = 8;
 
 /// A value with the derivatives with respect to up to [`MAX_FREE`] free parameters.
-pub type Dual = DualSVec64<MAX_FREE>;
+pub type Dual = Jet<MAX_FREE>;
 
 /// A scalar the physics can be evaluated in: `f64` or [`Dual`].
 pub trait Real:
@@ -95,11 +96,7 @@ mod tests {
             assert!(s.is_finite());
             assert!((s + sigmoid(-z) - 1.0).abs() < 1e-15);
         }
-        let d = sigmoid(Dual::from_re(-800.0).derivative(0));
-        assert!(
-            d.eps
-                .unwrap_generic(nalgebra::Const::<MAX_FREE>, nalgebra::U1)[0]
-                .is_finite()
-        );
+        let d = sigmoid(Dual::constant(-800.0).derivative(0));
+        assert!(d.eps[0].is_finite());
     }
 }

@@ -287,7 +287,6 @@ impl IndexField {
 pub(crate) mod tests {
     use super::*;
     use crate::real::{Dual, MAX_FREE};
-    use nalgebra::{Const, U1};
 
     /// Central difference of `n` along each axis, compared with the analytic gradient.
     pub fn check_gradient(field: &IndexField, p: &[f64], points: &[Vector3<f64>]) {
@@ -319,13 +318,13 @@ pub(crate) mod tests {
                     .iter()
                     .enumerate()
                     .map(|(i, &v)| match block.iter().position(|&j| j == i) {
-                        Some(k) => Dual::from_re(v).derivative(k),
-                        None => Dual::from_re(v),
+                        Some(k) => Dual::constant(v).derivative(k),
+                        None => Dual::constant(v),
                     })
                     .collect();
-                let xd = x.map(Dual::from_re);
+                let xd = x.map(Dual::constant);
                 let n = field.index(&pd, &xd);
-                let eps = n.eps.unwrap_generic(Const::<MAX_FREE>, U1);
+                let eps = n.eps;
                 for (k, &i) in block.iter().enumerate() {
                     let h = 1e-4 * p[i].abs().max(1e-3);
                     let mut a = p.to_vec();

@@ -30,7 +30,7 @@ use crate::field::{FieldError, IndexField};
 use crate::pairs::{Closest, PointPair, closest_point};
 use crate::path::{Integrator, LightPath, TraceError, TraceSettings, trace, trace_toward};
 use crate::real::{Dual, MAX_FREE, Real};
-use nalgebra::{Const, DMatrix, DVector, Matrix3, U1, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Which solver.
@@ -492,7 +492,7 @@ impl Problem {
         let ud: Vec<Dual> = u
             .iter()
             .enumerate()
-            .map(|(k, &v)| Dual::from_re(v).derivative(k))
+            .map(|(k, &v)| Dual::constant(v).derivative(k))
             .collect();
         // The same field as `p` (amplitudes may come back in another, equivalent scaling).
         let pd = self.effective(&ud, p);
@@ -512,9 +512,8 @@ impl Problem {
             }
             let mut d = Matrix3xN::zeros(nf);
             for a in 0..3 {
-                let eps = c.point[a].eps.unwrap_generic(Const::<MAX_FREE>, U1);
                 for k in 0..nf {
-                    d[(a, k)] = eps[k];
+                    d[(a, k)] = c.point[a].eps[k];
                 }
             }
             jac.view_mut((3 * i, 0), (3, nf)).copy_from(&(proj * d));
