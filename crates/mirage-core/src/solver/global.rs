@@ -8,7 +8,8 @@
 //!    drawn from the start box ([`Problem::start_point`]: the free variables' bounds in
 //!    the solver's coordinates — logarithmic widths, layer amplitudes spread over their
 //!    decades, layer heights where the paths are), each is scored by one value-only trace
-//!    of every pair (in parallel), and the best-scored become the starts. After
+//!    of every pair (in parallel; a point already worse than the [`KEEP`]-th best after
+//!    some of its pairs is not traced further), and the best-scored become the starts. After
 //!    [`WIDEN_AFTER`] of them have failed, [`WIDEN`] more points per remaining start join
 //!    the screened pool, once.
 //! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
@@ -53,6 +54,12 @@ pub const BATCH: usize = 4;
 
 /// Sobol points screened per generated start.
 const SCREEN: usize = 4;
+
+/// Screened points scored together, against the [`KEEP`]-th best score of those before.
+const SCREEN_CHUNK: usize = 32;
+/// Screened points scored in full; a point whose partial score (its pairs' squared distances
+/// summed in turn) already passes the `KEEP`-th best stops there, and queues behind them.
+const KEEP: usize = 16;
 
 /// Generated starts that may fail before the screening widens, once, by [`WIDEN`] further
 /// points per remaining start: a scene whose best-screened starts all fail is a hard one,
@@ -194,16 +201,26 @@ impl Global {
             .collect();
         self.drawn += candidates.len();
         let search = &self.search;
-        let scored: Vec<(f64, usize, Vec<f64>)> = candidates
-            .into_par_iter()
-            .enumerate()
-            .filter_map(|(k, p)| {
-                search.check_start(&p).ok()?;
-                let d = search.distances(&p).ok()?;
-                Some((d.iter().map(|x| x * x).sum::<f64>(), first + k, p))
-            })
-            .collect();
-        self.queue.extend(scored);
+        for (c, chunk) in candidates.chunks(SCREEN_CHUNK).enumerate() {
+            // The score to beat: the KEEP-th best so far. Fixed per chunk, so the scores, and
+            // the order of the starts, do not depend on the number of cores.
+            let mut scores: Vec<f64> = self.queue.iter().map(|q| q.0).collect();
+            let cap = if scores.len() < KEEP {
+                f64::INFINITY
+            } else {
+                *scores.select_nth_unstable_by(KEEP - 1, f64::total_cmp).1
+            };
+            let scored: Vec<(f64, usize, Vec<f64>)> = chunk
+                .par_iter()
+                .enumerate()
+                .filter_map(|(k, p)| {
+                    search.check_start(p).ok()?;
+                    let score = search.cost_within(p, cap).ok()?;
+                    Some((score, first + c * SCREEN_CHUNK + k, p.clone()))
+                })
+                .collect();
+            self.queue.extend(scored);
+        }
         self.queue
             .sort_by(|a, b| b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)));
     }

@@ -190,8 +190,8 @@ impl Solver for Lm {
         let improves = self
             .problem
             .check_start(&p_new)
-            .and_then(|()| self.problem.residual_vector(&p_new))
-            .is_ok_and(|r| r.norm_squared() < old);
+            .and_then(|()| self.problem.cost_within(&p_new, old))
+            .is_ok_and(|c| c < old);
         if improves {
             self.state.evaluations += 1;
         }

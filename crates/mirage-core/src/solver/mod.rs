@@ -280,7 +280,16 @@ impl Problem {
     /// Serial on purpose: a path takes ~0.1 ms, and handing the pairs to a thread pool was
     /// measured slower than tracing them in turn on the two-core machine.
     pub fn closest_points<T: Real>(&self, p: &[T]) -> Result<Vec<Closest<T>>, SolveError> {
-        (0..self.pairs.len())
+        self.closest_points_of(p, 0..self.pairs.len())
+    }
+
+    /// [`Problem::closest_points`] of the pairs in `which`.
+    fn closest_points_of<T: Real>(
+        &self,
+        p: &[T],
+        which: std::ops::Range<usize>,
+    ) -> Result<Vec<Closest<T>>, SolveError> {
+        which
             .map(|i| {
                 let (pair, source) = (&self.pairs[i], self.pairs[i].source());
                 let dir = pair.destination() - self.camera;
@@ -306,6 +315,22 @@ impl Problem {
             .zip(&self.pairs)
             .map(|(c, pair)| c.distance(&pair.source()))
             .collect())
+    }
+
+    /// `Σ dist²` over the pairs, traced in turn, but only until the sum passes `cap`: then
+    /// that partial sum (over `cap`) is returned and the remaining pairs are not traced. A
+    /// trial step or a screened start that is already worse than what it competes with
+    /// need not be traced to the end.
+    pub fn cost_within(&self, p: &[f64], cap: f64) -> Result<f64, SolveError> {
+        let mut sum = 0.0;
+        for i in 0..self.pairs.len() {
+            let d = self.closest_points_of(p, i..i + 1)?[0].distance(&self.pairs[i].source());
+            sum += d * d;
+            if sum > cap {
+                break;
+            }
+        }
+        Ok(sum)
     }
 
     /// Residual vectors (closest point minus source, 3 per pair), values only.
@@ -648,6 +673,28 @@ mod tests {
 
     fn superior_truth() -> Vec<f64> {
         vec![1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4]
+    }
+
+    #[test]
+    fn cost_within_stops_at_the_first_pair_that_passes_the_cap() {
+        let problem = synthetic(
+            &superior_truth(),
+            &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0], [0.0, 6.0, 2000.0]],
+        );
+        let p = problem.field.default_params();
+        let d = problem.distances(&p).unwrap();
+        let sq: Vec<f64> = d.iter().map(|x| x * x).collect();
+        let full: f64 = sq.iter().sum();
+        assert!(sq.iter().all(|&x| x > 0.0), "{d:?}");
+        assert_eq!(problem.cost_within(&p, f64::INFINITY).unwrap(), full);
+        assert_eq!(problem.cost_within(&p, full).unwrap(), full);
+        // Under the first pair's own share the sum stops there; between the first two
+        // pairs' shares, after the second.
+        assert_eq!(problem.cost_within(&p, 0.5 * sq[0]).unwrap(), sq[0]);
+        assert_eq!(
+            problem.cost_within(&p, sq[0] + 0.5 * sq[1]).unwrap(),
+            sq[0] + sq[1]
+        );
     }
 
     #[test]
