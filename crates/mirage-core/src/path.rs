@@ -24,7 +24,7 @@
 //!   Math. 6(1), 1980.
 
 use crate::earth::Earth;
-use crate::field::IndexField;
+use crate::field::{IndexField, Prepared};
 use crate::real::{Real, cst3, re3};
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -207,9 +207,8 @@ trait System<T: Real, const N: usize> {
 }
 
 /// The ray equation (thesis §4.2) in 3D: `y = (x, v)`, `dy/ds = (v/n, ∇n)`.
-struct Free<'a, T> {
-    field: &'a IndexField,
-    p: &'a [T],
+struct Free<'a, T: Real> {
+    field: Prepared<'a, T>,
 }
 
 impl<T: Real> System<T, 6> for Free<'_, T> {
@@ -218,7 +217,7 @@ impl<T: Real> System<T, 6> for Free<'_, T> {
     fn rate(&self, y: &SVector<T, 6>) -> (SVector<T, 6>, T) {
         let x = Vector3::new(y[0], y[1], y[2]);
         let v = Vector3::new(y[3], y[4], y[5]);
-        let (n, g) = self.field.index_and_gradient(self.p, &x);
+        let (n, g) = self.field.index_and_gradient(&x);
         let dx = v / n;
         (SVector::from([dx.x, dx.y, dx.z, g.x, g.y, g.z]), n)
     }
@@ -241,9 +240,8 @@ impl<T: Real> System<T, 6> for Free<'_, T> {
 /// distance from the origin, height and the vertical part of `v`, with
 /// `dr/ds = β/n`, `dh/ds = w/n`, `dw/ds = dn/dh` — half the 3D state, one altitude lookup
 /// per stage and no 3D gradient.
-struct Planar<'a, T> {
-    field: &'a IndexField,
-    p: &'a [T],
+struct Planar<'a, T: Real> {
+    field: Prepared<'a, T>,
     origin: Vector3<f64>,
     e: Vector3<f64>,
     beta: T,
@@ -251,7 +249,7 @@ struct Planar<'a, T> {
 
 impl<T: Real> System<T, 3> for Planar<'_, T> {
     fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
-        let (n, dndh) = self.field.altitude_index(self.p, y[1]);
+        let (n, dndh) = self.field.altitude_index(y[1]);
         let inv = n.recip();
         (SVector::from([self.beta * inv, y[2] * inv, dndh]), n)
     }
@@ -290,9 +288,8 @@ impl<T: Real> System<T, 3> for Planar<'_, T> {
 /// is `y = (φ, h, w)`: the central angle from the origin, the altitude and the radial part of
 /// `v`, with `dφ/ds = L/(n ρ²)`, `dh/ds = w/n`, `dw/ds = dn/dh + L²/(n ρ³)` — the altitude
 /// as a state keeps the millimetres that `ρ` would lose.
-struct Radial<'a, T> {
-    field: &'a IndexField,
-    p: &'a [T],
+struct Radial<'a, T: Real> {
+    field: Prepared<'a, T>,
     origin: Vector3<f64>,
     /// The origin's altitude.
     h0: f64,
@@ -305,7 +302,7 @@ struct Radial<'a, T> {
 
 impl<T: Real> System<T, 3> for Radial<'_, T> {
     fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
-        let (n, dndh) = self.field.altitude_index(self.p, y[1]);
+        let (n, dndh) = self.field.altitude_index(y[1]);
         let inv = n.recip();
         let inv_rho = (y[1] + self.radius_m).recip();
         let spin = self.l * inv * inv_rho * inv_rho;
@@ -427,8 +424,7 @@ fn trace_with<T: Real>(
             ) {
                 (true, Some(e), Earth::Flat) => {
                     let system = Planar {
-                        field,
-                        p,
+                        field: field.prepare(p),
                         origin: *origin,
                         e,
                         beta: n0 * across.norm(),
@@ -439,8 +435,7 @@ fn trace_with<T: Real>(
                 (true, Some(e), Earth::Sphere { radius_m }) => {
                     let h0 = field.earth.altitude(origin);
                     let system = Radial {
-                        field,
-                        p,
+                        field: field.prepare(p),
                         origin: *origin,
                         h0,
                         radius_m,
@@ -454,7 +449,10 @@ fn trace_with<T: Real>(
                 _ => {
                     let v0 = cst3::<T>(&d) * n0;
                     let y0 = SVector::from([x0.x, x0.y, x0.z, v0.x, v0.y, v0.z]);
-                    integrate(&Free { field, p }, y0, n0, settings, &field.earth, target)
+                    let system = Free {
+                        field: field.prepare(p),
+                    };
+                    integrate(&system, y0, n0, settings, &field.earth, target)
                 }
             }
         }

@@ -25,28 +25,49 @@ pub(super) fn specs() -> Vec<ParamSpec> {
     ]
 }
 
-/// `f_logistic(L, k, x0, x)` and its derivative in `x`, given `1/k` (one reciprocal in place
-/// of two divisions: this runs six times per integrator step).
-fn f_logistic<T: Real>(l: T, inv_k: T, x0: T, x: T) -> (T, T) {
-    let s = sigmoid((x - x0) * inv_k);
-    let ls = l * s;
-    (ls, ls * (T::one() - s) * inv_k)
+/// The three layers of Eq. 4.3 with what does not depend on `h` worked out once per path:
+/// each layer's amplitude `k_s·n_j/Σ|n|` and reciprocal width. A path evaluates the model at
+/// six stages per integrator step; the four divisions this saves were a quarter of each.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Layers<T> {
+    amplitude: [T; 3],
+    inv_width: [T; 3],
+    h_ciso: T,
 }
 
-/// `n(h)` and `dn/dh`, Eq. 4.3.
-pub(super) fn index<T: Real>(p: &[T], h: T) -> (T, T) {
+/// [`Layers`] of the parameters `p` (Eq. 4.3's order).
+pub(super) fn layers<T: Real>(p: &[T]) -> Layers<T> {
     let [n_bg, n_inv, n_hs, h_ciso, a_bg, a_inv, a_hs, k_s] =
         [p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]];
     let norm = n_bg.abs() + n_inv.abs() + n_hs.abs();
-    if norm.val() == 0.0 {
-        // Every term is zero as well: the field is the baseline.
-        return (T::one(), T::zero());
+    // All amplitudes zero: every term is zero as well, and the field is the baseline.
+    let k = if norm.val() == 0.0 {
+        T::zero()
+    } else {
+        k_s / norm
+    };
+    Layers {
+        amplitude: [n_bg * k, n_inv * k, n_hs * k],
+        inv_width: [a_bg.recip(), -a_inv.recip(), a_hs.recip()],
+        h_ciso,
     }
-    let (bg, dbg) = f_logistic(n_bg, a_bg.recip(), T::zero(), h);
-    let (inv, dinv) = f_logistic(n_inv, -a_inv.recip(), h_ciso, h);
-    let (hs, dhs) = f_logistic(n_hs, a_hs.recip(), T::zero(), h);
-    let k = k_s / norm;
-    (k * (bg + inv + hs) + T::one(), k * (dbg + dinv + dhs))
+}
+
+impl<T: Real> Layers<T> {
+    /// `n(h)` and `dn/dh`, Eq. 4.3: each layer is `L·s` with `s` the logistic sigmoid of
+    /// `(h − x0)/k`, whose slope is `L·s·(1 − s)/k`.
+    pub(super) fn index(&self, h: T) -> (T, T) {
+        let layer = |j: usize, x0: T| {
+            let s = sigmoid((h - x0) * self.inv_width[j]);
+            let ls = self.amplitude[j] * s;
+            (ls, ls * (T::one() - s) * self.inv_width[j])
+        };
+        let (bg, dbg) = layer(0, T::zero());
+        let (inv, dinv) = layer(1, self.h_ciso);
+        let (hs, dhs) = layer(2, T::zero());
+        let (sum, dndh) = (bg + inv + hs, dbg + dinv + dhs);
+        (sum + T::one(), dndh)
+    }
 }
 
 pub(super) fn validate(p: &[f64]) -> Result<(), FieldError> {
@@ -75,7 +96,7 @@ mod tests {
             let expected = 2.5e-4 / (1.5 + 0.7 + 0.4)
                 * (f(1.5, 80.0, 0.0) + f(0.7, -2.0, 12.0) + f(0.4, 0.5, 0.0))
                 + 1.0;
-            let (n, _) = index(&p, h);
+            let (n, _) = layers(&p).index(h);
             assert!((n - expected).abs() < 1e-15, "h={h}: {n} vs {expected}");
         }
     }
@@ -91,6 +112,6 @@ mod tests {
     #[test]
     fn all_zero_amplitudes_give_the_baseline() {
         let p = [0.0, 0.0, 0.0, 12.0, 80.0, 2.0, 0.5, 2.5e-4];
-        assert_eq!(index(&p, 3.0), (1.0, 0.0));
+        assert_eq!(layers(&p).index(3.0), (1.0, 0.0));
     }
 }

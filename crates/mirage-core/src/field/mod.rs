@@ -209,38 +209,23 @@ impl IndexField {
         self.param_specs().len() - self.bumps.len()
     }
 
+    /// The field with parameters `p`, ready to be evaluated at many points ([`Prepared`]).
+    pub fn prepare<'a, T: Real>(&'a self, p: &'a [T]) -> Prepared<'a, T> {
+        Prepared {
+            field: self,
+            p,
+            logistic: matches!(self.model, Model::Logistic).then(|| logistic::layers(p)),
+        }
+    }
+
     /// `n(h)` and `dn/dh` of the altitude model alone.
     pub fn altitude_index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
-        match &self.model {
-            Model::Logistic => logistic::index(p, h),
-            Model::Apm(a) => a.index(p, h),
-            Model::Profile(pr) => pr.index(h),
-            Model::Layered(l) => (l.index(p, h.val()), T::zero()),
-            Model::Gradient => gradient::index(p, h),
-            Model::Standard(s) => s.index(p, h),
-        }
+        self.prepare(p).altitude_index(h)
     }
 
     /// `n(x)` and `∇n(x)`.
     pub fn index_and_gradient<T: Real>(&self, p: &[T], x: &Vector3<T>) -> (T, Vector3<T>) {
-        let (mut n, dndh) = self.altitude_index(p, self.earth.altitude(x));
-        let mut grad = self.earth.up(x) * dndh;
-        // The bumps' amplitudes close the vector (`param_specs` order); counting them from the
-        // end keeps this per-evaluation path free of the allocating `param_specs`.
-        let first = p.len() - self.bumps.len();
-        for (b, amp) in self.bumps.iter().zip(&p[first..]) {
-            let (dn, g) = b.index_and_gradient(*amp, x);
-            n += dn;
-            grad += g;
-        }
-        if let Some(t) = &self.turbulence {
-            // Evaluated on the real position: no parameter enters it, and the solver never
-            // sees it (it works on `mean`).
-            let (dn, g) = t.delta_n(&self.earth, &re3(x));
-            n += T::cst(dn);
-            grad += g.map(T::cst);
-        }
-        (n, grad)
+        self.prepare(p).index_and_gradient(x)
     }
 
     /// `T(h)` (K) where the model has a temperature (APM, the standard atmosphere).
@@ -280,6 +265,54 @@ impl IndexField {
             Model::Standard(s) => s.validate(p, h_lo, h_hi),
             Model::Profile(_) | Model::Layered(_) => Ok(()),
         }
+    }
+}
+
+/// A field with its parameters, in the form its model evaluates fastest: what does not
+/// depend on the position (the logistic model's amplitudes and reciprocal widths) is worked
+/// out once, not at each of a path's thousands of evaluations.
+pub struct Prepared<'a, T: Real> {
+    field: &'a IndexField,
+    p: &'a [T],
+    logistic: Option<logistic::Layers<T>>,
+}
+
+impl<T: Real> Prepared<'_, T> {
+    /// `n(h)` and `dn/dh` of the altitude model alone.
+    pub fn altitude_index(&self, h: T) -> (T, T) {
+        let p = self.p;
+        match (&self.logistic, &self.field.model) {
+            (Some(layers), _) => layers.index(h),
+            (None, Model::Logistic) => logistic::layers(p).index(h),
+            (None, Model::Apm(a)) => a.index(p, h),
+            (None, Model::Profile(pr)) => pr.index(h),
+            (None, Model::Layered(l)) => (l.index(p, h.val()), T::zero()),
+            (None, Model::Gradient) => gradient::index(p, h),
+            (None, Model::Standard(s)) => s.index(p, h),
+        }
+    }
+
+    /// `n(x)` and `∇n(x)`.
+    pub fn index_and_gradient(&self, x: &Vector3<T>) -> (T, Vector3<T>) {
+        let (field, p) = (self.field, self.p);
+        let (mut n, dndh) = self.altitude_index(field.earth.altitude(x));
+        let mut grad = field.earth.up(x) * dndh;
+        // The bumps' amplitudes close the vector (`param_specs` order); counting them from the
+        // end keeps this per-evaluation path free of the allocating `param_specs`.
+        let first = p.len() - field.bumps.len();
+        for (b, amp) in field.bumps.iter().zip(&p[first..]) {
+            let (dn, g) = b.index_and_gradient(*amp, x);
+            n += dn;
+            grad += g;
+        }
+        if let Some(t) = &field.turbulence {
+            // Evaluated on the real position: no parameter enters it, and the solver never
+            // sees it (it works on `mean`).
+            let (dn, g) = t.delta_n(&field.earth, &re3(x));
+            n += T::cst(dn);
+            grad += g.map(T::cst);
+        }
+        (n, grad)
     }
 }
 
