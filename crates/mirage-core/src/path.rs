@@ -616,7 +616,8 @@ fn integrate<T: Real, const N: usize>(
     target: Option<&Vector3<f64>>,
 ) -> Result<LightPath<T>, TraceError> {
     let mut s = 0.0;
-    let mut samples = vec![system.sample(0.0, &y, n0)];
+    let mut samples = Vec::with_capacity(64);
+    samples.push(system.sample(0.0, &y, n0));
     // The target where the system bounds the distance to it, and the squared distance to
     // it of the nearest sample so far.
     let aim = target.and_then(|t| Some((t, system.aim(t)?)));

@@ -76,6 +76,7 @@ pub fn with_height_slope<T: Real>(
 }
 
 /// `1 / (1 + e^(-z))`, without overflow for large `|z|` in either the value or its derivatives.
+#[inline]
 pub fn sigmoid<T: Real>(z: T) -> T {
     if z.val() >= 0.0 {
         (T::one() + (-z).exp()).recip()

@@ -56,6 +56,7 @@ pub(super) fn layers<T: Real>(p: &[T]) -> Layers<T> {
 impl<T: Real> Layers<T> {
     /// `n(h)` and `dn/dh`, Eq. 4.3: each layer is `L·s` with `s` the logistic sigmoid of
     /// `(h − x0)/k`, whose slope is `L·s·(1 − s)/k`.
+    #[inline]
     pub(super) fn index(&self, h: T) -> (T, T) {
         let layer = |j: usize, x0: T| {
             let s = sigmoid((h - x0) * self.inv_width[j]);
