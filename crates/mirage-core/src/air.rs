@@ -101,8 +101,13 @@ pub fn refractivity<R: Real>(light: &Light, t_k: R, p_pa: R, rh: R) -> R {
 fn ciddor<R: Real>(light: &Light, t_k: R, p: R, rh: R) -> R {
     let t = t_k - 273.15;
     // Mole fraction of water vapour, with the enhancement factor f(p, t).
-    let f = p * 3.14e-8 + t * t * 5.6e-7 + 1.000_62;
-    let xv = rh * f * saturation_pressure(t_k) / p;
+    // Dry air (no humidity, free or not) skips the saturation pressure and its powers.
+    let xv = if rh.is_constant_zero() {
+        R::zero()
+    } else {
+        let f = p * 3.14e-8 + t * t * 5.6e-7 + 1.000_62;
+        rh * f * saturation_pressure(t_k) / p
+    };
     let s = (1e3 / light.wavelength_nm).powi(2);
     // Standard dry air (15 °C, 101 325 Pa, 450 ppm CO₂) and standard water vapour (20 °C,
     // 1333 Pa).
@@ -136,7 +141,11 @@ fn edlen<R: Real>(light: &Light, t_k: R, p: R, rh: R) -> R {
     let ns_minus_1 = 1e-8 * (8342.54 + 2_406_147.0 / (130.0 - s) + 15_998.0 / (38.9 - s));
     let x = (p * (t * -0.009_72 + 0.601) * 1e-8 + 1.0) / (t * 0.003_661 + 1.0);
     let ntp_minus_1 = p * x * (ns_minus_1 / 96_095.43);
-    let pv = rh * saturation_pressure(t_k);
+    let pv = if rh.is_constant_zero() {
+        R::zero()
+    } else {
+        rh * saturation_pressure(t_k)
+    };
     ntp_minus_1 - pv * (3.7345 - 0.0401 * s) * 1e-10 * 292.75 / t_k
 }
 

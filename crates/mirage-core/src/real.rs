@@ -16,7 +16,8 @@ pub const MAX_FREE: usize = 8;
 /// A value with the derivatives with respect to up to [`MAX_FREE`] free parameters.
 pub type Dual = Jet<MAX_FREE>;
 
-/// A scalar the physics can be evaluated in: `f64` or [`Dual`].
+/// A scalar the physics can be evaluated in: `f64`, [`Dual`], or num-dual's `Dual` over
+/// either (the height slope of [`with_height_slope`]).
 pub trait Real:
     DualNum<Primitive = f64>
     + Copy
@@ -35,18 +36,27 @@ pub trait Real:
     fn cst(x: f64) -> Self {
         Self::from(x)
     }
+    /// Zero with every derivative zero too: a term it multiplies can be skipped without
+    /// losing a derivative (comparisons look at the value only, so `x == 0` cannot tell).
+    fn is_constant_zero(&self) -> bool;
 }
 
-impl<T> Real for T where
-    T: DualNum<Primitive = f64>
-        + Copy
-        + nalgebra::Scalar
-        + nalgebra::ClosedAddAssign
-        + nalgebra::ClosedSubAssign
-        + nalgebra::ClosedMulAssign
-        + nalgebra::ClosedDivAssign
-        + num_traits::Zero
-{
+impl Real for f64 {
+    fn is_constant_zero(&self) -> bool {
+        *self == 0.0
+    }
+}
+
+impl<const N: usize> Real for Jet<N> {
+    fn is_constant_zero(&self) -> bool {
+        self.re == 0.0 && self.eps.iter().all(|&e| e == 0.0)
+    }
+}
+
+impl<T: Real> Real for num_dual::Dual<T> {
+    fn is_constant_zero(&self) -> bool {
+        self.re.is_constant_zero() && self.eps.is_constant_zero()
+    }
 }
 
 /// The real part of a vector.
@@ -99,5 +109,19 @@ mod tests {
         }
         let d = sigmoid(Dual::constant(-800.0).derivative(0));
         assert!(d.eps[0].is_finite());
+    }
+
+    #[test]
+    fn constant_zero_means_no_derivative_either() {
+        assert!(0.0.is_constant_zero() && !1e-300.is_constant_zero());
+        assert!(Dual::constant(0.0).is_constant_zero());
+        assert!(!Dual::constant(0.0).derivative(3).is_constant_zero());
+        let nested = |re: Dual, eps: Dual| num_dual::Dual::new(re, eps).is_constant_zero();
+        assert!(nested(Dual::constant(0.0), Dual::constant(0.0)));
+        assert!(!nested(Dual::constant(0.0), Dual::constant(1.0)));
+        assert!(!nested(
+            Dual::constant(0.0).derivative(0),
+            Dual::constant(0.0)
+        ));
     }
 }

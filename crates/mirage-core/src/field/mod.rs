@@ -215,6 +215,7 @@ impl IndexField {
             field: self,
             p,
             logistic: matches!(self.model, Model::Logistic).then(|| logistic::layers(p)),
+            standard: matches!(self.model, Model::Standard(_)).then(|| standard::bases(p[0], p[1])),
         }
     }
 
@@ -269,26 +270,29 @@ impl IndexField {
 }
 
 /// A field with its parameters, in the form its model evaluates fastest: what does not
-/// depend on the position (the logistic model's amplitudes and reciprocal widths) is worked
-/// out once, not at each of a path's thousands of evaluations.
+/// depend on the position (the logistic model's amplitudes and reciprocal widths, the
+/// standard atmosphere's layer bases) is worked out once, not at each of a path's thousands
+/// of evaluations.
 pub struct Prepared<'a, T: Real> {
     field: &'a IndexField,
     p: &'a [T],
     logistic: Option<logistic::Layers<T>>,
+    standard: Option<standard::Bases<T>>,
 }
 
 impl<T: Real> Prepared<'_, T> {
     /// `n(h)` and `dn/dh` of the altitude model alone.
     pub fn altitude_index(&self, h: T) -> (T, T) {
         let p = self.p;
-        match (&self.logistic, &self.field.model) {
-            (Some(layers), _) => layers.index(h),
-            (None, Model::Logistic) => logistic::layers(p).index(h),
-            (None, Model::Apm(a)) => a.index(p, h),
-            (None, Model::Profile(pr)) => pr.index(h),
-            (None, Model::Layered(l)) => (l.index(p, h.val()), T::zero()),
-            (None, Model::Gradient) => gradient::index(p, h),
-            (None, Model::Standard(s)) => s.index(p, h),
+        match (&self.field.model, &self.logistic, &self.standard) {
+            (Model::Logistic, Some(layers), _) => layers.index(h),
+            (Model::Logistic, None, _) => logistic::layers(p).index(h),
+            (Model::Standard(s), _, Some(bases)) => s.index_over(bases, p, h),
+            (Model::Standard(s), _, None) => s.index(p, h),
+            (Model::Apm(a), _, _) => a.index(p, h),
+            (Model::Profile(pr), _, _) => pr.index(h),
+            (Model::Layered(l), _, _) => (l.index(p, h.val()), T::zero()),
+            (Model::Gradient, _, _) => gradient::index(p, h),
         }
     }
 

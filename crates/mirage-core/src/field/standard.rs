@@ -17,7 +17,8 @@
 
 use super::{FieldError, ParamSpec};
 use crate::air::{Light, refractivity};
-use crate::real::{Real, sigmoid, with_height_slope};
+use crate::real::{Real, sigmoid};
+use num_dual::Dual;
 
 /// The radius of the geopotential, km (USSA76's `r0`).
 const R0_KM: f64 = 6356.766;
@@ -66,21 +67,40 @@ fn geopotential_km<T: Real>(z: T) -> T {
 /// USSA76 temperature (K) and pressure (Pa) at geometric height `z` (m), its layers shifted
 /// by `t0 − 288.15` and started from `p0` at sea level.
 pub fn ussa76<T: Real>(t0: T, p0: T, z: T) -> (T, T) {
-    let h = geopotential_km(z);
-    let (mut t_b, mut p_b) = (t0, p0);
-    let mut k = 0;
-    // Walk up to the layer holding h, carrying its base temperature and pressure.
-    while k + 1 < LAYERS.len() && h.val() >= LAYERS[k + 1].0 {
-        let (base, lapse) = LAYERS[k];
-        let thick = LAYERS[k + 1].0 - base;
-        let t_top = t_b + lapse * thick;
-        p_b = layer_pressure(p_b, t_b, lapse, T::cst(thick));
-        t_b = t_top;
-        k += 1;
+    bases(t0, p0).at(z)
+}
+
+/// The shifted layers' base temperatures and pressures for one `t0`, `p0`: worked out once
+/// per path, so that an evaluation takes one power (its own layer's) instead of one per
+/// layer below it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Bases<T> {
+    base: [(T, T); LAYERS.len()],
+}
+
+/// [`Bases`] of sea-level temperature `t0` and pressure `p0`.
+pub(super) fn bases<T: Real>(t0: T, p0: T) -> Bases<T> {
+    let mut base = [(t0, p0); LAYERS.len()];
+    for k in 1..LAYERS.len() {
+        let ((b, lapse), (top, _)) = (LAYERS[k - 1], LAYERS[k]);
+        let (t_b, p_b) = base[k - 1];
+        base[k] = (
+            t_b + lapse * (top - b),
+            layer_pressure(p_b, t_b, lapse, T::cst(top - b)),
+        );
     }
-    let (base, lapse) = LAYERS[k];
-    let dh = h - base;
-    (t_b + dh * lapse, layer_pressure(p_b, t_b, lapse, dh))
+    Bases { base }
+}
+
+impl<T: Real> Bases<T> {
+    /// Temperature (K) and pressure (Pa) at geometric height `z` (m).
+    fn at(&self, z: T) -> (T, T) {
+        let h = geopotential_km(z);
+        let k = LAYERS[1..].partition_point(|l| h.val() >= l.0);
+        let ((base, lapse), (t_b, p_b)) = (LAYERS[k], self.base[k]);
+        let dh = h - base;
+        (t_b + dh * lapse, layer_pressure(p_b, t_b, lapse, dh))
+    }
 }
 
 /// The pressure `dh` km above a layer's base (temperature `t_b`, pressure `p_b`).
@@ -101,11 +121,20 @@ impl Standard {
 
     /// `n(h)` and `dn/dh` (exact, through a dual in the height).
     pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
-        let (dn, slope) = with_height_slope(p, h, |q, h| {
-            let (t76, p76) = ussa76(q[0], q[1], h);
-            refractivity(&self.light, t76 + mirage_terms(q, h), p76, q[2])
-        });
-        (dn + 1.0, slope)
+        self.index_over(&bases(p[0], p[1]), p, h)
+    }
+
+    /// [`Standard::index`] over the [`Bases`] of `p`'s `t0_k` and `p0_pa`.
+    pub(super) fn index_over<T: Real>(&self, bases: &Bases<T>, p: &[T], h: T) -> (T, T) {
+        let c = |x: T| Dual::new(x, T::zero());
+        let q: [Dual<T>; 8] = std::array::from_fn(|i| c(p[i]));
+        let lifted = Bases {
+            base: bases.base.map(|(t, pr)| (c(t), c(pr))),
+        };
+        let hd = Dual::new(h, T::one());
+        let (t76, p76) = lifted.at(hd);
+        let dn = refractivity(&self.light, t76 + mirage_terms(&q, hd), p76, q[2]);
+        (dn.re + 1.0, dn.eps)
     }
 
     /// Rejects temperatures below 100 K in `[h_lo, h_hi]` (a lower bound of each term on the
