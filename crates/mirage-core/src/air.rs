@@ -90,64 +90,100 @@ pub fn saturation_pressure<R: Real>(t_k: R) -> R {
 
 /// `n − 1` of air at `t_k` kelvin, `p_pa` pascal and relative humidity `rh` (0–1).
 pub fn refractivity<R: Real>(light: &Light, t_k: R, p_pa: R, rh: R) -> R {
-    match light.formula {
-        IndexFormula::Ciddor => ciddor(light, t_k, p_pa, rh),
-        IndexFormula::Edlen => edlen(light, t_k, p_pa, rh),
-        IndexFormula::GladstoneDale => p_pa / t_k * crate::field::apm::GLADSTONE_DALE_PER_PA_K,
+    light.formula().refractivity(t_k, p_pa, rh)
+}
+
+/// A [`Light`]'s formula with what depends on the light alone (the wavelength's dispersion
+/// terms, the CO₂ correction) worked out once: a path evaluates it thousands of times.
+#[derive(Clone, Copy, Debug)]
+pub struct Formula {
+    light: Light,
+    /// Ciddor: `(k_a, k_v)`, the refractivity per unit density of dry air and of water vapour
+    /// (`r_axs/ρ_axs`, `r_vs/ρ_vs`), and the dry air's molar mass.
+    ciddor: (f64, f64, f64),
+    /// Edlén: `(n_s − 1)/96 095.43` and the water term's dispersion factor.
+    edlen: (f64, f64),
+}
+
+impl Light {
+    /// This light's [`Formula`].
+    pub fn formula(&self) -> Formula {
+        let s = (1e3 / self.wavelength_nm).powi(2);
+        // Ciddor: standard dry air (15 °C, 101 325 Pa, 450 ppm CO₂) and standard water
+        // vapour (20 °C, 1333 Pa).
+        let ras = 1e-8 * (5_792_105.0 / (238.0185 - s) + 167_917.0 / (57.362 - s));
+        let rvs = 1.022e-8 * (295.235 + 2.6422 * s - 0.032_380 * s * s + 0.004_028 * s * s * s);
+        let xc = self.co2_ppm;
+        let ma = 0.028_963_5 + 1.2011e-8 * (xc - 400.0);
+        let raxs = ras * (1.0 + 5.34e-7 * (xc - 450.0));
+        let za = 0.999_592_211_5;
+        let rho_axs = 101_325.0 * ma / (za * R_GAS * 288.15);
+        let rho_vs = 0.009_859_38;
+        let ns_minus_1 = 1e-8 * (8342.54 + 2_406_147.0 / (130.0 - s) + 15_998.0 / (38.9 - s));
+        Formula {
+            light: *self,
+            ciddor: (raxs / rho_axs, rvs / rho_vs, ma),
+            edlen: (
+                ns_minus_1 / 96_095.43,
+                (3.7345 - 0.0401 * s) * 1e-10 * 292.75,
+            ),
+        }
     }
 }
 
-/// Ciddor 1996, steps as in NIST's Engineering Metrology Toolbox.
-fn ciddor<R: Real>(light: &Light, t_k: R, p: R, rh: R) -> R {
-    let t = t_k - 273.15;
-    // Mole fraction of water vapour, with the enhancement factor f(p, t).
-    // Dry air (no humidity, free or not) skips the saturation pressure and its powers.
-    let xv = if rh.is_constant_zero() {
-        R::zero()
-    } else {
-        let f = p * 3.14e-8 + t * t * 5.6e-7 + 1.000_62;
-        rh * f * saturation_pressure(t_k) / p
-    };
-    let s = (1e3 / light.wavelength_nm).powi(2);
-    // Standard dry air (15 °C, 101 325 Pa, 450 ppm CO₂) and standard water vapour (20 °C,
-    // 1333 Pa).
-    let ras = 1e-8 * (5_792_105.0 / (238.0185 - s) + 167_917.0 / (57.362 - s));
-    let rvs = 1.022e-8 * (295.235 + 2.6422 * s - 0.032_380 * s * s + 0.004_028 * s * s * s);
-    let xc = light.co2_ppm;
-    let ma = 0.028_963_5 + 1.2011e-8 * (xc - 400.0);
-    let raxs = ras * (1.0 + 5.34e-7 * (xc - 450.0));
-    // Compressibility of moist air (BIPM 1981/91).
-    let (a0, a1, a2) = (1.581_23e-6, -2.9331e-8, 1.1043e-10);
-    let (b0, b1, c0, c1) = (5.707e-6, -2.051e-8, 1.9898e-4, -2.376e-6);
-    let (d, e) = (1.83e-11, -0.765e-8);
-    let pt = p / t_k;
-    let zm = R::one()
-        - pt * (t * a1 + t * t * a2 + a0 + (t * b1 + b0) * xv + (t * c1 + c0) * xv * xv)
-        + pt * pt * (xv * xv * e + d);
-    const R_GAS: f64 = 8.314_510;
-    const M_V: f64 = 0.018_015;
-    let za = 0.999_592_211_5;
-    let rho_axs = 101_325.0 * ma / (za * R_GAS * 288.15);
-    let rho_vs = 0.009_859_38;
-    let rho_v = xv * p * M_V / (zm * t_k * R_GAS);
-    let rho_a = (R::one() - xv) * p * ma / (zm * t_k * R_GAS);
-    rho_a / rho_axs * raxs + rho_v / rho_vs * rvs
+impl Formula {
+    /// `n − 1` at `t_k` kelvin, `p_pa` pascal and relative humidity `rh` (0–1).
+    pub fn refractivity<R: Real>(&self, t_k: R, p_pa: R, rh: R) -> R {
+        match self.light.formula {
+            IndexFormula::Ciddor => self.ciddor(t_k, p_pa, rh),
+            IndexFormula::Edlen => self.edlen(t_k, p_pa, rh),
+            IndexFormula::GladstoneDale => p_pa / t_k * crate::field::apm::GLADSTONE_DALE_PER_PA_K,
+        }
+    }
+
+    /// Ciddor 1996, steps as in NIST's Engineering Metrology Toolbox.
+    fn ciddor<R: Real>(&self, t_k: R, p: R, rh: R) -> R {
+        let (k_a, k_v, ma) = self.ciddor;
+        let t = t_k - 273.15;
+        // Mole fraction of water vapour, with the enhancement factor f(p, t); dry air (no
+        // humidity, free or not) skips the saturation pressure and its powers.
+        let xv = if rh.is_constant_zero() {
+            R::zero()
+        } else {
+            let f = p * 3.14e-8 + t * t * 5.6e-7 + 1.000_62;
+            rh * f * saturation_pressure(t_k) / p
+        };
+        // Compressibility of moist air (BIPM 1981/91).
+        let (a0, a1, a2) = (1.581_23e-6, -2.9331e-8, 1.1043e-10);
+        let (b0, b1, c0, c1) = (5.707e-6, -2.051e-8, 1.9898e-4, -2.376e-6);
+        let (d, e) = (1.83e-11, -0.765e-8);
+        let pt = p / t_k;
+        let zm = R::one()
+            - pt * (t * a1 + t * t * a2 + a0 + (t * b1 + b0) * xv + (t * c1 + c0) * xv * xv)
+            + pt * pt * (xv * xv * e + d);
+        // ρ_a = (1 − x_v)·p·M_a/(Z·T·R), ρ_v = x_v·p·M_v/(Z·T·R).
+        let per = pt / (zm * R_GAS);
+        per * ((R::one() - xv) * (ma * k_a) + xv * (M_V * k_v))
+    }
+
+    /// The modified Edlén equation (Birch & Downs), steps as in NIST's toolbox.
+    fn edlen<R: Real>(&self, t_k: R, p: R, rh: R) -> R {
+        let (k_s, k_w) = self.edlen;
+        let t = t_k - 273.15;
+        let x = (p * (t * -0.009_72 + 0.601) * 1e-8 + 1.0) / (t * 0.003_661 + 1.0);
+        let ntp_minus_1 = p * x * k_s;
+        let pv = if rh.is_constant_zero() {
+            R::zero()
+        } else {
+            rh * saturation_pressure(t_k)
+        };
+        ntp_minus_1 - pv * k_w / t_k
+    }
 }
 
-/// The modified Edlén equation (Birch & Downs), steps as in NIST's toolbox.
-fn edlen<R: Real>(light: &Light, t_k: R, p: R, rh: R) -> R {
-    let t = t_k - 273.15;
-    let s = (1e3 / light.wavelength_nm).powi(2);
-    let ns_minus_1 = 1e-8 * (8342.54 + 2_406_147.0 / (130.0 - s) + 15_998.0 / (38.9 - s));
-    let x = (p * (t * -0.009_72 + 0.601) * 1e-8 + 1.0) / (t * 0.003_661 + 1.0);
-    let ntp_minus_1 = p * x * (ns_minus_1 / 96_095.43);
-    let pv = if rh.is_constant_zero() {
-        R::zero()
-    } else {
-        rh * saturation_pressure(t_k)
-    };
-    ntp_minus_1 - pv * (3.7345 - 0.0401 * s) * 1e-10 * 292.75 / t_k
-}
+/// The molar gas constant (J/(mol·K)) and water's molar mass (kg/mol), as Ciddor used them.
+const R_GAS: f64 = 8.314_510;
+const M_V: f64 = 0.018_015;
 
 #[cfg(test)]
 mod tests {

@@ -215,7 +215,10 @@ impl IndexField {
             field: self,
             p,
             logistic: matches!(self.model, Model::Logistic).then(|| logistic::layers(p)),
-            standard: matches!(self.model, Model::Standard(_)).then(|| standard::bases(p[0], p[1])),
+            standard: match &self.model {
+                Model::Standard(s) => Some((standard::bases(p[0], p[1]), s.light.formula())),
+                _ => None,
+            },
         }
     }
 
@@ -271,13 +274,13 @@ impl IndexField {
 
 /// A field with its parameters, in the form its model evaluates fastest: what does not
 /// depend on the position (the logistic model's amplitudes and reciprocal widths, the
-/// standard atmosphere's layer bases) is worked out once, not at each of a path's thousands
+/// standard atmosphere's layer bases and its light's formula) is worked out once, not at each of a path's thousands
 /// of evaluations.
 pub struct Prepared<'a, T: Real> {
     field: &'a IndexField,
     p: &'a [T],
     logistic: Option<logistic::Layers<T>>,
-    standard: Option<standard::Bases<T>>,
+    standard: Option<(standard::Bases<T>, crate::air::Formula)>,
 }
 
 impl<T: Real> Prepared<'_, T> {
@@ -287,7 +290,7 @@ impl<T: Real> Prepared<'_, T> {
         match (&self.field.model, &self.logistic, &self.standard) {
             (Model::Logistic, Some(layers), _) => layers.index(h),
             (Model::Logistic, None, _) => logistic::layers(p).index(h),
-            (Model::Standard(s), _, Some(bases)) => s.index_over(bases, p, h),
+            (Model::Standard(s), _, Some((bases, formula))) => s.index_over(bases, formula, p, h),
             (Model::Standard(s), _, None) => s.index(p, h),
             (Model::Apm(a), _, _) => a.index(p, h),
             (Model::Profile(pr), _, _) => pr.index(h),

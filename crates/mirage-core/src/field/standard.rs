@@ -16,7 +16,7 @@
 //! left out.
 
 use super::{FieldError, ParamSpec};
-use crate::air::{Light, refractivity};
+use crate::air::{Formula, Light};
 use crate::real::{Real, sigmoid};
 use num_dual::Dual;
 
@@ -121,11 +121,18 @@ impl Standard {
 
     /// `n(h)` and `dn/dh` (exact, through a dual in the height).
     pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
-        self.index_over(&bases(p[0], p[1]), p, h)
+        self.index_over(&bases(p[0], p[1]), &self.light.formula(), p, h)
     }
 
-    /// [`Standard::index`] over the [`Bases`] of `p`'s `t0_k` and `p0_pa`.
-    pub(super) fn index_over<T: Real>(&self, bases: &Bases<T>, p: &[T], h: T) -> (T, T) {
+    /// [`Standard::index`] over the [`Bases`] of `p`'s `t0_k` and `p0_pa` and the light's
+    /// [`Formula`].
+    pub(super) fn index_over<T: Real>(
+        &self,
+        bases: &Bases<T>,
+        formula: &Formula,
+        p: &[T],
+        h: T,
+    ) -> (T, T) {
         let c = |x: T| Dual::new(x, T::zero());
         let q: [Dual<T>; 8] = std::array::from_fn(|i| c(p[i]));
         let lifted = Bases {
@@ -133,7 +140,7 @@ impl Standard {
         };
         let hd = Dual::new(h, T::one());
         let (t76, p76) = lifted.at(hd);
-        let dn = refractivity(&self.light, t76 + mirage_terms(&q, hd), p76, q[2]);
+        let dn = formula.refractivity(t76 + mirage_terms(&q, hd), p76, q[2]);
         (dn.re + 1.0, dn.eps)
     }
 
@@ -223,7 +230,7 @@ mod tests {
         assert!(n(0.01) < n(1.0) && n(1.0) > n(100.0));
         // At the standard sea level, dry, n − 1 is Ciddor's at 15 °C and 101 325 Pa.
         let (f0, p0) = field(&[288.15, 101_325.0, 0.0, 0.0, 0.5, 0.0, 100.0, 20.0]);
-        let want = refractivity(&Light::default(), 288.15, 101_325.0, 0.0);
+        let want = Light::default().formula().refractivity(288.15, 101_325.0, 0.0);
         assert!((f0.index(&p0, &Vector3::zeros()) - 1.0 - want).abs() < 1e-15);
     }
 
