@@ -71,13 +71,17 @@ pub struct MarchView {
     pub corner2: f32,
     pub write_aov: u32,
     pub pad: u32,
+    /// The camera's upright frame (`mirage_render::upright::Upright`): up, and the
+    /// horizontal axes the table rows are traced along (`east`) and turned toward (`north`).
+    pub up: [f32; 4],
+    pub east: [f32; 4],
+    pub north: [f32; 4],
 }
 
-/// `View` in `straight.wgsl`.
+/// `Sky` in `sky.wgsl`: the sun and the moon.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct StraightBlock {
-    pub camera: CameraBlock,
+pub struct SkyBlock {
     pub sun_direction: [f32; 3],
     pub sun_cos_radius: f32,
     pub moon_direction: [f32; 3],
@@ -85,7 +89,15 @@ pub struct StraightBlock {
     pub moon_cos_radius: f32,
     /// The sky's vertical optical depth per channel, for the sun's colour.
     pub sun_tau: [f32; 3],
-    pub pad_tau: u32,
+    pub pad: u32,
+}
+
+/// `View` in `straight.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct StraightBlock {
+    pub camera: CameraBlock,
+    pub sky: SkyBlock,
     pub plain_color: [f32; 3],
     pub haze_m: f32,
     /// A [`crate::wgsl::GroundCode`].
@@ -173,16 +185,22 @@ mod tests {
                 "View",
                 offsets!(MarchView: camera, field, first_elevation, elevation_step, reach_m,
                     straight_columns, rows, samples, table_substeps, pixel_substeps, top_m,
-                    corner2, write_aov, pad),
+                    corner2, write_aov, pad, up, east, north),
                 size_of::<MarchView>(),
             ),
             (
                 &straight,
                 "View",
-                offsets!(StraightBlock: camera, sun_direction, sun_cos_radius, moon_direction,
-                    moon_cos_radius, sun_tau, plain_color,
+                offsets!(StraightBlock: camera, sky, plain_color,
                     haze_m, ground, radius_m, environment, time_s, sh, waves),
                 size_of::<StraightBlock>(),
+            ),
+            (
+                &march,
+                "Sky",
+                offsets!(SkyBlock: sun_direction, sun_cos_radius, moon_direction,
+                    moon_cos_radius, sun_tau, pad),
+                size_of::<SkyBlock>(),
             ),
             (
                 &probe,

@@ -1,7 +1,9 @@
 //! The curved view: [`March`] runs `march.wgsl`, compute shaders that evaluate the same
 //! field models as the core (parameters as uniforms, profile nodes, layers and bumps in a
 //! storage buffer) and integrate rays the same way as the CPU renderer, stopping where a ray
-//! passes behind the straight view's depth buffer (thesis ch. 5). For stratified fields one
+//! passes behind the straight view's depth buffer (thesis ch. 5), or behind the hidden
+//! layer's: the meshes the ground hides from the straight view, which a ray bent over a
+//! round Earth's curvature can meet. For stratified fields one
 //! path per launch elevation is traced (the `paths` entry point, as the CPU renderer's path
 //! table) and every pixel walks its own, integrating its own ray only from where its path
 //! comes within reach of a 3D bump.
@@ -21,6 +23,7 @@ use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::field::{IndexField, Model};
 use mirage_render::render::LaunchElevations;
+use mirage_render::upright::Upright;
 
 /// Longest table row the march keeps (samples along the step schedule).
 const MAX_SAMPLES: u32 = 2048;
@@ -34,7 +37,7 @@ const MAX_TABLE: u64 = 8 << 20;
 #[derive(Clone, Debug, PartialEq)]
 pub struct GpuField {
     model: ModelCode,
-    radius_m: f32,
+    earth: Earth,
     params: [f32; 8],
     data: Vec<[f32; 4]>,
     nodes: u32,
@@ -94,7 +97,7 @@ impl GpuField {
         }
         Some(GpuField {
             model: ModelCode::of(&field.model),
-            radius_m: crate::straight::radius_of(field.earth),
+            earth: field.earth,
             params,
             data,
             nodes,
@@ -112,7 +115,7 @@ impl GpuField {
             bumps: self.bumps,
             p0: [p[0], p[1], p[2], p[3]],
             p1: [p[4], p[5], p[6], p[7]],
-            radius_m: self.radius_m,
+            radius_m: crate::straight::radius_of(self.earth),
             pad: [0.0; 3],
         }
     }
@@ -229,6 +232,11 @@ struct Backdrop {
     camera: Camera,
     color: wgpu::TextureView,
     depth: wgpu::TextureView,
+    hidden_color: wgpu::TextureView,
+    hidden_depth: wgpu::TextureView,
+    sky: crate::blocks::SkyBlock,
+    sky_map: wgpu::TextureView,
+    sampler: wgpu::Sampler,
     farthest_m: f32,
     top_m: f32,
 }
@@ -334,6 +342,14 @@ impl March {
                 entry(7, storage(false)),
                 entry(8, storage(false)),
                 entry(9, storage(false)),
+                entry(10, sampled(true)),
+                entry(11, sampled(false)),
+                entry(12, sampled(true)),
+                entry(
+                    13,
+                    wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                ),
+                entry(14, uniform()),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -388,6 +404,11 @@ impl March {
             camera: view.camera,
             color: v(&view.color),
             depth: v(&view.depth),
+            hidden_color: v(&view.hidden_color),
+            hidden_depth: v(&view.hidden_depth),
+            sky: view.sky,
+            sky_map: view.sky_map.clone(),
+            sampler: view.sampler.clone(),
             farthest_m: view.farthest_m,
             top_m: view.top_m,
         });
@@ -422,10 +443,20 @@ impl March {
             (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
         let reach = corner * straight.farthest_m as f64;
         let samples = schedule_samples(*s_max_m as f32);
+        // Rows are traced and turned about the camera's radial over a sphere, as the CPU
+        // renderer's table: about the world's y the rows of a camera off the centre's
+        // vertical would be tilted by its angle from it.
+        let upright = Upright::of(&field.earth, &camera.position());
         let elevations = table_rows(
-            &LaunchElevations::of(camera, &nalgebra::Vector3::y()),
+            &LaunchElevations::of(camera, &upright.up),
             MAX_TABLE / samples as u64,
         );
+        let v4 = |v: nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+        // The highest point the straight view holds, along up: it lies at most `farthest`
+        // across, where up leans from the world's y.
+        let lean = upright.up.xz().norm();
+        let top = (straight.top_m as f64 - camera.position[1]) * upright.up.y
+            + straight.farthest_m as f64 * lean;
         let block = MarchView {
             camera: CameraBlock::new(camera, *s_max_m),
             field: field.block(*ground),
@@ -438,16 +469,25 @@ impl March {
             // Table rows are few, so they afford finer integration than per-pixel rays.
             table_substeps: TABLE_SUBSTEPS,
             pixel_substeps: 1,
-            top_m: straight.top_m - camera.position[1] as f32,
+            top_m: top as f32,
             // Near the frame's corners an angle moves a point up to corner² times as far.
             corner2: (corner * corner) as f32,
             write_aov: *write_aov as u32,
             pad: 0,
+            up: v4(upright.up),
+            east: v4(upright.east),
+            north: v4(upright.north),
         };
         let view = buffer_with(
             device,
             "view",
             bytemuck::bytes_of(&block),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let sky = buffer_with(
+            device,
+            "sky",
+            bytemuck::bytes_of(&straight.sky),
             wgpu::BufferUsages::UNIFORM,
         );
         let data = buffer_with(
@@ -489,6 +529,17 @@ impl March {
                 resource(7, scratch.velocities.as_entire_binding()),
                 resource(8, scratch.tiles.as_entire_binding()),
                 resource(9, scratch.aov.as_entire_binding()),
+                resource(
+                    10,
+                    wgpu::BindingResource::TextureView(&straight.hidden_color),
+                ),
+                resource(
+                    11,
+                    wgpu::BindingResource::TextureView(&straight.hidden_depth),
+                ),
+                resource(12, wgpu::BindingResource::TextureView(&straight.sky_map)),
+                resource(13, wgpu::BindingResource::Sampler(&straight.sampler)),
+                resource(14, sky.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -8,7 +8,9 @@
 // A stratified field keeps every ray in its vertical plane, so its rays depend on the launch
 // elevation alone: `paths` traces one table row per elevation (four per pixel row, as the CPU
 // renderer does) through the altitude model and `main` walks each pixel's row turned to the
-// pixel's azimuth. The Gaussian bumps of a 3D field are exactly zero beyond BUMP_REACH radii
+// pixel's azimuth. Elevations, heights and azimuths are taken in the camera's upright frame
+// (`view.up`: the Earth's radial at the camera over a sphere), about which the field is
+// symmetric. The Gaussian bumps of a 3D field are exactly zero beyond BUMP_REACH radii
 // (here as in the core), so a pixel walks its row until the row comes that near a bump, and
 // from there integrates its own ray through the whole field.
 
@@ -35,6 +37,11 @@ struct View {
     // whether `main` writes `aov`
     write_aov: u32,
     pad: u32,
+    // the camera's upright frame: up, the rows' horizontal axis, and the axis an azimuth of
+    // 90° turns a row to
+    up: vec4<f32>,
+    east: vec4<f32>,
+    north: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
@@ -45,7 +52,7 @@ struct View {
 // n − 1, 0, 0), then per bump (centre, radius) and (amplitude, 0, 0, 0).
 @group(0) @binding(4) var<storage, read> data: array<vec4<f32>>;
 // Table rows: (horizontal distance, height above the camera) per sample, and apart, since
-// only a ray that meets a bump reads it, v there (horizontal, vertical).
+// only a ray that meets a bump reads it, v there (horizontal, vertical), in the upright frame.
 @group(0) @binding(5) var<storage, read_write> samples: array<vec2<f32>>;
 @group(0) @binding(7) var<storage, read_write> velocities: array<vec2<f32>>;
 // The nearest straight depth in each TILE × TILE tile of the frame.
@@ -58,10 +65,29 @@ struct View {
 // SKY_DEPTH for sky), the straight-view pixel its colour comes from (x, y; −1 where it shows
 // no point in front of the camera), and whether that is geometry the depth buffer met (0/1).
 @group(0) @binding(9) var<storage, read_write> aov: array<vec4<f32>>;
+// The hidden layer: colour and depth of the meshes the ground hides along the straight rays
+// (SKY_DEPTH elsewhere).
+@group(0) @binding(10) var hidden_color: texture_2d<f32>;
+@group(0) @binding(11) var hidden_depth: texture_2d<f32>;
+// The sky (sky.wgsl) for rays that leave the scene.
+@group(0) @binding(12) var sky_map: texture_2d<f32>;
+@group(0) @binding(13) var sky_sampler: sampler;
+@group(0) @binding(14) var<uniform> sky_block: Sky;
 
 // Where the last `meet` or `color_at` took its colour: straight-view pixel and depth.
 var<private> shown_px: vec2<f32>;
 var<private> shown_depth: f32;
+
+// A table row's (horizontal, vertical) pair turned to the unit azimuth `a` (east, north
+// components): a camera-relative vector.
+fn place(a: vec2<f32>, q: vec2<f32>) -> vec3<f32> {
+    return (a.x * view.east.xyz + a.y * view.north.xyz) * q.x + view.up.xyz * q.y;
+}
+
+// A camera-relative vector's (horizontal along the rows, vertical) pair.
+fn in_row(x: vec3<f32>) -> vec2<f32> {
+    return vec2<f32>(dot(x, view.east.xyz), dot(x, view.up.xyz));
+}
 
 @compute @workgroup_size(64)
 fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -73,14 +99,14 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
     substeps = view.table_substeps;
     let e = view.first_elevation + view.elevation_step * f32(row);
     let base = row * view.samples;
-    var r = start(vec3<f32>(cos(e), sin(e), 0.0));
+    var r = start(cos(e) * view.east.xyz + sin(e) * view.up.xyz);
     samples[base] = vec2<f32>(0.0, 0.0);
-    velocities[base] = r.v.xy;
+    velocities[base] = in_row(r.v);
     var count = 1u;
     while count < view.samples && r.s < view.camera.s_max_m && !r.ground {
         r = advance(r);
-        samples[base + count] = r.x.xy;
-        velocities[base + count] = r.v.xy;
+        samples[base + count] = in_row(r.x);
+        velocities[base + count] = in_row(r.v);
         count++;
     }
     // Chords wholly above the highest point the straight view holds meet nothing (unless a
@@ -96,7 +122,7 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
         turn = max(turn, abs(atan2(q.y, q.x) - e));
         high = max(high, abs(q.y));
     }
-    ends[2u * row] = vec4<f32>(f32(count), select(0.0, 1.0, r.ground), r.v.x, r.v.y);
+    ends[2u * row] = vec4<f32>(f32(count), select(0.0, 1.0, r.ground), in_row(r.v));
     ends[2u * row + 1u] = vec4<f32>(f32(useful), turn, high, 0.0);
 }
 
@@ -149,11 +175,14 @@ fn inside(p: vec3<f32>) -> bool {
     return p.z > 0.0 && p.x >= 0.0 && p.y >= 0.0 && p.x < view.camera.width && p.y < view.camera.height;
 }
 
+// The straight view's colour at pixel `p` (clamped into the frame).
 fn color_at(p: vec2<f32>) -> vec4<f32> {
     shown_px = p;
     let c = clamp(vec2<i32>(p), vec2<i32>(0, 0), vec2<i32>(i32(view.camera.width) - 1, i32(view.camera.height) - 1));
     return textureLoad(straight_color, c, 0);
 }
+
+
 
 // Walks the chord a → b in steps of about a pixel, looking for the straight view's surface
 // behind it; its colour, or −1 where there is none.
@@ -168,14 +197,27 @@ fn meet(a: vec3<f32>, b: vec3<f32>) -> vec4<f32> {
     for (var j = 1u; j <= pieces; j++) {
         let p = project(mix(a, b, f32(j) / f32(pieces)));
         if inside(p) {
-            let db = textureLoad(straight_depth, vec2<i32>(p.xy), 0).x;
-            if db < SKY_DEPTH && p.z >= db * 0.9999 && p.z <= db * 1.05 + 1.0 {
+            let px = vec2<i32>(p.xy);
+            let db = textureLoad(straight_depth, px, 0).x;
+            if behind(p.z, db) {
                 shown_depth = db;
                 return color_at(p.xy);
+            }
+            let dh = textureLoad(hidden_depth, px, 0).x;
+            if behind(p.z, dh) {
+                shown_depth = dh;
+                shown_px = p.xy;
+                return textureLoad(hidden_color, px, 0);
             }
         }
     }
     return vec4<f32>(-1.0);
+}
+
+// Whether a point at depth `z` lies just behind a surface at depth `d` (the depth test's
+// tolerance), where there is one.
+fn behind(z: f32, d: f32) -> bool {
+    return d < SKY_DEPTH && z >= d * 0.9999 && z <= d * 1.05 + 1.0;
 }
 
 // Whether the chord a → b (camera-relative) comes within a bump's reach.
@@ -204,8 +246,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     bump_count = view.field.bumps;
     substeps = view.pixel_substeps;
     let d = pixel_direction(view.camera, vec2<f32>(id.xy) + 0.5);
-    let row = u32(clamp(round((asin(clamp(d.y, -1.0, 1.0)) - view.first_elevation) / view.elevation_step), 0.0, f32(view.rows - 1u)));
-    let across = vec2<f32>(d.x, d.z);
+    let rise = dot(d, view.up.xyz);
+    let row = u32(clamp(round((asin(clamp(rise, -1.0, 1.0)) - view.first_elevation) / view.elevation_step), 0.0, f32(view.rows - 1u)));
+    let across = vec2<f32>(dot(d, view.east.xyz), dot(d, view.north.xyz));
     var a = vec2<f32>(0.0, 1.0);
     if dot(across, across) > 1e-12 {
         a = normalize(across);
@@ -222,8 +265,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if view.field.bumps > 0u {
         var p = vec3<f32>(0.0);
         for (var i = 1u; i < count; i++) {
-            let q = samples[base + i];
-            let np = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+            let np = place(a, samples[base + i]);
             if near_bump(p, np) {
                 handover = i32(i) - 1;
                 walk = min(walk, i);
@@ -255,22 +297,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         first = lo;
     }
     var color = vec4<f32>(-1.0);
-    let q0 = samples[base + first - 1u];
-    var x = vec3<f32>(a.x * q0.x, q0.y, a.y * q0.x);
+    var x = place(a, samples[base + first - 1u]);
     // Horizontal distance only grows in a stratified field, so past the reach nothing more
     // can be met.
-    for (var i = first; i < walk && x.x * a.x + x.z * a.y <= view.reach_m; i++) {
-        let q = samples[base + i];
-        let nx = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
+    for (var i = first; i < walk && samples[base + i - 1u].x <= view.reach_m; i++) {
+        let nx = place(a, samples[base + i]);
         color = meet(x, nx);
         if color.x >= 0.0 {
             break;
         }
         x = nx;
     }
-    let q = samples[base + count - 1u];
-    var last = vec3<f32>(a.x * q.x, q.y, a.y * q.x);
-    var heading = vec3<f32>(a.x * end.z, end.w, a.y * end.z);
+    var last = place(a, samples[base + count - 1u]);
+    var heading = place(a, end.zw);
     var ground = end.y > 0.5;
     if handover >= 0 && color.x < 0.0 {
         // The ray's own path from there, through the whole field.
@@ -278,7 +317,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if handover > 0 {
             let p = samples[base + u32(handover)];
             let v = velocities[base + u32(handover)];
-            r = Ray(vec3<f32>(a.x * p.x, p.y, a.y * p.x), vec3<f32>(a.x * v.x, v.y, a.y * v.x), 0.0, false, 0u);
+            r = Ray(place(a, p), place(a, v), 0.0, false, 0u);
             for (var k = 0; k < handover; k++) {
                 r.s += step_length(r.s);
             }
@@ -302,10 +341,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             shown_depth = p.z;
             color = color_at(p.xy);
         } else {
-            // Left the scene: the straight view toward the final direction.
+            // Left the scene: the sky toward the final direction, as the CPU shades it (the
+            // straight view may have the ground or a mesh there: the sun below the horizon
+            // that refraction lifts into view).
             let p = project(normalize(heading) * 1.0e6);
             shown_depth = SKY_DEPTH;
-            color = color_at(p.xy);
+            shown_px = p.xy;
+            color = srgb(sky(sky_block, normalize(heading)));
             if p.z <= 0.0 {
                 shown_px = vec2<f32>(-1.0);
             }

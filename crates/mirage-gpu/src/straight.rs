@@ -7,13 +7,13 @@
 //! bilinear), with the sun and moon disks added exactly; everything else is evaluated per
 //! pixel as the CPU does.
 
-use crate::blocks::{CameraBlock, StraightBlock};
+use crate::blocks::{CameraBlock, SkyBlock, StraightBlock};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
 use crate::wgsl::{GroundCode, NO_UV};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::path::TraceSettings;
-use mirage_render::render::HAZE_M;
+use mirage_render::render::{HAZE_M, SKY_DEPTH_M};
 use mirage_render::sky::{MOON_RADIUS_DEG, SUN_RADIUS_DEG};
 use mirage_render::world::{Ground, World};
 use nalgebra::Vector3;
@@ -156,12 +156,19 @@ impl GpuWorld {
 }
 
 /// A straight view drawn on the GPU: its camera, sRGB colour, the depth of meshes
-/// ([`mirage_render::render::SKY_DEPTH_M`] elsewhere), and bounds on what a ray can meet
-/// in it (the farthest depth, the highest point, metres).
+/// ([`mirage_render::render::SKY_DEPTH_M`] elsewhere), the same of the meshes the ground
+/// hides (the hidden layer: hulls beyond a round Earth's horizon), its sky (the sun, the
+/// moon and the tabulated model, for rays that leave the scene), and bounds on what a ray can meet in it (the farthest depth,
+/// the highest point, metres).
 pub struct StraightView {
     pub camera: Camera,
     pub color: wgpu::Texture,
     pub depth: wgpu::Texture,
+    pub hidden_color: wgpu::Texture,
+    pub hidden_depth: wgpu::Texture,
+    pub sky: SkyBlock,
+    pub sky_map: wgpu::TextureView,
+    pub sampler: wgpu::Sampler,
     pub farthest_m: f32,
     pub top_m: f32,
 }
@@ -170,6 +177,7 @@ pub struct StraightView {
 pub struct Raster {
     background: wgpu::RenderPipeline,
     mesh: wgpu::RenderPipeline,
+    hidden: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
 }
 
@@ -251,6 +259,7 @@ impl Raster {
         Raster {
             background: pipeline("background", "background_vertex", "background", &[], false),
             mesh: pipeline("mesh", "mesh_vertex", "mesh", &buffers, true),
+            hidden: pipeline("hidden", "mesh_vertex", "mesh_hidden", &buffers, true),
             layout,
         }
     }
@@ -279,20 +288,22 @@ impl Raster {
         let moon = world.moon.map(|m| m.map(|x| x as f32));
         let block = StraightBlock {
             camera: CameraBlock::new(camera, s_max_m),
-            sun_direction: [sun.x, sun.y, sun.z],
-            // An environment map has its own sun.
-            sun_cos_radius: if world.environment.is_some() {
-                2.0
-            } else {
-                SUN_RADIUS_DEG.to_radians().cos() as f32
-            },
-            moon_direction: moon.map_or([0.0; 3], |m| [m.x, m.y, m.z]),
-            sun_tau: world.tau.map(|t| t as f32),
-            pad_tau: 0,
-            moon_cos_radius: if world.moon.is_some() {
-                MOON_RADIUS_DEG.to_radians().cos() as f32
-            } else {
-                2.0
+            sky: SkyBlock {
+                sun_direction: [sun.x, sun.y, sun.z],
+                // An environment map has its own sun.
+                sun_cos_radius: if world.environment.is_some() {
+                    2.0
+                } else {
+                    SUN_RADIUS_DEG.to_radians().cos() as f32
+                },
+                moon_direction: moon.map_or([0.0; 3], |m| [m.x, m.y, m.z]),
+                moon_cos_radius: if world.moon.is_some() {
+                    MOON_RADIUS_DEG.to_radians().cos() as f32
+                } else {
+                    2.0
+                },
+                sun_tau: world.tau.map(|t| t as f32),
+                pad: 0,
             },
             plain_color,
             haze_m: HAZE_M as f32,
@@ -336,29 +347,46 @@ impl Raster {
             ))
         };
         let sampled = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
-        let color = target(COLOR, sampled);
-        let depth = target(DEPTH_OUT, sampled);
+        let layer = || (target(COLOR, sampled), target(DEPTH_OUT, sampled));
+        let ((color, depth), (hidden_color, hidden_depth)) = (layer(), layer());
         let z = target(Z, wgpu::TextureUsages::empty());
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let (cv, dv, zv) = (view(&color), view(&depth), view(&z));
-        let attachment = |view| {
+        let zv = view(&z);
+        let attachment = |view, clear| {
             Some(wgpu::RenderPassColorAttachment {
                 view,
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    load: wgpu::LoadOp::Clear(clear),
                     store: wgpu::StoreOp::Store,
                 },
             })
         };
+        // The hidden layer has no background pass: its depth starts at the sky's everywhere.
+        let sky = wgpu::Color {
+            r: f64::from(SKY_DEPTH_M),
+            ..wgpu::Color::BLACK
+        };
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("straight"),
         });
-        {
+        let layers = [
+            (
+                &self.mesh,
+                Some(&self.background),
+                (view(&color), view(&depth)),
+            ),
+            (
+                &self.hidden,
+                None,
+                (view(&hidden_color), view(&hidden_depth)),
+            ),
+        ];
+        for (meshes, backdrop, (cv, dv)) in &layers {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("straight"),
-                color_attachments: &[attachment(&cv), attachment(&dv)],
+                color_attachments: &[attachment(cv, wgpu::Color::BLACK), attachment(dv, sky)],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &zv,
                     depth_ops: Some(wgpu::Operations {
@@ -372,10 +400,12 @@ impl Raster {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &bind, &[]);
-            pass.set_pipeline(&self.background);
-            pass.draw(0..3, 0..1);
+            if let Some(backdrop) = backdrop {
+                pass.set_pipeline(backdrop);
+                pass.draw(0..3, 0..1);
+            }
             if let Some(vertices) = &world.vertices {
-                pass.set_pipeline(&self.mesh);
+                pass.set_pipeline(meshes);
                 pass.set_vertex_buffer(0, vertices.slice(..));
                 pass.draw(0..world.vertex_count, 0..1);
             }
@@ -386,6 +416,11 @@ impl Raster {
             camera: *camera,
             color,
             depth,
+            hidden_color,
+            hidden_depth,
+            sky: block.sky,
+            sky_map: world.sky_map.clone(),
+            sampler: world.sampler.clone(),
             farthest_m,
             top_m,
         }

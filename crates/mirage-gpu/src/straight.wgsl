@@ -6,14 +6,8 @@
 // `StraightBlock` in `blocks.rs`.
 struct View {
     camera: Camera,
-    // toward the sun, and the cosine of the sun disk's radius
-    sun_direction: vec3<f32>,
-    sun_cos_radius: f32,
-    // toward the moon, and the cosine of its radius (above 1: no moon)
-    moon_direction: vec3<f32>,
-    moon_cos_radius: f32,
-    // the sky's vertical optical depth per channel
-    sun_tau: vec3<f32>,
+    // the sun and the moon (sky.wgsl)
+    sky: Sky,
     // the plain ground's colour, and the haze distance (m)
     plain_color: vec3<f32>,
     haze_m: f32,
@@ -53,33 +47,6 @@ struct Out {
     @location(1) depth: f32,
 };
 
-// The sky toward a unit direction: the tabulated model (longitude, latitude), the sun and
-// the moon (as the CPU's `Sky::radiance`).
-fn sky(d: vec3<f32>) -> vec3<f32> {
-    let c = dot(d, view.sun_direction);
-    if c > view.sun_cos_radius {
-        // Limb darkening, as the CPU's `sun_disk`.
-        let t = acos(min(c, 1.0)) / acos(view.sun_cos_radius);
-        let mu = sqrt(max(1.0 - t * t, 0.0));
-        // Reddened along the Kasten–Young air mass of `d`, as the CPU's `Sky::sun_radiance`.
-        let e = max(degrees(asin(clamp(d.y, -1.0, 1.0))), -3.0);
-        let m = 1.0 / (sin(radians(e)) + 0.50572 * pow(e + 6.07995, -1.6364));
-        return SUN_RADIANCE * (1.0 - LIMB_DARKENING * (1.0 - mu))
-            * exp(-EXTINCTION_SCALE * view.sun_tau * m);
-    }
-    return sky_without_sun(d);
-}
-
-// The moon, else the tabulated background, toward `d`: what the water mirrors (its sun is
-// the glitter).
-fn sky_without_sun(d: vec3<f32>) -> vec3<f32> {
-    if dot(d, view.moon_direction) > view.moon_cos_radius {
-        return MOON_RADIANCE;
-    }
-    let uv = vec2<f32>(atan2(d.x, d.z) / (2.0 * PI) + 0.5, 0.5 - asin(clamp(d.y, -1.0, 1.0)) / PI);
-    return textureSampleLevel(sky_map, sky_sampler, uv, 0.0).xyz;
-}
-
 // A diffuse surface, as the CPU's `World::lit`: the environment's irradiance (the nine
 // harmonics of `background::sh_basis`), else the analytic sun and sky.
 fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
@@ -101,22 +68,17 @@ fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
         }
         return albedo * max(e, vec3<f32>(0.0)) / PI;
     }
-    let sun = max(dot(n, view.sun_direction), 0.0) * sqrt(max(view.sun_direction.y, 0.0));
+    let sun = max(dot(n, view.sky.sun_direction), 0.0) * sqrt(max(view.sky.sun_direction.y, 0.0));
     return albedo * (0.35 + 0.9 * sun);
 }
 
 // Aerial perspective over `length` metres toward `incoming`.
 fn hazed(color: vec3<f32>, incoming: vec3<f32>, length: f32) -> vec3<f32> {
     let haze = 1.0 - exp(-length / view.haze_m);
-    let horizon = sky(normalize(vec3<f32>(incoming.x, 0.02, incoming.z)));
+    let horizon = sky(view.sky, normalize(vec3<f32>(incoming.x, 0.02, incoming.z)));
     return color * (1.0 - haze) + horizon * haze;
 }
 
-fn srgb(c: vec3<f32>) -> vec4<f32> {
-    let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
-    let s = select(1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3<f32>(0.0031308));
-    return vec4<f32>(s, 1.0);
-}
 
 // The lattice hash of `materials::lattice_hash`, in the same 32-bit arithmetic.
 fn lattice_hash(i: i32, j: i32, seed: u32) -> f32 {
@@ -229,7 +191,7 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     if view.environment == 0u {
         // Cox and Munk's glitter (ocean::glitter).
         let v = -incoming;
-        let sun = view.sun_direction;
+        let sun = view.sky.sun_direction;
         let h = normalize(sun + v);
         let cos_b = dot(h, n);
         let cos_v = dot(v, n);
@@ -238,10 +200,10 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
             let tan2 = (1.0 - cos_b * cos_b) / (cos_b * cos_b);
             let density = exp(-tan2 / (2.0 * variance)) / (2.0 * PI * variance);
             let g = fresnel(dot(h, v)) * density * SUN_SOLID_ANGLE / (4.0 * cos_v * pow(cos_b, 4.0));
-            glint = sky(sun) * g;
+            glint = sky(view.sky, sun) * g;
         }
     }
-    return deep * (1.0 - f) + sky_without_sun(reflected) * f + glint;
+    return deep * (1.0 - f) + sky_without_sun(view.sky, reflected) * f + glint;
 }
 
 fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
@@ -251,7 +213,7 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> 
             if abs(p.x) >= 3.5 || view.environment == 1u {
                 return c;
             }
-            return c + sky(view.sun_direction) * sheen(incoming, view.sun_direction);
+            return c + sky(view.sky, view.sky.sun_direction) * sheen(incoming, view.sky.sun_direction);
         }
         case GROUND_WATER: {
             return water(p, incoming, footprint);
@@ -302,7 +264,7 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
             return Out(srgb(hazed(ground_color(p, d, footprint), d, t)), SKY_DEPTH);
         }
     }
-    return Out(srgb(sky(d)), SKY_DEPTH);
+    return Out(srgb(sky(view.sky, d)), SKY_DEPTH);
 }
 
 struct Vertex {
@@ -354,26 +316,45 @@ fn sample(m: Material, uv: vec2<f32>) -> vec3<f32> {
     return mix(top, bottom, fr.y);
 }
 
-@fragment
-fn mesh(in: Varying) -> Out {
+// Whether a mesh fragment lies behind the ground along its straight ray (past the horizon
+// of a round Earth, or under the surface).
+fn behind_ground(in: Varying) -> bool {
+    let t = ground_distance(normalize(in.q));
+    return view.ground != GROUND_NONE && t >= 0.0 && t < length(in.q);
+}
+
+fn shaded(in: Varying) -> Out {
     let m = materials[in.material & ~NO_UV];
     var albedo = m.color.xyz;
     if m.texture.w == 1u && (in.material & NO_UV) == 0u {
         albedo *= sample(m, in.uv);
     }
     let incoming = normalize(in.q);
-    // Behind the ground along the straight ray (past the horizon of a round Earth, or under
-    // the surface): the background pass's ground shows, as on the CPU.
-    let t = ground_distance(incoming);
-    if view.ground != GROUND_NONE && t >= 0.0 && t < length(in.q) {
-        discard;
-    }
     var n = in.normal;
     if dot(n, incoming) > 0.0 {
         n = -n;
     }
     let c = hazed(surface(albedo, m.color.w, m.params.x, n, incoming), incoming, length(in.q));
     return Out(srgb(c), dot(in.q, view.camera.forward.xyz));
+}
+
+// The straight view: behind the ground the background pass's ground shows, as on the CPU.
+@fragment
+fn mesh(in: Varying) -> Out {
+    if behind_ground(in) {
+        discard;
+    }
+    return shaded(in);
+}
+
+// The hidden layer: only what the ground hides along the straight ray — a hull beyond a
+// round Earth's horizon, which a looming ray bent over the curvature still meets.
+@fragment
+fn mesh_hidden(in: Varying) -> Out {
+    if !behind_ground(in) {
+        discard;
+    }
+    return shaded(in);
 }
 
 // `World::surface_color` (without normal maps, which only the CPU renderer reads).
@@ -388,16 +369,16 @@ fn surface(albedo: vec3<f32>, roughness: f32, metallic_in: f32, n: vec3<f32>, in
     let v = -incoming;
     let diffuse = lit(albedo * (1.0 - metallic), n);
     let reflected = normalize(incoming - n * (2.0 * dot(incoming, n)));
-    let mirror = sky_without_sun(reflected);
+    let mirror = sky_without_sun(view.sky, reflected);
     let blur = lit(vec3<f32>(1.0), n);
     let r = clamp(roughness, 0.0, 1.0);
     let fv = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(v, n));
     var c = diffuse + fv * (mirror * (1.0 - r) + blur * r);
-    if view.environment == 0u && dot(n, view.sun_direction) > 0.0 {
-        let h = normalize(view.sun_direction + v);
+    if view.environment == 0u && dot(n, view.sky.sun_direction) > 0.0 {
+        let h = normalize(view.sky.sun_direction + v);
         let fh = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(h, v));
         let g = ggx(dot(h, n), alpha) * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
-        c += sky(view.sun_direction) * fh * g;
+        c += sky(view.sky, view.sky.sun_direction) * fh * g;
     }
     return c;
 }

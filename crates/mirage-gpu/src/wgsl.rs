@@ -175,15 +175,16 @@ fn assemble(parts: &[&str]) -> String {
 const CAMERA: &str = include_str!("camera.wgsl");
 const FIELD: &str = include_str!("field.wgsl");
 const RAY: &str = include_str!("ray.wgsl");
+const SKY: &str = include_str!("sky.wgsl");
 
 /// `march.wgsl` with what it includes.
 pub fn march() -> String {
-    assemble(&[CAMERA, FIELD, RAY, include_str!("march.wgsl")])
+    assemble(&[CAMERA, FIELD, RAY, SKY, include_str!("march.wgsl")])
 }
 
 /// `straight.wgsl` with what it includes.
 pub fn straight() -> String {
-    assemble(&[CAMERA, include_str!("straight.wgsl")])
+    assemble(&[CAMERA, SKY, include_str!("straight.wgsl")])
 }
 
 /// `probe.wgsl` with what it includes.

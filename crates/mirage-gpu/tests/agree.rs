@@ -592,3 +592,112 @@ fn the_gpu_shades_metallic_rough_materials_as_the_cpu_does() {
     let w = World::new(mesh, base.ground, base.sky);
     straight_check("metallic and rough panels", &gpu, &w, &scene);
 }
+
+/// The sea over the sphere from its camera and from 4.3 km aside (the radial there leans
+/// 0.7 mrad from the world's y, about a pixel at this size): the march's table rows are
+/// traced and turned about the camera's own radial, as the CPU's. Turned about the world's y
+/// instead, the aside view's geometry was 82 levels off and none of its bent pixels matched.
+#[test]
+fn over_the_sphere_the_march_turns_its_rows_about_the_cameras_radial() {
+    let gpu = gpu();
+    let mut scene = solved("sea");
+    let earth = mirage_core::earth::Earth::Sphere {
+        radius_m: mirage_core::earth::EARTH_RADIUS_M,
+    };
+    scene.field.earth = earth;
+    let w = world(&scene).unwrap();
+    let home = Camera {
+        width: 320,
+        height: 180,
+        ..scene.camera
+    };
+    let r = mirage_core::earth::EARTH_RADIUS_M + earth.altitude(&home.position());
+    for (name, dx, dz) in [
+        ("sea over the sphere", 0.0, 0.0),
+        ("4.3 km aside", 4000.0, -1500.0),
+    ] {
+        let mut camera = home;
+        camera.position[0] += dx;
+        camera.position[2] += dz;
+        let (x, z) = (camera.position[0], camera.position[2]);
+        camera.position[1] = (r * r - x * x - z * z).sqrt() - mirage_core::earth::EARTH_RADIUS_M;
+        let frame = GpuRenderer::new(gpu.clone(), &w)
+            .unwrap()
+            .render(&scene, camera, false, Aovs::default())
+            .unwrap();
+        let (straight, curved) = cpu_frames(&w, &scene, camera);
+        let a = agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180);
+        if dx == 0.0 {
+            check(name, &a);
+            continue;
+        }
+        // Aside, the ships are at the frame's edge: fewer pixels, the same bounds.
+        eprintln!(
+            "{name}: {} geometry pixels, mean |Δ| {:.2} there, {:.2} over the frame; {} bent, \
+             {:.1} % matched",
+            a.geometry,
+            a.geometry_mad,
+            a.frame_mad,
+            a.bent,
+            a.bent_agree * 100.0
+        );
+        assert!(
+            a.geometry > 100 && a.bent > 40,
+            "{name}: too few pixels to compare"
+        );
+        assert!(
+            a.geometry_mad < 3.5,
+            "{name}: mean |Δ| {:.2} on geometry",
+            a.geometry_mad
+        );
+        assert!(
+            a.bent_agree > 0.65,
+            "{name}: {:.1} % of bent pixels",
+            a.bent_agree * 100.0
+        );
+        assert!(
+            a.frame_mad < 2.0,
+            "{name}: mean |Δ| {:.2} over the frame",
+            a.frame_mad
+        );
+    }
+}
+
+/// The hull-down demo: its ship beyond the straight horizon is lifted into view by the
+/// inversion, on rays bent over the curvature. The ground hides the hull from the straight
+/// view, so the march finds it in the hidden layer (the meshes behind the ground along the
+/// straight rays); without that layer only 13 % of the pixels the field moves matched.
+#[test]
+fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
+    let gpu = gpu();
+    let scene = solved("hull-down");
+    let w = world(&scene).unwrap();
+    let camera = Camera {
+        width: 320,
+        height: 180,
+        ..scene.camera
+    };
+    let frame = GpuRenderer::new(gpu.clone(), &w)
+        .unwrap()
+        .render(&scene, camera, false, Aovs::default())
+        .unwrap();
+    let (straight, curved) = cpu_frames(&w, &scene, camera);
+    let a = agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180);
+    eprintln!(
+        "hull-down: {} bent pixels, {:.1} % matched; mean |Δ| {:.2} over the frame",
+        a.bent,
+        a.bent_agree * 100.0,
+        a.frame_mad
+    );
+    assert!(a.bent > 1000, "the field moves only {} pixels", a.bent);
+    assert!(
+        a.bent_agree > 0.55,
+        "{:.1} % of bent pixels",
+        a.bent_agree * 100.0
+    );
+    assert!(
+        a.frame_mad < 5.5,
+        "mean |Δ| {:.2} over the frame",
+        a.frame_mad
+    );
+}

@@ -230,7 +230,9 @@ mod tests {
         assert!(n(0.01) < n(1.0) && n(1.0) > n(100.0));
         // At the standard sea level, dry, n − 1 is Ciddor's at 15 °C and 101 325 Pa.
         let (f0, p0) = field(&[288.15, 101_325.0, 0.0, 0.0, 0.5, 0.0, 100.0, 20.0]);
-        let want = Light::default().formula().refractivity(288.15, 101_325.0, 0.0);
+        let want = Light::default()
+            .formula()
+            .refractivity(288.15, 101_325.0, 0.0);
         assert!((f0.index(&p0, &Vector3::zeros()) - 1.0 - want).abs() < 1e-15);
     }
 
