@@ -18,7 +18,7 @@
 use crate::blocks::{CameraBlock, FieldBlock, MarchView};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
 use crate::straight::StraightView;
-use crate::wgsl::{ModelCode, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
+use crate::wgsl::{ModelCode, SEGMENT, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::field::{IndexField, Model};
@@ -244,7 +244,9 @@ struct Backdrop {
 /// The compiled pass and the straight view it reads.
 pub struct March {
     nearest: wgpu::ComputePipeline,
+    paths_start: wgpu::ComputePipeline,
     paths: wgpu::ComputePipeline,
+    paths_end: wgpu::ComputePipeline,
     main: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     straight: Option<Backdrop>,
@@ -252,15 +254,16 @@ pub struct March {
 }
 
 /// The march's working buffers (table samples, velocities, row ends, tile minima, the
-/// per-pixel depth and straight-view position where asked for), kept
-/// while their sizes hold so that a field change allocates nothing.
+/// per-pixel depth and straight-view position where asked for, the rows' rays between
+/// segments), kept while their sizes hold so that a field change allocates nothing.
 struct Scratch {
-    sizes: [u64; 5],
+    sizes: [u64; 6],
     samples: wgpu::Buffer,
     velocities: wgpu::Buffer,
     ends: wgpu::Buffer,
     tiles: wgpu::Buffer,
     aov: wgpu::Buffer,
+    rays: wgpu::Buffer,
 }
 
 impl Scratch {
@@ -268,7 +271,7 @@ impl Scratch {
     fn fit<'a>(
         held: &'a mut Option<Scratch>,
         device: &wgpu::Device,
-        sizes: [u64; 5],
+        sizes: [u64; 6],
     ) -> &'a Scratch {
         if held.as_ref().is_some_and(|s| s.sizes != sizes) {
             *held = None;
@@ -288,6 +291,7 @@ impl Scratch {
             ends: buffer("ends", sizes[2]),
             tiles: buffer("tiles", sizes[3]),
             aov: buffer("aov", sizes[4]),
+            rays: buffer("rays", sizes[5]),
         })
     }
 }
@@ -350,6 +354,7 @@ impl March {
                     wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                 ),
                 entry(14, uniform()),
+                entry(15, storage(false)),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -369,7 +374,9 @@ impl March {
         };
         March {
             nearest: pipeline("nearest"),
+            paths_start: pipeline("paths_start"),
             paths: pipeline("paths"),
+            paths_end: pipeline("paths_end"),
             main: pipeline("main"),
             layout,
             straight: None,
@@ -511,6 +518,7 @@ impl March {
                 } else {
                     16
                 },
+                rows * 32,
             ],
         );
         let ov = out.create_view(&wgpu::TextureViewDescriptor::default());
@@ -540,6 +548,7 @@ impl March {
                 resource(12, wgpu::BindingResource::TextureView(&straight.sky_map)),
                 resource(13, wgpu::BindingResource::Sampler(&straight.sampler)),
                 resource(14, sky.as_entire_binding()),
+                resource(15, scratch.rays.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -558,7 +567,12 @@ impl March {
             &self.nearest,
             (tile_grid.0.div_ceil(8), tile_grid.1.div_ceil(8)),
         );
-        pass(&self.paths, ((rows as u32).div_ceil(64), 1));
+        let row_groups = ((rows as u32).div_ceil(64), 1);
+        pass(&self.paths_start, row_groups);
+        for _ in 0..(samples - 1).div_ceil(SEGMENT) {
+            pass(&self.paths, row_groups);
+        }
+        pass(&self.paths_end, row_groups);
         pass(&self.main, (w.div_ceil(8), h.div_ceil(8)));
         queue.submit([encoder.finish()]);
         Ok(())

@@ -73,6 +73,8 @@ struct View {
 @group(0) @binding(12) var sky_map: texture_2d<f32>;
 @group(0) @binding(13) var sky_sampler: sampler;
 @group(0) @binding(14) var<uniform> sky_block: Sky;
+// Per table row, its ray between the segments that trace it (`load_row`).
+@group(0) @binding(15) var<storage, read_write> rays: array<vec4<f32>>;
 
 // Where the last `meet` or `color_at` took its colour: straight-view pixel and depth.
 var<private> shown_px: vec2<f32>;
@@ -89,6 +91,46 @@ fn in_row(x: vec3<f32>) -> vec2<f32> {
     return vec2<f32>(dot(x, view.east.xyz), dot(x, view.up.xyz));
 }
 
+// Table rows are traced in segments of at most SEGMENT schedule steps, one dispatch each
+// (`paths_start`, then `paths` until every row has ended, then `paths_end`), each row's ray
+// kept in `rays` between them: on lavapipe one invocation through a tabulated model stopped
+// after some 1 450 RK4 substeps although its loop's conditions all held.
+
+// The row's ray as `rays` keeps it: position and path length, velocity, and its ground flag
+// and layer (ground + 2·layer), with the samples written so far in `ends[2·row].x`.
+fn load_row(row: u32) -> Ray {
+    let a = rays[2u * row];
+    let b = rays[2u * row + 1u];
+    let flags = u32(b.w);
+    return Ray(a.xyz, b.xyz, a.w, (flags & 1u) == 1u, flags >> 1u);
+}
+
+fn store_row(row: u32, r: Ray, count: u32) {
+    rays[2u * row] = vec4<f32>(r.x, r.s);
+    rays[2u * row + 1u] = vec4<f32>(r.v, f32(select(0u, 1u, r.ground) + 2u * r.layer));
+    ends[2u * row].x = f32(count);
+}
+
+// The launch elevation of table row `row` (rad).
+fn row_elevation(row: u32) -> f32 {
+    return view.first_elevation + view.elevation_step * f32(row);
+}
+
+@compute @workgroup_size(64)
+fn paths_start(@builtin(global_invocation_id) id: vec3<u32>) {
+    let row = id.x;
+    if row >= view.rows {
+        return;
+    }
+    bump_count = 0u;
+    let e = row_elevation(row);
+    let r = start(cos(e) * view.east.xyz + sin(e) * view.up.xyz);
+    let base = row * view.samples;
+    samples[base] = vec2<f32>(0.0, 0.0);
+    velocities[base] = in_row(r.v);
+    store_row(row, r, 1u);
+}
+
 @compute @workgroup_size(64)
 fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
     let row = id.x;
@@ -97,24 +139,34 @@ fn paths(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     bump_count = 0u;
     substeps = view.table_substeps;
-    let e = view.first_elevation + view.elevation_step * f32(row);
     let base = row * view.samples;
-    var r = start(cos(e) * view.east.xyz + sin(e) * view.up.xyz);
-    samples[base] = vec2<f32>(0.0, 0.0);
-    velocities[base] = in_row(r.v);
-    var count = 1u;
-    while count < view.samples && r.s < view.camera.s_max_m && !r.ground {
+    var r = load_row(row);
+    var count = u32(ends[2u * row].x);
+    for (var k = 0u; k < SEGMENT && count < view.samples && r.s < view.camera.s_max_m && !r.ground; k++) {
         r = advance(r);
         samples[base + count] = in_row(r.x);
         velocities[base + count] = in_row(r.v);
         count++;
     }
+    store_row(row, r, count);
+}
+
+@compute @workgroup_size(64)
+fn paths_end(@builtin(global_invocation_id) id: vec3<u32>) {
+    let row = id.x;
+    if row >= view.rows {
+        return;
+    }
+    let base = row * view.samples;
+    let r = load_row(row);
+    let count = u32(ends[2u * row].x);
     // Chords wholly above the highest point the straight view holds meet nothing (unless a
     // bump could turn the ray back).
     var useful = count;
     while view.field.bumps == 0u && useful > 1u && samples[base + useful - 1u].y > view.top_m && samples[base + useful - 2u].y > view.top_m {
         useful--;
     }
+    let e = row_elevation(row);
     var turn = 0.0;
     var high = 0.0;
     for (var i = 1u; i < useful; i++) {

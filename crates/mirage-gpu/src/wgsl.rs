@@ -91,6 +91,10 @@ pub const STEP_MIN_M: f32 = 1.0;
 pub const STEP_MAX_M: f32 = 500.0;
 /// Most schedule steps a pixel integrates its own ray.
 pub const MAX_STEPS: u32 = 4096;
+/// Schedule steps of a table row per dispatch (`paths` in `march.wgsl`): 512 RK4 substeps
+/// at the rows' 8, where lavapipe cut single invocations through a tabulated model short
+/// after about 1 450.
+pub const SEGMENT: u32 = 64;
 /// Tile edge of the nearest-depth grid, pixels.
 pub const TILE: u32 = 16;
 /// Farthest a pixel looks for the nearest depth it could meet, in tiles either side.
@@ -154,7 +158,12 @@ pub fn prelude() -> String {
             "const {name}: vec3<f32> = vec3<f32>({r}, {g}, {b});"
         ));
     }
-    for (name, value) in [("MAX_STEPS", MAX_STEPS), ("TILE", TILE), ("NO_UV", NO_UV)] {
+    for (name, value) in [
+        ("MAX_STEPS", MAX_STEPS),
+        ("SEGMENT", SEGMENT),
+        ("TILE", TILE),
+        ("NO_UV", NO_UV),
+    ] {
         line(format_args!("const {name}: u32 = {value}u;"));
     }
     line(format_args!("const TILE_REACH: i32 = {TILE_REACH};"));

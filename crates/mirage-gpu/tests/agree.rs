@@ -701,3 +701,43 @@ fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
         a.frame_mad
     );
 }
+
+/// The sunset demo: its sun, 0.3° under the horizon, is lifted and flattened by 500 km of
+/// air and shows on rays that leave the scene, shaded with the sky toward their final
+/// direction; the tanker hull-down 30 km out is stretched up into the duct (the hidden
+/// layer). Before the table rows were traced in segments, lavapipe cut them short after
+/// some 40 km and 1 % of the bent pixels matched.
+#[test]
+fn the_sunset_demos_sun_is_lifted_on_the_gpu_as_on_the_cpu() {
+    let gpu = gpu();
+    let scene = solved("sunset");
+    let w = world(&scene).unwrap();
+    let camera = Camera {
+        width: 320,
+        height: 180,
+        ..scene.camera
+    };
+    let frame = GpuRenderer::new(gpu.clone(), &w)
+        .unwrap()
+        .render(&scene, camera, false, Aovs::default())
+        .unwrap();
+    let (straight, curved) = cpu_frames(&w, &scene, camera);
+    let a = agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180);
+    eprintln!(
+        "sunset: {} bent pixels, {:.1} % matched; mean |Δ| {:.2} over the frame",
+        a.bent,
+        a.bent_agree * 100.0,
+        a.frame_mad
+    );
+    assert!(a.bent > 3000, "the field moves only {} pixels", a.bent);
+    assert!(
+        a.bent_agree > 0.75,
+        "{:.1} % of bent pixels",
+        a.bent_agree * 100.0
+    );
+    assert!(
+        a.frame_mad < 4.5,
+        "mean |Δ| {:.2} over the frame",
+        a.frame_mad
+    );
+}
