@@ -371,14 +371,17 @@ impl Raster {
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("straight"),
         });
+        // Over a plane the ground hides only what lies under it, which no ray reaches (rays
+        // stop on the ground): the hidden layer is drawn over a sphere only, else left clear.
+        let hides = ground != GroundCode::None && earth != Earth::Flat;
         let layers = [
             (
-                &self.mesh,
+                Some(&self.mesh),
                 Some(&self.background),
                 (view(&color), view(&depth)),
             ),
             (
-                &self.hidden,
+                hides.then_some(&self.hidden),
                 None,
                 (view(&hidden_color), view(&hidden_depth)),
             ),
@@ -404,7 +407,7 @@ impl Raster {
                 pass.set_pipeline(backdrop);
                 pass.draw(0..3, 0..1);
             }
-            if let Some(vertices) = &world.vertices {
+            if let (Some(meshes), Some(vertices)) = (meshes, &world.vertices) {
                 pass.set_pipeline(meshes);
                 pass.set_vertex_buffer(0, vertices.slice(..));
                 pass.draw(0..world.vertex_count, 0..1);
