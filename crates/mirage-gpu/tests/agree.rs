@@ -621,12 +621,7 @@ fn over_the_sphere_the_march_turns_its_rows_about_the_cameras_radial() {
         camera.position[2] += dz;
         let (x, z) = (camera.position[0], camera.position[2]);
         camera.position[1] = (r * r - x * x - z * z).sqrt() - mirage_core::earth::EARTH_RADIUS_M;
-        let frame = GpuRenderer::new(gpu.clone(), &w)
-            .unwrap()
-            .render(&scene, camera, false, Aovs::default())
-            .unwrap();
-        let (straight, curved) = cpu_frames(&w, &scene, camera);
-        let a = agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180);
+        let a = whole_frames_agreement(&gpu, &w, &scene, camera);
         if dx == 0.0 {
             check(name, &a);
             continue;
@@ -663,43 +658,58 @@ fn over_the_sphere_the_march_turns_its_rows_about_the_cameras_radial() {
     }
 }
 
-/// The hull-down demo: its ship beyond the straight horizon is lifted into view by the
-/// inversion, on rays bent over the curvature. The ground hides the hull from the straight
-/// view, so the march finds it in the hidden layer (the meshes behind the ground along the
-/// straight rays); without that layer only 13 % of the pixels the field moves matched.
-#[test]
-fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
-    let gpu = gpu();
-    let scene = solved("hull-down");
+/// The GPU's whole frame of `scene` through `camera` (320×180) against the CPU's.
+fn whole_frames_agreement(gpu: &Gpu, w: &World, scene: &Scene, camera: Camera) -> Agreement {
+    let frame = GpuRenderer::new(gpu.clone(), w)
+        .unwrap()
+        .render(scene, camera, false, Aovs::default())
+        .unwrap();
+    let (straight, curved) = cpu_frames(w, scene, camera);
+    agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180)
+}
+
+/// A sphere demo's whole GPU frame at 320×180 against the CPU's, on the pixels the field
+/// moves: at least `bent` of them, a share over `matched` within 24 levels, and a mean |Δ|
+/// over the frame under `frame_mad`.
+fn sphere_demo_agrees(name: &str, bent: usize, matched: f64, frame_mad: f64) {
+    let scene = solved(name);
     let w = world(&scene).unwrap();
     let camera = Camera {
         width: 320,
         height: 180,
         ..scene.camera
     };
-    let frame = GpuRenderer::new(gpu.clone(), &w)
-        .unwrap()
-        .render(&scene, camera, false, Aovs::default())
-        .unwrap();
-    let (straight, curved) = cpu_frames(&w, &scene, camera);
-    let a = agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180);
+    let a = whole_frames_agreement(&gpu(), &w, &scene, camera);
     eprintln!(
-        "hull-down: {} bent pixels, {:.1} % matched; mean |Δ| {:.2} over the frame",
+        "{name}: {} bent pixels, {:.1} % matched; mean |Δ| {:.2} over the frame",
         a.bent,
         a.bent_agree * 100.0,
         a.frame_mad
     );
-    assert!(a.bent > 1000, "the field moves only {} pixels", a.bent);
     assert!(
-        a.bent_agree > 0.55,
-        "{:.1} % of bent pixels",
+        a.bent > bent,
+        "{name}: the field moves only {} pixels",
+        a.bent
+    );
+    assert!(
+        a.bent_agree > matched,
+        "{name}: {:.1} % of bent pixels",
         a.bent_agree * 100.0
     );
     assert!(
-        a.frame_mad < 5.5,
-        "mean |Δ| {:.2} over the frame",
+        a.frame_mad < frame_mad,
+        "{name}: mean |Δ| {:.2} over the frame",
         a.frame_mad
     );
+}
+
+/// The hull-down demo: its ship beyond the straight horizon is lifted into view by the
+/// inversion, on rays bent over the curvature. The ground hides the hull from the straight
+/// view, so the march finds it in the hidden layer (the meshes behind the ground along the
+/// straight rays); without that layer only 13 % of the pixels the field moves matched.
+#[test]
+fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
+    sphere_demo_agrees("hull-down", 1000, 0.55, 5.5);
 }
 
 /// The sunset demo: its sun, 0.3° under the horizon, is lifted and flattened by 500 km of
@@ -709,35 +719,5 @@ fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
 /// some 40 km and 1 % of the bent pixels matched.
 #[test]
 fn the_sunset_demos_sun_is_lifted_on_the_gpu_as_on_the_cpu() {
-    let gpu = gpu();
-    let scene = solved("sunset");
-    let w = world(&scene).unwrap();
-    let camera = Camera {
-        width: 320,
-        height: 180,
-        ..scene.camera
-    };
-    let frame = GpuRenderer::new(gpu.clone(), &w)
-        .unwrap()
-        .render(&scene, camera, false, Aovs::default())
-        .unwrap();
-    let (straight, curved) = cpu_frames(&w, &scene, camera);
-    let a = agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180);
-    eprintln!(
-        "sunset: {} bent pixels, {:.1} % matched; mean |Δ| {:.2} over the frame",
-        a.bent,
-        a.bent_agree * 100.0,
-        a.frame_mad
-    );
-    assert!(a.bent > 3000, "the field moves only {} pixels", a.bent);
-    assert!(
-        a.bent_agree > 0.75,
-        "{:.1} % of bent pixels",
-        a.bent_agree * 100.0
-    );
-    assert!(
-        a.frame_mad < 4.5,
-        "mean |Δ| {:.2} over the frame",
-        a.frame_mad
-    );
+    sphere_demo_agrees("sunset", 3000, 0.75, 4.5);
 }
