@@ -214,10 +214,12 @@ impl IndexField {
         Prepared {
             field: self,
             p,
-            logistic: matches!(self.model, Model::Logistic).then(|| logistic::layers(p)),
-            standard: match &self.model {
-                Model::Standard(s) => Some((standard::bases(p[0], p[1]), s.light.formula())),
-                _ => None,
+            ahead: match &self.model {
+                Model::Logistic => Ahead::Logistic(logistic::layers(p)),
+                Model::Standard(s) => {
+                    Ahead::Standard(standard::bases(p[0], p[1]), s.light.formula())
+                }
+                _ => Ahead::Nothing,
             },
         }
     }
@@ -279,23 +281,31 @@ impl IndexField {
 pub struct Prepared<'a, T: Real> {
     field: &'a IndexField,
     p: &'a [T],
-    logistic: Option<logistic::Layers<T>>,
-    standard: Option<(standard::Bases<T>, crate::air::Formula)>,
+    ahead: Ahead<T>,
+}
+
+/// What a model works out ahead of its evaluations ([`IndexField::prepare`]).
+enum Ahead<T> {
+    Logistic(logistic::Layers<T>),
+    Standard(standard::Bases<T>, crate::air::Formula),
+    Nothing,
 }
 
 impl<T: Real> Prepared<'_, T> {
     /// `n(h)` and `dn/dh` of the altitude model alone.
     pub fn altitude_index(&self, h: T) -> (T, T) {
         let p = self.p;
-        match (&self.field.model, &self.logistic, &self.standard) {
-            (Model::Logistic, Some(layers), _) => layers.index(h),
-            (Model::Logistic, None, _) => logistic::layers(p).index(h),
-            (Model::Standard(s), _, Some((bases, formula))) => s.index_over(bases, formula, p, h),
-            (Model::Standard(s), _, None) => s.index(p, h),
-            (Model::Apm(a), _, _) => a.index(p, h),
-            (Model::Profile(pr), _, _) => pr.index(h),
-            (Model::Layered(l), _, _) => (l.index(p, h.val()), T::zero()),
-            (Model::Gradient, _, _) => gradient::index(p, h),
+        match (&self.ahead, &self.field.model) {
+            (Ahead::Logistic(layers), _) => layers.index(h),
+            (Ahead::Standard(bases, formula), Model::Standard(s)) => {
+                s.index_over(bases, formula, p, h)
+            }
+            (_, Model::Logistic) => logistic::layers(p).index(h),
+            (_, Model::Standard(s)) => s.index(p, h),
+            (_, Model::Apm(a)) => a.index(p, h),
+            (_, Model::Profile(pr)) => pr.index(h),
+            (_, Model::Layered(l)) => (l.index(p, h.val()), T::zero()),
+            (_, Model::Gradient) => gradient::index(p, h),
         }
     }
 
