@@ -268,10 +268,20 @@ impl Problem {
         }
     }
 
+    /// The direction from the camera toward pair `i`'s destination, where its path starts.
+    fn launch(&self, i: usize) -> Vector3<f64> {
+        self.pairs[i].destination() - self.camera
+    }
+
     /// The light path from the camera toward pair `i`'s destination.
     pub fn trace_pair<T: Real>(&self, p: &[T], i: usize) -> Result<LightPath<T>, TraceError> {
-        let dir = self.pairs[i].destination() - self.camera;
-        trace(&self.field, p, &self.camera, &dir, &self.pair_settings(i))
+        trace(
+            &self.field,
+            p,
+            &self.camera,
+            &self.launch(i),
+            &self.pair_settings(i),
+        )
     }
 
     /// The closest point of every pair's path to its source, each path traced only until it
@@ -280,31 +290,24 @@ impl Problem {
     /// Serial on purpose: a path takes ~0.1 ms, and handing the pairs to a thread pool was
     /// measured slower than tracing them in turn on the two-core machine.
     pub fn closest_points<T: Real>(&self, p: &[T]) -> Result<Vec<Closest<T>>, SolveError> {
-        self.closest_points_of(p, 0..self.pairs.len())
+        (0..self.pairs.len())
+            .map(|i| self.closest_point_of(p, i))
+            .collect()
     }
 
-    /// [`Problem::closest_points`] of the pairs in `which`.
-    fn closest_points_of<T: Real>(
-        &self,
-        p: &[T],
-        which: std::ops::Range<usize>,
-    ) -> Result<Vec<Closest<T>>, SolveError> {
-        which
-            .map(|i| {
-                let (pair, source) = (&self.pairs[i], self.pairs[i].source());
-                let dir = pair.destination() - self.camera;
-                let path = trace_toward(
-                    &self.field,
-                    p,
-                    &self.camera,
-                    &dir,
-                    &self.pair_settings(i),
-                    &source,
-                )
-                .map_err(|error| SolveError::Trace { pair: i, error })?;
-                Ok(closest_point(&path, &source))
-            })
-            .collect()
+    /// [`Problem::closest_points`] of pair `i` alone.
+    fn closest_point_of<T: Real>(&self, p: &[T], i: usize) -> Result<Closest<T>, SolveError> {
+        let source = self.pairs[i].source();
+        let path = trace_toward(
+            &self.field,
+            p,
+            &self.camera,
+            &self.launch(i),
+            &self.pair_settings(i),
+            &source,
+        )
+        .map_err(|error| SolveError::Trace { pair: i, error })?;
+        Ok(closest_point(&path, &source))
     }
 
     /// Eq. 4.1 for every pair.
@@ -324,7 +327,9 @@ impl Problem {
     pub fn cost_within(&self, p: &[f64], cap: f64) -> Result<f64, SolveError> {
         let mut sum = 0.0;
         for i in 0..self.pairs.len() {
-            let d = self.closest_points_of(p, i..i + 1)?[0].distance(&self.pairs[i].source());
+            let d = self
+                .closest_point_of(p, i)?
+                .distance(&self.pairs[i].source());
             sum += d * d;
             if sum > cap {
                 break;
