@@ -13,7 +13,7 @@
 //! scene, so no evaluation ever returns a NaN.
 
 use super::{FieldError, ParamSpec};
-use crate::air::{IndexFormula, Light, refractivity};
+use crate::air::{Formula, IndexFormula, Light};
 use crate::real::{Real, sigmoid, with_height_slope};
 
 /// `n − 1` at the reference state.
@@ -98,13 +98,13 @@ impl Apm {
         }
     }
 
-    /// `n(h)` and `dn/dh`.
-    pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
+    /// `n(h)` and `dn/dh`, through the light's `formula`.
+    pub(super) fn index<T: Real>(&self, formula: &Formula, p: &[T], h: T) -> (T, T) {
         if self.light.formula != IndexFormula::GladstoneDale {
             // Ciddor or Edlén, dry air.
             let (dn, slope) = with_height_slope(p, h, |q, h| {
                 let (t, pr) = (self.temperature(q, h).0, self.pressure(q, h).0);
-                refractivity(&self.light, t, pr, num_dual::Dual::from(0.0))
+                formula.refractivity(t, pr, num_dual::Dual::from(0.0))
             });
             return (dn + 1.0, slope);
         }
@@ -195,7 +195,7 @@ mod tests {
     fn reference_state_gives_reference_index() {
         let apm = Apm::new(Pressure::Constant);
         let p = [288.15, 0.0, 0.0, 10.0, 1.0, 0.0, 0.0, 0.5];
-        let (n, dn): (f64, f64) = apm.index(&p, 5.0);
+        let (n, dn): (f64, f64) = apm.index(&apm.light.formula(), &p, 5.0);
         assert!((n - 1.000_293).abs() < 1e-12 && dn.abs() < 1e-15);
     }
 
@@ -250,7 +250,7 @@ mod tests {
             check_param_derivatives(&field, &hot_road(), &sample_points());
             // At the reference state n is Ciddor's there, not Gladstone–Dale's 1.000293.
             let p = [288.15, 0.0, 0.0, 10.0, 1.0, 0.0, 0.0, 0.5];
-            let (n, _): (f64, f64) = apm.index(&p, 0.0);
+            let (n, _): (f64, f64) = apm.index(&apm.light.formula(), &p, 0.0);
             let want = 1.0 + refractivity(&apm.light, 288.15, 101_325.0, 0.0);
             assert!(
                 (n - want).abs() < 1e-15 && (n - 1.000_293).abs() > 1e-6,

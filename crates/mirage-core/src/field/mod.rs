@@ -211,16 +211,20 @@ impl IndexField {
 
     /// The field with parameters `p`, ready to be evaluated at many points ([`Prepared`]).
     pub fn prepare<'a, T: Real>(&'a self, p: &'a [T]) -> Prepared<'a, T> {
+        let ahead = match &self.model {
+            Model::Logistic => Ahead::Logistic(logistic::layers(p)),
+            Model::Standard(s) => {
+                Ahead::Standard(s, standard::bases(p[0], p[1]), s.light.formula())
+            }
+            Model::Apm(a) => Ahead::Apm(a, a.light.formula()),
+            Model::Profile(pr) => Ahead::Profile(pr),
+            Model::Layered(l) => Ahead::Layered(l),
+            Model::Gradient => Ahead::Gradient,
+        };
         Prepared {
             field: self,
             p,
-            ahead: match &self.model {
-                Model::Logistic => Ahead::Logistic(logistic::layers(p)),
-                Model::Standard(s) => {
-                    Ahead::Standard(standard::bases(p[0], p[1]), s.light.formula())
-                }
-                _ => Ahead::Nothing,
-            },
+            ahead,
         }
     }
 
@@ -276,36 +280,36 @@ impl IndexField {
 
 /// A field with its parameters, in the form its model evaluates fastest: what does not
 /// depend on the position (the logistic model's amplitudes and reciprocal widths, the
-/// standard atmosphere's layer bases and its light's formula) is worked out once, not at each of a path's thousands
-/// of evaluations.
+/// standard atmosphere's layer bases, the index formula's constants for the light) is worked
+/// out once, not at each of a path's thousands of evaluations.
 pub struct Prepared<'a, T: Real> {
     field: &'a IndexField,
     p: &'a [T],
-    ahead: Ahead<T>,
+    ahead: Ahead<'a, T>,
 }
 
-/// What a model works out ahead of its evaluations ([`IndexField::prepare`]).
-enum Ahead<T> {
+/// The field's model with what it works out ahead of its evaluations
+/// ([`IndexField::prepare`]).
+enum Ahead<'a, T> {
     Logistic(logistic::Layers<T>),
-    Standard(standard::Bases<T>, crate::air::Formula),
-    Nothing,
+    Standard(&'a Standard, standard::Bases<T>, crate::air::Formula),
+    Apm(&'a Apm, crate::air::Formula),
+    Profile(&'a Profile),
+    Layered(&'a Layered),
+    Gradient,
 }
 
 impl<T: Real> Prepared<'_, T> {
     /// `n(h)` and `dn/dh` of the altitude model alone.
     pub fn altitude_index(&self, h: T) -> (T, T) {
         let p = self.p;
-        match (&self.ahead, &self.field.model) {
-            (Ahead::Logistic(layers), _) => layers.index(h),
-            (Ahead::Standard(bases, formula), Model::Standard(s)) => {
-                s.index_over(bases, formula, p, h)
-            }
-            (_, Model::Logistic) => logistic::layers(p).index(h),
-            (_, Model::Standard(s)) => s.index(p, h),
-            (_, Model::Apm(a)) => a.index(p, h),
-            (_, Model::Profile(pr)) => pr.index(h),
-            (_, Model::Layered(l)) => (l.index(p, h.val()), T::zero()),
-            (_, Model::Gradient) => gradient::index(p, h),
+        match &self.ahead {
+            Ahead::Logistic(layers) => layers.index(h),
+            Ahead::Standard(s, bases, formula) => s.index(bases, formula, p, h),
+            Ahead::Apm(a, formula) => a.index(formula, p, h),
+            Ahead::Profile(pr) => pr.index(h),
+            Ahead::Layered(l) => (l.index(p, h.val()), T::zero()),
+            Ahead::Gradient => gradient::index(p, h),
         }
     }
 

@@ -119,14 +119,9 @@ impl Standard {
         t76 + mirage_terms(p, h)
     }
 
-    /// `n(h)` and `dn/dh` (exact, through a dual in the height).
-    pub(super) fn index<T: Real>(&self, p: &[T], h: T) -> (T, T) {
-        self.index_over(&bases(p[0], p[1]), &self.light.formula(), p, h)
-    }
-
-    /// [`Standard::index`] over the [`Bases`] of `p`'s `t0_k` and `p0_pa` and the light's
-    /// [`Formula`].
-    pub(super) fn index_over<T: Real>(
+    /// `n(h)` and `dn/dh` (exact, through a dual in the height), over the [`Bases`] of `p`'s
+    /// `t0_k` and `p0_pa` and the light's [`Formula`].
+    pub(super) fn index<T: Real>(
         &self,
         bases: &Bases<T>,
         formula: &Formula,
