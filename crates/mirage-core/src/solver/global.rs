@@ -14,11 +14,14 @@
 //!    the screened pool, once.
 //! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
 //!    then the others advance [`BATCH`] at a time, one iteration each per [`Solver::step`],
-//!    in parallel (rayon). A run that stops with every pair within `tolerance_m` is
-//!    polished on the scene's integrator; if that still meets every pair, it wins — the
-//!    fewest iterations, then the lowest start index — and the rest are dropped. A run that
-//!    stalls is replaced by the next start.
-//! 4. When the starts are used up, BOBYQA runs from the best field found: derivative-free
+//!    in parallel (rayon); when every run of a batch has stopped, the next batch starts. A
+//!    run is polished on the scene's integrator as soon as every pair is within
+//!    `tolerance_m`; if the polish still meets every pair, it wins — the fewest iterations,
+//!    then the lowest start index — and the rest are dropped.
+//! 4. A run that stops short of the targets leaves its pair distances as a trap: another
+//!    run whose every pair misses by the same amount ([`TRAP_BAND`]) for [`TRAPPED_STEPS`]
+//!    steps is in the same local minimum, and stops there.
+//! 5. When the starts are used up, BOBYQA runs from the best field found: derivative-free
 //!    and bound-aware, it finishes some of the fields where every Levenberg–Marquardt run
 //!    stalled.
 //!
@@ -32,7 +35,13 @@
 //! of 200 scenes, yet without it the screened starts met the same 199 of 200, in 30 %
 //! less time overall) and adding pairs one at a time (it won none of the 200). Screening,
 //! looser search tracing, layer heights drawn where the paths are, the closing BOBYQA and the
-//! widened pool each raised the share met or cut the time; figures in README.md.
+//! widened pool each raised the share met or cut the time; figures in README.md. So did,
+//! later, the early polish, the traps and Levenberg–Marquardt's crawl stop (its
+//! `CRAWL_SLACK`): 20 % fewer evaluations over seeds 0–499. Tried then and left out:
+//! screening on a looser integrator (10⁻⁵ to 10⁻³: the screening took 0–10 % less time,
+//! and the scores, less exact, picked starts that needed 11–22 % more evaluations), fewer
+//! screened points (medians down, evaluations up 15–20 %), refilling a batch as each run
+//! stops, and advancing each run several iterations per parallel step (both within noise).
 //!
 //! # References
 //! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
@@ -91,6 +100,61 @@ const POLISH_ITERATIONS: usize = 10;
 /// would hold back the whole batch; its paths end short instead, and it loses.
 const SEARCH_MAX_STEPS: usize = 2000;
 
+/// Relative band, per pair, within which a run's distances match a trap's: two runs whose
+/// every pair misses by the same amount (to a few per cent) are in the same local minimum.
+const TRAP_BAND: f64 = 0.05;
+/// Steps in a row a run must match a trap before it is stopped: one on its way through the
+/// band to the solution moves out of it at the next step.
+const TRAPPED_STEPS: usize = 2;
+
+/// Whether pair distances `d` match the trap `f` (see [`TRAP_BAND`]); distances within the
+/// tolerance match nothing.
+fn in_trap(d: &[f64], f: &[f64], tolerance: f64) -> bool {
+    d.len() == f.len()
+        && d.iter().any(|&x| x > tolerance)
+        && d.iter()
+            .zip(f)
+            .all(|(x, y)| (x - y).abs() <= TRAP_BAND * y.max(tolerance))
+}
+
+/// One local run of the search.
+struct Run {
+    /// Its start's index: 0 for the caller's.
+    start: usize,
+    solver: Box<dyn Solver>,
+    /// Whether it has been polished while it went on.
+    polished: bool,
+    /// Steps in a row it has matched a trap.
+    trapped: usize,
+}
+
+impl Run {
+    fn new(start: usize, solver: Box<dyn Solver>) -> Run {
+        Run {
+            start,
+            solver,
+            polished: false,
+            trapped: 0,
+        }
+    }
+}
+
+/// `problem` traced with a Dormand–Prince tolerance of at least `tolerance` and at most
+/// [`SEARCH_MAX_STEPS`] steps a path.
+fn loosened(problem: &Problem, tolerance: f64) -> Problem {
+    let mut coarse = problem.clone();
+    if let Integrator::DormandPrince {
+        tolerance: t,
+        max_steps,
+        ..
+    } = &mut coarse.settings.integrator
+    {
+        *t = t.max(tolerance);
+        *max_steps = (*max_steps).min(SEARCH_MAX_STEPS);
+    }
+    coarse
+}
+
 /// Multi-start Levenberg–Marquardt.
 pub struct Global {
     problem: Problem,
@@ -107,8 +171,10 @@ pub struct Global {
     /// Sobol points drawn so far, and whether the screening has widened.
     drawn: usize,
     widened: bool,
-    /// Live runs with their start index.
-    runs: Vec<(usize, Box<dyn Solver>)>,
+    runs: Vec<Run>,
+    /// The pair distances where runs stopped short of the targets: local minima, which
+    /// other starts often reach too.
+    traps: Vec<Vec<f64>>,
     tried: usize,
     best: SolveState,
     /// Evaluations and iterations spent by finished runs.
@@ -128,16 +194,7 @@ impl Global {
         options: &SolveOptions,
     ) -> Result<Global, SolveError> {
         let first = Lm::new(problem.clone(), start, options)?;
-        let mut coarse = problem.clone();
-        if let Integrator::DormandPrince {
-            tolerance,
-            max_steps,
-            ..
-        } = &mut coarse.settings.integrator
-        {
-            *tolerance = tolerance.max(SEARCH_TOLERANCE);
-            *max_steps = (*max_steps).min(SEARCH_MAX_STEPS);
-        }
+        let coarse = loosened(&problem, SEARCH_TOLERANCE);
         let search_options = SolveOptions {
             converge_m: options.converge_m.max(0.1 * options.tolerance_m),
             max_iterations: START_ITERATIONS.min(options.max_iterations),
@@ -151,7 +208,7 @@ impl Global {
             queue: Vec::new(),
             drawn: 0,
             widened: false,
-            runs: vec![(0, Box::new(first))],
+            runs: vec![Run::new(0, Box::new(first))],
             tried: 1,
             state: SolveState {
                 starts: 1,
@@ -160,6 +217,7 @@ impl Global {
             best,
             spent: (0, 0),
             deadline: options.deadline(),
+            traps: Vec::new(),
             bobyqa_started: false,
             done: problem.nothing_to_solve(),
             last: Termination::Stalled,
@@ -234,7 +292,7 @@ impl Global {
             let Some(p) = self.next_start() else { return };
             match Lm::new(self.search.clone(), &p, &self.search_options) {
                 Ok(lm) => {
-                    self.runs.push((self.tried, Box::new(lm)));
+                    self.runs.push(Run::new(self.tried, Box::new(lm)));
                     self.tried += 1;
                 }
                 Err(_) => rejected += 1,
@@ -248,8 +306,11 @@ impl Global {
     }
 
     fn totals(&self) -> (usize, usize) {
-        self.runs.iter().fold(self.spent, |(e, i), (_, r)| {
-            (e + r.state().evaluations, i + r.state().iterations)
+        self.runs.iter().fold(self.spent, |(e, i), r| {
+            (
+                e + r.solver.state().evaluations,
+                i + r.solver.state().iterations,
+            )
         })
     }
 }
@@ -271,51 +332,66 @@ impl Solver for Global {
             // gets on where every Levenberg–Marquardt run stalled against the bounds.
             self.bobyqa_started = true;
             if let Ok(b) = Bobyqa::new(self.problem.clone(), &self.best.params, &self.options) {
-                self.runs.push((self.tried, Box::new(b)));
+                self.runs.push(Run::new(self.tried, Box::new(b)));
             }
         }
         if self.runs.is_empty() {
             return self.finish(self.last);
         }
-        let outcomes: Vec<Option<Termination>> = if self.runs.len() == 1 {
-            vec![self.runs[0].1.step()]
+        let mut outcomes: Vec<Option<Termination>> = if self.runs.len() == 1 {
+            vec![self.runs[0].solver.step()]
         } else {
-            self.runs.par_iter_mut().map(|(_, r)| r.step()).collect()
+            self.runs.par_iter_mut().map(|r| r.solver.step()).collect()
         };
-        for (_, run) in &self.runs {
-            if better(run.state(), &self.best) {
-                self.best = run.state().clone();
+        for run in &self.runs {
+            if better(run.solver.state(), &self.best) {
+                self.best = run.solver.state().clone();
             }
         }
-        let (evaluations, iterations) = self.totals();
         // A run that has stopped with every pair met ends the search (a run stalled within
         // the tolerance, as where the targets are met only to 0.1 mm, is as good as converged).
         let tolerance = self.options.tolerance_m;
         let mut result = None;
-        for ((k, run), t) in self.runs.iter().zip(&outcomes) {
-            let Some(t) = *t else { continue };
-            if run.state().max_distance_m() > tolerance {
+        for (run, t) in self.runs.iter_mut().zip(&outcomes) {
+            if run.solver.state().max_distance_m() > tolerance {
                 continue;
             }
-            if *k == 0 {
-                self.best = run.state().clone();
+            if run.start == 0 {
+                let Some(t) = *t else { continue };
+                self.best = run.solver.state().clone();
                 result = Some(t);
                 break;
             }
-            // A search run met its targets: polish it with the scene's own integrator.
+            // A search run has met its targets: polish it with the scene's own integrator at
+            // once, not after it has crept on to its own stop (the looser search integrator
+            // often holds it a little short of `converge_m` for a whole progress window).
+            // Once per run while it goes on; again where it stops.
+            if t.is_none() {
+                if run.polished {
+                    continue;
+                }
+                run.polished = true;
+            }
             let polish = SolveOptions {
                 max_iterations: POLISH_ITERATIONS,
                 ..self.options
             };
-            if let Ok(polished) =
-                super::solve_with(Lm::new(self.problem.clone(), &run.state().params, &polish))
-                && polished.state.max_distance_m() <= tolerance
-            {
+            let Ok(polished) = super::solve_with(Lm::new(
+                self.problem.clone(),
+                &run.solver.state().params,
+                &polish,
+            )) else {
+                continue;
+            };
+            self.spent.0 += polished.state.evaluations;
+            self.spent.1 += polished.state.iterations;
+            if polished.state.max_distance_m() <= tolerance {
                 self.best = polished.state;
                 result = Some(polished.termination);
                 break;
             }
         }
+        let (evaluations, iterations) = self.totals();
         self.state = SolveState {
             evaluations,
             iterations,
@@ -328,14 +404,33 @@ impl Solver for Global {
         if outcomes.contains(&Some(Termination::NothingToSolve)) {
             return self.finish(Termination::NothingToSolve);
         }
-        let mut k = 0;
+        // A live run that has sat in a known trap for two steps running stops there too.
+        for (run, t) in self.runs.iter_mut().zip(outcomes.iter_mut()) {
+            let d = &run.solver.state().distances_m;
+            if t.is_some() {
+                if run.solver.state().max_distance_m() > tolerance {
+                    self.traps.push(d.clone());
+                }
+                continue;
+            }
+            // BOBYQA starts in the best trap found, to get out of it.
+            run.trapped =
+                if !self.bobyqa_started && self.traps.iter().any(|f| in_trap(d, f, tolerance)) {
+                    run.trapped + 1
+                } else {
+                    0
+                };
+            if run.trapped >= TRAPPED_STEPS {
+                *t = Some(Termination::Stalled);
+            }
+        }
+        let mut outcome = outcomes.iter();
         let mut spent = self.spent;
-        self.runs.retain(|(_, r)| {
-            let keep = outcomes[k].is_none();
-            k += 1;
+        self.runs.retain(|r| {
+            let keep = outcome.next().is_some_and(|t| t.is_none());
             if !keep {
-                spent.0 += r.state().evaluations;
-                spent.1 += r.state().iterations;
+                spent.0 += r.solver.state().evaluations;
+                spent.1 += r.solver.state().iterations;
             }
             keep
         });
@@ -348,5 +443,23 @@ impl Solver for Global {
 
     fn state(&self) -> &SolveState {
         &self.state
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::in_trap;
+
+    #[test]
+    fn a_trap_matches_runs_that_miss_every_pair_by_the_same_amount() {
+        let trap = [2.6e-3, 0.4e-3, 12.0e-3];
+        // Every pair within 5 % of the trap's miss (or of the tolerance, for one met).
+        assert!(in_trap(&[2.65e-3, 0.42e-3, 11.5e-3], &trap, 1e-3));
+        // One pair 8 % off: another minimum, or a run passing through on its way.
+        assert!(!in_trap(&[2.6e-3, 0.4e-3, 13.0e-3], &trap, 1e-3));
+        // Every pair met is a solution, whatever the trap.
+        assert!(!in_trap(&[0.9e-3, 0.9e-3], &[0.9e-3, 0.9e-3], 1e-3));
+        // Another scene's pair count matches nothing.
+        assert!(!in_trap(&[2.6e-3, 0.4e-3], &trap, 1e-3));
     }
 }

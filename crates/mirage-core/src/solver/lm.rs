@@ -36,6 +36,10 @@ pub struct Lm {
 /// Iterations between progress checks, and the relative decrease of `|r|²` expected over them.
 const PROGRESS_WINDOW: usize = 15;
 const PROGRESS_MIN: f64 = 0.05;
+/// How far above the tolerance a run's |r|², extrapolated at its present rate to its last
+/// iteration, may stay before it stops: far enough that a run which speeds up as it nears its
+/// valley's floor (Levenberg–Marquardt's usual course) is not cut off.
+const CRAWL_SLACK: f64 = 1e2;
 /// Probe length (in steps) and largest accepted `2|a|/|v|` of the geodesic acceleration.
 const GEODESIC_H: f64 = 0.1;
 const GEODESIC_MAX_RATIO: f64 = 0.75;
@@ -91,6 +95,16 @@ impl Solver for Lm {
                 && self.state.max_distance_m() <= 0.1 * self.options.tolerance_m
             {
                 return self.finish(Termination::Converged);
+            }
+            // Crawling toward a far target: at this window's rate, the iterations left would
+            // not bring |r|² within CRAWL_SLACK·tolerance² (every pair met has |r|² under
+            // pairs·tolerance²), so the run stops now rather than at its iteration limit.
+            let windows_left =
+                self.options.max_iterations.saturating_sub(it) as f64 / PROGRESS_WINDOW as f64;
+            let rate = now / self.checkpoint.1;
+            let tolerance2 = self.options.tolerance_m * self.options.tolerance_m;
+            if now * rate.powf(windows_left) > CRAWL_SLACK * tolerance2 {
+                return self.finish(Termination::Stalled);
             }
             self.checkpoint = (it, now);
         }
