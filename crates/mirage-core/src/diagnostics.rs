@@ -11,7 +11,7 @@
 //!   `dr/ds = n·cos(e)/n > 0`, so one ray meets each distance once);
 //! - **unresolved**: the search found no field, which proves nothing. A bounded search
 //!   over single pairs and two-pair subsets names the smallest sets it could not meet:
-//!   "no field found meeting pairs 1 and 3 together after 64 starts; best miss 0.8 px".
+//!   "no field found meeting pairs 1 and 3 together after 256 starts; best miss 0.8 px".
 
 use crate::camera::Camera;
 use crate::pairs::closest_point;

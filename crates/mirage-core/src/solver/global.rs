@@ -4,14 +4,14 @@
 //! 1. The first run starts where the caller says (the scene's parameters, or the current
 //!    solution while a marker is dragged) and runs alone, on the scene's integrator: most
 //!    re-solves end there in a few iterations.
-//! 2. If it stops short of the targets, [`SCREEN`] Sobol points per remaining start are
-//!    drawn from the start box ([`Problem::start_point`]: the free variables' bounds in
-//!    the solver's coordinates — logarithmic widths, layer amplitudes spread over their
-//!    decades, layer heights where the paths are), each is scored by one value-only trace
-//!    of every pair (in parallel; a point already worse than the [`KEEP`]-th best after
-//!    some of its pairs is not traced further), and the best-scored become the starts. After
-//!    [`WIDEN_AFTER`] of them have failed, [`WIDEN`] more points per remaining start join
-//!    the screened pool, once.
+//! 2. If it stops short of the targets, [`FIRST_POOL`] Sobol points are drawn from the
+//!    start box ([`Problem::start_point`]: the free variables' bounds in the solver's
+//!    coordinates — logarithmic widths, layer amplitudes spread over their decades, layer
+//!    heights where the paths are), each is scored by one value-only trace of every pair
+//!    (in parallel; a point already worse than the [`KEEP`]-th best after some of its pairs
+//!    is not traced further), and the best-scored become the starts. After [`WIDEN_AFTER`]
+//!    of them have failed, the screened pool grows [`GROW`]-fold; after `GROW` times as
+//!    many, again, and so on ([`Global::next_start`]).
 //! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
 //!    then the others advance [`BATCH`] at a time, one iteration each per [`Solver::step`],
 //!    in parallel (rayon); when every run of a batch has stopped, the next batch starts. A
@@ -37,7 +37,8 @@
 //! looser search tracing, layer heights drawn where the paths are, the closing BOBYQA and the
 //! widened pool each raised the share met or cut the time; figures in README.md. So did,
 //! later, the early polish, the traps and Levenberg–Marquardt's crawl stop (its
-//! `CRAWL_SLACK`): 20 % fewer evaluations over seeds 0–499. Tried then and left out:
+//! `CRAWL_SLACK`): 20 % fewer evaluations over seeds 0–499; and the staged pool with 256
+//! starts in place of 64 (2 000 of 2 000 scenes met on four sets, against 1 992). Tried then and left out:
 //! screening on a looser integrator (10⁻⁵ to 10⁻³: the screening took 0–10 % less time,
 //! and the scores, less exact, picked starts that needed 11–22 % more evaluations), fewer
 //! screened points (medians down, evaluations up 15–20 %), refilling a batch as each run
@@ -61,8 +62,10 @@ use std::time::Instant;
 /// answer does not depend on the machine.
 pub const BATCH: usize = 4;
 
-/// Sobol points screened per generated start.
-const SCREEN: usize = 4;
+/// Sobol points screened before the first generated start.
+const FIRST_POOL: usize = 256;
+/// Most Sobol points screened per start the search may try.
+const SCREEN_PER_START: usize = 16;
 
 /// Screened points scored together, against the [`KEEP`]-th best score of those before.
 const SCREEN_CHUNK: usize = 32;
@@ -70,12 +73,12 @@ const SCREEN_CHUNK: usize = 32;
 /// summed in turn) already passes the `KEEP`-th best stops there, and queues behind them.
 const KEEP: usize = 16;
 
-/// Generated starts that may fail before the screening widens, once, by [`WIDEN`] further
-/// points per remaining start: a scene whose best-screened starts all fail is a hard one,
-/// whose solution's valley a larger pool finds more often; an easy one never pays for it.
+/// Generated starts that may fail before the screened pool widens [`GROW`]-fold; it widens
+/// again after `GROW` times as many, and so on: a scene whose best-screened starts all fail
+/// is a hard one, whose solution's valley a larger pool finds more often; an easy one never
+/// pays for it.
 const WIDEN_AFTER: usize = 16;
-/// Further Sobol points per remaining start once the screening widens.
-const WIDEN: usize = 12;
+const GROW: usize = 4;
 
 /// Most Sobol points screened at once; a queue used up is refilled from the next ones, so a
 /// scene asking for very many starts screens them in steps, not in one long step.
@@ -168,9 +171,8 @@ pub struct Global {
     /// Screened generated starts with their scores and Sobol indices, the best last
     /// ([`Global::next_start`]).
     queue: Vec<(f64, usize, Vec<f64>)>,
-    /// Sobol points drawn so far, and whether the screening has widened.
+    /// Sobol points drawn so far.
     drawn: usize,
-    widened: bool,
     runs: Vec<Run>,
     /// The pair distances where runs stopped short of the targets: local minima, which
     /// other starts often reach too.
@@ -207,7 +209,6 @@ impl Global {
             start: start.to_vec(),
             queue: Vec::new(),
             drawn: 0,
-            widened: false,
             runs: vec![Run::new(0, Box::new(first))],
             tried: 1,
             state: SolveState {
@@ -228,17 +229,25 @@ impl Global {
         })
     }
 
-    /// The next generated start. With the queue empty, [`SCREEN`] times as many Sobol points
-    /// as starts remain (at most [`MAX_SCREEN`]) are screened; after [`WIDEN_AFTER`]
-    /// generated starts, [`WIDEN`] times as many more join them, once. The best-scored
-    /// start left is next.
+    /// The next generated start: the best-scored left in the pool, which holds
+    /// [`FIRST_POOL`] screened points at first, [`GROW`] times as many once [`WIDEN_AFTER`]
+    /// generated starts have failed, `GROW` times as many again after `GROW` times as many
+    /// failures, and so on, up to [`SCREEN_PER_START`] per start the search may try. A
+    /// widening screens at most [`MAX_SCREEN`] points per call; a pool used up (its points
+    /// rejected by the field) takes `FIRST_POOL` more.
     fn next_start(&mut self) -> Option<Vec<f64>> {
-        let remaining = self.options.starts.saturating_sub(self.tried);
+        let (mut pool, mut after) = (FIRST_POOL, WIDEN_AFTER);
+        while self.tried > after {
+            pool *= GROW;
+            after *= GROW;
+        }
+        let cap = SCREEN_PER_START * self.options.starts.saturating_sub(1);
+        let mut count = pool.min(cap).saturating_sub(self.drawn);
         if self.queue.is_empty() {
-            self.screen((SCREEN * remaining).min(MAX_SCREEN));
-        } else if !self.widened && self.tried > WIDEN_AFTER {
-            self.widened = true;
-            self.screen((WIDEN * remaining).min(MAX_SCREEN));
+            count = count.max(FIRST_POOL);
+        }
+        if count > 0 {
+            self.screen(count.min(MAX_SCREEN));
         }
         self.queue.pop().map(|(_, _, p)| p)
     }

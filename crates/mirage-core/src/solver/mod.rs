@@ -93,7 +93,7 @@ impl Default for SolveOptions {
             max_iterations: 200,
             max_evaluations: 4000,
             time_limit_ms: 2000.0,
-            starts: 64,
+            starts: 256,
         }
     }
 }
