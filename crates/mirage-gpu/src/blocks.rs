@@ -92,7 +92,7 @@ pub struct SkyBlock {
     pub pad: u32,
 }
 
-/// `View` in `straight.wgsl`.
+/// `StraightView` in `ground.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct StraightBlock {
@@ -165,7 +165,6 @@ mod tests {
     #[test]
     fn every_block_has_the_layout_of_its_wgsl_struct() {
         let march = crate::wgsl::march();
-        let straight = crate::wgsl::straight();
         let probe = crate::wgsl::probe();
         let cases = [
             (
@@ -189,8 +188,8 @@ mod tests {
                 size_of::<MarchView>(),
             ),
             (
-                &straight,
-                "View",
+                &march,
+                "StraightView",
                 offsets!(StraightBlock: camera, sky, plain_color,
                     haze_m, ground, radius_m, environment, time_s, sh, waves),
                 size_of::<StraightBlock>(),

@@ -3,7 +3,9 @@
 //! storage buffer) and integrate rays the same way as the CPU renderer, stopping where a ray
 //! passes behind the straight view's depth buffer (thesis ch. 5), or behind the hidden
 //! layer's: the meshes the ground hides from the straight view, which a ray bent over a
-//! round Earth's curvature can meet. For stratified fields one
+//! round Earth's curvature can meet. A ray that meets the ground shows it shaded where it
+//! lands (`ground.wgsl`, through the straight view's uniform block); one that leaves, the sky
+//! toward its final direction (`sky.wgsl`). For stratified fields one
 //! path per launch elevation is traced (the `paths` entry point, as the CPU renderer's path
 //! table) and every pixel walks its own, integrating its own ray only from where its path
 //! comes within reach of a 3D bump.
@@ -234,7 +236,7 @@ struct Backdrop {
     depth: wgpu::TextureView,
     hidden_color: wgpu::TextureView,
     hidden_depth: wgpu::TextureView,
-    sky: crate::blocks::SkyBlock,
+    block: crate::blocks::StraightBlock,
     sky_map: wgpu::TextureView,
     sampler: wgpu::Sampler,
     farthest_m: f32,
@@ -413,7 +415,7 @@ impl March {
             depth: v(&view.depth),
             hidden_color: v(&view.hidden_color),
             hidden_depth: v(&view.hidden_depth),
-            sky: view.sky,
+            block: view.block,
             sky_map: view.sky_map.clone(),
             sampler: view.sampler.clone(),
             farthest_m: view.farthest_m,
@@ -491,10 +493,10 @@ impl March {
             bytemuck::bytes_of(&block),
             wgpu::BufferUsages::UNIFORM,
         );
-        let sky = buffer_with(
+        let straight_block = buffer_with(
             device,
-            "sky",
-            bytemuck::bytes_of(&straight.sky),
+            "straight",
+            bytemuck::bytes_of(&straight.block),
             wgpu::BufferUsages::UNIFORM,
         );
         let data = buffer_with(
@@ -547,7 +549,7 @@ impl March {
                 ),
                 resource(12, wgpu::BindingResource::TextureView(&straight.sky_map)),
                 resource(13, wgpu::BindingResource::Sampler(&straight.sampler)),
-                resource(14, sky.as_entire_binding()),
+                resource(14, straight_block.as_entire_binding()),
                 resource(15, scratch.rays.as_entire_binding()),
             ],
         });

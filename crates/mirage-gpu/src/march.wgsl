@@ -1,9 +1,9 @@
 // Curved rays on the GPU by the thesis's method (ch. 5): each pixel's ray follows the ray
 // equation through the field (parameters as uniforms) and stops where it passes behind the
 // straight view's depth buffer; it then shows the straight view's colour there. Rays that
-// reach the ground take the ground's colour where the straight view sees it; rays that leave
-// show the straight view toward their final direction. Positions are relative to the camera,
-// heights absolute.
+// reach the ground show it shaded where they land (ground.wgsl); rays that leave show the sky
+// toward their final direction (sky.wgsl). Positions are relative to the camera, heights
+// absolute.
 //
 // A stratified field keeps every ray in its vertical plane, so its rays depend on the launch
 // elevation alone: `paths` traces one table row per elevation (four per pixel row, as the CPU
@@ -69,10 +69,11 @@ struct View {
 // (SKY_DEPTH elsewhere).
 @group(0) @binding(10) var hidden_color: texture_2d<f32>;
 @group(0) @binding(11) var hidden_depth: texture_2d<f32>;
-// The sky (sky.wgsl) for rays that leave the scene.
+// The sky (sky.wgsl) for rays that leave the scene, and the straight view's block for the
+// ground (ground.wgsl) they meet.
 @group(0) @binding(12) var sky_map: texture_2d<f32>;
 @group(0) @binding(13) var sky_sampler: sampler;
-@group(0) @binding(14) var<uniform> sky_block: Sky;
+@group(0) @binding(14) var<uniform> straight: StraightView;
 // Per table row, its ray between the segments that trace it (`load_row`).
 @group(0) @binding(15) var<storage, read_write> rays: array<vec4<f32>>;
 
@@ -389,9 +390,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let met = color.x >= 0.0;
     if !met {
         if ground {
+            // Shaded where it lands, seen along the ray's final direction, as the CPU's
+            // `Renderer::shaded` does: beyond the straight horizon the straight view holds
+            // nearer ground at that pixel, and the water's mirror turns with the direction.
             let p = project(last);
             shown_depth = p.z;
-            color = color_at(p.xy);
+            shown_px = p.xy;
+            let incoming = normalize(heading);
+            let length_m = length(last);
+            let footprint = length_m / view.camera.focal_px / max(-incoming.y, 0.01);
+            let at = straight.camera.position.xyz + last;
+            color = srgb(hazed(ground_color(at, incoming, footprint), incoming, length_m));
         } else {
             // Left the scene: the sky toward the final direction, as the CPU shades it (the
             // straight view may have the ground or a mesh there: the sun below the horizon
@@ -399,7 +408,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let p = project(normalize(heading) * 1.0e6);
             shown_depth = SKY_DEPTH;
             shown_px = p.xy;
-            color = srgb(sky(sky_block, normalize(heading)));
+            color = srgb(sky(straight.sky, normalize(heading)));
             if p.z <= 0.0 {
                 shown_px = vec2<f32>(-1.0);
             }

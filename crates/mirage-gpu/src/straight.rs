@@ -157,16 +157,17 @@ impl GpuWorld {
 
 /// A straight view drawn on the GPU: its camera, sRGB colour, the depth of meshes
 /// ([`mirage_render::render::SKY_DEPTH_M`] elsewhere), the same of the meshes the ground
-/// hides (the hidden layer: hulls beyond a round Earth's horizon), its sky (the sun, the
-/// moon and the tabulated model, for rays that leave the scene), and bounds on what a ray can meet in it (the farthest depth,
-/// the highest point, metres).
+/// hides (the hidden layer: hulls beyond a round Earth's horizon), its uniform block and sky
+/// map (for rays that leave the scene or meet the ground), and bounds on what a ray can meet
+/// in it (the farthest depth, the highest point, metres).
 pub struct StraightView {
     pub camera: Camera,
     pub color: wgpu::Texture,
     pub depth: wgpu::Texture,
     pub hidden_color: wgpu::Texture,
     pub hidden_depth: wgpu::Texture,
-    pub sky: SkyBlock,
+    /// The camera, the sky and the ground's shading.
+    pub block: StraightBlock,
     pub sky_map: wgpu::TextureView,
     pub sampler: wgpu::Sampler,
     pub farthest_m: f32,
@@ -421,7 +422,7 @@ impl Raster {
             depth,
             hidden_color,
             hidden_depth,
-            sky: block.sky,
+            block,
             sky_map: world.sky_map.clone(),
             sampler: world.sampler.clone(),
             farthest_m,

@@ -185,15 +185,16 @@ const CAMERA: &str = include_str!("camera.wgsl");
 const FIELD: &str = include_str!("field.wgsl");
 const RAY: &str = include_str!("ray.wgsl");
 const SKY: &str = include_str!("sky.wgsl");
+const GROUND: &str = include_str!("ground.wgsl");
 
 /// `march.wgsl` with what it includes.
 pub fn march() -> String {
-    assemble(&[CAMERA, FIELD, RAY, SKY, include_str!("march.wgsl")])
+    assemble(&[CAMERA, FIELD, RAY, SKY, GROUND, include_str!("march.wgsl")])
 }
 
 /// `straight.wgsl` with what it includes.
 pub fn straight() -> String {
-    assemble(&[CAMERA, SKY, include_str!("straight.wgsl")])
+    assemble(&[CAMERA, SKY, GROUND, include_str!("straight.wgsl")])
 }
 
 /// `probe.wgsl` with what it includes.

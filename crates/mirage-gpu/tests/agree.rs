@@ -706,18 +706,23 @@ fn sphere_demo_agrees(name: &str, bent: usize, matched: f64, frame_mad: f64) {
 /// The hull-down demo: its ship beyond the straight horizon is lifted into view by the
 /// inversion, on rays bent over the curvature. The ground hides the hull from the straight
 /// view, so the march finds it in the hidden layer (the meshes behind the ground along the
-/// straight rays); without that layer only 13 % of the pixels the field moves matched.
+/// straight rays); without that layer only 13 % of the pixels the field moves matched. The
+/// sea those rays meet beyond the straight horizon is shaded where they land, along their
+/// own direction: while it took the straight view's colour at the pixel the landing point
+/// projects to (nearer sea, seen along another direction), 64 % matched, with a mean |Δ| of
+/// 4.4 levels over the frame.
 #[test]
 fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
-    sphere_demo_agrees("hull-down", 1000, 0.55, 5.5);
+    sphere_demo_agrees("hull-down", 1000, 0.95, 1.0);
 }
 
 /// The sunset demo: its sun, 0.3° under the horizon, is lifted and flattened by 500 km of
 /// air and shows on rays that leave the scene, shaded with the sky toward their final
 /// direction; the tanker hull-down 30 km out is stretched up into the duct (the hidden
 /// layer). Before the table rows were traced in segments, lavapipe cut them short after
-/// some 40 km and 1 % of the bent pixels matched.
+/// some 40 km and 1 % of the bent pixels matched; before the march shaded the sea it meets,
+/// 83 %.
 #[test]
 fn the_sunset_demos_sun_is_lifted_on_the_gpu_as_on_the_cpu() {
-    sphere_demo_agrees("sunset", 3000, 0.75, 4.5);
+    sphere_demo_agrees("sunset", 3000, 0.93, 1.0);
 }
