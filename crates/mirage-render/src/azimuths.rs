@@ -136,6 +136,31 @@ impl Azimuths {
         let a = x.atan2(z);
         self.bins[(((a + PI) / self.per_bin) as usize).min(self.bins.len() - 1)]
     }
+
+    /// The extent of the triangles within `turn` radians of the azimuth of `dir`, for a path
+    /// that something (a shimmer) may have moved off its azimuth by up to `turn` as seen
+    /// from the axis: an angle that moves a point by `turn·s` shifts its azimuth by up to
+    /// `turn / cos(elevation)`.
+    pub fn around(&self, dir: &Vector3<f64>, turn: f64) -> Extent {
+        if turn == 0.0 {
+            return self.at(dir);
+        }
+        let (x, z) = (dir.dot(&self.frame.east), dir.dot(&self.frame.north));
+        let level = x.hypot(z) / dir.norm();
+        let widen = turn / level.max(1e-6);
+        let count = self.bins.len();
+        let k = (widen / self.per_bin).ceil();
+        if x == 0.0 && z == 0.0 || k >= (count / 2) as f64 {
+            return self.at(&self.frame.up);
+        }
+        let k = k as usize;
+        let a = x.atan2(z);
+        let centre = (((a + PI) / self.per_bin) as usize).min(count - 1);
+        (centre + count - k..=centre + count + k).fold(Extent::EMPTY, |mut e, i| {
+            e.join(&self.bins[i % count]);
+            e
+        })
+    }
 }
 
 /// Whether the 2D triangle `p` contains (or touches) the origin.
@@ -207,5 +232,41 @@ mod tests {
             az.at(&heading(k as f64 * 10.0))
                 .may_meet([0.0, 1.0], [2.0, 2.0])
         }));
+    }
+
+    #[test]
+    fn a_path_turned_off_its_azimuth_may_meet_what_lies_within_the_turn() {
+        // The box of the test above, 0.57° either side of +z.
+        let az = around(Mesh::cuboid(
+            [-10.0, 0.0, 1000.0],
+            [10.0, 5.0, 1010.0],
+            [1.0; 3],
+        ));
+        let holds = |deg: f64, turn_deg: f64| {
+            az.around(&heading(deg), turn_deg.to_radians())
+                .may_meet([0.0, 4e6], [0.0, 2.0])
+        };
+        // 0.7° out: beside it unturned, reached by a turn of 0.2° (0.13° needed).
+        assert!(!holds(0.7, 0.0) && !holds(0.7, 0.05));
+        assert!(holds(0.7, 0.2) && holds(-0.7, 0.2));
+        assert!(!holds(5.0, 1.0), "a turn short of it");
+        // Looking 60° down, a turn of 0.1° moves the azimuth by up to 0.2°.
+        let down = Vector3::new(0.7f64.to_radians().sin() * 0.5, -(3.0f64.sqrt()) / 2.0, 0.5);
+        assert!(
+            az.around(&down, 0.1f64.to_radians())
+                .may_meet([0.0, 4e6], [0.0, 2.0])
+        );
+        assert!(
+            !az.around(&down, 0.05f64.to_radians())
+                .may_meet([0.0, 4e6], [0.0, 2.0])
+        );
+        // Wide turns, across the ±180° seam and beyond half a turn (everything), and straight
+        // down (everything).
+        assert!(holds(-120.0, 125.0) && !holds(-120.0, 115.0));
+        assert!(holds(180.0, 190.0));
+        assert!(
+            az.around(&Vector3::new(0.0, -1.0, 0.0), 1e-3)
+                .may_meet([0.0, 4e6], [0.0, 2.0])
+        );
     }
 }

@@ -24,6 +24,7 @@ use mirage_core::path::{LightPath, Stop, TraceSettings, trace};
 use mirage_core::scene::{MAX_SPP, Scene};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Largest distance of a walked chord from the integrated curve, metres.
@@ -309,6 +310,18 @@ impl PathTable {
         };
         (line, &self.paths[i])
     }
+
+    /// Points' distances out and heights in the upright frame, as the table keeps its own.
+    fn plane_of(&self, points: &[Vector3<f64>]) -> Vec<[f64; 2]> {
+        points
+            .iter()
+            .map(|p| {
+                let ([x, z], y) = self.frame.local(p);
+                // Not `hypot`: libm's guards against overflow cost more than the screen saves.
+                [(x * x + z * z).sqrt(), y]
+            })
+            .collect()
+    }
 }
 
 /// Grid spacing of the shimmer's bends, pixels: eddies span tens of pixels at the distances
@@ -355,8 +368,10 @@ impl Shimmer {
         }
     }
 
-    /// `line` bent by the shimmer of the grid rays around image point `[px, py]`.
-    fn bend(&self, line: Polyline, [px, py]: [f64; 2]) -> Polyline {
+    /// `line` bent by the shimmer of the grid rays around image point `[px, py]`, with the
+    /// largest angle the bend moves a point by as seen from the camera; `None` where that is
+    /// too small to show.
+    fn bend(&self, line: &Polyline, [px, py]: [f64; 2]) -> Option<(Polyline, f64)> {
         let g = SHIMMER_GRID_PX as f64;
         let fx = (px / g).clamp(0.0, (self.cols - 1) as f64 - 1e-9);
         let fy = (py / g).clamp(0.0, (self.rows - 1) as f64 - 1e-9);
@@ -372,7 +387,7 @@ impl Shimmer {
         let span = corners.iter().map(|c| c.0.span_m()).fold(0.0, f64::max);
         let angle = corners.iter().map(|c| c.0.max_angle()).fold(0.0, f64::max);
         if span == 0.0 || angle * self.camera.focal_px() < SHIMMER_INVISIBLE_PX {
-            return line;
+            return None;
         }
         let at = |s: f64| {
             corners
@@ -394,10 +409,13 @@ impl Shimmer {
             }
             s += len;
         }
-        Polyline {
-            points,
-            stop: line.stop,
-        }
+        Some((
+            Polyline {
+                points,
+                stop: line.stop,
+            },
+            angle,
+        ))
     }
 }
 
@@ -421,8 +439,8 @@ pub struct Renderer<'a> {
     pub time_s: f64,
     rays: Rays,
     shimmer: Option<Shimmer>,
-    /// Where paths walk several chords in their launch azimuth's vertical plane (path tables
-    /// without shimmer): the azimuths that hold triangles.
+    /// Where paths walk several chords in their launch azimuth's vertical plane, or near it
+    /// (path tables, bent by a shimmer or not): the azimuths that hold triangles.
     azimuths: Option<Azimuths>,
 }
 
@@ -523,7 +541,7 @@ impl<'a> Renderer<'a> {
         // Only where paths walk several chords does the test pay for itself: a straight ray's
         // one chord is cheaper to query than to screen. The bins turn about the table's frame.
         let azimuths = match &rays {
-            Rays::Table(table) if shimmer.is_none() && !world.mesh.triangles.is_empty() => {
+            Rays::Table(table) if !world.mesh.triangles.is_empty() => {
                 Some(Azimuths::of(world, &table.frame, 1.0 / camera.focal_px()))
             }
             _ => None,
@@ -596,19 +614,22 @@ impl<'a> Renderer<'a> {
     /// What the ray along `dir` meets; `at` is its image point where the caller knows it
     /// (the shimmer's grid is looked up there), else it is found from `dir`.
     fn trace(&self, dir: &Vector3<f64>, at: Option<[f64; 2]>) -> Outcome {
-        // A table's unbent points come with their distances out and heights.
-        let (line, plane) = match &self.rays {
-            Rays::Straight => (self.straight_line(dir), None),
+        // A table's points come with their distances out and heights, and how far a shimmer
+        // may have turned them off their azimuth.
+        let (line, plane, turn) = match &self.rays {
+            Rays::Straight => (self.straight_line(dir), None, 0.0),
             Rays::Table(table) => {
                 let (line, plane) = table.polyline(dir);
-                match &self.shimmer {
-                    None => (line, Some(plane)),
-                    Some(s) => {
-                        match at.or_else(|| self.camera.project(&(self.camera.position() + dir))) {
-                            Some(px) => (s.bend(line, px), None),
-                            None => (line, Some(plane)),
-                        }
+                let bent = self.shimmer.as_ref().and_then(|s| {
+                    let px = at.or_else(|| self.camera.project(&(self.camera.position() + dir)))?;
+                    s.bend(&line, px)
+                });
+                match bent {
+                    Some((bent, angle)) => {
+                        let plane = table.plane_of(&bent.points);
+                        (bent, Some(Cow::Owned(plane)), angle)
                     }
+                    None => (line, Some(Cow::Borrowed(plane)), 0.0),
                 }
             }
             Rays::PerPixel => match trace::<f64>(
@@ -618,15 +639,15 @@ impl<'a> Renderer<'a> {
                 dir,
                 &self.settings,
             ) {
-                Ok(path) => (polyline(&path, 1.0 / self.camera.focal_px()), None),
+                Ok(path) => (polyline(&path, 1.0 / self.camera.focal_px()), None, 0.0),
                 Err(_) => return Outcome::Sky { direction: *dir },
             },
         };
         // Chords that no triangle of their azimuth reaches skip the BVH.
-        let screen = plane.zip(self.azimuths.as_ref().map(|a| a.at(dir)));
+        let screen = plane.zip(self.azimuths.as_ref().map(|a| a.around(dir, turn)));
         let mut length_m = 0.0;
         for (k, w) in line.points.windows(2).enumerate() {
-            if screen.is_none_or(|(plane, e)| {
+            if screen.as_ref().is_none_or(|(plane, e)| {
                 let ([d0, h0], [d1, h1]) = (plane[k], plane[k + 1]);
                 e.may_meet([d0 * d0, d1 * d1], [h0, h1])
             }) && let Some(hit) = self.world.intersect_segment(&w[0], &w[1])
