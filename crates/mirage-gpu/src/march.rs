@@ -23,6 +23,7 @@ use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, SEGMENT, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
+use mirage_core::field::profile::tabulate;
 use mirage_core::field::{IndexField, Model};
 use mirage_render::render::LaunchElevations;
 use mirage_render::upright::Upright;
@@ -141,70 +142,6 @@ fn hermite_rows(nodes: &[(f64, f64, f64)]) -> Vec<[f32; 4]> {
             [h as f32, (n - 1.0) as f32, dn as f32, step as f32]
         })
         .collect()
-}
-
-/// Heights a tabulated model spans on the GPU, m: under sea level to above the standard
-/// atmosphere's layers (beyond them the shader extends the ends linearly, as for profiles).
-const TABLE_HEIGHTS_M: (f64, f64) = (-200.0, 120_000.0);
-
-/// Nodes `(h, n, dn/dh)` of a stratified field's `n(h)` whose cubic Hermite interpolant
-/// (what `profile` in `field.wgsl` evaluates) stays within 10⁻⁷ of `n − 1` and of `dn/dh`,
-/// relative: halving each interval until its midpoint agrees.
-fn tabulate(field: &IndexField, p: &[f64]) -> Vec<(f64, f64, f64)> {
-    // Nodes at heights f32 holds exactly, so that the shader's node spacing is exact too.
-    let exact = |h: f64| {
-        let h = h as f32 as f64;
-        let (n, dn) = field.altitude_index::<f64>(p, h);
-        (h, n, dn)
-    };
-    let (lo, hi) = TABLE_HEIGHTS_M;
-    let mut start: Vec<f64> = vec![lo, -10.0, 0.0];
-    start.extend((0..).map(|k| 1e-3 * 2f64.powi(k)).take_while(|&h| h < hi));
-    start.push(hi);
-    let mut nodes = vec![exact(start[0])];
-    for w in start.windows(2) {
-        refine(&exact, nodes[nodes.len() - 1], exact(w[1]), &mut nodes, 0);
-    }
-    nodes
-}
-
-/// Appends the nodes after `a` up to and including `b`.
-fn refine(
-    exact: &impl Fn(f64) -> (f64, f64, f64),
-    a: (f64, f64, f64),
-    b: (f64, f64, f64),
-    nodes: &mut Vec<(f64, f64, f64)>,
-    depth: u32,
-) {
-    let mid = exact(0.5 * (a.0 + b.0));
-    let dh = b.0 - a.0;
-    // No f32 height between them, or heights where the model has no air (APM's lapse
-    // reaching 0 K far above any scene, which validation keeps rays from).
-    if mid.0 <= a.0 || mid.0 >= b.0 || !(mid.1.is_finite() && mid.2.is_finite()) {
-        nodes.push(b);
-        return;
-    }
-    // The Hermite interpolant and its slope at mid's fraction t of the interval.
-    let t = (mid.0 - a.0) / dh;
-    let (t2, t3) = (t * t, t * t * t);
-    let n = a.1
-        + (3.0 * t2 - 2.0 * t3) * (b.1 - a.1)
-        + (t3 - 2.0 * t2 + t) * dh * a.2
-        + (t3 - t2) * dh * b.2;
-    let dn = (6.0 * t - 6.0 * t2) * (b.1 - a.1) / dh
-        + (3.0 * t2 - 4.0 * t + 1.0) * a.2
-        + (3.0 * t2 - 2.0 * t) * b.2;
-    let scale = (mid.1 - 1.0).abs().max(1e-12);
-    let slope = mid.2.abs().max(1e-3 * a.2.abs().max(b.2.abs())).max(1e-16);
-    // n ≈ 1, so a slope from node values carries a round-off of about ε/dh.
-    let good = (n - mid.1).abs() <= 1e-7 * scale
-        && (dn - mid.2).abs() <= 1e-7 * slope + 4.0 * f64::EPSILON / dh;
-    if good || depth >= 40 || dh < 1e-4 {
-        nodes.push(b);
-        return;
-    }
-    refine(exact, a, mid, nodes, depth + 1);
-    refine(exact, mid, b, nodes, depth + 1);
 }
 
 /// One march over the straight view's camera: the field, the scene's ground and path length,
@@ -584,18 +521,6 @@ impl March {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_tabulated_standard_atmosphere_is_a_few_thousand_nodes() {
-        use mirage_core::field::Standard;
-        let field = IndexField::new(Model::Standard(Standard {
-            light: Default::default(),
-        }));
-        let p = [295.0, 100_800.0, 0.5, 18.0, 0.25, 6.0, 3.0, 2.0];
-        let nodes = tabulate(&field, &p);
-        assert!(nodes.windows(2).all(|w| w[1].0 > w[0].0));
-        assert!(nodes.len() < 20_000, "{} nodes", nodes.len());
-    }
 
     #[test]
     fn every_field_is_on_the_gpu_but_layers_with_bumps() {

@@ -2,7 +2,6 @@
 //! from the Rust ones — model codes, physical constants, the step schedule, tile sizes — so
 //! that each fact has one definition.
 
-use mirage_core::air::IndexFormula;
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
 use mirage_render::render::SKY_DEPTH_M;
@@ -58,11 +57,7 @@ impl ModelCode {
 /// Whether the shaders read `model` as a profile tabulated on the CPU (`GpuField::new`): its
 /// `n` comes through the index of real air, which the WGSL does not have.
 pub fn tabulated(model: &Model) -> bool {
-    match model {
-        Model::Standard(_) => true,
-        Model::Apm(a) => a.light.formula != IndexFormula::GladstoneDale,
-        _ => false,
-    }
+    model.through_real_air()
 }
 
 /// The ground as the straight view's `View.ground` holds it.

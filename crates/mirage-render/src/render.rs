@@ -524,9 +524,16 @@ impl<'a> Renderer<'a> {
                     })
                     .fold(0.0, f64::max)
             });
+            // Through real air the table reads the field as a profile: the same paths to
+            // well under a pixel, without Ciddor's formula at every stage of thousands.
+            let tabulated = mean.tabulated(params);
+            let (table_field, table_params) = match &tabulated {
+                Some(t) => (t, &[][..]),
+                None => (&mean, params),
+            };
             Rays::Table(PathTable::new(
-                &mean,
-                params,
+                table_field,
+                table_params,
                 &settings,
                 &camera,
                 reach + 1.0,

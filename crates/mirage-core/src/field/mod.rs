@@ -16,7 +16,7 @@ mod bump;
 mod gradient;
 mod layered;
 mod logistic;
-mod profile;
+pub mod profile;
 mod standard;
 pub mod turbulence;
 
@@ -92,6 +92,18 @@ pub enum Model {
     Gradient,
     /// The US Standard Atmosphere 1976 with mirage terms, through the index of real air.
     Standard(Standard),
+}
+
+impl Model {
+    /// Whether `n` comes through the index of real air (Ciddor or Edlén from temperature and
+    /// pressure): the standard atmosphere, and APM unless by Gladstone–Dale.
+    pub fn through_real_air(&self) -> bool {
+        match self {
+            Model::Standard(_) => true,
+            Model::Apm(a) => a.light.formula != crate::air::IndexFormula::GladstoneDale,
+            Model::Logistic | Model::Profile(_) | Model::Layered(_) | Model::Gradient => false,
+        }
+    }
 }
 
 impl Model {
@@ -194,6 +206,22 @@ impl IndexField {
     /// Whether `n` depends on altitude alone, so rays stay in their vertical plane.
     pub fn is_stratified(&self) -> bool {
         self.bumps.is_empty() && self.turbulence.is_none()
+    }
+
+    /// The same stratified field with parameters `p` as a profile of Hermite nodes
+    /// ([`profile::tabulate`]: within 10⁻⁷ of `n − 1` and `dn/dh`), where its model goes
+    /// through the index of real air ([`Model::through_real_air`]), whose every evaluation
+    /// costs powers, exponentials and Ciddor's formula: a frame's path table, thousands of
+    /// paths through the same air, then reads the profile. `None` for other fields.
+    pub fn tabulated(&self, p: &[f64]) -> Option<IndexField> {
+        if !self.is_stratified() || !self.model.through_real_air() {
+            return None;
+        }
+        let nodes = profile::tabulate(self, p);
+        Some(IndexField {
+            model: Model::Profile(Profile::from_hermite(&nodes).ok()?),
+            ..self.clone()
+        })
     }
 
     /// Interface heights where `n` jumps, for fields traced by Snell's law instead of the ODE.

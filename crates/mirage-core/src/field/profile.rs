@@ -80,6 +80,17 @@ impl Profile {
         })
     }
 
+    /// A profile through `(height_m, n, dn/dh)` nodes with their slopes given (such as
+    /// [`tabulate`]'s, exact), not PCHIP's; heights must increase strictly.
+    pub fn from_hermite(nodes: &[(f64, f64, f64)]) -> Result<Profile, FieldError> {
+        let mut p = Profile::from_nodes(
+            nodes.iter().map(|n| n.0).collect(),
+            nodes.iter().map(|n| n.1).collect(),
+        )?;
+        p.slopes = nodes.iter().map(|n| n.2).collect();
+        Ok(p)
+    }
+
     /// The light a sounding's indices were computed for (`None` for a profile of `n`).
     pub fn light(&self) -> Option<Light> {
         self.sounding.as_ref().map(|s| s.light)
@@ -336,6 +347,70 @@ impl Profile {
     }
 }
 
+/// Heights a tabulated model spans, m: under sea level to above the standard atmosphere's
+/// layers (beyond them a profile extends its ends linearly).
+const TABLE_HEIGHTS_M: (f64, f64) = (-200.0, 120_000.0);
+
+/// Nodes `(h, n, dn/dh)` of a stratified field's `n(h)` whose cubic Hermite interpolant
+/// ([`Profile::from_hermite`]; `profile` in the GPU's `field.wgsl`) stays within 10⁻⁷ of
+/// `n − 1` and of `dn/dh`, relative: halving each interval until its midpoint agrees. Nodes
+/// sit at heights `f32` holds exactly, so that the GPU's node spacing is exact too.
+pub fn tabulate(field: &super::IndexField, p: &[f64]) -> Vec<(f64, f64, f64)> {
+    let exact = |h: f64| {
+        let h = h as f32 as f64;
+        let (n, dn) = field.altitude_index::<f64>(p, h);
+        (h, n, dn)
+    };
+    let (lo, hi) = TABLE_HEIGHTS_M;
+    let mut start: Vec<f64> = vec![lo, -10.0, 0.0];
+    start.extend((0..).map(|k| 1e-3 * 2f64.powi(k)).take_while(|&h| h < hi));
+    start.push(hi);
+    let mut nodes = vec![exact(start[0])];
+    for w in start.windows(2) {
+        refine(&exact, nodes[nodes.len() - 1], exact(w[1]), &mut nodes, 0);
+    }
+    nodes
+}
+
+/// Appends the nodes after `a` up to and including `b`.
+fn refine(
+    exact: &impl Fn(f64) -> (f64, f64, f64),
+    a: (f64, f64, f64),
+    b: (f64, f64, f64),
+    nodes: &mut Vec<(f64, f64, f64)>,
+    depth: u32,
+) {
+    let mid = exact(0.5 * (a.0 + b.0));
+    let dh = b.0 - a.0;
+    // No f32 height between them, or heights where the model has no air (APM's lapse
+    // reaching 0 K far above any scene, which validation keeps rays from).
+    if mid.0 <= a.0 || mid.0 >= b.0 || !(mid.1.is_finite() && mid.2.is_finite()) {
+        nodes.push(b);
+        return;
+    }
+    // The Hermite interpolant and its slope at mid's fraction t of the interval.
+    let t = (mid.0 - a.0) / dh;
+    let (t2, t3) = (t * t, t * t * t);
+    let n = a.1
+        + (3.0 * t2 - 2.0 * t3) * (b.1 - a.1)
+        + (t3 - 2.0 * t2 + t) * dh * a.2
+        + (t3 - t2) * dh * b.2;
+    let dn = (6.0 * t - 6.0 * t2) * (b.1 - a.1) / dh
+        + (3.0 * t2 - 4.0 * t + 1.0) * a.2
+        + (3.0 * t2 - 2.0 * t) * b.2;
+    let scale = (mid.1 - 1.0).abs().max(1e-12);
+    let slope = mid.2.abs().max(1e-3 * a.2.abs().max(b.2.abs())).max(1e-16);
+    // n ≈ 1, so a slope from node values carries a round-off of about ε/dh.
+    let good = (n - mid.1).abs() <= 1e-7 * scale
+        && (dn - mid.2).abs() <= 1e-7 * slope + 4.0 * f64::EPSILON / dh;
+    if good || depth >= 40 || dh < 1e-4 {
+        nodes.push(b);
+        return;
+    }
+    refine(exact, a, mid, nodes, depth + 1);
+    refine(exact, mid, b, nodes, depth + 1);
+}
+
 /// Pressures at the nodes by integrating `dP/dh = −g·M·P/(R·T)` (trapezoid in `1/T`) from
 /// 101 325 Pa at `h = 0`, with the lowest node's temperature held below it.
 fn hydrostatic_pressures(heights: &[f64], temps: &[f64]) -> Vec<f64> {
@@ -501,5 +576,49 @@ mod tests {
         let p = Profile::from_csv("height_m,n\n0,1.0003\n5,1.0002\n", "p.csv").unwrap();
         let (n, dn) = p.index(f64::NAN);
         assert!(n.is_nan() && dn.is_nan());
+    }
+
+    #[test]
+    fn a_tabulated_standard_atmosphere_is_the_model_to_a_ten_millionth() {
+        use super::super::Standard;
+        let field = IndexField::new(Model::Standard(Standard {
+            light: Default::default(),
+        }));
+        // A warm, humid day with a cool surface layer and an inversion 18 m up.
+        let p = [295.0, 100_800.0, 0.5, 18.0, 0.25, 6.0, 3.0, 2.0];
+        let nodes = tabulate(&field, &p);
+        assert!(nodes.windows(2).all(|w| w[1].0 > w[0].0));
+        assert!(nodes.len() < 20_000, "{} nodes", nodes.len());
+        let table = field
+            .tabulated(&p)
+            .expect("the standard atmosphere is tabulated");
+        assert!(table.param_specs().is_empty());
+        // Between the nodes, from under sea level to 100 km (the 10⁻⁷ is checked at each
+        // interval's midpoint; elsewhere in it the cubic strays further, and a slope near
+        // zero is checked against the interval's largest): n − 1 to 10⁻⁷, dn/dh to 2·10⁻⁵ of
+        // its largest within half a metre, or of 5·10⁻¹³ /m where it is that small (tens of
+        // km up, where round-off in n ≈ 1 is the floor; the ground's is 3·10⁻⁸ /m).
+        let (mut worst_n, mut worst_dn) = (0.0f64, 0.0f64);
+        for k in 0..4000 {
+            let h = -150.0 + (k as f64 * 0.618_034).fract() * 2f64.powf(k as f64 % 17.0);
+            let (n, dn) = field.altitude_index::<f64>(&p, h);
+            let (tn, tdn) = table.altitude_index::<f64>(&[], h);
+            worst_n = worst_n.max((tn - n).abs() / (n - 1.0));
+            let near = [-0.5, 0.5]
+                .map(|d| field.altitude_index::<f64>(&p, h + d).1.abs())
+                .into_iter()
+                .fold(dn.abs(), f64::max);
+            worst_dn = worst_dn.max((tdn - dn).abs() / (near + 5e-13));
+        }
+        assert!(
+            worst_n < 1e-7 && worst_dn < 2e-5,
+            "{worst_n:e}, {worst_dn:e}"
+        );
+        // Fields that do not go through real air, or not stratified, are not tabulated.
+        assert!(
+            IndexField::new(Model::Logistic)
+                .tabulated(&[0.0; 8])
+                .is_none()
+        );
     }
 }
