@@ -110,6 +110,47 @@ struct Polyline {
     stop: Stop,
 }
 
+/// The points a trace walks: a polyline's, or a table row's turned to its azimuth, made one at
+/// a time as the walk reaches them (most rays stop within their first chords).
+enum Walk<'t> {
+    Line(Polyline),
+    Row {
+        frame: &'t Upright,
+        horizontal: Vector3<f64>,
+        /// Distances out and heights in the upright frame.
+        row: &'t [[f64; 2]],
+        stop: Stop,
+    },
+}
+
+impl Walk<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Walk::Line(l) => l.points.len(),
+            Walk::Row { row, .. } => row.len(),
+        }
+    }
+
+    fn point(&self, k: usize) -> Vector3<f64> {
+        match self {
+            Walk::Line(l) => l.points[k],
+            Walk::Row {
+                frame,
+                horizontal,
+                row,
+                ..
+            } => frame.point(horizontal, row[k][0], row[k][1]),
+        }
+    }
+
+    fn stop(&self) -> Stop {
+        match self {
+            Walk::Line(l) => l.stop,
+            Walk::Row { stop, .. } => *stop,
+        }
+    }
+}
+
 /// Splits every step of `path` so that no chord is farther from the curve than a quarter of
 /// the footprint of a pixel of angle `pixel_angle` at its distance, or [`SAGITTA_M`].
 fn polyline(path: &LightPath<f64>, pixel_angle: f64) -> Polyline {
@@ -294,21 +335,19 @@ impl PathTable {
         }
     }
 
-    /// The 3D polyline for a launch direction from the camera, and its points' distances
-    /// out and heights in the upright frame.
-    fn polyline(&self, dir: &Vector3<f64>) -> (Polyline, &[[f64; 2]]) {
+    /// The path for a launch direction from the camera: its row turned to the direction's
+    /// azimuth, and the row's distances out and heights in the upright frame.
+    fn row(&self, dir: &Vector3<f64>) -> (Walk<'_>, &[[f64; 2]]) {
         let (e, horizontal) = self.frame.split(dir);
         let i = (((e - self.elevation0) / self.step).round().max(0.0) as usize)
             .min(self.paths.len() - 1);
-        let points = self.paths[i]
-            .iter()
-            .map(|[d, h]| self.frame.point(&horizontal, *d, *h))
-            .collect();
-        let line = Polyline {
-            points,
+        let walk = Walk::Row {
+            frame: &self.frame,
+            horizontal,
+            row: &self.paths[i],
             stop: self.stops[i],
         };
-        (line, &self.paths[i])
+        (walk, &self.paths[i])
     }
 
     /// Points' distances out and heights in the upright frame, as the table keeps its own.
@@ -356,8 +395,9 @@ impl Shimmer {
             .map(|k| {
                 let (i, j) = ((k % cols) as u32, (k / cols) as u32);
                 let dir = pinhole.direction((i * g) as f64, (j * g) as f64);
-                let (path, _) = table.polyline(&dir);
-                turbulence.bend(earth, &path.points, SHIMMER_SAMPLES, f64::INFINITY)
+                let (row, _) = table.row(&dir);
+                let points: Vec<_> = (0..row.len()).map(|k| row.point(k)).collect();
+                turbulence.bend(earth, &points, SHIMMER_SAMPLES, f64::INFINITY)
             })
             .collect();
         Shimmer {
@@ -371,7 +411,7 @@ impl Shimmer {
     /// `line` bent by the shimmer of the grid rays around image point `[px, py]`, with the
     /// largest angle the bend moves a point by as seen from the camera; `None` where that is
     /// too small to show.
-    fn bend(&self, line: &Polyline, [px, py]: [f64; 2]) -> Option<(Polyline, f64)> {
+    fn bend(&self, line: &Walk, [px, py]: [f64; 2]) -> Option<(Polyline, f64)> {
         let g = SHIMMER_GRID_PX as f64;
         let fx = (px / g).clamp(0.0, (self.cols - 1) as f64 - 1e-9);
         let fy = (py / g).clamp(0.0, (self.rows - 1) as f64 - 1e-9);
@@ -396,23 +436,26 @@ impl Shimmer {
         };
         let piece = span / SHIMMER_PIECES;
         // Room for every chord, and the pieces the bent stretch adds to them.
-        let mut points = Vec::with_capacity(line.points.len() + 2 * SHIMMER_PIECES as usize);
-        points.push(line.points[0]);
+        let mut points = Vec::with_capacity(line.len() + 2 * SHIMMER_PIECES as usize);
+        let mut a = line.point(0);
+        points.push(a);
         let mut s = 0.0;
-        for w in line.points.windows(2) {
-            let len = (w[1] - w[0]).norm();
+        for k in 1..line.len() {
+            let b = line.point(k);
+            let len = (b - a).norm();
             let inside = (span - s).clamp(0.0, len);
             let n = ((inside / piece).ceil() as usize).clamp(1, 64);
-            for k in 1..=n {
-                let t = k as f64 / n as f64;
-                points.push(w[0] + (w[1] - w[0]) * t + at(s + len * t));
+            for i in 1..=n {
+                let t = i as f64 / n as f64;
+                points.push(a + (b - a) * t + at(s + len * t));
             }
             s += len;
+            a = b;
         }
         Some((
             Polyline {
                 points,
-                stop: line.stop,
+                stop: line.stop(),
             },
             angle,
         ))
@@ -624,19 +667,19 @@ impl<'a> Renderer<'a> {
         // A table's points come with their distances out and heights, and how far a shimmer
         // may have turned them off their azimuth.
         let (line, plane, turn) = match &self.rays {
-            Rays::Straight => (self.straight_line(dir), None, 0.0),
+            Rays::Straight => (Walk::Line(self.straight_line(dir)), None, 0.0),
             Rays::Table(table) => {
-                let (line, plane) = table.polyline(dir);
+                let (row, plane) = table.row(dir);
                 let bent = self.shimmer.as_ref().and_then(|s| {
                     let px = at.or_else(|| self.camera.project(&(self.camera.position() + dir)))?;
-                    s.bend(&line, px)
+                    s.bend(&row, px)
                 });
                 match bent {
                     Some((bent, angle)) => {
                         let plane = table.plane_of(&bent.points);
-                        (bent, Some(Cow::Owned(plane)), angle)
+                        (Walk::Line(bent), Some(Cow::Owned(plane)), angle)
                     }
-                    None => (line, Some(Cow::Borrowed(plane)), 0.0),
+                    None => (row, Some(Cow::Borrowed(plane)), 0.0),
                 }
             }
             Rays::PerPixel => match trace::<f64>(
@@ -646,14 +689,21 @@ impl<'a> Renderer<'a> {
                 dir,
                 &self.settings,
             ) {
-                Ok(path) => (polyline(&path, 1.0 / self.camera.focal_px()), None, 0.0),
+                Ok(path) => (
+                    Walk::Line(polyline(&path, 1.0 / self.camera.focal_px())),
+                    None,
+                    0.0,
+                ),
                 Err(_) => return Outcome::Sky { direction: *dir },
             },
         };
         // Chords that no triangle of their azimuth reaches skip the BVH.
         let screen = plane.zip(self.azimuths.as_ref().map(|a| a.around(dir, turn)));
         let mut length_m = 0.0;
-        for (k, w) in line.points.windows(2).enumerate() {
+        let n = line.len();
+        let mut w = [line.point(0), line.point(0)];
+        for k in 0..n - 1 {
+            w[1] = line.point(k + 1);
             if screen.as_ref().is_none_or(|(plane, e)| {
                 let ([d0, h0], [d1, h1]) = (plane[k], plane[k + 1]);
                 e.may_meet([d0 * d0, d1 * d1], [h0, h1])
@@ -675,14 +725,14 @@ impl<'a> Renderer<'a> {
                 };
             }
             length_m += (w[1] - w[0]).norm();
+            w[0] = w[1];
         }
-        let n = line.points.len();
-        let last = (line.points[n - 1] - line.points[n - 2])
-            .try_normalize(0.0)
-            .unwrap_or(*dir);
-        if line.stop == Stop::Ground {
+        // The last chord (its points are `w[0]` now, and the one before it).
+        let end = w[0];
+        let last = (end - line.point(n - 2)).try_normalize(0.0).unwrap_or(*dir);
+        if line.stop() == Stop::Ground {
             Outcome::Ground {
-                point: line.points[n - 1],
+                point: end,
                 incoming: last,
                 length_m,
             }
