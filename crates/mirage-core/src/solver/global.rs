@@ -42,7 +42,9 @@
 //! screening on a looser integrator (10⁻⁵ to 10⁻³: the screening took 0–10 % less time,
 //! and the scores, less exact, picked starts that needed 11–22 % more evaluations), fewer
 //! screened points (medians down, evaluations up 15–20 %), refilling a batch as each run
-//! stops, and advancing each run several iterations per parallel step (both within noise).
+//! stops, and advancing each run several iterations per parallel step (both within noise);
+//! a first pool of 64 or 128 points, widened to 256 after the first failed start (medians
+//! −15 to −35 %, summed time −4 to −14 %, but p95 up to 12 % higher on two of three sets).
 //!
 //! # References
 //! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
