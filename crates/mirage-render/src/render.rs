@@ -119,6 +119,8 @@ enum Walk<'t> {
         horizontal: Vector3<f64>,
         /// Distances out and heights in the upright frame.
         row: &'t [[f64; 2]],
+        /// The arc length at each point.
+        arcs: &'t [f64],
         stop: Stop,
     },
 }
@@ -140,6 +142,17 @@ impl Walk<'_> {
                 row,
                 ..
             } => frame.point(horizontal, row[k][0], row[k][1]),
+        }
+    }
+
+    /// The arc length at point `k` (summed for a polyline: a walk asks once, where it ends).
+    fn arc(&self, k: usize) -> f64 {
+        match self {
+            Walk::Line(l) => l.points[..=k]
+                .windows(2)
+                .map(|w| (w[1] - w[0]).norm())
+                .sum(),
+            Walk::Row { arcs, .. } => arcs[k],
         }
     }
 
@@ -269,6 +282,8 @@ pub struct PathTable {
     elevation0: f64,
     step: f64,
     paths: Vec<Vec<[f64; 2]>>,
+    /// Each path's arc length at each of its points.
+    arcs: Vec<Vec<f64>>,
     stops: Vec<Stop>,
 }
 
@@ -326,11 +341,26 @@ impl PathTable {
             })
             .collect();
         let (paths, stops): (Vec<Vec<[f64; 2]>>, Vec<Stop>) = traced.into_iter().unzip();
+        // A row's chords keep their lengths when it is turned to an azimuth.
+        let arcs = paths
+            .iter()
+            .map(|row| {
+                let mut s = 0.0;
+                std::iter::once(0.0)
+                    .chain(row.windows(2).map(|w| {
+                        let (dd, dh) = (w[1][0] - w[0][0], w[1][1] - w[0][1]);
+                        s += (dd * dd + dh * dh).sqrt();
+                        s
+                    }))
+                    .collect()
+            })
+            .collect();
         PathTable {
             frame,
             elevation0,
             step,
             paths,
+            arcs,
             stops,
         }
     }
@@ -339,12 +369,15 @@ impl PathTable {
     /// azimuth, and the row's distances out and heights in the upright frame.
     fn row(&self, dir: &Vector3<f64>) -> (Walk<'_>, &[[f64; 2]]) {
         let (e, horizontal) = self.frame.split(dir);
-        let i = (((e - self.elevation0) / self.step).round().max(0.0) as usize)
-            .min(self.paths.len() - 1);
+        // The nearest row: `+ 0.5` and truncation rather than `round`, which is a call into
+        // libm on this target and cost a tenth of the walk.
+        let i =
+            (((e - self.elevation0) / self.step + 0.5).max(0.0) as usize).min(self.paths.len() - 1);
         let walk = Walk::Row {
             frame: &self.frame,
             horizontal,
             row: &self.paths[i],
+            arcs: &self.arcs[i],
             stop: self.stops[i],
         };
         (walk, &self.paths[i])
@@ -699,36 +732,36 @@ impl<'a> Renderer<'a> {
         };
         // Chords that no triangle of their azimuth reaches skip the BVH.
         let screen = plane.zip(self.azimuths.as_ref().map(|a| a.around(dir, turn)));
-        let mut length_m = 0.0;
         let n = line.len();
-        let mut w = [line.point(0), line.point(0)];
+        let backdrop = self.world.backdrop;
         for k in 0..n - 1 {
-            w[1] = line.point(k + 1);
-            if screen.as_ref().is_none_or(|(plane, e)| {
+            let clear = screen.as_ref().is_some_and(|(plane, e)| {
                 let ([d0, h0], [d1, h1]) = (plane[k], plane[k + 1]);
-                e.may_meet([d0 * d0, d1 * d1], [h0, h1])
-            }) && let Some(hit) = self.world.intersect_segment(&w[0], &w[1])
-            {
+                !e.may_meet([d0 * d0, d1 * d1], [h0, h1])
+            });
+            // A chord that nothing can meet is not even placed.
+            if clear && backdrop.is_none() {
+                continue;
+            }
+            let w = [line.point(k), line.point(k + 1)];
+            if !clear && let Some(hit) = self.world.intersect_segment(&w[0], &w[1]) {
                 let incoming = (w[1] - w[0]).normalize();
                 return Outcome::Surface {
                     point: hit.point,
                     triangle: hit.triangle,
                     incoming,
-                    length_m: length_m + hit.t,
+                    length_m: line.arc(k) + hit.t,
                 };
             }
-            if let Some(t) = self.world.backdrop.and_then(|b| b.meets(&w[0], &w[1])) {
+            if let Some(t) = backdrop.and_then(|b| b.meets(&w[0], &w[1])) {
                 let dir = (w[1] - w[0]).normalize();
                 return Outcome::Backdrop {
                     point: w[0] + dir * t,
-                    length_m: length_m + t,
+                    length_m: line.arc(k) + t,
                 };
             }
-            length_m += (w[1] - w[0]).norm();
-            w[0] = w[1];
         }
-        // The last chord (its points are `w[0]` now, and the one before it).
-        let end = w[0];
+        let (end, length_m) = (line.point(n - 1), line.arc(n - 1));
         let last = (end - line.point(n - 2)).try_normalize(0.0).unwrap_or(*dir);
         if line.stop() == Stop::Ground {
             Outcome::Ground {
