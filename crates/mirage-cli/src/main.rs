@@ -49,8 +49,10 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "mirage-demo")]
         out: PathBuf,
+        /// Image width in pixels; alone, the height follows each demo's aspect ratio.
         #[arg(long)]
         width: Option<u32>,
+        /// Image height in pixels; alone, the width follows each demo's aspect ratio.
         #[arg(long)]
         height: Option<u32>,
     },

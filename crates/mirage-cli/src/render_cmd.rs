@@ -30,8 +30,10 @@ pub struct RenderArgs {
     /// Solve the scene first and render the solution.
     #[arg(long, conflicts_with = "params")]
     pub solve: bool,
+    /// Image width in pixels; alone, the height follows the scene's aspect ratio.
     #[arg(long)]
     pub width: Option<u32>,
+    /// Image height in pixels; alone, the width follows the scene's aspect ratio.
     #[arg(long)]
     pub height: Option<u32>,
     /// Output image: .png (8-bit sRGB) or .exr (linear float). With --frames, `####` in the
@@ -327,15 +329,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         exr: ExrOptions { half: args.half },
         layers: args.exr_layers,
     };
-    for (v, name) in [(args.width, "--width"), (args.height, "--height")] {
-        if let Some(v) = v
-            && !(1..=MAX_SIZE).contains(&v)
-        {
-            return Err(input(format!(
-                "field `{name}`: {v} is not a usable image size (1..={MAX_SIZE})"
-            )));
-        }
-    }
+    check_size(args.width, args.height)?;
     let frames = args.frames.as_deref().map(parse_frames).transpose()?;
     let (mut scene, _) = load_scene(&Some(args.scene.clone()), &args.params)?;
     if args.gpu && args.spp.is_some_and(|n| n > 1) {
@@ -372,11 +366,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         let (solution, _) = solve_scene(&scene, &scene.solver)?;
         scene.params = solution.state.params;
     }
-    let sized = |mut c: Camera| {
-        c.width = args.width.unwrap_or(c.width);
-        c.height = args.height.unwrap_or(c.height);
-        c
-    };
+    let sized = |c: Camera| sized(c, args.width, args.height);
     let marks = markers(&scene);
     // Frame f is seen at f / fps seconds (the shimmer's time); without keyframes the camera
     // stands still.
@@ -481,6 +471,34 @@ fn shimmer_animation(
     )?)
 }
 
+/// Rejects a `--width` or `--height` outside `1..=MAX_SIZE`.
+fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), Failure> {
+    for (v, name) in [(width, "--width"), (height, "--height")] {
+        if let Some(v) = v
+            && !(1..=MAX_SIZE).contains(&v)
+        {
+            return Err(input(format!(
+                "field `{name}`: {v} is not a usable image size (1..={MAX_SIZE})"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `camera` at `width` × `height` pixels; where only one is given, the other keeps the
+/// camera's aspect ratio (the same view, scaled), not its old size.
+fn sized(mut camera: Camera, width: Option<u32>, height: Option<u32>) -> Camera {
+    let aspect = camera.width as f64 / camera.height as f64;
+    let scaled = |v: f64| (v.round() as u32).clamp(1, MAX_SIZE);
+    (camera.width, camera.height) = match (width, height) {
+        (Some(w), Some(h)) => (w, h),
+        (Some(w), None) => (w, scaled(w as f64 / aspect)),
+        (None, Some(h)) => (scaled(h as f64 * aspect), h),
+        (None, None) => (camera.width, camera.height),
+    };
+    camera
+}
+
 pub struct DemoArgs {
     pub out: PathBuf,
     pub width: Option<u32>,
@@ -488,6 +506,7 @@ pub struct DemoArgs {
 }
 
 pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
+    check_size(args.width, args.height)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| runtime(format!("{}: {e}", args.out.display())))?;
     let mut html = String::from(
@@ -522,9 +541,7 @@ fn demo_entry(
     let (solution, solve_ms) = solve_scene(&scene, &scene.solver)?;
     scene.params = solution.state.params.clone();
     let world = world(&scene).map_err(input)?;
-    let mut camera = scene.camera;
-    camera.width = args.width.unwrap_or(camera.width);
-    camera.height = args.height.unwrap_or(camera.height);
+    let camera = sized(scene.camera, args.width, args.height);
     let marks = markers(&scene);
     let straight = render_view(
         &world,

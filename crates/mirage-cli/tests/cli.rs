@@ -628,6 +628,23 @@ fn render_writes_images_planes_and_frame_sequences() {
     ]);
     assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
     assert!(warped.exists());
+    // One size alone keeps the scene's 16:9: 96 wide is 54 high, 45 high is 80 wide.
+    for (flag, value, size) in [("--width", "96", (96, 54)), ("--height", "45", (80, 45))] {
+        let one = dir.path().join("one.png");
+        let o = mirage(&[
+            "render",
+            "builtin:road",
+            "--straight",
+            flag,
+            value,
+            "--out",
+            one.to_str().unwrap(),
+        ]);
+        assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+        let png = std::fs::read(&one).unwrap();
+        let dims = [16, 20].map(|k| u32::from_be_bytes(png[k..k + 4].try_into().unwrap()));
+        assert_eq!((dims[0], dims[1]), size, "{flag} {value}");
+    }
 }
 
 #[test]
@@ -668,6 +685,12 @@ fn demo_solves_and_renders_every_built_in_scene_with_an_index() {
         "the road's shimmer moves"
     );
     assert!(dir.path().join("index.md").exists());
+    // A size that is no image size: exit 2, naming the flag, before anything is written.
+    let none = dir.path().join("none");
+    let o = mirage(&["demo", "--out", none.to_str().unwrap(), "--width", "0"]);
+    assert_eq!(code(&o), 2);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--width"));
+    assert!(!none.exists());
 }
 
 #[test]
