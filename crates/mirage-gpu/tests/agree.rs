@@ -445,8 +445,9 @@ fn whole_gpu_frames_agree_with_the_cpu_render_in_colour_depth_and_stmap() {
     }
 }
 
-/// The road over the sphere. Not the sea: its looming rays follow the curvature and meet the
-/// water beyond the straight view's horizon, which no straight view holds (README).
+/// The road over the sphere, frame against frame (the sea over the sphere, whose looming rays
+/// meet water beyond the straight view's horizon, is checked by
+/// `over_the_sphere_the_march_turns_its_rows_about_the_cameras_radial` and the sphere demos).
 #[test]
 fn gpu_frames_over_the_round_earth_agree_with_the_cpu_render() {
     let gpu = gpu();
