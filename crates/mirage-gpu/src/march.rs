@@ -83,7 +83,7 @@ impl GpuField {
             params[0] = (p[0] - 1.0) as f32;
         }
         let mut data = match &field.model {
-            model if crate::wgsl::tabulated(model) => hermite_rows(&tabulate(field, p)),
+            model if model.through_real_air() => hermite_rows(&tabulate(field, p)),
             Model::Logistic | Model::Apm(_) | Model::Gradient | Model::Standard(_) => Vec::new(),
             Model::Profile(pr) => hermite_rows(&pr.nodes().collect::<Vec<_>>()),
             Model::Layered(l) => std::iter::once(f64::NEG_INFINITY)

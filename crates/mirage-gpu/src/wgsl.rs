@@ -35,9 +35,11 @@ impl ModelCode {
     ];
 
     /// The code of a core model (a new core model does not compile here until it has one).
-    /// A [tabulated] model is read as a profile.
+    /// A model whose `n` comes through the index of real air ([`Model::through_real_air`]),
+    /// which the WGSL does not have, is read as a profile tabulated on the CPU
+    /// (`GpuField::new`).
     pub fn of(model: &Model) -> ModelCode {
-        if tabulated(model) {
+        if model.through_real_air() {
             return ModelCode::Profile;
         }
         match model {
@@ -54,13 +56,7 @@ impl ModelCode {
     }
 }
 
-/// Whether the shaders read `model` as a profile tabulated on the CPU (`GpuField::new`): its
-/// `n` comes through the index of real air, which the WGSL does not have.
-pub fn tabulated(model: &Model) -> bool {
-    model.through_real_air()
-}
-
-/// The ground as the straight view's `View.ground` holds it.
+/// The ground as the straight view's `StraightView.ground` holds it.
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GroundCode {

@@ -123,18 +123,30 @@ impl Azimuths {
         }
     }
 
-    /// The extent of the triangles at the azimuth of `dir` (a direction from the axis).
-    pub fn at(&self, dir: &Vector3<f64>) -> Extent {
+    /// The bin of the azimuth of `dir` (a direction from the axis), and its horizontal part's
+    /// squared length; `None` straight up or down, where every azimuth is.
+    fn bin(&self, dir: &Vector3<f64>) -> Option<(usize, f64)> {
         let (x, z) = (dir.dot(&self.frame.east), dir.dot(&self.frame.north));
         if x == 0.0 && z == 0.0 {
-            // Straight up or down: every azimuth's.
-            return self.bins.iter().fold(Extent::EMPTY, |mut e, b| {
-                e.join(b);
-                e
-            });
+            return None;
         }
         let a = x.atan2(z);
-        self.bins[(((a + PI) / self.per_bin) as usize).min(self.bins.len() - 1)]
+        let bin = (((a + PI) / self.per_bin) as usize).min(self.bins.len() - 1);
+        Some((bin, x * x + z * z))
+    }
+
+    /// The extent of the triangles at every azimuth.
+    fn every(&self) -> Extent {
+        self.bins.iter().fold(Extent::EMPTY, |mut e, b| {
+            e.join(b);
+            e
+        })
+    }
+
+    /// The extent of the triangles at the azimuth of `dir` (a direction from the axis).
+    pub fn at(&self, dir: &Vector3<f64>) -> Extent {
+        self.bin(dir)
+            .map_or_else(|| self.every(), |(bin, _)| self.bins[bin])
     }
 
     /// The extent of the triangles within `turn` radians of the azimuth of `dir`, for a path
@@ -142,20 +154,19 @@ impl Azimuths {
     /// from the axis: an angle that moves a point by `turn·s` shifts its azimuth by up to
     /// `turn / cos(elevation)`.
     pub fn around(&self, dir: &Vector3<f64>, turn: f64) -> Extent {
+        let Some((centre, level2)) = self.bin(dir) else {
+            return self.every();
+        };
         if turn == 0.0 {
-            return self.at(dir);
+            return self.bins[centre];
         }
-        let (x, z) = (dir.dot(&self.frame.east), dir.dot(&self.frame.north));
-        let level = x.hypot(z) / dir.norm();
-        let widen = turn / level.max(1e-6);
         let count = self.bins.len();
-        let k = (widen / self.per_bin).ceil();
-        if x == 0.0 && z == 0.0 || k >= (count / 2) as f64 {
-            return self.at(&self.frame.up);
+        let level = (level2.sqrt() / dir.norm()).max(1e-6);
+        let k = (turn / level / self.per_bin).ceil();
+        if k >= (count / 2) as f64 {
+            return self.every();
         }
         let k = k as usize;
-        let a = x.atan2(z);
-        let centre = (((a + PI) / self.per_bin) as usize).min(count - 1);
         (centre + count - k..=centre + count + k).fold(Extent::EMPTY, |mut e, i| {
             e.join(&self.bins[i % count]);
             e
