@@ -102,7 +102,7 @@ impl Apm {
     pub(super) fn index<T: Real>(&self, formula: &Formula, p: &[T], h: T) -> (T, T) {
         if self.light.formula != IndexFormula::GladstoneDale {
             // Ciddor or Edlén, dry air.
-            let (dn, slope) = with_height_slope(p, h, |q, h| {
+            let (dn, slope) = with_height_slope::<T, 8>(p, h, |q, h| {
                 let (t, pr) = (self.temperature(q, h).0, self.pressure(q, h).0);
                 formula.refractivity(t, pr, num_dual::Dual::from(0.0))
             });

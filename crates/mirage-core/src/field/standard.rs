@@ -17,7 +17,7 @@
 
 use super::{FieldError, ParamSpec};
 use crate::air::{Formula, Light};
-use crate::real::{Real, sigmoid};
+use crate::real::{Real, sigmoid, with_height_slope};
 use num_dual::Dual;
 
 /// The radius of the geopotential, km (USSA76's `r0`).
@@ -128,15 +128,15 @@ impl Standard {
         p: &[T],
         h: T,
     ) -> (T, T) {
-        let c = |x: T| Dual::new(x, T::zero());
-        let q: [Dual<T>; 8] = std::array::from_fn(|i| c(p[i]));
-        let lifted = Bases {
-            base: bases.base.map(|(t, pr)| (c(t), c(pr))),
-        };
-        let hd = Dual::new(h, T::one());
-        let (t76, p76) = lifted.at(hd);
-        let dn = formula.refractivity(t76 + mirage_terms(&q, hd), p76, q[2]);
-        (dn.re + 1.0, dn.eps)
+        let (dn, slope) = with_height_slope::<T, 8>(p, h, |q, h| {
+            let c = |x: T| Dual::new(x, T::zero());
+            let lifted = Bases {
+                base: bases.base.map(|(t, pr)| (c(t), c(pr))),
+            };
+            let (t76, p76) = lifted.at(h);
+            formula.refractivity(t76 + mirage_terms(q, h), p76, q[2])
+        });
+        (dn + 1.0, slope)
     }
 
     /// Rejects temperatures below 100 K in `[h_lo, h_hi]` (a lower bound of each term on the
