@@ -235,8 +235,6 @@ fn color_at(p: vec2<f32>) -> vec4<f32> {
     return textureLoad(straight_color, c, 0);
 }
 
-
-
 // Walks the chord a → b in steps of about a pixel, looking for the straight view's surface
 // behind it; its colour, or −1 where there is none.
 fn meet(a: vec3<f32>, b: vec3<f32>) -> vec4<f32> {
@@ -396,11 +394,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let p = project(last);
             shown_depth = p.z;
             shown_px = p.xy;
-            let incoming = normalize(heading);
-            let length_m = length(last);
-            let footprint = length_m / view.camera.focal_px / max(-incoming.y, 0.01);
-            let at = straight.camera.position.xyz + last;
-            color = srgb(hazed(ground_color(at, incoming, footprint), incoming, length_m));
+            color = ground_seen(straight.camera.position.xyz + last, normalize(heading), length(last));
         } else {
             // Left the scene: the sky toward the final direction, as the CPU shades it (the
             // straight view may have the ground or a mesh there: the sun below the horizon

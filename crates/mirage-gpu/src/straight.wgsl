@@ -60,10 +60,7 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
     let t = ground_distance(d);
     if straight.ground != GROUND_NONE && t >= 0.0 {
         if t < straight.camera.s_max_m {
-            let p = straight.camera.position.xyz + d * t;
-            // A pixel's footprint on the ground, drawn out along the view at grazing.
-            let footprint = t / straight.camera.focal_px / max(-d.y, 0.01);
-            return Out(srgb(hazed(ground_color(p, d, footprint), d, t)), SKY_DEPTH);
+            return Out(ground_seen(straight.camera.position.xyz + d * t, d, t), SKY_DEPTH);
         }
     }
     return Out(srgb(sky(straight.sky, d)), SKY_DEPTH);
