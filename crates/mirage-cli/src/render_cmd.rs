@@ -366,7 +366,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         let (solution, _) = solve_scene(&scene, &scene.solver)?;
         scene.params = solution.state.params;
     }
-    let sized = |c: Camera| sized(c, args.width, args.height);
+    let at_size = |c: Camera| sized(c, args.width, args.height);
     let marks = markers(&scene);
     // Frame f is seen at f / fps seconds (the shimmer's time); without keyframes the camera
     // stands still.
@@ -379,10 +379,10 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
                 } else {
                     scene.camera_at_frame(f)
                 };
-                (sized(camera), frame_path(&args.out, f), f as f64 / fps)
+                (at_size(camera), frame_path(&args.out, f), f as f64 / fps)
             })
             .collect(),
-        None => vec![(sized(base_camera), args.out.clone(), 0.0)],
+        None => vec![(at_size(base_camera), args.out.clone(), 0.0)],
     };
     for (camera, out, time_s) in jobs {
         if let Some(t) = &mut scene.field.turbulence {
