@@ -3,7 +3,7 @@
 use crate::run::{Failure, input, load_scene, runtime, solve_scene};
 use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::Camera;
-use mirage_core::scene::{MAX_SPP, Scene};
+use mirage_core::scene::{MAX_SPP, Scene, ViewTransform};
 use mirage_render::image_io;
 use mirage_render::image_io::ExrOptions;
 use mirage_render::output::{
@@ -468,6 +468,7 @@ fn shimmer_animation(
         small.height as usize,
         &frames,
         scene.geometry.fps,
+        world.view,
     )?)
 }
 
@@ -628,6 +629,7 @@ pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure>
     let plate = image_io::read_image(plate)?;
     let map = image_io::read_stmap(stmap)?;
     let (warped, _) = mirage_render::warp::warp(&plate, &map);
-    write_image(out, &warped, "--out")?;
+    // A plate goes out as it came in: no view transform.
+    write_image(out, &warped, "--out", ViewTransform::Standard)?;
     Ok(ExitCode::SUCCESS)
 }

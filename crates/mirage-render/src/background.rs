@@ -5,7 +5,7 @@
 //! texels) show the same sky; an environment map is the same kind of table.
 
 use crate::image_io::Rgb;
-use crate::sky::Sky;
+use crate::sky::Daylight;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
@@ -31,13 +31,13 @@ pub fn texel_direction(i: usize, j: usize, width: usize, height: usize) -> Vecto
 }
 
 impl Background {
-    /// The analytic sky without its sun, tabulated at [`SKY_TABLE`].
-    pub fn of_sky(sky: &Sky) -> Background {
+    /// The physical sky without its sun, tabulated at [`SKY_TABLE`].
+    pub fn of_daylight(light: &Daylight) -> Background {
         let (width, height) = SKY_TABLE;
         let texels = (0..width * height)
             .into_par_iter()
             .map(|k| {
-                sky.radiance_without_sun(&texel_direction(k % width, k / width, width, height))
+                light.radiance_without_sun(&texel_direction(k % width, k / width, width, height))
             })
             .collect();
         Background {
@@ -113,8 +113,9 @@ impl Background {
 
     /// The irradiance this background casts, as the nine spherical-harmonic coefficients
     /// of its radiance already convolved with the cosine lobe (Ramamoorthi & Hanrahan 2001):
-    /// [`irradiance`] turns them into `E(n)`.
-    pub fn irradiance_sh(&self) -> [[f32; 3]; 9] {
+    /// [`irradiance`] turns them into `E(n)`. With `below`, the radiance below the horizon
+    /// is that instead of the table's (the ground under a sky).
+    pub fn irradiance_sh(&self, below: Option<[f32; 3]>) -> [[f32; 3]; 9] {
         let (w, h) = (self.width, self.height);
         let mut sh = [[0.0f64; 3]; 9];
         for j in 0..h {
@@ -124,7 +125,10 @@ impl Background {
             for i in 0..w {
                 let d = texel_direction(i, j, w, h);
                 let y = sh_basis(&d);
-                let l = self.texels[j * w + i];
+                let l = match below {
+                    Some(b) if d.y < 0.0 => b,
+                    _ => self.texels[j * w + i],
+                };
                 for (k, yk) in y.iter().enumerate() {
                     for c in 0..3 {
                         sh[k][c] += l[c] as f64 * yk * d_omega;
@@ -221,7 +225,7 @@ mod tests {
         // A uniform map of radiance L gives E = πL everywhere.
         let uniform =
             Background::from_equirect(&halves(256, [1.0; 3], [1.0; 3]), 0.0, 2.0).unwrap();
-        let sh = uniform.irradiance_sh();
+        let sh = uniform.irradiance_sh(None);
         for n in [Vector3::y(), Vector3::x(), -Vector3::z()] {
             let e = irradiance(&sh, &n);
             assert!((e[0] - 2.0 * std::f32::consts::PI).abs() < 0.02, "{e:?}");
@@ -230,7 +234,7 @@ mod tests {
         let split =
             Background::from_equirect(&halves(256, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), 0.0, 1.0)
                 .unwrap();
-        let sh = split.irradiance_sh();
+        let sh = split.irradiance_sh(None);
         let up = irradiance(&sh, &Vector3::y());
         assert!(
             (up[0] / std::f32::consts::PI - 1.0).abs() < 0.1 && up[1] < 0.1 * up[0],
@@ -261,8 +265,8 @@ mod tests {
 
     #[test]
     fn the_table_is_the_sky_within_a_texel_and_wraps_in_longitude() {
-        let sky = Sky::new(30.0, 40.0, 3.0);
-        let table = Background::of_sky(&sky);
+        let sky = crate::sky::Sky::new(30.0, 40.0, 3.0).daylight();
+        let table = Background::of_daylight(&sky);
         // Texel centres are the sky exactly.
         let d = texel_direction(300, 100, table.width, table.height);
         assert_eq!(table.radiance(&d), sky.radiance_without_sun(&d));
@@ -280,6 +284,6 @@ mod tests {
         // Across the seam behind the camera (longitude ±180°), no jump.
         let left = table.radiance(&Vector3::new(-1e-6, 0.2, -1.0).normalize());
         let right = table.radiance(&Vector3::new(1e-6, 0.2, -1.0).normalize());
-        assert!((0..3).all(|c| (left[c] - right[c]).abs() < 1e-4));
+        assert!((0..3).all(|c| (left[c] - right[c]).abs() < 1e-4 * left[c].max(1.0)));
     }
 }

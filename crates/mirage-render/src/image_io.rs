@@ -3,6 +3,7 @@
 //! target's folder that is renamed into place, so no half-written image is ever left.
 
 use crate::mesh::srgb_to_linear;
+use crate::view::{ViewTransform, display8};
 use crate::output::{FileError, atomically};
 use std::path::Path;
 
@@ -25,11 +26,20 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
     (s * 255.0 + 0.5) as u8
 }
 
-/// Linear RGB pixels as sRGB-encoded RGBA bytes (opaque), as GPUs and egui take them.
-pub fn to_srgba8(pixels: &[[f32; 3]]) -> Vec<u8> {
+/// Scene-linear pixels as display RGBA bytes (opaque) through `view`, as GPUs and egui
+/// take them.
+pub fn to_display_rgba8(view: ViewTransform, pixels: &[[f32; 3]]) -> Vec<u8> {
     pixels
         .iter()
-        .flat_map(|p| p.map(linear_to_srgb8).into_iter().chain([255]))
+        .flat_map(|p| display8(view, *p).into_iter().chain([255]))
+        .collect()
+}
+
+/// Scene-linear pixels as display RGB bytes through `view` (NaN shows as 0).
+pub fn to_display_rgb8(view: ViewTransform, pixels: &[[f32; 3]]) -> Vec<u8> {
+    pixels
+        .iter()
+        .flat_map(|p| display8(view, p.map(|c| if c.is_nan() { 0.0 } else { c })))
         .collect()
 }
 
@@ -43,14 +53,10 @@ fn check_finite(path: &Path, values: impl Iterator<Item = f32>) -> Result<(), Fi
     Ok(())
 }
 
-/// Writes an 8-bit sRGB PNG.
-pub fn write_png(path: &Path, image: &Rgb) -> Result<(), FileError> {
+/// Writes an 8-bit sRGB PNG of a scene-linear image through `view`.
+pub fn write_png(path: &Path, image: &Rgb, view: ViewTransform) -> Result<(), FileError> {
     check_finite(path, image.pixels.iter().flatten().copied())?;
-    let bytes: Vec<u8> = image
-        .pixels
-        .iter()
-        .flat_map(|p| p.map(linear_to_srgb8))
-        .collect();
+    let bytes = to_display_rgb8(view, &image.pixels);
     write_png8(path, image.width, image.height, &bytes)
 }
 
@@ -168,14 +174,15 @@ pub fn write_exr_channels(
     })
 }
 
-/// Writes frames of linear RGB (all `width × height`) as an animated PNG (APNG, shown by
-/// every current browser) at `fps`, looping.
+/// Writes frames of scene-linear RGB (all `width × height`) through `view` as an animated
+/// PNG (APNG, shown by every current browser) at `fps`, looping.
 pub fn write_apng(
     path: &Path,
     width: usize,
     height: usize,
     frames: &[Vec<[f32; 3]>],
     fps: f64,
+    view: ViewTransform,
 ) -> Result<(), FileError> {
     check_finite(path, frames.iter().flatten().flatten().copied())?;
     let fail = |e: png::EncodingError| FileError::write(path, e);
@@ -190,8 +197,9 @@ pub fn write_apng(
         encoder.set_frame_delay(delay, 1000).map_err(fail)?;
         let mut writer = encoder.write_header().map_err(fail)?;
         for frame in frames {
-            let bytes: Vec<u8> = frame.iter().flat_map(|p| p.map(linear_to_srgb8)).collect();
-            writer.write_image_data(&bytes).map_err(fail)?;
+            writer
+                .write_image_data(&to_display_rgb8(view, frame))
+                .map_err(fail)?;
         }
         writer.finish().map_err(fail)
     })
@@ -357,7 +365,7 @@ mod tests {
             "EXR keeps linear floats exactly"
         );
         let png = dir.path().join("a.png");
-        write_png(&png, &img).unwrap();
+        write_png(&png, &img, ViewTransform::Standard).unwrap();
         let back = read_image(&png).unwrap();
         for (a, b) in back
             .pixels

@@ -4,7 +4,14 @@
 //! - [`mesh`]: [`mesh::Mesh`] — triangles, base colours and textures from glTF 2.0 (`gltf`)
 //!   and OBJ (`tobj`), or boxes and cones generated in code.
 //! - [`world`]: [`world::World`] — the triangles in a BVH (`obvhs`), the ground plane, the sky.
-//! - [`sky`]: [`sky::Sky`] — Preetham's analytic daylight sky, the sun and the moon.
+//! - [`spectrum`]: the bands light is computed in, the sun's spectrum, the CIE colour
+//!   matching, and the renderer's units (linear Rec.709, nits).
+//! - [`atmosphere`]: [`atmosphere::Atmosphere`] — Rayleigh, Mie and ozone over the round
+//!   Earth, single and multiple scattering, precomputed into small tables; the haze.
+//! - [`sky`]: [`sky::Sky`] and its [`sky::Daylight`] — the sun's disk seen through the air,
+//!   the sky by direction, the moon.
+//! - [`view`]: the exposure metered from the scene's light, and the view transforms (AgX,
+//!   standard sRGB) from scene-linear colour to a picture.
 //! - [`background`]: [`background::Background`] — the sky tabulated in latitude and
 //!   longitude, as both renderers look it up.
 //! - [`materials`]: procedural asphalt and sand, filtered by the pixel's footprint.
@@ -29,6 +36,7 @@
 //! BVH's vector type). The ray marching through the field, the path tables, the shading and the
 //! STMap logic are written here.
 
+pub mod atmosphere;
 pub mod azimuths;
 pub mod background;
 pub mod demo;
@@ -41,7 +49,9 @@ pub mod overlay;
 pub mod plate;
 pub mod render;
 pub mod sky;
+pub mod spectrum;
 pub mod upright;
+pub mod view;
 pub mod warp;
 pub mod world;
 
@@ -81,6 +91,9 @@ pub mod scene_world {
         if let Some((elevation, azimuth)) = scene.geometry.sun_deg {
             sky = Sky::new(elevation, azimuth, sky.turbidity);
         }
+        if let Some(t) = scene.geometry.turbidity {
+            sky.turbidity = t;
+        }
         sky.moon = scene
             .geometry
             .moon_deg
@@ -101,6 +114,11 @@ pub mod scene_world {
         if let Some((speed, direction)) = scene.geometry.water_wind {
             world.ocean = crate::ocean::Ocean::new(speed, direction);
         }
+        world.exposure = match scene.geometry.exposure_ev {
+            Some(ev) => crate::view::exposure_scale(ev) as f32,
+            None => world.meter_view(&scene.camera),
+        };
+        world.view = scene.geometry.view_transform;
         Ok(world)
     }
 
@@ -153,6 +171,9 @@ pub mod scene_world {
         };
         let sky = Sky::new(45.0, 135.0, 3.0);
         let mut world = World::with_environment(mesh, ground, sky, background);
+        // The photograph is shown as it is: no exposure (and the standard view).
+        world.exposure = 1.0;
+        world.view = crate::view::ViewTransform::Standard;
         world.backdrop = Some(backdrop(plate, camera, earth));
         world.plate = Some(PlateImage {
             image,

@@ -7,6 +7,7 @@
 use crate::image_io::{self, Channel, ExrOptions, Rgb};
 use crate::overlay::{self, Marker};
 use crate::render::Frame;
+use crate::view::ViewTransform;
 use mirage_core::camera::Camera;
 use std::path::{Path, PathBuf};
 
@@ -116,10 +117,15 @@ impl ImageFormat {
     }
 }
 
-/// Writes a linear image in the format its name asks for.
-pub fn write_image(path: &Path, image: &Rgb, field: &str) -> Result<(), FileError> {
+/// Writes a linear image in the format its name asks for, a PNG through `view`.
+pub fn write_image(
+    path: &Path,
+    image: &Rgb,
+    field: &str,
+    view: ViewTransform,
+) -> Result<(), FileError> {
     match ImageFormat::of(path, field)? {
-        ImageFormat::Png => image_io::write_png(path, image),
+        ImageFormat::Png => image_io::write_png(path, image, view),
         ImageFormat::Exr => image_io::write_exr(path, image, ExrOptions::default()),
     }
 }
@@ -205,13 +211,9 @@ pub fn write_frame(
     };
     match (files.format, overlay) {
         (ImageFormat::Exr, _) => image_io::write_exr(out, &image, files.exr)?,
-        (ImageFormat::Png, None) => image_io::write_png(out, &image)?,
+        (ImageFormat::Png, None) => image_io::write_png(out, &image, frame.view)?,
         (ImageFormat::Png, Some((camera, markers))) => {
-            let bytes: Vec<u8> = frame
-                .color
-                .iter()
-                .flat_map(|p| p.map(image_io::linear_to_srgb8))
-                .collect();
+            let bytes = image_io::to_display_rgb8(frame.view, &frame.color);
             let mut img = image::RgbImage::from_raw(frame.width as u32, frame.height as u32, bytes)
                 .unwrap_or_default();
             overlay::draw(&mut img, camera, markers);

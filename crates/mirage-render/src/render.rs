@@ -15,6 +15,7 @@
 
 use crate::azimuths::Azimuths;
 use crate::upright::Upright;
+use crate::view::ViewTransform;
 use crate::world::{Ground, World};
 use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
@@ -31,8 +32,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 pub const SAGITTA_M: f64 = 0.005;
 /// Depth written where a ray sees sky, metres.
 pub const SKY_DEPTH_M: f32 = 1e10;
-/// Distance over which haze takes `1 − 1/e` of the contrast, metres (aerial perspective).
-pub const HAZE_M: f64 = 30_000.0;
 
 /// Which optional image planes to produce.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -102,6 +101,8 @@ pub struct Frame {
     pub stmap: Option<Vec<Option<[f32; 2]>>>,
     /// Whether the pixel's ray met a triangle.
     pub hit_geometry: Vec<bool>,
+    /// How a picture of it shows the scene-linear colour.
+    pub view: ViewTransform,
 }
 
 /// A polyline of a path with how it ended.
@@ -786,7 +787,7 @@ impl<'a> Renderer<'a> {
                 ];
                 plate.sample(outcome, [0, 1].map(|k| (offset[k] - 0.5) * scale[k]))
             }
-            None => self.shaded(outcome),
+            None => self.shaded(outcome).map(|c| c * self.world.exposure),
         }
     }
 
@@ -827,11 +828,7 @@ impl<'a> Renderer<'a> {
                 )
             }
         };
-        let haze = 1.0 - (-length / HAZE_M).exp();
-        let horizon = self
-            .world
-            .radiance(&Vector3::new(incoming.x, 0.02, incoming.z).normalize());
-        [0, 1, 2].map(|k| color[k] * (1.0 - haze as f32) + horizon[k] * haze as f32)
+        self.world.hazed(color, &incoming, length)
     }
 
     /// Renders the frame; `progress` is called with the number of rows finished.
@@ -935,6 +932,7 @@ impl<'a> Renderer<'a> {
             color: pixels.into_iter().map(|(_, c)| c).collect(),
             depth,
             stmap,
+            view: self.world.view,
         }
     }
 }

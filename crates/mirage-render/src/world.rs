@@ -9,7 +9,9 @@ use crate::ocean::{self, Ocean};
 /// The wind over the water where the scene sets none, m/s.
 pub const DEFAULT_WIND_M_S: f64 = 5.0;
 use crate::mesh::Mesh;
-use crate::sky::Sky;
+use crate::sky::{Daylight, Sky, sun_solid_angle};
+use crate::spectrum::luminance;
+use crate::view::{ViewTransform, ev100_of_luminance, exposure_scale, log_average};
 use glam::Vec3A;
 use nalgebra::Vector3;
 use obvhs::BvhBuildParams;
@@ -27,6 +29,17 @@ pub enum Ground {
     Road,
     /// Calm water: its colour mixed with the reflected sky by Fresnel's law.
     Water,
+}
+
+impl Ground {
+    /// The ground's mean albedo, which the light it bounces up takes.
+    pub fn mean_albedo(self) -> [f32; 3] {
+        match self {
+            Ground::Plain(c) => c,
+            Ground::Road => materials::SAND,
+            Ground::Water => [0.06; 3],
+        }
+    }
 }
 
 /// A point where a segment meets a triangle.
@@ -82,12 +95,24 @@ pub struct World {
     bvh: Option<CwBvh>,
     pub ground: Option<Ground>,
     pub sky: Sky,
+    /// The light of [`World::sky`]: the sun's disk and irradiance, the haze.
+    pub light: Daylight,
     /// What rays that leave see besides the sun and moon (the sky tabulated by
     /// [`World::new`], or an environment map).
     pub background: Background,
-    /// With an environment map: its cosine-convolved spherical harmonics, which light
-    /// diffuse surfaces in place of the analytic sun and sky (and the map has its own sun).
-    pub environment: Option<[[f32; 3]; 9]>,
+    /// Whether the background is an environment map, which then lights the scene in place
+    /// of the analytic sun and sky (it holds its own sun).
+    pub environment: bool,
+    /// The cosine-convolved spherical harmonics of the light from every direction but the
+    /// sun's disk: the background above the horizon, the ground's bounce below it (an
+    /// environment map's own lower half).
+    pub sh: [[f32; 3]; 9],
+    /// The factor from radiance (nits) to the exposed image ([`crate::view`]): metered from
+    /// the illuminance on level ground unless the scene sets its EV.
+    pub exposure: f32,
+    /// How pictures show the exposed image (`[render] view_transform`; a plate's is the
+    /// standard view, so that it comes out as it went in).
+    pub view: ViewTransform,
     /// The waves of [`Ground::Water`].
     pub ocean: Ocean,
     /// A plate's photograph, which colours everything in place of the shading
@@ -95,16 +120,24 @@ pub struct World {
     pub plate: Option<crate::plate::PlateImage>,
     /// A plate's backdrop, met after the triangles.
     pub backdrop: Option<Backdrop>,
-    /// The sun disk's radiance at its centre, and the deep water's colour under the light:
-    /// constant over a frame, kept rather than recomputed for every sample.
-    sun_centre: [f32; 3],
+    /// The sun disk's mean radiance (zero under an environment map), and the deep water's
+    /// colour under the light: constant over a frame, kept rather than recomputed for every
+    /// sample.
+    sun_mean: [f32; 3],
     deep_water: [f32; 3],
+    /// The luminance of level ground (its mean albedo) under the light, for the meter.
+    ground_light: f64,
 }
+
+/// Directions the default meter samples over the sphere.
+const METER_SAMPLES: usize = 512;
+/// The grid of a camera's view the meter samples (columns, rows).
+pub const METER_GRID: (usize, usize) = (32, 18);
 
 /// The water's own colour under the light (what Fresnel leaves to it).
 pub const WATER_ALBEDO: [f32; 3] = [0.01, 0.035, 0.05];
-/// The sun disk's solid angle, sr.
-pub const SUN_SOLID_ANGLE: f64 = 6.98e-5;
+/// The albedo of ground the scene does not shade (the default sky's).
+pub const DEFAULT_GROUND_ALBEDO: [f32; 3] = [0.2; 3];
 
 fn v3a(v: &Vector3<f64>) -> Vec3A {
     Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
@@ -148,35 +181,137 @@ impl World {
                 &mut Duration::default(),
             )
         });
-        let sh = environment.as_ref().map(Background::irradiance_sh);
+        let light = sky.daylight();
+        let is_environment = environment.is_some();
+        let (background, sh, sun_mean) = match environment {
+            Some(map) => {
+                let sh = map.irradiance_sh(None);
+                (map, sh, [0.0; 3])
+            }
+            None => {
+                let background = Background::of_daylight(&light);
+                // The ground below sends back what falls on it from the sun and the sky.
+                let sky_only = background.irradiance_sh(Some([0.0; 3]));
+                let up = irradiance(&sky_only, &Vector3::y());
+                let level = sky.sun.y.max(0.0) as f32;
+                let albedo = ground.map_or(DEFAULT_GROUND_ALBEDO, Ground::mean_albedo);
+                let below = std::array::from_fn(|k| {
+                    albedo[k] * (light.sun_irradiance[k] * level + up[k]) / std::f32::consts::PI
+                });
+                let sh = background.irradiance_sh(Some(below));
+                (background, sh, light.sun_mean_radiance())
+            }
+        };
         let mut world = World {
             mesh,
             tris,
             bvh,
             ground,
-            background: environment.unwrap_or_else(|| Background::of_sky(&sky)),
-            environment: sh,
+            background,
+            environment: is_environment,
+            sh,
+            exposure: 1.0,
+            view: ViewTransform::default(),
             ocean: Ocean::new(DEFAULT_WIND_M_S, 0.0),
             plate: None,
             backdrop: None,
-            sun_centre: sky.sun_radiance(&sky.sun).unwrap_or([0.0; 3]),
+            sun_mean,
             deep_water: [0.0; 3],
+            ground_light: 0.0,
+            light,
             sky,
         };
         world.deep_water = world.lit(WATER_ALBEDO, &Vector3::y());
+        world.ground_light = luminance(world.lit(
+            ground.map_or(DEFAULT_GROUND_ALBEDO, Ground::mean_albedo),
+            &Vector3::y(),
+        ));
+        // Until a camera meters it: the light of the whole sphere about a level view.
+        let all = (0..METER_SAMPLES).map(|k| {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / METER_SAMPLES as f64;
+            let a = k as f64 * 2.399_963;
+            let s = (1.0 - z * z).sqrt();
+            Vector3::new(s * a.cos(), z, s * a.sin())
+        });
+        world.exposure = world.meter(all);
         world
     }
 
-    /// A diffuse surface of colour `albedo` with normal `n`: lit by the environment's
-    /// irradiance where there is one, else by the analytic sun and sky.
-    pub fn lit(&self, albedo: [f32; 3], n: &Vector3<f64>) -> [f32; 3] {
-        match &self.environment {
-            Some(sh) => {
-                let e = irradiance(sh, n);
-                [0, 1, 2].map(|k| albedo[k] * e[k] / std::f32::consts::PI)
+    /// The exposure metered over `directions` from the camera ([`crate::view`]): the
+    /// log-average luminance of the sky (its sun and moon included) where they look up, of
+    /// the level ground under the light where they look down.
+    pub fn meter(&self, directions: impl Iterator<Item = Vector3<f64>>) -> f32 {
+        let key = log_average(directions.map(|d| match self.ground {
+            // Calm water mirrors the sky by Fresnel's law over its own colour.
+            Some(Ground::Water) if d.y < 0.0 => {
+                let f = ocean::fresnel(-d.y) as f32;
+                let sky = self.background_radiance(&Vector3::new(d.x, -d.y, d.z));
+                luminance(std::array::from_fn(|k| {
+                    sky[k] * f + self.deep_water[k] * (1.0 - f)
+                }))
             }
-            None => self.sky.lit(albedo, n),
+            Some(_) if d.y < 0.0 => self.ground_light,
+            _ => luminance(self.radiance(&d)),
+        }));
+        exposure_scale(ev100_of_luminance(key)) as f32
+    }
+
+    /// The exposure metered over the view of `camera` ([`World::meter`] on a grid of its
+    /// pixels' directions).
+    pub fn meter_view(&self, camera: &mirage_core::camera::Camera) -> f32 {
+        let pinhole = camera.pinhole();
+        let (w, h) = (camera.width as f64, camera.height as f64);
+        self.meter((0..METER_GRID.0 * METER_GRID.1).map(|k| {
+            let (i, j) = (k % METER_GRID.0, k / METER_GRID.0);
+            pinhole.direction(
+                (i as f64 + 0.5) / METER_GRID.0 as f64 * w,
+                (j as f64 + 0.5) / METER_GRID.1 as f64 * h,
+            )
+        }))
+    }
+
+    /// The direct sun's irradiance on a surface of normal `n` (zero under an environment
+    /// map, whose sun is in its harmonics).
+    pub fn sun_on(&self, n: &Vector3<f64>) -> [f32; 3] {
+        if self.environment {
+            return [0.0; 3];
         }
+        let cos = n.dot(&self.sky.sun).max(0.0) as f32;
+        self.light.sun_irradiance.map(|e| e * cos)
+    }
+
+    /// A diffuse surface of colour `albedo` with normal `n` under the whole sky and sun.
+    pub fn lit(&self, albedo: [f32; 3], n: &Vector3<f64>) -> [f32; 3] {
+        self.lit_seeing(albedo, n, 1.0, 1.0)
+    }
+
+    /// A diffuse surface of colour `albedo` with normal `n` that sees `sun` of the sun's
+    /// disk and `sky` of the sky's light (shadows and occlusion): `ρ/π · (E_sun + E_sky)`.
+    pub fn lit_seeing(&self, albedo: [f32; 3], n: &Vector3<f64>, sun: f32, sky: f32) -> [f32; 3] {
+        let e_sky = irradiance(&self.sh, n);
+        let e_sun = self.sun_on(n);
+        std::array::from_fn(|k| {
+            albedo[k] * (e_sun[k] * sun + e_sky[k] * sky) / std::f32::consts::PI
+        })
+    }
+
+    /// `color` seen `length_m` away along `incoming` (unit), through the haze: the
+    /// atmosphere's aerial perspective ([`crate::atmosphere::Haze`]); under an environment
+    /// map its transmittance, the map's horizon in that direction filling in.
+    pub fn hazed(&self, color: [f32; 3], incoming: &Vector3<f64>, length_m: f64) -> [f32; 3] {
+        let cos = incoming.dot(&self.sky.sun);
+        if !self.environment {
+            return self.light.haze.apply(color, length_m, cos);
+        }
+        let through = self.light.haze.apply([1.0; 3], length_m, cos);
+        let clear = self.light.haze.apply([0.0; 3], length_m, cos);
+        let horizon = self
+            .background
+            .radiance(&Vector3::new(incoming.x, 0.0, incoming.z).normalize());
+        std::array::from_fn(|k| {
+            let t = through[k] - clear[k];
+            color[k] * t + horizon[k] * (1.0 - t)
+        })
     }
 
     /// The bounding box of the triangles and the backdrop.
@@ -241,10 +376,11 @@ impl World {
     /// The radiance toward the unit `dir` from infinity: the sun's or the moon's disk, else
     /// the background.
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        let disk = match self.environment {
+        let disk = if self.environment {
             // An environment map holds its own sun; the moon still shows where placed.
-            Some(_) => self.sky.moon_radiance(dir),
-            None => self.sky.disk_radiance(dir),
+            self.light.moon_radiance(dir)
+        } else {
+            self.light.disk_radiance(dir)
         };
         disk.unwrap_or_else(|| self.background.radiance(dir))
     }
@@ -252,7 +388,7 @@ impl World {
     /// The radiance toward `dir` (unit) without the sun's disk, whose mirror image on the
     /// water is its glitter: the moon, else the background.
     pub fn background_radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
-        self.sky
+        self.light
             .moon_radiance(dir)
             .unwrap_or_else(|| self.background.radiance(dir))
     }
@@ -296,12 +432,12 @@ impl World {
         let r = material.roughness.clamp(0.0, 1.0);
         let fv = schlick(v.dot(&n));
         let mut c = [0, 1, 2].map(|k| diffuse[k] + fv[k] * (mirror[k] * (1.0 - r) + blur[k] * r));
-        if self.environment.is_none() && n.dot(&self.sky.sun) > 0.0 {
+        if !self.environment && n.dot(&self.sky.sun) > 0.0 {
             let h = (self.sky.sun + v).normalize();
             let d = materials::ggx(h.dot(&n), alpha);
             let fh = schlick(h.dot(&v));
-            let sun = self.sun_centre;
-            let g = (d * SUN_SOLID_ANGLE / (4.0 * v.dot(&n).max(0.05))) as f32;
+            let sun = self.sun_mean;
+            let g = (d * sun_solid_angle() / (4.0 * v.dot(&n).max(0.05))) as f32;
             (0..3).for_each(|k| c[k] += sun[k] * fh[k] * g);
         }
         c
@@ -374,12 +510,12 @@ impl World {
             Ground::Road => {
                 let c = materials::road_albedo(point.x, point.z, footprint_m);
                 let lit = self.lit(c, &Vector3::y());
-                if point.x.abs() >= 3.5 || self.environment.is_some() {
+                if point.x.abs() >= 3.5 || self.environment {
                     return lit;
                 }
                 // The asphalt's sheen of the analytic sun (a map's sun is in its light).
-                let sun = self.sun_centre;
-                let s = materials::sheen(incoming, &self.sky.sun, SUN_SOLID_ANGLE) as f32;
+                let sun = self.sun_mean;
+                let s = materials::sheen(incoming, &self.sky.sun, sun_solid_angle()) as f32;
                 [0, 1, 2].map(|k| lit[k] + sun[k] * s)
             }
             Ground::Water => {
@@ -394,15 +530,12 @@ impl World {
                 let reflected = reflected.normalize();
                 let sky = self.background_radiance(&reflected);
                 let deep = self.deep_water;
-                let glint = match self.environment {
-                    Some(_) => [0.0; 3],
-                    None => {
-                        let sun = self.sun_centre;
-                        let g =
-                            ocean::glitter(&n, incoming, &self.sky.sun, variance, SUN_SOLID_ANGLE)
-                                as f32;
-                        sun.map(|c| c * g)
-                    }
+                let glint = if self.environment {
+                    [0.0; 3]
+                } else {
+                    let g = ocean::glitter(&n, incoming, &self.sky.sun, variance, sun_solid_angle())
+                        as f32;
+                    self.sun_mean.map(|c| c * g)
                 };
                 [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel + glint[k])
             }

@@ -12,6 +12,7 @@ use mirage_render::render::{Aovs, Frame, Outcome, Renderer};
 use mirage_render::scene_world::world;
 use mirage_render::sky::Sky;
 use mirage_render::world::World;
+use mirage_render::view::ViewTransform;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -242,17 +243,18 @@ fn demos_match_their_golden_images() {
         };
         let path = golden_dir().join(format!("{name}.png"));
         if accept {
-            image_io::write_png(&path, &image).unwrap();
+            image_io::write_png(&path, &image, frame.view).unwrap();
             continue;
         }
         let golden = image_io::read_image(&path)
             .unwrap_or_else(|e| panic!("{e}; run scripts/accept-golden.sh to create it"));
-        let encode = |c: f32| image_io::linear_to_srgb8(c) as i32;
-        let diffs: Vec<i32> = image
-            .pixels
+        assert_eq!((golden.width, golden.height), (160, 90), "{name}: golden image size");
+        let shown = image_io::to_display_rgb8(frame.view, &image.pixels);
+        let kept = image_io::to_display_rgb8(ViewTransform::Standard, &golden.pixels);
+        let diffs: Vec<i32> = shown
             .iter()
-            .zip(&golden.pixels)
-            .flat_map(|(a, b)| (0..3).map(move |k| (encode(a[k]) - encode(b[k])).abs()))
+            .zip(&kept)
+            .map(|(a, b)| (*a as i32 - *b as i32).abs())
             .collect();
         let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
         let big = diffs.iter().filter(|d| **d > 40).count() as f64 / diffs.len() as f64;
@@ -403,7 +405,8 @@ fn the_scene_places_the_sun_and_its_disk_is_drawn_there() {
     // A straight ray at the disk's centre sees the sun's own radiance.
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     let centre = r.shade(&r.trace_direction(&want));
-    assert_eq!(Some(centre), w.sky.sun_radiance(&want));
+    let exposed = |c: [f32; 3]| c.map(|v| v * w.exposure);
+    assert_eq!(Some(centre), w.light.sun_radiance(&want).map(exposed));
 }
 
 #[test]
@@ -415,19 +418,20 @@ fn the_scene_places_the_moon_behind_the_sun() {
     assert!((w.sky.moon.unwrap() - moon).norm() < 1e-12);
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     let sees = |d: &Vector3<f64>| r.shade(&r.trace_direction(d));
-    assert_eq!(sees(&moon), mirage_render::sky::MOON_RADIANCE);
+    let exposed = |c: [f32; 3]| c.map(|v| v * w.exposure);
+    assert_eq!(sees(&moon), exposed(mirage_render::sky::MOON_RADIANCE));
     // Just outside its radius, the sky.
     let beside =
         mirage_render::sky::direction(2.0 + 1.05 * mirage_render::sky::MOON_RADIUS_DEG, 10.0);
-    assert_ne!(sees(&beside), mirage_render::sky::MOON_RADIANCE);
-    assert_eq!(sees(&beside), w.background.radiance(&beside));
+    assert_ne!(sees(&beside), exposed(mirage_render::sky::MOON_RADIANCE));
+    assert_eq!(sees(&beside), exposed(w.background.radiance(&beside)));
     // An eclipse: the sun is in front.
     scene.geometry.sun_deg = Some((2.0, 10.0));
     let w = world(&scene).unwrap();
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     assert_eq!(
         Some(r.shade(&r.trace_direction(&moon))),
-        w.sky.sun_radiance(&moon)
+        w.light.sun_radiance(&moon).map(|c| c.map(|v| v * w.exposure))
     );
 }
 
@@ -614,9 +618,11 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
     let w = world(&scene).unwrap();
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     let sees = |r: &Renderer, d: Vector3<f64>| r.shade(&r.trace_direction(&d.normalize()));
-    // Up and toward −x: the upper left quarter, red; toward +x, yellow (no sun disk).
-    assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), red);
-    assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), yellow);
+    // Up and toward −x: the upper left quarter, red; toward +x, yellow (no sun disk); as
+    // exposed.
+    let exposed = |c: [f32; 3]| c.map(|v| v * w.exposure);
+    assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), exposed(red));
+    assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), exposed(yellow));
     // The water reflects the upper half at Fresnel's weight over its own deep colour (lit
     // by the map's irradiance). Seen in a footprint wider than every wave, its mirror is
     // level; the rendered water shows the red sky too.
@@ -637,7 +643,7 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
     }
     let seen = sees(&r, d);
     assert!(
-        seen[0] > seen[2] + 0.05,
+        seen[0] > seen[2] + 0.05 * w.exposure,
         "the red sky shows in the water: {seen:?}"
     );
     // The map lights the scene: a surface facing up sees about π·(mean of red and yellow).
@@ -650,8 +656,9 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
     scene.geometry.environment.as_mut().unwrap().rotate_deg = 180.0;
     let w = world(&scene).unwrap();
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
-    assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), yellow);
-    assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), red);
+    let exposed = |c: [f32; 3]| c.map(|v| v * w.exposure);
+    assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), exposed(yellow));
+    assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), exposed(red));
     // Bad maps name the file: missing, not 2:1, not an image.
     let bad = |name: &str| {
         let mut s = scene.clone();

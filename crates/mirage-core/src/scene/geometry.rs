@@ -5,7 +5,7 @@ use super::raw::{RawCamera, RawCameraKey, RawMesh, RawScale, RawScene, S};
 use super::validate::Ctx;
 use super::{
     BUILTIN_GEOMETRY, CameraKey, EnvironmentRef, Geometry, MAX_SPP, MeshRef, NamedCamera,
-    SceneError,
+    SceneError, ViewTransform,
 };
 use crate::camera::Camera;
 use nalgebra::Vector3;
@@ -208,7 +208,26 @@ impl Ctx<'_> {
             }
             _ => None,
         };
+        let exposure_ev = match render.and_then(|r| r.exposure_ev.as_ref()) {
+            Some(v) => Some(self.bounded(v, "render.exposure_ev", (-10.0, 25.0), |x| {
+                format!("EV100 {x} is outside −10 (starlight) to 25")
+            })?),
+            None => None,
+        };
+        let view_transform = match render.and_then(|r| r.view_transform.as_ref()) {
+            Some(v) => self.pick(v, "render.view_transform", &ViewTransform::ALL, |o| o.1)?.0,
+            None => ViewTransform::default(),
+        };
+        let turbidity = match render.and_then(|r| r.turbidity.as_ref()) {
+            Some(v) => Some(self.bounded(v, "render.turbidity", (1.7, 10.0), |x| {
+                format!("{x} is outside 1.7 (very clear) to 10 (hazy)")
+            })?),
+            None => None,
+        };
         Ok(Geometry {
+            exposure_ev,
+            view_transform,
+            turbidity,
             water_wind,
             builtin,
             sun_deg,

@@ -124,6 +124,39 @@ pub struct Geometry {
     /// `water_wind_direction_deg`, toward which it blows from `+z` toward `+x`); `None`: the
     /// renderer's default.
     pub water_wind: Option<(f64, f64)>,
+    /// The exposure, EV100 (`[render] exposure_ev`, −10 to 25); `None`: metered from the
+    /// scene's light.
+    pub exposure_ev: Option<f64>,
+    /// How a PNG shows the scene-linear image (`[render] view_transform`).
+    pub view_transform: ViewTransform,
+    /// The aerosols' turbidity (`[render] turbidity`, 1.7–10: very clear to hazy); `None`:
+    /// the built-in scene's or the default sky's.
+    pub turbidity: Option<f64>,
+}
+
+/// A display transform from scene-linear colour to an 8-bit picture.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ViewTransform {
+    /// AgX as Blender 4+ ships it ("AgX Base sRGB"): a log encoding and sigmoid that rolls
+    /// highlights off and desaturates them, as film does.
+    #[default]
+    Agx,
+    /// The sRGB curve, clipped at 1 (Blender's "Standard").
+    Standard,
+}
+
+impl ViewTransform {
+    /// Every transform with its name in scene files and on the command line.
+    pub const ALL: [(ViewTransform, &'static str); 2] =
+        [(ViewTransform::Agx, "agx"), (ViewTransform::Standard, "standard")];
+
+    /// The name scene files give it.
+    pub fn name(self) -> &'static str {
+        ViewTransform::ALL
+            .iter()
+            .find(|(v, _)| *v == self)
+            .map_or("agx", |(_, n)| n)
+    }
 }
 
 /// An environment map the scene names: a latitude–longitude image (`+y` up, its centre

@@ -43,6 +43,9 @@ pub(super) struct RawRender {
     pub(super) environment_intensity: Option<S<f64>>,
     pub(super) water_wind_m_s: Option<S<f64>>,
     pub(super) water_wind_direction_deg: Option<S<f64>>,
+    pub(super) exposure_ev: Option<S<f64>>,
+    pub(super) view_transform: Option<S<String>>,
+    pub(super) turbidity: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
