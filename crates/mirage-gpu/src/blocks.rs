@@ -3,7 +3,9 @@
 
 use bytemuck::{Pod, Zeroable};
 use mirage_core::camera::Camera;
+use mirage_render::atmosphere::HAZE_NODES;
 use mirage_render::ocean::WAVES;
+use mirage_render::sky::SUN_TABLE;
 
 /// `Camera` in `camera.wgsl`.
 #[repr(C)]
@@ -78,40 +80,61 @@ pub struct MarchView {
     pub north: [f32; 4],
 }
 
-/// `Sky` in `sky.wgsl`: the sun and the moon.
+/// `Sky` in `sky.wgsl`: the sun and the moon, their radiances already exposed.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct SkyBlock {
     pub sun_direction: [f32; 3],
     pub sun_cos_radius: f32,
     pub moon_direction: [f32; 3],
     /// Above 1 where there is no moon.
     pub moon_cos_radius: f32,
-    /// The sky's vertical optical depth per channel, for the sun's colour.
-    pub sun_tau: [f32; 3],
-    pub pad: u32,
+    pub moon_radiance: [f32; 3],
+    /// A [`crate::wgsl::ViewCode`].
+    pub view: u32,
+    /// The sun's direct irradiance on a surface facing it (`xyz`).
+    pub sun_irradiance: [f32; 4],
+    /// The sun disk's mean radiance (`xyz`), which glossy surfaces mirror.
+    pub sun_mean: [f32; 4],
+    /// `mirage_render::sky::Daylight::sun_disk` (`xyz`).
+    pub sun_disk: [[f32; 4]; SUN_TABLE],
+}
+
+impl Default for SkyBlock {
+    fn default() -> SkyBlock {
+        SkyBlock::zeroed()
+    }
 }
 
 /// `StraightView` in `ground.wgsl`.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct StraightBlock {
     pub camera: CameraBlock,
     pub sky: SkyBlock,
     pub plain_color: [f32; 3],
-    pub haze_m: f32,
     /// A [`crate::wgsl::GroundCode`].
     pub ground: u32,
     /// The sphere's radius (m), or 0 for the flat Earth.
     pub radius_m: f32,
-    /// 1 where an environment map lights the scene (through `sh`), 0 for the analytic sky.
+    /// 1 where an environment map lights the scene (through `sh`, holding its own sun), 0
+    /// for the analytic sky.
     pub environment: u32,
     /// The time the waves are at, s.
     pub time_s: f32,
-    /// The environment's cosine-convolved spherical harmonics (xyz; `w` unused).
+    pub pad: u32,
+    /// The world's cosine-convolved spherical harmonics, exposed (xyz; `w` unused).
     pub sh: [[f32; 4]; 9],
     /// The water's waves: wave vector (x, z), amplitude (m), phase.
     pub waves: [[f32; 4]; WAVES],
+    /// `mirage_render::atmosphere::Haze::rows`, the in-scattered rows exposed.
+    pub haze: [[[f32; 4]; 4]; HAZE_NODES],
+}
+
+impl Default for StraightBlock {
+    fn default() -> StraightBlock {
+        StraightBlock::zeroed()
+    }
 }
 
 /// `View` in `probe.wgsl`.
@@ -191,14 +214,14 @@ mod tests {
                 &march,
                 "StraightView",
                 offsets!(StraightBlock: camera, sky, plain_color,
-                    haze_m, ground, radius_m, environment, time_s, sh, waves),
+                    ground, radius_m, environment, time_s, pad, sh, waves, haze),
                 size_of::<StraightBlock>(),
             ),
             (
                 &march,
                 "Sky",
                 offsets!(SkyBlock: sun_direction, sun_cos_radius, moon_direction,
-                    moon_cos_radius, sun_tau, pad),
+                    moon_cos_radius, moon_radiance, view, sun_irradiance, sun_mean, sun_disk),
                 size_of::<SkyBlock>(),
             ),
             (

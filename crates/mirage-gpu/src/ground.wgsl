@@ -8,53 +8,79 @@ struct StraightView {
     camera: Camera,
     // the sun and the moon (sky.wgsl)
     sky: Sky,
-    // the plain ground's colour, and the haze distance (m)
+    // the plain ground's colour and a GROUND_* code
     plain_color: vec3<f32>,
-    haze_m: f32,
-    // a GROUND_* code
     ground: u32,
     // the sphere's radius (m), 0 for the flat Earth
     radius_m: f32,
-    // 1 where an environment map lights the scene through `sh`
+    // 1 where an environment map lights the scene (and holds its own sun)
     environment: u32,
     // the time the waves are at (s)
     time_s: f32,
-    // its cosine-convolved spherical harmonics (background::irradiance_sh)
+    pad: u32,
+    // the light's cosine-convolved spherical harmonics (World::sh), exposed
     sh: array<vec4<f32>, 9>,
     // the water's waves (ocean::Wave): wave vector (x, z), amplitude (m), phase
     waves: array<vec4<f32>, WAVES>,
+    // atmosphere::Haze::rows: per node the transmittance, then the Rayleigh, Mie and
+    // multiple in-scattering (exposed)
+    haze: array<array<vec4<f32>, 4>, HAZE_NODES>,
 };
 
-// A diffuse surface, as the CPU's `World::lit`: the environment's irradiance (the nine
-// harmonics of `background::sh_basis`), else the analytic sun and sky.
+// A diffuse surface, as the CPU's `World::lit`: the light's irradiance (the nine harmonics
+// of `background::sh_basis`) and the direct sun.
 fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    if straight.environment == 1u {
-        let y = array<f32, 9>(
-            0.282095,
-            0.488603 * n.y,
-            0.488603 * n.z,
-            0.488603 * n.x,
-            1.092548 * n.x * n.y,
-            1.092548 * n.y * n.z,
-            0.315392 * (3.0 * n.z * n.z - 1.0),
-            1.092548 * n.x * n.z,
-            0.546274 * (n.x * n.x - n.y * n.y),
-        );
-        var e = vec3<f32>(0.0);
-        for (var k = 0; k < 9; k++) {
-            e += straight.sh[k].xyz * y[k];
-        }
-        return albedo * max(e, vec3<f32>(0.0)) / PI;
+    let y = array<f32, 9>(
+        0.282095,
+        0.488603 * n.y,
+        0.488603 * n.z,
+        0.488603 * n.x,
+        1.092548 * n.x * n.y,
+        1.092548 * n.y * n.z,
+        0.315392 * (3.0 * n.z * n.z - 1.0),
+        1.092548 * n.x * n.z,
+        0.546274 * (n.x * n.x - n.y * n.y),
+    );
+    var e = vec3<f32>(0.0);
+    for (var k = 0; k < 9; k++) {
+        e += straight.sh[k].xyz * y[k];
     }
-    let sun = max(dot(n, straight.sky.sun_direction), 0.0) * sqrt(max(straight.sky.sun_direction.y, 0.0));
-    return albedo * (0.35 + 0.9 * sun);
+    e = max(e, vec3<f32>(0.0));
+    if straight.environment == 0u {
+        e += straight.sky.sun_irradiance.xyz * max(dot(n, straight.sky.sun_direction), 0.0);
+    }
+    return albedo * e / PI;
 }
 
-// Aerial perspective over `length` metres toward `incoming`.
+// Rayleigh's and Cornette–Shanks' phase functions (atmosphere::rayleigh_phase, mie_phase).
+fn rayleigh_phase(c: f32) -> f32 {
+    return 3.0 / (16.0 * PI) * (1.0 + c * c);
+}
+
+fn mie_phase(c: f32) -> f32 {
+    let g2 = MIE_G * MIE_G;
+    return 3.0 / (8.0 * PI) * (1.0 - g2) * (1.0 + c * c) / ((2.0 + g2) * pow(1.0 + g2 - 2.0 * MIE_G * c, 1.5));
+}
+
+// Aerial perspective over `length` metres toward `incoming` (World::hazed, Haze::apply).
 fn hazed(color: vec3<f32>, incoming: vec3<f32>, length: f32) -> vec3<f32> {
-    let haze = 1.0 - exp(-length / straight.haze_m);
-    let horizon = sky(straight.sky, normalize(vec3<f32>(incoming.x, 0.02, incoming.z)));
-    return color * (1.0 - haze) + horizon * haze;
+    let x = min(sqrt(max(length / HAZE_REACH_M, 0.0)) * f32(HAZE_NODES - 1), f32(HAZE_NODES - 1));
+    let k = min(i32(x), HAZE_NODES - 2);
+    let f = x - f32(k);
+    let a = straight.haze[k];
+    let b = straight.haze[k + 1];
+    let through = mix(a[0].xyz, b[0].xyz, f);
+    let cos_sun = dot(incoming, straight.sky.sun_direction);
+    let scattered = mix(a[1].xyz, b[1].xyz, f) * rayleigh_phase(cos_sun)
+        + mix(a[2].xyz, b[2].xyz, f) * mie_phase(cos_sun)
+        + mix(a[3].xyz, b[3].xyz, f);
+    if straight.environment == 1u {
+        // The map's horizon fills in what the air takes (World::hazed).
+        let t = through;
+        let horizon = sky_without_sun(straight.sky, normalize(vec3<f32>(incoming.x, 0.0, incoming.z)));
+        return color * t + horizon * (vec3<f32>(1.0) - t);
+    }
+    return color * through + scattered;
 }
 
 
@@ -144,7 +170,8 @@ fn fresnel(cos: f32) -> f32 {
 }
 
 // The sea as the CPU's `World::ground_color` draws it (crate `ocean`): the waves longer than
-// the footprint tilt the mirror, the shorter ones spread the sun's glitter.
+// four footprints tilt the mirror, the shorter ones spread the sun's glitter and blur the sky
+// it reflects (ocean::filtered_normals).
 fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     var dx = 0.0;
     var dz = 0.0;
@@ -153,18 +180,25 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
         let w = straight.waves[i];
         let k = length(w.xy);
         let slope = w.z * k;
-        let resolved = clamp(2.0 * PI / k / max(footprint, 1e-6) - 1.0, 0.0, 1.0);
+        let resolved = clamp(4.0 * PI / k / max(footprint, 1e-6) / FILTER_FOOTPRINTS - 1.0, 0.0, 1.0);
         let s = sin(w.x * p.x + w.y * p.z - sqrt(GRAVITY * k) * straight.time_s + w.w);
         dx -= resolved * w.z * w.x * s;
         dz -= resolved * w.z * w.y * s;
         unresolved += (1.0 - resolved * resolved) * 0.5 * slope * slope;
     }
     let n = normalize(vec3<f32>(-dx, 1.0, -dz));
-    let f = fresnel(-dot(incoming, n));
-    var reflected = incoming - n * (2.0 * dot(incoming, n));
-    reflected.y = max(reflected.y, 0.01);
-    reflected = normalize(reflected);
     let deep = lit(WATER_ALBEDO, vec3<f32>(0.0, 1.0, 0.0));
+    let s = sqrt(0.5 * max(unresolved, 0.0));
+    var mirror = vec3<f32>(0.0);
+    for (var t = 0; t < 4; t++) {
+        let a = select(-1.0, 1.0, t < 2);
+        let b = select(-1.0, 1.0, t % 2 == 0);
+        let m = normalize(vec3<f32>(-(dx + a * s), 1.0, -(dz + b * s)));
+        let f = fresnel(-dot(incoming, m));
+        var reflected = incoming - m * (2.0 * dot(incoming, m));
+        reflected.y = max(reflected.y, 0.01);
+        mirror += 0.25 * (deep * (1.0 - f) + sky_without_sun(straight.sky, normalize(reflected)) * f);
+    }
     var glint = vec3<f32>(0.0);
     if straight.environment == 0u {
         // Cox and Munk's glitter (ocean::glitter).
@@ -178,10 +212,10 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
             let tan2 = (1.0 - cos_b * cos_b) / (cos_b * cos_b);
             let density = exp(-tan2 / (2.0 * variance)) / (2.0 * PI * variance);
             let g = fresnel(dot(h, v)) * density * SUN_SOLID_ANGLE / (4.0 * cos_v * pow(cos_b, 4.0));
-            glint = sky(straight.sky, sun) * g;
+            glint = straight.sky.sun_mean.xyz * g;
         }
     }
-    return deep * (1.0 - f) + sky_without_sun(straight.sky, reflected) * f + glint;
+    return mirror + glint;
 }
 
 fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
@@ -191,7 +225,7 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> 
             if abs(p.x) >= 3.5 || straight.environment == 1u {
                 return c;
             }
-            return c + sky(straight.sky, straight.sky.sun_direction) * sheen(incoming, straight.sky.sun_direction);
+            return c + straight.sky.sun_mean.xyz * sheen(incoming, straight.sky.sun_direction);
         }
         case GROUND_WATER: {
             return water(p, incoming, footprint);
@@ -203,9 +237,9 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> 
 }
 
 // The ground at `p` as a pixel sees it, `length_m` along the ray that arrives along the unit
-// `incoming` (as the CPU's `Renderer::shaded`): shaded, hazed, in sRGB. A pixel's footprint
+// `incoming` (as the CPU's `Renderer::shaded`): shaded, hazed, displayed. A pixel's footprint
 // there is drawn out along the view at grazing.
 fn ground_seen(p: vec3<f32>, incoming: vec3<f32>, length_m: f32) -> vec4<f32> {
-    let footprint = length_m / straight.camera.focal_px / max(-incoming.y, 0.01);
-    return srgb(hazed(ground_color(p, incoming, footprint), incoming, length_m));
+    let footprint = length_m / straight.camera.focal_px / max(-incoming.y, MIN_GRAZING_SIN);
+    return display(straight.sky.view, hazed(ground_color(p, incoming, footprint), incoming, length_m));
 }

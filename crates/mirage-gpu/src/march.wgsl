@@ -402,7 +402,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let p = project(normalize(heading) * 1.0e6);
             shown_depth = SKY_DEPTH;
             shown_px = p.xy;
-            color = srgb(sky(straight.sky, normalize(heading)));
+            color = display(straight.sky.view, sky(straight.sky, normalize(heading)));
             if p.z <= 0.0 {
                 shown_px = vec2<f32>(-1.0);
             }

@@ -13,7 +13,7 @@ use crate::march::{GpuField, Job, March};
 use crate::straight::{GpuWorld, Raster};
 use mirage_core::camera::Camera;
 use mirage_core::field::{IndexField, Model};
-use mirage_core::scene::Scene;
+use mirage_core::scene::{Scene, ViewTransform};
 use mirage_render::mesh::srgb_to_linear;
 use mirage_render::render::{Aovs, Frame};
 use mirage_render::world::World;
@@ -98,6 +98,9 @@ impl GpuRenderer {
             depth: aovs.depth.then(|| aov.iter().map(|a| a[0]).collect()),
             stmap: aovs.stmap.then(|| aov.iter().copied().map(stmap).collect()),
             hit_geometry: aov.iter().map(|a| a[3] > 0.5).collect(),
+            // The GPU's colour is the picture already through the scene's view transform;
+            // back through the sRGB curve it is written as it was drawn.
+            view: ViewTransform::Standard,
         })
     }
 }

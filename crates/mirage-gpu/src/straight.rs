@@ -9,12 +9,13 @@
 
 use crate::blocks::{CameraBlock, SkyBlock, StraightBlock};
 use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
-use crate::wgsl::{GroundCode, NO_UV};
+use crate::wgsl::{GroundCode, NO_UV, ViewCode};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
 use mirage_core::path::TraceSettings;
-use mirage_render::render::{HAZE_M, SKY_DEPTH_M};
-use mirage_render::sky::{MOON_RADIUS_DEG, SUN_RADIUS_DEG};
+use mirage_render::atmosphere::HAZE_NODES;
+use mirage_render::render::SKY_DEPTH_M;
+use mirage_render::sky::{MOON_RADIANCE, MOON_RADIUS_DEG, SUN_RADIUS_DEG};
 use mirage_render::world::{Ground, World};
 use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
@@ -30,10 +31,12 @@ pub struct GpuWorld {
     texels: wgpu::Buffer,
     sky_map: wgpu::TextureView,
     sampler: wgpu::Sampler,
-    sun: Vector3<f64>,
-    moon: Option<Vector3<f64>>,
-    tau: [f64; 3],
-    environment: Option<[[f32; 3]; 9]>,
+    /// The sun, the moon and the view transform, exposed.
+    sky: SkyBlock,
+    /// The world's harmonics and haze rows, exposed.
+    sh: [[f32; 4]; 9],
+    haze: [[[f32; 4]; 4]; HAZE_NODES],
+    environment: bool,
     waves: Vec<mirage_render::ocean::Wave>,
     ground: Option<Ground>,
     bounds: Option<([f32; 3], [f32; 3])>,
@@ -110,10 +113,14 @@ impl GpuWorld {
             .fitting(limits.max_texture_dimension_2d as usize);
         let background = &background;
         let (w, h) = (background.width as u32, background.height as u32);
+        // Exposed, as every radiance the shaders see (the sky's nits overflow half floats).
+        let k = world.exposure;
         let sky: Vec<u8> = background
             .texels
             .iter()
-            .flat_map(|c| [c[0], c[1], c[2], 1.0].map(|x| half::f16::from_f32(x).to_le_bytes()))
+            .flat_map(|c| {
+                [c[0] * k, c[1] * k, c[2] * k, 1.0].map(|x| half::f16::from_f32(x).to_le_bytes())
+            })
             .flatten()
             .collect();
         let sky_map = device.create_texture_with_data(
@@ -144,14 +151,44 @@ impl GpuWorld {
             texels: storage("texels", texels),
             sky_map: sky_map.create_view(&wgpu::TextureViewDescriptor::default()),
             sampler,
-            sun: world.sky.sun,
-            moon: world.sky.moon,
-            tau: world.sky.tau,
+            sky: sky_block(world),
+            sh: world.sh.map(|c| [c[0] * k, c[1] * k, c[2] * k, 0.0]),
+            haze: world.light.haze.rows.map(|rows| {
+                [rows[0], rows[1].map(|v| v * k), rows[2].map(|v| v * k), rows[3].map(|v| v * k)]
+            }),
             environment: world.environment,
             waves: world.ocean.waves.clone(),
             ground: world.ground,
             bounds: world.bounds(),
         })
+    }
+}
+
+/// The sun and the moon of `world` as the shaders take them: every radiance exposed, the
+/// sun's disk hidden under an environment map (which holds its own sun).
+fn sky_block(world: &World) -> SkyBlock {
+    let k = world.exposure;
+    let v = |d: &Vector3<f64>| [d.x as f32, d.y as f32, d.z as f32];
+    let v4 = |c: [f32; 3]| [c[0] * k, c[1] * k, c[2] * k, 0.0];
+    let light = &world.light;
+    SkyBlock {
+        sun_direction: v(&world.sky.sun),
+        sun_cos_radius: if world.environment {
+            2.0
+        } else {
+            SUN_RADIUS_DEG.to_radians().cos() as f32
+        },
+        moon_direction: world.sky.moon.as_ref().map_or([0.0; 3], v),
+        moon_cos_radius: if world.sky.moon.is_some() {
+            MOON_RADIUS_DEG.to_radians().cos() as f32
+        } else {
+            2.0
+        },
+        moon_radiance: MOON_RADIANCE.map(|c| c * k),
+        view: ViewCode::of(world.view) as u32,
+        sun_irradiance: v4(light.sun_irradiance),
+        sun_mean: v4(light.sun_mean_radiance()),
+        sun_disk: light.sun_disk.map(v4),
     }
 }
 
@@ -285,40 +322,21 @@ impl Raster {
             (true, Some(Ground::Road)) => (GroundCode::Road, [0.0; 3]),
             (true, Some(Ground::Water)) => (GroundCode::Water, [0.0; 3]),
         };
-        let sun = world.sun.map(|x| x as f32);
-        let moon = world.moon.map(|m| m.map(|x| x as f32));
         let block = StraightBlock {
             camera: CameraBlock::new(camera, s_max_m),
-            sky: SkyBlock {
-                sun_direction: [sun.x, sun.y, sun.z],
-                // An environment map has its own sun.
-                sun_cos_radius: if world.environment.is_some() {
-                    2.0
-                } else {
-                    SUN_RADIUS_DEG.to_radians().cos() as f32
-                },
-                moon_direction: moon.map_or([0.0; 3], |m| [m.x, m.y, m.z]),
-                moon_cos_radius: if world.moon.is_some() {
-                    MOON_RADIUS_DEG.to_radians().cos() as f32
-                } else {
-                    2.0
-                },
-                sun_tau: world.tau.map(|t| t as f32),
-                pad: 0,
-            },
+            sky: world.sky,
             plain_color,
-            haze_m: HAZE_M as f32,
             ground: ground as u32,
             radius_m: radius_of(earth),
-            environment: world.environment.is_some() as u32,
+            environment: world.environment as u32,
             time_s: 0.0,
-            sh: world
-                .environment
-                .map_or([[0.0; 4]; 9], |sh| sh.map(|c| [c[0], c[1], c[2], 0.0])),
+            pad: 0,
+            sh: world.sh,
             waves: std::array::from_fn(|i| {
                 let w = &world.waves[i];
                 [w.k[0], w.k[1], w.amplitude_m, w.phase].map(|v| v as f32)
             }),
+            haze: world.haze,
         };
         let view = buffer_with(
             device,

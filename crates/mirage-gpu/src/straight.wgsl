@@ -63,7 +63,7 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
             return Out(ground_seen(straight.camera.position.xyz + d * t, d, t), SKY_DEPTH);
         }
     }
-    return Out(srgb(sky(straight.sky, d)), SKY_DEPTH);
+    return Out(display(straight.sky.view, sky(straight.sky, d)), SKY_DEPTH);
 }
 
 struct Vertex {
@@ -134,7 +134,7 @@ fn shaded(in: Varying) -> Out {
         n = -n;
     }
     let c = hazed(surface(albedo, m.color.w, m.params.x, n, incoming), incoming, length(in.q));
-    return Out(srgb(c), dot(in.q, straight.camera.forward.xyz));
+    return Out(display(straight.sky.view, c), dot(in.q, straight.camera.forward.xyz));
 }
 
 // The straight view: behind the ground the background pass's ground shows, as on the CPU.
@@ -177,7 +177,7 @@ fn surface(albedo: vec3<f32>, roughness: f32, metallic_in: f32, n: vec3<f32>, in
         let h = normalize(straight.sky.sun_direction + v);
         let fh = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(h, v));
         let g = ggx(dot(h, n), alpha) * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
-        c += sky(straight.sky, straight.sky.sun_direction) * fh * g;
+        c += straight.sky.sun_mean.xyz * fh * g;
     }
     return c;
 }

@@ -5,7 +5,9 @@
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
 use mirage_render::render::SKY_DEPTH_M;
-use mirage_render::sky::{EXTINCTION_SCALE, LIMB_DARKENING, MOON_RADIANCE, SUN_RADIANCE};
+use mirage_render::atmosphere::{HAZE_NODES, HAZE_REACH_M, MIE_G};
+use mirage_render::sky::{LIMB_DARKENING, SUN_TABLE, sun_solid_angle};
+use mirage_render::view::{self, ViewTransform};
 use std::fmt::Write;
 
 /// The field model as the shaders' `Field.model` holds it.
@@ -75,6 +77,27 @@ impl GroundCode {
     ];
 }
 
+/// The view transform as `Sky.view` holds it.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewCode {
+    Agx = 0,
+    Standard = 1,
+}
+
+impl ViewCode {
+    const ALL: [(ViewCode, &'static str); 2] =
+        [(ViewCode::Agx, "VIEW_AGX"), (ViewCode::Standard, "VIEW_STANDARD")];
+
+    /// The code of a view transform.
+    pub fn of(view: ViewTransform) -> ViewCode {
+        match view {
+            ViewTransform::Agx => ViewCode::Agx,
+            ViewTransform::Standard => ViewCode::Standard,
+        }
+    }
+}
+
 /// The march's step schedule: a step is `STEP_FRACTION` of the distance travelled plus
 /// `STEP_MIN_M`, at most `STEP_MAX_M` (`step_length` in `ray.wgsl`).
 pub const STEP_FRACTION: f32 = 0.05;
@@ -111,9 +134,15 @@ pub fn prelude() -> String {
     for (g, name) in GroundCode::ALL {
         line(format_args!("const {name}: u32 = {}u;", g as u32));
     }
+    for (v, name) in ViewCode::ALL {
+        line(format_args!("const {name}: u32 = {}u;", v as u32));
+    }
+    let (agx_x0, agx_y0) = view::agx_fulcrum();
+    let (agx_toe, agx_shoulder) = view::agx_widths();
     for (name, value) in [
         ("PI", std::f64::consts::PI),
         ("SKY_DEPTH", SKY_DEPTH_M as f64),
+        ("MIN_GRAZING_SIN", mirage_render::render::MIN_GRAZING_SIN),
         ("G_M_OVER_R", G_M_OVER_R),
         ("GLADSTONE_DALE", GLADSTONE_DALE_PER_PA_K),
         ("P_REF", P_REF_PA),
@@ -123,10 +152,21 @@ pub fn prelude() -> String {
         ("STEP_MIN_M", STEP_MIN_M as f64),
         ("STEP_MAX_M", STEP_MAX_M as f64),
         ("LIMB_DARKENING", LIMB_DARKENING),
-        ("EXTINCTION_SCALE", EXTINCTION_SCALE),
+        ("MIE_G", MIE_G),
+        ("HAZE_REACH_M", HAZE_REACH_M),
+        ("AGX_MIN_STOPS", view::AGX_MIN_STOPS),
+        ("AGX_MAX_STOPS", view::AGX_MAX_STOPS),
+        ("AGX_SLOPE", view::AGX_SLOPE),
+        ("AGX_POWER", view::AGX_POWER),
+        ("AGX_X0", agx_x0),
+        ("AGX_Y0", agx_y0),
+        ("AGX_TOE", agx_toe),
+        ("AGX_SHOULDER", agx_shoulder),
+        ("MID_GREY", view::MID_GREY),
         ("WATER_F0", mirage_render::ocean::F0),
         ("GRAVITY", mirage_render::ocean::GRAVITY_M_S2),
-        ("SUN_SOLID_ANGLE", mirage_render::world::SUN_SOLID_ANGLE),
+        ("FILTER_FOOTPRINTS", mirage_render::ocean::FILTER_FOOTPRINTS),
+        ("SUN_SOLID_ANGLE", sun_solid_angle()),
         ("AGGREGATE_M", mirage_render::materials::AGGREGATE_M),
         ("WEAR_M", mirage_render::materials::WEAR_M),
         ("GRAIN_M", mirage_render::materials::GRAIN_M),
@@ -137,8 +177,6 @@ pub fn prelude() -> String {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }
     for (name, rgb) in [
-        ("SUN_RADIANCE", SUN_RADIANCE),
-        ("MOON_RADIANCE", MOON_RADIANCE),
         ("WATER_ALBEDO", mirage_render::world::WATER_ALBEDO),
         ("ASPHALT", mirage_render::materials::ASPHALT),
         ("PAINT", mirage_render::materials::PAINT),
@@ -158,6 +196,21 @@ pub fn prelude() -> String {
         line(format_args!("const {name}: u32 = {value}u;"));
     }
     line(format_args!("const TILE_REACH: i32 = {TILE_REACH};"));
+    line(format_args!("const SUN_TABLE: i32 = {SUN_TABLE};"));
+    line(format_args!("const HAZE_NODES: i32 = {HAZE_NODES};"));
+    // WGSL's matrix constructor takes columns; the Rust matrices are rows.
+    for (name, m) in [("AGX_INSET", view::AGX_INSET), ("AGX_OUTSET", view::AGX_OUTSET)] {
+        let col = |c: usize| {
+            let [a, b, d] = [0, 1, 2].map(|r| float(m[r][c]));
+            format!("vec3<f32>({a}, {b}, {d})")
+        };
+        line(format_args!(
+            "const {name}: mat3x3<f32> = mat3x3<f32>({}, {}, {});",
+            col(0),
+            col(1),
+            col(2)
+        ));
+    }
     line(format_args!(
         "const WAVES: i32 = {};",
         mirage_render::ocean::WAVES

@@ -7,7 +7,8 @@ use mirage_core::camera::Camera;
 use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
 use mirage_gpu::{Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView};
-use mirage_render::image_io::{linear_to_srgb8, to_srgba8};
+use mirage_render::image_io::to_display_rgba8;
+use mirage_render::view::display8;
 use mirage_render::mesh::{Material, Mesh, Texture};
 use mirage_render::render::{Aovs, Frame, Renderer, SKY_DEPTH_M};
 use mirage_render::scene_world::world;
@@ -56,7 +57,7 @@ fn cpu_frames(w: &World, scene: &Scene, camera: Camera) -> (Frame, Frame) {
 
 /// `gpu` (RGBA, `w`×`h`) against the CPU's frames of the same view.
 fn agreement(gpu: &[u8], straight: &Frame, curved: &Frame, w: usize, h: usize) -> Agreement {
-    let rgba = to_srgba8(&straight.color);
+    let rgba = to_display_rgba8(straight.view, &straight.color);
     let stmap = curved.stmap.as_ref().unwrap();
     let geometry = |x: i64, y: i64| {
         (0..w as i64).contains(&x)
@@ -71,7 +72,7 @@ fn agreement(gpu: &[u8], straight: &Frame, curved: &Frame, w: usize, h: usize) -
     };
     let (mut n, mut sum, mut all, mut bent, mut agree) = (0, 0.0, 0.0, 0, 0);
     for i in 0..w * h {
-        let cpu = curved.color[i].map(linear_to_srgb8);
+        let cpu = display8(curved.view, curved.color[i]);
         let diff = mad(&gpu[4 * i..], &cpu);
         all += diff;
         let (x, y) = ((i % w) as i64, (i / w) as i64);
@@ -163,7 +164,7 @@ fn straight_check(name: &str, gpu: &Gpu, w: &World, scene: &Scene) {
     let view = gpu_straight(gpu, w, scene, &camera);
     let color = gpu.read_texture(&view.color).unwrap();
     let depth: Vec<f32> = bytemuck::cast_slice(&gpu.read_texture(&view.depth).unwrap()).to_vec();
-    let rgba = to_srgba8(&cpu.color);
+    let rgba = to_display_rgba8(cpu.view, &cpu.color);
     let (mut close, mut mad, mut depth_ok) = (0, 0.0, 0);
     let cpu_depth = cpu.depth.as_ref().unwrap();
     for i in 0..160 * 90 {
@@ -397,7 +398,7 @@ fn whole_gpu_frames_agree_with_the_cpu_render_in_colour_depth_and_stmap() {
         let frame = renderer.render(&scene, camera, false, aovs).unwrap();
         let cpu = Renderer::of_scene(&w, &scene, camera, false).render(aovs, &|_| {});
         let (straight, _) = cpu_frames(&w, &scene, camera);
-        let rgba = to_srgba8(&frame.color);
+        let rgba = to_display_rgba8(frame.view, &frame.color);
         check(name, &agreement(&rgba, &straight, &cpu, 160, 90));
         // Depth and STMap where both see geometry (edges and hidden surfaces may differ).
         let (d, cd) = (frame.depth.as_ref().unwrap(), cpu.depth.as_ref().unwrap());
@@ -469,7 +470,7 @@ fn gpu_frames_over_the_round_earth_agree_with_the_cpu_render() {
     let (straight, curved) = cpu_frames(&w, &scene, camera);
     check(
         "road over the sphere",
-        &agreement(&to_srgba8(&frame.color), &straight, &curved, 160, 90),
+        &agreement(&to_display_rgba8(frame.view, &frame.color), &straight, &curved, 160, 90),
     );
 }
 
@@ -491,8 +492,11 @@ fn the_gpu_draws_the_moon_where_the_cpu_does() {
         .render(&scene, camera, false, Aovs::default())
         .unwrap();
     let cpu = Renderer::of_scene(&w, &scene, camera, false).render(Aovs::default(), &|_| {});
-    let at = |f: &Frame, x: usize, y: usize| f.color[y * 160 + x].map(linear_to_srgb8);
-    let moon = mirage_render::sky::MOON_RADIANCE.map(linear_to_srgb8);
+    let at = |f: &Frame, x: usize, y: usize| display8(f.view, f.color[y * 160 + x]);
+    let moon = display8(
+        cpu.view,
+        mirage_render::sky::MOON_RADIANCE.map(|c| c * w.exposure),
+    );
     assert_eq!(at(&cpu, 80, 30), moon);
     let gpu_moon = at(&frame, 80, 30);
     assert!(
@@ -666,7 +670,7 @@ fn whole_frames_agreement(gpu: &Gpu, w: &World, scene: &Scene, camera: Camera) -
         .render(scene, camera, false, Aovs::default())
         .unwrap();
     let (straight, curved) = cpu_frames(w, scene, camera);
-    agreement(&to_srgba8(&frame.color), &straight, &curved, 320, 180)
+    agreement(&to_display_rgba8(frame.view, &frame.color), &straight, &curved, 320, 180)
 }
 
 /// A sphere demo's whole GPU frame at 320×180 against the CPU's, on the pixels the field

@@ -22,6 +22,7 @@
 //!   triangles, so that paths launched elsewhere skip the BVH.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
+//! - [`picture`]: measures of a rendered picture (banding, the sky's colour by height).
 //! - [`plate`]: a photograph's world: the proxy's triangles, the plate projected onto them.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
 //! - [`output`]: atomic writes (temp file, then rename) for every output file.
@@ -46,6 +47,7 @@ pub mod mesh;
 pub mod ocean;
 pub mod output;
 pub mod overlay;
+pub mod picture;
 pub mod plate;
 pub mod render;
 pub mod sky;

@@ -8,9 +8,14 @@
 //! variance is Cox & Munk's measured `0.003 + 0.00512 U` (Phillips' `α = 0.0081` gives it
 //! within 15 % at 3–5 m/s but half of it at 10 m/s, where capillary waves shorter than ours
 //! carry the rest).
-//! Waves shorter than a pixel's footprint on the water are not drawn as slopes: their
-//! variance widens the glitter lobe instead (as in LEAN mapping), so a distant sea shows a
-//! glitter path rather than aliased sparkles. The light paths still end on the plane (or the
+//! Waves shorter than [`FILTER_FOOTPRINTS`] times a pixel's footprint on the water are not
+//! drawn as slopes (a wave of two footprints is the Nyquist limit; they fade out over the
+//! octave below twice that, well clear of it, since neighbouring rows that catch a resolved
+//! wave's crest and trough alternately read as bands):
+//! their variance becomes roughness instead, as in LEAN mapping — it widens the glitter lobe,
+//! and the sky the sea reflects is averaged over the slope distribution it leaves
+//! ([`filtered_normals`]) — so a distant sea shows a glitter path and an even sheen rather
+//! than aliased sparkles and bands. The light paths still end on the plane (or the
 //! sphere); only the shading moves. Waves travel at their deep-water speed `ω = √(gk)`.
 //!
 //! # References
@@ -24,6 +29,8 @@ use nalgebra::Vector3;
 pub const WAVES: usize = 32;
 /// The water's reflectance at normal incidence (`n = 1.333`).
 pub const F0: f64 = 0.02;
+/// How many footprints a wave must span to be drawn as slopes (fading in from half as many).
+pub const FILTER_FOOTPRINTS: f64 = 24.0;
 /// The shortest waves, m.
 pub const SHORTEST_M: f64 = 0.05;
 /// Gravity for the waves' dispersion, m/s².
@@ -125,8 +132,9 @@ impl Ocean {
         let (mut dx, mut dz, mut unresolved) = (0.0, 0.0, 0.0);
         let per_footprint = 1.0 / footprint_m.max(1e-6);
         for (i, w) in self.waves.iter().enumerate() {
-            // Fade a wave out over an octave of wavelength around the footprint.
-            let resolved = (w.wavelength_m * per_footprint - 1.0).clamp(0.0, 1.0);
+            // Fade a wave out over the octave below FILTER_FOOTPRINTS footprints.
+            let resolved =
+                (2.0 * w.wavelength_m * per_footprint / FILTER_FOOTPRINTS - 1.0).clamp(0.0, 1.0);
             if resolved == 0.0 {
                 // This wave and every shorter one are all lobe.
                 unresolved += self.tail[i];
@@ -158,6 +166,17 @@ fn spread_angle(s: f64) -> f64 {
 /// Cox & Munk's mean-square slope of a clean sea under a wind of `u` m/s.
 pub fn cox_munk_variance(u: f64) -> f64 {
     0.003 + 0.005_12 * u
+}
+
+/// Four normals about `n` whose slopes stand `±σ` off its own in each direction, `σ²` half of
+/// `variance` (the two directions' sum): a two-point quadrature per axis, whose mean and
+/// second moments are the Gaussian slope distribution's. Averaging what they reflect filters
+/// the sky by the waves a pixel does not resolve.
+pub fn filtered_normals(n: &Vector3<f64>, variance: f64) -> [Vector3<f64>; 4] {
+    let (dx, dz) = (-n.x / n.y, -n.z / n.y);
+    let s = (0.5 * variance.max(0.0)).sqrt();
+    [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+        .map(|(a, b)| Vector3::new(-(dx + a * s), 1.0, -(dz + b * s)).normalize())
 }
 
 /// Schlick's Fresnel reflectance of water at `cos` of the incidence angle.

@@ -30,6 +30,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Largest distance of a walked chord from the integrated curve, metres.
 pub const SAGITTA_M: f64 = 0.005;
+/// The sine of the shallowest grazing angle a pixel's footprint on the ground is drawn out
+/// for (at 0.006° the footprint is 10⁴ times the pixel's width: every pattern is its mean).
+pub const MIN_GRAZING_SIN: f64 = 1e-4;
 /// Depth written where a ray sees sky, metres.
 pub const SKY_DEPTH_M: f32 = 1e10;
 
@@ -819,7 +822,8 @@ impl<'a> Renderer<'a> {
             } => {
                 let ground = self.world.ground.unwrap_or(Ground::Plain([0.3, 0.3, 0.3]));
                 // A pixel's footprint on the ground, drawn out along the view at grazing.
-                let footprint = length_m / self.camera.focal_px() / (-incoming.y).max(0.01);
+                let footprint =
+                    length_m / self.camera.focal_px() / (-incoming.y).max(MIN_GRAZING_SIN);
                 (
                     self.world
                         .ground_color(ground, &point, &incoming, footprint, self.time_s),

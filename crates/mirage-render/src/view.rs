@@ -85,21 +85,34 @@ pub const AGX_MAX_STOPS: f64 = 6.5;
 pub const AGX_SLOPE: f64 = 2.4;
 pub const AGX_POWER: f64 = 1.5;
 
-/// The tunable sigmoid `y = y₀ + s(x − x₀) / (1 + |s(x − x₀)/w|^p)^(1/p)`, with `w` on each
-/// side set so that it meets `(0, 0)` and `(1, 1)`.
-pub fn agx_curve(x: f64) -> f64 {
-    let x0 = -AGX_MIN_STOPS / (AGX_MAX_STOPS - AGX_MIN_STOPS);
-    let y0 = 0.18f64.powf(1.0 / 2.4);
-    let p = AGX_POWER;
-    // w for a side whose end is (xe, ye): solve ye = y0 + Δ/(1 + (Δ/w)^p)^(1/p), Δ = s(xe − x0).
+/// The sigmoid's fulcrum `(x₀, y₀)` in log-encoded and display units.
+pub fn agx_fulcrum() -> (f64, f64) {
+    (
+        -AGX_MIN_STOPS / (AGX_MAX_STOPS - AGX_MIN_STOPS),
+        MID_GREY.powf(1.0 / 2.4),
+    )
+}
+
+/// The sigmoid's widths `w` below and above its fulcrum, set so that it meets `(0, 0)` and
+/// `(1, 1)`: solving `y_e = y₀ + Δ/(1 + (|Δ|/w)^p)^(1/p)` with `Δ = s(x_e − x₀)`.
+pub fn agx_widths() -> (f64, f64) {
+    let (x0, y0) = agx_fulcrum();
     let width = |xe: f64, ye: f64| {
         let delta = AGX_SLOPE * (xe - x0);
-        let q = (delta / (ye - y0)).powf(p) - 1.0;
-        delta.abs() / q.powf(1.0 / p)
+        let q = (delta / (ye - y0)).powf(AGX_POWER) - 1.0;
+        delta.abs() / q.powf(1.0 / AGX_POWER)
     };
-    let w = if x < x0 { width(0.0, 0.0) } else { width(1.0, 1.0) };
+    (width(0.0, 0.0), width(1.0, 1.0))
+}
+
+/// The tunable sigmoid `y = y₀ + s(x − x₀) / (1 + |s(x − x₀)/w|^p)^(1/p)` of
+/// [`agx_widths`].
+pub fn agx_curve(x: f64) -> f64 {
+    let (x0, y0) = agx_fulcrum();
+    let (toe, shoulder) = agx_widths();
+    let w = if x < x0 { toe } else { shoulder };
     let d = AGX_SLOPE * (x - x0);
-    y0 + d / (1.0 + (d / w).abs().powf(p)).powf(1.0 / p)
+    y0 + d / (1.0 + (d / w).abs().powf(AGX_POWER)).powf(1.0 / AGX_POWER)
 }
 
 fn mul(m: &[[f64; 3]; 3], c: [f64; 3]) -> [f64; 3] {

@@ -522,14 +522,21 @@ impl World {
                 // The waves longer than the footprint tilt the mirror; the shorter ones
                 // spread the sun's glitter ([`crate::ocean`]).
                 let (n, variance) = self.ocean.surface(point.x, point.z, time_s, footprint_m);
-                let cos = (-incoming.dot(&n)).clamp(0.0, 1.0);
-                let fresnel = ocean::fresnel(cos) as f32;
-                let mut reflected = incoming - n * (2.0 * incoming.dot(&n));
-                // A facet turned so far that it mirrors the sea shows the sky just above it.
-                reflected.y = reflected.y.max(0.01);
-                let reflected = reflected.normalize();
-                let sky = self.background_radiance(&reflected);
                 let deep = self.deep_water;
+                // The mirror of each filtered facet, Fresnel-weighted over the water's own
+                // colour, averaged.
+                let mut mirror = [0.0f32; 3];
+                for m in ocean::filtered_normals(&n, variance) {
+                    let cos = (-incoming.dot(&m)).clamp(0.0, 1.0);
+                    let fresnel = ocean::fresnel(cos) as f32;
+                    let mut reflected = incoming - m * (2.0 * incoming.dot(&m));
+                    // A facet turned so far that it mirrors the sea shows the sky just above.
+                    reflected.y = reflected.y.max(0.01);
+                    let sky = self.background_radiance(&reflected.normalize());
+                    (0..3).for_each(|k| {
+                        mirror[k] += 0.25 * (deep[k] * (1.0 - fresnel) + sky[k] * fresnel)
+                    });
+                }
                 let glint = if self.environment {
                     [0.0; 3]
                 } else {
@@ -537,7 +544,7 @@ impl World {
                         as f32;
                     self.sun_mean.map(|c| c * g)
                 };
-                [0, 1, 2].map(|k| deep[k] * (1.0 - fresnel) + sky[k] * fresnel + glint[k])
+                [0, 1, 2].map(|k| mirror[k] + glint[k])
             }
         }
     }
