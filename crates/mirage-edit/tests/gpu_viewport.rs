@@ -8,7 +8,7 @@ use egui_kittest::kittest::Queryable;
 use mirage_core::camera::Camera;
 use mirage_edit::app::{Editor, Markers};
 use mirage_gpu::{Gpu, GpuRenderer};
-use mirage_render::image_io::to_srgba8;
+use mirage_render::image_io::to_display_rgba8;
 use mirage_render::render::Aovs;
 use mirage_render::scene_world::world;
 
@@ -75,7 +75,7 @@ fn check_editor_view(name: &str, gpu: &Gpu, h: &mut Harness<'static, Editor>) {
         .unwrap()
         .render(scene, camera, false, Aovs::default())
         .unwrap();
-    let rendered = to_srgba8(&frame.color);
+    let rendered = to_display_rgba8(frame.view, &frame.color);
     let (mut sum, mut close) = (0.0, 0);
     for y in 0..hgt {
         for x in 0..w {

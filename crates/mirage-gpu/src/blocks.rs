@@ -92,6 +92,9 @@ pub struct SkyBlock {
     pub moon_radiance: [f32; 3],
     /// A [`crate::wgsl::ViewCode`].
     pub view: u32,
+    /// Where the sun's light arrives from at the ground.
+    pub light_direction: [f32; 3],
+    pub pad: u32,
     /// The sun's direct irradiance on a surface facing it (`xyz`).
     pub sun_irradiance: [f32; 4],
     /// The sun disk's mean radiance (`xyz`), which glossy surfaces mirror.
@@ -221,7 +224,7 @@ mod tests {
                 &march,
                 "Sky",
                 offsets!(SkyBlock: sun_direction, sun_cos_radius, moon_direction,
-                    moon_cos_radius, moon_radiance, view, sun_irradiance, sun_mean, sun_disk),
+                    moon_cos_radius, moon_radiance, view, light_direction, pad, sun_irradiance, sun_mean, sun_disk),
                 size_of::<SkyBlock>(),
             ),
             (

@@ -47,7 +47,7 @@ fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     }
     e = max(e, vec3<f32>(0.0));
     if straight.environment == 0u {
-        e += straight.sky.sun_irradiance.xyz * max(dot(n, straight.sky.sun_direction), 0.0);
+        e += straight.sky.sun_irradiance.xyz * max(dot(n, straight.sky.light_direction), 0.0);
     }
     return albedo * e / PI;
 }
@@ -70,7 +70,7 @@ fn hazed(color: vec3<f32>, incoming: vec3<f32>, length: f32) -> vec3<f32> {
     let a = straight.haze[k];
     let b = straight.haze[k + 1];
     let through = mix(a[0].xyz, b[0].xyz, f);
-    let cos_sun = dot(incoming, straight.sky.sun_direction);
+    let cos_sun = dot(incoming, straight.sky.light_direction);
     let scattered = mix(a[1].xyz, b[1].xyz, f) * rayleigh_phase(cos_sun)
         + mix(a[2].xyz, b[2].xyz, f) * mie_phase(cos_sun)
         + mix(a[3].xyz, b[3].xyz, f);
@@ -203,7 +203,7 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     if straight.environment == 0u {
         // Cox and Munk's glitter (ocean::glitter).
         let v = -incoming;
-        let sun = straight.sky.sun_direction;
+        let sun = straight.sky.light_direction;
         let h = normalize(sun + v);
         let cos_b = dot(h, n);
         let cos_v = dot(v, n);
@@ -225,7 +225,7 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> 
             if abs(p.x) >= 3.5 || straight.environment == 1u {
                 return c;
             }
-            return c + straight.sky.sun_mean.xyz * sheen(incoming, straight.sky.sun_direction);
+            return c + straight.sky.sun_mean.xyz * sheen(incoming, straight.sky.light_direction);
         }
         case GROUND_WATER: {
             return water(p, incoming, footprint);

@@ -15,6 +15,9 @@ struct Sky {
     moon_radiance: vec3<f32>,
     // a VIEW_* code
     view: u32,
+    // the direction the sun's light arrives from at the ground (bent by the field)
+    light_direction: vec3<f32>,
+    pad: u32,
     // the sun's direct irradiance on a surface facing it, and its disk's mean radiance
     sun_irradiance: vec4<f32>,
     sun_mean: vec4<f32>,

@@ -186,6 +186,8 @@ fn sky_block(world: &World) -> SkyBlock {
         },
         moon_radiance: MOON_RADIANCE.map(|c| c * k),
         view: ViewCode::of(world.view) as u32,
+        light_direction: v(&world.sky.light),
+        pad: 0,
         sun_irradiance: v4(light.sun_irradiance),
         sun_mean: v4(light.sun_mean_radiance()),
         sun_disk: light.sun_disk.map(v4),

@@ -173,8 +173,8 @@ fn surface(albedo: vec3<f32>, roughness: f32, metallic_in: f32, n: vec3<f32>, in
     let r = clamp(roughness, 0.0, 1.0);
     let fv = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(v, n));
     var c = diffuse + fv * (mirror * (1.0 - r) + blur * r);
-    if straight.environment == 0u && dot(n, straight.sky.sun_direction) > 0.0 {
-        let h = normalize(straight.sky.sun_direction + v);
+    if straight.environment == 0u && dot(n, straight.sky.light_direction) > 0.0 {
+        let h = normalize(straight.sky.light_direction + v);
         let fh = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(h, v));
         let g = ggx(dot(h, n), alpha) * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
         c += straight.sky.sun_mean.xyz * fh * g;

@@ -393,7 +393,7 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
         }
         "sunset" => {
             m.append(ship_on_sphere(-250.0, 30_000.0, 180.0, 12.0));
-            Some((m, Some(Ground::Water), Sky::new(0.0, 0.0, 2.2)))
+            Some((m, Some(Ground::Water), Sky::new(0.0, 0.0, 1.8)))
         }
         "flat" => {
             let z = 2000.0;

@@ -10,6 +10,8 @@
 //!   Earth, single and multiple scattering, precomputed into small tables; the haze.
 //! - [`sky`]: [`sky::Sky`] and its [`sky::Daylight`] — the sun's disk seen through the air,
 //!   the sky by direction, the moon.
+//! - [`sunlight`]: where the sun's light comes from at the ground through the scene's field,
+//!   and the samples of soft shadows and sky occlusion.
 //! - [`view`]: the exposure metered from the scene's light, and the view transforms (AgX,
 //!   standard sRGB) from scene-linear colour to a picture.
 //! - [`background`]: [`background::Background`] — the sky tabulated in latitude and
@@ -52,6 +54,7 @@ pub mod plate;
 pub mod render;
 pub mod sky;
 pub mod spectrum;
+pub mod sunlight;
 pub mod upright;
 pub mod view;
 pub mod warp;
@@ -96,6 +99,15 @@ pub mod scene_world {
         if let Some(t) = scene.geometry.turbidity {
             sky.turbidity = t;
         }
+        // The light as the scene's (mean) air bends it on its way down to the camera's feet.
+        let c = scene.camera.position();
+        sky.light = crate::sunlight::light_direction(
+            &scene.field.mean(),
+            &scene.params,
+            &scene.settings,
+            &nalgebra::Vector3::new(c.x, 1.0, c.z),
+            &sky.sun,
+        );
         sky.moon = scene
             .geometry
             .moon_deg

@@ -16,7 +16,8 @@
 use crate::azimuths::Azimuths;
 use crate::upright::Upright;
 use crate::view::ViewTransform;
-use crate::world::{Ground, World};
+use crate::sunlight;
+use crate::world::{Ground, Seen, World};
 use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
 use mirage_core::field::turbulence::Bend;
@@ -33,6 +34,10 @@ pub const SAGITTA_M: f64 = 0.005;
 /// The sine of the shallowest grazing angle a pixel's footprint on the ground is drawn out
 /// for (at 0.006° the footprint is 10⁴ times the pixel's width: every pattern is its mean).
 pub const MIN_GRAZING_SIN: f64 = 1e-4;
+/// How far a shadow ray looks for what hides the sun, m.
+pub const SHADOW_REACH_M: f64 = 20_000.0;
+/// How far a sky-occlusion ray looks, m: what is farther hides too little sky to matter.
+pub const OCCLUSION_REACH_M: f64 = 200.0;
 /// Depth written where a ray sees sky, metres.
 pub const SKY_DEPTH_M: f32 = 1e10;
 
@@ -790,7 +795,9 @@ impl<'a> Renderer<'a> {
                 ];
                 plate.sample(outcome, [0, 1].map(|k| (offset[k] - 0.5) * scale[k]))
             }
-            None => self.shaded(outcome).map(|c| c * self.world.exposure),
+            None => self
+                .shaded(outcome, offset)
+                .map(|c| c * self.world.exposure),
         }
     }
 
@@ -799,8 +806,41 @@ impl<'a> Renderer<'a> {
         self.shade_sample(outcome, [0.5; 2])
     }
 
-    /// The colour of what a ray met under the world's light, haze included.
-    fn shaded(&self, outcome: &Outcome) -> [f32; 3] {
+    /// How much of the sun and the sky a point with normal `n` sees, from the pixel
+    /// sample `offset`: a shadow ray to a point of the sun's disk, and one cosine-weighted
+    /// ray of the sky (at one sample per pixel: a hard shadow and no occlusion, which one
+    /// ray would make noise of).
+    fn seen(&self, point: &Vector3<f64>, n: &Vector3<f64>, offset: [f64; 2]) -> Seen {
+        let world = self.world;
+        if !world.casts_shadows() || world.environment || world.plate.is_some() {
+            return Seen::ALL;
+        }
+        let light = &world.sky.light;
+        let sun = if n.dot(light) <= 0.0 {
+            0.0
+        } else {
+            let dir = if self.spp > 1 {
+                sunlight::disk_sample(light, offset)
+            } else {
+                *light
+            };
+            (!world.occluded(point, n, &dir, SHADOW_REACH_M)) as u8 as f32
+        };
+        let sky = if self.spp > 1 {
+            // Another stratum of the same samples: the axes swapped and shifted by the
+            // golden ratio's fractions, so the sun's and the sky's rays do not align.
+            let u = [(offset[1] + 0.618_034).fract(), (offset[0] + 0.414_214).fract()];
+            let dir = sunlight::cosine_sample(n, u);
+            (!world.occluded(point, n, &dir, OCCLUSION_REACH_M)) as u8 as f32
+        } else {
+            1.0
+        };
+        Seen { sun, sky }
+    }
+
+    /// The colour of what a ray met under the world's light, haze included, lit as the
+    /// pixel sample at `offset` sees it.
+    fn shaded(&self, outcome: &Outcome, offset: [f64; 2]) -> [f32; 3] {
         let (color, incoming, length) = match *outcome {
             Outcome::Sky { direction } => return self.world.radiance(&direction),
             // Only a plate has a backdrop, and a plate is its photograph (`shade_sample`).
@@ -810,11 +850,15 @@ impl<'a> Renderer<'a> {
                 triangle,
                 incoming,
                 length_m,
-            } => (
-                self.world.surface_color(triangle, &point, &incoming),
-                incoming,
-                length_m,
-            ),
+            } => {
+                let n = self.world.normal(triangle, &incoming);
+                let seen = self.seen(&point, &n, offset);
+                (
+                    self.world.surface_color(triangle, &point, &incoming, seen),
+                    incoming,
+                    length_m,
+                )
+            }
             Outcome::Ground {
                 point,
                 incoming,
@@ -824,9 +868,16 @@ impl<'a> Renderer<'a> {
                 // A pixel's footprint on the ground, drawn out along the view at grazing.
                 let footprint =
                     length_m / self.camera.focal_px() / (-incoming.y).max(MIN_GRAZING_SIN);
+                let seen = self.seen(&point, &Vector3::y(), offset);
                 (
-                    self.world
-                        .ground_color(ground, &point, &incoming, footprint, self.time_s),
+                    self.world.ground_color(
+                        ground,
+                        &point,
+                        &incoming,
+                        footprint,
+                        self.time_s,
+                        seen,
+                    ),
                     incoming,
                     length_m,
                 )

@@ -61,6 +61,9 @@ pub fn direction(elevation_deg: f64, azimuth_deg: f64) -> Vector3<f64> {
 pub struct Sky {
     /// Unit vector toward the sun.
     pub sun: Vector3<f64>,
+    /// Unit vector the sun's light arrives from at the ground: the sun's own direction
+    /// unless the scene's field bends it ([`crate::sunlight::light_direction`]).
+    pub light: Vector3<f64>,
     /// Unit vector toward the moon, if the scene has one (in front of the sky, behind the
     /// sun).
     pub moon: Option<Vector3<f64>>,
@@ -71,8 +74,10 @@ pub struct Sky {
 impl Sky {
     /// A sun at `elevation_deg` above the horizon and `azimuth_deg` from `+z` toward `+x`.
     pub fn new(elevation_deg: f64, azimuth_deg: f64, turbidity: f64) -> Sky {
+        let sun = direction(elevation_deg, azimuth_deg);
         Sky {
-            sun: direction(elevation_deg, azimuth_deg),
+            sun,
+            light: sun,
             moon: None,
             turbidity,
         }
@@ -103,7 +108,8 @@ impl Daylight {
     /// Tabulates the light of `sky`.
     pub fn new(sky: &Sky) -> Daylight {
         let air = Atmosphere::new(sky.turbidity);
-        let mu_s = sky.sun.y.clamp(-1.0, 1.0);
+        // The air is lit by the light as it arrives near the ground.
+        let mu_s = sky.light.y.clamp(-1.0, 1.0);
         let r = BOTTOM_M + VIEW_HEIGHT_M;
         // The centre's radiance: the disk's mean (the irradiance over its solid angle) over
         // the limb darkening's mean, 1 − u/3.

@@ -42,6 +42,19 @@ impl Ground {
     }
 }
 
+/// How much of the sun's disk and of the sky's light a point sees (shadows and occlusion),
+/// each in `[0, 1]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    pub sun: f32,
+    pub sky: f32,
+}
+
+impl Seen {
+    /// Nothing in the way.
+    pub const ALL: Seen = Seen { sun: 1.0, sky: 1.0 };
+}
+
 /// A point where a segment meets a triangle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
@@ -134,6 +147,9 @@ const METER_SAMPLES: usize = 512;
 /// The grid of a camera's view the meter samples (columns, rows).
 pub const METER_GRID: (usize, usize) = (32, 18);
 
+/// How far off its surface a shadow ray starts, m (the triangles are single precision).
+pub const SHADOW_BIAS_M: f64 = 2e-3;
+
 /// The water's own colour under the light (what Fresnel leaves to it).
 pub const WATER_ALBEDO: [f32; 3] = [0.01, 0.035, 0.05];
 /// The albedo of ground the scene does not shade (the default sky's).
@@ -193,7 +209,7 @@ impl World {
                 // The ground below sends back what falls on it from the sun and the sky.
                 let sky_only = background.irradiance_sh(Some([0.0; 3]));
                 let up = irradiance(&sky_only, &Vector3::y());
-                let level = sky.sun.y.max(0.0) as f32;
+                let level = sky.light.y.max(0.0) as f32;
                 let albedo = ground.map_or(DEFAULT_GROUND_ALBEDO, Ground::mean_albedo);
                 let below = std::array::from_fn(|k| {
                     albedo[k] * (light.sun_irradiance[k] * level + up[k]) / std::f32::consts::PI
@@ -276,7 +292,7 @@ impl World {
         if self.environment {
             return [0.0; 3];
         }
-        let cos = n.dot(&self.sky.sun).max(0.0) as f32;
+        let cos = n.dot(&self.sky.light).max(0.0) as f32;
         self.light.sun_irradiance.map(|e| e * cos)
     }
 
@@ -299,7 +315,7 @@ impl World {
     /// atmosphere's aerial perspective ([`crate::atmosphere::Haze`]); under an environment
     /// map its transmittance, the map's horizon in that direction filling in.
     pub fn hazed(&self, color: [f32; 3], incoming: &Vector3<f64>, length_m: f64) -> [f32; 3] {
-        let cos = incoming.dot(&self.sky.sun);
+        let cos = incoming.dot(&self.sky.light);
         if !self.environment {
             return self.light.haze.apply(color, length_m, cos);
         }
@@ -312,6 +328,25 @@ impl World {
             let t = through[k] - clear[k];
             color[k] * t + horizon[k] * (1.0 - t)
         })
+    }
+
+    /// Whether a triangle lies on the `length_m` from `from` along the unit `dir`, the
+    /// start lifted off the surface it lies on (normal `n`) by [`SHADOW_BIAS_M`].
+    pub fn occluded(
+        &self,
+        from: &Vector3<f64>,
+        n: &Vector3<f64>,
+        dir: &Vector3<f64>,
+        length_m: f64,
+    ) -> bool {
+        let start = from + n * SHADOW_BIAS_M;
+        self.intersect_segment(&start, &(start + dir * length_m))
+            .is_some()
+    }
+
+    /// Whether there are triangles to cast shadows.
+    pub fn casts_shadows(&self) -> bool {
+        self.bvh.is_some()
     }
 
     /// The bounding box of the triangles and the backdrop.
@@ -404,17 +439,20 @@ impl World {
     /// model: Schlick's Fresnel from `F0 = mix(0.04, base, metallic)`, a GGX highlight
     /// (`α = roughness²`) of the analytic sun, and the sky reflected about the (normal-mapped)
     /// normal, blurred toward the light's irradiance as the roughness grows.
+    /// `seen` is how much of the sun and the sky the point sees.
     pub fn surface_color(
         &self,
         triangle: usize,
         point: &Vector3<f64>,
         incoming: &Vector3<f64>,
+        seen: Seen,
     ) -> [f32; 3] {
         let material = &self.mesh.materials[self.mesh.material_of[triangle] as usize];
         let albedo = self.albedo(triangle, point);
         let n = self.shading_normal(triangle, point, incoming);
+        let lit = |albedo: [f32; 3]| self.lit_seeing(albedo, &n, seen.sun, seen.sky);
         if material.roughness >= 1.0 {
-            return self.lit(albedo, &n);
+            return lit(albedo);
         }
         let metallic = material.metallic.clamp(0.0, 1.0);
         let alpha = (material.roughness.max(0.03) as f64).powi(2);
@@ -424,20 +462,20 @@ impl World {
             let w = materials::schlick_weight(cos) as f32;
             f0.map(|f| f + (1.0 - f) * w)
         };
-        let diffuse = self.lit(albedo.map(|a| a * (1.0 - metallic)), &n);
+        let diffuse = lit(albedo.map(|a| a * (1.0 - metallic)));
         let mut reflected = incoming - n * (2.0 * incoming.dot(&n));
         reflected = reflected.normalize();
         let mirror = self.background_radiance(&reflected);
-        let blur = self.lit([1.0; 3], &n);
+        let blur = lit([1.0; 3]);
         let r = material.roughness.clamp(0.0, 1.0);
         let fv = schlick(v.dot(&n));
         let mut c = [0, 1, 2].map(|k| diffuse[k] + fv[k] * (mirror[k] * (1.0 - r) + blur[k] * r));
-        if !self.environment && n.dot(&self.sky.sun) > 0.0 {
-            let h = (self.sky.sun + v).normalize();
+        if !self.environment && n.dot(&self.sky.light) > 0.0 {
+            let h = (self.sky.light + v).normalize();
             let d = materials::ggx(h.dot(&n), alpha);
             let fh = schlick(h.dot(&v));
             let sun = self.sun_mean;
-            let g = (d * sun_solid_angle() / (4.0 * v.dot(&n).max(0.05))) as f32;
+            let g = seen.sun * (d * sun_solid_angle() / (4.0 * v.dot(&n).max(0.05))) as f32;
             (0..3).for_each(|k| c[k] += sun[k] * fh[k] * g);
         }
         c
@@ -496,7 +534,8 @@ impl World {
     }
 
     /// Colour of the ground at `point` seen along `incoming` (unit), by a pixel whose
-    /// footprint there is `footprint_m` wide, at time `time_s` (the waves move).
+    /// footprint there is `footprint_m` wide, at time `time_s` (the waves move), seeing
+    /// `seen` of the sun and the sky.
     pub fn ground_color(
         &self,
         ground: Ground,
@@ -504,18 +543,21 @@ impl World {
         incoming: &Vector3<f64>,
         footprint_m: f64,
         time_s: f64,
+        seen: Seen,
     ) -> [f32; 3] {
+        let up = Vector3::y();
         match ground {
-            Ground::Plain(c) => self.lit(c, &Vector3::y()),
+            Ground::Plain(c) => self.lit_seeing(c, &up, seen.sun, seen.sky),
             Ground::Road => {
                 let c = materials::road_albedo(point.x, point.z, footprint_m);
-                let lit = self.lit(c, &Vector3::y());
+                let lit = self.lit_seeing(c, &up, seen.sun, seen.sky);
                 if point.x.abs() >= 3.5 || self.environment {
                     return lit;
                 }
                 // The asphalt's sheen of the analytic sun (a map's sun is in its light).
                 let sun = self.sun_mean;
-                let s = materials::sheen(incoming, &self.sky.sun, sun_solid_angle()) as f32;
+                let s = seen.sun
+                    * materials::sheen(incoming, &self.sky.light, sun_solid_angle()) as f32;
                 [0, 1, 2].map(|k| lit[k] + sun[k] * s)
             }
             Ground::Water => {
@@ -540,9 +582,9 @@ impl World {
                 let glint = if self.environment {
                     [0.0; 3]
                 } else {
-                    let g = ocean::glitter(&n, incoming, &self.sky.sun, variance, sun_solid_angle())
+                    let g = ocean::glitter(&n, incoming, &self.sky.light, variance, sun_solid_angle())
                         as f32;
-                    self.sun_mean.map(|c| c * g)
+                    self.sun_mean.map(|c| c * g * seen.sun)
                 };
                 [0, 1, 2].map(|k| mirror[k] + glint[k])
             }

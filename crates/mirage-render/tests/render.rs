@@ -634,6 +634,7 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
         &d,
         1e6,
         0.0,
+        mirage_render::world::Seen::ALL,
     );
     let reflected = w.background.radiance(&Vector3::new(d.x, -d.y, d.z));
     let deep = w.lit(mirage_render::world::WATER_ALBEDO, &Vector3::y());
@@ -793,21 +794,21 @@ fn gltf_metallic_roughness_materials_shade_with_ggx_and_their_normal_maps() {
     let at = Vector3::new(0.1, 0.0, 0.2);
     let looking = |e_deg: f64, az_deg: f64| -mirage_render::sky::direction(e_deg, az_deg);
     // Looking down from the sun's mirror direction: the GGX highlight; away from it, none.
-    let mirror = w.surface_color(0, &at, &looking(30.0, 180.0));
-    let aside = w.surface_color(0, &at, &looking(30.0, 90.0));
+    let mirror = w.surface_color(0, &at, &looking(30.0, 180.0), mirage_render::world::Seen::ALL);
+    let aside = w.surface_color(0, &at, &looking(30.0, 90.0), mirage_render::world::Seen::ALL);
     assert!(mirror[0] > 3.0 * aside[0], "{mirror:?} against {aside:?}");
     // A metal tints its reflection with its base colour.
     assert!(aside[0] > aside[2]);
     // A flat normal map leaves the normal as it is; a tilted one turns it.
     let bumped = world_of(load(1.0, 0.3, [230, 128, 180]));
-    let turned = bumped.surface_color(0, &at, &looking(30.0, 180.0));
+    let turned = bumped.surface_color(0, &at, &looking(30.0, 180.0), mirage_render::world::Seen::ALL);
     assert!(
         (turned[0] - mirror[0]).abs() > 0.05 * mirror[0],
         "{turned:?} {mirror:?}"
     );
     // Roughness 1 is matte: the diffuse light alone, as for generated meshes.
     let matte = world_of(load(0.0, 1.0, flat));
-    let c = matte.surface_color(0, &at, &looking(30.0, 180.0));
+    let c = matte.surface_color(0, &at, &looking(30.0, 180.0), mirage_render::world::Seen::ALL);
     // (128/255 is not quite 0: the map's own normal leans by 0.4 %.)
     let diffuse = matte.lit([0.8, 0.3, 0.1], &Vector3::y());
     assert!(
@@ -899,4 +900,102 @@ fn a_low_sun_is_lifted_most_in_blue_and_least_in_red_by_the_ratio_of_the_refract
         (got - want).abs() < 0.2 * want,
         "blue − red over green: {got:.4} vs {want:.4}"
     );
+}
+
+#[test]
+fn a_cube_casts_a_soft_shadow_and_hides_sky_from_the_ground_beside_it() {
+    // A 4 m cube under a 30° sun toward +z on plain grey ground: its shadow falls toward
+    // −z, 6.9 m long. Ground in it sees only the sky (occluded in part), ground beside it
+    // the sun as well.
+    let mut scene = solved("flat");
+    scene.field = IndexField::new(Model::Gradient);
+    scene.params = vec![1.0003, 0.0];
+    let mesh = Mesh::cuboid([-2.0, 0.0, -2.0], [2.0, 4.0, 2.0], [0.5; 3]);
+    let w = World::new(
+        mesh,
+        Some(mirage_render::world::Ground::Plain([0.3; 3])),
+        Sky::new(30.0, 0.0, 2.5),
+    );
+    let camera = Camera {
+        position: [9.0, 12.0, -22.0],
+        look_at: [0.0, 0.0, -4.0],
+        fov_y_deg: 40.0,
+        width: 160,
+        height: 120,
+        ..scene.camera
+    };
+    let frame = Renderer::of_scene(&w, &scene, camera, true)
+        .with_spp(16)
+        .render(Aovs::default(), &|_| {});
+    let at = |p: Vector3<f64>| {
+        let [x, y] = camera.project(&p).unwrap();
+        let (x, y) = (x as usize, y as usize);
+        // A 3×3 mean, the samples' noise averaged.
+        let mut sum = 0.0;
+        for dy in 0..3 {
+            for dx in 0..3 {
+                sum += mirage_render::spectrum::luminance(
+                    frame.color[(y + dy - 1) * 160 + x + dx - 1],
+
+                );
+            }
+        }
+        sum / 9.0
+    };
+    let (shadow, open) = (at(Vector3::new(0.0, 0.0, -4.5)), at(Vector3::new(7.0, 0.0, -4.5)));
+    eprintln!("shadow / open ground: {:.3}", shadow / open);
+    assert!(shadow < 0.6 * open, "shadow {shadow} against open ground {open}");
+    // Its depth is the sun's share of the light: direct over direct + sky, nearly.
+    let e_sun = mirage_render::spectrum::luminance(w.light.sun_irradiance) * 0.5;
+    let e_sky = mirage_render::spectrum::luminance(mirage_render::background::irradiance(
+        &w.sh,
+        &Vector3::y(),
+    ));
+    let want = e_sky / (e_sun + e_sky);
+    assert!(
+        shadow / open < want * 1.05,
+        "{} against sky / (sun + sky) = {want}",
+        shadow / open
+    );
+    // Near the cube's foot the sky is hidden too: darker than the shadow's far end.
+    let foot = at(Vector3::new(0.0, 0.0, -2.3));
+    let far = at(Vector3::new(0.0, 0.0, -6.0));
+    assert!(foot < far, "foot {foot} far end {far}");
+}
+
+#[test]
+fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
+    for name in ["sea", "fata-morgana", "hull-down", "sunset"] {
+        let mut scene = solved(name);
+        scene.field = scene.field.mean();
+        let w = world(&scene).unwrap();
+        let camera = small(scene.camera, 640, 360);
+        let frame = Renderer::of_scene(&w, &scene, camera, false)
+            .with_spp(4)
+            .render(Aovs::default(), &|_| {});
+        let b = mirage_render::picture::banding(&frame, 216..360);
+        assert!(b < 0.006, "{name}: banding {:.2} %", 100.0 * b);
+        if name != "sunset" {
+            continue;
+        }
+        // The sun is the brightest thing by far: its disk over the median sky.
+        let r = Renderer::of_scene(&w, &scene, camera, true);
+        let pinhole = camera.pinhole();
+        let (mut sky, mut peak) = (Vec::new(), 0.0f64);
+        for y in 0..360 {
+            for x in 0..640 {
+                let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
+                if let Outcome::Sky { direction } = r.trace_direction(&d) {
+                    let l = mirage_render::spectrum::luminance(r.shade(&Outcome::Sky { direction }));
+                    if w.light.sun_radiance(&direction).is_some() {
+                        peak = peak.max(l);
+                    } else {
+                        sky.push(l);
+                    }
+                }
+            }
+        }
+        let median = mirage_render::picture::median(sky);
+        assert!(peak > 50.0 * median, "sun {peak} against the sky's median {median}");
+    }
 }

@@ -142,7 +142,7 @@ impl Editor {
                 }),
             };
             let Some(pixels) = pixels else { return };
-            let rgba: Vec<u8> = mirage_render::image_io::to_srgba8(&pixels);
+            let rgba: Vec<u8> = mirage_render::image_io::to_display_rgba8(world.view, &pixels);
             if tx.send(Preview { key, size, rgba }).is_ok() {
                 repaint.request_repaint();
             }
