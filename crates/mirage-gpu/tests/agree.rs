@@ -18,6 +18,10 @@ fn gpu() -> Gpu {
     Gpu::new().unwrap()
 }
 
+/// A colour difference (mean over RGB, levels of 255) that tells a moved pixel from the
+/// straight view's; the hazy distance of a physical sky keeps it to a few tens of levels.
+const MOVED: f64 = 12.0;
+
 /// How a GPU picture agrees with the CPU's curved frame, |Δ| in levels of 255 averaged over RGB.
 #[derive(Clone, Copy)]
 struct Agreement {
@@ -27,10 +31,11 @@ struct Agreement {
     geometry_mad: f64,
     /// Mean |Δ| over the frame.
     frame_mad: f64,
-    /// Pixels the field moves by more than a pixel: the CPU's curved colour is more than 24
+    /// Pixels the field moves by more than a pixel: the CPU's curved colour is more than
+    /// [`MOVED`]
     /// from the straight frame's at that pixel and at all its eight neighbours.
     bent: usize,
-    /// Of those, the share where the GPU is within 24 of the curved CPU frame.
+    /// Of those, the share where the GPU is within [`MOVED`] of the curved CPU frame.
     bent_agree: f64,
 }
 
@@ -82,12 +87,12 @@ fn agreement(gpu: &[u8], straight: &Frame, curved: &Frame, w: usize, h: usize) -
                     (x + dx).clamp(0, w as i64 - 1),
                     (y + dy).clamp(0, h as i64 - 1),
                 );
-                mad(&rgba[4 * (ny as usize * w + nx as usize)..], &cpu) > 24.0
+                mad(&rgba[4 * (ny as usize * w + nx as usize)..], &cpu) > MOVED
             })
         });
         if moved {
             bent += 1;
-            agree += (diff <= 24.0) as usize;
+            agree += (diff <= MOVED) as usize;
         }
         // Geometry the curved ray sees where the straight view also sees it clearly.
         let Some([u, v]) = stmap[i] else { continue };
@@ -674,7 +679,7 @@ fn whole_frames_agreement(gpu: &Gpu, w: &World, scene: &Scene, camera: Camera) -
 }
 
 /// A sphere demo's whole GPU frame at 320×180 against the CPU's, on the pixels the field
-/// moves: at least `bent` of them, a share over `matched` within 24 levels, and a mean |Δ|
+/// moves: at least `bent` of them, a share over `matched` within [`MOVED`] levels, and a mean |Δ|
 /// over the frame under `frame_mad`.
 fn sphere_demo_agrees(name: &str, bent: usize, matched: f64, frame_mad: f64) {
     let scene = solved(name);

@@ -385,11 +385,11 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                 [0.8, 0.6, 0.05],
             ));
             m.append(mound([700.0, 9000.0], 1400.0, 90.0, [0.2, 0.28, 0.16]));
-            Some((m, Some(Ground::Water), Sky::new(35.0, 160.0, 2.2)))
+            Some((m, Some(Ground::Water), Sky::new(35.0, 160.0, 1.8)))
         }
         "hull-down" => {
             m.append(ship_on_sphere(0.0, 16_000.0, 150.0, 10.0));
-            Some((m, Some(Ground::Water), Sky::new(25.0, 200.0, 2.2)))
+            Some((m, Some(Ground::Water), Sky::new(25.0, 200.0, 1.8)))
         }
         "sunset" => {
             m.append(ship_on_sphere(-250.0, 30_000.0, 180.0, 12.0));
