@@ -201,17 +201,16 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     }
     var glint = vec3<f32>(0.0);
     if straight.environment == 0u {
-        // Cox and Munk's glitter (ocean::glitter).
+        // Cox and Munk's glitter over the level surface, its lobe about the resolved
+        // slope (ocean::glitter).
         let v = -incoming;
         let sun = straight.sky.light_direction;
         let h = normalize(sun + v);
-        let cos_b = dot(h, n);
-        let cos_v = dot(v, n);
-        if cos_b > 0.0 && cos_v > 0.0 && dot(sun, n) > 0.0 {
+        if h.y > 0.0 && v.y > 0.0 && sun.y > 0.0 {
             let variance = max(unresolved, 1e-4);
-            let tan2 = (1.0 - cos_b * cos_b) / (cos_b * cos_b);
-            let density = exp(-tan2 / (2.0 * variance)) / (2.0 * PI * variance);
-            let g = fresnel(dot(h, v)) * density * SUN_SOLID_ANGLE / (4.0 * cos_v * pow(cos_b, 4.0));
+            let d = vec2<f32>(-h.x / h.y - dx, -h.z / h.y - dz);
+            let density = exp(-dot(d, d) / (2.0 * variance)) / (2.0 * PI * variance);
+            let g = fresnel(dot(h, v)) * density * SUN_SOLID_ANGLE / (4.0 * v.y * pow(h.y, 4.0));
             glint = straight.sky.sun_mean.xyz * g;
         }
     }

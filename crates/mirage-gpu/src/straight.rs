@@ -154,7 +154,12 @@ impl GpuWorld {
             sky: sky_block(world),
             sh: world.sh.map(|c| [c[0] * k, c[1] * k, c[2] * k, 0.0]),
             haze: world.light.haze.rows.map(|rows| {
-                [rows[0], rows[1].map(|v| v * k), rows[2].map(|v| v * k), rows[3].map(|v| v * k)]
+                [
+                    rows[0],
+                    rows[1].map(|v| v * k),
+                    rows[2].map(|v| v * k),
+                    rows[3].map(|v| v * k),
+                ]
             }),
             environment: world.environment,
             waves: world.ocean.waves.clone(),

@@ -4,8 +4,8 @@
 
 use mirage_core::field::apm::{G_M_OVER_R, GLADSTONE_DALE_PER_PA_K, P_REF_PA};
 use mirage_core::field::{Bump, Model, Pressure};
-use mirage_render::render::SKY_DEPTH_M;
 use mirage_render::atmosphere::{HAZE_NODES, HAZE_REACH_M, MIE_G};
+use mirage_render::render::SKY_DEPTH_M;
 use mirage_render::sky::{LIMB_DARKENING, SUN_TABLE, sun_solid_angle};
 use mirage_render::view::{self, ViewTransform};
 use std::fmt::Write;
@@ -86,8 +86,10 @@ pub enum ViewCode {
 }
 
 impl ViewCode {
-    const ALL: [(ViewCode, &'static str); 2] =
-        [(ViewCode::Agx, "VIEW_AGX"), (ViewCode::Standard, "VIEW_STANDARD")];
+    const ALL: [(ViewCode, &'static str); 2] = [
+        (ViewCode::Agx, "VIEW_AGX"),
+        (ViewCode::Standard, "VIEW_STANDARD"),
+    ];
 
     /// The code of a view transform.
     pub fn of(view: ViewTransform) -> ViewCode {
@@ -199,7 +201,10 @@ pub fn prelude() -> String {
     line(format_args!("const SUN_TABLE: i32 = {SUN_TABLE};"));
     line(format_args!("const HAZE_NODES: i32 = {HAZE_NODES};"));
     // WGSL's matrix constructor takes columns; the Rust matrices are rows.
-    for (name, m) in [("AGX_INSET", view::AGX_INSET), ("AGX_OUTSET", view::AGX_OUTSET)] {
+    for (name, m) in [
+        ("AGX_INSET", view::AGX_INSET),
+        ("AGX_OUTSET", view::AGX_OUTSET),
+    ] {
         let col = |c: usize| {
             let [a, b, d] = [0, 1, 2].map(|r| float(m[r][c]));
             format!("vec3<f32>({a}, {b}, {d})")

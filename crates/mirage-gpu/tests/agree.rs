@@ -8,10 +8,10 @@ use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
 use mirage_gpu::{Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView};
 use mirage_render::image_io::to_display_rgba8;
-use mirage_render::view::display8;
 use mirage_render::mesh::{Material, Mesh, Texture};
 use mirage_render::render::{Aovs, Frame, Renderer, SKY_DEPTH_M};
 use mirage_render::scene_world::world;
+use mirage_render::view::display8;
 use mirage_render::world::World;
 
 fn gpu() -> Gpu {
@@ -475,7 +475,13 @@ fn gpu_frames_over_the_round_earth_agree_with_the_cpu_render() {
     let (straight, curved) = cpu_frames(&w, &scene, camera);
     check(
         "road over the sphere",
-        &agreement(&to_display_rgba8(frame.view, &frame.color), &straight, &curved, 160, 90),
+        &agreement(
+            &to_display_rgba8(frame.view, &frame.color),
+            &straight,
+            &curved,
+            160,
+            90,
+        ),
     );
 }
 
@@ -675,7 +681,13 @@ fn whole_frames_agreement(gpu: &Gpu, w: &World, scene: &Scene, camera: Camera) -
         .render(scene, camera, false, Aovs::default())
         .unwrap();
     let (straight, curved) = cpu_frames(w, scene, camera);
-    agreement(&to_display_rgba8(frame.view, &frame.color), &straight, &curved, 320, 180)
+    agreement(
+        &to_display_rgba8(frame.view, &frame.color),
+        &straight,
+        &curved,
+        320,
+        180,
+    )
 }
 
 /// A sphere demo's whole GPU frame at 320×180 against the CPU's, on the pixels the field

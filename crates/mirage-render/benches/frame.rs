@@ -86,7 +86,12 @@ fn full_hd_plate(dir: &std::path::Path) -> mirage_core::scene::Scene {
             .collect(),
     };
     plate.image = dir.join("plate-1080.png");
-    write_png(&plate.image, &big, mirage_render::view::ViewTransform::Standard).expect("the doubled plate writes");
+    write_png(
+        &plate.image,
+        &big,
+        mirage_render::view::ViewTransform::Standard,
+    )
+    .expect("the doubled plate writes");
     (plate.width, plate.height) = (w as u32, h as u32);
     for card in &mut plate.cards {
         card.rect_px = card.rect_px.map(|x| 2.0 * x);

@@ -154,7 +154,11 @@ fn to_ground(r: f64, mu: f64) -> Option<f64> {
 /// there for a ray at `nu` (cosine) to a sun of zenith cosine `mu_s` at the start.
 fn along(r: f64, mu: f64, mu_s: f64, nu: f64, t: f64) -> (f64, f64, f64) {
     let r1 = (t * t + 2.0 * r * mu * t + r * r).sqrt().max(BOTTOM_M);
-    (r1, ((r * mu + t) / r1).clamp(-1.0, 1.0), ((r * mu_s + t * nu) / r1).clamp(-1.0, 1.0))
+    (
+        r1,
+        ((r * mu + t) / r1).clamp(-1.0, 1.0),
+        ((r * mu_s + t * nu) / r1).clamp(-1.0, 1.0),
+    )
 }
 
 /// Column densities toward the top of the atmosphere, tabulated over altitude and zenith
@@ -211,7 +215,10 @@ impl Columns {
         let xm = ((d - d_min) / (d_max - d_min)).clamp(0.0, 1.0);
         let xr = (rho / h).clamp(0.0, 1.0);
         let (x, y) = (xm * (COLUMNS_MU - 1) as f64, xr * (COLUMNS_R - 1) as f64);
-        let (i, j) = ((x as usize).min(COLUMNS_MU - 2), (y as usize).min(COLUMNS_R - 2));
+        let (i, j) = (
+            (x as usize).min(COLUMNS_MU - 2),
+            (y as usize).min(COLUMNS_R - 2),
+        );
         let (fx, fy) = (x - i as f64, y - j as f64);
         let t = |i: usize, j: usize| self.texels[j * COLUMNS_MU + i];
         std::array::from_fn(|c| {
@@ -232,7 +239,10 @@ impl Default for Columns {
 fn column(r: f64, mu: f64, d: f64) -> [f64; 3] {
     let mut c = [0.0; 3];
     for k in 0..COLUMN_STEPS {
-        let (a, b) = (k as f64 / COLUMN_STEPS as f64, (k + 1) as f64 / COLUMN_STEPS as f64);
+        let (a, b) = (
+            k as f64 / COLUMN_STEPS as f64,
+            (k + 1) as f64 / COLUMN_STEPS as f64,
+        );
         let (t0, t1) = (a * a * d, b * b * d);
         let t = 0.5 * (t0 + t1);
         let h = (t * t + 2.0 * r * mu * t + r * r).sqrt() - BOTTOM_M;
@@ -280,7 +290,9 @@ impl Atmosphere {
         if to_ground(r, mu).is_some() {
             return [0.0; BANDS];
         }
-        self.air.optical_depth(self.columns.at(r, mu)).map(|t| (-t).exp())
+        self.air
+            .optical_depth(self.columns.at(r, mu))
+            .map(|t| (-t).exp())
     }
 
     /// The transmittance of sunlight at `r` from a sun of zenith cosine `mu_s`, the disk's
@@ -288,7 +300,11 @@ impl Atmosphere {
     pub fn sunlight(&self, r: f64, mu_s: f64) -> Spectrum {
         let sin_h = BOTTOM_M / r;
         let cos_h = -(1.0 - sin_h * sin_h).max(0.0).sqrt();
-        let seen = smoothstep(-sin_h * SUN_RADIUS_RAD, sin_h * SUN_RADIUS_RAD, mu_s - cos_h);
+        let seen = smoothstep(
+            -sin_h * SUN_RADIUS_RAD,
+            sin_h * SUN_RADIUS_RAD,
+            mu_s - cos_h,
+        );
         let t = self.air.optical_depth(self.columns.at(r, mu_s));
         t.map(|t| (-t).exp() * seen)
     }
@@ -336,7 +352,10 @@ impl Atmosphere {
             let psi = self.multiple.at(r1, mu_s1);
             let dt = t1 - t0;
             for i in 0..BANDS {
-                let (sr, sm) = (self.air.rayleigh[i] * rho[0], self.air.mie_scattering[i] * rho[1]);
+                let (sr, sm) = (
+                    self.air.rayleigh[i] * rho[0],
+                    self.air.mie_scattering[i] * rho[1],
+                );
                 let ext = self.air.rayleigh[i] * rho[0]
                     + self.air.mie_extinction[i] * rho[1]
                     + self.air.ozone[i] * rho[2];
@@ -378,9 +397,13 @@ impl Atmosphere {
         let rows = std::array::from_fn(|k| {
             let d = Haze::distance(k);
             let grown: Spectrum = std::array::from_fn(|i| {
-                if ext[i] > 0.0 { (1.0 - (-ext[i] * d).exp()) / ext[i] } else { d }
+                if ext[i] > 0.0 {
+                    (1.0 - (-ext[i] * d).exp()) / ext[i]
+                } else {
+                    d
+                }
             });
-            let f = |c: &dyn Fn(usize) -> f64| self.sunlit_rgb(&std::array::from_fn(|i| c(i)));
+            let f = |c: &dyn Fn(usize) -> f64| self.sunlit_rgb(&std::array::from_fn(c));
             let through = f(&|i| (-ext[i] * d).exp());
             let rayleigh = f(&|i| self.air.rayleigh[i] * rho[0] * sun[i] * grown[i]);
             let mie = f(&|i| self.air.mie_scattering[i] * rho[1] * sun[i] * grown[i]);
@@ -464,7 +487,11 @@ impl MultipleScattering {
                                 + air.mie_extinction[i] * rho[1]
                                 + air.ozone[i] * rho[2];
                             let through = (-ext * (t1 - t0)).exp();
-                            let grown = if ext > 0.0 { (1.0 - through) / ext } else { t1 - t0 };
+                            let grown = if ext > 0.0 {
+                                (1.0 - through) / ext
+                            } else {
+                                t1 - t0
+                            };
                             l2[i] += view[i] * scat * sun[i] * iso * grown;
                             f[i] += view[i] * scat * grown;
                             view[i] *= through;
@@ -495,8 +522,8 @@ impl MultipleScattering {
     /// `Ψ_ms` at radius `r` for a sun of zenith cosine `mu_s`, bilinear.
     pub fn at(&self, r: f64, mu_s: f64) -> Spectrum {
         let x = ((mu_s + 1.0) * 0.5 * (MS_MU - 1) as f64).clamp(0.0, (MS_MU - 1) as f64);
-        let y = ((r - BOTTOM_M) / (TOP_M - BOTTOM_M) * (MS_R - 1) as f64)
-            .clamp(0.0, (MS_R - 1) as f64);
+        let y =
+            ((r - BOTTOM_M) / (TOP_M - BOTTOM_M) * (MS_R - 1) as f64).clamp(0.0, (MS_R - 1) as f64);
         let (i, j) = ((x as usize).min(MS_MU - 2), (y as usize).min(MS_R - 2));
         let (fx, fy) = (x - i as f64, y - j as f64);
         let t = |i: usize, j: usize| &self.texels[j * MS_MU + i];
@@ -580,9 +607,7 @@ impl Haze {
         let f = (x - k as f64) as f32;
         let row = |q: usize, c: usize| self.rows[k][q][c] * (1.0 - f) + self.rows[k + 1][q][c] * f;
         let (pr, pm) = (rayleigh_phase(cos_sun) as f32, mie_phase(cos_sun) as f32);
-        std::array::from_fn(|c| {
-            color[c] * row(0, c) + row(1, c) * pr + row(2, c) * pm + row(3, c)
-        })
+        std::array::from_fn(|c| color[c] * row(0, c) + row(1, c) * pr + row(2, c) * pm + row(3, c))
     }
 }
 
@@ -597,7 +622,10 @@ mod tests {
         // Straight up: the columns are the scale heights (less what lies above the top).
         let c = atmosphere.columns.at(r, 1.0);
         let h = TOP_M - BOTTOM_M;
-        assert!((c[0] / (RAYLEIGH_SCALE_M * (1.0 - (-h / RAYLEIGH_SCALE_M).exp())) - 1.0).abs() < 2e-3, "{c:?}");
+        assert!(
+            (c[0] / (RAYLEIGH_SCALE_M * (1.0 - (-h / RAYLEIGH_SCALE_M).exp())) - 1.0).abs() < 2e-3,
+            "{c:?}"
+        );
         assert!((c[1] / MIE_SCALE_M - 1.0).abs() < 2e-3, "{c:?}");
         // The ozone tent holds its 15 km.
         assert!((c[2] / 15_000.0 - 1.0).abs() < 2e-3, "{c:?}");
@@ -642,7 +670,10 @@ mod tests {
             pr += rayleigh_phase(c) * 2.0 * PI * 2.0 / n as f64;
             pm += mie_phase(c) * 2.0 * PI * 2.0 / n as f64;
         }
-        assert!((pr - 1.0).abs() < 1e-4 && (pm - 1.0).abs() < 2e-3, "{pr} {pm}");
+        assert!(
+            (pr - 1.0).abs() < 1e-4 && (pm - 1.0).abs() < 2e-3,
+            "{pr} {pm}"
+        );
     }
 
     #[test]
@@ -671,7 +702,10 @@ mod tests {
         assert!(ratio(60.0) > 1.5, "{}", ratio(60.0));
         // The sun 6° down: the sky above still glows (twilight), far dimmer than by day.
         let twilight = atmosphere.sky_radiance(deg(30.0), deg(-6.0), 0.0);
-        assert!(y(twilight) > 0.1 && y(twilight) < 1e-2 * y(zenith), "{twilight:?}");
+        assert!(
+            y(twilight) > 0.1 && y(twilight) < 1e-2 * y(zenith),
+            "{twilight:?}"
+        );
     }
 
     #[test]
@@ -680,7 +714,10 @@ mod tests {
         let haze = atmosphere.haze(deg_sin(30.0));
         // No path, no haze.
         let c = haze.apply([0.2, 0.3, 0.4], 0.0, 0.5);
-        assert!((0..3).all(|k| (c[k] - [0.2, 0.3, 0.4][k]).abs() < 1e-6), "{c:?}");
+        assert!(
+            (0..3).all(|k| (c[k] - [0.2, 0.3, 0.4][k]).abs() < 1e-6),
+            "{c:?}"
+        );
         // Blue fades first (the molecules scatter it most); a far black surface takes the
         // colour of the horizon sky in that direction within a factor of two.
         let through = |d: f64| {
@@ -696,7 +733,10 @@ mod tests {
         let far = haze.apply([0.0; 3], 150_000.0, -0.5);
         let sky = atmosphere.sky_radiance(0.0, 30f64.to_radians(), 2.0);
         for k in 0..3 {
-            assert!(far[k] as f64 > 0.5 * sky[k] && (far[k] as f64) < 2.0 * sky[k], "{far:?} {sky:?}");
+            assert!(
+                far[k] as f64 > 0.5 * sky[k] && (far[k] as f64) < 2.0 * sky[k],
+                "{far:?} {sky:?}"
+            );
         }
     }
 

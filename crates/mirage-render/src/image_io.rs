@@ -3,8 +3,8 @@
 //! target's folder that is renamed into place, so no half-written image is ever left.
 
 use crate::mesh::srgb_to_linear;
-use crate::view::{ViewTransform, display8};
 use crate::output::{FileError, atomically};
+use crate::view::{ViewTransform, display8};
 use std::path::Path;
 
 /// An image in memory: linear RGB, row-major from the top-left.

@@ -184,9 +184,13 @@ pub fn fresnel(cos: f64) -> f64 {
     crate::materials::schlick(F0, cos)
 }
 
-/// The sun's glitter toward the viewer: the share of a sun of solid angle `omega_sun`
-/// (sr) that facets of slope variance `variance` (about the normal `n`) reflect toward `-incoming`,
-/// Cox & Munk's `F·p(slope)/(4·cos θᵥ·cos⁴β)` with the Gaussian slope density `p`.
+/// The sun's glitter toward the viewer: the share of a sun of solid angle `omega_sun` (sr)
+/// that the sea reflects toward `-incoming`, Cox & Munk's `F·p(z)/(4·cos θᵥ·cos⁴β)` over the
+/// mean (level) surface: `β` the tilt of the facets that mirror the sun to the viewer, `θᵥ`
+/// the view's angle from the vertical, and `p` the Gaussian density of slopes `z` of
+/// `variance` about the slope of the resolved normal `n` (the waves a pixel resolves shift
+/// the lobe; they do not tilt the surface the formula is taken over, whose `1/cos θᵥ` would
+/// then flip and blow up at grazing views).
 pub fn glitter(
     n: &Vector3<f64>,
     incoming: &Vector3<f64>,
@@ -196,15 +200,15 @@ pub fn glitter(
 ) -> f64 {
     let v = -incoming;
     let h = (sun + v).normalize();
-    let cos_b = h.dot(n);
-    let cos_v = v.dot(n);
-    if cos_b <= 0.0 || cos_v <= 0.0 || sun.dot(n) <= 0.0 {
+    if h.y <= 0.0 || v.y <= 0.0 || sun.y <= 0.0 {
         return 0.0;
     }
     let var = variance.max(1e-4);
-    let tan2 = (1.0 - cos_b * cos_b) / (cos_b * cos_b);
-    let p = (-tan2 / (2.0 * var)).exp() / (2.0 * std::f64::consts::PI * var);
-    fresnel(h.dot(&v)) * p * omega_sun / (4.0 * cos_v * cos_b.powi(4))
+    let slope = |m: &Vector3<f64>| [-m.x / m.y, -m.z / m.y];
+    let (zh, zn) = (slope(&h), slope(n));
+    let d2 = (zh[0] - zn[0]).powi(2) + (zh[1] - zn[1]).powi(2);
+    let p = (-d2 / (2.0 * var)).exp() / (2.0 * std::f64::consts::PI * var);
+    fresnel(h.dot(&v)) * p * omega_sun / (4.0 * v.y * h.y.powi(4))
 }
 
 #[cfg(test)]

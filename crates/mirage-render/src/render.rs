@@ -14,9 +14,9 @@
 //! or [`SAGITTA_M`], whichever is larger.
 
 use crate::azimuths::Azimuths;
+use crate::sunlight;
 use crate::upright::Upright;
 use crate::view::ViewTransform;
-use crate::sunlight;
 use crate::world::{Ground, Seen, World};
 use mirage_core::camera::{Camera, Pinhole};
 use mirage_core::earth::Earth;
@@ -829,7 +829,10 @@ impl<'a> Renderer<'a> {
         let sky = if self.spp > 1 {
             // Another stratum of the same samples: the axes swapped and shifted by the
             // golden ratio's fractions, so the sun's and the sky's rays do not align.
-            let u = [(offset[1] + 0.618_034).fract(), (offset[0] + 0.414_214).fract()];
+            let u = [
+                (offset[1] + 0.618_034).fract(),
+                (offset[0] + 0.414_214).fract(),
+            ];
             let dir = sunlight::cosine_sample(n, u);
             (!world.occluded(point, n, &dir, OCCLUSION_REACH_M)) as u8 as f32
         } else {

@@ -148,7 +148,9 @@ impl Daylight {
         let k = (x as usize).min(SUN_TABLE - 2);
         let f = (x - k as f64) as f32;
         let (a, b) = (self.sun_disk[k], self.sun_disk[k + 1]);
-        Some(std::array::from_fn(|c| (a[c] * (1.0 - f) + b[c] * f) * limb))
+        Some(std::array::from_fn(|c| {
+            (a[c] * (1.0 - f) + b[c] * f) * limb
+        }))
     }
 
     /// The moon's radiance toward `dir` (unit) if it is in its disk.

@@ -119,9 +119,7 @@ pub fn band_weights() -> [[f64; 3]; BANDS] {
         }
         let centre = solar_irradiance(band_centre_nm(i));
         std::array::from_fn(|c| {
-            LUMINOUS_EFFICACY
-                * (0..3).map(|k| XYZ_TO_REC709[c][k] * xyz[k]).sum::<f64>()
-                / centre
+            LUMINOUS_EFFICACY * (0..3).map(|k| XYZ_TO_REC709[c][k] * xyz[k]).sum::<f64>() / centre
         })
     })
 }
@@ -153,7 +151,10 @@ mod tests {
         ] {
             let got = cmf(nm);
             for c in 0..3 {
-                assert!((got[c] - want[c]).abs() < 0.03 * want[c].max(0.3), "{nm}: {got:?}");
+                assert!(
+                    (got[c] - want[c]).abs() < 0.03 * want[c].max(0.3),
+                    "{nm}: {got:?}"
+                );
             }
         }
         // Each function integrates to 106.86 nm (the equal-energy white is x = y = 1/3).

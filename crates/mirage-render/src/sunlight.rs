@@ -39,12 +39,11 @@ fn escape(
     if path.stop == Stop::Ground {
         return None;
     }
-    let p = path.points();
-    let n = p.len();
-    if n < 2 {
-        return Some(d);
-    }
-    (p[n - 1] - p[n - 2]).try_normalize(0.0).or(Some(d))
+    // The tangent where it ends, not the last chord's mean direction.
+    path.samples
+        .last()
+        .and_then(|s| s.tangent().try_normalize(0.0))
+        .or(Some(d))
 }
 
 /// The direction sunlight arrives from at `origin` for a sun toward `sun` (unit), bent by
@@ -123,7 +122,13 @@ mod tests {
 
         let settings = TraceSettings::default();
         let sun = crate::sky::direction(10.0, 30.0);
-        let got = light_direction(&field, &params, &settings, &Vector3::new(0.0, 1.0, 0.0), &sun);
+        let got = light_direction(
+            &field,
+            &params,
+            &settings,
+            &Vector3::new(0.0, 1.0, 0.0),
+            &sun,
+        );
         assert!((got - sun).norm() < 1e-5, "{got:?} {sun:?}");
     }
 
@@ -139,14 +144,27 @@ mod tests {
             ..TraceSettings::default()
         };
         let sun = crate::sky::direction(3.0, 0.0);
-        let got = light_direction(&field, &params, &settings, &Vector3::new(0.0, 0.0, 0.0), &sun);
+        let got = light_direction(
+            &field,
+            &params,
+            &settings,
+            &Vector3::new(0.0, 0.0, 0.0),
+            &sun,
+        );
         // The light leaves at the sun's elevation from the height its path reaches.
         let e0 = got.y.asin();
         let path = trace::<f64>(&field, &params, &Vector3::zeros(), &got, &settings).unwrap();
         let top = path.points().last().unwrap().y;
         let want = (n0 * n0 + alpha * top).sqrt() * 3f64.to_radians().cos() / n0;
-        assert!((e0.cos() - want).abs() < 1e-7, "{} against {want}", e0.cos());
-        assert!(e0 > 3f64.to_radians(), "a lapse bends the light down: it comes from higher");
+        assert!(
+            (e0.cos() - want).abs() < 1e-7,
+            "{} against {want}",
+            e0.cos()
+        );
+        assert!(
+            e0 > 3f64.to_radians(),
+            "a lapse bends the light down: it comes from higher"
+        );
     }
 
     #[test]
@@ -165,6 +183,10 @@ mod tests {
             }
         }
         // E[cos θ] under p = cos θ/π is 2/3.
-        assert!((mean_cos / k as f64 - 2.0 / 3.0).abs() < 1e-3, "{}", mean_cos / k as f64);
+        assert!(
+            (mean_cos / k as f64 - 2.0 / 3.0).abs() < 1e-3,
+            "{}",
+            mean_cos / k as f64
+        );
     }
 }

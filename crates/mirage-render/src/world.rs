@@ -582,8 +582,9 @@ impl World {
                 let glint = if self.environment {
                     [0.0; 3]
                 } else {
-                    let g = ocean::glitter(&n, incoming, &self.sky.light, variance, sun_solid_angle())
-                        as f32;
+                    let g =
+                        ocean::glitter(&n, incoming, &self.sky.light, variance, sun_solid_angle())
+                            as f32;
                     self.sun_mean.map(|c| c * g * seen.sun)
                 };
                 [0, 1, 2].map(|k| mirror[k] + glint[k])

@@ -11,8 +11,8 @@ use mirage_render::mesh::Mesh;
 use mirage_render::render::{Aovs, Frame, Outcome, Renderer};
 use mirage_render::scene_world::world;
 use mirage_render::sky::Sky;
-use mirage_render::world::World;
 use mirage_render::view::ViewTransform;
+use mirage_render::world::World;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -248,7 +248,11 @@ fn demos_match_their_golden_images() {
         }
         let golden = image_io::read_image(&path)
             .unwrap_or_else(|e| panic!("{e}; run scripts/accept-golden.sh to create it"));
-        assert_eq!((golden.width, golden.height), (160, 90), "{name}: golden image size");
+        assert_eq!(
+            (golden.width, golden.height),
+            (160, 90),
+            "{name}: golden image size"
+        );
         let shown = image_io::to_display_rgb8(frame.view, &image.pixels);
         let kept = image_io::to_display_rgb8(ViewTransform::Standard, &golden.pixels);
         let diffs: Vec<i32> = shown
@@ -431,7 +435,9 @@ fn the_scene_places_the_moon_behind_the_sun() {
     let r = Renderer::of_scene(&w, &scene, scene.camera, true);
     assert_eq!(
         Some(r.shade(&r.trace_direction(&moon))),
-        w.light.sun_radiance(&moon).map(|c| c.map(|v| v * w.exposure))
+        w.light
+            .sun_radiance(&moon)
+            .map(|c| c.map(|v| v * w.exposure))
     );
 }
 
@@ -624,10 +630,12 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
     assert_eq!(sees(&r, Vector3::new(-1.0, 1.0, 0.2)), exposed(red));
     assert_eq!(sees(&r, Vector3::new(1.0, 1.0, 0.2)), exposed(yellow));
     // The water reflects the upper half at Fresnel's weight over its own deep colour (lit
-    // by the map's irradiance). Seen in a footprint wider than every wave, its mirror is
-    // level; the rendered water shows the red sky too.
+    // by the map's irradiance). Seen in a footprint wider than every wave, every wave is
+    // roughness: the mirror is the mean of four facets tilted ±σ in each slope about the
+    // level, each at its own Fresnel weight, all of which see the red quarter here; the
+    // rendered water shows the red sky too.
     let d = Vector3::new(-0.3, -2.0 / 20.0, 1.0).normalize();
-    let fresnel = (0.02 + 0.98 * (1.0f64 + d.y).powi(5)) as f32;
+    let sigma = (0.5 * w.ocean.slope_variance()).sqrt();
     let got = w.ground_color(
         mirage_render::world::Ground::Water,
         &Vector3::new(0.0, 0.0, 20.0),
@@ -636,11 +644,27 @@ fn an_environment_map_is_the_sky_the_water_reflects_and_it_turns() {
         0.0,
         mirage_render::world::Seen::ALL,
     );
-    let reflected = w.background.radiance(&Vector3::new(d.x, -d.y, d.z));
     let deep = w.lit(mirage_render::world::WATER_ALBEDO, &Vector3::y());
+    let mut want = [0.0f32; 3];
+    for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let m = Vector3::new(-a * sigma, 1.0, -b * sigma).normalize();
+        // Schlick's weight; a facet the view meets from behind (grazing) mirrors wholly.
+        let fresnel = (0.02 + 0.98 * (1.0 - (-d.dot(&m)).clamp(0.0, 1.0)).powi(5)) as f32;
+        let mut mirrored = d - m * (2.0 * d.dot(&m));
+        // Toward −x; one facet mirrors below the horizon and shows the sky just above it,
+        // where the map's texels blend into its lower half.
+        assert!(mirrored.x < 0.0, "{mirrored:?}");
+        mirrored.y = mirrored.y.max(0.01);
+        let sky = w.background.radiance(&mirrored.normalize());
+        for k in 0..3 {
+            want[k] += 0.25 * (deep[k] * (1.0 - fresnel) + sky[k] * fresnel);
+        }
+    }
     for k in 0..3 {
-        let want = deep[k] * (1.0 - fresnel) + reflected[k] * fresnel;
-        assert!((got[k] - want).abs() < 1e-5, "{k}: {got:?} against {want}");
+        assert!(
+            (got[k] - want[k]).abs() < 1e-5,
+            "{k}: {got:?} against {want:?}"
+        );
     }
     let seen = sees(&r, d);
     assert!(
@@ -794,21 +818,41 @@ fn gltf_metallic_roughness_materials_shade_with_ggx_and_their_normal_maps() {
     let at = Vector3::new(0.1, 0.0, 0.2);
     let looking = |e_deg: f64, az_deg: f64| -mirage_render::sky::direction(e_deg, az_deg);
     // Looking down from the sun's mirror direction: the GGX highlight; away from it, none.
-    let mirror = w.surface_color(0, &at, &looking(30.0, 180.0), mirage_render::world::Seen::ALL);
-    let aside = w.surface_color(0, &at, &looking(30.0, 90.0), mirage_render::world::Seen::ALL);
+    let mirror = w.surface_color(
+        0,
+        &at,
+        &looking(30.0, 180.0),
+        mirage_render::world::Seen::ALL,
+    );
+    let aside = w.surface_color(
+        0,
+        &at,
+        &looking(30.0, 90.0),
+        mirage_render::world::Seen::ALL,
+    );
     assert!(mirror[0] > 3.0 * aside[0], "{mirror:?} against {aside:?}");
     // A metal tints its reflection with its base colour.
     assert!(aside[0] > aside[2]);
     // A flat normal map leaves the normal as it is; a tilted one turns it.
     let bumped = world_of(load(1.0, 0.3, [230, 128, 180]));
-    let turned = bumped.surface_color(0, &at, &looking(30.0, 180.0), mirage_render::world::Seen::ALL);
+    let turned = bumped.surface_color(
+        0,
+        &at,
+        &looking(30.0, 180.0),
+        mirage_render::world::Seen::ALL,
+    );
     assert!(
         (turned[0] - mirror[0]).abs() > 0.05 * mirror[0],
         "{turned:?} {mirror:?}"
     );
     // Roughness 1 is matte: the diffuse light alone, as for generated meshes.
     let matte = world_of(load(0.0, 1.0, flat));
-    let c = matte.surface_color(0, &at, &looking(30.0, 180.0), mirage_render::world::Seen::ALL);
+    let c = matte.surface_color(
+        0,
+        &at,
+        &looking(30.0, 180.0),
+        mirage_render::world::Seen::ALL,
+    );
     // (128/255 is not quite 0: the map's own normal leans by 0.4 %.)
     let diffuse = matte.lit([0.8, 0.3, 0.1], &Vector3::y());
     assert!(
@@ -936,15 +980,20 @@ fn a_cube_casts_a_soft_shadow_and_hides_sky_from_the_ground_beside_it() {
             for dx in 0..3 {
                 sum += mirage_render::spectrum::luminance(
                     frame.color[(y + dy - 1) * 160 + x + dx - 1],
-
                 );
             }
         }
         sum / 9.0
     };
-    let (shadow, open) = (at(Vector3::new(0.0, 0.0, -4.5)), at(Vector3::new(7.0, 0.0, -4.5)));
+    let (shadow, open) = (
+        at(Vector3::new(0.0, 0.0, -4.5)),
+        at(Vector3::new(7.0, 0.0, -4.5)),
+    );
     eprintln!("shadow / open ground: {:.3}", shadow / open);
-    assert!(shadow < 0.6 * open, "shadow {shadow} against open ground {open}");
+    assert!(
+        shadow < 0.6 * open,
+        "shadow {shadow} against open ground {open}"
+    );
     // Its depth is the sun's share of the light: direct over direct + sky, nearly.
     let e_sun = mirage_render::spectrum::luminance(w.light.sun_irradiance) * 0.5;
     let e_sky = mirage_render::spectrum::luminance(mirage_render::background::irradiance(
@@ -969,11 +1018,12 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
         let mut scene = solved(name);
         scene.field = scene.field.mean();
         let w = world(&scene).unwrap();
-        let camera = small(scene.camera, 640, 360);
+        // At the size the demos render (finer pixels resolve more waves).
+        let camera = small(scene.camera, 1280, 720);
         let frame = Renderer::of_scene(&w, &scene, camera, false)
             .with_spp(4)
             .render(Aovs::default(), &|_| {});
-        let b = mirage_render::picture::banding(&frame, 216..360);
+        let b = mirage_render::picture::banding(&frame, 432..720);
         assert!(b < 0.006, "{name}: banding {:.2} %", 100.0 * b);
         if name != "sunset" {
             continue;
@@ -982,11 +1032,12 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
         let r = Renderer::of_scene(&w, &scene, camera, true);
         let pinhole = camera.pinhole();
         let (mut sky, mut peak) = (Vec::new(), 0.0f64);
-        for y in 0..360 {
-            for x in 0..640 {
+        for y in 0..720 {
+            for x in 0..1280 {
                 let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
                 if let Outcome::Sky { direction } = r.trace_direction(&d) {
-                    let l = mirage_render::spectrum::luminance(r.shade(&Outcome::Sky { direction }));
+                    let l =
+                        mirage_render::spectrum::luminance(r.shade(&Outcome::Sky { direction }));
                     if w.light.sun_radiance(&direction).is_some() {
                         peak = peak.max(l);
                     } else {
@@ -996,6 +1047,9 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
             }
         }
         let median = mirage_render::picture::median(sky);
-        assert!(peak > 50.0 * median, "sun {peak} against the sky's median {median}");
+        assert!(
+            peak > 50.0 * median,
+            "sun {peak} against the sky's median {median}"
+        );
     }
 }

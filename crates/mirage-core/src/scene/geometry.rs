@@ -215,7 +215,10 @@ impl Ctx<'_> {
             None => None,
         };
         let view_transform = match render.and_then(|r| r.view_transform.as_ref()) {
-            Some(v) => self.pick(v, "render.view_transform", &ViewTransform::ALL, |o| o.1)?.0,
+            Some(v) => {
+                self.pick(v, "render.view_transform", &ViewTransform::ALL, |o| o.1)?
+                    .0
+            }
             None => ViewTransform::default(),
         };
         let turbidity = match render.and_then(|r| r.turbidity.as_ref()) {

@@ -147,8 +147,10 @@ pub enum ViewTransform {
 
 impl ViewTransform {
     /// Every transform with its name in scene files and on the command line.
-    pub const ALL: [(ViewTransform, &'static str); 2] =
-        [(ViewTransform::Agx, "agx"), (ViewTransform::Standard, "standard")];
+    pub const ALL: [(ViewTransform, &'static str); 2] = [
+        (ViewTransform::Agx, "agx"),
+        (ViewTransform::Standard, "standard"),
+    ];
 
     /// The name scene files give it.
     pub fn name(self) -> &'static str {
