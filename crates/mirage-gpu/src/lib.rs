@@ -8,13 +8,14 @@
 //! - [`straight`]: [`straight::Raster`] draws a [`straight::GpuWorld`] into colour and depth.
 //! - [`march`]: [`march::March`] bends each pixel's ray through a [`march::GpuField`] over it.
 //! - [`render`]: [`render::GpuRenderer`], whole frames read back as the renderer's `Frame`.
-//! - [`probe`]: the shaders' `n`, `∇n` and RK4 step at chosen points, for checking them.
+//! - [`probe`]: the shaders' `n`, `∇n` and RK4 step at chosen points, and their shading
+//!   (sky, light, haze, ground, view transform), for checking them against the CPU's.
 //! - [`device`]: a windowless [`device::Gpu`] and reading results back.
 //!
 //! The WGSL parts: `camera.wgsl` (the camera), `field.wgsl` (the core's models in f32:
 //! logistic Eq. 4.3, APM Eq. 4.2, gradient, PCHIP profile, layers, bumps), `ray.wgsl` (the
 //! ray equation of thesis §4.2 by RK4, Snell through layers, the step schedule),
-//! `march.wgsl`, `straight.wgsl`, `probe.wgsl`.
+//! `march.wgsl`, `straight.wgsl`, `probe.wgsl`, `shading.wgsl`.
 //!
 //! Crates: `wgpu` 30 (the version egui-wgpu 0.37 uses, so the editor shares one device),
 //! `bytemuck` for the uniform blocks (plain `Pod` structs, no layout macros needed at this
@@ -43,6 +44,7 @@ mod tests {
             super::wgsl::march(),
             super::wgsl::straight(),
             super::wgsl::probe(),
+            super::wgsl::shading(),
         ] {
             let module = naga::front::wgsl::parse_str(&source)
                 .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));

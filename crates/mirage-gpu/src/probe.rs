@@ -1,10 +1,13 @@
 //! The shaders' field models and ray step evaluated at chosen points (`probe.wgsl`), so that
-//! they can be checked against the core's: what the march computes, on the device it runs on.
+//! they can be checked against the core's: what the march computes, on the device it runs on;
+//! and their shading (`shading.wgsl`: the sky, a diffuse surface's light, the haze, the
+//! ground's materials, the view transform) against the CPU renderer's.
 
 use crate::blocks::{CameraBlock, ProbeView};
-use crate::common::{buffer_with, entry, storage, uniform};
+use crate::common::{buffer_with, entry, sampled, storage, uniform};
 use crate::device::{Gpu, GpuError};
 use crate::march::GpuField;
+use crate::straight::StraightView;
 use mirage_core::camera::Camera;
 
 /// A point to probe: its position relative to the camera, and `v` (n times the direction).
@@ -142,5 +145,142 @@ pub fn probe(
             dx: [r[1][0], r[1][1], r[1][2]],
             dv: [r[2][0], r[2][1], r[2][2]],
         })
+        .collect())
+}
+
+/// A shading function of the shaders, with its arguments.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shade {
+    /// `sky(d)`: the sky, sun and moon toward `d`.
+    Sky { d: [f32; 3] },
+    /// `lit(albedo, n)`: a diffuse surface under the sun and the sky.
+    Lit { albedo: [f32; 3], n: [f32; 3] },
+    /// `hazed(color, incoming, length)`.
+    Hazed {
+        color: [f32; 3],
+        incoming: [f32; 3],
+        length_m: f32,
+    },
+    /// `ground_color(p, incoming, footprint)` of the view's ground.
+    Ground {
+        p: [f32; 3],
+        incoming: [f32; 3],
+        footprint_m: f32,
+    },
+    /// `display(view, c)`: the view transform.
+    Display { c: [f32; 3] },
+}
+
+/// Evaluates `shades` in the shaders with the straight view `view`'s uniforms and sky
+/// (exposed radiances, as the shaders see them).
+pub fn probe_shading(
+    gpu: &Gpu,
+    view: &StraightView,
+    shades: &[Shade],
+) -> Result<Vec<[f32; 3]>, GpuError> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("shading.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(crate::wgsl::shading().into()),
+    });
+    let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("shading"),
+        entries: &[
+            entry(0, uniform()),
+            entry(1, sampled(true)),
+            entry(
+                2,
+                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            ),
+            entry(3, storage(true)),
+            entry(4, storage(false)),
+        ],
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("shading"),
+        layout: Some(
+            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("shading"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            }),
+        ),
+        module: &module,
+        entry_point: Some("shade"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let v4 = |v: [f32; 3], w: f32| [v[0], v[1], v[2], w];
+    let mut rows: Vec<[f32; 4]> = Vec::with_capacity(4 * shades.len());
+    for (i, s) in shades.iter().enumerate() {
+        let count = if i == 0 { shades.len() as f32 } else { 0.0 };
+        let (kind, a, b, c) = match *s {
+            Shade::Sky { d } => (0.0, d, [0.0; 3], 0.0),
+            Shade::Lit { albedo, n } => (1.0, albedo, n, 0.0),
+            Shade::Hazed {
+                color,
+                incoming,
+                length_m,
+            } => (2.0, color, incoming, length_m),
+            Shade::Ground {
+                p,
+                incoming,
+                footprint_m,
+            } => (3.0, p, incoming, footprint_m),
+            Shade::Display { c } => (4.0, c, [0.0; 3], 0.0),
+        };
+        rows.extend([
+            [kind, count, 0.0, 0.0],
+            v4(a, 0.0),
+            v4(b, 0.0),
+            [c, 0.0, 0.0, 0.0],
+        ]);
+    }
+    rows.resize(rows.len().max(4), [0.0; 4]);
+    let size = (shades.len().max(1) * 16) as u64;
+    let results = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("shaded"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let block = buffer_with(
+        device,
+        "shading view",
+        bytemuck::bytes_of(&view.block),
+        wgpu::BufferUsages::UNIFORM,
+    );
+    let points = buffer_with(
+        device,
+        "shades",
+        bytemuck::cast_slice(&rows),
+        wgpu::BufferUsages::STORAGE,
+    );
+    let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("shading"),
+        layout: &layout,
+        entries: &[
+            resource(0, block.as_entire_binding()),
+            resource(1, wgpu::BindingResource::TextureView(&view.sky_map)),
+            resource(2, wgpu::BindingResource::Sampler(&view.sampler)),
+            resource(3, points.as_entire_binding()),
+            resource(4, results.as_entire_binding()),
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups((shades.len() as u32).div_ceil(64).max(1), 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    let out: Vec<[f32; 4]> = bytemuck::cast_slice(&gpu.read_buffer(&results, size)?).to_vec();
+    Ok(out
+        .iter()
+        .take(shades.len())
+        .map(|r| [r[0], r[1], r[2]])
         .collect())
 }

@@ -246,6 +246,11 @@ pub fn straight() -> String {
     assemble(&[CAMERA, SKY, GROUND, include_str!("straight.wgsl")])
 }
 
+/// `shading.wgsl` with what it includes.
+pub fn shading() -> String {
+    assemble(&[CAMERA, SKY, GROUND, include_str!("shading.wgsl")])
+}
+
 /// `probe.wgsl` with what it includes.
 pub fn probe() -> String {
     assemble(&[CAMERA, FIELD, RAY, include_str!("probe.wgsl")])

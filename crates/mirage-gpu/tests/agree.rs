@@ -748,3 +748,109 @@ fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
 fn the_sunset_demos_sun_is_lifted_on_the_gpu_as_on_the_cpu() {
     sphere_demo_agrees("sunset", 3000, 0.93, 1.0);
 }
+
+/// The largest relative difference of `gpu` from `cpu` over channels, against a floor of
+/// `floor` (values near 0).
+fn relative(gpu: [f32; 3], cpu: [f32; 3], floor: f32) -> f32 {
+    (0..3)
+        .map(|k| (gpu[k] - cpu[k]).abs() / cpu[k].abs().max(floor))
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn the_shaders_shading_is_the_cpus_point_by_point() {
+    use mirage_gpu::probe::{Shade, probe_shading};
+    use mirage_render::world::{Ground, Seen};
+    let gpu = gpu();
+    // Deterministic sample directions over the sphere (a Fibonacci spiral).
+    let dirs: Vec<nalgebra::Vector3<f64>> = (0..200)
+        .map(|k| {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / 200.0;
+            let a = k as f64 * 2.399_963;
+            let s = (1.0 - z * z).sqrt();
+            nalgebra::Vector3::new(s * a.cos(), z, s * a.sin())
+        })
+        .collect();
+    let f3 = |v: &nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
+    for name in ["road", "sea", "sunset"] {
+        let scene = solved(name);
+        let w = world(&scene).unwrap();
+        let k = w.exposure;
+        let exposed = |c: [f32; 3]| c.map(|v| v * k);
+        let view = gpu_straight(&gpu, &w, &scene, &scene.camera);
+        let ground = w.ground.unwrap();
+        let mut shades = Vec::new();
+        let mut want = Vec::new();
+        // (kind, bound): f32 against f64 for the analytic functions; the sky table is read
+        // through half floats and the texture unit's bilinear filter (8-bit weights).
+        let mut bounds = Vec::new();
+        for d in &dirs {
+            shades.push(Shade::Sky { d: f3(d) });
+            want.push(exposed(w.radiance(d)));
+            bounds.push(("sky", 5e-3));
+            let albedo = [0.2, 0.5, 0.8];
+            shades.push(Shade::Lit { albedo, n: f3(d) });
+            want.push(exposed(w.lit(albedo, d)));
+            bounds.push(("lit", 1e-5));
+            let down = nalgebra::Vector3::new(d.x, -d.y.abs().max(0.01), d.z).normalize();
+            let length_m = 10.0 + 5_000.0 * (1.0 + d.x) as f32;
+            let color = [0.1, 0.2, 0.3];
+            shades.push(Shade::Hazed {
+                color,
+                incoming: f3(&down),
+                length_m,
+            });
+            want.push(exposed(w.hazed(
+                color.map(|c| c / k),
+                &down,
+                length_m as f64,
+            )));
+            bounds.push(("haze", 1e-5));
+            let p = [37.0 * d.x as f32, 0.0, 300.0 + 200.0 * d.z as f32];
+            let footprint_m = 0.001 + 0.5 * (1.0 + d.y) as f32;
+            shades.push(Shade::Ground {
+                p,
+                incoming: f3(&down),
+                footprint_m,
+            });
+            let point = nalgebra::Vector3::new(p[0] as f64, 0.0, p[2] as f64);
+            want.push(exposed(w.ground_color(
+                ground,
+                &point,
+                &down,
+                footprint_m as f64,
+                0.0,
+                Seen::ALL,
+            )));
+            // The sea mirrors the half-float sky; the road's noise hashes are exact, its
+            // cells' fractions and the sheen's GGX single precision.
+            bounds.push(("ground", if ground == Ground::Water { 5e-3 } else { 5e-4 }));
+            let c = [
+                4.0 * (1.0 + d.x) as f32,
+                2.0 * (1.0 + d.y) as f32,
+                0.3 * (1.0 + d.z) as f32,
+            ];
+            shades.push(Shade::Display { c });
+            want.push(mirage_render::view::display(w.view, c));
+            bounds.push(("display", 1e-5));
+        }
+        let got = probe_shading(&gpu, &view, &shades).unwrap();
+        let mut worst = std::collections::BTreeMap::new();
+        for ((g, c), (kind, bound)) in got.iter().zip(&want).zip(&bounds) {
+            let r = relative(
+                *g,
+                *c,
+                1e-3 * c.iter().fold(0.0f32, |a, b| a.max(*b)).max(1e-3),
+            );
+            let e = worst.entry(*kind).or_insert((0.0f32, *bound));
+            e.0 = e.0.max(r);
+        }
+        for (kind, (r, bound)) in &worst {
+            eprintln!("{name}: {kind} worst relative difference {r:.2e} (bound {bound:.0e})");
+            assert!(
+                r < &(*bound as f32),
+                "{name}: {kind}: {r:.2e} over {bound:.0e}"
+            );
+        }
+    }
+}
