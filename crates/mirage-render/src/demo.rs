@@ -182,39 +182,136 @@ fn bush(x: f32, z: f32, radius: f32, seed: u32, rgb: [f32; 3]) -> Mesh {
     m
 }
 
-/// A car seen from behind or ahead: a body with a tapered cabin, dark windows, four wheels,
-/// red tail lights; its rear at `z`.
+/// A material of colour `rgb` and GGX `roughness` (below 1: glossy), not metallic unless
+/// `metallic`.
+fn material(rgb: [f32; 3], roughness: f32, metallic: f32) -> crate::mesh::Material {
+    crate::mesh::Material {
+        roughness,
+        metallic,
+        ..crate::mesh::Material::color(rgb)
+    }
+}
+
+/// The solid between two horizontal quadrilaterals (`bottom` at `y0`, `top` at `y1`, their
+/// corners `(x, z)` in the same order around): its four sides in material 0, the top in
+/// material `top_material` (a roof on glass, a deck on a tier), the bottom in 0.
+fn frustum(
+    bottom: [[f32; 2]; 4],
+    top: [[f32; 2]; 4],
+    y0: f32,
+    y1: f32,
+    materials: Vec<crate::mesh::Material>,
+    top_material: u32,
+) -> Mesh {
+    let mut m = Mesh {
+        materials,
+        ..Mesh::default()
+    };
+    let b = |k: usize| [bottom[k % 4][0], y0, bottom[k % 4][1]];
+    let t = |k: usize| [top[k % 4][0], y1, top[k % 4][1]];
+    for k in 0..4 {
+        m.push([b(k), b(k + 1), t(k + 1)], 0);
+        m.push([b(k), t(k + 1), t(k)], 0);
+    }
+    m.push([t(0), t(1), t(2)], top_material);
+    m.push([t(0), t(2), t(3)], top_material);
+    m.push([b(0), b(2), b(1)], 0);
+    m.push([b(0), b(3), b(2)], 0);
+    m
+}
+
+/// A solid extruded along `z` from `z0` to `z1` from a convex `profile` of `(x, y)` points in
+/// order (a car's bevelled body section), with its end caps.
+fn extrude_z(profile: &[[f32; 2]], z0: f32, z1: f32, material: crate::mesh::Material) -> Mesh {
+    let mut m = Mesh {
+        materials: vec![material],
+        ..Mesh::default()
+    };
+    let n = profile.len();
+    let at = |k: usize, z: f32| [profile[k % n][0], profile[k % n][1], z];
+    for k in 0..n {
+        m.push([at(k, z0), at(k + 1, z0), at(k + 1, z1)], 0);
+        m.push([at(k, z0), at(k + 1, z1), at(k, z1)], 0);
+    }
+    for k in 1..n - 1 {
+        m.push([at(0, z0), at(k + 1, z0), at(k, z0)], 0);
+        m.push([at(0, z1), at(k, z1), at(k + 1, z1)], 0);
+    }
+    m
+}
+
+/// A car seen from behind or ahead, its rear at `z`: a body of bevelled section in glossy
+/// paint, a cabin of tinted glass with raked screens under a painted roof, four tyres with
+/// metal hubs, tail lights and a dark bumper.
 fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
     let (half, length) = (0.9, 4.5);
-    let mut m = prism(&rect(x, half, z, z + length), 0.35, 1.2, rgb);
-    // The cabin narrows toward its roof.
-    m.append(prism(
-        &rect(x, 0.82, z + 1.1, z + 3.4),
-        1.2,
-        1.6,
-        [0.07, 0.08, 0.1],
+    let paint = material(rgb, 0.35, 0.0);
+    // The body's section, its edges bevelled 8 cm.
+    let (lo, hi, bevel) = (0.3, 1.15, 0.08);
+    let section = [
+        [x - half + bevel, lo],
+        [x + half - bevel, lo],
+        [x + half, lo + bevel],
+        [x + half, hi - bevel],
+        [x + half - bevel, hi],
+        [x - half + bevel, hi],
+        [x - half, hi - bevel],
+        [x - half, lo + bevel],
+    ];
+    let mut m = extrude_z(&section, z + 0.05, z + length - 0.05, paint.clone());
+    // The ends, set back under the bevel: the body does not end in a sharp box edge.
+    let inset: Vec<[f32; 2]> = section
+        .iter()
+        .map(|p| [x + 0.94 * (p[0] - x), lo + 0.06 + 0.9 * (p[1] - lo)])
+        .collect();
+    m.append(extrude_z(&inset, z, z + length, paint.clone()));
+    // The cabin: glass sides and raked screens, a painted roof.
+    let glass = material([0.02, 0.025, 0.03], 0.05, 0.0);
+    let corners = |w: f32, z0: f32, z1: f32| [[x - w, z0], [x + w, z0], [x + w, z1], [x - w, z1]];
+    m.append(frustum(
+        corners(0.84, z + 0.9, z + 3.6),
+        corners(0.68, z + 1.45, z + 3.1),
+        hi,
+        1.58,
+        vec![glass, paint],
+        1,
     ));
-    m.append(prism(&rect(x, 0.72, z + 1.35, z + 3.2), 1.6, 1.66, rgb));
-    for (wx0, wx1) in [
-        (x - half - 0.02, x - half + 0.22),
-        (x + half - 0.22, x + half + 0.02),
+    let tyre = material([0.03, 0.03, 0.03], 0.9, 0.0);
+    let hub = material([0.6, 0.6, 0.62], 0.3, 1.0);
+    for (side, wx0, wx1) in [
+        (-1.0, x - half - 0.02, x - half + 0.22),
+        (1.0, x + half - 0.22, x + half + 0.02),
     ] {
         for wz in [z + 0.85, z + length - 0.85] {
-            m.append(cylinder_x(wx0, wx1, 0.34, wz, 0.34, 12, [0.03, 0.03, 0.03]));
+            let mut t = cylinder_x(wx0, wx1, 0.34, wz, 0.34, 16, [0.03, 0.03, 0.03]);
+            t.materials = vec![tyre.clone()];
+            m.append(t);
+            let face = if side < 0.0 { wx0 - 0.005 } else { wx1 };
+            let mut h = cylinder_x(face, face + 0.005, 0.34, wz, 0.2, 12, [0.6; 3]);
+            h.materials = vec![hub.clone()];
+            m.append(h);
         }
     }
     for lx in [x - half + 0.1, x + half - 0.35] {
         m.append(Mesh::cuboid(
             [lx, 0.85, z - 0.01],
-            [lx + 0.25, 0.9, z],
+            [lx + 0.25, 0.95, z],
             [0.7, 0.05, 0.04],
         ));
     }
+    m.append(Mesh::cuboid(
+        [x - half + 0.05, 0.32, z - 0.03],
+        [x + half - 0.05, 0.48, z + 0.1],
+        [0.04, 0.04, 0.045],
+    ));
     m
 }
 
-/// A ship with its stern at `z`, `length` long along `+z` and `2·beam` wide: a hull tapering
-/// to a bow, a bridge with windows, a funnel and a mast, standing on `y_water`.
+/// A liner with its stern at `z`, `length` long along `+z` and `2·beam` wide, standing on
+/// `y_water`: a black hull whose deck line rises toward bow and stern (the sheer), tapering to
+/// a stem, a red boot top; three white superstructure tiers stepping back, each with its band
+/// of windows; a raked funnel with a black top; fore and main masts; rails along the deck.
+/// `hull_h` is the deck's height amidships, `top_h` the top tier's roof.
 #[allow(clippy::too_many_arguments)]
 fn ship_hull(
     x: f32,
@@ -225,67 +322,165 @@ fn ship_hull(
     hull_h: f32,
     top_h: f32,
 ) -> Mesh {
-    let outline = [
-        [x - beam, z],
-        [x + beam, z],
-        [x + beam, z + 0.7 * length],
-        [x + 0.4 * beam, z + 0.92 * length],
-        [x, z + length],
-        [x - 0.4 * beam, z + 0.92 * length],
-        [x - beam, z + 0.7 * length],
-    ];
-    let mut m = prism(
-        &outline,
-        y_water - 1.0,
-        y_water + hull_h,
-        [0.12, 0.12, 0.13],
-    );
-    // A red boot top at the waterline.
-    let boot: Vec<[f32; 2]> = outline
-        .iter()
-        .map(|p| [x + (p[0] - x) * 1.01, z + (p[1] - z) * 1.0])
-        .collect();
-    m.append(prism(
-        &boot,
+    // Stations along the hull: half-width (a rounded stern, the stem's taper) and deck
+    // height (the sheer: a tenth of the depth aft, a fifth forward).
+    let stations = 24;
+    let station = |k: usize| {
+        let t = k as f32 / stations as f32;
+        let w = if t < 0.08 {
+            beam * (0.8 + 0.2 * (t / 0.08).sqrt())
+        } else if t < 0.65 {
+            beam
+        } else {
+            beam * (1.0 - ((t - 0.65) / 0.35).powf(1.6)).max(0.0).sqrt()
+        };
+        let u = 2.0 * t - 1.0;
+        let sheer = if u < 0.0 { 0.1 } else { 0.2 } * hull_h * u * u;
+        (z + t * length, w, y_water + hull_h + sheer)
+    };
+    let loft = |grow: f32, y_low: f32, top: Option<f32>, rgb: [f32; 3]| {
+        let mut m = coloured(rgb);
+        for k in 0..stations {
+            let ((z0, w0, d0), (z1, w1, d1)) = (station(k), station(k + 1));
+            let (d0, d1) = top.map_or((d0, d1), |t| (t, t));
+            let (w0, w1) = (w0 * grow, w1 * grow);
+            for s in [-1.0, 1.0] {
+                let p = |w: f32, y: f32, zz: f32| [x + s * w, y, zz];
+                let (a, b, c, d) = (
+                    p(w0, y_low, z0),
+                    p(w1, y_low, z1),
+                    p(w1, d1, z1),
+                    p(w0, d0, z0),
+                );
+                if s > 0.0 {
+                    m.push([a, b, c], 0);
+                    m.push([a, c, d], 0);
+                } else {
+                    m.push([a, c, b], 0);
+                    m.push([a, d, c], 0);
+                }
+            }
+            // Deck and bottom.
+            m.push([[x - w0, d0, z0], [x + w0, d0, z0], [x + w1, d1, z1]], 0);
+            m.push([[x - w0, d0, z0], [x + w1, d1, z1], [x - w1, d1, z1]], 0);
+            m.push(
+                [
+                    [x - w0, y_low, z0],
+                    [x + w1, y_low, z1],
+                    [x + w0, y_low, z0],
+                ],
+                0,
+            );
+            m.push(
+                [
+                    [x - w0, y_low, z0],
+                    [x - w1, y_low, z1],
+                    [x + w1, y_low, z1],
+                ],
+                0,
+            );
+        }
+        // The transom.
+        let (z0, w0, d0) = station(0);
+        let d0 = top.unwrap_or(d0);
+        m.push(
+            [
+                [x - w0 * grow, y_low, z0],
+                [x + w0 * grow, d0, z0],
+                [x + w0 * grow, y_low, z0],
+            ],
+            0,
+        );
+        m.push(
+            [
+                [x - w0 * grow, y_low, z0],
+                [x - w0 * grow, d0, z0],
+                [x + w0 * grow, d0, z0],
+            ],
+            0,
+        );
+        m
+    };
+    let mut m = loft(1.0, y_water - 1.0, None, [0.09, 0.09, 0.1]);
+    m.append(loft(
+        1.012,
         y_water - 0.2,
-        y_water + 0.15 * hull_h,
+        Some(y_water + 0.15 * hull_h),
         [0.45, 0.07, 0.05],
     ));
+    // Rails: a thin band a metre over the deck edge.
     let deck = y_water + hull_h;
     let white = [0.82, 0.82, 0.8];
+    for k in 0..stations {
+        let ((z0, w0, d0), (z1, w1, d1)) = (station(k), station(k + 1));
+        for s in [-1.0f32, 1.0] {
+            let mut rail = coloured(white);
+            let (a, b) = ([x + s * w0, d0 + 1.0, z0], [x + s * w1, d1 + 1.0, z1]);
+            let (c, d) = ([b[0], b[1] - 0.08, b[2]], [a[0], a[1] - 0.08, a[2]]);
+            rail.push([a, b, c], 0);
+            rail.push([a, c, d], 0);
+            m.append(rail);
+        }
+    }
+    // Three tiers stepping back, each with a band of windows near its top.
+    let tier_h = (top_h - deck) / 3.0;
+    let windows = material([0.04, 0.05, 0.07], 0.08, 0.0);
+    for tier in 0..3 {
+        let t = tier as f32;
+        let (y0, y1) = (deck + t * tier_h, deck + (t + 1.0) * tier_h);
+        let (half, z0, z1) = (
+            (0.62 - 0.07 * t) * beam,
+            z + (0.04 + 0.03 * t) * length,
+            z + (0.34 - 0.04 * t) * length,
+        );
+        m.append(prism(&rect(x, half, z0, z1), y0, y1, white));
+        let mut band = prism(
+            &rect(x, half + 0.01, z0 - 0.01, z1 + 0.01),
+            y0 + 0.45 * tier_h,
+            y0 + 0.7 * tier_h,
+            [0.04, 0.05, 0.07],
+        );
+        band.materials = vec![windows.clone()];
+        m.append(band);
+    }
+    // The funnel, raked aft, with a black top.
+    let funnel_z = z + 0.2 * length;
+    let (fy0, fy1) = (top_h, top_h + 0.7 * (top_h - deck));
+    let ellipse = |zc: f32| -> Vec<[f32; 2]> {
+        (0..12)
+            .map(|k| {
+                let a = k as f32 / 12.0 * std::f32::consts::TAU;
+                [x + 0.12 * beam * a.cos(), zc + 0.2 * beam * a.sin()]
+            })
+            .collect()
+    };
     m.append(prism(
-        &rect(x, 0.6 * beam, z, z + 0.3 * length),
-        deck,
-        top_h,
-        white,
-    ));
-    m.append(prism(
-        &rect(x, 0.45 * beam, z + 0.04 * length, z + 0.26 * length),
-        top_h,
-        top_h + 0.25 * (top_h - deck),
-        white,
-    ));
-    // The bridge windows: a dark band around the top deck.
-    m.append(prism(
-        &rect(x, 0.46 * beam, z + 0.035 * length, z + 0.265 * length),
-        top_h + 0.12 * (top_h - deck),
-        top_h + 0.2 * (top_h - deck),
-        [0.05, 0.07, 0.1],
-    ));
-    m.append(pole(
-        x,
-        z + 0.18 * length,
-        top_h,
-        top_h + 0.6 * (top_h - deck),
-        0.1 * beam,
+        &ellipse(funnel_z),
+        fy0,
+        0.8 * fy1 + 0.2 * fy0,
         [0.6, 0.15, 0.1],
     ));
+    m.append(prism(
+        &ellipse(funnel_z),
+        0.8 * fy1 + 0.2 * fy0,
+        fy1,
+        [0.05, 0.05, 0.05],
+    ));
+    // Masts: the foremast over the foredeck, the main over the bridge.
     m.append(pole(
         x,
-        z + 0.55 * length,
+        z + 0.6 * length,
         deck,
         top_h + 0.9 * (top_h - deck),
         0.03 * beam,
+        white,
+    ));
+    m.append(pole(
+        x,
+        z + 0.3 * length,
+        top_h,
+        top_h + 1.1 * (top_h - deck),
+        0.02 * beam,
         white,
     ));
     m
