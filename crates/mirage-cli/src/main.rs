@@ -56,6 +56,15 @@ enum Command {
         #[arg(long)]
         height: Option<u32>,
     },
+    /// Write the scene's world — geometry, a ground patch, the camera, the sun — as one binary
+    /// glTF (`.glb`) that Blender opens.
+    Export {
+        /// Scene file (TOML) or `builtin:NAME`.
+        scene: PathBuf,
+        /// Output: a `.glb` file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Apply an STMap to an image (a plate), bilinearly.
     Warp {
         /// The image to warp: PNG, JPEG or EXR.
@@ -100,6 +109,7 @@ fn main() -> ExitCode {
             render_cmd::demo(render_cmd::DemoArgs { out, width, height })
         }
         Command::Warp { plate, stmap, out } => render_cmd::warp(&plate, &stmap, &out),
+        Command::Export { scene, out } => render_cmd::export(&scene, &out),
         Command::Edit { scene } => edit(scene),
     };
     match result {

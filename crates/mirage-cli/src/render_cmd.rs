@@ -624,6 +624,28 @@ fn demo_entry(
     Ok(())
 }
 
+pub fn export(scene: &Path, out: &Path) -> Result<ExitCode, Failure> {
+    let is_glb = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    if !is_glb {
+        return Err(input(format!(
+            "{}: field `--out`: export writes binary glTF; name the file .glb",
+            out.display()
+        )));
+    }
+    let (scene, _) = load_scene(&Some(scene.to_path_buf()), &None)?;
+    let world = world(&scene).map_err(input)?;
+    mirage_render::export::write_glb(out, &world, &scene.camera)?;
+    eprintln!(
+        "mirage: wrote {} ({} triangles, the camera and the sun)",
+        out.display(),
+        world.mesh.triangles.len()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure> {
     ImageFormat::of(out, "--out")?;
     let plate = image_io::read_image(plate)?;

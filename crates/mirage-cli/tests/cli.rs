@@ -1340,3 +1340,26 @@ fn a_bad_environment_map_exits_2_naming_the_file_line_and_field() {
         assert!(!dir.path().join("out.png").exists());
     }
 }
+
+#[test]
+fn export_writes_a_glb_of_the_world_and_refuses_other_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("world.glb");
+    let o = mirage(&["export", "builtin:road", "--out", out.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    // The GLB header: magic, version 2, the file's length.
+    assert_eq!(&bytes[0..4], b"glTF");
+    assert_eq!(u32::from_le_bytes(bytes[4..8].try_into().unwrap()), 2);
+    assert_eq!(
+        u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+        bytes.len()
+    );
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(text.contains("KHR_lights_punctual") && text.contains("\"perspective\""));
+    let bad = dir.path().join("world.gltf");
+    let o = mirage(&["export", "builtin:road", "--out", bad.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--out"));
+    assert!(!bad.exists());
+}

@@ -32,9 +32,11 @@
 //!   of their colours (`overlay::legend`).
 //! - [`image_io`]: PNG (`image`) and OpenEXR (`exr`) files, written atomically.
 //! - [`demo`]: the built-in scenes.
+//! - [`export`]: the scene's world, camera and sun as one binary glTF for a DCC.
 //! - [`scene_world`]: a [`world::World`] from a core [`mirage_core::scene::Scene`].
 //!
-//! Crates: `obvhs` (a CWBVH with SIMD traversal and segment-limited rays), `gltf`, `tobj`,
+//! Crates: `obvhs` (a CWBVH with SIMD traversal and segment-limited rays), `gltf` (reading;
+//! the export's JSON goes through `serde_json`), `tobj`,
 //! `image`, `exr`, `imageproc` (marker drawing), `rayon` (rows in parallel), `glam` (the
 //! BVH's vector type). The ray marching through the field, the path tables, the shading and the
 //! STMap logic are written here.
@@ -43,6 +45,7 @@ pub mod atmosphere;
 pub mod azimuths;
 pub mod background;
 pub mod demo;
+pub mod export;
 pub mod image_io;
 pub mod materials;
 pub mod mesh;
