@@ -60,10 +60,11 @@ pub fn plate_scene(dir: &std::path::Path) -> Result<Scene, crate::output::FileEr
     Ok(Scene::parse(text, file, dir).expect("the plate example is valid"))
 }
 
-/// A mound: a cone of `radius` and `height` made of `sides` triangles.
+/// A mound: a cone of `radius` and `height` made of 96 triangles (fine enough that its
+/// facets do not read as stripes of light and shade).
 fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
     let mut m = coloured(rgb);
-    let sides = 24;
+    let sides = 96;
     let top = [center[0], height, center[1]];
     for i in 0..sides {
         let a = |k: usize| {
@@ -428,10 +429,11 @@ fn ship_hull(
     for tier in 0..3 {
         let t = tier as f32;
         let (y0, y1) = (deck + t * tier_h, deck + (t + 1.0) * tier_h);
+        // The lowest tier stands flush with the stern, as a liner's aft decks do.
         let (half, z0, z1) = (
             (0.62 - 0.07 * t) * beam,
-            z + (0.04 + 0.03 * t) * length,
-            z + (0.34 - 0.04 * t) * length,
+            z + 0.03 * t * length,
+            z + (0.32 - 0.04 * t) * length,
         );
         m.append(prism(&rect(x, half, z0, z1), y0, y1, white));
         let mut band = prism(

@@ -522,6 +522,9 @@ pub struct Renderer<'a> {
     pub spp: u32,
     /// The time the frame shows, s: the waves' (the shimmer's is its field's own).
     pub time_s: f64,
+    /// Whether surfaces trace shadow and sky-occlusion rays (on unless
+    /// [`Renderer::with_shadows`] turns them off, as the GPU renderer draws none).
+    pub shadows: bool,
     rays: Rays,
     shimmer: Option<Shimmer>,
     /// Where paths walk several chords in their launch azimuth's vertical plane, or near it
@@ -645,6 +648,7 @@ impl<'a> Renderer<'a> {
             settings,
             camera,
             spp: 1,
+            shadows: true,
             time_s: 0.0,
             rays,
             shimmer,
@@ -655,6 +659,13 @@ impl<'a> Renderer<'a> {
     /// The same renderer showing time `time_s` (s).
     pub fn with_time(mut self, time_s: f64) -> Renderer<'a> {
         self.time_s = time_s;
+        self
+    }
+
+    /// The same renderer with or without shadows and sky occlusion (without: every surface
+    /// sees the whole sun and sky, as on the GPU).
+    pub fn with_shadows(mut self, shadows: bool) -> Renderer<'a> {
+        self.shadows = shadows;
         self
     }
 
@@ -812,7 +823,7 @@ impl<'a> Renderer<'a> {
     /// ray would make noise of).
     fn seen(&self, point: &Vector3<f64>, n: &Vector3<f64>, offset: [f64; 2]) -> Seen {
         let world = self.world;
-        if !world.casts_shadows() || world.environment || world.plate.is_some() {
+        if !self.shadows || !world.casts_shadows() || world.environment || world.plate.is_some() {
             return Seen::ALL;
         }
         let light = &world.sky.light;
