@@ -247,8 +247,8 @@ fn extrude_z(profile: &[[f32; 2]], z0: f32, z1: f32, material: crate::mesh::Mate
 fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
     let (half, length) = (0.9, 4.5);
     let paint = material(rgb, 0.35, 0.0);
-    // The body's section, its edges bevelled 8 cm.
-    let (lo, hi, bevel) = (0.3, 1.15, 0.08);
+    // The body's section, its edges bevelled 6 cm.
+    let (lo, hi, bevel) = (0.32, 1.2, 0.06);
     let section = [
         [x - half + bevel, lo],
         [x + half - bevel, lo],
@@ -263,7 +263,7 @@ fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
     // The ends, set back under the bevel: the body does not end in a sharp box edge.
     let inset: Vec<[f32; 2]> = section
         .iter()
-        .map(|p| [x + 0.94 * (p[0] - x), lo + 0.06 + 0.9 * (p[1] - lo)])
+        .map(|p| [x + 0.95 * (p[0] - x), lo + 0.04 + 0.93 * (p[1] - lo)])
         .collect();
     m.append(extrude_z(&inset, z, z + length, paint.clone()));
     // The cabin: glass sides and raked screens, a painted roof.
@@ -311,7 +311,8 @@ fn car(x: f32, z: f32, rgb: [f32; 3]) -> Mesh {
 /// A liner with its stern at `z`, `length` long along `+z` and `2·beam` wide, standing on
 /// `y_water`: a black hull whose deck line rises toward bow and stern (the sheer), tapering to
 /// a stem, a red boot top; three white superstructure tiers stepping back, each with its band
-/// of windows; a raked funnel with a black top; fore and main masts; rails along the deck.
+/// of windows, stepping back toward the bow; a raked funnel with a black top; fore and main
+/// masts; rails along the deck.
 /// `hull_h` is the deck's height amidships, `top_h` the top tier's roof.
 #[allow(clippy::too_many_arguments)]
 fn ship_hull(
@@ -423,18 +424,14 @@ fn ship_hull(
             m.append(rail);
         }
     }
-    // Three tiers stepping back, each with a band of windows near its top.
+    // Three tiers, each with a band of windows near its top.
     let tier_h = (top_h - deck) / 3.0;
     let windows = material([0.04, 0.05, 0.07], 0.08, 0.0);
     for tier in 0..3 {
         let t = tier as f32;
         let (y0, y1) = (deck + t * tier_h, deck + (t + 1.0) * tier_h);
-        // The lowest tier stands flush with the stern, as a liner's aft decks do.
-        let (half, z0, z1) = (
-            (0.62 - 0.07 * t) * beam,
-            z + 0.03 * t * length,
-            z + (0.32 - 0.04 * t) * length,
-        );
+        // Their aft faces stand flush with the stern; forward they step back.
+        let (half, z0, z1) = ((0.62 - 0.07 * t) * beam, z, z + (0.32 - 0.05 * t) * length);
         m.append(prism(&rect(x, half, z0, z1), y0, y1, white));
         let mut band = prism(
             &rect(x, half + 0.01, z0 - 0.01, z1 + 0.01),
