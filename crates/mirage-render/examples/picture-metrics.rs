@@ -2,7 +2,8 @@
 //! water's banding below the horizon (the bottom 40 % of the frame), the sun's peak over the
 //! sky's median luminance and the sky's blue/red ratio by height in the straight sunset,
 //! the ground in a 4 m cube's shadow against the open ground beside it, and the curved
-//! 4-spp frame time beside the straight one.
+//! 4-spp frame time beside the straight one, and the time to build each demo's world (its
+//! sky's tables among it).
 //!
 //! Run: `cargo run --release -p mirage-render --example picture-metrics`.
 
@@ -24,8 +25,8 @@ fn main() {
     let (width, height) = (arg("--width", 1280), arg("--height", 720));
     println!("{width}×{height}, 4 spp");
     println!(
-        "{:<14} {:>26} {:>9} {:>10} {:>10} {:>7}",
-        "demo", "banding", "vert/hor", "curved s", "straight s", "ratio"
+        "{:<14} {:>26} {:>9} {:>10} {:>10} {:>7} {:>8}",
+        "demo", "banding", "vert/hor", "curved s", "straight s", "ratio", "world s"
     );
     for name in mirage_render::demo::names() {
         let mut scene = mirage_render::demo::scene(name)
@@ -33,7 +34,9 @@ fn main() {
             .solved()
             .expect("demos solve");
         scene.field = scene.field.mean();
+        let built = Instant::now();
         let w = world(&scene).expect("demo geometry builds");
+        let build_s = built.elapsed().as_secs_f64();
         let camera = mirage_core::camera::Camera {
             width,
             height,
@@ -64,7 +67,7 @@ fn main() {
             ("-".into(), "-".into())
         };
         println!(
-            "{name:<14} {b:>26} {a:>9} {tc:>10.2} {ts:>10.2} {:>7.2}",
+            "{name:<14} {b:>26} {a:>9} {tc:>10.2} {ts:>10.2} {:>7.2} {build_s:>8.2}",
             tc / ts
         );
         if name == "sunset" {

@@ -60,22 +60,25 @@ pub fn plate_scene(dir: &std::path::Path) -> Result<Scene, crate::output::FileEr
     Ok(Scene::parse(text, file, dir).expect("the plate example is valid"))
 }
 
-/// A mound: a cone of `radius` and `height` made of 96 triangles (fine enough that its
-/// facets do not read as stripes of light and shade).
+/// A mound: a cone of `radius` and `height`, 96 facets around (fine enough that they do not
+/// read as stripes of light and shade) in 6 rings up its side (so no triangle is a sliver
+/// kilometres long, whose box would hold the whole plain in the BVH).
 fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
     let mut m = coloured(rgb);
-    let sides = 96;
-    let top = [center[0], height, center[1]];
-    for i in 0..sides {
-        let a = |k: usize| {
-            let t = k as f32 / sides as f32 * std::f32::consts::TAU;
-            [
-                center[0] + radius * t.cos(),
-                0.0,
-                center[1] + radius * t.sin(),
-            ]
-        };
-        m.push([a(i), a(i + 1), top], 0);
+    let (sides, rings) = (96, 6);
+    let at = |k: usize, ring: usize| {
+        let t = k as f32 / sides as f32 * std::f32::consts::TAU;
+        let f = ring as f32 / rings as f32;
+        let r = radius * (1.0 - f);
+        [center[0] + r * t.cos(), height * f, center[1] + r * t.sin()]
+    };
+    for ring in 0..rings {
+        for k in 0..sides {
+            m.push([at(k, ring), at(k + 1, ring), at(k + 1, ring + 1)], 0);
+            if ring + 1 < rings {
+                m.push([at(k, ring), at(k + 1, ring + 1), at(k, ring + 1)], 0);
+            }
+        }
     }
     m
 }

@@ -37,7 +37,7 @@ pub const MIN_GRAZING_SIN: f64 = 1e-4;
 /// How far a shadow ray looks for what hides the sun, m.
 pub const SHADOW_REACH_M: f64 = 20_000.0;
 /// How far a sky-occlusion ray looks, m: what is farther hides too little sky to matter.
-pub const OCCLUSION_REACH_M: f64 = 200.0;
+pub const OCCLUSION_REACH_M: f64 = 30.0;
 /// Depth written where a ray sees sky, metres.
 pub const SKY_DEPTH_M: f32 = 1e10;
 

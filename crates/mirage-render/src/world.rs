@@ -379,18 +379,24 @@ impl World {
             return None;
         }
         let dir = d / len;
-        if !segment_meets_box(
+        // Only the part of the segment inside the triangles' box is traversed (a shadow ray
+        // toward a high sun leaves it within metres of the tallest pole).
+        let (t0, t1) = segment_meets_box(
             a,
             &dir,
             len,
             &bvh.total_aabb.min.into(),
             &bvh.total_aabb.max.into(),
-        ) {
-            return None;
-        }
+        )?;
         // A hair past the end, so that a triangle exactly at a joint between two segments is
         // found by one of them.
-        let ray = Ray::new(v3a(a), v3a(&dir), 0.0, (len * (1.0 + 1e-6) + 1e-4) as f32);
+        let end = (t1 * (1.0 + 1e-6) + 1e-4).min(len * (1.0 + 1e-6) + 1e-4);
+        let ray = Ray::new(
+            v3a(a),
+            v3a(&dir),
+            (t0 * (1.0 - 1e-6)).max(0.0) as f32,
+            end as f32,
+        );
         let mut hit = RayHit::none();
         if bvh.ray_traverse(ray, &mut hit, |ray, id| {
             self.tris[bvh.primitive_indices[id] as usize].intersect(ray)
@@ -605,20 +611,21 @@ fn barycentric(t: &Triangle, p: &Vec3A) -> [f32; 3] {
     [1.0 - v - w, v, w]
 }
 
-/// Slab test of the segment `a + dir·[0, len]` against a box.
+/// Slab test of the segment `a + dir·[0, len]` against a box (widened by a millimetre): the
+/// part of `[0, len]` inside it, if any.
 fn segment_meets_box(
     a: &Vector3<f64>,
     dir: &Vector3<f64>,
     len: f64,
     min: &[f32; 3],
     max: &[f32; 3],
-) -> bool {
+) -> Option<(f64, f64)> {
     let (mut t0, mut t1) = (0.0f64, len);
     for i in 0..3 {
         let (lo, hi) = (min[i] as f64 - 1e-3, max[i] as f64 + 1e-3);
         if dir[i].abs() < 1e-300 {
             if a[i] < lo || a[i] > hi {
-                return false;
+                return None;
             }
             continue;
         }
@@ -629,8 +636,8 @@ fn segment_meets_box(
         t0 = t0.max(ta);
         t1 = t1.min(tb);
         if t0 > t1 {
-            return false;
+            return None;
         }
     }
-    true
+    Some((t0, t1))
 }
