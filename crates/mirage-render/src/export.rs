@@ -248,19 +248,18 @@ mod tests {
         };
         assert!((p.yfov() - 30f32.to_radians()).abs() < 1e-6);
         assert!((p.aspect_ratio().unwrap() - 16.0 / 9.0).abs() < 1e-6);
+        // Where a node's rotation turns its −z.
+        let minus_z = |node: gltf::Node| {
+            let (_, r, _) = node.transform().decomposed();
+            let [x, y, z, w] = r.map(|c| c as f64);
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)) * -Vector3::z()
+        };
         let node = doc
             .nodes()
             .find(|n| n.camera().is_some())
             .expect("the camera's node");
-        let (t, r, _) = node.transform().decomposed();
-        assert_eq!(t, [0.0, 2.0, -20.0]);
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            r[3] as f64,
-            r[0] as f64,
-            r[1] as f64,
-            r[2] as f64,
-        ));
-        let looks = q * -Vector3::z();
+        assert_eq!(node.transform().decomposed().0, [0.0, 2.0, -20.0]);
+        let looks = minus_z(node);
         let want = (Vector3::new(0.0, 1.0, 0.0) - Vector3::new(0.0, 2.0, -20.0)).normalize();
         assert!((looks - want).norm() < 1e-5, "{looks:?}");
         // The sun: a directional light shining from the sun's direction, its illuminance
@@ -279,14 +278,7 @@ mod tests {
             .nodes()
             .find(|n| n.light().is_some())
             .expect("the sun's node");
-        let (_, r, _) = sun_node.transform().decomposed();
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            r[3] as f64,
-            r[0] as f64,
-            r[1] as f64,
-            r[2] as f64,
-        ));
-        let shines = q * -Vector3::z();
+        let shines = minus_z(sun_node);
         assert!((shines + world.sky.sun).norm() < 1e-5, "{shines:?}");
     }
 }
