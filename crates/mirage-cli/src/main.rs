@@ -11,20 +11,19 @@
 //! rasterize the SVG trace view to PNG. Outputs are written through
 //! `mirage_render::output` (atomic).
 
+mod cmd;
 mod plot;
-mod render_cmd;
-mod run;
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Direct mirages: solve point pairs for a refractive-index field, trace its light paths.
+/// Direct mirages: solve point pairs for a refractive-index field, trace its light paths,
+/// render them.
 #[derive(Parser)]
 #[command(
     name = "mirage",
     version,
-    after_help = "Exit codes: 0 ok, 1 runtime/output failure, 2 bad input, 3 some pair not met.\nWithout SCENE the built-in cold-sea superior mirage scene is used."
+    after_help = "Exit codes: 0 ok, 1 runtime/output failure, 2 bad input, 3 some pair not met.\nWithout SCENE the built-in cold-sea superior mirage scene is used; built-in scenes: builtin:road, builtin:sea, builtin:fata-morgana, builtin:flat, builtin:hull-down, builtin:sunset."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -34,83 +33,31 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Find the field parameters that bend each pair's line of sight through its source.
-    Solve(run::SolveArgs),
+    Solve(cmd::solve::SolveArgs),
     /// Draw the light paths: side view with markers and the n(h) profile.
-    Trace(run::TraceArgs),
+    Trace(cmd::trace::TraceArgs),
     /// Render the scene's view with curved (or straight) rays to PNG or EXR.
-    Render(render_cmd::RenderArgs),
+    Render(cmd::render::RenderArgs),
     /// Open the interactive editor on a scene (a built-in demo when omitted).
-    Edit {
-        /// Scene file (TOML) or `builtin:NAME`; default `builtin:sea`.
-        scene: Option<PathBuf>,
-    },
+    Edit(cmd::edit::EditArgs),
     /// Solve and render every built-in demo (straight, curved, with markers) with an index page.
-    Demo {
-        /// Output folder.
-        #[arg(long, default_value = "mirage-demo")]
-        out: PathBuf,
-        /// Image width in pixels; alone, the height follows each demo's aspect ratio.
-        #[arg(long)]
-        width: Option<u32>,
-        /// Image height in pixels; alone, the width follows each demo's aspect ratio.
-        #[arg(long)]
-        height: Option<u32>,
-    },
+    Demo(cmd::demo::DemoArgs),
     /// Write the scene's world — geometry, a ground patch, the camera, the sun — as one binary
     /// glTF (`.glb`) that Blender opens.
-    Export {
-        /// Scene file (TOML) or `builtin:NAME`.
-        scene: PathBuf,
-        /// Output: a `.glb` file.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Export(cmd::export::ExportArgs),
     /// Apply an STMap to an image (a plate), bilinearly.
-    Warp {
-        /// The image to warp: PNG, JPEG or EXR.
-        plate: PathBuf,
-        /// The STMap: EXR (A = 0 marks undefined pixels) or PNG.
-        #[arg(long)]
-        stmap: PathBuf,
-        /// Output: .png or .exr.
-        #[arg(long)]
-        out: PathBuf,
-    },
-}
-
-#[cfg(feature = "edit")]
-fn edit(scene: Option<PathBuf>) -> Result<ExitCode, run::Failure> {
-    let scene = scene.or_else(|| Some(PathBuf::from("builtin:sea")));
-    run::load_scene(&scene, &None).and_then(|(s, _)| {
-        let path = scene.filter(|p| !p.to_string_lossy().starts_with("builtin:"));
-        mirage_edit::run(s, path)
-            .map(|_| ExitCode::SUCCESS)
-            .map_err(|e| match e {
-                mirage_edit::EditError::Scene(e) => run::input(e),
-                e => run::runtime(e),
-            })
-    })
-}
-
-#[cfg(not(feature = "edit"))]
-fn edit(_: Option<PathBuf>) -> Result<ExitCode, run::Failure> {
-    Err(run::input(
-        "this mirage was built without the editor (cargo feature `edit`); rebuild with default features",
-    ))
+    Warp(cmd::warp::WarpArgs),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Solve(args) => run::solve(args),
-        Command::Trace(args) => run::trace(args),
-        Command::Render(args) => render_cmd::render(args),
-        Command::Demo { out, width, height } => {
-            render_cmd::demo(render_cmd::DemoArgs { out, width, height })
-        }
-        Command::Warp { plate, stmap, out } => render_cmd::warp(&plate, &stmap, &out),
-        Command::Export { scene, out } => render_cmd::export(&scene, &out),
-        Command::Edit { scene } => edit(scene),
+    let result = match Cli::parse().command {
+        Command::Solve(args) => cmd::solve::run(args),
+        Command::Trace(args) => cmd::trace::run(args),
+        Command::Render(args) => cmd::render::run(args),
+        Command::Edit(args) => cmd::edit::run(args),
+        Command::Demo(args) => cmd::demo::run(args),
+        Command::Export(args) => cmd::export::run(args),
+        Command::Warp(args) => cmd::warp::run(args),
     };
     match result {
         Ok(code) => code,

@@ -12,9 +12,9 @@ pub enum GpuError {
     Readback(String),
     #[error("the scene's geometry or textures exceed the GPU's buffer limits")]
     WorldTooLarge,
-    /// The field is not one the shaders evaluate (see `GpuField::unsupported`).
-    #[error("{0}")]
-    Unsupported(&'static str),
+    /// A scene the GPU renderer does not draw as the CPU does ([`crate::supports`]).
+    #[error(transparent)]
+    Unsupported(#[from] crate::Unsupported),
     #[error(transparent)]
     March(#[from] crate::march::MarchError),
 }

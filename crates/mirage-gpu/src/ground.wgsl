@@ -118,22 +118,39 @@ fn value_noise(x: f32, z: f32, cell: f32, footprint: f32, seed: u32) -> f32 {
     return 0.5 + (top + (bottom - top) * fz - 0.5) * resolved;
 }
 
+// `materials::asphalt_albedo`.
+fn asphalt_albedo(x: f32, z: f32, footprint: f32) -> vec3<f32> {
+    let stones = 0.7 + 0.6 * value_noise(x, z, AGGREGATE_M, footprint, 1u);
+    let wear = 0.85 + 0.3 * value_noise(x, z, WEAR_M, footprint, 2u);
+    return ASPHALT * stones * wear;
+}
+
+// `materials::sand_albedo`.
+fn sand_albedo(x: f32, z: f32, footprint: f32) -> vec3<f32> {
+    let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3u);
+    let ripple = sin(2.0 * PI * z / RIPPLE_M + wander);
+    let fade = detail(RIPPLE_M, footprint);
+    let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4u);
+    return SAND * (1.0 + 0.08 * ripple * fade) * grain;
+}
+
+// `materials::grass_albedo`.
+fn grass_albedo(x: f32, z: f32, footprint: f32) -> vec3<f32> {
+    let dry = DRY_SHARE * value_noise(x, z, CLUMP_M, footprint, 5u);
+    let blades = 0.6 + 0.8 * value_noise(x, z, BLADE_M, footprint, 6u);
+    return mix(GRASS, DRY_GRASS, dry) * blades;
+}
+
 // `materials::road_albedo`.
 fn road_albedo(x: f32, z: f32, footprint: f32) -> vec3<f32> {
     let ax = abs(x);
     if ax < 0.08 && z - 12.0 * floor(z / 12.0) < 4.0 {
         return PAINT;
     }
-    if ax < 3.5 {
-        let stones = 0.7 + 0.6 * value_noise(x, z, AGGREGATE_M, footprint, 1u);
-        let wear = 0.85 + 0.3 * value_noise(x, z, WEAR_M, footprint, 2u);
-        return ASPHALT * stones * wear;
+    if ax < ROAD_HALF_WIDTH_M {
+        return asphalt_albedo(x, z, footprint);
     }
-    let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3u);
-    let ripple = sin(2.0 * PI * z / RIPPLE_M + wander);
-    let fade = detail(RIPPLE_M, footprint);
-    let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4u);
-    return SAND * (1.0 + 0.08 * ripple * fade) * grain;
+    return sand_albedo(x, z, footprint);
 }
 
 // `materials::sheen`: a level GGX asphalt's share of the sun toward the viewer.
@@ -217,14 +234,28 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     return mirror + glint;
 }
 
+// A lit ground colour `c` with the asphalt's sheen of the analytic sun where `asphalt`
+// (`World::ground_color`; a map's sun is in its light).
+fn with_sheen(c: vec3<f32>, incoming: vec3<f32>, asphalt: bool) -> vec3<f32> {
+    if !asphalt || straight.environment == 1u {
+        return c;
+    }
+    return c + straight.sky.sun_mean.xyz * sheen(incoming, straight.sky.light_direction);
+}
+
 fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
     switch straight.ground {
         case GROUND_ROAD: {
-            let c = lit(road_albedo(p.x, p.z, footprint), vec3<f32>(0.0, 1.0, 0.0));
-            if abs(p.x) >= 3.5 || straight.environment == 1u {
-                return c;
-            }
-            return c + straight.sky.sun_mean.xyz * sheen(incoming, straight.sky.light_direction);
+            return with_sheen(lit(road_albedo(p.x, p.z, footprint), vec3<f32>(0.0, 1.0, 0.0)), incoming, abs(p.x) < ROAD_HALF_WIDTH_M);
+        }
+        case GROUND_ASPHALT: {
+            return with_sheen(lit(straight.plain_color * asphalt_albedo(p.x, p.z, footprint), vec3<f32>(0.0, 1.0, 0.0)), incoming, true);
+        }
+        case GROUND_SAND: {
+            return lit(straight.plain_color * sand_albedo(p.x, p.z, footprint), vec3<f32>(0.0, 1.0, 0.0));
+        }
+        case GROUND_GRASS: {
+            return lit(straight.plain_color * grass_albedo(p.x, p.z, footprint), vec3<f32>(0.0, 1.0, 0.0));
         }
         case GROUND_WATER: {
             return water(p, incoming, footprint);

@@ -7,7 +7,8 @@
 //! - [`blocks`]: the uniform blocks as `#[repr(C)]` structs, checked against the WGSL layout.
 //! - [`straight`]: [`straight::Raster`] draws a [`straight::GpuWorld`] into colour and depth.
 //! - [`march`]: [`march::March`] bends each pixel's ray through a [`march::GpuField`] over it.
-//! - [`render`]: [`render::GpuRenderer`], whole frames read back as the renderer's `Frame`.
+//! - [`render`]: [`render::GpuRenderer`], whole frames read back as the renderer's `Frame`,
+//!   and [`supports`], what it draws as the CPU does.
 //! - [`probe`]: the shaders' `n`, `∇n` and RK4 step at chosen points, and their shading
 //!   (sky, light, haze, ground, view transform), for checking them against the CPU's.
 //! - [`device`]: a windowless [`device::Gpu`] and reading results back.
@@ -33,7 +34,7 @@ pub mod wgsl;
 
 pub use device::{Gpu, GpuError};
 pub use march::{GpuField, Job, March, MarchError};
-pub use render::GpuRenderer;
+pub use render::{GpuRenderer, Unsupported, supports};
 pub use straight::{GpuWorld, Raster, StraightView};
 
 #[cfg(test)]

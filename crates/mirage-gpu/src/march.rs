@@ -55,13 +55,11 @@ impl GpuField {
     }
 
     /// Why the shader does not have `field`, if it does not.
-    pub fn unsupported(field: &IndexField) -> Option<&'static str> {
+    pub fn unsupported(field: &IndexField) -> Option<crate::Unsupported> {
         if matches!(field.model, Model::Layered(_)) && field.earth != Earth::Flat {
-            Some("layers over a sphere are traced on the CPU only (the shader has flat interfaces)")
+            Some(crate::Unsupported::LayersOverSphere)
         } else if matches!(field.model, Model::Layered(_)) && !field.bumps.is_empty() {
-            Some(
-                "layers combined with bumps are traced on the CPU only (Snell's law ignores the bumps)",
-            )
+            Some(crate::Unsupported::LayersWithBumps)
         } else {
             None
         }

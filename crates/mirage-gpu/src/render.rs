@@ -18,6 +18,40 @@ use mirage_render::mesh::srgb_to_linear;
 use mirage_render::render::{Aovs, Frame};
 use mirage_render::world::World;
 
+/// What the GPU renderer does not draw as the CPU renderer does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Unsupported {
+    #[error("a plate is projected onto its proxy by the CPU renderer only")]
+    Plate,
+    /// The GPU draws the mean field: a caller that wants it says so by rendering
+    /// `field.mean()`.
+    #[error(
+        "the GPU draws the mean field; the shimmer of [atmosphere.turbulence] is drawn by the CPU renderer only"
+    )]
+    Shimmer,
+    #[error("layers over a sphere are traced on the CPU only (the shader has flat interfaces)")]
+    LayersOverSphere,
+    #[error(
+        "layers combined with bumps are traced on the CPU only (Snell's law ignores the bumps)"
+    )]
+    LayersWithBumps,
+}
+
+/// Whether the GPU renderer draws `scene` as the CPU renderer does: the one answer the CLI,
+/// the editor and [`GpuRenderer::render`] go by.
+pub fn supports(scene: &Scene) -> Result<(), Unsupported> {
+    if scene.plate.is_some() {
+        return Err(Unsupported::Plate);
+    }
+    if let Some(why) = GpuField::unsupported(&scene.field) {
+        return Err(why);
+    }
+    if scene.field.turbulence.is_some() {
+        return Err(Unsupported::Shimmer);
+    }
+    Ok(())
+}
+
 /// The passes and the world on one GPU.
 pub struct GpuRenderer {
     gpu: Gpu,
@@ -38,7 +72,8 @@ impl GpuRenderer {
         })
     }
 
-    /// The scene's field seen through `camera` (straight rays: through `n ≡ 1`).
+    /// The scene's field seen through `camera` (straight rays: through `n ≡ 1`); a scene it
+    /// does not [support](supports) is refused.
     pub fn render(
         &mut self,
         scene: &Scene,
@@ -47,16 +82,14 @@ impl GpuRenderer {
         aovs: Aovs,
     ) -> Result<Frame, GpuError> {
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
-        if let Some(why) = GpuField::unsupported(&scene.field) {
-            return Err(GpuError::Unsupported(why));
-        }
+        supports(scene)?;
         let field = if straight {
             let vacuum = IndexField::new(Model::Logistic);
             GpuField::new(&vacuum, &vec![0.0; vacuum.model_param_count()])
         } else {
             GpuField::new(&scene.field, &scene.params)
         }
-        .ok_or(GpuError::Unsupported("no GPU form of this field"))?;
+        .ok_or(GpuError::Unsupported(Unsupported::LayersOverSphere))?;
         let (ground, s_max_m) = (scene.settings.ground, scene.settings.s_max_m);
         let view = self.raster.draw(
             device,

@@ -324,10 +324,11 @@ impl Raster {
         let s_max_m = settings.s_max_m;
         let (ground, plain_color) = match (settings.ground, world.ground) {
             (false, _) => (GroundCode::None, [0.0; 3]),
-            (true, None) => (GroundCode::Plain, [0.3; 3]),
+            (true, None) => (GroundCode::Plain, mirage_render::world::BARE_GROUND_ALBEDO),
             (true, Some(Ground::Plain(c))) => (GroundCode::Plain, c),
             (true, Some(Ground::Road)) => (GroundCode::Road, [0.0; 3]),
             (true, Some(Ground::Water)) => (GroundCode::Water, [0.0; 3]),
+            (true, Some(Ground::Patterned(p, tint))) => (GroundCode::of_pattern(p), tint),
         };
         let block = StraightBlock {
             camera: CameraBlock::new(camera, s_max_m),

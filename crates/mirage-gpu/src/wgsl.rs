@@ -66,15 +66,32 @@ pub enum GroundCode {
     Plain = 1,
     Road = 2,
     Water = 3,
+    /// The patterns over the whole plane, tinted by `plain_color`.
+    Asphalt = 4,
+    Sand = 5,
+    Grass = 6,
 }
 
 impl GroundCode {
-    const ALL: [(GroundCode, &'static str); 4] = [
+    const ALL: [(GroundCode, &'static str); 7] = [
         (GroundCode::None, "GROUND_NONE"),
         (GroundCode::Plain, "GROUND_PLAIN"),
         (GroundCode::Road, "GROUND_ROAD"),
         (GroundCode::Water, "GROUND_WATER"),
+        (GroundCode::Asphalt, "GROUND_ASPHALT"),
+        (GroundCode::Sand, "GROUND_SAND"),
+        (GroundCode::Grass, "GROUND_GRASS"),
     ];
+
+    /// The code of a ground pattern.
+    pub fn of_pattern(p: mirage_render::materials::Pattern) -> GroundCode {
+        use mirage_render::materials::Pattern;
+        match p {
+            Pattern::Asphalt => GroundCode::Asphalt,
+            Pattern::Sand => GroundCode::Sand,
+            Pattern::Grass => GroundCode::Grass,
+        }
+    }
 }
 
 /// The view transform as `Sky.view` holds it.
@@ -175,6 +192,13 @@ pub fn prelude() -> String {
         ("RIPPLE_M", mirage_render::materials::RIPPLE_M),
         ("ASPHALT_ALPHA", mirage_render::materials::ASPHALT_ALPHA),
         ("ASPHALT_F0", mirage_render::materials::ASPHALT_F0),
+        (
+            "ROAD_HALF_WIDTH_M",
+            mirage_render::materials::ROAD_HALF_WIDTH_M,
+        ),
+        ("BLADE_M", mirage_render::materials::BLADE_M),
+        ("CLUMP_M", mirage_render::materials::CLUMP_M),
+        ("DRY_SHARE", mirage_render::materials::DRY_SHARE as f64),
     ] {
         line(format_args!("const {name}: f32 = {};", float(value)));
     }
@@ -183,6 +207,8 @@ pub fn prelude() -> String {
         ("ASPHALT", mirage_render::materials::ASPHALT),
         ("PAINT", mirage_render::materials::PAINT),
         ("SAND", mirage_render::materials::SAND),
+        ("GRASS", mirage_render::materials::GRASS),
+        ("DRY_GRASS", mirage_render::materials::DRY_GRASS),
     ] {
         let [r, g, b] = rgb.map(|c| float(c as f64));
         line(format_args!(

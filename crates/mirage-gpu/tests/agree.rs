@@ -799,9 +799,29 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
         })
         .collect();
     let f3 = |v: &nalgebra::Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
-    for name in ["road", "sea", "sunset"] {
+    use mirage_render::materials::Pattern;
+    // The demos' grounds, and the road's world over each `[render] ground_material` pattern,
+    // tinted.
+    let cases = [
+        ("road", None),
+        ("sea", None),
+        ("sunset", None),
+        ("road", Some(Ground::Patterned(Pattern::Asphalt, [1.0; 3]))),
+        (
+            "road",
+            Some(Ground::Patterned(Pattern::Sand, [0.9, 1.1, 1.3])),
+        ),
+        (
+            "road",
+            Some(Ground::Patterned(Pattern::Grass, [1.2, 0.8, 1.0])),
+        ),
+    ];
+    for (name, over) in cases {
         let scene = solved(name);
-        let w = world(&scene).unwrap();
+        let mut w = world(&scene).unwrap();
+        if over.is_some() {
+            w.ground = over;
+        }
         let k = w.exposure;
         let exposed = |c: [f32; 3]| c.map(|v| v * k);
         let view = gpu_straight(&gpu, &w, &scene, &scene.camera);
@@ -849,7 +869,7 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
                 0.0,
                 Seen::ALL,
             )));
-            // The sea mirrors the half-float sky; the road's noise hashes are exact, its
+            // The sea mirrors the half-float sky; the patterns' noise hashes are exact, their
             // cells' fractions and the sheen's GGX single precision.
             bounds.push(("ground", if ground == Ground::Water { 5e-3 } else { 5e-4 }));
             let c = [
@@ -873,10 +893,12 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
             e.0 = e.0.max(r);
         }
         for (kind, (r, bound)) in &worst {
-            eprintln!("{name}: {kind} worst relative difference {r:.2e} (bound {bound:.0e})");
+            eprintln!(
+                "{name} {over:?}: {kind} worst relative difference {r:.2e} (bound {bound:.0e})"
+            );
             assert!(
                 r < &(*bound as f32),
-                "{name}: {kind}: {r:.2e} over {bound:.0e}"
+                "{name} {over:?}: {kind}: {r:.2e} over {bound:.0e}"
             );
         }
     }

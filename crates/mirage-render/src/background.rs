@@ -30,6 +30,17 @@ pub fn texel_direction(i: usize, j: usize, width: usize, height: usize) -> Vecto
     Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos())
 }
 
+/// Why an image cannot be an environment map.
+#[derive(Debug, thiserror::Error)]
+pub enum EquirectError {
+    #[error(
+        "{width}×{height} is not an equirectangular (latitude–longitude) map, whose width is twice its height"
+    )]
+    Shape { width: usize, height: usize },
+    #[error("holds {0}, not a radiance")]
+    NotRadiance(f32),
+}
+
 impl Background {
     /// The physical sky without its sun, tabulated at [`SKY_TABLE`].
     pub fn of_daylight(light: &Daylight) -> Background {
@@ -55,12 +66,13 @@ impl Background {
         image: &Rgb,
         rotate_deg: f64,
         intensity: f64,
-    ) -> Result<Background, String> {
+    ) -> Result<Background, EquirectError> {
         let (w, h) = (image.width, image.height);
         if h == 0 || w != 2 * h {
-            return Err(format!(
-                "{w}×{h} is not an equirectangular (latitude–longitude) map, whose width is twice its height"
-            ));
+            return Err(EquirectError::Shape {
+                width: w,
+                height: h,
+            });
         }
         if let Some(p) = image
             .pixels
@@ -68,7 +80,7 @@ impl Background {
             .flatten()
             .find(|v| !v.is_finite() || **v < 0.0)
         {
-            return Err(format!("holds {p}, not a radiance"));
+            return Err(EquirectError::NotRadiance(*p));
         }
         // A map turned by θ shows at longitude a what it had at a − θ.
         let shift = rotate_deg.rem_euclid(360.0) / 360.0 * w as f64;

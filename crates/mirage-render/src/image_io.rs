@@ -285,31 +285,53 @@ pub struct StMap {
     pub uv: Vec<Option<[f32; 2]>>,
 }
 
-/// Reads an STMap: an OpenEXR (`A = 0` marks undefined pixels) or a 16- or 8-bit PNG.
+/// Reads an STMap: an OpenEXR with float (half or full) `R` = u and `G` = v, `A = 0` marking
+/// undefined pixels. Anything else is refused: 8- or 16-bit images cannot hold sub-pixel
+/// positions, and a photograph read as a map warps to garbage.
 pub fn read_stmap(path: &Path) -> Result<StMap, FileError> {
-    if is_exr(path) {
-        let (w, h, px) = read_exr_rgba(path)?;
-        let uv = px
-            .into_iter()
-            .map(|p| (p[3] > 0.0 && p[0].is_finite() && p[1].is_finite()).then_some([p[0], p[1]]))
-            .collect();
-        return Ok(StMap {
-            width: w,
-            height: h,
-            uv,
-        });
+    if !is_exr(path) {
+        return Err(FileError::read(
+            path,
+            "field `--stmap`: an STMap is a float OpenEXR (R = u, G = v, A = 0 where undefined), \
+             as `mirage render --aov stmap` writes it; this is not an .exr file",
+        ));
     }
-    let img = image::open(path)
-        .map_err(|e| FileError::read(path, e))?
-        .to_rgba16();
-    let map = img
-        .pixels()
-        .map(|p| (p.0[3] > 0).then(|| [p.0[0] as f32 / 65535.0, p.0[1] as f32 / 65535.0]))
+    let meta =
+        exr::meta::MetaData::read_from_file(path, false).map_err(|e| FileError::read(path, e))?;
+    let channels = &meta
+        .headers
+        .first()
+        .ok_or_else(|| FileError::read(path, "the EXR has no layer"))?
+        .channels
+        .list;
+    for name in ["R", "G"] {
+        match channels.iter().find(|c| c.name.to_string() == name) {
+            Some(c) if c.sample_type != exr::meta::attribute::SampleType::U32 => {}
+            Some(_) => {
+                return Err(FileError::read(
+                    path,
+                    format!(
+                        "field `--stmap`: channel {name} holds integers; an STMap's R and G are floats"
+                    ),
+                ));
+            }
+            None => {
+                return Err(FileError::read(
+                    path,
+                    format!("field `--stmap`: no channel {name}; an STMap has R = u and G = v"),
+                ));
+            }
+        }
+    }
+    let (w, h, px) = read_exr_rgba(path)?;
+    let uv = px
+        .into_iter()
+        .map(|p| (p[3] > 0.0 && p[0].is_finite() && p[1].is_finite()).then_some([p[0], p[1]]))
         .collect();
     Ok(StMap {
-        width: img.width() as usize,
-        height: img.height() as usize,
-        uv: map,
+        width: w,
+        height: h,
+        uv,
     })
 }
 

@@ -84,7 +84,10 @@ pub mod scene_world {
         }
         let (mut mesh, mut ground, mut sky) = (
             Mesh::default(),
-            Some(Ground::Plain([0.35, 0.33, 0.3])),
+            Some(scene.geometry.ground.map_or(
+                Ground::Plain(crate::world::DEFAULT_GROUND_COLOR),
+                Ground::of_choice,
+            )),
             Sky::new(45.0, 135.0, 3.0),
         );
         if let Some((m, g, s)) = scene.geometry.builtin.as_deref().and_then(builtin) {
@@ -120,10 +123,10 @@ pub mod scene_world {
             Some(env) => {
                 let image = read_named(&env.path, &env.origin)?;
                 let background = Background::from_equirect(&image, env.rotate_deg, env.intensity)
-                    .map_err(|message| MeshError {
+                    .map_err(|e| MeshError {
                     origin: env.origin.clone(),
                     path: env.path.clone(),
-                    message,
+                    message: e.to_string(),
                 })?;
                 World::with_environment(mesh, ground, sky, background)
             }

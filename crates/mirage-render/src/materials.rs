@@ -1,5 +1,5 @@
-//! Procedural ground materials: asphalt (fine aggregate and worn patches) and desert sand
-//! (wind ripples and grain), their colours varied by value noise that fades to its mean
+//! Procedural ground materials: asphalt (fine aggregate and worn patches), desert sand (wind
+//! ripples and grain) and grass (blades, and clumps gone dry), their colours varied by value noise that fades to its mean
 //! where a pixel's footprint is wider than the noise's cells (so the far road does not
 //! alias), and asphalt's sheen: a GGX highlight of the sun at grazing angles.
 //!
@@ -18,6 +18,16 @@ pub const ASPHALT: [f32; 3] = [0.045, 0.045, 0.05];
 pub const PAINT: [f32; 3] = [0.75, 0.72, 0.6];
 /// Desert sand.
 pub const SAND: [f32; 3] = [0.55, 0.42, 0.28];
+/// Green grass, and the dry grass its clumps fade toward.
+pub const GRASS: [f32; 3] = [0.07, 0.13, 0.035];
+pub const DRY_GRASS: [f32; 3] = [0.2, 0.17, 0.08];
+/// How far the clumps go toward dry grass, at most.
+pub const DRY_SHARE: f32 = 0.3;
+/// Half the road's width: a 7 m carriageway, m.
+pub const ROAD_HALF_WIDTH_M: f64 = 3.5;
+/// Cell sizes of the grass's blades and clumps, m.
+pub const BLADE_M: f64 = 0.015;
+pub const CLUMP_M: f64 = 1.6;
 /// Cell sizes of the asphalt's aggregate and wear, and of the sand's grain, m.
 pub const AGGREGATE_M: f64 = 0.02;
 pub const WEAR_M: f64 = 0.8;
@@ -76,24 +86,71 @@ pub fn value_noise(x: f64, z: f64, cell: f64, footprint: f64, seed: u32) -> f32 
     0.5 + (top + (bottom - top) * fz - 0.5) * detail
 }
 
+/// A ground pattern that covers the whole plane.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pattern {
+    Asphalt,
+    Sand,
+    Grass,
+}
+
+impl Pattern {
+    /// The albedo at `(x, z)` for a pixel footprint of `footprint` metres.
+    pub fn albedo(self, x: f64, z: f64, footprint: f64) -> [f32; 3] {
+        match self {
+            Pattern::Asphalt => asphalt_albedo(x, z, footprint),
+            Pattern::Sand => sand_albedo(x, z, footprint),
+            Pattern::Grass => grass_albedo(x, z, footprint),
+        }
+    }
+
+    /// The pattern's mean albedo (its noise averages ½).
+    pub fn mean(self) -> [f32; 3] {
+        match self {
+            Pattern::Asphalt => ASPHALT,
+            Pattern::Sand => SAND,
+            Pattern::Grass => {
+                let dry = 0.5 * DRY_SHARE;
+                [0, 1, 2].map(|k| GRASS[k] * (1.0 - dry) + DRY_GRASS[k] * dry)
+            }
+        }
+    }
+}
+
+/// Asphalt: aggregate stones and worn patches.
+pub fn asphalt_albedo(x: f64, z: f64, footprint: f64) -> [f32; 3] {
+    let stones = 0.7 + 0.6 * value_noise(x, z, AGGREGATE_M, footprint, 1);
+    let wear = 0.85 + 0.3 * value_noise(x, z, WEAR_M, footprint, 2);
+    ASPHALT.map(|c| c * stones * wear)
+}
+
+/// Sand: ripples across the wind (along x), their crests wandering with the noise, and grain.
+pub fn sand_albedo(x: f64, z: f64, footprint: f64) -> [f32; 3] {
+    let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3) as f64;
+    let ripple = (std::f64::consts::TAU * z / RIPPLE_M + wander).sin();
+    let fade = detail(RIPPLE_M, footprint);
+    let ripples = 1.0 + (0.08 * ripple * fade) as f32;
+    let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4);
+    SAND.map(|c| c * ripples * grain)
+}
+
+/// Grass: blades of varied brightness, and clumps a metre or two across gone part dry.
+pub fn grass_albedo(x: f64, z: f64, footprint: f64) -> [f32; 3] {
+    let dry = DRY_SHARE * value_noise(x, z, CLUMP_M, footprint, 5);
+    let blades = 0.6 + 0.8 * value_noise(x, z, BLADE_M, footprint, 6);
+    [0, 1, 2].map(|k| (GRASS[k] * (1.0 - dry) + DRY_GRASS[k] * dry) * blades)
+}
+
 /// The road's albedo at `(x, z)`: a 7 m carriageway of asphalt with a dashed centre line,
 /// sand beyond.
 pub fn road_albedo(x: f64, z: f64, footprint: f64) -> [f32; 3] {
     let ax = x.abs();
     if ax < 0.08 && z.rem_euclid(12.0) < 4.0 {
         PAINT
-    } else if ax < 3.5 {
-        let stones = 0.7 + 0.6 * value_noise(x, z, AGGREGATE_M, footprint, 1);
-        let wear = 0.85 + 0.3 * value_noise(x, z, WEAR_M, footprint, 2);
-        ASPHALT.map(|c| c * stones * wear)
+    } else if ax < ROAD_HALF_WIDTH_M {
+        asphalt_albedo(x, z, footprint)
     } else {
-        // Ripples across the wind (along x), their crests wandering with the noise.
-        let wander = 3.0 * value_noise(x, z, 0.5, footprint, 3) as f64;
-        let ripple = (std::f64::consts::TAU * z / RIPPLE_M + wander).sin();
-        let fade = detail(RIPPLE_M, footprint);
-        let ripples = 1.0 + (0.08 * ripple * fade) as f32;
-        let grain = 0.85 + 0.3 * value_noise(x, z, GRAIN_M, footprint, 4);
-        SAND.map(|c| c * ripples * grain)
+        sand_albedo(x, z, footprint)
     }
 }
 
@@ -142,6 +199,37 @@ mod tests {
         assert_eq!(value_noise(1.234, 5.678, 0.02, 0.05, 1), 0.5);
         // Seeds differ.
         assert_ne!(lattice_hash(3, 4, 1), lattice_hash(3, 4, 2));
+    }
+
+    #[test]
+    fn each_pattern_averages_its_mean_near_and_is_its_mean_far() {
+        for p in [Pattern::Asphalt, Pattern::Sand, Pattern::Grass] {
+            let mean = p.mean();
+            let far = p.albedo(3.7, -11.2, 100.0);
+            assert!((0..3).all(|k| (far[k] - mean[k]).abs() < 1e-6), "{p:?}");
+            // Near, over 40 000 points of a 40 m square: the pattern varies and averages
+            // its mean.
+            let n = 200;
+            let mut sum = [0.0f64; 3];
+            let mut values = std::collections::BTreeSet::new();
+            for i in 0..n {
+                for j in 0..n {
+                    let a = p.albedo(0.2011 * i as f64, 0.1987 * j as f64, 1e-4);
+                    (0..3).for_each(|k| sum[k] += a[k] as f64 / (n * n) as f64);
+                    values.insert(a[1].to_bits());
+                }
+            }
+            assert!(values.len() > 1000, "{p:?} varies");
+            for k in 0..3 {
+                let rel = (sum[k] / mean[k] as f64 - 1.0).abs();
+                assert!(
+                    rel < 0.03,
+                    "{p:?} channel {k}: mean {} vs {}",
+                    sum[k],
+                    mean[k]
+                );
+            }
+        }
     }
 
     #[test]

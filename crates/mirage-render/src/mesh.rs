@@ -117,6 +117,35 @@ pub struct MeshError {
     pub message: String,
 }
 
+/// Why a mesh file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file cannot be opened: its absolute path (relative paths are resolved against the
+    /// scene file's folder) and the system's reason.
+    #[error("cannot open {}: {reason}", resolved.display())]
+    Open {
+        resolved: std::path::PathBuf,
+        reason: std::io::Error,
+    },
+    #[error("unsupported mesh format; use .gltf, .glb or .obj")]
+    Format,
+    /// A `.glb` without the binary glTF header, or a `.gltf` that is not JSON.
+    #[error("not a glTF 2.0 {0}")]
+    NotGltf(&'static str),
+    /// A glTF file that is one but does not decode.
+    #[error("glTF 2.0: {0}")]
+    Gltf(String),
+    /// A line of an OBJ file that is not what its keyword needs.
+    #[error("line {line}: {message}")]
+    ObjLine { line: usize, message: String },
+    #[error("OBJ: {0}")]
+    Obj(String),
+    #[error("the file holds no triangles")]
+    Empty,
+    #[error("a vertex is not finite")]
+    NotFinite,
+}
+
 impl Mesh {
     /// Appends `other`, keeping its materials.
     pub fn append(&mut self, other: Mesh) {
@@ -182,27 +211,45 @@ impl Mesh {
 
     /// Loads the mesh a scene names, by extension: `.gltf`/`.glb` or `.obj`.
     pub fn load(r: &MeshRef) -> Result<Mesh, MeshError> {
-        let err = |message: String| MeshError {
-            origin: r.origin.clone(),
-            path: r.path.clone(),
-            message,
-        };
-        let ext = r
-            .path
+        Mesh::read(&r.path)
+            .map(|m| m.transformed(r))
+            .map_err(|e| MeshError {
+                origin: r.origin.clone(),
+                path: r.path.clone(),
+                message: e.to_string(),
+            })
+    }
+
+    /// Reads a mesh file by its extension: `.gltf`/`.glb` or `.obj`.
+    pub fn read(path: &Path) -> Result<Mesh, LoadError> {
+        let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("gltf" | "glb" | "obj")) {
+            return Err(LoadError::Format);
+        }
+        let bytes = std::fs::read(path).map_err(|reason| LoadError::Open {
+            resolved: std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()),
+            reason,
+        })?;
         let mesh = match ext.as_deref() {
-            Some("gltf" | "glb") => load_gltf(&r.path).map_err(err)?,
-            Some("obj") => load_obj(&r.path).map_err(err)?,
-            _ => {
-                return Err(err(
-                    "unsupported mesh format; use .gltf, .glb or .obj".into()
+            Some("glb") if !bytes.starts_with(b"glTF") => {
+                return Err(LoadError::NotGltf(
+                    "binary file: a .glb begins with the bytes `glTF`",
                 ));
             }
+            Some("gltf") if bytes.trim_ascii_start().first() != Some(&b'{') => {
+                return Err(LoadError::NotGltf("JSON file: a .gltf is a JSON object"));
+            }
+            Some("obj") => {
+                check_obj(&String::from_utf8_lossy(&bytes))?;
+                load_obj(path)?
+            }
+            _ => load_gltf(path)?,
         };
         if mesh.triangles.is_empty() {
-            return Err(err("the file holds no triangles".into()));
+            return Err(LoadError::Empty);
         }
         if mesh
             .triangles
@@ -211,14 +258,14 @@ impl Mesh {
             .flatten()
             .any(|c| !c.is_finite())
         {
-            return Err(err("a vertex is not finite".into()));
+            return Err(LoadError::NotFinite);
         }
-        Ok(mesh.transformed(r))
+        Ok(mesh)
     }
 }
 
-fn load_gltf(path: &Path) -> Result<Mesh, String> {
-    let (doc, buffers, images) = gltf::import(path).map_err(|e| e.to_string())?;
+fn load_gltf(path: &Path) -> Result<Mesh, LoadError> {
+    let (doc, buffers, images) = gltf::import(path).map_err(|e| LoadError::Gltf(e.to_string()))?;
     let mut mesh = Mesh::default();
     for m in doc.materials() {
         let pbr = m.pbr_metallic_roughness();
@@ -261,7 +308,7 @@ fn load_gltf(path: &Path) -> Result<Mesh, String> {
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let positions: Vec<[f32; 3]> = reader
                 .read_positions()
-                .ok_or("a primitive has no positions")?
+                .ok_or_else(|| LoadError::Gltf("a primitive has no positions".into()))?
                 .map(|p| world.transform_point3(p.into()).into())
                 .collect();
             let uvs: Option<Vec<[f32; 2]>> =
@@ -279,7 +326,7 @@ fn load_gltf(path: &Path) -> Result<Mesh, String> {
                     positions
                         .get(t[k] as usize)
                         .copied()
-                        .ok_or_else(|| format!("index {} is out of range", t[k]))
+                        .ok_or_else(|| LoadError::Gltf(format!("index {} is out of range", t[k])))
                 };
                 mesh.triangles.push([v(0)?, v(1)?, v(2)?]);
                 mesh.uvs.push(uvs.as_ref().and_then(|uv| {
@@ -296,13 +343,85 @@ fn load_gltf(path: &Path) -> Result<Mesh, String> {
     Ok(mesh)
 }
 
-fn load_obj(path: &Path) -> Result<Mesh, String> {
+/// Checks what tobj passes over or reports without a line: every `v`, `vt` and `vn` has its
+/// numbers, and every face at least three corners whose indices name vertices already given
+/// (OBJ indices count from 1; negative ones back from the last).
+fn check_obj(text: &str) -> Result<(), LoadError> {
+    let (mut v, mut vt, mut vn) = (0usize, 0usize, 0usize);
+    for (i, line) in text.lines().enumerate() {
+        let fail = |message: String| LoadError::ObjLine {
+            line: i + 1,
+            message,
+        };
+        let mut words = line.split_whitespace();
+        let Some(key) = words.next() else { continue };
+        let rest: Vec<&str> = words.collect();
+        let numbers = |need: usize, what: &str| {
+            let ok = rest.len() >= need
+                && rest[..need]
+                    .iter()
+                    .all(|w| w.parse::<f64>().is_ok_and(f64::is_finite));
+            if ok {
+                Ok(())
+            } else {
+                Err(fail(format!(
+                    "`{key}` needs {need} finite numbers ({what}), found `{}`",
+                    rest.join(" ")
+                )))
+            }
+        };
+        match key {
+            "v" => {
+                numbers(3, "x y z")?;
+                v += 1;
+            }
+            "vt" => {
+                numbers(1, "u [v]")?;
+                vt += 1;
+            }
+            "vn" => {
+                numbers(3, "x y z")?;
+                vn += 1;
+            }
+            "f" => {
+                if rest.len() < 3 {
+                    return Err(fail(format!(
+                        "a face needs at least 3 corners, found {}",
+                        rest.len()
+                    )));
+                }
+                for corner in &rest {
+                    let kinds = [(v, "vertex"), (vt, "texture coordinate"), (vn, "normal")];
+                    for (k, (index, (count, what))) in corner.split('/').zip(kinds).enumerate() {
+                        if index.is_empty() && k > 0 {
+                            continue;
+                        }
+                        let n: i64 = index.parse().map_err(|_| {
+                            fail(format!("face corner `{corner}`: `{index}` is not an index"))
+                        })?;
+                        let resolved = if n < 0 { count as i64 + n + 1 } else { n };
+                        if n == 0 || resolved < 1 || resolved > count as i64 {
+                            return Err(fail(format!(
+                                "face corner `{corner}`: {what} {n} does not exist ({count} given above)"
+                            )));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, materials) = tobj::load_obj(path, &options).map_err(|e| e.to_string())?;
+    let (models, materials) =
+        tobj::load_obj(path, &options).map_err(|e| LoadError::Obj(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut mesh = Mesh::default();
     for m in materials.unwrap_or_default() {
@@ -332,7 +451,7 @@ fn load_obj(path: &Path) -> Result<Mesh, String> {
         let material = m.material_id.map_or(default_material, |i| i as u32);
         for t in m.indices.chunks_exact(3) {
             if t.iter().any(|&i| i as usize * 3 + 2 >= m.positions.len()) {
-                return Err("a face index is out of range".into());
+                return Err(LoadError::Obj("a face index is out of range".into()));
             }
             mesh.triangles.push([p(t[0]), p(t[1]), p(t[2])]);
             // OBJ texture coordinates start at the bottom; flip to the top-left origin.

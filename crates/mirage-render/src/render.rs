@@ -878,7 +878,10 @@ impl<'a> Renderer<'a> {
                 incoming,
                 length_m,
             } => {
-                let ground = self.world.ground.unwrap_or(Ground::Plain([0.3, 0.3, 0.3]));
+                let ground = self
+                    .world
+                    .ground
+                    .unwrap_or(Ground::Plain(crate::world::BARE_GROUND_ALBEDO));
                 // A pixel's footprint on the ground, drawn out along the view at grazing.
                 let footprint =
                     length_m / self.camera.focal_px() / (-incoming.y).max(MIN_GRAZING_SIN);

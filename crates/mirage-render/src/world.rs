@@ -25,10 +25,13 @@ use std::time::Duration;
 pub enum Ground {
     /// Uniform diffuse colour (linear RGB).
     Plain([f32; 3]),
-    /// Desert sand with an asphalt road along `z` (half-width 3.5 m) and a dashed centre line.
+    /// Desert sand with an asphalt road along `z` (half-width
+    /// [`materials::ROAD_HALF_WIDTH_M`]) and a dashed centre line.
     Road,
     /// Calm water: its colour mixed with the reflected sky by Fresnel's law.
     Water,
+    /// One pattern over the whole plane, its albedo scaled per channel by the tint.
+    Patterned(materials::Pattern, [f32; 3]),
 }
 
 impl Ground {
@@ -38,9 +41,39 @@ impl Ground {
             Ground::Plain(c) => c,
             Ground::Road => materials::SAND,
             Ground::Water => [0.06; 3],
+            Ground::Patterned(p, tint) => {
+                let mean = p.mean();
+                [0, 1, 2].map(|k| mean[k] * tint[k])
+            }
+        }
+    }
+
+    /// The ground a scene's `[render] ground_material` and `ground_color` ask for.
+    pub fn of_choice(choice: mirage_core::scene::GroundChoice) -> Ground {
+        use materials::Pattern;
+        use mirage_core::scene::GroundMaterial as M;
+        let color = choice.color.map(|c| c.map(|x| x as f32));
+        let patterned = |p: Pattern| {
+            let mean = p.mean();
+            let tint = color.map_or([1.0; 3], |c| [0, 1, 2].map(|k| c[k] / mean[k]));
+            Ground::Patterned(p, tint)
+        };
+        match choice.material {
+            M::Plain => Ground::Plain(color.unwrap_or(DEFAULT_GROUND_COLOR)),
+            M::Asphalt => patterned(Pattern::Asphalt),
+            M::Sand => patterned(Pattern::Sand),
+            M::Grass => patterned(Pattern::Grass),
+            M::Water => Ground::Water,
         }
     }
 }
+
+/// The albedo of a ground plane a world was built without (the rays meet `y = 0` all the
+/// same): mid grey.
+pub const BARE_GROUND_ALBEDO: [f32; 3] = [0.3; 3];
+
+/// The ground of a scene that names none: grey-brown earth.
+pub const DEFAULT_GROUND_COLOR: [f32; 3] = [0.35, 0.33, 0.3];
 
 /// How much of the sun's disk and of the sky's light a point sees (shadows and occlusion),
 /// each in `[0, 1]`.
@@ -554,10 +587,22 @@ impl World {
         let up = Vector3::y();
         match ground {
             Ground::Plain(c) => self.lit_seeing(c, &up, seen.sun, seen.sky),
-            Ground::Road => {
-                let c = materials::road_albedo(point.x, point.z, footprint_m);
+            Ground::Road | Ground::Patterned(..) => {
+                let (c, asphalt) = match ground {
+                    Ground::Patterned(p, tint) => {
+                        let a = p.albedo(point.x, point.z, footprint_m);
+                        (
+                            [0, 1, 2].map(|k| a[k] * tint[k]),
+                            p == materials::Pattern::Asphalt,
+                        )
+                    }
+                    _ => (
+                        materials::road_albedo(point.x, point.z, footprint_m),
+                        point.x.abs() < materials::ROAD_HALF_WIDTH_M,
+                    ),
+                };
                 let lit = self.lit_seeing(c, &up, seen.sun, seen.sky);
-                if point.x.abs() >= 3.5 || self.environment {
+                if !asphalt || self.environment {
                     return lit;
                 }
                 // The asphalt's sheen of the analytic sun (a map's sun is in its light).

@@ -1053,3 +1053,138 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
         );
     }
 }
+
+/// A scene without built-in geometry whose `[render]` ends with `render_keys`, looking down at
+/// the ground with the sun behind the camera, as a small straight frame.
+fn ground_frame(render_keys: &str) -> (World, Frame) {
+    let text = format!(
+        "[camera]\nposition = [0.0, 1.7, 0.0]\nlook_at = [0.0, 0.0, 8.0]\nfov_y_deg = 20.0\nwidth = 48\nheight = 32\n\
+         [atmosphere]\nmodel = \"logistic\"\n[render]\nsun_elevation_deg = 40.0\nsun_azimuth_deg = 180.0\nexposure_ev = 14.0\n{render_keys}"
+    );
+    let scene = Scene::parse(&text, "ground.toml", Path::new(".")).unwrap();
+    let world = world(&scene).unwrap();
+    let frame = render(&world, &scene, scene.camera, true, Aovs::default());
+    (world, frame)
+}
+
+fn mean_rgb(frame: &Frame) -> [f64; 3] {
+    let n = frame.color.len() as f64;
+    [0, 1, 2].map(|k| frame.color.iter().map(|c| c[k] as f64).sum::<f64>() / n)
+}
+
+#[test]
+fn ground_materials_have_their_colour_and_a_tint_keeps_the_pattern() {
+    use mirage_render::materials::Pattern;
+    use mirage_render::world::Ground;
+    let (w, grass) = ground_frame("ground_material = \"grass\"\n");
+    assert!(matches!(
+        w.ground,
+        Some(Ground::Patterned(Pattern::Grass, _))
+    ));
+    let g = mean_rgb(&grass);
+    assert!(
+        g[1] > 1.3 * g[0] && g[1] > 2.0 * g[2],
+        "grass is green: {g:?}"
+    );
+    let (_, sand) = ground_frame("ground_material = \"sand\"\n");
+    let s = mean_rgb(&sand);
+    assert!(s[0] > s[1] && s[1] > s[2], "sand is warm: {s:?}");
+    // A tint scales the pattern to the asked mean colour: under the same light and exposure
+    // the frame's colours follow the ratios of the asked albedo to the pattern's own (but
+    // for the little the ground's albedo adds to the sky's light).
+    let (w, tinted) = ground_frame("ground_material = \"sand\"\nground_color = [0.3, 0.3, 0.3]\n");
+    let mean = w.ground.unwrap().mean_albedo();
+    assert!(mean.iter().all(|&c| (c - 0.3).abs() < 1e-6), "{mean:?}");
+    let t = mean_rgb(&tinted);
+    let own = Pattern::Sand.mean();
+    for k in 0..3 {
+        let expected = s[k] * 0.3 / own[k] as f64;
+        assert!(
+            (t[k] / expected - 1.0).abs() < 0.05,
+            "channel {k}: {} vs {expected}",
+            t[k]
+        );
+    }
+    // The pattern is kept: neighbouring pixels differ as the untinted sand's do.
+    let spread = |f: &Frame| {
+        let y: Vec<f32> = f.color.iter().map(|c| c[0] + c[1] + c[2]).collect();
+        let m = y.iter().sum::<f32>() / y.len() as f32;
+        (y.iter().map(|v| (v - m).powi(2)).sum::<f32>() / y.len() as f32).sqrt() / m
+    };
+    assert!(spread(&tinted) > 0.5 * spread(&sand) && spread(&sand) > 0.01);
+    // Plain takes the colour as it is, and asphalt is dark.
+    let (w, _) = ground_frame("ground_color = [0.1, 0.5, 0.2]\n");
+    assert_eq!(w.ground, Some(Ground::Plain([0.1, 0.5, 0.2])));
+    let (_, asphalt) = ground_frame("ground_material = \"asphalt\"\n");
+    let a = mean_rgb(&asphalt);
+    assert!(a[1] < 0.5 * s[1], "asphalt {a:?} against sand {s:?}");
+    let (w, _) = ground_frame("ground_material = \"water\"\n");
+    assert_eq!(w.ground, Some(Ground::Water));
+}
+
+#[test]
+fn ground_material_keys_are_refused_where_they_cannot_apply() {
+    let base = "[camera]\nposition = [0.0, 1.7, 0.0]\nlook_at = [0.0, 1.7, 8.0]\nfov_y_deg = 30.0\nwidth = 32\nheight = 18\n[atmosphere]\nmodel = \"logistic\"\n[render]\n";
+    for (keys, field, words) in [
+        (
+            "builtin = \"road\"\nground_material = \"sand\"\n",
+            "render.ground_material",
+            "built-in",
+        ),
+        (
+            "ground_material = \"gravel\"\n",
+            "render.ground_material",
+            "grass",
+        ),
+        (
+            "ground_material = \"water\"\nground_color = [0.1, 0.1, 0.1]\n",
+            "render.ground_color",
+            "water",
+        ),
+        (
+            "ground_color = [0.1, 1.5, 0.1]\n",
+            "render.ground_color",
+            "0..=1",
+        ),
+    ] {
+        let e = Scene::parse(&format!("{base}{keys}"), "g.toml", Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field) && e.contains(words), "{keys}: {e}");
+    }
+}
+
+#[test]
+fn a_mesh_without_materials_is_shaded_by_the_light_on_each_face() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("cube.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 1 2 -1\nv -1 2 -1\nv -1 0 1\nv 1 0 1\nv 1 2 1\nv -1 2 1\n\
+         f 1 2 3 4\nf 5 8 7 6\nf 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n",
+    )
+    .unwrap();
+    // Seen from above the (−x, −z) corner, with the sun high behind the camera: three faces
+    // show, lit by the sun at cosines 0.87 (top), 0.41 (−x) and 0.29 (−z).
+    let text = "[camera]\nposition = [-4.0, 4.0, -4.0]\nlook_at = [0.0, 1.0, 0.0]\nfov_y_deg = 40.0\nwidth = 64\nheight = 64\n\
+        [atmosphere]\nmodel = \"logistic\"\n[render]\nsun_elevation_deg = 60.0\nsun_azimuth_deg = 235.0\nexposure_ev = 14.0\n\
+        [[meshes]]\npath = \"cube.obj\"\n";
+    let scene = Scene::parse(text, "cube.toml", dir.path()).unwrap();
+    let world = world(&scene).unwrap();
+    let frame = render(&world, &scene, scene.camera, true, Aovs::default());
+    let lum = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    // The top face (centre top) and the two side faces (lower left and right); their
+    // brightness follows their normals' cosines to the sun, the sky's light alike on all.
+    let at = |i: usize, j: usize| {
+        assert!(
+            frame.hit_geometry[j * 64 + i],
+            "pixel ({i}, {j}) shows the cube"
+        );
+        lum(frame.color[j * 64 + i])
+    };
+    let (top, left, right) = (at(32, 22), at(24, 40), at(40, 40));
+    let (x_face, z_face) = (left.max(right), left.min(right));
+    assert!(
+        top > 1.3 * x_face && x_face > 1.1 * z_face,
+        "top {top}, left {left}, right {right}"
+    );
+}

@@ -1,11 +1,11 @@
 //! Cameras and what the renderer draws: `[camera]`, `[[cameras]]`, `[render]`, `[[meshes]]`
 //! and `[[camera_path]]`.
 
-use super::raw::{RawCamera, RawCameraKey, RawMesh, RawScale, RawScene, S};
+use super::raw::{RawCamera, RawCameraKey, RawMesh, RawRender, RawScale, RawScene, S};
 use super::validate::Ctx;
 use super::{
-    BUILTIN_GEOMETRY, CameraKey, EnvironmentRef, Geometry, MAX_SPP, MeshRef, NamedCamera,
-    SceneError, ViewTransform,
+    BUILTIN_GEOMETRY, CameraKey, EnvironmentRef, Geometry, GroundChoice, GroundMaterial, MAX_SPP,
+    MeshRef, NamedCamera, SceneError, ViewTransform,
 };
 use crate::camera::Camera;
 use nalgebra::Vector3;
@@ -105,6 +105,65 @@ impl Ctx<'_> {
                 format!("must be inside (0, 180) degrees, got {fov}"),
             ))
         }
+    }
+
+    /// `[render] ground_material` and `ground_color`, for scenes without built-in geometry
+    /// (whose ground is part of it).
+    fn ground_choice(
+        &self,
+        render: Option<&RawRender>,
+        builtin: bool,
+    ) -> Result<Option<GroundChoice>, SceneError> {
+        let (material, color) = match render {
+            Some(r) => (r.ground_material.as_ref(), r.ground_color.as_ref()),
+            None => (None, None),
+        };
+        if builtin {
+            let (span, field) = match (material, color) {
+                (Some(m), _) => (m.span(), "render.ground_material"),
+                (None, Some(c)) => (c.span(), "render.ground_color"),
+                (None, None) => return Ok(None),
+            };
+            return Err(self.err(
+                span,
+                field,
+                "the built-in geometry brings its own ground; leave this out or drop `builtin`"
+                    .to_string(),
+            ));
+        }
+        if material.is_none() && color.is_none() {
+            return Ok(None);
+        }
+        let material = match material {
+            Some(m) => {
+                self.pick(m, "render.ground_material", &GroundMaterial::ALL, |o| o.1)?
+                    .0
+            }
+            None => GroundMaterial::Plain,
+        };
+        let color = match color {
+            Some(c) if material == GroundMaterial::Water => {
+                return Err(self.err(
+                    c.span(),
+                    "render.ground_color",
+                    "water takes its colour from the sky it mirrors and its depth; leave this out"
+                        .to_string(),
+                ));
+            }
+            Some(c) => {
+                let rgb = *c.get_ref();
+                if !rgb.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x)) {
+                    return Err(self.err(
+                        c.span(),
+                        "render.ground_color",
+                        format!("{rgb:?} is not an albedo: each of r, g, b is in 0..=1 (linear)"),
+                    ));
+                }
+                Some(rgb)
+            }
+            None => None,
+        };
+        Ok(Some(GroundChoice { material, color }))
     }
 
     /// The renderer's part of the scene; `main` is the `[camera]` the others default to.
@@ -227,7 +286,9 @@ impl Ctx<'_> {
             })?),
             None => None,
         };
+        let ground = self.ground_choice(render, builtin.is_some())?;
         Ok(Geometry {
+            ground,
             exposure_ev,
             view_transform,
             turbidity,

@@ -19,6 +19,8 @@ mod atmosphere;
 mod geometry;
 mod plate;
 mod raw;
+#[cfg(test)]
+mod reference;
 mod save;
 mod validate;
 
@@ -132,6 +134,45 @@ pub struct Geometry {
     /// The aerosols' turbidity (`[render] turbidity`, 1.7–10: very clear to hazy); `None`:
     /// the built-in scene's or the default sky's.
     pub turbidity: Option<f64>,
+    /// The ground of a scene without built-in geometry (`[render] ground_material`, with
+    /// `ground_color`); `None`: plain grey-brown earth.
+    pub ground: Option<GroundChoice>,
+}
+
+/// What the ground plane is made of (`[render] ground_material`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GroundMaterial {
+    /// One diffuse colour, `ground_color`.
+    #[default]
+    Plain,
+    /// Asphalt: dark aggregate with wear, and the sheen of the sun at grazing.
+    Asphalt,
+    /// Desert sand with wind ripples.
+    Sand,
+    /// Grass: blades and clumps of green and dry.
+    Grass,
+    /// Water with waves, mirroring the sky (the `water_wind_*` keys set its waves).
+    Water,
+}
+
+impl GroundMaterial {
+    /// Every material with its name in scene files.
+    pub const ALL: [(GroundMaterial, &'static str); 5] = [
+        (GroundMaterial::Plain, "plain"),
+        (GroundMaterial::Asphalt, "asphalt"),
+        (GroundMaterial::Sand, "sand"),
+        (GroundMaterial::Grass, "grass"),
+        (GroundMaterial::Water, "water"),
+    ];
+}
+
+/// The ground a scene asks for: its material and a colour. For `plain` the colour is the
+/// albedo (linear RGB); for the patterned materials it is the pattern's mean albedo, so the
+/// pattern is kept and tinted; `None` keeps the material's own.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundChoice {
+    pub material: GroundMaterial,
+    pub color: Option<[f64; 3]>,
 }
 
 /// A display transform from scene-linear colour to an 8-bit picture.

@@ -46,6 +46,8 @@ pub(super) struct RawRender {
     pub(super) exposure_ev: Option<S<f64>>,
     pub(super) view_transform: Option<S<String>>,
     pub(super) turbidity: Option<S<f64>>,
+    pub(super) ground_material: Option<S<String>>,
+    pub(super) ground_color: Option<S<[f64; 3]>>,
 }
 
 #[derive(Deserialize)]

@@ -53,11 +53,12 @@ impl Editor {
             gpu.world
                 .as_ref()
                 .is_none_or(|(w, on_gpu)| !Arc::ptr_eq(w, &self.world) || on_gpu.is_some())
-        }) && mirage_gpu::GpuField::supports(&self.session.scene.field)
-            // A plate is projected onto its proxy by the CPU renderer only.
-            && self.session.scene.plate.is_none()
+        }) && match mirage_gpu::supports(&self.session.scene) {
+            Ok(()) => true,
             // The GPU draws the mean field: a playing shimmer is the CPU renderer's.
-            && !(self.playing && self.session.scene.field.turbulence.is_some())
+            Err(mirage_gpu::Unsupported::Shimmer) => !self.playing,
+            Err(_) => false,
+        }
     }
 
     /// The view by the GPU: the straight view rasterized whenever the camera (or the view's

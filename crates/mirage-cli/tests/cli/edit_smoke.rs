@@ -1,7 +1,6 @@
 //! `mirage edit` in a real window: started under Xvfb (with Mesa's software Vulkan driver),
 //! screenshotted, and checked to show a drawn editor. `scripts/test.sh` installs Xvfb, xwd,
 //! ImageMagick and Mesa.
-#![cfg(feature = "edit")]
 
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};

@@ -1,9 +1,6 @@
 //! End-to-end runs of the `mirage` binary.
-#![allow(clippy::unwrap_used)]
 
-mod common;
-
-use common::{code, examples, mirage};
+use crate::common::{code, examples, mirage};
 use serde_json::Value;
 use std::path::Path;
 use std::process::{Command, Output};

@@ -1,33 +1,32 @@
-//! `render`, `demo` and `warp`: images of scenes, the built-in demos, STMaps applied to plates.
+//! `mirage render`: the scene's view with curved (or straight) rays to PNG or EXR, with its
+//! planes, over frame ranges, on the CPU or the GPU.
 
-use crate::run::{Failure, input, load_scene, runtime, solve_scene};
+use super::{Failure, SceneArg, UNMET, input, load_scene, runtime, solve_for_output};
 use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::Camera;
-use mirage_core::scene::{MAX_SPP, Scene, ViewTransform};
-use mirage_render::image_io;
+use mirage_core::scene::{MAX_SPP, Scene};
 use mirage_render::image_io::ExrOptions;
-use mirage_render::output::{
-    FrameFiles, ImageFormat, frame_path, write_atomic, write_frame, write_image,
-};
+use mirage_render::output::{FrameFiles, ImageFormat, frame_path, write_frame};
 use mirage_render::overlay::Marker;
 use mirage_render::render::{
     Aovs, DEFAULT_SPP, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels,
 };
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// Scene file (TOML) or `builtin:NAME` (road, sea, fata-morgana, flat).
-    pub scene: PathBuf,
+    /// Scene file (TOML) or `builtin:NAME` (road, sea, fata-morgana, flat, hull-down, sunset).
+    pub scene: SceneArg,
     /// Parameters from a saved solution (else the scene's own).
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Solve the scene first and render the solution.
+    /// Solve the scene first and render the solution; the per-pair report goes to stderr,
+    /// and the exit code is 3 (after the images are written) when some pair is not met.
     #[arg(long, conflicts_with = "params")]
     pub solve: bool,
     /// Image width in pixels; alone, the height follows the scene's aspect ratio.
@@ -43,9 +42,9 @@ pub struct RenderArgs {
     /// Straight rays (no refraction), for comparison.
     #[arg(long)]
     pub straight: bool,
-    /// Extra planes, comma-separated: depth, stmap (written as NAME.depth.exr, NAME.stmap.exr).
+    /// Extra planes, comma-separated (written as NAME.depth.exr, NAME.stmap.exr).
     #[arg(long, value_delimiter = ',')]
-    pub aov: Vec<String>,
+    pub aov: Vec<AovArg>,
     /// Draw the pair markers (thesis Table 6.1) into the image (PNG only).
     #[arg(long)]
     pub overlay: bool,
@@ -76,20 +75,43 @@ pub struct RenderArgs {
     /// Store EXR channels as 16-bit half floats (EXR output only).
     #[arg(long)]
     pub half: bool,
+    /// Refuse a render whose estimated peak memory exceeds this many GiB (default: three
+    /// quarters of this machine's memory).
+    #[arg(long, value_parser = positive_gb)]
+    pub memory_limit_gb: Option<f64>,
     /// Samples per pixel, stratified (else `[render] spp`, else 4); the GPU takes one.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=MAX_SPP as i64))]
     pub spp: Option<u32>,
 }
 
+/// An extra image plane.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AovArg {
+    /// Camera-space depth, metres.
+    Depth,
+    /// Where each pixel's point lies in the straight view (a Nuke/Fusion STMap).
+    Stmap,
+}
+
 /// How long one frame may take by default, seconds.
 pub const DEFAULT_TIME_LIMIT_S: f64 = 1800.0;
 
-/// A `--time-limit-s` value: a finite positive number of seconds.
-fn positive_s(s: &str) -> Result<f64, String> {
+/// A finite positive number below 10⁹, for the limits.
+fn positive(s: &str, unit: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 && v < 1e9 => Ok(v),
-        _ => Err(format!("`{s}` is not a positive number of seconds")),
+        _ => Err(format!("`{s}` is not a positive number of {unit}")),
     }
+}
+
+/// A `--time-limit-s` value.
+fn positive_s(s: &str) -> Result<f64, String> {
+    positive(s, "seconds")
+}
+
+/// A `--memory-limit-gb` value.
+fn positive_gb(s: &str) -> Result<f64, String> {
+    positive(s, "GiB")
 }
 
 /// Where frames are rendered.
@@ -115,9 +137,7 @@ impl Backend {
         #[cfg(not(feature = "gpu"))]
         {
             let _ = world;
-            Err(input(
-                "field `--gpu`: this mirage was built without the GPU renderer (cargo feature `gpu`)",
-            ))
+            Err(no_gpu())
         }
     }
 
@@ -128,13 +148,40 @@ impl Backend {
             Backend::Gpu(r) => r
                 .render(scene, view.camera, view.straight, view.aovs)
                 .map_err(|e| match e {
-                    mirage_gpu::GpuError::Unsupported(_) => {
-                        input(format!("field `--gpu`: {e}; render without --gpu"))
-                    }
+                    mirage_gpu::GpuError::Unsupported(e) => gpu_refuses(e),
                     e => runtime(e),
                 }),
         }
     }
+}
+
+/// The scene as the GPU renderer draws it: refused where [`mirage_gpu::supports`] says it
+/// cannot, its mean field (with a note) where the CPU alone draws the shimmer.
+#[cfg(feature = "gpu")]
+fn for_gpu(scene: &mut Scene) -> Result<(), Failure> {
+    if let Err(mirage_gpu::Unsupported::Shimmer) = mirage_gpu::supports(scene) {
+        eprintln!(
+            "mirage: note: --gpu renders the mean field; {}",
+            mirage_gpu::Unsupported::Shimmer
+        );
+        scene.field = scene.field.mean();
+    }
+    mirage_gpu::supports(scene).map_err(gpu_refuses)
+}
+
+#[cfg(feature = "gpu")]
+fn gpu_refuses(e: mirage_gpu::Unsupported) -> Failure {
+    input(format!("field `--gpu`: {e}; render without --gpu"))
+}
+
+#[cfg(not(feature = "gpu"))]
+fn for_gpu(_: &mut Scene) -> Result<(), Failure> {
+    Err(no_gpu())
+}
+
+#[cfg(not(feature = "gpu"))]
+fn no_gpu() -> Failure {
+    input("field `--gpu`: this mirage was built without the GPU renderer (cargo feature `gpu`)")
 }
 
 const MAX_SIZE: u32 = 16_384;
@@ -179,24 +226,24 @@ fn progress_bar(len: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// Renders one view on the CPU, with a progress bar, giving up after its time limit.
 /// One frame to render: through `camera`, curved or `straight`, with its planes; `label`
 /// names it in the progress bar, and `limit_s` is its time limit.
-struct View<'a> {
-    camera: Camera,
-    straight: bool,
+pub(super) struct View<'a> {
+    pub camera: Camera,
+    pub straight: bool,
     /// Red, green and blue at their own wavelengths.
-    dispersion: bool,
-    aovs: Aovs,
+    pub dispersion: bool,
+    pub aovs: Aovs,
     /// Samples per pixel (the CPU renderer's; the GPU takes one).
-    spp: u32,
+    pub spp: u32,
     /// The time shown, s (the waves'; the shimmer's is the scene's field's own).
-    time_s: f64,
-    label: &'a str,
-    limit_s: f64,
+    pub time_s: f64,
+    pub label: &'a str,
+    pub limit_s: f64,
 }
 
-fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
+/// Renders one view on the CPU, with a progress bar, giving up after its time limit.
+pub(super) fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
     if view.dispersion && !view.straight {
         let mut frames = Vec::new();
         for nm in RGB_WAVELENGTHS_NM {
@@ -263,7 +310,7 @@ fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failur
     })
 }
 
-fn markers(scene: &Scene) -> Vec<Marker> {
+pub(super) fn markers(scene: &Scene) -> Vec<Marker> {
     let problem = scene.problem();
     (0..problem.pairs.len())
         .map(|i| {
@@ -289,26 +336,12 @@ fn markers(scene: &Scene) -> Vec<Marker> {
         .collect()
 }
 
-pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
+pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     let format = ImageFormat::of(&args.out, "--out")?;
-    let mut aovs = Aovs::default();
-    for a in args
-        .aov
-        .iter()
-        .flat_map(|a| a.split(','))
-        .map(str::trim)
-        .filter(|a| !a.is_empty())
-    {
-        match a {
-            "depth" => aovs.depth = true,
-            "stmap" => aovs.stmap = true,
-            other => {
-                return Err(input(format!(
-                    "field `--aov`: unknown plane `{other}`; use depth, stmap"
-                )));
-            }
-        }
-    }
+    let mut aovs = Aovs {
+        depth: args.aov.contains(&AovArg::Depth),
+        stmap: args.aov.contains(&AovArg::Stmap),
+    };
     if args.overlay && format != ImageFormat::Png {
         return Err(input(
             "field `--overlay`: markers are drawn into 8-bit images; use a .png output",
@@ -331,7 +364,7 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
     };
     check_size(args.width, args.height)?;
     let frames = args.frames.as_deref().map(parse_frames).transpose()?;
-    let (mut scene, _) = load_scene(&Some(args.scene.clone()), &args.params)?;
+    let (mut scene, name) = load_scene(Some(&args.scene), args.params.as_deref())?;
     if args.gpu && args.spp.is_some_and(|n| n > 1) {
         return Err(input(
             "field `--spp`: the GPU renderer takes one sample per pixel; render without --gpu",
@@ -350,22 +383,21 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
         })?,
         None => scene.camera,
     };
-    if args.gpu && scene.field.turbulence.is_some() {
-        eprintln!(
-            "mirage: note: --gpu renders the mean field; the shimmer of [atmosphere.turbulence] is drawn by the CPU renderer only"
-        );
-    }
-    if args.gpu && scene.plate.is_some() {
-        return Err(input(
-            "field `--gpu`: a plate is projected onto its proxy by the CPU renderer only; render without --gpu",
-        ));
+    if args.gpu {
+        for_gpu(&mut scene)?;
     }
     let world = world(&scene).map_err(input)?;
     let mut backend = Backend::new(args.gpu, &world)?;
-    if args.solve {
-        let (solution, _) = solve_scene(&scene, &scene.solver)?;
-        scene.params = solution.state.params;
-    }
+    let met = if args.solve {
+        solve_for_output(&mut scene, &name)?
+    } else {
+        if args.params.is_none() && !args.straight && scene.problem().nothing_to_solve().is_none() {
+            eprintln!(
+                "mirage: note: rendering the scene's start values; its pairs are solved with --solve (or give a solution with --params)"
+            );
+        }
+        true
+    };
     let at_size = |c: Camera| sized(c, args.width, args.height);
     let marks = markers(&scene);
     // Frame f is seen at f / fps seconds (the shimmer's time); without keyframes the camera
@@ -384,6 +416,17 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             .collect(),
         None => vec![(at_size(base_camera), args.out.clone(), 0.0)],
     };
+    let limit_gb = args.memory_limit_gb.unwrap_or_else(default_memory_limit_gb);
+    if let Some((camera, _, _)) = jobs.first() {
+        let estimate = estimated_peak_gib(camera, aovs, args.dispersion);
+        if estimate > limit_gb {
+            return Err(input(format!(
+                "field `--width`/`--height`: a {}×{} render needs about {estimate:.1} GiB, over the \
+                 {limit_gb:.1} GiB limit; render smaller, or raise --memory-limit-gb",
+                camera.width, camera.height
+            )));
+        }
+    }
     for (camera, out, time_s) in jobs {
         if let Some(t) = &mut scene.field.turbulence {
             t.time_s = time_s;
@@ -404,6 +447,9 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             limit_s: args.time_limit_s,
         };
         let frame = backend.render(&world, &scene, view)?;
+        if let Some(warning) = one_colour(&frame) {
+            eprintln!("mirage: warning: {}: {warning}", out.display());
+        }
         write_frame(
             &frame,
             &out,
@@ -418,62 +464,15 @@ pub fn render(args: RenderArgs) -> Result<ExitCode, Failure> {
             t0.elapsed().as_secs_f64()
         );
     }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// Frames of a demo's shimmer animation.
-const ANIMATION_FRAMES: i64 = 16;
-
-/// The curved view of `scene`'s shimmer over [`ANIMATION_FRAMES`] frames at its fps, at a
-/// quarter of `camera`'s size and two samples a pixel, as an animated PNG.
-fn shimmer_animation(
-    world: &World,
-    scene: &Scene,
-    camera: Camera,
-    out: &Path,
-) -> Result<(), Failure> {
-    let small = Camera {
-        width: (camera.width / 4).max(1),
-        height: (camera.height / 4).max(1),
-        ..camera
-    };
-    let mut seen = scene.clone();
-    let mut frames = Vec::new();
-    for f in 0..ANIMATION_FRAMES {
-        let time_s = f as f64 / scene.geometry.fps;
-        if let Some(t) = &mut seen.field.turbulence {
-            t.time_s = time_s;
-        }
-        frames.push(
-            render_view(
-                world,
-                &seen,
-                View {
-                    camera: small,
-                    straight: false,
-                    dispersion: false,
-                    aovs: Aovs::default(),
-                    spp: 2,
-                    time_s,
-                    label: "shimmer",
-                    limit_s: DEFAULT_TIME_LIMIT_S,
-                },
-            )?
-            .color,
-        );
-    }
-    Ok(mirage_render::image_io::write_apng(
-        out,
-        small.width as usize,
-        small.height as usize,
-        &frames,
-        scene.geometry.fps,
-        world.view,
-    )?)
+    Ok(if met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(UNMET)
+    })
 }
 
 /// Rejects a `--width` or `--height` outside `1..=MAX_SIZE`.
-fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), Failure> {
+pub(super) fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), Failure> {
     for (v, name) in [(width, "--width"), (height, "--height")] {
         if let Some(v) = v
             && !(1..=MAX_SIZE).contains(&v)
@@ -488,7 +487,7 @@ fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), Failure> {
 
 /// `camera` at `width` × `height` pixels; where only one is given, the other keeps the
 /// camera's aspect ratio (the same view, scaled), not its old size.
-fn sized(mut camera: Camera, width: Option<u32>, height: Option<u32>) -> Camera {
+pub(super) fn sized(mut camera: Camera, width: Option<u32>, height: Option<u32>) -> Camera {
     let aspect = camera.width as f64 / camera.height as f64;
     let scaled = |v: f64| (v.round() as u32).clamp(1, MAX_SIZE);
     (camera.width, camera.height) = match (width, height) {
@@ -500,158 +499,62 @@ fn sized(mut camera: Camera, width: Option<u32>, height: Option<u32>) -> Camera 
     camera
 }
 
-pub struct DemoArgs {
-    pub out: PathBuf,
-    pub width: Option<u32>,
-    pub height: Option<u32>,
+/// Peak memory of a render beside its pixels, GiB: the world, its tables and the program.
+const FIXED_GIB: f64 = 0.3;
+
+/// Bytes a pixel costs at the peak of a render and its writing, colour only and with every
+/// plane: the largest growth measured between 1920×1080 and 3840×2160 over the built-in
+/// scenes (`/usr/bin/time -v`; docs/performance.md), rounded up.
+const BYTES_PER_PIXEL: f64 = 240.0;
+const BYTES_PER_PIXEL_PLANES: f64 = 280.0;
+
+/// The estimated peak memory of rendering one `camera` frame, GiB.
+fn estimated_peak_gib(camera: &Camera, aovs: Aovs, dispersion: bool) -> f64 {
+    let pixels = camera.width as f64 * camera.height as f64;
+    let per_pixel = if aovs.depth || aovs.stmap {
+        BYTES_PER_PIXEL_PLANES
+    } else {
+        BYTES_PER_PIXEL
+    };
+    // Dispersion holds a frame per channel before combining them.
+    let frames = if dispersion { 3.0 } else { 1.0 };
+    FIXED_GIB + frames * per_pixel * pixels / f64::from(1u32 << 30)
 }
 
-pub fn demo(args: DemoArgs) -> Result<ExitCode, Failure> {
-    check_size(args.width, args.height)?;
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| runtime(format!("{}: {e}", args.out.display())))?;
-    let mut html = String::from(
-        "<!doctype html><meta charset=utf-8><title>mirage demos</title><style>body{font-family:sans-serif;margin:2em}img{width:32%;margin-right:1%}</style><h1>mirage demos</h1>\n",
-    );
-    let mut md = String::from("# mirage demos\n\n");
-    for name in mirage_render::demo::names() {
-        let Some(scene) = mirage_render::demo::scene(name) else {
-            continue;
-        };
-        demo_entry(name, scene, &args, (&mut html, &mut md))?;
+/// Three quarters of this machine's memory (`MemTotal` of /proc/meminfo), else 16 GiB.
+fn default_memory_limit_gb() -> f64 {
+    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        m.lines()
+            .find_map(|l| l.strip_prefix("MemTotal:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+    });
+    total_kib.map_or(16.0, |kib| 0.75 * kib / f64::from(1u32 << 20))
+}
+
+/// A warning when the frame shows one flat colour: almost always a scale mistake (a mesh
+/// placed in kilometres filling the view, or a camera inside an object).
+fn one_colour(frame: &Frame) -> Option<String> {
+    let mut luminance: Vec<f32> = frame
+        .color
+        .iter()
+        .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
+        .collect();
+    if luminance.len() < 16 {
+        return None;
     }
-    // The plate demo: the shipped photograph warped, before and after.
-    let plate = mirage_render::demo::plate_scene(&args.out).map_err(input)?;
-    demo_entry("plate", plate, &args, (&mut html, &mut md))?;
-    write_atomic(&args.out.join("index.html"), html.as_bytes())?;
-    write_atomic(&args.out.join("index.md"), md.as_bytes())?;
-    eprintln!(
-        "mirage demo: wrote {}",
-        args.out.join("index.html").display()
-    );
-    Ok(ExitCode::SUCCESS)
+    luminance.sort_by(f32::total_cmp);
+    let at = |q: f64| luminance[((luminance.len() - 1) as f64 * q) as usize];
+    let (low, median, high) = (at(0.01), at(0.5), at(0.99));
+    let flat = high - low <= FLAT_SPREAD * median.abs().max(f32::MIN_POSITIVE);
+    let all_geometry = frame.hit_geometry.iter().all(|&h| h);
+    flat.then(|| {
+        format!(
+            "the whole view is one colour{}; check the scene's units (metres: a [[meshes]] translate or scale in kilometres fills the view) and where the camera stands",
+            if all_geometry { " of one surface" } else { "" }
+        )
+    })
 }
 
-/// One demo's solve and renders into `args.out`, and its section of the index pages.
-fn demo_entry(
-    name: &str,
-    mut scene: Scene,
-    args: &DemoArgs,
-    (html, md): (&mut String, &mut String),
-) -> Result<(), Failure> {
-    let (solution, solve_ms) = solve_scene(&scene, &scene.solver)?;
-    scene.params = solution.state.params.clone();
-    let world = world(&scene).map_err(input)?;
-    let camera = sized(scene.camera, args.width, args.height);
-    let marks = markers(&scene);
-    let straight = render_view(
-        &world,
-        &scene,
-        View {
-            camera,
-            straight: true,
-            dispersion: false,
-            aovs: Aovs::default(),
-            spp: DEFAULT_SPP,
-            time_s: 0.0,
-            label: &format!("{name} straight"),
-            limit_s: DEFAULT_TIME_LIMIT_S,
-        },
-    )?;
-    let curved = render_view(
-        &world,
-        &scene,
-        View {
-            camera,
-            straight: false,
-            dispersion: false,
-            aovs: Aovs::default(),
-            spp: DEFAULT_SPP,
-            time_s: 0.0,
-            label: &format!("{name} curved"),
-            limit_s: DEFAULT_TIME_LIMIT_S,
-        },
-    )?;
-    let mut files = vec![
-        format!("{name}-straight.png"),
-        format!("{name}-curved.png"),
-        format!("{name}-overlay.png"),
-    ];
-    if scene.field.turbulence.is_some() {
-        files.push(format!("{name}-shimmer.png"));
-        shimmer_animation(&world, &scene, camera, &args.out.join(&files[3]))?;
-    }
-    let png = FrameFiles::plain(ImageFormat::Png);
-    write_frame(&straight, &args.out.join(&files[0]), png, None)?;
-    write_frame(&curved, &args.out.join(&files[1]), png, None)?;
-    write_frame(
-        &curved,
-        &args.out.join(&files[2]),
-        png,
-        Some((&camera, &marks)),
-    )?;
-    let residual = solution.state.max_distance_m();
-    eprintln!(
-        "mirage demo: {name}: solved in {solve_ms:.1} ms (worst pair {residual:.1e} m), rendered {}×{}",
-        camera.width, camera.height
-    );
-    let caption = format!(
-        "{name}: {} pairs, worst residual {residual:.1e} m, solved in {solve_ms:.1} ms",
-        scene.pairs.len()
-    );
-    *html += &format!(
-        "<h2>{caption}</h2><p>straight · curved · curved with markers{}</p><p>{}</p>\n",
-        if files.len() > 3 {
-            " · the shimmer, animated"
-        } else {
-            ""
-        },
-        files
-            .iter()
-            .map(|f| format!("<img src=\"{f}\" alt=\"{f}\">"))
-            .collect::<String>()
-    );
-    *md += &format!(
-        "## {caption}\n\n| straight | curved | with markers |{} \n|---|---|---|{}\n| {} |\n\n",
-        if files.len() > 3 { " shimmer |" } else { "" },
-        if files.len() > 3 { "---|" } else { "" },
-        files
-            .iter()
-            .map(|f| format!("![{f}]({f})"))
-            .collect::<Vec<_>>()
-            .join(" | ")
-    );
-    Ok(())
-}
-
-pub fn export(scene: &Path, out: &Path) -> Result<ExitCode, Failure> {
-    let is_glb = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
-    if !is_glb {
-        return Err(input(format!(
-            "{}: field `--out`: export writes binary glTF; name the file .glb",
-            out.display()
-        )));
-    }
-    let (scene, _) = load_scene(&Some(scene.to_path_buf()), &None)?;
-    let world = world(&scene).map_err(input)?;
-    mirage_render::export::write_glb(out, &world, &scene.camera)?;
-    eprintln!(
-        "mirage: wrote {} ({} triangles, the camera and the sun)",
-        out.display(),
-        world.mesh.triangles.len()
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-pub fn warp(plate: &Path, stmap: &Path, out: &Path) -> Result<ExitCode, Failure> {
-    ImageFormat::of(out, "--out")?;
-    let plate = image_io::read_image(plate)?;
-    let map = image_io::read_stmap(stmap)?;
-    let (warped, _) = mirage_render::warp::warp(&plate, &map);
-    // A plate goes out as it came in: no view transform.
-    write_image(out, &warped, "--out", ViewTransform::Standard)?;
-    Ok(ExitCode::SUCCESS)
-}
+/// The spread of luminance (1st to 99th percentile, relative to the median) below which a
+/// frame counts as one colour: a real view's sky alone spans tens of percent.
+const FLAT_SPREAD: f32 = 0.02;

@@ -2,7 +2,6 @@
 //! the input, the binary ends with exit code 0, 2 or 3 — never a panic (101), a signal or a
 //! hang. Numbers are swapped for extremes (±1e308, 0, −1, NaN, ∞, 1e−300, huge integers),
 //! lines deleted or duplicated.
-#![allow(clippy::unwrap_used)]
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;

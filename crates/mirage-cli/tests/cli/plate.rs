@@ -1,9 +1,6 @@
 //! End-to-end runs of plate scenes: a photograph warped by a solved mirage.
-#![allow(clippy::unwrap_used)]
 
-mod common;
-
-use common::{code, examples, mirage};
+use crate::common::{code, examples, mirage};
 use std::path::{Path, PathBuf};
 
 /// The example plate scene and its photograph copied into `dir`, the scene's text changed

@@ -1,0 +1,196 @@
+//! `mirage demo`: every built-in demo solved and rendered (straight, curved, with markers, the
+//! shimmer animated) with an index page.
+
+use super::render::{DEFAULT_TIME_LIMIT_S, View, check_size, markers, render_view, sized};
+use super::{Failure, input, runtime, solve_scene};
+use mirage_core::camera::Camera;
+use mirage_core::scene::Scene;
+use mirage_render::output::{FrameFiles, ImageFormat, write_atomic, write_frame};
+use mirage_render::render::{Aovs, DEFAULT_SPP};
+use mirage_render::scene_world::world;
+use mirage_render::world::World;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Frames of a demo's shimmer animation.
+const ANIMATION_FRAMES: i64 = 16;
+
+/// The curved view of `scene`'s shimmer over [`ANIMATION_FRAMES`] frames at its fps, at a
+/// quarter of `camera`'s size and two samples a pixel, as an animated PNG.
+fn shimmer_animation(
+    world: &World,
+    scene: &Scene,
+    camera: Camera,
+    out: &Path,
+) -> Result<(), Failure> {
+    let small = Camera {
+        width: (camera.width / 4).max(1),
+        height: (camera.height / 4).max(1),
+        ..camera
+    };
+    let mut seen = scene.clone();
+    let mut frames = Vec::new();
+    for f in 0..ANIMATION_FRAMES {
+        let time_s = f as f64 / scene.geometry.fps;
+        if let Some(t) = &mut seen.field.turbulence {
+            t.time_s = time_s;
+        }
+        frames.push(
+            render_view(
+                world,
+                &seen,
+                View {
+                    camera: small,
+                    straight: false,
+                    dispersion: false,
+                    aovs: Aovs::default(),
+                    spp: 2,
+                    time_s,
+                    label: "shimmer",
+                    limit_s: DEFAULT_TIME_LIMIT_S,
+                },
+            )?
+            .color,
+        );
+    }
+    Ok(mirage_render::image_io::write_apng(
+        out,
+        small.width as usize,
+        small.height as usize,
+        &frames,
+        scene.geometry.fps,
+        world.view,
+    )?)
+}
+
+#[derive(clap::Args)]
+pub struct DemoArgs {
+    /// Output folder.
+    #[arg(long, default_value = "mirage-demo")]
+    pub out: PathBuf,
+    /// Image width in pixels; alone, the height follows each demo's aspect ratio.
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels; alone, the width follows each demo's aspect ratio.
+    #[arg(long)]
+    pub height: Option<u32>,
+}
+
+pub fn run(args: DemoArgs) -> Result<ExitCode, Failure> {
+    check_size(args.width, args.height)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| runtime(format!("{}: {e}", args.out.display())))?;
+    let mut html = String::from(
+        "<!doctype html><meta charset=utf-8><title>mirage demos</title><style>body{font-family:sans-serif;margin:2em}img{width:32%;margin-right:1%}</style><h1>mirage demos</h1>\n",
+    );
+    let mut md = String::from("# mirage demos\n\n");
+    for name in mirage_render::demo::names() {
+        let Some(scene) = mirage_render::demo::scene(name) else {
+            continue;
+        };
+        demo_entry(name, scene, &args, (&mut html, &mut md))?;
+    }
+    // The plate demo: the shipped photograph warped, before and after.
+    let plate = mirage_render::demo::plate_scene(&args.out).map_err(input)?;
+    demo_entry("plate", plate, &args, (&mut html, &mut md))?;
+    write_atomic(&args.out.join("index.html"), html.as_bytes())?;
+    write_atomic(&args.out.join("index.md"), md.as_bytes())?;
+    eprintln!(
+        "mirage demo: wrote {}",
+        args.out.join("index.html").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// One demo's solve and renders into `args.out`, and its section of the index pages.
+fn demo_entry(
+    name: &str,
+    mut scene: Scene,
+    args: &DemoArgs,
+    (html, md): (&mut String, &mut String),
+) -> Result<(), Failure> {
+    let solved = solve_scene(&scene, name, &scene.solver)?;
+    let solve_ms = solved.report.solve_ms;
+    let residual = solved.report.max_residual_m;
+    scene.params = solved.params;
+    let world = world(&scene).map_err(input)?;
+    let camera = sized(scene.camera, args.width, args.height);
+    let marks = markers(&scene);
+    let straight = render_view(
+        &world,
+        &scene,
+        View {
+            camera,
+            straight: true,
+            dispersion: false,
+            aovs: Aovs::default(),
+            spp: DEFAULT_SPP,
+            time_s: 0.0,
+            label: &format!("{name} straight"),
+            limit_s: DEFAULT_TIME_LIMIT_S,
+        },
+    )?;
+    let curved = render_view(
+        &world,
+        &scene,
+        View {
+            camera,
+            straight: false,
+            dispersion: false,
+            aovs: Aovs::default(),
+            spp: DEFAULT_SPP,
+            time_s: 0.0,
+            label: &format!("{name} curved"),
+            limit_s: DEFAULT_TIME_LIMIT_S,
+        },
+    )?;
+    let mut files = vec![
+        format!("{name}-straight.png"),
+        format!("{name}-curved.png"),
+        format!("{name}-overlay.png"),
+    ];
+    if scene.field.turbulence.is_some() {
+        files.push(format!("{name}-shimmer.png"));
+        shimmer_animation(&world, &scene, camera, &args.out.join(&files[3]))?;
+    }
+    let png = FrameFiles::plain(ImageFormat::Png);
+    write_frame(&straight, &args.out.join(&files[0]), png, None)?;
+    write_frame(&curved, &args.out.join(&files[1]), png, None)?;
+    write_frame(
+        &curved,
+        &args.out.join(&files[2]),
+        png,
+        Some((&camera, &marks)),
+    )?;
+    eprintln!(
+        "mirage demo: {name}: solved in {solve_ms:.1} ms (worst pair {residual:.1e} m), rendered {}×{}",
+        camera.width, camera.height
+    );
+    let caption = format!(
+        "{name}: {} pairs, worst residual {residual:.1e} m, solved in {solve_ms:.1} ms",
+        scene.pairs.len()
+    );
+    *html += &format!(
+        "<h2>{caption}</h2><p>straight · curved · curved with markers{}</p><p>{}</p>\n",
+        if files.len() > 3 {
+            " · the shimmer, animated"
+        } else {
+            ""
+        },
+        files
+            .iter()
+            .map(|f| format!("<img src=\"{f}\" alt=\"{f}\">"))
+            .collect::<String>()
+    );
+    *md += &format!(
+        "## {caption}\n\n| straight | curved | with markers |{} \n|---|---|---|{}\n| {} |\n\n",
+        if files.len() > 3 { " shimmer |" } else { "" },
+        if files.len() > 3 { "---|" } else { "" },
+        files
+            .iter()
+            .map(|f| format!("![{f}]({f})"))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    Ok(())
+}

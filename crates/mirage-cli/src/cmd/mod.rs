@@ -1,0 +1,290 @@
+//! The subcommands, one module each, and what they share: the scene argument, failures with
+//! their exit codes, and the solve with its per-pair report.
+
+pub mod demo;
+pub mod edit;
+pub mod export;
+pub mod render;
+pub mod solve;
+pub mod trace;
+pub mod warp;
+
+use mirage_core::diagnostics::{Diagnosis, diagnose};
+use mirage_core::scene::Scene;
+use mirage_core::solver::{Cost, Method, SolveOptions, Termination, solve as run_solve};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Instant;
+
+/// The built-in default scene.
+pub const DEFAULT_SCENE: &str = include_str!("../../../../examples/sea-superior.toml");
+
+/// Exit code of a run whose solve left some pair unmet.
+pub const UNMET: u8 = 3;
+
+/// A failure with its exit code.
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl From<mirage_render::output::FileError> for Failure {
+    /// A bad input file exits 2, a failed write 1.
+    fn from(e: mirage_render::output::FileError) -> Failure {
+        if e.is_input() { input(e) } else { runtime(e) }
+    }
+}
+
+/// Bad input: exit code 2.
+pub fn input(message: impl ToString) -> Failure {
+    Failure {
+        code: 2,
+        message: message.to_string(),
+    }
+}
+
+/// A runtime or output failure: exit code 1.
+pub fn runtime(message: impl ToString) -> Failure {
+    Failure {
+        code: 1,
+        message: message.to_string(),
+    }
+}
+
+/// A scene named on the command line: a TOML file, or `builtin:NAME` (checked against the
+/// demos' names when the arguments are parsed).
+#[derive(Clone, Debug)]
+pub enum SceneArg {
+    Builtin(&'static str),
+    File(PathBuf),
+}
+
+impl FromStr for SceneArg {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<SceneArg, String> {
+        let Some(name) = s.strip_prefix("builtin:") else {
+            return Ok(SceneArg::File(PathBuf::from(s)));
+        };
+        mirage_render::demo::names()
+            .find(|n| *n == name)
+            .map(SceneArg::Builtin)
+            .ok_or_else(|| {
+                let names: Vec<&str> = mirage_render::demo::names().collect();
+                format!("no built-in scene `{name}`; there are {}", names.join(", "))
+            })
+    }
+}
+
+impl SceneArg {
+    /// The scene file, where it is one (the editor saves back to it).
+    pub fn file(&self) -> Option<&Path> {
+        match self {
+            SceneArg::File(p) => Some(p),
+            SceneArg::Builtin(_) => None,
+        }
+    }
+}
+
+/// The scene of `arg` (the built-in default scene when `None`) and its name for reports, with
+/// the parameters of a saved solution `params` set where given.
+pub fn load_scene(
+    arg: Option<&SceneArg>,
+    params: Option<&Path>,
+) -> Result<(Scene, String), Failure> {
+    let (mut scene, name) = match arg {
+        Some(SceneArg::Builtin(name)) => {
+            let scene = mirage_render::demo::scene(name)
+                .ok_or_else(|| input(format!("no built-in scene `{name}`")))?;
+            (scene, format!("built-in {name}"))
+        }
+        Some(SceneArg::File(p)) => (Scene::load(p).map_err(input)?, p.display().to_string()),
+        None => (
+            Scene::parse(
+                DEFAULT_SCENE,
+                "<built-in sea-superior.toml>",
+                Path::new("."),
+            )
+            .map_err(input)?,
+            "built-in sea-superior".to_string(),
+        ),
+    };
+    if let Some(file) = params {
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| input(format!("{}: cannot read: {e}", file.display())))?;
+        let values = mirage_core::scene::params_from_json(&text, &file.display().to_string())
+            .map_err(input)?;
+        scene
+            .set_params(&values, &file.display().to_string())
+            .map_err(input)?;
+    }
+    Ok((scene, name))
+}
+
+/// The JSON a solve prints and `--params` reads back.
+#[derive(Serialize)]
+pub struct SolutionReport {
+    pub scene: String,
+    pub model: &'static str,
+    pub solver: Method,
+    pub cost: Cost,
+    /// Effective parameter values by name (the values that enter the model equations).
+    pub params: BTreeMap<String, f64>,
+    pub cost_m: f64,
+    pub max_residual_m: f64,
+    /// Every pair is within `tolerance_m`.
+    pub converged: bool,
+    pub termination: Termination,
+    /// The distance within which a pair counts as met, metres.
+    pub tolerance_m: f64,
+    /// The ground the air is stratified over: `{"shape": "flat"}` or
+    /// `{"shape": "sphere", "radius_m": R}`.
+    pub earth: mirage_core::earth::Earth,
+    pub evaluations: usize,
+    pub iterations: usize,
+    /// Starts the global strategy tried.
+    pub starts: usize,
+    pub solve_ms: f64,
+    #[serde(flatten)]
+    pub diagnosis: Diagnosis,
+}
+
+/// A finished solve: the full parameter vector and its report.
+pub struct Solved {
+    pub params: Vec<f64>,
+    pub report: SolutionReport,
+}
+
+/// Solves `scene` (called `name` in the report) with `options`.
+pub fn solve_scene(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solved, Failure> {
+    let t0 = Instant::now();
+    let solution = run_solve(scene.problem(), &scene.params, options).map_err(input)?;
+    let solve_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let params = solution.state.params.clone();
+    if params.iter().any(|v| !v.is_finite()) {
+        return Err(runtime(
+            "the solver produced a non-finite parameter; nothing was written",
+        ));
+    }
+    let names: Vec<Option<String>> = scene.pairs.iter().map(|p| p.name.clone()).collect();
+    let diagnosis = diagnose(
+        &scene.problem(),
+        &scene.camera,
+        &names,
+        &solution.state,
+        options,
+    );
+    let residuals = || diagnosis.pairs.iter().map(|p| p.residual_m);
+    let report = SolutionReport {
+        scene: name.to_string(),
+        model: scene.field.model.name(),
+        solver: options.method,
+        cost: options.cost,
+        params: named_params(scene, &params),
+        cost_m: residuals().sum(),
+        max_residual_m: residuals().fold(0.0, f64::max),
+        converged: diagnosis.all_met(),
+        termination: solution.termination,
+        tolerance_m: options.tolerance_m,
+        earth: scene.field.earth,
+        evaluations: solution.state.evaluations,
+        iterations: solution.state.iterations,
+        starts: solution.state.starts,
+        solve_ms,
+        diagnosis,
+    };
+    Ok(Solved { params, report })
+}
+
+/// The scene's parameter values by name.
+pub fn named_params(scene: &Scene, params: &[f64]) -> BTreeMap<String, f64> {
+    scene
+        .param_names()
+        .into_iter()
+        .zip(params.iter().copied())
+        .collect()
+}
+
+/// Why the search stopped, in words.
+fn stopped(t: Termination) -> &'static str {
+    match t {
+        Termination::Converged => "it converged",
+        Termination::Stalled => "no step improved the fit",
+        Termination::MaxIterations => "it reached its iteration limit",
+        Termination::MaxEvaluations => "it reached its evaluation limit",
+        Termination::NothingToSolve => "there is nothing free to solve for",
+        Termination::ModelDegenerate => "BOBYQA's interpolation model degenerated",
+        Termination::TimeLimit => "its time limit ran out (--time-limit-ms)",
+    }
+}
+
+/// The per-pair report of a solve, as `mirage solve` prints it.
+pub fn print_report(r: &SolutionReport, out: &mut dyn Write) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "mirage solve: {} (model {}, solver {:?})",
+        r.scene, r.model, r.solver
+    )?;
+    let unmet = r.diagnosis.pairs.iter().filter(|p| !p.met).count();
+    let verdict = if unmet == 0 {
+        format!("met: every pair within {} m", r.tolerance_m)
+    } else {
+        format!(
+            "NOT MET: {unmet} of {} pairs miss by more than {} m",
+            r.diagnosis.pairs.len(),
+            r.tolerance_m
+        )
+    };
+    writeln!(
+        out,
+        "  {verdict}; the search stopped because {} ({} iterations, {} evaluations, {} starts, {:.2} ms; cost {:.3e} m)",
+        stopped(r.termination),
+        r.iterations,
+        r.evaluations,
+        r.starts,
+        r.solve_ms,
+        r.cost_m
+    )?;
+    writeln!(
+        out,
+        "  {:>4}  {:>12}  {:>11}  {:<4} name",
+        "pair", "residual_m", "residual_px", "met"
+    )?;
+    for p in &r.diagnosis.pairs {
+        let name = p.name.clone().unwrap_or_default();
+        let anchor = if p.anchor { " (anchor)" } else { "" };
+        writeln!(
+            out,
+            "  {:>4}  {:>12.3e}  {:>11.4}  {:<4} {name}{anchor}",
+            p.index,
+            p.residual_m,
+            p.residual_px,
+            if p.met { "yes" } else { "NO" }
+        )?;
+    }
+    let params: Vec<String> = r
+        .params
+        .iter()
+        .map(|(k, v)| format!("{k} = {v:.6e}"))
+        .collect();
+    writeln!(out, "  params: {}", params.join(", "))?;
+    for m in &r.diagnosis.messages {
+        writeln!(out, "  ! {m}")?;
+    }
+    if !r.converged {
+        writeln!(out, "  exit code {UNMET}: not every pair is met")?;
+    }
+    Ok(())
+}
+
+/// Solves `scene` for a command that then draws it (`trace --solve`, `render --solve`): the
+/// report goes to stderr, and whether every pair is met comes back.
+pub fn solve_for_output(scene: &mut Scene, name: &str) -> Result<bool, Failure> {
+    let solved = solve_scene(scene, name, &scene.solver)?;
+    print_report(&solved.report, &mut std::io::stderr()).map_err(runtime)?;
+    scene.params = solved.params;
+    Ok(solved.report.converged)
+}
