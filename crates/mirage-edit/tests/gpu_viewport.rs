@@ -70,10 +70,12 @@ fn check_editor_view(name: &str, gpu: &Gpu, h: &mut Harness<'static, Editor>) {
         height: hgt,
         ..h.state().camera
     };
-    let scene = &h.state().session.scene;
-    let frame = GpuRenderer::new(gpu.clone(), &world(scene).unwrap())
+    // The editor's GPU view draws the mean field (the shimmer plays on the CPU).
+    let mut scene = h.state().session.scene.clone();
+    scene.field = scene.field.mean();
+    let frame = GpuRenderer::new(gpu.clone(), &world(&scene).unwrap())
         .unwrap()
-        .render(scene, camera, false, Aovs::default())
+        .render(&scene, camera, false, Aovs::default())
         .unwrap();
     let rendered = to_display_rgba8(frame.view, &frame.color);
     let (mut sum, mut close) = (0.0, 0);

@@ -166,9 +166,34 @@ fn view_modes_and_sliders_follow_at_once() {
     h.run_steps(2);
     assert_eq!(h.state().mode, ViewMode::Split);
     let before = h.state().session.scene.params.clone();
-    h.state_mut().session.set_param(7, before[7] * 2.0, true);
+    // Move a parameter's slider in the side panel, as assistive technology does (the same
+    // path a drag takes: the widget's value changes and the panel passes it on).
+    let scene = &h.state().session.scene;
+    let k = (0..before.len())
+        .find(|&k| scene.lower[k] < scene.upper[k])
+        .expect("a free parameter");
+    let name = scene.field.param_specs()[k].name.clone();
+    let want = scene.lower[k] + 0.37 * (scene.upper[k] - scene.lower[k]);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, &name)
+        .set_value_accesskit(want);
     h.run_steps(2);
-    assert_ne!(h.state().session.scene.params, before);
+    let moved = h.state().session.scene.params[k];
+    assert!(
+        (moved - want).abs() <= 1e-6 * want.abs().max(1e-12),
+        "{name}: the slider set {moved}, not {want}"
+    );
+    // Only that parameter moved.
+    for (j, (a, b)) in h
+        .state()
+        .session
+        .scene
+        .params
+        .iter()
+        .zip(&before)
+        .enumerate()
+    {
+        assert!(j == k || a == b, "parameter {j} moved too");
+    }
     h.get_by_label("Undo").click();
     h.run_steps(2);
     assert_eq!(h.state().session.scene.params, before);

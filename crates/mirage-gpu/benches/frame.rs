@@ -29,10 +29,12 @@ fn bench_frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame_1280x720");
     group.sample_size(10);
     for name in ["road", "sea"] {
-        let scene = mirage_render::demo::scene(name)
+        let mut scene = mirage_render::demo::scene(name)
             .expect("a demo")
             .solved()
             .expect("solves");
+        // The GPU draws the mean field.
+        scene.field = scene.field.mean();
         let w = world(&scene).expect("geometry");
         let gpu_world = GpuWorld::new(device, queue, &w).expect("the world fits the device");
         let camera = scene.camera;

@@ -227,15 +227,16 @@ destination = [0.0, 1.2, 600.0]
 "#;
 
 #[test]
-fn the_issue_example_scene_is_accepted() {
+fn a_minimal_scene_with_one_pair_is_met() {
     let dir = tempfile::tempdir().unwrap();
-    let o = solve_text(dir.path(), "ok.toml", GOOD);
-    assert!(
-        matches!(code(&o), 0 | 3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let p = dir.path().join("ok.toml");
+    std::fs::write(&p, GOOD).unwrap();
+    let o = mirage(&["solve", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stderr.is_empty());
+    let v = json(&o);
+    assert_eq!(v["converged"], Value::Bool(true));
+    assert!(residuals(&v).iter().all(|&d| d < 1e-3), "{v}");
 }
 
 #[test]
