@@ -22,28 +22,31 @@ if [ ${#need[@]} -gt 0 ]; then
 fi
 command -v exrheader >/dev/null && export MIRAGE_REQUIRE_EXR_TOOLS=1
 cargo fmt --all -- --check
-cargo clippy --workspace --all-targets --release -- -D warnings
-cargo test --workspace --release
-# The headless build (no editor) for render-farm nodes: it builds, links no GUI or GPU crate,
-# and its `edit` says so with exit code 2.
-headless="${CARGO_TARGET_DIR:-target}/headless"
-cargo build --release -p mirage-cli --no-default-features --target-dir "$headless"
-if cargo tree -p mirage-cli --no-default-features -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|wgpu|winit) v"; then
-  echo "scripts/test.sh: the headless mirage links GUI or GPU crates" >&2
+# Everything with the editor and the GPU renderer (the `edit` feature), then the default
+# build's own code paths.
+cargo clippy --workspace --all-targets --release --all-features -- -D warnings
+cargo clippy -p mirage-cli --release -- -D warnings
+cargo test --workspace --release --all-features
+# The default build (no editor, no GPU) for render-farm nodes, as README's first command
+# builds it: it links no GUI or GPU crate, and its `edit` says so with exit code 2.
+cargo build --release -p mirage-cli
+if cargo tree -p mirage-cli -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|wgpu|winit) v"; then
+  echo "scripts/test.sh: the default mirage links GUI or GPU crates" >&2
   exit 1
 fi
 # With only the GPU renderer (`--features gpu`) it has wgpu but still no GUI.
-if cargo tree -p mirage-cli --no-default-features --features gpu -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|winit) v"; then
+if cargo tree -p mirage-cli --features gpu -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|winit) v"; then
   echo "scripts/test.sh: the GPU-only mirage links GUI crates" >&2
   exit 1
 fi
+bin="${CARGO_TARGET_DIR:-target}/release/mirage"
 set +e
-"$headless/release/mirage" edit 2>/dev/null
+"$bin" edit 2>/dev/null
 code=$?
 set -e
 if [ "$code" != 2 ]; then
-  echo "scripts/test.sh: headless 'mirage edit' exited $code, expected 2" >&2
+  echo "scripts/test.sh: the default build's 'mirage edit' exited $code, expected 2" >&2
   exit 1
 fi
-"$headless/release/mirage" solve >/dev/null
-echo "scripts/test.sh: headless build checked"
+"$bin" solve >/dev/null
+echo "scripts/test.sh: the default build checked"

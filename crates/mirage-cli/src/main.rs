@@ -4,8 +4,9 @@
 //! 2 bad input (scene, parameter file, profile CSV or arguments), with the file, line and
 //! field named; 3 the solve finished but some pair is not met (the report says which and why).
 //!
-//! Cargo feature `edit` (default) links the interactive editor; without it the binary has
-//! no GUI or GPU libraries (`cargo install --path crates/mirage-cli --no-default-features`).
+//! By default the binary has no GUI or GPU libraries; cargo feature `gpu` adds `render --gpu`
+//! and `edit` the interactive editor with it (`cargo install --path crates/mirage-cli
+//! --features edit`).
 //!
 //! Crates: `clap` (derive) for arguments, `serde_json` for the solution files, `resvg` to
 //! rasterize the SVG trace view to PNG. Outputs are written through

@@ -25,6 +25,7 @@ pub fn run(args: EditArgs) -> Result<ExitCode, Failure> {
 #[cfg(not(feature = "edit"))]
 pub fn run(_: EditArgs) -> Result<ExitCode, Failure> {
     Err(super::input(
-        "this mirage was built without the editor (cargo feature `edit`); rebuild with default features",
+        "this mirage was built without the editor; build it with the cargo feature `edit`: \
+         cargo install --path crates/mirage-cli --features edit",
     ))
 }

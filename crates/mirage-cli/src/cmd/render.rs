@@ -181,7 +181,10 @@ fn for_gpu(_: &mut Scene) -> Result<(), Failure> {
 
 #[cfg(not(feature = "gpu"))]
 fn no_gpu() -> Failure {
-    input("field `--gpu`: this mirage was built without the GPU renderer (cargo feature `gpu`)")
+    input(
+        "field `--gpu`: this mirage was built without the GPU renderer; build it with the cargo \
+         feature `gpu` or `edit`: cargo install --path crates/mirage-cli --features edit",
+    )
 }
 
 const MAX_SIZE: u32 = 16_384;
