@@ -386,6 +386,17 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
         })?,
         None => scene.camera,
     };
+    // Every frame has the size of the first (`--width`, `--height` or the scene's).
+    let limit_gb = args.memory_limit_gb.unwrap_or_else(default_memory_limit_gb);
+    let first = sized(base_camera, args.width, args.height);
+    let estimate = estimated_peak_gib(&first, aovs, args.dispersion);
+    if estimate > limit_gb {
+        return Err(input(format!(
+            "field `--width`/`--height`: a {}×{} render needs about {estimate:.1} GiB, over the \
+             {limit_gb:.1} GiB limit; render smaller, or raise --memory-limit-gb",
+            first.width, first.height
+        )));
+    }
     if args.gpu {
         for_gpu(&mut scene)?;
     }
@@ -419,17 +430,6 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
             .collect(),
         None => vec![(at_size(base_camera), args.out.clone(), 0.0)],
     };
-    let limit_gb = args.memory_limit_gb.unwrap_or_else(default_memory_limit_gb);
-    if let Some((camera, _, _)) = jobs.first() {
-        let estimate = estimated_peak_gib(camera, aovs, args.dispersion);
-        if estimate > limit_gb {
-            return Err(input(format!(
-                "field `--width`/`--height`: a {}×{} render needs about {estimate:.1} GiB, over the \
-                 {limit_gb:.1} GiB limit; render smaller, or raise --memory-limit-gb",
-                camera.width, camera.height
-            )));
-        }
-    }
     for (camera, out, time_s) in jobs {
         if let Some(t) = &mut scene.field.turbulence {
             t.time_s = time_s;
