@@ -40,41 +40,67 @@ pub fn texture_descriptor(
     }
 }
 
-/// A bind group layout entry.
-pub fn entry(
-    binding: u32,
+/// What a binding holds, as the WGSL declares it: each pass lists its bindings once, as
+/// data, and the shaders' tests check the list against naga's reading of the WGSL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    Uniform,
+    Storage {
+        read_only: bool,
+    },
+    /// A float 2D texture, sampled if `filterable`, else read with `textureLoad`.
+    Texture {
+        filterable: bool,
+    },
+    /// A filtering sampler.
+    Sampler,
+    /// A write-only `rgba8unorm` storage texture.
+    WriteImage,
+}
+
+impl Slot {
+    fn binding_type(self) -> wgpu::BindingType {
+        let buffer = |ty| wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
+        match self {
+            Slot::Uniform => buffer(wgpu::BufferBindingType::Uniform),
+            Slot::Storage { read_only } => buffer(wgpu::BufferBindingType::Storage { read_only }),
+            Slot::Texture { filterable } => wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            Slot::Sampler => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            Slot::WriteImage => wgpu::BindingType::StorageTexture {
+                access: wgpu::StorageTextureAccess::WriteOnly,
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                view_dimension: wgpu::TextureViewDimension::D2,
+            },
+        }
+    }
+}
+
+/// The bind group layout (group 0) of `slots`: binding numbers and what they hold.
+pub fn bind_group_layout(
+    device: &wgpu::Device,
+    label: &'static str,
     visibility: wgpu::ShaderStages,
-    ty: wgpu::BindingType,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty,
-        count: None,
-    }
-}
-
-pub fn uniform() -> wgpu::BindingType {
-    wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Uniform,
-        has_dynamic_offset: false,
-        min_binding_size: None,
-    }
-}
-
-pub fn storage(read_only: bool) -> wgpu::BindingType {
-    wgpu::BindingType::Buffer {
-        ty: wgpu::BufferBindingType::Storage { read_only },
-        has_dynamic_offset: false,
-        min_binding_size: None,
-    }
-}
-
-/// A float 2D texture read with `textureLoad` or, if `filterable`, sampled.
-pub fn sampled(filterable: bool) -> wgpu::BindingType {
-    wgpu::BindingType::Texture {
-        sample_type: wgpu::TextureSampleType::Float { filterable },
-        view_dimension: wgpu::TextureViewDimension::D2,
-        multisampled: false,
-    }
+    slots: &[(u32, Slot)],
+) -> wgpu::BindGroupLayout {
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = slots
+        .iter()
+        .map(|&(binding, slot)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: slot.binding_type(),
+            count: None,
+        })
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &entries,
+    })
 }

@@ -213,7 +213,7 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
         let m = normalize(vec3<f32>(-(dx + a * s), 1.0, -(dz + b * s)));
         let f = fresnel(-dot(incoming, m));
         var reflected = incoming - m * (2.0 * dot(incoming, m));
-        reflected.y = max(reflected.y, 0.01);
+        reflected.y = max(reflected.y, MIN_REFLECTED_Y);
         mirror += 0.25 * (deep * (1.0 - f) + sky_without_sun(straight.sky, normalize(reflected)) * f);
     }
     var glint = vec3<f32>(0.0);

@@ -39,6 +39,66 @@ pub use straight::{GpuWorld, Raster, StraightView};
 
 #[cfg(test)]
 mod tests {
+    use crate::common::Slot;
+
+    /// What naga reads a global of the WGSL as (filterability is the layout's choice).
+    fn slot_of(module: &naga::Module, var: &naga::GlobalVariable) -> Slot {
+        match var.space {
+            naga::AddressSpace::Uniform => Slot::Uniform,
+            naga::AddressSpace::Storage { access } => Slot::Storage {
+                read_only: !access.contains(naga::StorageAccess::STORE),
+            },
+            _ => match module.types[var.ty].inner {
+                naga::TypeInner::Sampler { .. } => Slot::Sampler,
+                naga::TypeInner::Image {
+                    class: naga::ImageClass::Storage { .. },
+                    ..
+                } => Slot::WriteImage,
+                _ => Slot::Texture { filterable: false },
+            },
+        }
+    }
+
+    #[test]
+    fn every_pass_binds_what_its_shader_declares_at_its_binding_numbers() {
+        let passes = [
+            (
+                "straight",
+                super::wgsl::straight(),
+                super::straight::BINDINGS,
+            ),
+            ("march", super::wgsl::march(), super::march::BINDINGS),
+            ("probe", super::wgsl::probe(), super::probe::BINDINGS),
+            (
+                "shading",
+                super::wgsl::shading(),
+                super::probe::SHADING_BINDINGS,
+            ),
+        ];
+        for (name, source, bindings) in passes {
+            let module = naga::front::wgsl::parse_str(&source)
+                .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+            let unfiltered = |s: Slot| match s {
+                Slot::Texture { .. } => Slot::Texture { filterable: false },
+                s => s,
+            };
+            let mut declared: Vec<(u32, Slot)> = module
+                .global_variables
+                .iter()
+                .filter_map(|(_, var)| {
+                    let b = var.binding.as_ref()?;
+                    assert_eq!(b.group, 0, "{name}: one bind group");
+                    Some((b.binding, slot_of(&module, var)))
+                })
+                .collect();
+            declared.sort_by_key(|d| d.0);
+            let mut bound: Vec<(u32, Slot)> =
+                bindings.iter().map(|&(b, s)| (b, unfiltered(s))).collect();
+            bound.sort_by_key(|d| d.0);
+            assert_eq!(bound, declared, "{name}: the layout against the WGSL");
+        }
+    }
+
     #[test]
     fn the_shaders_are_valid_wgsl() {
         for source in [

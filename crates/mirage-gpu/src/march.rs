@@ -18,7 +18,7 @@
 //! shader does not have; those use the CPU renderer.
 
 use crate::blocks::{CameraBlock, FieldBlock, MarchView};
-use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
+use crate::common::{Slot, bind_group_layout, buffer_with, texture_descriptor};
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, SEGMENT, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
@@ -256,44 +256,36 @@ fn table_rows(e: &LaunchElevations, max_rows: u64) -> LaunchElevations {
     }
 }
 
+/// `march.wgsl`'s bindings: the view; the straight view's colour and depth; the output;
+/// the field's data; the path samples, ends, velocities and tiles; the per-pixel planes; the
+/// hidden layer's colour and depth; the sky table, its sampler and the straight view's
+/// block; the rays.
+pub(crate) const BINDINGS: &[(u32, Slot)] = &[
+    (0, Slot::Uniform),
+    (1, Slot::Texture { filterable: true }),
+    (2, Slot::Texture { filterable: false }),
+    (3, Slot::WriteImage),
+    (4, Slot::Storage { read_only: true }),
+    (5, Slot::Storage { read_only: false }),
+    (6, Slot::Storage { read_only: false }),
+    (7, Slot::Storage { read_only: false }),
+    (8, Slot::Storage { read_only: false }),
+    (9, Slot::Storage { read_only: false }),
+    (10, Slot::Texture { filterable: true }),
+    (11, Slot::Texture { filterable: false }),
+    (12, Slot::Texture { filterable: true }),
+    (13, Slot::Sampler),
+    (14, Slot::Uniform),
+    (15, Slot::Storage { read_only: false }),
+];
+
 impl March {
     pub fn new(device: &wgpu::Device) -> March {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("march.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::wgsl::march().into()),
         });
-        let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("march"),
-            entries: &[
-                entry(0, uniform()),
-                entry(1, sampled(true)),
-                entry(2, sampled(false)),
-                entry(
-                    3,
-                    wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: wgpu::TextureFormat::Rgba8Unorm,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                ),
-                entry(4, storage(true)),
-                entry(5, storage(false)),
-                entry(6, storage(false)),
-                entry(7, storage(false)),
-                entry(8, storage(false)),
-                entry(9, storage(false)),
-                entry(10, sampled(true)),
-                entry(11, sampled(false)),
-                entry(12, sampled(true)),
-                entry(
-                    13,
-                    wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                ),
-                entry(14, uniform()),
-                entry(15, storage(false)),
-            ],
-        });
+        let layout = bind_group_layout(device, "march", wgpu::ShaderStages::COMPUTE, BINDINGS);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("march"),
             bind_group_layouts: &[Some(&layout)],

@@ -4,11 +4,29 @@
 //! ground's materials, the view transform) against the CPU renderer's.
 
 use crate::blocks::{CameraBlock, ProbeView};
-use crate::common::{buffer_with, entry, sampled, storage, uniform};
+use crate::common::{Slot, bind_group_layout, buffer_with};
 use crate::device::{Gpu, GpuError};
 use crate::march::GpuField;
 use crate::straight::StraightView;
 use mirage_core::camera::Camera;
+
+/// `probe.wgsl`'s bindings: the view, the points, the results, the field's data.
+pub(crate) const BINDINGS: &[(u32, Slot)] = &[
+    (0, Slot::Uniform),
+    (1, Slot::Storage { read_only: true }),
+    (2, Slot::Storage { read_only: false }),
+    (4, Slot::Storage { read_only: true }),
+];
+
+/// `shading.wgsl`'s bindings: the straight view's block, the sky table and its sampler, the
+/// points, the results.
+pub(crate) const SHADING_BINDINGS: &[(u32, Slot)] = &[
+    (0, Slot::Uniform),
+    (1, Slot::Texture { filterable: true }),
+    (2, Slot::Sampler),
+    (3, Slot::Storage { read_only: true }),
+    (4, Slot::Storage { read_only: false }),
+];
 
 /// A point to probe: its position relative to the camera, and `v` (n times the direction).
 #[derive(Clone, Copy, Debug)]
@@ -42,16 +60,7 @@ pub fn probe(
         label: Some("probe.wgsl"),
         source: wgpu::ShaderSource::Wgsl(crate::wgsl::probe().into()),
     });
-    let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("probe"),
-        entries: &[
-            entry(0, uniform()),
-            entry(1, storage(true)),
-            entry(2, storage(false)),
-            entry(4, storage(true)),
-        ],
-    });
+    let layout = bind_group_layout(device, "probe", wgpu::ShaderStages::COMPUTE, BINDINGS);
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("probe"),
         layout: Some(
@@ -169,6 +178,20 @@ pub enum Shade {
     },
     /// `display(view, c)`: the view transform.
     Display { c: [f32; 3] },
+    /// `value_noise(x, z, cell, footprint, seed)` (its lattice hash inside), in `.0[0]`.
+    Noise {
+        x: f32,
+        z: f32,
+        cell: f32,
+        footprint: f32,
+        seed: u32,
+    },
+    /// `fresnel(cos)` of water and `schlick_weight(cos)`, in `.0[0]` and `.0[1]`.
+    Fresnel { cos: f32 },
+    /// `ggx(cos, alpha)`, in `.0[0]`.
+    Ggx { cos: f32, alpha: f32 },
+    /// `sheen(incoming, sun)` of asphalt, in `.0[0]`.
+    Sheen { incoming: [f32; 3], sun: [f32; 3] },
 }
 
 /// Evaluates `shades` in the shaders with the straight view `view`'s uniforms and sky
@@ -183,20 +206,12 @@ pub fn probe_shading(
         label: Some("shading.wgsl"),
         source: wgpu::ShaderSource::Wgsl(crate::wgsl::shading().into()),
     });
-    let entry = |binding, ty| entry(binding, wgpu::ShaderStages::COMPUTE, ty);
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("shading"),
-        entries: &[
-            entry(0, uniform()),
-            entry(1, sampled(true)),
-            entry(
-                2,
-                wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            ),
-            entry(3, storage(true)),
-            entry(4, storage(false)),
-        ],
-    });
+    let layout = bind_group_layout(
+        device,
+        "shading",
+        wgpu::ShaderStages::COMPUTE,
+        SHADING_BINDINGS,
+    );
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("shading"),
         layout: Some(
@@ -229,6 +244,16 @@ pub fn probe_shading(
                 footprint_m,
             } => (3.0, p, incoming, footprint_m),
             Shade::Display { c } => (4.0, c, [0.0; 3], 0.0),
+            Shade::Noise {
+                x,
+                z,
+                cell,
+                footprint,
+                seed,
+            } => (5.0, [x, 0.0, z], [cell, seed as f32, 0.0], footprint),
+            Shade::Fresnel { cos } => (6.0, [cos, 0.0, 0.0], [0.0; 3], 0.0),
+            Shade::Ggx { cos, alpha } => (7.0, [cos, 0.0, 0.0], [alpha, 0.0, 0.0], 0.0),
+            Shade::Sheen { incoming, sun } => (8.0, incoming, sun, 0.0),
         };
         rows.extend([
             [kind, count, 0.0, 0.0],

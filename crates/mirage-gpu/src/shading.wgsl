@@ -24,6 +24,10 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
         case 1u: { out = lit(a, normalize(b)); }
         case 2u: { out = hazed(a, normalize(b), c.x); }
         case 3u: { out = ground_color(a, normalize(b), c.x); }
+        case 5u: { out = vec3<f32>(value_noise(a.x, a.z, b.x, c.x, u32(b.y)), 0.0, 0.0); }
+        case 6u: { out = vec3<f32>(fresnel(a.x), schlick_weight(a.x), 0.0); }
+        case 7u: { out = vec3<f32>(ggx(a.x, b.x), 0.0, 0.0); }
+        case 8u: { out = vec3<f32>(sheen(normalize(a), normalize(b)), 0.0, 0.0); }
         default: { out = display(straight.sky.view, a).xyz; }
     }
     results[i] = vec4<f32>(out, 0.0);

@@ -8,7 +8,7 @@
 //! pixel as the CPU does.
 
 use crate::blocks::{CameraBlock, SkyBlock, StraightBlock};
-use crate::common::{buffer_with, entry, sampled, storage, texture_descriptor, uniform};
+use crate::common::{Slot, bind_group_layout, buffer_with, texture_descriptor};
 use crate::wgsl::{GroundCode, NO_UV, ViewCode};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
@@ -227,6 +227,16 @@ pub struct Raster {
 }
 
 const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// `straight.wgsl`'s bindings: the view, the sky table and its sampler, the materials and
+/// their texels.
+pub(crate) const BINDINGS: &[(u32, Slot)] = &[
+    (0, Slot::Uniform),
+    (1, Slot::Texture { filterable: true }),
+    (2, Slot::Sampler),
+    (3, Slot::Storage { read_only: true }),
+    (4, Slot::Storage { read_only: true }),
+];
+
 const DEPTH_OUT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 const Z: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -236,20 +246,12 @@ impl Raster {
             label: Some("straight.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::wgsl::straight().into()),
         });
-        let entry = |binding, ty| entry(binding, wgpu::ShaderStages::VERTEX_FRAGMENT, ty);
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("straight"),
-            entries: &[
-                entry(0, uniform()),
-                entry(1, sampled(true)),
-                entry(
-                    2,
-                    wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                ),
-                entry(3, storage(true)),
-                entry(4, storage(true)),
-            ],
-        });
+        let layout = bind_group_layout(
+            device,
+            "straight",
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+            BINDINGS,
+        );
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("straight"),
             bind_group_layouts: &[Some(&layout)],

@@ -185,6 +185,7 @@ pub fn prelude() -> String {
         ("WATER_F0", mirage_render::ocean::F0),
         ("GRAVITY", mirage_render::ocean::GRAVITY_M_S2),
         ("FILTER_FOOTPRINTS", mirage_render::ocean::FILTER_FOOTPRINTS),
+        ("MIN_REFLECTED_Y", mirage_render::ocean::MIN_REFLECTED_Y),
         ("SUN_SOLID_ANGLE", sun_solid_angle()),
         ("AGGREGATE_M", mirage_render::materials::AGGREGATE_M),
         ("WEAR_M", mirage_render::materials::WEAR_M),

@@ -880,6 +880,50 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
             shades.push(Shade::Display { c });
             want.push(mirage_render::view::display(w.view, c));
             bounds.push(("display", 1e-5));
+            // The material functions alone, over their arguments' ranges.
+            let t = (1.0 + d.z) / 2.0;
+            let (x, z) = (300.0 * d.x, 300.0 * d.z + 50.0 * d.y);
+            let (cell, fine) = (0.02 + 0.5 * t, 1e-4 + 0.1 * t * t);
+            shades.push(Shade::Noise {
+                x: x as f32,
+                z: z as f32,
+                cell: cell as f32,
+                footprint: fine as f32,
+                seed: 1 + (d.y.abs() * 5.0) as u32,
+            });
+            let seed = 1 + (d.y.abs() * 5.0) as u32;
+            let noise = mirage_render::materials::value_noise(x, z, cell, fine, seed);
+            want.push([noise, 0.0, 0.0]);
+            // f32 coordinates of a few hundred metres over centimetre cells: the cell
+            // fraction carries ~10⁻⁵ m of rounding.
+            bounds.push(("noise", 5e-3));
+            let cos = t.clamp(0.0, 1.0);
+            shades.push(Shade::Fresnel { cos: cos as f32 });
+            want.push([
+                mirage_render::ocean::fresnel(cos) as f32,
+                mirage_render::materials::schlick_weight(cos) as f32,
+                0.0,
+            ]);
+            bounds.push(("fresnel", 1e-5));
+            let alpha = 0.05 + 0.9 * (1.0 + d.x) / 2.0;
+            shades.push(Shade::Ggx {
+                cos: cos as f32,
+                alpha: alpha as f32,
+            });
+            want.push([mirage_render::materials::ggx(cos, alpha) as f32, 0.0, 0.0]);
+            bounds.push(("ggx", 1e-5));
+            let sun = w.sky.light;
+            shades.push(Shade::Sheen {
+                incoming: f3(&down),
+                sun: f3(&sun),
+            });
+            want.push([
+                mirage_render::materials::sheen(&down, &sun, mirage_render::sky::sun_solid_angle())
+                    as f32,
+                0.0,
+                0.0,
+            ]);
+            bounds.push(("sheen", 1e-4));
         }
         let got = probe_shading(&gpu, &view, &shades).unwrap();
         let mut worst = std::collections::BTreeMap::new();

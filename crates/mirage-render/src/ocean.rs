@@ -31,6 +31,9 @@ pub const WAVES: usize = 32;
 pub const F0: f64 = 0.02;
 /// How many footprints a wave must span to be drawn as slopes (fading in from half as many).
 pub const FILTER_FOOTPRINTS: f64 = 24.0;
+/// The lowest a facet's mirrored ray may point: a facet turned so far that it mirrors the
+/// sea shows the sky just above the horizon.
+pub const MIN_REFLECTED_Y: f64 = 0.01;
 /// The shortest waves, m.
 pub const SHORTEST_M: f64 = 0.05;
 /// Gravity for the waves' dispersion, m/s².

@@ -623,8 +623,7 @@ impl World {
                     let cos = (-incoming.dot(&m)).clamp(0.0, 1.0);
                     let fresnel = ocean::fresnel(cos) as f32;
                     let mut reflected = incoming - m * (2.0 * incoming.dot(&m));
-                    // A facet turned so far that it mirrors the sea shows the sky just above.
-                    reflected.y = reflected.y.max(0.01);
+                    reflected.y = reflected.y.max(ocean::MIN_REFLECTED_Y);
                     let sky = self.background_radiance(&reflected.normalize());
                     (0..3).for_each(|k| {
                         mirror[k] += 0.25 * (deep[k] * (1.0 - fresnel) + sky[k] * fresnel)

@@ -81,6 +81,7 @@ impl FromStr for SceneArg {
 
 impl SceneArg {
     /// The scene file, where it is one (the editor saves back to it).
+    #[cfg(feature = "edit")]
     pub fn file(&self) -> Option<&Path> {
         match self {
             SceneArg::File(p) => Some(p),

@@ -1,7 +1,8 @@
 //! The documentation checked against the code, so that it cannot drift: every table and key
 //! `docs/scene-file.md` lists is one the parser takes and the other way round (the parser's
 //! own "expected one of" lists are the truth), every complete scene in the Markdown parses,
-//! and no Markdown file narrates the project's own history.
+//! the README stays a short guide with the two commands, and no Markdown file narrates the
+//! project's own history.
 
 use super::Scene;
 use std::collections::{BTreeMap, BTreeSet};
@@ -133,6 +134,25 @@ fn every_complete_scene_in_the_documentation_parses() {
         }
     }
     assert!(scenes >= 1, "the documentation shows a whole scene");
+}
+
+#[test]
+fn the_readme_is_a_guide_of_at_most_300_lines_with_the_two_commands() {
+    let readme = read(&root().join("README.md"));
+    assert!(
+        readme.lines().count() <= 300,
+        "README.md: {} lines",
+        readme.lines().count()
+    );
+    // The commands `.ci/run` and a new user rely on.
+    for command in ["cargo run --release -- demo", "bash scripts/test.sh"] {
+        assert!(readme.contains(command), "README.md lacks `{command}`");
+    }
+    let ci = read(&root().join(".ci/run"));
+    assert!(
+        ci.contains("bash scripts/test.sh"),
+        ".ci/run does not run the README's test command"
+    );
 }
 
 #[test]

@@ -24,10 +24,18 @@
 //!   Math. 6(1), 1980.
 
 use crate::earth::Earth;
-use crate::field::{IndexField, Prepared};
+use crate::field::IndexField;
 use crate::real::{Real, cst3, re3};
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
+
+mod integrate;
+mod layered;
+mod systems;
+
+use integrate::integrate;
+use layered::trace_layered;
+use systems::{Free, Planar, Radial};
 
 /// An axis-aligned box the light may travel in.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -182,189 +190,6 @@ pub enum TraceError {
     StartsOutside,
 }
 
-/// A ray equation in some state: its rate, and the path sample a state stands for.
-///
-/// Three systems share one integrator: [`Free`], the full 3D state `(x, v)`, [`Planar`],
-/// the reduced state of a stratified field, and [`Radial`], that of a spherically
-/// stratified one.
-trait System<T: Real, const N: usize> {
-    /// `dy/ds` and `n` at `y`.
-    fn rate(&self, y: &SVector<T, N>) -> (SVector<T, N>, T);
-    fn sample(&self, s_m: f64, y: &SVector<T, N>, n: T) -> PathSample<T>;
-    /// What [`System::beyond`] reads of a target, found once per path.
-    type Aim;
-    /// `target` as [`System::beyond`] reads it, where the system bounds the distance to it:
-    /// the reduced systems move monotonically along their plane, so once past the target
-    /// they only draw away from it.
-    fn aim(&self, _target: &Vector3<f64>) -> Option<Self::Aim> {
-        None
-    }
-    /// Once the path is past the aimed target, a lower bound on the squared distance to it
-    /// of every point the path reaches from state `y` on.
-    fn beyond(&self, _aim: &Self::Aim, _y: &SVector<T, N>) -> Option<f64> {
-        None
-    }
-}
-
-/// The ray equation (thesis §4.2) in 3D: `y = (x, v)`, `dy/ds = (v/n, ∇n)`.
-struct Free<'a, T: Real> {
-    field: Prepared<'a, T>,
-}
-
-impl<T: Real> System<T, 6> for Free<'_, T> {
-    type Aim = ();
-
-    fn rate(&self, y: &SVector<T, 6>) -> (SVector<T, 6>, T) {
-        let x = Vector3::new(y[0], y[1], y[2]);
-        let v = Vector3::new(y[3], y[4], y[5]);
-        let (n, g) = self.field.index_and_gradient(&x);
-        let dx = v / n;
-        (SVector::from([dx.x, dx.y, dx.z, g.x, g.y, g.z]), n)
-    }
-
-    fn sample(&self, s_m: f64, y: &SVector<T, 6>, n: T) -> PathSample<T> {
-        PathSample {
-            s_m,
-            x: Vector3::new(y[0], y[1], y[2]),
-            v: Vector3::new(y[3], y[4], y[5]),
-            n,
-        }
-    }
-}
-
-/// The ray equation (thesis §4.2) of a stratified field, `n = n(h)`, reduced to the ray's
-/// vertical plane.
-///
-/// There `n·cos(elevation)` is conserved, so the horizontal part of `v` is the constant
-/// `β·ê` (`ê` the horizontal launch direction). The state is `y = (r, h, w)`: horizontal
-/// distance from the origin, height and the vertical part of `v`, with
-/// `dr/ds = β/n`, `dh/ds = w/n`, `dw/ds = dn/dh` — half the 3D state, one altitude lookup
-/// per stage and no 3D gradient.
-struct Planar<'a, T: Real> {
-    field: Prepared<'a, T>,
-    origin: Vector3<f64>,
-    e: Vector3<f64>,
-    beta: T,
-}
-
-impl<T: Real> System<T, 3> for Planar<'_, T> {
-    fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
-        let (n, dndh) = self.field.altitude_index(y[1]);
-        let inv = n.recip();
-        (SVector::from([self.beta * inv, y[2] * inv, dndh]), n)
-    }
-
-    fn sample(&self, s_m: f64, y: &SVector<T, 3>, n: T) -> PathSample<T> {
-        let o = cst3::<T>(&self.origin);
-        PathSample {
-            s_m,
-            x: Vector3::new(o.x + y[0] * self.e.x, y[1], o.z + y[0] * self.e.z),
-            v: Vector3::new(self.beta * self.e.x, y[2], self.beta * self.e.z),
-            n,
-        }
-    }
-
-    /// The target's distance `r_t` along `ê` and its squared offset `ℓ²` across the plane.
-    type Aim = (f64, f64);
-
-    fn aim(&self, target: &Vector3<f64>) -> Option<(f64, f64)> {
-        let rel = target - self.origin;
-        let r_t = rel.x * self.e.x + rel.z * self.e.z;
-        Some((r_t, (rel.x * rel.x + rel.z * rel.z - r_t * r_t).max(0.0)))
-    }
-
-    /// `r` only grows (`dr/ds = β/n > 0`), and a point at `r` is at least `r − r_t` from the
-    /// target along `ê`, besides `ℓ` across the plane.
-    fn beyond(&self, &(r_t, across2): &(f64, f64), y: &SVector<T, 3>) -> Option<f64> {
-        let along = y[0].val() - r_t;
-        (along > 0.0).then_some(along * along + across2)
-    }
-}
-
-/// The ray equation (thesis §4.2) of a spherically stratified field, `n = n(h)` with
-/// `h = |x − c| − R`, reduced to the ray's plane through the centre.
-///
-/// There Bouguer's `L = n·ρ·sin ψ` (`ρ = R + h`, `ψ` from the radial) is conserved. The state
-/// is `y = (φ, h, w)`: the central angle from the origin, the altitude and the radial part of
-/// `v`, with `dφ/ds = L/(n ρ²)`, `dh/ds = w/n`, `dw/ds = dn/dh + L²/(n ρ³)` — the altitude
-/// as a state keeps the millimetres that `ρ` would lose.
-struct Radial<'a, T: Real> {
-    field: Prepared<'a, T>,
-    origin: Vector3<f64>,
-    /// The origin's altitude.
-    h0: f64,
-    radius_m: f64,
-    /// Up at the origin, and the launch direction's part across it (unit).
-    up: Vector3<f64>,
-    e: Vector3<f64>,
-    l: T,
-}
-
-impl<T: Real> System<T, 3> for Radial<'_, T> {
-    fn rate(&self, y: &SVector<T, 3>) -> (SVector<T, 3>, T) {
-        let (n, dndh) = self.field.altitude_index(y[1]);
-        let inv = n.recip();
-        let inv_rho = (y[1] + self.radius_m).recip();
-        let spin = self.l * inv * inv_rho * inv_rho;
-        (
-            SVector::from([spin, y[2] * inv, dndh + self.l * spin * inv_rho]),
-            n,
-        )
-    }
-
-    fn sample(&self, s_m: f64, y: &SVector<T, 3>, n: T) -> PathSample<T> {
-        let (phi, h, w) = (y[0], y[1], y[2]);
-        let rho = h + self.radius_m;
-        // One sine and cosine, of φ/2: sin φ = 2 s c and 1 − cos φ = 2 s².
-        let (half_sin, half_cos) = (phi * 0.5).sin_cos();
-        let versine = half_sin * half_sin * 2.0;
-        let (sin, cos) = (half_sin * half_cos * 2.0, T::one() - versine);
-        // x − o along up: (h − h0) − ρ(1 − cos φ), without the cancellation of ρ cos φ − ρ0.
-        let rise = h - self.h0 - rho * versine;
-        let (up, e) = (cst3::<T>(&self.up), cst3::<T>(&self.e));
-        let radial = up * cos + e * sin;
-        let along = e * cos - up * sin;
-        PathSample {
-            s_m,
-            x: cst3::<T>(&self.origin) + up * rise + e * (rho * sin),
-            v: radial * w + along * (self.l / rho),
-            n,
-        }
-    }
-
-    /// The target from the centre: its parts `(a, b)` along (up, `ê`), `ρ_t² = a² + b²`,
-    /// and its squared offset across the plane.
-    type Aim = [f64; 4];
-
-    fn aim(&self, target: &Vector3<f64>) -> Option<[f64; 4]> {
-        let centre = self.origin - self.up * (self.radius_m + self.h0);
-        let q = target - centre;
-        let (a, b) = (q.dot(&self.up), q.dot(&self.e));
-        let rho2 = a * a + b * b;
-        Some([a, b, rho2, (q.norm_squared() - rho2).max(0.0)])
-    }
-
-    /// `φ` only grows (`dφ/ds = L/(n ρ²) > 0`). The target's in-plane part is at angle `φ_t`
-    /// and distance `ρ_t` from the centre: a point at angle `φ > φ_t` is at least
-    /// `ρ_t·sin(φ − φ_t)` from it in the plane, or `ρ_t` once `φ − φ_t > π/2`, besides its
-    /// offset across the plane; `ρ_t·sin(φ − φ_t) = a sin φ − b cos φ` and
-    /// `ρ_t·cos(φ − φ_t) = a cos φ + b sin φ`.
-    fn beyond(&self, &[a, b, rho2, across2]: &[f64; 4], y: &SVector<T, 3>) -> Option<f64> {
-        let (sin, cos) = y[0].val().sin_cos();
-        let ahead = a * sin - b * cos;
-        let in_plane = if a * cos + b * sin > 0.0 {
-            ahead * ahead
-        } else {
-            rho2
-        };
-        (ahead > 0.0).then_some(in_plane + across2)
-    }
-}
-
-fn finite<T: Real, const N: usize>(y: &SVector<T, N>) -> bool {
-    y.iter().all(|c| c.val().is_finite())
-}
-
 /// Traces the light path from `origin` toward `direction` (need not be normalized).
 pub fn trace<T: Real>(
     field: &IndexField,
@@ -460,7 +285,7 @@ fn trace_with<T: Real>(
 }
 
 /// Where a step ended the path, if it did.
-fn event(settings: &TraceSettings, earth: &Earth, x: &Vector3<f64>) -> Option<Stop> {
+pub(super) fn event(settings: &TraceSettings, earth: &Earth, x: &Vector3<f64>) -> Option<Stop> {
     if settings.ground && earth.altitude(x) < 0.0 {
         Some(Stop::Ground)
     } else if !settings.bounds.contains(x) {
@@ -472,7 +297,7 @@ fn event(settings: &TraceSettings, earth: &Earth, x: &Vector3<f64>) -> Option<St
 
 /// The fraction of the step from `a` to `b` at which `stop` happens, by bisection on the
 /// Hermite interpolant of the step.
-fn event_fraction<T: Real>(
+pub(super) fn event_fraction<T: Real>(
     a: &PathSample<T>,
     b: &PathSample<T>,
     stop: Stop,
@@ -492,7 +317,7 @@ fn event_fraction<T: Real>(
 
 /// The last fraction in `[0, hi]` not `outside` and the first that is, to within `hi`/2ⁿ
 /// after `n` halvings (`outside(hi)` is taken to hold).
-fn bisect(hi: f64, n: usize, outside: impl Fn(f64) -> bool) -> (f64, f64) {
+pub(super) fn bisect(hi: f64, n: usize, outside: impl Fn(f64) -> bool) -> (f64, f64) {
     let (mut lo, mut hi) = (0.0, hi);
     for _ in 0..n {
         let mid = 0.5 * (lo + hi);
@@ -505,316 +330,13 @@ fn bisect(hi: f64, n: usize, outside: impl Fn(f64) -> bool) -> (f64, f64) {
     (lo, hi)
 }
 
-fn real_sample<T: Real>(s: &PathSample<T>) -> PathSample<f64> {
+pub(super) fn real_sample<T: Real>(s: &PathSample<T>) -> PathSample<f64> {
     PathSample {
         s_m: s.s_m,
         x: re3(&s.x),
         v: re3(&s.v),
         n: s.n.val(),
     }
-}
-
-/// Dormand–Prince 5(4) tableau (the system is autonomous, so the nodes `c_i` are not needed).
-const DP_A: [[f64; 6]; 7] = [
-    [0.0; 6],
-    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [
-        19372.0 / 6561.0,
-        -25360.0 / 2187.0,
-        64448.0 / 6561.0,
-        -212.0 / 729.0,
-        0.0,
-        0.0,
-    ],
-    [
-        9017.0 / 3168.0,
-        -355.0 / 33.0,
-        46732.0 / 5247.0,
-        49.0 / 176.0,
-        -5103.0 / 18656.0,
-        0.0,
-    ],
-    [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ],
-];
-/// Fifth-order weights minus fourth-order weights: the error estimate.
-const DP_E: [f64; 7] = [
-    71.0 / 57600.0,
-    0.0,
-    -71.0 / 16695.0,
-    71.0 / 1920.0,
-    -17253.0 / 339200.0,
-    22.0 / 525.0,
-    -1.0 / 40.0,
-];
-
-/// One step of the chosen scheme from `y` (with rate `k1` there): the new state, the error
-/// norm relative to the tolerance (zero for RK4), and the rate and index at the new state
-/// (Dormand–Prince has them from its last stage; RK4 computes them for the next step).
-fn step<T: Real, const N: usize>(
-    system: &impl System<T, N>,
-    y: &SVector<T, N>,
-    k1: &SVector<T, N>,
-    h: f64,
-    integrator: &Integrator,
-) -> (SVector<T, N>, f64, SVector<T, N>, T) {
-    match *integrator {
-        Integrator::Rk4 { .. } => {
-            let ht = T::cst(h);
-            let half = T::cst(h / 2.0);
-            let k2 = system.rate(&(y + k1 * half)).0;
-            let k3 = system.rate(&(y + k2 * half)).0;
-            let k4 = system.rate(&(y + k3 * ht)).0;
-            let y1 = y + (k1 + k2 * T::cst(2.0) + k3 * T::cst(2.0) + k4) * T::cst(h / 6.0);
-            let (k_next, n) = system.rate(&y1);
-            (y1, 0.0, k_next, n)
-        }
-        Integrator::DormandPrince { tolerance, .. } => {
-            let mut k: [SVector<T, N>; 7] = [*k1; 7];
-            for i in 1..7 {
-                let mut yi = *y;
-                for (j, kj) in k.iter().enumerate().take(i) {
-                    if DP_A[i][j] != 0.0 {
-                        yi += kj * T::cst(h * DP_A[i][j]);
-                    }
-                }
-                if i == 6 {
-                    // FSAL: the seventh stage is the fifth-order solution itself.
-                    let n;
-                    (k[6], n) = system.rate(&yi);
-                    let err = (0..N)
-                        .map(|c| {
-                            let e: f64 = (0..7).map(|j| DP_E[j] * k[j][c].val()).sum::<f64>() * h;
-                            e.abs() / (tolerance * (1.0 + yi[c].val().abs()))
-                        })
-                        .fold(0.0, f64::max);
-                    return (yi, err, k[6], n);
-                }
-                k[i] = system.rate(&yi).0;
-            }
-            unreachable!("the loop returns at its seventh stage")
-        }
-    }
-}
-
-/// Integrates `system` from `y` (where the index is `n0`) until the path stops, or has
-/// passed `target` ([`trace_toward`]).
-fn integrate<T: Real, const N: usize>(
-    system: &impl System<T, N>,
-    mut y: SVector<T, N>,
-    n0: T,
-    settings: &TraceSettings,
-    earth: &Earth,
-    target: Option<&Vector3<f64>>,
-) -> Result<LightPath<T>, TraceError> {
-    let mut s = 0.0;
-    let mut samples = Vec::with_capacity(64);
-    samples.push(system.sample(0.0, &y, n0));
-    // The target where the system bounds the distance to it, and the squared distance to
-    // it of the nearest sample so far.
-    let aim = target.and_then(|t| Some((t, system.aim(t)?)));
-    let near = |x: &PathSample<T>| {
-        aim.as_ref()
-            .map_or(f64::INFINITY, |(t, _)| (re3(&x.x) - *t).norm_squared())
-    };
-    let mut nearest = near(&samples[0]);
-    let (mut h, max_step, max_steps) = match settings.integrator {
-        Integrator::Rk4 { step_m, max_steps } => (step_m, step_m, max_steps),
-        Integrator::DormandPrince {
-            max_step_m,
-            max_steps,
-            ..
-        } => (max_step_m.min(1.0), max_step_m, max_steps),
-    };
-    let adaptive = matches!(settings.integrator, Integrator::DormandPrince { .. });
-    let mut k1 = system.rate(&y).0;
-    let mut taken = 0;
-    loop {
-        if taken >= max_steps {
-            return Ok(LightPath {
-                samples,
-                stop: Stop::StepLimit,
-                smooth: true,
-            });
-        }
-        let remaining = settings.s_max_m - s;
-        let hs = h.min(remaining).min(max_step);
-        let (y1, err, k_next, n_next) = step(system, &y, &k1, hs, &settings.integrator);
-        if !finite(&y1) {
-            if adaptive && hs > 1e-6 {
-                h = hs * 0.2;
-                continue;
-            }
-            return Err(TraceError::NonFinite { s_m: s });
-        }
-        if adaptive && err > 1.0 {
-            h = hs * (0.9 * err.powf(-0.2)).max(0.2);
-            continue;
-        }
-        taken += 1;
-        let next = system.sample(s + hs, &y1, n_next);
-        if let Some(stop) = event(settings, earth, &re3(&next.x)) {
-            let tau = event_fraction(
-                samples.last().expect("paths start with a sample"),
-                &next,
-                stop,
-                settings,
-                earth,
-            );
-            // The sample a step of fraction f of hs ends at, and whether it is past the event.
-            let at = |f: f64| {
-                let (yf, _, _, nf) = step(system, &y, &k1, f * hs, &settings.integrator);
-                system.sample(s + f * hs, &yf, nf)
-            };
-            let past = |x: &PathSample<T>| event(settings, earth, &re3(&x.x)).is_some();
-            let mut end = at(tau);
-            // Where the step crossed a layer thinner than the interpolant resolves, the
-            // re-taken step can still end past the event: bisect on real steps instead.
-            if past(&end) {
-                end = at(bisect(tau, 50, |f| past(&at(f))).0);
-            }
-            samples.push(end);
-            return Ok(LightPath {
-                samples,
-                stop,
-                smooth: true,
-            });
-        }
-        nearest = nearest.min(near(&next));
-        samples.push(next);
-        s += hs;
-        y = y1;
-        k1 = k_next;
-        if let Some((_, a)) = &aim
-            && system.beyond(a, &y).is_some_and(|bound| bound > nearest)
-        {
-            return Ok(LightPath {
-                samples,
-                stop: Stop::Past,
-                smooth: true,
-            });
-        }
-        if remaining - hs <= 1e-9 {
-            return Ok(LightPath {
-                samples,
-                stop: Stop::Length,
-                smooth: true,
-            });
-        }
-        if adaptive {
-            let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
-            h = hs * grow.clamp(0.2, 5.0);
-        }
-    }
-}
-
-/// Exact tracing through constant-index layers: straight segments, Snell refraction
-/// (the part of `v` along the interface is kept, `n1·sin ψ1 = n2·sin ψ2` from its normal) or
-/// total internal reflection (the part along the normal flips) at each interface. The
-/// interfaces are level surfaces of the field's [`Earth`]: planes, or shells about the
-/// sphere's centre, where the kept part makes Bouguer's `n·ρ·sin ψ` constant.
-fn trace_layered<T: Real>(
-    field: &IndexField,
-    p: &[T],
-    origin: &Vector3<f64>,
-    d: &Vector3<f64>,
-    interfaces: &[f64],
-    settings: &TraceSettings,
-) -> Result<LightPath<T>, TraceError> {
-    let earth = field.earth;
-    let mut layer = interfaces.partition_point(|&b| b <= earth.altitude(origin));
-    let mut x: Vector3<T> = cst3(origin);
-    let mut n = field.index(p, &x);
-    let mut v = cst3::<T>(d) * n;
-    let mut s = 0.0;
-    let mut samples = vec![PathSample { s_m: 0.0, x, v, n }];
-    let max_steps = match settings.integrator {
-        Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => {
-            max_steps
-        }
-    };
-    for _ in 0..max_steps {
-        let dir = v / n;
-        let (xr, dr) = (re3(&x), re3(&dir));
-        // Candidate ends of this straight run, as (distance, what happens there, the layer
-        // entered); the distance to a level surface in `T`, so the parameters' derivatives
-        // follow where the run ends.
-        let mut best = (T::cst(settings.s_max_m - s), Stop::Length, None::<usize>);
-        let mut consider = |t: Option<T>, what: Stop, to: Option<usize>| {
-            if let Some(t) = t
-                && t.val() < best.0.val()
-            {
-                best = (t, what, to);
-            }
-        };
-        if layer < interfaces.len() {
-            let t = earth.ray_to_level(&x, &dir, interfaces[layer], true);
-            consider(t, Stop::StepLimit, Some(layer + 1));
-        }
-        if layer > 0 {
-            let t = earth.ray_to_level(&x, &dir, interfaces[layer - 1], false);
-            consider(t, Stop::StepLimit, Some(layer - 1));
-        }
-        if settings.ground {
-            consider(earth.ray_to_level(&x, &dir, 0.0, false), Stop::Ground, None);
-        }
-        for i in 0..3 {
-            if dr[i] != 0.0 {
-                let wall = if dr[i] > 0.0 {
-                    settings.bounds.max[i]
-                } else {
-                    settings.bounds.min[i]
-                };
-                let t = (wall - xr[i]) / dr[i];
-                consider((t >= 0.0).then(|| T::cst(t)), Stop::Bounds, None);
-            }
-        }
-        let (t, what, to) = best;
-        x += dir * t;
-        s += t.val();
-        match to {
-            Some(next) => {
-                let n2 = p[next];
-                let up = earth.up(&x);
-                let along = v.dot(&up);
-                let kept = v - up * along;
-                let vh2 = kept.dot(&kept);
-                if vh2.val() < (n2 * n2).val() {
-                    let normal = (n2 * n2 - vh2).sqrt();
-                    v = kept + up * if along.val() > 0.0 { normal } else { -normal };
-                    n = n2;
-                    layer = next;
-                } else {
-                    v = kept - up * along;
-                }
-                samples.push(PathSample { s_m: s, x, v, n });
-            }
-            None => {
-                samples.push(PathSample { s_m: s, x, v, n });
-                return Ok(LightPath {
-                    samples,
-                    stop: what,
-                    smooth: false,
-                });
-            }
-        }
-        if !x.iter().all(|c| c.val().is_finite()) {
-            return Err(TraceError::NonFinite { s_m: s });
-        }
-    }
-    Ok(LightPath {
-        samples,
-        stop: Stop::StepLimit,
-        smooth: false,
-    })
 }
 
 #[cfg(test)]
