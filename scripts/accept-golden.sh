@@ -4,6 +4,6 @@
 # (crates/mirage-edit/tests/snapshots/*.png). Review the new images before committing them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-MIRAGE_ACCEPT_GOLDEN=1 cargo test --release -p mirage-render --test render demos_match_their_golden_images
-UPDATE_SNAPSHOTS=1 cargo test --release -p mirage-edit --test ui the_editor_window_matches_its_snapshot
+MIRAGE_ACCEPT_GOLDEN=1 cargo test --release -p mirage-render --test renders demos_match_their_golden_images
+UPDATE_SNAPSHOTS=1 cargo test --release -p mirage-edit --test editor the_editor_window_matches_its_snapshot
 git status --short crates/mirage-render/tests/golden crates/mirage-edit/tests/snapshots

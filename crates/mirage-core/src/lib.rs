@@ -26,7 +26,7 @@
 //! - [`diagnostics`]: per-pair residuals in metres and pixels; unmet pairs either proved
 //!   impossible (`unreachable`, `conflicts`) or `unresolved` by the search.
 //! - [`suite`]: scenes solvable by construction from random truth fields, for measuring the
-//!   solver (`examples/solve-suite.rs`, `tests/suite.rs`).
+//!   solver (`examples/solve-suite.rs`, `tests/core/suite.rs`).
 //! - [`plate`]: a photograph as the scene: its camera from the horizon row, and the proxy
 //!   (ground, backdrop, cards) that places pairs given in pixels.
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
@@ -37,8 +37,8 @@
 //!
 //! | thesis | what | where |
 //! |---|---|---|
-//! | §4.2 | ray equation `dv/ds = ∇n`, `dx/ds = v/n` | `mirage-core/src/path.rs` (`Free`, `Planar`); `mirage-gpu/src/ray.wgsl` (`rate`, `rk4`) |
-//! | Eq. 4.1 | `dist_i = inf_s ‖x(s) − x_src‖` and the cost `Σ dist_i` | `mirage-core/src/pairs.rs` (`closest_point`); `mirage-core/src/solver/mod.rs` (`Cost`, residuals) |
+//! | §4.2 | ray equation `dv/ds = ∇n`, `dx/ds = v/n` | `mirage-core/src/path/systems.rs` (`Free`, `Planar`); `mirage-gpu/src/ray.wgsl` (`rate`, `rk4`) |
+//! | Eq. 4.1 | `dist_i = inf_s ‖x(s) − x_src‖` and the cost `Σ dist_i` | `mirage-core/src/pairs.rs` (`closest_point`); `mirage-core/src/solver/mod.rs` (`Cost`); `mirage-core/src/solver/problem.rs` (residuals) |
 //! | Eq. 4.2 | APM temperature `T(h)` | `mirage-core/src/field/apm.rs`; `mirage-gpu/src/field.wgsl` (`altitude`) |
 //! | Eq. 4.3 | logistic approximation `n(h)` | `mirage-core/src/field/logistic.rs`; `mirage-gpu/src/field.wgsl` (`logistic`, `altitude`) |
 //!
