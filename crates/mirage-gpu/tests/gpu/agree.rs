@@ -923,7 +923,7 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
                 0.0,
                 0.0,
             ]);
-            bounds.push(("sheen", 1e-4));
+            bounds.push(("sheen", 1e-5));
         }
         let got = probe_shading(&gpu, &view, &shades).unwrap();
         let mut worst = std::collections::BTreeMap::new();
