@@ -2,7 +2,7 @@
 //! cold from the scene's start and warm after a 5 cm drag, and the time of one light path.
 //!
 //! Run: `cargo bench -p mirage-core --bench solve`; `scripts/bench-table.py` prints the
-//! medians as the README's table.
+//! medians as docs/performance.md's table.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use mirage_core::field::{Bump, IndexField, Model};

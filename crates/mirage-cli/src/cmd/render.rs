@@ -61,7 +61,7 @@ pub struct RenderArgs {
     pub gpu: bool,
     /// Trace red, green and blue at their own wavelengths (612, 550, 465 nm), for the coloured
     /// fringes of a mirage's edge; needs a model whose index depends on the wavelength
-    /// (`standard`). CPU only.
+    /// (`standard`, or `apm` and temperature profiles through Ciddor or Edlén). CPU only.
     #[arg(long, conflicts_with = "gpu")]
     pub dispersion: bool,
     /// Give up on a frame that takes longer than this (seconds): an absurd scene or size
@@ -253,7 +253,7 @@ pub(super) fn render_view(world: &World, scene: &Scene, view: View) -> Result<Fr
             let mut seen = scene.clone();
             seen.field = scene.field.at_wavelength(nm).ok_or_else(|| {
                 input(format!(
-                    "field `--dispersion`: model `{}` has no wavelength; use model \"standard\"",
+                    "field `--dispersion`: model `{}` has no wavelength; use model \"standard\", or an index of real air (ciddor, edlen)",
                     scene.field.model.name()
                 ))
             })?;

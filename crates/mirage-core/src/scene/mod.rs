@@ -3,7 +3,7 @@
 //! Parsing happens in two stages, as ripgrep does with flags: `serde` reads the text into raw
 //! structs that keep every value's byte span, then validation turns them into a [`Scene`] and
 //! reports any problem as a [`SceneError`] naming the file, line, column and field. See
-//! README.md for an annotated example of every key.
+//! docs/scene-file.md for every key, with an annotated example.
 //!
 //! - this module: the validated types and what a [`Scene`] does once it exists.
 //! - `raw`: the serde structs, spelled as the file format spells its tables and keys.

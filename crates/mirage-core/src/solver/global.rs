@@ -35,7 +35,7 @@
 //! of 200 scenes, yet without it the screened starts met the same 199 of 200, in 30 %
 //! less time overall) and adding pairs one at a time (it won none of the 200). Screening,
 //! looser search tracing, layer heights drawn where the paths are, the closing BOBYQA and the
-//! widened pool each raised the share met or cut the time; figures in README.md. So did,
+//! widened pool each raised the share met or cut the time; figures in docs/solver.md. So did,
 //! later, the early polish, the traps and Levenberg–Marquardt's crawl stop (its
 //! `CRAWL_SLACK`): 20 % fewer evaluations over seeds 0–499; and the staged pool with 256
 //! starts in place of 64 (2 000 of 2 000 scenes met on four sets, against 1 992). Tried then and left out:
@@ -92,7 +92,7 @@ const MAX_SCREEN: usize = 1024;
 const START_ITERATIONS: usize = 200;
 
 /// The Dormand–Prince tolerance of the search runs: 26 µm over a 10 km path in half the time
-/// of the default `1e-8` (README's path benchmark). A search run that meets its targets at
+/// of the default `1e-8` (the path benchmark in docs/performance.md). A search run that meets its targets at
 /// this accuracy is then polished with the scene's own integrator.
 const SEARCH_TOLERANCE: f64 = 1e-6;
 

@@ -15,7 +15,7 @@ fn fixed_seed_scenes_are_met_and_never_called_infeasible() {
     let cases = suite(FIRST_SEED, CASES);
     assert_eq!(cases.len(), CASES);
     let missed = misses(&cases);
-    // Measured share on these seeds: see README's solver table for the 500-scene figure.
+    // Measured share on these seeds: see docs/solver.md for the 500-scene figure.
     assert!(
         missed.len() <= 2,
         "missed {} of {CASES}: {missed:?}",
