@@ -244,7 +244,7 @@ impl Mesh {
             }
             Some("obj") => {
                 check_obj(&String::from_utf8_lossy(&bytes))?;
-                load_obj(path)?
+                load_obj(path, &bytes)?
             }
             _ => load_gltf(path)?,
         };
@@ -414,15 +414,19 @@ fn check_obj(text: &str) -> Result<(), LoadError> {
     Ok(())
 }
 
-fn load_obj(path: &Path) -> Result<Mesh, LoadError> {
+/// The OBJ at `path` from its bytes, already read (its `.mtl` libraries beside it).
+fn load_obj(path: &Path, bytes: &[u8]) -> Result<Mesh, LoadError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, materials) =
-        tobj::load_obj(path, &options).map_err(|e| LoadError::Obj(e.to_string()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
+    let (models, materials) =
+        tobj::load_obj_buf(&mut std::io::BufReader::new(bytes), &options, |mtl| {
+            tobj::load_mtl(dir.join(mtl))
+        })
+        .map_err(|e| LoadError::Obj(e.to_string()))?;
     let mut mesh = Mesh::default();
     for m in materials.unwrap_or_default() {
         let base = m.diffuse.unwrap_or([0.8, 0.8, 0.8]);

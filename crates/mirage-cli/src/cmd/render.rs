@@ -12,6 +12,7 @@ use mirage_render::render::{
     Aovs, DEFAULT_SPP, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels,
 };
 use mirage_render::scene_world::world;
+use mirage_render::spectrum;
 use mirage_render::world::World;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -537,18 +538,21 @@ fn default_memory_limit_gb() -> f64 {
 /// A warning when the frame shows one flat colour: almost always a scale mistake (a mesh
 /// placed in kilometres filling the view, or a camera inside an object).
 fn one_colour(frame: &Frame) -> Option<String> {
-    let mut luminance: Vec<f32> = frame
+    let mut luminance: Vec<f64> = frame
         .color
         .iter()
-        .map(|c| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
+        .map(|&c| spectrum::luminance(c))
         .collect();
     if luminance.len() < 16 {
         return None;
     }
-    luminance.sort_by(f32::total_cmp);
-    let at = |q: f64| luminance[((luminance.len() - 1) as f64 * q) as usize];
+    // Three order statistics in linear time: a 4K frame's eight million values need no sort.
+    let mut at = |q: f64| {
+        let k = ((luminance.len() - 1) as f64 * q) as usize;
+        *luminance.select_nth_unstable_by(k, f64::total_cmp).1
+    };
     let (low, median, high) = (at(0.01), at(0.5), at(0.99));
-    let flat = high - low <= FLAT_SPREAD * median.abs().max(f32::MIN_POSITIVE);
+    let flat = high - low <= FLAT_SPREAD * median.abs().max(f64::MIN_POSITIVE);
     let all_geometry = frame.hit_geometry.iter().all(|&h| h);
     flat.then(|| {
         format!(
@@ -560,4 +564,4 @@ fn one_colour(frame: &Frame) -> Option<String> {
 
 /// The spread of luminance (1st to 99th percentile, relative to the median) below which a
 /// frame counts as one colour: a real view's sky alone spans tens of percent.
-const FLAT_SPREAD: f32 = 0.02;
+const FLAT_SPREAD: f64 = 0.02;
