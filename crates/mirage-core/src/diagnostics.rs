@@ -394,6 +394,8 @@ mod tests {
             fov_y_deg: 4.0,
             width: 1280,
             height: 720,
+            shift: [0.0, 0.0],
+            pixel_aspect: 1.0,
         }
     }
 

@@ -37,6 +37,8 @@
 //!   (ground, backdrop, cards) that places pairs given in pixels.
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
 //! - [`sightlines`]: what a light-trace view draws — pairs' paths, lines of sight, a fan.
+//! - [`track`]: camera tracks from other tools, one pose per frame: Nuke's `.chan` and glTF
+//!   camera nodes with their animation (`[camera] from_chan`, `from_gltf`).
 //!
 //! # Equations
 //! Each implementation of a thesis equation carries its tag (`Eq. 4.x`, or `§4.2` for the
@@ -81,7 +83,8 @@
 //! made the Jacobian traces 1.7–2× slower), `bobyqa` (a maintained pure-Rust port of PRIMA's BOBYQA),
 //! `toml`/`serde` (scene files with spans for error locations), `csv` (profiles), `thiserror`,
 //! `rayon` (the global strategy's parallel runs and start screening), `sobol` (Joe–Kuo
-//! direction numbers for the generated starts), `imagesize` (a plate's size from its file's header, without decoding it), `rand`/`rand_pcg` (the suite's reproducible
+//! direction numbers for the generated starts), `imagesize` (a plate's size from its file's header, without decoding it), `gltf`
+//! (camera nodes and their animation from a shot's glTF, as the renderer reads its meshes), `rand`/`rand_pcg` (the suite's reproducible
 //! random scenes: PCG64 is specified, so a seed means the same scene on every platform).
 //! The field models, the integrators and the solver logic are hand-written: they are the
 //! product.
@@ -102,3 +105,4 @@ pub mod scene;
 pub mod sightlines;
 pub mod solver;
 pub mod suite;
+pub mod track;

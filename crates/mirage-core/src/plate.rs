@@ -17,8 +17,14 @@ use std::path::PathBuf;
 /// A photograph and its proxy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plate {
-    /// Resolved against the scene file's folder.
+    /// Resolved against the scene file's folder; for a sequence, the file of `frame`.
     pub image: PathBuf,
+    /// An image sequence's name with `#`s for the frame number (`plate.####.exr`, zero-padded
+    /// to as many digits), resolved as `image`; `None` for a still.
+    pub sequence: Option<PathBuf>,
+    /// The frame `image` is (`[plate] frame`, default the sequence's first), which `solve`
+    /// and `edit` see; 0 for a still.
+    pub frame: i64,
     /// The image's size in pixels (the camera's).
     pub width: u32,
     pub height: u32,
@@ -30,6 +36,80 @@ pub struct Plate {
     pub horizon: Option<Horizon>,
     /// Where the image is named, `FILE:LINE:COLUMN: `plate.image``, for load errors.
     pub origin: String,
+}
+
+impl Plate {
+    /// The image of frame `frame`: the sequence's file for it, or the still.
+    pub fn image_at(&self, frame: i64) -> PathBuf {
+        match &self.sequence {
+            Some(pattern) => frame_file(pattern, frame),
+            None => self.image.clone(),
+        }
+    }
+}
+
+/// The run of `#`s in a file name (its start and length), which stands for a frame number.
+fn hashes(name: &str) -> Option<(usize, usize)> {
+    let start = name.find('#')?;
+    let len = name[start..].chars().take_while(|&c| c == '#').count();
+    Some((start, len))
+}
+
+/// Whether `path`'s file name has a run of `#`s: an image sequence.
+pub fn is_sequence(path: &std::path::Path) -> bool {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .and_then(hashes)
+        .is_some()
+}
+
+/// The file of frame `frame` in the sequence `pattern`: its `#`s replaced by the number
+/// zero-padded to as many digits (more where it needs more; a minus sign before it).
+pub fn frame_file(pattern: &std::path::Path, frame: i64) -> PathBuf {
+    let name = pattern.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let Some((start, len)) = hashes(name) else {
+        return pattern.to_path_buf();
+    };
+    let number = if frame < 0 {
+        format!("-{:0len$}", -frame)
+    } else {
+        format!("{frame:0len$}")
+    };
+    pattern.with_file_name(format!(
+        "{}{number}{}",
+        &name[..start],
+        &name[start + len..]
+    ))
+}
+
+/// The frames of sequence `pattern` found on disk, in order: the files in its folder whose
+/// names are its prefix, a number of at least as many digits, and its suffix.
+pub fn sequence_frames(pattern: &std::path::Path) -> Vec<i64> {
+    let name = pattern.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let Some((start, len)) = hashes(name) else {
+        return Vec::new();
+    };
+    let (prefix, suffix) = (&name[..start], &name[start + len..]);
+    let dir = match pattern.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut frames: Vec<i64> = entries
+        .filter_map(|e| {
+            let n = e.ok()?.file_name().into_string().ok()?;
+            let digits = n.strip_prefix(prefix)?.strip_suffix(suffix)?;
+            let d = digits.strip_prefix('-').unwrap_or(digits);
+            if d.len() < len || !d.bytes().all(|b| b.is_ascii_digit()) {
+                return None;
+            }
+            digits.parse().ok()
+        })
+        .collect();
+    frames.sort_unstable();
+    frames
 }
 
 /// A camera given by where the horizon is in the photograph.
@@ -81,6 +161,8 @@ impl Horizon {
             fov_y_deg: self.fov_y_deg,
             width,
             height,
+            shift: [0.0, 0.0],
+            pixel_aspect: 1.0,
         };
         // Row py of the centre column looks at elevation pitch − atan((py − cy)/f).
         let below_centre = (self.horizon_px - 0.5 * height as f64) / camera.focal_px();
@@ -191,6 +273,8 @@ mod tests {
     fn plate(cards: Vec<Card>) -> Plate {
         Plate {
             image: PathBuf::from("p.png"),
+            sequence: None,
+            frame: 0,
             width: 640,
             height: 360,
             backdrop_m: 800.0,
@@ -198,6 +282,27 @@ mod tests {
             horizon: None,
             origin: String::new(),
         }
+    }
+
+    #[test]
+    fn sequence_frames_are_numbered_as_their_hashes() {
+        let p = std::path::Path::new("shots/plate.####.exr");
+        assert_eq!(frame_file(p, 7), PathBuf::from("shots/plate.0007.exr"));
+        assert_eq!(frame_file(p, 12345), PathBuf::from("shots/plate.12345.exr"));
+        assert_eq!(frame_file(p, -3), PathBuf::from("shots/plate.-0003.exr"));
+        assert!(is_sequence(p) && !is_sequence(std::path::Path::new("#dir/plate.exr")));
+        let dir = tempfile::tempdir().unwrap();
+        for n in [
+            "p.0003.png",
+            "p.0001.png",
+            "p.01.png",
+            "p.0002.jpg",
+            "q.0004.png",
+            "p.00x5.png",
+        ] {
+            std::fs::write(dir.path().join(n), b"").unwrap();
+        }
+        assert_eq!(sequence_frames(&dir.path().join("p.####.png")), vec![1, 3]);
     }
 
     #[test]

@@ -454,6 +454,8 @@ fn build(mut rng: Pcg64, seed: u64, family: Family) -> Option<Case> {
         fov_y_deg: 4.0,
         width: 1280,
         height: 720,
+        shift: [0.0, 0.0],
+        pixel_aspect: 1.0,
     };
     let start = problem.field.default_params();
     Some(Case {

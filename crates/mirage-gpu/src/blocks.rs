@@ -17,8 +17,15 @@ pub struct CameraBlock {
     pub up: [f32; 4],
     pub width: f32,
     pub height: f32,
+    /// The focal length in pixel heights (as `Camera::focal_px`).
     pub focal_px: f32,
     pub s_max_m: f32,
+    /// Where the lens's axis meets the image (`Camera::principal_point`), pixels.
+    pub centre_x: f32,
+    pub centre_y: f32,
+    /// The focal length in pixel widths: `focal_px` over the pixel aspect.
+    pub focal_x_px: f32,
+    pub pad: f32,
 }
 
 impl CameraBlock {
@@ -35,6 +42,10 @@ impl CameraBlock {
             height: camera.height as f32,
             focal_px: camera.focal_px() as f32,
             s_max_m: s_max_m as f32,
+            centre_x: camera.principal_point()[0] as f32,
+            centre_y: camera.principal_point()[1] as f32,
+            focal_x_px: (camera.focal_px() / camera.pixel_aspect) as f32,
+            pad: 0.0,
         }
     }
 }
@@ -196,7 +207,7 @@ mod tests {
             (
                 &march,
                 "Camera",
-                offsets!(CameraBlock: position, forward, right, up, width, height, focal_px, s_max_m),
+                offsets!(CameraBlock: position, forward, right, up, width, height, focal_px, s_max_m, centre_x, centre_y, focal_x_px, pad),
                 size_of::<CameraBlock>(),
             ),
             (

@@ -372,11 +372,14 @@ impl March {
         if (out.width(), out.height()) != (w, h) {
             return Err(MarchError::Size(out.width(), out.height(), w, h));
         }
-        let focal = camera.focal_px();
-        // A point inside the frame lies within this factor of its depth from the camera, so
-        // past `reach` (horizontal distance) a ray meets nothing the straight view holds.
-        let corner =
-            (1.0 + (w as f64 / (2.0 * focal)).powi(2) + (h as f64 / (2.0 * focal)).powi(2)).sqrt();
+        // A point inside the frame lies within this factor of its depth from the camera (the
+        // widest corner's, shifted lens and wide pixels included), so past `reach`
+        // (horizontal distance) a ray meets nothing the straight view holds.
+        let (forward, _, _) = camera.basis();
+        let corner = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+            .iter()
+            .map(|(x, y)| 1.0 / camera.direction(x * w as f64, y * h as f64).dot(&forward))
+            .fold(1.0, f64::max);
         let reach = corner * straight.farthest_m as f64;
         let samples = schedule_samples(*s_max_m as f32);
         // Rows are traced and turned about the camera's radial over a sphere, as the CPU

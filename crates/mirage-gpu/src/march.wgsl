@@ -219,9 +219,7 @@ fn nearest_within(p: vec2<u32>, reach: f32) -> f32 {
 
 // Pixel coordinates of a camera-relative point (x, y) and its depth (z), z ≤ 0 behind.
 fn project(q: vec3<f32>) -> vec3<f32> {
-    let z = dot(q, view.camera.forward.xyz);
-    let k = view.camera.focal_px / max(z, 1e-6);
-    return vec3<f32>(0.5 * view.camera.width + k * dot(q, view.camera.right.xyz), 0.5 * view.camera.height - k * dot(q, view.camera.up.xyz), z);
+    return project_point(view.camera, q);
 }
 
 fn inside(p: vec3<f32>) -> bool {

@@ -87,10 +87,11 @@ const NEAR: f32 = 0.01;
 @vertex
 fn mesh_vertex(v: Vertex) -> Varying {
     let q = v.position - straight.camera.position.xyz;
-    let z = dot(q, straight.camera.forward.xyz);
-    let k = 2.0 * straight.camera.focal_px;
-    // Reversed depth (near/z) keeps precision over kilometres.
-    let clip = vec4<f32>(k * dot(q, straight.camera.right.xyz) / straight.camera.width, k * dot(q, straight.camera.up.xyz) / straight.camera.height, NEAR, z);
+    let c = straight.camera;
+    let z = dot(q, c.forward.xyz);
+    // Pixel (x, y) = centre + focal · (right, −up)/z, to clip space with w = z; reversed
+    // depth (near/z) keeps precision over kilometres.
+    let clip = vec4<f32>((2.0 * c.focal_x_px * dot(q, c.right.xyz) + (2.0 * c.centre_x - c.width) * z) / c.width, (2.0 * c.focal_px * dot(q, c.up.xyz) + (c.height - 2.0 * c.centre_y) * z) / c.height, NEAR, z);
     return Varying(clip, q, v.normal, v.uv, v.material);
 }
 

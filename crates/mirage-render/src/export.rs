@@ -229,6 +229,8 @@ mod tests {
             fov_y_deg: 30.0,
             width: 1280,
             height: 720,
+            shift: [0.0, 0.0],
+            pixel_aspect: 1.0,
         };
         let bytes = glb(&world, &camera);
         let (doc, buffers, _) = gltf::import_slice(&bytes).expect("a valid glb");

@@ -11,7 +11,7 @@ use mirage_render::overlay::Marker;
 use mirage_render::render::{
     Aovs, DEFAULT_SPP, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels,
 };
-use mirage_render::scene_world::world;
+use mirage_render::scene_world::{world, world as world_of};
 use mirage_render::spectrum;
 use mirage_render::world::World;
 use std::path::PathBuf;
@@ -415,19 +415,48 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     let marks = markers(&scene);
     // Frame f is seen at f / fps seconds (the shimmer's time); without keyframes the camera
     // stands still (`Scene::frame_view`).
-    let jobs: Vec<(Camera, PathBuf, f64)> = match frames {
+    let jobs: Vec<(Camera, PathBuf, f64, Option<i64>)> = match frames {
         Some((a, b)) => (a..=b)
             .map(|f| {
                 let (camera, time_s) = scene.frame_view(base_camera, f);
-                (at_size(camera), frame_path(&args.out, f), time_s)
+                (at_size(camera), frame_path(&args.out, f), time_s, Some(f))
             })
             .collect(),
-        None => vec![(at_size(base_camera), args.out.clone(), 0.0)],
+        None => vec![(at_size(base_camera), args.out.clone(), 0.0, None)],
     };
-    for (camera, out, time_s) in jobs {
+    // A plate that is a sequence, or seen by a moving camera, is each frame's own photograph
+    // projected from that frame's camera.
+    if let (Some(p), Some((a, b))) = (&scene.plate, frames)
+        && p.sequence.is_some()
+        && let Some(f) = (a..=b).find(|&f| !p.image_at(f).is_file())
+    {
+        return Err(input(format!(
+            "{} frame {f} of the plate sequence is missing: {}",
+            p.origin,
+            p.image_at(f).display()
+        )));
+    }
+    let plate_per_frame = scene.plate.as_ref().is_some_and(|p| {
+        frames.is_some() && (p.sequence.is_some() || !scene.geometry.camera_path.is_empty())
+    });
+    for (camera, out, time_s, frame) in jobs {
         if let Some(t) = &mut scene.field.turbulence {
             t.time_s = time_s;
         }
+        let frame_world;
+        let world = match (plate_per_frame, frame) {
+            (true, Some(f)) => {
+                let mut at = scene.clone();
+                at.camera = scene.frame_view(base_camera, f).0;
+                if let Some(p) = at.plate.as_mut() {
+                    p.image = p.image_at(f);
+                    p.frame = f;
+                }
+                frame_world = world_of(&at).map_err(input)?;
+                &frame_world
+            }
+            _ => &world,
+        };
         let t0 = Instant::now();
         let label = out
             .file_name()
@@ -443,7 +472,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
             label: &label,
             limit_s: args.time_limit_s,
         };
-        let frame = backend.render(&world, &scene, view)?;
+        let frame = backend.render(world, &scene, view)?;
         if let Some(warning) = one_colour(&frame) {
             eprintln!("mirage: warning: {}: {warning}", out.display());
         }

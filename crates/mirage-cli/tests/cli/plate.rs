@@ -112,6 +112,61 @@ type Case = (
     &'static str,
 );
 
+/// A plate sequence: each frame of `render --frames` is that frame's own photograph (here
+/// the example and its negative), unbent with `--straight` exactly as it went in; a range
+/// with a frame missing on disk exits 2 naming it before anything is written.
+#[test]
+fn a_plate_sequence_renders_each_frame_from_its_own_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut photo = image::open(examples().join("plate-road.jpg"))
+        .unwrap()
+        .to_rgb8();
+    photo.save(dir.path().join("road.0001.png")).unwrap();
+    image::imageops::colorops::invert(&mut photo);
+    photo.save(dir.path().join("road.0002.png")).unwrap();
+    let scene = plate_in(dir.path(), |t| {
+        t.replace("\"plate-road.jpg\"", "\"road.####.png\"")
+    });
+    let out = dir.path().join("out.####.png");
+    let run = |frames: &str| {
+        mirage(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--straight",
+            "--frames",
+            frames,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = run("1-2");
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [1, 2] {
+        let a = read_png(&dir.path().join(format!("road.{f:04}.png")));
+        let b = read_png(&dir.path().join(format!("out.{f:04}.png")));
+        let mad: f64 = a
+            .pixels()
+            .zip(b.pixels())
+            .map(|(p, q)| {
+                (0..3)
+                    .map(|k| (p[k] as f64 - q[k] as f64).abs())
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / (3.0 * a.len() as f64 / 3.0);
+        assert!(mad < 1.0, "frame {f}: mean difference {mad} levels");
+    }
+    std::fs::remove_file(dir.path().join("out.0001.png")).unwrap();
+    let o = run("1-3");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(code(&o), 2, "{err}");
+    assert!(
+        err.contains("`plate.image`") && err.contains("road.0003.png"),
+        "{err}"
+    );
+    assert!(!dir.path().join("out.0001.png").exists());
+}
+
 #[test]
 fn bad_plate_inputs_exit_2_naming_the_file_and_field_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();

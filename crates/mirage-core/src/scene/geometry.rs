@@ -8,17 +8,21 @@ use super::{
     MeshRef, NamedCamera, SceneError, ViewTransform,
 };
 use crate::camera::Camera;
+use crate::track::{self, RotationOrder, TrackError};
 use nalgebra::Vector3;
 use std::ops::Range;
 use std::path::Path;
 
 impl Ctx<'_> {
     /// The `[camera]` table, which is always `main`; `size` is the plate's, which it takes
-    /// unless it gives its own.
+    /// unless it gives its own. With a track (`from_gltf`, `from_chan`) its pose is the
+    /// track's at `frame` (the plate's frame), else at the track's first frame.
     pub(super) fn main_camera(
         &self,
         raw: &S<RawCamera>,
         size: Option<(u32, u32)>,
+        track: Option<&[CameraKey]>,
+        frame: Option<i64>,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Camera, SceneError> {
         if let Some(n) = &raw.get_ref().name {
@@ -28,43 +32,217 @@ impl Ctx<'_> {
                 "the [camera] table is always called `main`; name only [[cameras]]".into(),
             ));
         }
-        self.camera(raw.get_ref(), raw.span(), "camera", size, inside)
+        let mut camera = self.camera(raw.get_ref(), raw.span(), "camera", size, track, inside)?;
+        if let Some(keys) = track {
+            let at = frame.unwrap_or(keys[0].frame);
+            let key = keys.iter().find(|k| k.frame == at).ok_or_else(|| {
+                self.err(
+                    raw.span(),
+                    "plate.frame",
+                    format!(
+                        "frame {at} is not in the camera track (frames {}–{})",
+                        keys[0].frame,
+                        keys[keys.len() - 1].frame
+                    ),
+                )
+            })?;
+            key.pose(&mut camera);
+        }
+        Ok(camera)
+    }
+
+    /// The camera track `[camera]` names (`from_gltf` with `gltf_camera`, or `from_chan`
+    /// with `chan_rotation_order`), one key per frame; `None` when it names none. A track
+    /// gives the pose, so `position`, `look_at`, `up` and `[[camera_path]]` are refused with
+    /// it, and `fov_y_deg` unless a `.chan` has no field-of-view column.
+    pub(super) fn camera_track(
+        &self,
+        raw: &RawScene,
+        base_dir: &Path,
+    ) -> Result<Option<Vec<CameraKey>>, SceneError> {
+        let Some(c) = raw.camera.as_ref().map(|c| c.get_ref()) else {
+            return Ok(None);
+        };
+        let (file, key) = match (&c.from_gltf, &c.from_chan) {
+            (Some(_), Some(chan)) => {
+                return Err(self.err(
+                    chan.span(),
+                    "camera.from_chan",
+                    "give one camera track, from_gltf or from_chan, not both".into(),
+                ));
+            }
+            (Some(g), None) => (g, "from_gltf"),
+            (None, Some(ch)) => (ch, "from_chan"),
+            (None, None) => {
+                for (v, k, needs) in [
+                    (&c.gltf_camera, "gltf_camera", "from_gltf"),
+                    (&c.chan_rotation_order, "chan_rotation_order", "from_chan"),
+                ] {
+                    if let Some(v) = v {
+                        return Err(self.err(
+                            v.span(),
+                            &format!("camera.{k}"),
+                            format!("applies only with camera.{needs}"),
+                        ));
+                    }
+                }
+                return Ok(None);
+            }
+        };
+        let field = format!("camera.{key}");
+        let refused = [
+            (c.position.as_ref().map(|v| v.span()), "position"),
+            (c.look_at.as_ref().map(|v| v.span()), "look_at"),
+            (c.up.as_ref().map(|v| v.span()), "up"),
+        ];
+        if let Some((span, k)) = refused.iter().find_map(|(s, k)| Some((s.clone()?, *k))) {
+            return Err(self.err(
+                span,
+                &format!("camera.{k}"),
+                format!("the camera track ({key}) gives the pose; leave {k} out"),
+            ));
+        }
+        if let Some(k) = raw.camera_path.first() {
+            return Err(self.err(
+                k.get_ref().frame.span(),
+                "camera_path[0].frame",
+                format!(
+                    "the camera track ({key}) gives the camera path; leave [[camera_path]] out"
+                ),
+            ));
+        }
+        let path = base_dir.join(file.get_ref());
+        let located = |e: TrackError| {
+            if e.line == 0 {
+                self.err(
+                    file.span(),
+                    &field,
+                    format!("{}: {}", path.display(), e.message),
+                )
+            } else {
+                SceneError {
+                    file: path.display().to_string(),
+                    line: e.line,
+                    column: 1,
+                    field: field.clone(),
+                    message: e.message,
+                }
+            }
+        };
+        let poses = if key == "from_gltf" {
+            if let Some(o) = &c.chan_rotation_order {
+                return Err(self.err(
+                    o.span(),
+                    "camera.chan_rotation_order",
+                    "applies only with camera.from_chan".into(),
+                ));
+            }
+            let Some(node) = &c.gltf_camera else {
+                return Err(self.err(
+                    file.span(),
+                    "camera.gltf_camera",
+                    "missing: the name of the glTF camera node to take".into(),
+                ));
+            };
+            track::gltf_camera(&path, node.get_ref(), self.fps(raw.render.as_ref())?)
+                .map_err(located)?
+        } else {
+            if let Some(g) = &c.gltf_camera {
+                return Err(self.err(
+                    g.span(),
+                    "camera.gltf_camera",
+                    "applies only with camera.from_gltf".into(),
+                ));
+            }
+            let order = match &c.chan_rotation_order {
+                Some(o) => {
+                    self.pick(o, "camera.chan_rotation_order", &RotationOrder::ALL, |o| {
+                        o.1
+                    })?
+                    .0
+                }
+                None => RotationOrder::default(),
+            };
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                self.err(
+                    file.span(),
+                    &field,
+                    format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
+            track::read_chan(&text, order).map_err(located)?
+        };
+        let from_track = poses[0].fov_y_deg.is_some();
+        let fov = match (&c.fov_y_deg, from_track) {
+            (Some(v), true) => {
+                return Err(self.err(
+                    v.span(),
+                    "camera.fov_y_deg",
+                    format!(
+                        "the camera track ({key}) gives the field of view; leave fov_y_deg out"
+                    ),
+                ));
+            }
+            (Some(v), false) => self.fov(v, "camera.fov_y_deg")?,
+            (None, true) => 0.0,
+            (None, false) => {
+                return Err(self.err(
+                    file.span(),
+                    "camera.fov_y_deg",
+                    "missing: the .chan file has no vertical_fov column, so give fov_y_deg".into(),
+                ));
+            }
+        };
+        let keys = poses
+            .iter()
+            .map(|p| CameraKey {
+                frame: p.frame,
+                position: p.position,
+                look_at: (Vector3::from(p.position) + Vector3::from(p.forward)).into(),
+                up: p.up,
+                fov_y_deg: p.fov_y_deg.unwrap_or(fov),
+            })
+            .collect();
+        Ok(Some(keys))
     }
 
     /// A camera table at `at` (`camera`, `cameras[i]`); `size` is the main camera's, which
-    /// named cameras inherit unless they give their own.
+    /// named cameras inherit unless they give their own. With a `track` (the main camera's
+    /// only) the pose is left to the caller.
     fn camera(
         &self,
         c: &RawCamera,
         span: Range<usize>,
         at: &str,
         size: Option<(u32, u32)>,
+        track: Option<&[CameraKey]>,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Camera, SceneError> {
         let f = |k: &str| format!("{at}.{k}");
-        let position = self.point(&c.position, &f("position"))?;
-        let look_at = self.point(&c.look_at, &f("look_at"))?;
-        if (look_at - position).norm() == 0.0 {
+        if at != "camera"
+            && let Some((v, k)) = [
+                (&c.from_gltf, "from_gltf"),
+                (&c.gltf_camera, "gltf_camera"),
+                (&c.from_chan, "from_chan"),
+                (&c.chan_rotation_order, "chan_rotation_order"),
+            ]
+            .iter()
+            .find_map(|(v, k)| Some((v.as_ref()?, *k)))
+        {
             return Err(self.err(
-                c.look_at.span(),
-                &f("look_at"),
-                format!("equals {at}.position, so there is no view direction"),
+                v.span(),
+                &f(k),
+                "a camera track belongs to the [camera] table only".into(),
             ));
         }
-        let up = match &c.up {
-            Some(u) => self.point(u, &f("up"))?,
-            None => Vector3::y(),
-        };
-        let fwd = (look_at - position).normalize();
-        if up.norm() == 0.0 || fwd.cross(&up.normalize()).norm() < 1e-9 {
-            let span = c.up.as_ref().map_or(c.look_at.span(), |u| u.span());
-            return Err(self.err(
-                span,
-                &f("up"),
-                "is zero or parallel to the view direction".into(),
-            ));
+        fn required<'v, T>(
+            ctx: &Ctx<'_>,
+            v: Option<&'v S<T>>,
+            span: &Range<usize>,
+            field: &str,
+        ) -> Result<&'v S<T>, SceneError> {
+            v.ok_or_else(|| ctx.err(span.clone(), field, "missing".into()))
         }
-        let fov = self.fov(&c.fov_y_deg, &f("fov_y_deg"))?;
         let dim =
             |v: &Option<S<i64>>, k: &str, inherited: Option<u32>| -> Result<u32, SceneError> {
                 match (v, inherited) {
@@ -77,9 +255,72 @@ impl Ctx<'_> {
             };
         let width = dim(&c.width, "width", size.map(|s| s.0))?;
         let height = dim(&c.height, "height", size.map(|s| s.1))?;
-        if !inside(&position) {
+        let shift = [(&c.shift_x, "shift_x"), (&c.shift_y, "shift_y")].map(|(v, k)| match v {
+            Some(v) => self.bounded(v, &f(k), (-2.0, 2.0), |x| {
+                format!("{x} is outside −2 to 2 (fractions of the larger image side)")
+            }),
+            None => Ok(0.0),
+        });
+        let pixel_aspect = match &c.pixel_aspect {
+            Some(v) => self.bounded(v, &f("pixel_aspect"), (0.1, 10.0), |x| {
+                format!("{x} is outside 0.1 to 10 (a pixel's width over its height)")
+            })?,
+            None => 1.0,
+        };
+        let lens = Camera {
+            width,
+            height,
+            shift: [shift[0].clone()?, shift[1].clone()?],
+            pixel_aspect,
+            ..Camera::looking([0.0; 3], [0.0, 0.0, 1.0], 1.0, width, height)
+        };
+        if let Some(keys) = track {
+            for k in keys {
+                if !inside(&Vector3::from(k.position)) {
+                    return Err(self.err(
+                        span.clone(),
+                        "camera",
+                        format!(
+                            "the camera track's frame {} lies outside the world bounds or below the ground",
+                            k.frame
+                        ),
+                    ));
+                }
+            }
+            return Ok(lens);
+        }
+        let position = self.point(
+            required(self, c.position.as_ref(), &span, &f("position"))?,
+            &f("position"),
+        )?;
+        let look_at_s = required(self, c.look_at.as_ref(), &span, &f("look_at"))?;
+        let look_at = self.point(look_at_s, &f("look_at"))?;
+        if (look_at - position).norm() == 0.0 {
             return Err(self.err(
-                c.position.span(),
+                look_at_s.span(),
+                &f("look_at"),
+                format!("equals {at}.position, so there is no view direction"),
+            ));
+        }
+        let up = match &c.up {
+            Some(u) => self.point(u, &f("up"))?,
+            None => Vector3::y(),
+        };
+        let fwd = (look_at - position).normalize();
+        if up.norm() == 0.0 || fwd.cross(&up.normalize()).norm() < 1e-9 {
+            let span = c.up.as_ref().map_or(look_at_s.span(), |u| u.span());
+            return Err(self.err(
+                span,
+                &f("up"),
+                "is zero or parallel to the view direction".into(),
+            ));
+        }
+        let fov_s = required(self, c.fov_y_deg.as_ref(), &span, &f("fov_y_deg"))?;
+        let fov = self.fov(fov_s, &f("fov_y_deg"))?;
+        if !inside(&position) {
+            let p = required(self, c.position.as_ref(), &span, &f("position"))?;
+            return Err(self.err(
+                p.span(),
                 &f("position"),
                 "lies outside the world bounds or below the ground".into(),
             ));
@@ -89,9 +330,26 @@ impl Ctx<'_> {
             look_at: look_at.into(),
             up: up.into(),
             fov_y_deg: fov,
-            width,
-            height,
+            ..lens
         })
+    }
+
+    /// `[render] fps`: frames per second of sequences, default 24.
+    pub(super) fn fps(&self, render: Option<&RawRender>) -> Result<f64, SceneError> {
+        match render.and_then(|r| r.fps.as_ref()) {
+            Some(v) => {
+                let f = self.positive(v, "render.fps")?;
+                if f > 1000.0 {
+                    return Err(self.err(
+                        v.span(),
+                        "render.fps",
+                        format!("{f} is over 1000 frames per second"),
+                    ));
+                }
+                Ok(f)
+            }
+            None => Ok(24.0),
+        }
     }
 
     pub(super) fn fov(&self, v: &S<f64>, field: &str) -> Result<f64, SceneError> {
@@ -171,6 +429,7 @@ impl Ctx<'_> {
         &self,
         raw: &RawScene,
         main: &Camera,
+        track: Option<Vec<CameraKey>>,
         base_dir: &Path,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Geometry, SceneError> {
@@ -196,20 +455,7 @@ impl Ctx<'_> {
             Some(v) => Some(self.count(v, "render.spp", MAX_SPP as i64)? as u32),
             None => None,
         };
-        let fps = match render.and_then(|r| r.fps.as_ref()) {
-            Some(v) => {
-                let f = self.positive(v, "render.fps")?;
-                if f > 1000.0 {
-                    return Err(self.err(
-                        v.span(),
-                        "render.fps",
-                        format!("{f} is over 1000 frames per second"),
-                    ));
-                }
-                f
-            }
-            None => 24.0,
-        };
+        let fps = self.fps(render)?;
         let environment = match render.and_then(|r| r.environment.as_ref().map(|e| (r, e))) {
             Some((r, file)) => {
                 let rotate_deg = match &r.environment_rotate_deg {
@@ -301,7 +547,10 @@ impl Ctx<'_> {
             environment,
             meshes: self.meshes(&raw.meshes, base_dir)?,
             cameras: self.cameras(&raw.cameras, main, inside)?,
-            camera_path: self.camera_path(&raw.camera_path, main, inside)?,
+            camera_path: match track {
+                Some(keys) => keys,
+                None => self.camera_path(&raw.camera_path, main, inside)?,
+            },
         })
     }
 
@@ -399,7 +648,14 @@ impl Ctx<'_> {
                     format!("`{name}` is taken (`main` is the [camera] table)"),
                 ));
             }
-            let camera = self.camera(rc, c.span(), &at, Some((main.width, main.height)), inside)?;
+            let camera = self.camera(
+                rc,
+                c.span(),
+                &at,
+                Some((main.width, main.height)),
+                None,
+                inside,
+            )?;
             cameras.push(NamedCamera { name, camera });
         }
         Ok(cameras)
@@ -453,6 +709,7 @@ impl Ctx<'_> {
                 frame,
                 position: position.into(),
                 look_at: look_at.into(),
+                up: main.up,
                 fov_y_deg,
             });
         }

@@ -245,7 +245,18 @@ pub struct CameraKey {
     pub frame: i64,
     pub position: [f64; 3],
     pub look_at: [f64; 3],
+    pub up: [f64; 3],
     pub fov_y_deg: f64,
+}
+
+impl CameraKey {
+    /// Puts this key's pose (position, view, up, field of view) on `camera`.
+    pub fn pose(&self, camera: &mut Camera) {
+        camera.position = self.position;
+        camera.look_at = self.look_at;
+        camera.up = self.up;
+        camera.fov_y_deg = self.fov_y_deg;
+    }
 }
 
 impl Scene {
@@ -457,11 +468,10 @@ impl Scene {
         let Some(first) = keys.first() else {
             return self.camera;
         };
-        let pose = |k: &CameraKey| Camera {
-            position: k.position,
-            look_at: k.look_at,
-            fov_y_deg: k.fov_y_deg,
-            ..self.camera
+        let pose = |k: &CameraKey| {
+            let mut c = self.camera;
+            k.pose(&mut c);
+            c
         };
         let i = keys.partition_point(|k| k.frame <= frame);
         if i == 0 {
@@ -474,6 +484,7 @@ impl Scene {
         Camera {
             position: lerp(a.position, b.position),
             look_at: lerp(a.look_at, b.look_at),
+            up: lerp(a.up, b.up),
             fov_y_deg: a.fov_y_deg + t * (b.fov_y_deg - a.fov_y_deg),
             ..self.camera
         }

@@ -1,13 +1,15 @@
 //! `[plate]`: the photograph's file and size, the camera it gives (or `[camera]`'s), the
 //! backdrop and `[[plate.cards]]`, and the pairs given in plate pixels.
 
-use super::SceneError;
 use super::raw::{RawPlate, RawScene, S};
 use super::validate::Ctx;
+use super::{CameraKey, SceneError};
 use crate::camera::Camera;
 use crate::earth::Earth;
 use crate::path::TraceSettings;
-use crate::plate::{Card, DEFAULT_BACKDROP_M, Horizon, Plate};
+use crate::plate::{
+    Card, DEFAULT_BACKDROP_M, Horizon, Plate, frame_file, is_sequence, sequence_frames,
+};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -29,6 +31,7 @@ impl Ctx<'_> {
         base_dir: &Path,
         earth: &Earth,
         world: &TraceSettings,
+        track: Option<&[CameraKey]>,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<(Camera, Option<Plate>), SceneError> {
         let Some(rp) = &raw.plate else {
@@ -41,10 +44,34 @@ impl Ctx<'_> {
                         .into(),
                 ));
             };
-            return Ok((self.main_camera(c, None, inside)?, None));
+            return Ok((self.main_camera(c, None, track, None, inside)?, None));
         };
         let p = rp.get_ref();
-        let image = base_dir.join(p.image.get_ref());
+        let named = base_dir.join(p.image.get_ref());
+        let sequence = is_sequence(&named).then(|| named.clone());
+        let frame = match (&sequence, &p.frame) {
+            (Some(_), Some(f)) => *f.get_ref(),
+            (Some(pattern), None) => *sequence_frames(pattern).first().ok_or_else(|| {
+                self.err(
+                    p.image.span(),
+                    "plate.image",
+                    format!("no frames of the sequence {} are there", pattern.display()),
+                )
+            })?,
+            (None, Some(f)) => {
+                return Err(self.err(
+                    f.span(),
+                    "plate.frame",
+                    "applies to an image sequence (`#`s in plate.image for the frame number)"
+                        .into(),
+                ));
+            }
+            (None, None) => 0,
+        };
+        let image = match &sequence {
+            Some(pattern) => frame_file(pattern, frame),
+            None => named,
+        };
         let size = imagesize::size(&image).map_err(|e| {
             self.err(
                 p.image.span(),
@@ -84,7 +111,8 @@ impl Ctx<'_> {
                 ));
             }
             (Some(c), None) => {
-                let camera = self.main_camera(c, Some((width, height)), inside)?;
+                let at = sequence.is_some().then_some(frame);
+                let camera = self.main_camera(c, Some((width, height)), track, at, inside)?;
                 if (camera.width, camera.height) != (width, height) {
                     let at = c.get_ref().width.as_ref().or(c.get_ref().height.as_ref());
                     return Err(self.err(
@@ -116,6 +144,8 @@ impl Ctx<'_> {
         let loc = self.err(p.image.span(), "plate.image", String::new());
         let mut plate = Plate {
             image,
+            sequence,
+            frame,
             width,
             height,
             backdrop_m: 0.0,

@@ -80,12 +80,20 @@ pub(super) struct RawCameraKey {
 pub(super) struct RawCamera {
     /// Only in `[[cameras]]`; the `[camera]` table is `main`.
     pub(super) name: Option<S<String>>,
-    pub(super) position: S<[f64; 3]>,
-    pub(super) look_at: S<[f64; 3]>,
+    /// Required unless a track (`from_gltf`, `from_chan`) gives the pose.
+    pub(super) position: Option<S<[f64; 3]>>,
+    pub(super) look_at: Option<S<[f64; 3]>>,
     pub(super) up: Option<S<[f64; 3]>>,
-    pub(super) fov_y_deg: S<f64>,
+    pub(super) fov_y_deg: Option<S<f64>>,
     pub(super) width: Option<S<i64>>,
     pub(super) height: Option<S<i64>>,
+    pub(super) shift_x: Option<S<f64>>,
+    pub(super) shift_y: Option<S<f64>>,
+    pub(super) pixel_aspect: Option<S<f64>>,
+    pub(super) from_gltf: Option<S<String>>,
+    pub(super) gltf_camera: Option<S<String>>,
+    pub(super) from_chan: Option<S<String>>,
+    pub(super) chan_rotation_order: Option<S<String>>,
 }
 
 #[derive(Deserialize)]
@@ -145,6 +153,7 @@ pub(super) struct RawPair {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawPlate {
     pub(super) image: S<String>,
+    pub(super) frame: Option<S<i64>>,
     pub(super) horizon_px: Option<S<f64>>,
     pub(super) camera_height_m: Option<S<f64>>,
     pub(super) fov_y_deg: Option<S<f64>>,

@@ -144,8 +144,10 @@ impl Ctx<'_> {
         let inside = |p: &Vector3<f64>| {
             world.bounds.contains(p) && (!world.ground || earth.altitude(p) >= 0.0)
         };
-        let (camera, plate) = self.camera_and_plate(&raw, base_dir, &earth, &world, &inside)?;
-        let geometry = self.geometry(&raw, &camera, base_dir, &inside)?;
+        let track = self.camera_track(&raw, base_dir)?;
+        let (camera, plate) =
+            self.camera_and_plate(&raw, base_dir, &earth, &world, track.as_deref(), &inside)?;
+        let geometry = self.geometry(&raw, &camera, track, base_dir, &inside)?;
         let settings = self.integrator(raw.integrator.as_ref(), world)?;
         let pairs = self.pairs(
             &raw.pairs,

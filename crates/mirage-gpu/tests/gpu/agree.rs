@@ -416,11 +416,14 @@ fn whole_gpu_frames_agree_with_the_cpu_render_in_colour_depth_and_stmap() {
         depth: true,
         stmap: true,
     };
-    for name in ["road", "sea"] {
+    // The sea through a shifted lens with wide pixels: the GPU's camera is the CPU's.
+    for (name, shift, pixel_aspect) in [("road", [0.0, 0.0], 1.0), ("sea", [0.05, -0.1], 1.25)] {
         let scene = solved(name);
         let camera = Camera {
             width: 160,
             height: 90,
+            shift,
+            pixel_aspect,
             ..scene.camera
         };
         let w = world(&scene).unwrap();

@@ -153,6 +153,8 @@ pub fn elevation_span(camera: &Camera, up: &Vector3<f64>) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     let n = 16;
+    // The axis's column: where a level camera's rows peak, off the middle with a lens shift.
+    let axis = camera.principal_point()[0].clamp(0.0, w);
     for i in 0..=n {
         for (px, py) in [
             (w * i as f64 / n as f64, 0.0),
@@ -160,6 +162,7 @@ pub fn elevation_span(camera: &Camera, up: &Vector3<f64>) -> (f64, f64) {
             (0.0, h * i as f64 / n as f64),
             (w, h * i as f64 / n as f64),
             (w / 2.0, h * i as f64 / n as f64),
+            (axis, h * i as f64 / n as f64),
         ] {
             let e = camera.direction(px, py).dot(up).clamp(-1.0, 1.0).asin();
             lo = lo.min(e);

@@ -128,6 +128,48 @@ fn curved_rays_in_a_uniform_field_render_the_straight_image() {
     assert!(mad < 2e-3, "mean absolute difference {mad}");
 }
 
+/// A lens shift only moves the frame across the image plane: a shifted camera's render is a
+/// crop of the render of a larger, unshifted camera with the same focal length centred on
+/// its axis (here 32 columns in), curved rays and all.
+#[test]
+fn a_shifted_lens_renders_a_crop_of_a_wider_view() {
+    let mut scene = solved("road");
+    scene.field.turbulence = None;
+    let w = world(&scene).unwrap();
+    let shifted = Camera {
+        shift: [0.1, 0.2],
+        ..small(scene.camera, 160, 90)
+    };
+    // Axis at (80 − 0.1·160, 45 + 0.2·160) = (64, 77): a 192 × 154 view centred there.
+    assert_eq!(shifted.principal_point(), [64.0, 77.0]);
+    let f = shifted.focal_px();
+    let wide = Camera {
+        fov_y_deg: 2.0 * (77.0 / f).atan().to_degrees(),
+        ..small(scene.camera, 192, 154)
+    };
+    let a = render(&w, &scene, shifted, false, Aovs::default());
+    let b = render(&w, &scene, wide, false, Aovs::default());
+    let mut differ = 0;
+    let mut mad = 0.0;
+    for j in 0..90 {
+        for i in 0..160 {
+            let (p, q) = (j * 160 + i, j * 192 + i + 32);
+            differ += usize::from(a.hit_geometry[p] != b.hit_geometry[q]);
+            mad += (0..3)
+                .map(|k| (a.color[p][k] - b.color[q][k]).abs())
+                .sum::<f32>();
+        }
+    }
+    let mad = mad / (3.0 * 160.0 * 90.0);
+    // Each camera tabulates its own launch elevations (a quarter pixel apart, from its own
+    // lowest), so a few pixels right on an edge fall to the other side.
+    assert!(
+        differ * 500 <= 160 * 90,
+        "{differ} pixels changed class (mad {mad})"
+    );
+    assert!(mad < 2e-3, "mean absolute difference {mad}");
+}
+
 #[test]
 fn after_solving_each_destination_shows_the_object_at_its_source() {
     for name in ["road", "sea", "fata-morgana", "flat"] {
@@ -187,6 +229,8 @@ fn a_curved_path_does_not_step_over_thin_plates() {
         fov_y_deg: 1.0,
         width: 64,
         height: 64,
+        shift: [0.0, 0.0],
+        pixel_aspect: 1.0,
     };
     let settings = TraceSettings {
         ground: false,
