@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs every test of the workspace: the README's test command, and what CI runs.
 # The editor's window test needs Xvfb, xwd, ImageMagick and Mesa's software Vulkan driver
-# (lavapipe), and the EXR test OpenEXR's own exrheader as an independent reader; they are
-# installed here (as root, from Debian's packages) when missing.
+# (lavapipe), the EXR test OpenEXR's own exrheader as an independent reader, and Blender's
+# Python module (scripts/test-blender.sh) a few X and GL libraries; they are installed here
+# (as root, from Debian's packages) when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 need=()
@@ -11,6 +12,11 @@ command -v xwd >/dev/null || need+=(x11-apps)
 [ -x /usr/bin/convert ] && /usr/bin/convert -version >/dev/null 2>&1 || need+=(imagemagick)
 ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || need+=(mesa-vulkan-drivers libvulkan1)
 command -v exrheader >/dev/null || need+=(openexr)
+# Blender's Python module (the add-on's tests) links these X and GL libraries.
+for lib in libX11.so.6:libx11-6 libXrender.so.1:libxrender1 libXfixes.so.3:libxfixes3 \
+           libXi.so.6:libxi6 libxkbcommon.so.0:libxkbcommon0 libSM.so.6:libsm6 libGL.so.1:libgl1; do
+  { ldconfig -p 2>/dev/null || /sbin/ldconfig -p; } | grep -q "${lib%%:*}" || need+=("${lib##*:}")
+done
 # The Python package's tests build it into a virtual environment.
 python3 -c "import venv, ensurepip" >/dev/null 2>&1 || need+=(python3 python3-venv python3-pip)
 if [ ${#need[@]} -gt 0 ]; then
@@ -62,3 +68,5 @@ python3 -m venv "$venv"
 "$venv/bin/pip" install -q ./python pytest "dask[distributed]"
 MIRAGE_BIN="$bin" "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
 echo "scripts/test.sh: the Python package checked"
+# The Blender add-on in Blender's Python module (bpy 5.0.1), in the same venv where it can be.
+MIRAGE_VENV="$venv" bash scripts/test-blender.sh

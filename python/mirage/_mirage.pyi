@@ -123,9 +123,9 @@ class Scene:
         """`"rgba"` float32 `(H, W, 4)` scene-linear (linear Rec.709), and with
         `aovs=("depth", "stmap")` `"depth"` `(H, W)` metres and `"stmap"` `(H, W, 4)`: the
         values of the command line's EXR planes. `progress(done, total)` gets rows."""
-    def project(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    def project(self, points: npt.NDArray[np.float64], frame: Optional[int] = None) -> npt.NDArray[np.float64]:
         """Straight pinhole pixel coordinates `(N, 2)` (x right, y down, pixel centres at
-        +0.5); NaN behind the camera."""
+        +0.5) in the camera (at `frame` of its camera path or track); NaN behind the camera."""
 
 def refractive_index(scene: Scene, points: npt.NDArray[np.float64], params: Optional[Mapping[str, float]] = None) -> npt.NDArray[np.float64]: ...
 def index_gradient(scene: Scene, points: npt.NDArray[np.float64], params: Optional[Mapping[str, float]] = None) -> npt.NDArray[np.float64]: ...

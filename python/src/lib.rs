@@ -532,16 +532,23 @@ impl Scene {
     }
 
     /// Straight pinhole pixel coordinates `(N, 2)` (x right, y down, pixel centres at +0.5)
-    /// of world points `(N, 3)` in the scene camera; NaN for points behind it.
+    /// of world points `(N, 3)` in the scene camera (at `frame` of its camera path or
+    /// track); NaN for points behind it.
+    #[pyo3(signature = (points, frame=None))]
     fn project<'py>(
         &self,
         py: Python<'py>,
         points: PyReadonlyArray2<'_, f64>,
+        frame: Option<i64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let pts = points_of(&points)?;
+        let camera = match frame {
+            Some(f) => self.inner.frame_view(self.inner.camera, f).0,
+            None => self.inner.camera,
+        };
         let flat: Vec<f64> = pts
             .iter()
-            .flat_map(|p| self.inner.camera.project(p).unwrap_or([f64::NAN, f64::NAN]))
+            .flat_map(|p| camera.project(p).unwrap_or([f64::NAN, f64::NAN]))
             .collect();
         Ok(Array2::from_shape_vec((pts.len(), 2), flat)
             .map_err(render_error)?
