@@ -10,19 +10,23 @@ solved mirage put on any Cycles or EEVEE render through the compositor's Map UV 
 It needs the `mirage` Python package in Blender's Python (see the README's "In Blender").
 """
 
+import bpy
+
 from . import operators, panel, properties
 from .shot import mirage_scene
 
 __all__ = ["mirage_scene", "register", "unregister"]
 
-_MODULES = (properties, operators, panel)
+_CLASSES = properties.CLASSES + operators.CLASSES + panel.CLASSES
 
 
 def register():
-    for module in _MODULES:
-        module.register()
+    for cls in _CLASSES:
+        bpy.utils.register_class(cls)
+    properties.attach()
 
 
 def unregister():
-    for module in reversed(_MODULES):
-        module.unregister()
+    properties.detach()
+    for cls in reversed(_CLASSES):
+        bpy.utils.unregister_class(cls)

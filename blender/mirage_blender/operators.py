@@ -239,12 +239,3 @@ class MIRAGE_OT_setup_compositor(bpy.types.Operator):
 
 CLASSES = (MIRAGE_OT_add_pair, MIRAGE_OT_solve, MIRAGE_OT_setup_compositor)
 
-
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)

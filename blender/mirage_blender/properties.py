@@ -122,15 +122,10 @@ class MirageSettings(bpy.types.PropertyGroup):
 CLASSES = (MirageParam, MirageSettings)
 
 
-def register():
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
+
+def attach():
     bpy.types.Scene.mirage = bpy.props.PointerProperty(type=MirageSettings)
 
 
-def unregister():
+def detach():
     del bpy.types.Scene.mirage
-    for cls in reversed(CLASSES):
-        bpy.utils.unregister_class(cls)
-
-

@@ -123,6 +123,21 @@ def test_projection_puts_the_look_at_point_in_the_middle():
     assert np.all(np.isnan(xy[1]))
 
 
+def test_projection_at_a_frame_follows_the_camera_path_and_the_lens_shift():
+    text = (
+        "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 100.0]\nfov_y_deg = 10.0\n"
+        "width = 200\nheight = 100\nshift_y = 0.1\n[atmosphere]\nmodel = \"logistic\"\n"
+        "[[camera_path]]\nframe = 1\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 100.0]\n"
+        "[[camera_path]]\nframe = 11\nposition = [10.0, 2.0, 0.0]\nlook_at = [10.0, 2.0, 100.0]\n"
+    )
+    s = mirage.Scene.from_toml(text)
+    # Half-way the camera is at x = 5, so a point straight ahead of it lands on the axis,
+    # which the shift puts 0.1 × 200 = 20 rows below the middle.
+    xy = s.project(np.array([[5.0, 2.0, 50.0]]), frame=6)
+    np.testing.assert_allclose(xy[0], [100.0, 70.0], atol=1e-9)
+    assert abs(s.project(np.array([[5.0, 2.0, 50.0]]))[0][0] - 100.0) > 1.0
+
+
 def test_traces_are_the_pairs_paths_and_lines_of_sight():
     s = sea()
     sol = s.solve()

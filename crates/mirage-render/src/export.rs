@@ -115,7 +115,8 @@ pub fn glb(world: &World, camera: &Camera) -> Vec<u8> {
     let rotation = UnitQuaternion::from_matrix(&Matrix3::from_columns(&[right, up, -forward]));
     let q = rotation.coords;
     let p = camera.position();
-    let aspect = camera.width as f64 / camera.height as f64;
+    // glTF's aspect is the picture's (wide pixels widen it); it has no lens shift.
+    let aspect = camera.width as f64 * camera.pixel_aspect / camera.height as f64;
     // The sun: a directional light shines down its node's −z.
     let sun = world.sky.sun;
     let toward = UnitQuaternion::rotation_between(&-Vector3::z(), &-sun).unwrap_or_else(|| {

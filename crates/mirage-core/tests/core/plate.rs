@@ -3,19 +3,10 @@
 
 use mirage_core::diagnostics::pair_reports;
 use mirage_core::plate::ProxySurface;
+use crate::png_header;
 use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
 use std::path::Path;
-
-/// A PNG's signature and header chunk: all that a plate's size is read from.
-fn png_header(path: &Path, width: u32, height: u32) {
-    let mut bytes = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13];
-    bytes.extend_from_slice(b"IHDR");
-    bytes.extend_from_slice(&width.to_be_bytes());
-    bytes.extend_from_slice(&height.to_be_bytes());
-    bytes.extend_from_slice(&[8, 2, 0, 0, 0, 0, 0, 0, 0]);
-    std::fs::write(path, bytes).unwrap();
-}
 
 const HOT_ROAD: &str = r#"
 [atmosphere]

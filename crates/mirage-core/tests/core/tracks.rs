@@ -2,6 +2,7 @@
 //! plates that are image sequences.
 #![allow(clippy::unwrap_used)]
 
+use crate::png_header;
 use mirage_core::scene::{Scene, SceneError};
 use std::path::Path;
 
@@ -178,16 +179,6 @@ fn a_gltf_camera_node_gives_the_camera() {
         e.field == "camera.from_gltf" && e.message.contains("`Camera`"),
         "{e}"
     );
-}
-
-/// A PNG's signature and header chunk: all that a plate's size is read from.
-fn png_header(path: &Path, width: u32, height: u32) {
-    let mut bytes = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13];
-    bytes.extend_from_slice(b"IHDR");
-    bytes.extend_from_slice(&width.to_be_bytes());
-    bytes.extend_from_slice(&height.to_be_bytes());
-    bytes.extend_from_slice(&[8, 2, 0, 0, 0, 0, 0, 0, 0]);
-    std::fs::write(path, bytes).unwrap();
 }
 
 /// `plate.####.png` is the sequence's frames; solve and edit see `[plate] frame`, by default
