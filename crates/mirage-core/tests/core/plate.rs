@@ -1,9 +1,9 @@
 //! Plate scenes: the camera from the horizon row, pairs in plate pixels, and what is refused.
 #![allow(clippy::unwrap_used)]
 
+use crate::png_header;
 use mirage_core::diagnostics::pair_reports;
 use mirage_core::plate::ProxySurface;
-use crate::png_header;
 use mirage_core::scene::Scene;
 use mirage_core::solver::solve;
 use std::path::Path;
