@@ -37,6 +37,8 @@
 //!   (ground, backdrop, cards) that places pairs given in pixels.
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
 //! - [`sightlines`]: what a light-trace view draws — pairs' paths, lines of sight, a fan.
+//! - [`keys`]: keyframe tracks (linear, Catmull–Rom) for pairs, segments and parameters.
+//! - [`sequence`]: a shot's frames solved in order, each from its neighbour's field.
 //! - [`track`]: camera tracks from other tools, one pose per frame: Nuke's `.chan` and glTF
 //!   camera nodes with their animation (`[camera] from_chan`, `from_gltf`).
 //!
@@ -95,6 +97,7 @@ pub mod diagnostics;
 pub mod earth;
 pub mod field;
 pub mod jet;
+pub mod keys;
 pub mod pairs;
 pub mod path;
 pub mod physical;
@@ -102,6 +105,7 @@ pub mod plate;
 pub mod real;
 pub mod report;
 pub mod scene;
+pub mod sequence;
 pub mod sightlines;
 pub mod solver;
 pub mod suite;

@@ -5,7 +5,8 @@
 use crate::diagnostics::{Diagnosis, diagnose_held_back};
 use crate::physical::Reading;
 use crate::scene::Scene;
-use crate::solver::{Cost, Method, SolveError, SolveOptions, Termination, solve};
+use crate::solver::{Cost, Method, Problem, SolveError, SolveOptions, Termination, solve};
+use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -45,6 +46,27 @@ pub struct SolutionReport {
     pub solve_ms: f64,
     #[serde(flatten)]
     pub diagnosis: Diagnosis,
+    /// Each segment pair's outcome (`[[segments]]`), in the file's order.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<SegmentReport>,
+    /// The frame of a sequence this solve is (`solve --frames`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame: Option<i64>,
+}
+
+/// How a segment pair came out: its worst sample's miss, and how the field really images
+/// the source segment along the destination.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SegmentReport {
+    pub name: Option<String>,
+    pub max_residual_m: f64,
+    pub max_residual_px: f64,
+    /// The source segment's image length over the destination's: 1 when the destination's
+    /// lines of sight see the whole source segment end to end.
+    pub scale: f64,
+    /// +1 where the image is upright (the source's ends appear in the order the straight view
+    /// shows them), −1 where it is inverted; 0 where the lines of sight see one point.
+    pub orientation: i32,
 }
 
 /// A finished solve: the full parameter vector and its report.
@@ -80,7 +102,7 @@ pub fn solve_scene(
     if params.iter().any(|v| !v.is_finite()) {
         return Err(ReportError::NonFinite);
     }
-    let names: Vec<Option<String>> = scene.pairs.iter().map(|p| p.name.clone()).collect();
+    let names = scene.solved_pair_names();
     let (diagnosis, held) =
         diagnose_held_back(&problem, &scene.camera, &names, &solution.state, options);
     let mut physical = scene.physical(&params, options);
@@ -88,6 +110,7 @@ pub fn solve_scene(
         physical.binding = held;
     }
     let residuals = || diagnosis.pairs.iter().map(|p| p.residual_m);
+    let segments = segment_reports(scene, &problem, &params, &diagnosis);
     let report = SolutionReport {
         scene: name.to_string(),
         model: scene.field.model.name(),
@@ -110,8 +133,98 @@ pub fn solve_scene(
         starts: solution.state.starts,
         solve_ms,
         diagnosis,
+        segments,
+        frame: None,
     };
     Ok(Solved { params, report })
+}
+
+/// The segments' outcomes: their samples follow the scene's pairs in `diagnosis`.
+fn segment_reports(
+    scene: &Scene,
+    problem: &Problem,
+    params: &[f64],
+    diagnosis: &Diagnosis,
+) -> Vec<SegmentReport> {
+    let mut first = scene.pairs.len();
+    let camera = &scene.camera;
+    let pixel = |x: &Vector3<f64>| camera.project(x).map(Vector2::from);
+    scene
+        .segments
+        .iter()
+        .map(|seg| {
+            let samples = first..first + seg.samples;
+            first += seg.samples;
+            let rows = &diagnosis.pairs[samples.clone()];
+            let (a, b) = (Vector3::from(seg.source[0]), Vector3::from(seg.source[1]));
+            // Where along the source line each end's line of sight passes closest.
+            let seen = |i: usize| {
+                problem
+                    .trace_pair(params, i)
+                    .ok()
+                    .map(|path| line_parameter(&path.points(), &a, &b))
+            };
+            let (d0, d1) = (
+                Vector3::from(seg.destination[0]),
+                Vector3::from(seg.destination[1]),
+            );
+            let (scale, orientation) = match (
+                seen(samples.start),
+                seen(samples.end - 1),
+                pixel(&d0),
+                pixel(&d1),
+                pixel(&a),
+                pixel(&b),
+            ) {
+                (Some(s0), Some(s1), Some(p0), Some(p1), Some(q0), Some(q1)) => {
+                    let ds = s1 - s0;
+                    let shown = (p1 - p0) * ds.signum();
+                    let dot = shown.dot(&(q1 - q0));
+                    let orientation = if ds == 0.0 || dot == 0.0 {
+                        0
+                    } else {
+                        dot.signum() as i32
+                    };
+                    (1.0 / ds.abs(), orientation)
+                }
+                _ => (f64::NAN, 0),
+            };
+            SegmentReport {
+                name: seg.name.clone(),
+                max_residual_m: rows.iter().map(|r| r.residual_m).fold(0.0, f64::max),
+                max_residual_px: rows.iter().map(|r| r.residual_px).fold(0.0, f64::max),
+                scale,
+                orientation,
+            }
+        })
+        .collect()
+}
+
+/// The parameter `s` along the line `a + s (b − a)` of the point where the polyline `path`
+/// passes closest to that line.
+fn line_parameter(path: &[Vector3<f64>], a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let u = b - a;
+    let mut best = (f64::INFINITY, 0.0);
+    for w in path.windows(2) {
+        // Closest points of the path's piece p + t (q − p), t ∈ [0, 1], and the line.
+        let (p, v) = (w[0], w[1] - w[0]);
+        let r = p - a;
+        let (aa, bb, cc) = (v.dot(&v), v.dot(&u), u.dot(&u));
+        let (dd, ee) = (v.dot(&r), u.dot(&r));
+        let den = aa * cc - bb * bb;
+        let t = if den > 1e-18 {
+            ((bb * ee - cc * dd) / den).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let x = p + v * t;
+        let s = (x - a).dot(&u) / cc;
+        let d = (a + u * s - x).norm();
+        if d < best.0 {
+            best = (d, s);
+        }
+    }
+    best.1
 }
 
 /// The scene's parameter values by name.
@@ -216,6 +329,19 @@ pub fn print_report(r: &SolutionReport, out: &mut dyn Write) -> std::io::Result<
         physical.top_m,
         physical.summary()
     )?;
+    for (i, g) in r.segments.iter().enumerate() {
+        let name = g.name.clone().unwrap_or_else(|| format!("segment {i}"));
+        let how = match g.orientation {
+            1 => "upright",
+            -1 => "inverted",
+            _ => "seen as one point",
+        };
+        writeln!(
+            out,
+            "  segment {name}: worst miss {:.3e} m ({:.4} px), scale {:.3}, {how}",
+            g.max_residual_m, g.max_residual_px, g.scale
+        )?;
+    }
     for m in &r.diagnosis.messages {
         writeln!(out, "  ! {m}")?;
     }

@@ -137,3 +137,32 @@ pub fn solve_for_output(scene: &mut Scene, name: &str) -> Result<bool, Failure> 
     scene.params = solved.params;
     Ok(solved.report.converged)
 }
+
+/// `A-B` or `A`, with `A ≤ B`.
+pub(super) fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
+    let bad = |why: &str| {
+        input(format!(
+            "field `--frames`: `{s}` {why}; write A-B with A ≤ B, e.g. 1-48"
+        ))
+    };
+    let (a, b) = match s.split_once('-') {
+        Some((a, b)) => (
+            a.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
+            b.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
+        ),
+        None => {
+            let a = s
+                .trim()
+                .parse::<i64>()
+                .map_err(|_| bad("is not a frame number"))?;
+            (a, a)
+        }
+    };
+    if a > b {
+        return Err(bad("runs backwards"));
+    }
+    if b - a > 1_000_000 {
+        return Err(bad("is absurdly long"));
+    }
+    Ok((a, b))
+}

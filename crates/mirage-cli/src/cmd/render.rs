@@ -1,7 +1,8 @@
 //! `mirage render`: the scene's view with curved (or straight) rays to PNG or EXR, with its
 //! planes, over frame ranges, on the CPU or the GPU.
 
-use super::{Failure, SceneArg, UNMET, input, load_scene, runtime, solve_for_output};
+use super::solve::{print_sequence, solve_sequence};
+use super::{Failure, SceneArg, UNMET, input, load_scene, parse_frames, runtime, solve_for_output};
 use indicatif::{ProgressBar, ProgressStyle};
 use mirage_core::camera::{Camera, MAX_SIZE_PX};
 use mirage_core::scene::{MAX_SPP, Scene};
@@ -14,6 +15,7 @@ use mirage_render::render::{
 use mirage_render::scene_world::{world, world as world_of};
 use mirage_render::spectrum;
 use mirage_render::world::World;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -188,35 +190,6 @@ fn no_gpu() -> Failure {
     )
 }
 
-/// `A-B` or `A`, with `A ≤ B`.
-fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
-    let bad = |why: &str| {
-        input(format!(
-            "field `--frames`: `{s}` {why}; write A-B with A ≤ B, e.g. 1-48"
-        ))
-    };
-    let (a, b) = match s.split_once('-') {
-        Some((a, b)) => (
-            a.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
-            b.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
-        ),
-        None => {
-            let a = s
-                .trim()
-                .parse::<i64>()
-                .map_err(|_| bad("is not a frame number"))?;
-            (a, a)
-        }
-    };
-    if a > b {
-        return Err(bad("runs backwards"));
-    }
-    if b - a > 1_000_000 {
-        return Err(bad("is absurdly long"));
-    }
-    Ok((a, b))
-}
-
 fn progress_bar(len: u64, label: &str) -> ProgressBar {
     let bar = ProgressBar::new(len);
     bar.set_style(
@@ -366,7 +339,18 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     };
     check_size(args.width, args.height)?;
     let frames = args.frames.as_deref().map(parse_frames).transpose()?;
-    let (mut scene, name) = load_scene(Some(&args.scene), args.params.as_deref())?;
+    // A sequence's solutions (`solve --frames --json`) give each frame its own field.
+    let sequence_params = match &args.params {
+        Some(file) => {
+            let text = std::fs::read_to_string(file)
+                .map_err(|e| input(format!("{}: cannot read: {e}", file.display())))?;
+            mirage_core::scene::frame_params_from_json(&text, &file.display().to_string())
+                .map_err(input)?
+        }
+        None => None,
+    };
+    let one_params = args.params.as_deref().filter(|_| sequence_params.is_none());
+    let (mut scene, name) = load_scene(Some(&args.scene), one_params)?;
     if args.gpu && args.spp.is_some_and(|n| n > 1) {
         return Err(input(
             "field `--spp`: the GPU renderer takes one sample per pixel; render without --gpu",
@@ -401,8 +385,37 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     }
     let world = world(&scene).map_err(input)?;
     let mut backend = Backend::new(args.gpu, &world)?;
-    let met = if args.solve {
+    // Each frame's parameters where they differ from frame to frame.
+    let mut per_frame: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
+    let met = if let (true, Some((a, b))) = (args.solve, frames) {
+        let reports = solve_sequence(&scene, &name, a, b)?;
+        print_sequence(&name, &reports, &mut std::io::stderr()).map_err(runtime)?;
+        for r in &reports {
+            let mut at = scene.clone();
+            at.set_params(&r.params, &name).map_err(input)?;
+            per_frame.insert(r.frame.unwrap_or_default(), at.params);
+        }
+        reports.iter().all(|r| r.converged)
+    } else if args.solve {
         solve_for_output(&mut scene, &name)?
+    } else if let Some(seq) = &sequence_params {
+        let (a, b) = frames.ok_or_else(|| {
+            input("field `--params`: a sequence's solutions render with --frames")
+        })?;
+        let file = args
+            .params
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        for f in a..=b {
+            let values = seq.get(&f).ok_or_else(|| {
+                input(format!("{file}: `frame`: the solutions have no frame {f}"))
+            })?;
+            let mut at = scene.at_frame(f);
+            at.set_params(values, &file).map_err(input)?;
+            per_frame.insert(f, at.params);
+        }
+        true
     } else {
         if args.params.is_none() && !args.straight && scene.problem().nothing_to_solve().is_none() {
             eprintln!(
@@ -442,6 +455,9 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     for (camera, out, time_s, frame) in jobs {
         if let Some(t) = &mut scene.field.turbulence {
             t.time_s = time_s;
+        }
+        if let Some(p) = frame.and_then(|f| per_frame.get(&f)) {
+            scene.params.clone_from(p);
         }
         let frame_world;
         let world = match (plate_per_frame, frame) {

@@ -1,7 +1,10 @@
 //! `mirage solve`: the field parameters that bend each pair's line of sight through its
 //! source, with the per-pair report.
 
-use super::{Failure, SceneArg, UNMET, load_scene, print_report, runtime, solve_scene};
+use super::{
+    Failure, SceneArg, UNMET, input, load_scene, parse_frames, print_report, runtime, solve_scene,
+};
+use mirage_core::report::{ReportError, SolutionReport};
 use mirage_core::solver::{Cost, Method};
 use mirage_render::output::write_atomic;
 use std::path::PathBuf;
@@ -42,6 +45,10 @@ pub struct SolveArgs {
     /// Also write the JSON solution to this file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Solve frames A-B of a keyed scene, each from its neighbour's field; with --json one
+    /// array of solutions, each with its `frame` (what `render --frames --params` reads).
+    #[arg(long)]
+    pub frames: Option<String>,
 }
 
 /// A `--time-limit-ms` value: a finite positive number of milliseconds.
@@ -70,6 +77,26 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
     if let Some(ms) = args.time_limit_ms {
         options.time_limit_ms = ms;
     }
+    if let Some(spec) = &args.frames {
+        let (a, b) = parse_frames(spec)?;
+        let mut scene = scene;
+        scene.solver = options;
+        let reports = solve_sequence(&scene, &name, a, b)?;
+        let json = serde_json::to_string_pretty(&reports).map_err(runtime)?;
+        if let Some(out) = &args.out {
+            write_atomic(out, format!("{json}\n").as_bytes())?;
+        }
+        if args.json {
+            println!("{json}");
+        } else {
+            print_sequence(&name, &reports, &mut std::io::stdout()).map_err(runtime)?;
+        }
+        return Ok(if reports.iter().all(|r| r.converged) {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(UNMET)
+        });
+    }
     let solved = solve_scene(&scene, &name, &options)?;
     let json = serde_json::to_string_pretty(&solved.report).map_err(runtime)?;
     if let Some(out) = &args.out {
@@ -85,4 +112,63 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
     } else {
         ExitCode::from(UNMET)
     })
+}
+
+/// Frames `a`–`b` of `scene` solved as a sequence ([`mirage_core::sequence`]).
+pub(super) fn solve_sequence(
+    scene: &mirage_core::scene::Scene,
+    name: &str,
+    a: i64,
+    b: i64,
+) -> Result<Vec<SolutionReport>, Failure> {
+    let solved = mirage_core::sequence::solve_frames(scene, name, a..=b).map_err(|e| match e {
+        ReportError::Solve(e) => input(e),
+        ReportError::NonFinite => runtime(e),
+    })?;
+    Ok(solved.into_iter().map(|s| s.report).collect())
+}
+
+/// A sequence's solves, a line a frame and a summary.
+pub(super) fn print_sequence(
+    name: &str,
+    reports: &[SolutionReport],
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    writeln!(out, "mirage solve: {name}, {} frames", reports.len())?;
+    writeln!(
+        out,
+        "  {:>6}  {:<6}  {:>14}  {:>11}  {:>10}  {:>8}",
+        "frame", "met", "max_residual_m", "residual_px", "iterations", "ms"
+    )?;
+    for r in reports {
+        let px = r
+            .diagnosis
+            .pairs
+            .iter()
+            .map(|p| p.residual_px)
+            .fold(0.0, f64::max);
+        writeln!(
+            out,
+            "  {:>6}  {:<6}  {:>14.3e}  {:>11.4}  {:>10}  {:>8.2}",
+            r.frame.unwrap_or_default(),
+            if r.converged { "yes" } else { "NO" },
+            r.max_residual_m,
+            px,
+            r.iterations,
+            r.solve_ms
+        )?;
+    }
+    let unmet = reports.iter().filter(|r| !r.converged).count();
+    let total: f64 = reports.iter().map(|r| r.solve_ms).sum();
+    if unmet == 0 {
+        writeln!(out, "  met: every frame, {total:.1} ms in all")?;
+    } else {
+        writeln!(
+            out,
+            "  NOT MET: {unmet} of {} frames ({total:.1} ms in all)",
+            reports.len()
+        )?;
+        writeln!(out, "  exit code {UNMET}: not every frame is met")?;
+    }
+    Ok(())
 }

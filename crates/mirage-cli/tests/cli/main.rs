@@ -10,3 +10,4 @@ mod exits;
 mod mutations;
 mod physical;
 mod plate;
+mod sequence;

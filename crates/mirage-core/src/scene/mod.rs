@@ -13,10 +13,12 @@
 //! - `atmosphere`: the [`IndexField`] from `[atmosphere]`, and the one list of model names.
 //! - `geometry`: cameras, meshes and the camera path.
 //! - `plate`: `[plate]`, the camera it gives, its cards, and the pairs given in pixels.
+//! - `motion`: keyed pairs, segment pairs and keyed parameters, and the scene at a frame.
 //! - `save`: [`Scene::to_toml`], and [`params_from_json`] for saved solutions.
 
 mod atmosphere;
 mod geometry;
+mod motion;
 mod plate;
 mod raw;
 #[cfg(test)]
@@ -24,7 +26,8 @@ mod reference;
 mod save;
 mod validate;
 
-pub use save::params_from_json;
+pub use motion::{DEFAULT_SEGMENT_SAMPLES, MAX_SEGMENT_SAMPLES, Motion, Segment};
+pub use save::{FrameParams, frame_params_from_json, params_from_json};
 
 use crate::camera::Camera;
 use crate::earth::Earth;
@@ -96,6 +99,10 @@ pub struct Scene {
     pub geometry: Geometry,
     /// The photograph the scene is, with its proxy (`[plate]`).
     pub plate: Option<Plate>,
+    /// Segment pairs (`[[segments]]`), solved with the pairs.
+    pub segments: Vec<Segment>,
+    /// The keys of pairs, segments' and fixed parameters (the camera's are in `geometry`).
+    pub motion: Motion,
     /// The text the scene was parsed from, so that saving keeps its comments and layout.
     pub source: String,
 }
@@ -310,7 +317,7 @@ impl Scene {
             // The solver works on the mean field: the shimmer is not designed.
             field: self.field.mean(),
             camera: self.camera.position(),
-            pairs: self.pairs.iter().map(|p| p.pair).collect(),
+            pairs: self.solved_pairs(),
             settings: self.settings,
             free: self.free.clone(),
             lower: self.lower.clone(),

@@ -26,6 +26,43 @@ pub(super) struct RawScene {
     pub(super) cameras: Vec<S<RawCamera>>,
     #[serde(default)]
     pub(super) camera_path: Vec<S<RawCameraKey>>,
+    #[serde(default)]
+    pub(super) segments: Vec<S<RawSegment>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSegment {
+    pub(super) name: Option<String>,
+    pub(super) source: S<[[f64; 3]; 2]>,
+    pub(super) destination: S<[[f64; 3]; 2]>,
+    pub(super) samples: Option<S<i64>>,
+    pub(super) interpolation: Option<S<String>>,
+    #[serde(default)]
+    pub(super) keys: Vec<S<RawSegmentKey>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSegmentKey {
+    pub(super) frame: S<i64>,
+    pub(super) source: Option<S<[[f64; 3]; 2]>>,
+    pub(super) destination: Option<S<[[f64; 3]; 2]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPairKey {
+    pub(super) frame: S<i64>,
+    pub(super) source: Option<S<[f64; 3]>>,
+    pub(super) destination: Option<S<[f64; 3]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawParamsKey {
+    pub(super) frame: S<i64>,
+    pub(super) params: BTreeMap<String, S<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -112,6 +149,8 @@ pub(super) struct RawAtmosphere {
     #[serde(default)]
     pub(super) bumps: Vec<S<RawBump>>,
     pub(super) turbulence: Option<S<RawTurbulence>>,
+    #[serde(default)]
+    pub(super) keys: Vec<S<RawParamsKey>>,
 }
 
 #[derive(Deserialize)]
@@ -147,6 +186,9 @@ pub(super) struct RawPair {
     pub(super) destination: Option<S<[f64; 3]>>,
     pub(super) source_px: Option<S<[f64; 2]>>,
     pub(super) destination_px: Option<S<[f64; 2]>>,
+    pub(super) interpolation: Option<S<String>>,
+    #[serde(default)]
+    pub(super) keys: Vec<S<RawPairKey>>,
 }
 
 #[derive(Deserialize)]
@@ -204,6 +246,7 @@ pub(super) struct RawSolver {
     pub(super) tolerance_px: Option<S<f64>>,
     pub(super) plausible: Option<bool>,
     pub(super) regularization: Option<S<f64>>,
+    pub(super) continuity: Option<S<f64>>,
     pub(super) max_iterations: Option<S<i64>>,
     pub(super) max_evaluations: Option<S<i64>>,
     pub(super) time_limit_ms: Option<S<f64>>,

@@ -5,6 +5,39 @@ use std::collections::BTreeMap;
 
 /// The `params` object of a saved solution's JSON (what `mirage solve --json` writes): the
 /// effective value of each parameter by name. Apply it with [`Scene::set_params`].
+/// Parameter values by name, per frame.
+pub type FrameParams = BTreeMap<i64, BTreeMap<String, f64>>;
+
+/// The per-frame parameters of a sequence's solutions (the array `mirage solve --frames
+/// --json` prints: objects with `frame` and `params`); `None` where the JSON is one solution.
+pub fn frame_params_from_json(text: &str, file: &str) -> Result<Option<FrameParams>, SceneError> {
+    let Ok(serde_json::Value::Array(items)) = serde_json::from_str(text) else {
+        return Ok(None);
+    };
+    let mut out = BTreeMap::new();
+    for (i, item) in items.iter().enumerate() {
+        let bad = |message: String| SceneError {
+            file: file.to_string(),
+            line: 0,
+            column: 0,
+            field: format!("[{i}].frame"),
+            message,
+        };
+        let frame = item
+            .get("frame")
+            .and_then(|f| f.as_i64())
+            .ok_or_else(|| bad("missing, or not a whole frame number".into()))?;
+        let params = params_from_json(&item.to_string(), file).map_err(|e| SceneError {
+            field: format!("[{i}].{}", e.field),
+            ..e
+        })?;
+        if out.insert(frame, params).is_some() {
+            return Err(bad(format!("frame {frame} is given twice")));
+        }
+    }
+    Ok(Some(out))
+}
+
 pub fn params_from_json(text: &str, file: &str) -> Result<BTreeMap<String, f64>, SceneError> {
     let err = |line: usize, column: usize, field: &str, message: String| SceneError {
         file: file.to_string(),

@@ -3,10 +3,11 @@
 
 use super::plate::Proxy;
 use super::raw::{RawAtmosphere, RawIntegrator, RawPair, RawScene, RawSolver, RawWorld, S};
-use super::{NamedPair, Scene, SceneError};
+use super::{Motion, NamedPair, Scene, SceneError};
 use crate::camera::Camera;
 use crate::earth::{EARTH_RADIUS_M, Earth, RADIUS_RANGE_M};
 use crate::field::ParamSpec;
+use crate::keys::Track;
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
 use crate::physical::ReferenceAir;
@@ -22,7 +23,7 @@ pub(super) struct Ctx<'a> {
 }
 
 /// The field's parameters, for finding the ones a scene file names.
-struct ModelParams {
+pub(super) struct ModelParams {
     /// The model's name, for errors.
     model: &'static str,
     specs: Vec<ParamSpec>,
@@ -149,12 +150,13 @@ impl Ctx<'_> {
             self.camera_and_plate(&raw, base_dir, &earth, &world, track.as_deref(), &inside)?;
         let geometry = self.geometry(&raw, &camera, track, base_dir, &inside)?;
         let settings = self.integrator(raw.integrator.as_ref(), world)?;
-        let pairs = self.pairs(
+        let (pairs, pair_tracks) = self.pairs(
             &raw.pairs,
             &camera,
             (plate.as_ref(), &earth, world.ground),
             &inside,
         )?;
+        let segments = self.segments(&raw.segments, &camera, &inside)?;
         let atm = raw.atmosphere.get_ref();
         let mut field = self.field(atm, base_dir)?;
         field.earth = earth;
@@ -166,6 +168,10 @@ impl Ctx<'_> {
         let air = self.reference_air(atm)?;
         let limits = self.limits(raw.solver.as_ref(), &known, raw.atmosphere.span())?;
         let params = self.param_values(atm, &known, &limits)?;
+        let motion = Motion {
+            pairs: pair_tracks,
+            params: self.param_tracks(atm, &known, &limits.free, &limits.lower, &limits.upper)?,
+        };
         let scene = Scene {
             camera,
             field,
@@ -179,6 +185,8 @@ impl Ctx<'_> {
             upper: limits.upper,
             geometry,
             plate,
+            segments,
+            motion,
             source: String::new(),
         };
         self.check_field(&scene, atm)?;
@@ -317,9 +325,10 @@ impl Ctx<'_> {
         camera: &Camera,
         proxy: Proxy,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
-    ) -> Result<Vec<NamedPair>, SceneError> {
+    ) -> Result<(Vec<NamedPair>, Vec<Track<6>>), SceneError> {
         let (fwd, _, _) = camera.basis();
         let mut pairs = Vec::new();
+        let mut tracks = Vec::new();
         for (i, p) in raw.iter().enumerate() {
             let rp = p.get_ref();
             let mut points = [Vector3::zeros(); 2];
@@ -377,17 +386,19 @@ impl Ctx<'_> {
                 }
                 points[k] = x;
             }
+            let pair = PointPair {
+                source: points[0].into(),
+                destination: points[1].into(),
+            };
+            tracks.push(self.pair_track(rp, i, pair, camera, inside)?);
             pairs.push(NamedPair {
                 name: rp.name.clone(),
-                pair: PointPair {
-                    source: points[0].into(),
-                    destination: points[1].into(),
-                },
+                pair,
                 source_px: pixels[0],
                 destination_px: pixels[1],
             });
         }
-        Ok(pairs)
+        Ok((pairs, tracks))
     }
 
     /// `[atmosphere] reference_t_k` and `reference_p_pa`: the air a field without
@@ -440,10 +451,24 @@ impl Ctx<'_> {
         if let Some(v) = s.plausible {
             solver.plausible = v;
         }
-        if let Some(v) = &s.regularization {
-            solver.regularization = self.bounded(v, "solver.regularization", (0.0, 1.0), |x| {
-                format!("{x} is outside [0, 1] (metres of miss per unit of the solver's variables)")
-            })?;
+        for (v, key, weight) in [
+            (
+                &s.regularization,
+                "solver.regularization",
+                &mut solver.regularization,
+            ),
+            (&s.continuity, "solver.continuity", &mut solver.continuity),
+        ] {
+            if let Some(v) = v {
+                *weight = self.bounded(v, key, (0.0, 1.0), |x| {
+                    format!(
+                        "{x} is outside [0, 1] (metres of miss per unit of the solver's variables)"
+                    )
+                })?;
+            }
+        }
+        if s.continuity.is_none() {
+            solver.continuity = solver.regularization;
         }
         if let Some(v) = &s.max_iterations {
             solver.max_iterations = self.count(v, "solver.max_iterations", 1_000_000)? as usize;
@@ -579,7 +604,7 @@ impl Ctx<'_> {
     }
 
     /// The index of parameter `key`, named at `at.key`.
-    fn param_index(
+    pub(super) fn param_index(
         &self,
         known: &ModelParams,
         key: &str,

@@ -82,6 +82,9 @@ pub struct SolveOptions {
     pub plausible: bool,
     /// Weight of the least-change rows ([`Problem::regularization`]).
     pub regularization: f64,
+    /// Weight of the same rows toward the neighbouring frame's field in a sequence
+    /// (`[solver] continuity`, default the scene's `regularization`): [`crate::sequence`].
+    pub continuity: f64,
 }
 
 impl SolveOptions {
@@ -143,6 +146,7 @@ impl Default for SolveOptions {
             tolerance_px: None,
             plausible: true,
             regularization: REGULARIZATION,
+            continuity: REGULARIZATION,
         }
     }
 }

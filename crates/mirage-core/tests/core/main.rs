@@ -6,6 +6,7 @@
 mod earth;
 mod equations;
 mod plate;
+mod sequence;
 mod shimmer;
 mod suite;
 mod tracks;

@@ -1,0 +1,201 @@
+//! Shots over time: keyed pairs read between keys, a looming sequence solved frame by frame
+//! without jumps, and a segment asked to appear inverted.
+#![allow(clippy::unwrap_used)]
+
+use mirage_core::path::trace;
+use mirage_core::scene::Scene;
+use mirage_core::sequence::solve_frames;
+use nalgebra::Vector3;
+use std::path::Path;
+
+const SEA: &str = r#"
+[camera]
+position = [0.0, 2.0, 0.0]
+look_at = [0.0, 4.0, 3000.0]
+fov_y_deg = 3.0
+width = 1280
+height = 720
+
+[atmosphere]
+model = "logistic"
+
+[atmosphere.params]
+n_inv = 1.0
+h_ciso = 8.0
+a_inv = 2.0
+"#;
+
+fn parse(text: &str) -> Scene {
+    Scene::parse(text, "shot.toml", Path::new(".")).unwrap()
+}
+
+/// A linear and a smooth key pair, read at frames between keys as docs/scene-file.md says.
+#[test]
+fn keyed_destinations_are_interpolated_between_keys() {
+    let scene = parse(&format!(
+        "{SEA}
+[[pairs]]
+source = [0.0, 6.0, 3000.0]
+destination = [0.0, 6.0, 3000.0]
+[[pairs.keys]]
+frame = 10
+destination = [0.0, 6.0, 3000.0]
+[[pairs.keys]]
+frame = 20
+destination = [0.0, 16.0, 3000.0]
+[[pairs.keys]]
+frame = 40
+destination = [0.0, 6.0, 3000.0]
+
+[[pairs]]
+source = [0.0, 6.0, 3000.0]
+destination = [0.0, 6.0, 3000.0]
+interpolation = \"smooth\"
+[[pairs.keys]]
+frame = 10
+destination = [0.0, 6.0, 3000.0]
+[[pairs.keys]]
+frame = 20
+destination = [0.0, 16.0, 3000.0]
+[[pairs.keys]]
+frame = 40
+source = [0.0, 5.0, 3000.0]
+destination = [0.0, 6.0, 3000.0]
+"
+    ));
+    let height = |f: i64, i: usize| scene.at_frame(f).pairs[i].pair.destination[1];
+    // Linear: half-way 10 → 20 is 11 m, a quarter of 20 → 40 is 13.5 m; held outside.
+    assert_eq!(
+        (height(15, 0), height(25, 0), height(5, 0), height(60, 0)),
+        (11.0, 13.5, 6.0, 6.0)
+    );
+    // Smooth (Catmull–Rom in frames, worked in keys.rs): 6 + 6.25 at both half-ways.
+    assert!((height(15, 1) - 12.25).abs() < 1e-12 && (height(30, 1) - 12.25).abs() < 1e-12);
+    // A key's omitted end holds the last value: the source is 6 m at the keys of frames 10
+    // and 20 and 5 m at 40. Half-way 20 → 40 (tangents (5 − 6)/30 and (5 − 6)/20, Δt = 20):
+    // ½·6 + ⅛·20·(−1/30) + ½·5 − ⅛·20·(−1/20) = 5.541 666…
+    let source = |f: i64| scene.at_frame(f).pairs[1].pair.source[1];
+    assert_eq!((source(20), source(40)), (6.0, 5.0));
+    assert!(
+        (source(30) - (5.5 - 1.0 / 12.0 + 0.125)).abs() < 1e-12,
+        "{}",
+        source(30)
+    );
+    assert_eq!(scene.keyed_frames(), Some((10, 40)));
+}
+
+/// "Over 48 frames the ship rises into a looming image": the destination climbs 8 m above
+/// the ship while a buoy stays anchored. Every frame is met, and the field moves without a
+/// jump (steps of the parameters, each scaled by its bound range, as a norm over all).
+#[test]
+fn a_rising_looming_sequence_is_met_every_frame_and_moves_smoothly() {
+    let scene = parse(&format!(
+        "{SEA}
+[[pairs]]
+name = \"ship\"
+source = [0.0, 6.0, 3000.0]
+destination = [0.0, 6.5, 3000.0]
+[[pairs.keys]]
+frame = 1
+destination = [0.0, 6.5, 3000.0]
+[[pairs.keys]]
+frame = 48
+destination = [0.0, 14.5, 3000.0]
+
+[[pairs]]
+name = \"buoy\"
+source = [0.0, 1.0, 1200.0]
+destination = [0.0, 1.0, 1200.0]
+"
+    ));
+    let frames = solve_frames(&scene, "looming", 1..=48).unwrap();
+    assert_eq!(frames.len(), 48);
+    for f in &frames {
+        assert!(f.report.converged, "frame {:?} not met", f.report.frame);
+    }
+    let range: Vec<f64> = (0..scene.params.len())
+        .map(|i| scene.upper[i] - scene.lower[i])
+        .collect();
+    let steps: Vec<f64> = frames
+        .windows(2)
+        .map(|w| {
+            w[0].params
+                .iter()
+                .zip(&w[1].params)
+                .zip(&range)
+                .map(|((a, b), r)| ((b - a) / r).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    // No jump: every step is within 3× the median of the seven steps around it. (The
+    // field's speed still varies along the shot — the largest step is 11× the median step
+    // over all 47 — as the nearest met field moves faster while the lift begins.)
+    assert!(
+        steps.iter().all(|&s| s > 0.0),
+        "the field did not move: {steps:?}"
+    );
+    for (i, &s) in steps.iter().enumerate() {
+        let mut near: Vec<f64> = steps[i.saturating_sub(3)..(i + 4).min(steps.len())].to_vec();
+        near.sort_by(f64::total_cmp);
+        let median = near[near.len() / 2];
+        assert!(
+            s <= 3.0 * median,
+            "step {i}: {s:.3e} over 3 × {median:.3e}: {steps:?}"
+        );
+    }
+    // The same frames asked from the middle of the shot are the same fields.
+    let late = solve_frames(&scene, "looming", 30..=31).unwrap();
+    assert_eq!(late[0].params, frames[29].params);
+}
+
+/// A segment whose destination's ends are swapped asks for an inverted image: over a hot
+/// road the solved field images the car's side, bottom to top, upside down on the road.
+/// The destinations are where a known hot-road field shows those points (so the scene is
+/// solvable by construction), and the report says −1.
+#[test]
+fn a_segment_with_swapped_ends_is_imaged_inverted() {
+    let road = Scene::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/road-inferior.toml"),
+    )
+    .unwrap()
+    .solved()
+    .unwrap();
+    let problem = road.problem();
+    let cam = road.camera.position();
+    // Launch elevations below the horizon: where each ray is at 600 m, on its way up out of
+    // the hot layer (the inverted branch: a lower ray sees a higher point).
+    let seen = |e: f64| {
+        let d = Vector3::new(0.0, e.to_radians().sin(), e.to_radians().cos());
+        let path = trace(&problem.field, &road.params, &cam, &d, &road.settings).unwrap();
+        let pts = path.points();
+        let k = pts.iter().position(|p| p.z >= 600.0).unwrap();
+        let (a, b) = (pts[k - 1], pts[k]);
+        a.y + (b.y - a.y) * (600.0 - a.z) / (b.z - a.z)
+    };
+    let (upper, lower) = (-0.2f64, -0.3f64);
+    let (h_upper, h_lower) = (seen(upper), seen(lower));
+    assert!(
+        h_lower > h_upper,
+        "rays {h_lower} {h_upper}: not the inverted branch"
+    );
+    let at = |e: f64| {
+        let d = Vector3::new(0.0, e.to_radians().sin(), e.to_radians().cos());
+        cam + d * (200.0 / d.z)
+    };
+    let p = |v: Vector3<f64>| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z);
+    let text = road.source.split("[[pairs]]").next().unwrap().to_string()
+        + &format!(
+            "[[segments]]\nname = \"car side\"\nsource = [[0.0, {h_upper:?}, 600.0], [0.0, {h_lower:?}, 600.0]]\n\
+             destination = [{}, {}]\nsamples = 2\n",
+            p(at(upper)),
+            p(at(lower))
+        );
+    let mut scene = Scene::parse(&text, "segment.toml", Path::new(".")).unwrap();
+    scene.params = road.params.clone();
+    let solved = mirage_core::report::solve_scene(&scene, "segment", &scene.solver).unwrap();
+    let seg = &solved.report.segments[0];
+    assert!(solved.report.converged, "{:?}", seg);
+    assert_eq!(seg.orientation, -1, "{seg:?}");
+    assert!((seg.scale - 1.0).abs() < 1e-3, "{seg:?}");
+}
