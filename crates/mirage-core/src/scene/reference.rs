@@ -50,10 +50,17 @@ fn parsed_keys(table: &str, array: bool) -> BTreeSet<String> {
         (t, true) => format!("[[{t}]]\nzz_not_a_key = 1\n"),
         (t, false) => format!("[{t}]\nzz_not_a_key = 1\n"),
     };
-    let message = match Scene::parse(&text, "probe.toml", Path::new(".")) {
+    let probe = |text: &str| match Scene::parse(text, "probe.toml", Path::new(".")) {
         Err(e) => e.to_string(),
         Ok(_) => panic!("an unknown key in `{table}` parsed"),
     };
+    let mut message = probe(&text);
+    // A table inside an array of tables (`[[pairs.keys]]`) needs its parent's entry first.
+    if let Some((parent, _)) = table.split_once('.')
+        && message.contains("expected a sequence")
+    {
+        message = probe(&format!("[[{parent}]]\n{text}"));
+    }
     let expected = message
         .split_once("expected")
         .unwrap_or_else(|| panic!("`{table}`: no list of keys in `{message}`"))
