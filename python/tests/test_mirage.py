@@ -167,7 +167,9 @@ def test_a_render_holds_the_command_lines_planes_bit_for_bit(tmp_path):
     assert rgba.shape == (27, 48, 4) and rgba.dtype == np.float32
     assert depth.shape == (27, 48) and stmap.shape == (27, 48, 4)
     assert np.all(np.isfinite(rgba)) and np.all(rgba[..., 3] == 1.0)
-    assert calls and calls[-1] == (27, 27)
+    # Rows finish on several threads, so their reports may arrive out of order; every row
+    # is reported, the last count being all of them.
+    assert calls and max(calls) == (27, 27) and all(t == 27 for _, t in calls)
     out = tmp_path / "road.exr"
     subprocess.run(
         [cli(), "render", str(EXAMPLES / "demo-road.toml"), "--width", "48", "--height", "27",

@@ -14,11 +14,13 @@
 //! painting a frame traces nothing unless the pairs or the parameters changed.
 
 use mirage_core::diagnostics::{Diagnosis, PairReport, diagnose_held_back, pair_reports};
+use mirage_core::keys::Track;
 use mirage_core::pairs::{PointPair, closest_point};
 use mirage_core::physical::Reading;
-use mirage_core::scene::{NamedPair, Scene};
+use mirage_core::scene::{Motion, NamedPair, Scene};
 use mirage_core::solver::{SolveOptions, SolveState, Termination, start};
 use nalgebra::Vector3;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, channel};
@@ -40,6 +42,41 @@ pub struct Snapshot {
     pub params: Vec<f64>,
     /// A plate's horizon row and camera height, where the plate gives the camera.
     pub horizon: Option<(f64, f64)>,
+    /// The shot's own pairs and keys ([`Shot`]).
+    pub keyed_pairs: Vec<NamedPair>,
+    pub motion: Motion,
+}
+
+/// The shot behind the view: the scene as the file has it, with its keys, and the frame
+/// the view shows ([`Scene::at_frame`]). A pair without keys is the same in both; a keyed
+/// pair moved in the view keeps its keys until [`Session::key_pair`] keys it there.
+#[derive(Clone, Debug)]
+pub struct Shot {
+    pub frame: i64,
+    pub keyed: Scene,
+    /// The fields of the solved sequence by frame ([`Session::solve_sequence`]), until an
+    /// edit changes the shot.
+    pub solved: BTreeMap<i64, Vec<f64>>,
+}
+
+impl Shot {
+    /// The frames the timeline spans: the keys' (at least 48 frames from the first), or
+    /// 1–48 for a shot without keys.
+    pub fn range(&self) -> (i64, i64) {
+        let (a, b) = self.keyed.keyed_frames().unwrap_or((1, 48));
+        (a, b.max(a + 47))
+    }
+
+    /// Every frame some pair is keyed at, with whether pair `selected` is keyed there.
+    pub fn key_ticks(&self, selected: Option<usize>) -> Vec<(i64, bool)> {
+        let mut ticks: BTreeMap<i64, bool> = BTreeMap::new();
+        for (i, t) in self.keyed.motion.pairs.iter().enumerate() {
+            for (f, _) in &t.keys {
+                *ticks.entry(*f).or_default() |= Some(i) == selected;
+            }
+        }
+        ticks.into_iter().collect()
+    }
 }
 
 /// A message from the solver thread.
@@ -173,11 +210,25 @@ pub struct Session {
     last_met: Option<Vec<f64>>,
     /// The last traces handed out; `None` until the first are asked for.
     traces: Option<Traces>,
+    /// The shot's keys and the frame shown.
+    pub shot: Shot,
 }
 
 impl Session {
     pub fn new(scene: Scene) -> Session {
+        let keyed = scene.clone();
+        let frame = keyed.keyed_frames().map_or(1, |k| k.0);
+        // A shot with keys is shown at its first key; one without is the scene itself.
+        let scene = match keyed.keyed_frames() {
+            Some(_) => keyed.at_frame(frame),
+            None => scene,
+        };
         let mut s = Session {
+            shot: Shot {
+                frame,
+                keyed,
+                solved: BTreeMap::new(),
+            },
             placing: Placing::Destination,
             pending: None,
             undo: Vec::new(),
@@ -202,6 +253,8 @@ impl Session {
             pairs: self.scene.pairs.clone(),
             params: self.scene.params.clone(),
             horizon: self.horizon(),
+            keyed_pairs: self.shot.keyed.pairs.clone(),
+            motion: self.shot.keyed.motion.clone(),
         }
     }
 
@@ -221,6 +274,7 @@ impl Session {
             self.checkpoint();
         }
         self.scene.set_horizon(horizon_px, camera_height_m);
+        self.shot.keyed.set_horizon(horizon_px, camera_height_m);
         self.dirty = true;
         self.solve();
     }
@@ -228,19 +282,121 @@ impl Session {
     fn restore(&mut self, s: Snapshot) {
         if let Some((row, height)) = s.horizon {
             self.scene.set_horizon(row, height);
+            self.shot.keyed.set_horizon(row, height);
         }
         self.scene.pairs = s.pairs;
         self.scene.params = s.params;
+        self.shot.keyed.pairs = s.keyed_pairs;
+        self.shot.keyed.motion = s.motion;
+        self.shot.solved.clear();
         self.dirty = true;
         self.cancel_solve();
         self.rediagnose();
     }
 
-    /// Records the current state before an edit.
+    /// Records the current state before an edit (which makes the solved sequence stale).
     fn checkpoint(&mut self) {
         self.undo.push(self.snapshot());
         self.redo.clear();
         self.dirty = true;
+        self.shot.solved.clear();
+    }
+
+    /// Pair `i` of the view made the shot's own where it has no keys.
+    fn sync_pair(&mut self, i: usize) {
+        let unkeyed = self
+            .shot
+            .keyed
+            .motion
+            .pairs
+            .get(i)
+            .is_none_or(|t| t.keys.is_empty());
+        if unkeyed
+            && let (Some(own), Some(p)) =
+                (self.shot.keyed.pairs.get_mut(i), self.scene.pairs.get(i))
+        {
+            *own = p.clone();
+        }
+    }
+
+    /// Shows frame `frame` of the shot: its pairs, camera and keyed parameters, with the
+    /// solved sequence's field there if it has one, else solving from the current field.
+    pub fn set_frame(&mut self, frame: i64) {
+        self.shot.frame = frame;
+        let params = self.scene.params.clone();
+        let keyed: Vec<usize> = self
+            .shot
+            .keyed
+            .motion
+            .params
+            .iter()
+            .map(|(i, _)| *i)
+            .collect();
+        self.scene = self.shot.keyed.at_frame(frame);
+        match self.shot.solved.get(&frame) {
+            Some(p) => {
+                self.scene.params.clone_from(p);
+                self.cancel_solve();
+                self.rediagnose();
+            }
+            None => {
+                for (i, v) in params.into_iter().enumerate() {
+                    if !keyed.contains(&i) {
+                        self.scene.params[i] = v;
+                    }
+                }
+                self.solve();
+            }
+        }
+    }
+
+    /// Keys pair `i` at the current frame where the view has it (replacing a key there).
+    pub fn key_pair(&mut self, i: usize) {
+        let (Some(p), Some(track)) = (self.scene.pairs.get(i), self.shot.keyed.motion.pairs.get(i))
+        else {
+            return;
+        };
+        let mut v = [0.0; 6];
+        v[..3].copy_from_slice(&p.pair.source);
+        v[3..].copy_from_slice(&p.pair.destination);
+        let frame = self.shot.frame;
+        let k = track.keys.partition_point(|(f, _)| *f < frame);
+        self.checkpoint();
+        let keys = &mut self.shot.keyed.motion.pairs[i].keys;
+        if keys.get(k).is_some_and(|(f, _)| *f == frame) {
+            keys[k].1 = v;
+        } else {
+            keys.insert(k, (frame, v));
+        }
+    }
+
+    /// Solves the shot over the timeline's frames ([`mirage_core::sequence`]) from the
+    /// current field, for playback; the view shows the current frame's.
+    pub fn solve_sequence(&mut self) -> Result<(), String> {
+        let (a, b) = self.shot.range();
+        let mut shot = self.saved();
+        shot.solver.time_limit_ms = shot.solver.time_limit_ms.min(EDITOR_TIME_LIMIT_MS);
+        let solved = mirage_core::sequence::solve_frames(&shot, "editor", a..=b)
+            .map_err(|e| e.to_string())?;
+        self.shot.solved = solved
+            .into_iter()
+            .filter_map(|s| Some((s.report.frame?, s.params)))
+            .collect();
+        self.set_frame(self.shot.frame.clamp(a, b));
+        Ok(())
+    }
+
+    /// The shot as Save writes it: its own pairs and keys, with the view's field (a keyed
+    /// parameter keeps the file's value) and the plate's horizon.
+    pub fn saved(&self) -> Scene {
+        let mut s = self.shot.keyed.clone();
+        let keyed: Vec<usize> = s.motion.params.iter().map(|(i, _)| *i).collect();
+        for (i, v) in self.scene.params.iter().enumerate() {
+            if !keyed.contains(&i) {
+                s.params[i] = *v;
+            }
+        }
+        s
     }
 
     pub fn can_undo(&self) -> bool {
@@ -305,6 +461,10 @@ impl Session {
             source_px: self.scene.plate_pixel(&source),
             destination_px: self.scene.plate_pixel(&destination),
         });
+        if let Some(p) = self.scene.pairs.last() {
+            self.shot.keyed.pairs.push(p.clone());
+            self.shot.keyed.motion.pairs.push(Track::default());
+        }
         self.solve();
     }
 
@@ -312,6 +472,12 @@ impl Session {
         if i < self.scene.pairs.len() {
             self.checkpoint();
             self.scene.pairs.remove(i);
+            if i < self.shot.keyed.pairs.len() {
+                self.shot.keyed.pairs.remove(i);
+            }
+            if i < self.shot.keyed.motion.pairs.len() {
+                self.shot.keyed.motion.pairs.remove(i);
+            }
             self.solve();
         }
     }
@@ -335,7 +501,9 @@ impl Session {
             named.pair.destination = to;
             named.destination_px = px;
         }
+        self.sync_pair(i);
         self.dirty = true;
+        self.shot.solved.clear();
         self.solve();
     }
 
@@ -576,6 +744,50 @@ fn scene_reading(scene: &Scene) -> Reading {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rising ship (`examples/sea-rising.toml`): a frame between its keys shows the
+    /// interpolated pair; a pair moved and keyed there gains a key (undoable); Play solves
+    /// every frame so each meets its pairs; Save keeps the keys.
+    #[test]
+    fn a_shot_is_keyed_at_a_frame_played_as_a_solved_sequence_and_saved_with_its_keys() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/sea-rising.toml");
+        let mut s = Session::new(Scene::load(&path).unwrap());
+        assert_eq!((s.shot.frame, s.shot.range()), (1, (1, 48)));
+        assert_eq!(s.shot.key_ticks(Some(0)), vec![(1, true), (48, true)]);
+        s.set_frame(24);
+        s.wait_rested();
+        let between = s.shot.keyed.at_frame(24).pairs[0].pair.destination;
+        assert_eq!(s.scene.pairs[0].pair.destination, between);
+        assert!(between[1] > 6.5 && between[1] < 14.5);
+        s.move_point(0, false, [0.0, 12.0, 3000.0], true);
+        s.key_pair(0);
+        let keys = &s.shot.keyed.motion.pairs[0].keys;
+        assert_eq!(keys.len(), 3);
+        assert_eq!(keys[1], (24, [0.0, 6.0, 3000.0, 0.0, 12.0, 3000.0]));
+        s.undo();
+        assert_eq!(s.shot.keyed.motion.pairs[0].keys.len(), 2);
+        s.redo();
+        assert_eq!(s.shot.keyed.motion.pairs[0].keys.len(), 3);
+        s.wait_rested();
+        s.solve_sequence().unwrap();
+        assert_eq!(s.shot.solved.len(), 48);
+        for f in [1, 12, 24, 48] {
+            s.set_frame(f);
+            assert!(
+                !s.solving(),
+                "frame {f} re-solved instead of playing the sequence"
+            );
+            assert!(
+                s.reports.iter().all(|r| r.met),
+                "frame {f}: {:?}",
+                s.reports
+            );
+        }
+        assert!((s.scene.pairs[0].pair.destination[1] - 14.5).abs() < 1e-12);
+        let back = Scene::parse(&s.saved().to_toml(), "saved", std::path::Path::new(".")).unwrap();
+        assert_eq!(back.motion, s.shot.keyed.motion);
+    }
 
     fn sea() -> Session {
         let mut scene = mirage_render::demo::scene("sea").unwrap();

@@ -1,5 +1,5 @@
 //! `mirage demo`: every built-in demo solved and rendered (straight, curved, with markers, the
-//! shimmer animated) with an index page.
+//! shimmer animated), the rising ship's keyed sequence animated, with an index page.
 
 use super::render::{DEFAULT_TIME_LIMIT_S, View, check_size, markers, render_view};
 use super::{Failure, input, runtime, solve_scene};
@@ -14,6 +14,62 @@ use std::process::ExitCode;
 
 /// Frames of a demo's shimmer animation.
 const ANIMATION_FRAMES: i64 = 16;
+
+/// The keyed sequence the demo animates: a ship rising into a looming image.
+const RISING: &str = include_str!("../../../../examples/sea-rising.toml");
+
+/// The rising ship solved as a sequence over its 48 frames and every other frame rendered at
+/// a quarter of `size` (one sample a pixel) into an animated PNG; the index's caption.
+fn rising_animation(size: (Option<u32>, Option<u32>), out: &Path) -> Result<String, Failure> {
+    let scene = Scene::parse(RISING, "examples/sea-rising.toml", Path::new(".")).map_err(input)?;
+    let t0 = std::time::Instant::now();
+    let solved =
+        mirage_core::sequence::solve_frames(&scene, "sea-rising", 1..=48).map_err(runtime)?;
+    let solve_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let world = world(&scene).map_err(input)?;
+    let full = scene.camera.sized(size.0, size.1);
+    let small = Camera {
+        width: (full.width / 4).max(1),
+        height: (full.height / 4).max(1),
+        ..full
+    };
+    let mut frames = Vec::new();
+    for s in solved.iter().step_by(2) {
+        let f = s.report.frame.unwrap_or_default();
+        let mut at = scene.at_frame(f);
+        at.params.clone_from(&s.params);
+        let time_s = f as f64 / scene.geometry.fps;
+        frames.push(
+            render_view(
+                &world,
+                &at,
+                View {
+                    camera: small,
+                    straight: false,
+                    dispersion: false,
+                    aovs: Aovs::default(),
+                    spp: 1,
+                    time_s,
+                    label: "rising",
+                    limit_s: DEFAULT_TIME_LIMIT_S,
+                },
+            )?
+            .color,
+        );
+    }
+    mirage_render::image_io::write_apng(
+        out,
+        small.width as usize,
+        small.height as usize,
+        &frames,
+        scene.geometry.fps / 2.0,
+        world.view,
+    )?;
+    let met = solved.iter().filter(|s| s.report.converged).count();
+    Ok(format!(
+        "rising: a ship rising into a looming image, one keyed pair over 48 frames solved as a sequence ({met}/48 met, {solve_ms:.0} ms)"
+    ))
+}
 
 /// The curved view of `scene`'s shimmer over [`ANIMATION_FRAMES`] frames at its fps, at a
 /// quarter of `camera`'s size and two samples a pixel, as an animated PNG.
@@ -93,6 +149,10 @@ pub fn run(args: DemoArgs) -> Result<ExitCode, Failure> {
     // The plate demo: the shipped photograph warped, before and after.
     let plate = mirage_render::demo::plate_scene(&args.out).map_err(input)?;
     demo_entry("plate", plate, &args, (&mut html, &mut md))?;
+    let caption = rising_animation((args.width, args.height), &args.out.join("rising.png"))?;
+    eprintln!("mirage demo: {caption}");
+    html += &format!("<h2>{caption}</h2><p><img src=\"rising.png\" alt=\"rising.png\"></p>\n");
+    md += &format!("## {caption}\n\n![rising.png](rising.png)\n\n");
     write_atomic(&args.out.join("index.html"), html.as_bytes())?;
     write_atomic(&args.out.join("index.md"), md.as_bytes())?;
     eprintln!(

@@ -683,6 +683,16 @@ fn demo_solves_and_renders_every_built_in_scene_with_an_index() {
         "the road's shimmer moves"
     );
     assert!(dir.path().join("index.md").exists());
+    // The rising ship: 24 frames of a solved sequence, every one met, in the index.
+    assert!(
+        html.contains("rising.png") && html.contains("(48/48 met"),
+        "{html}"
+    );
+    let file = std::fs::File::open(dir.path().join("rising.png")).unwrap();
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    assert_eq!(reader.info().animation_control().unwrap().num_frames, 24);
     // A size that is no image size: exit 2, naming the flag, before anything is written.
     let none = dir.path().join("none");
     let o = mirage(&["demo", "--out", none.to_str().unwrap(), "--width", "0"]);

@@ -79,9 +79,11 @@ pub fn params_from_json(text: &str, file: &str) -> Result<BTreeMap<String, f64>,
         .collect()
 }
 
+use crate::keys::Interpolation;
+
 impl Scene {
     /// The scene as TOML with its current parameters (as `[atmosphere.params]`) and pairs
-    /// (as `[[pairs]]`); everything else, comments included, is kept as it was written.
+    /// (as `[[pairs]]`, with their keys); everything else, comments included, is kept as it was written.
     pub fn to_toml(&self) -> String {
         use toml_edit::{ArrayOfTables, DocumentMut, Item, Table, value};
         let mut doc: DocumentMut = self.source.parse().unwrap_or_default();
@@ -93,7 +95,7 @@ impl Scene {
             atm.insert("params", Item::Table(params));
         }
         let mut pairs = ArrayOfTables::new();
-        for p in &self.pairs {
+        for (i, p) in self.pairs.iter().enumerate() {
             let mut t = Table::new();
             if let Some(n) = &p.name {
                 t.insert("name", value(n.as_str()));
@@ -108,6 +110,20 @@ impl Scene {
                 Some(px) => t.insert("destination_px", arr(&px)),
                 None => t.insert("destination", arr(&p.pair.destination)),
             };
+            if let Some(track) = self.motion.pairs.get(i).filter(|t| !t.keys.is_empty()) {
+                if track.interpolation == Interpolation::Smooth {
+                    t.insert("interpolation", value("smooth"));
+                }
+                let mut keys = ArrayOfTables::new();
+                for (frame, v) in &track.keys {
+                    let mut k = Table::new();
+                    k.insert("frame", value(*frame));
+                    k.insert("source", arr(&v[..3]));
+                    k.insert("destination", arr(&v[3..]));
+                    keys.push(k);
+                }
+                t.insert("keys", Item::ArrayOfTables(keys));
+            }
             pairs.push(t);
         }
         doc.insert("pairs", Item::ArrayOfTables(pairs));
@@ -143,5 +159,16 @@ mod tests {
         assert_eq!(back.pairs, scene.pairs);
         assert_eq!(back.geometry, scene.geometry);
         assert_eq!(back.camera, scene.camera);
+    }
+
+    #[test]
+    fn saved_keyed_scenes_keep_their_keys_segments_and_interpolation() {
+        let text = include_str!("../../../../examples/sea-rising.toml");
+        let mut scene = Scene::parse(text, "sea-rising.toml", Path::new(".")).unwrap();
+        scene.motion.pairs[0].keys[1].1[4] = 15.0;
+        let saved = scene.to_toml();
+        let back = Scene::parse(&saved, "saved.toml", Path::new(".")).unwrap();
+        assert_eq!(back.motion, scene.motion);
+        assert_eq!(back.at_frame(30).pairs, scene.at_frame(30).pairs);
     }
 }

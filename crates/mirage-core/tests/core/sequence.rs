@@ -1,11 +1,9 @@
-//! Shots over time: keyed pairs read between keys, a looming sequence solved frame by frame
-//! without jumps, and a segment asked to appear inverted.
+//! Shots over time: keyed pairs read between keys, and a looming sequence solved frame by
+//! frame without jumps (segments: the renderer's tests).
 #![allow(clippy::unwrap_used)]
 
-use mirage_core::path::trace;
 use mirage_core::scene::Scene;
 use mirage_core::sequence::solve_frames;
-use nalgebra::Vector3;
 use std::path::Path;
 
 const SEA: &str = r#"
@@ -147,55 +145,4 @@ destination = [0.0, 1.0, 1200.0]
     // The same frames asked from the middle of the shot are the same fields.
     let late = solve_frames(&scene, "looming", 30..=31).unwrap();
     assert_eq!(late[0].params, frames[29].params);
-}
-
-/// A segment whose destination's ends are swapped asks for an inverted image: over a hot
-/// road the solved field images the car's side, bottom to top, upside down on the road.
-/// The destinations are where a known hot-road field shows those points (so the scene is
-/// solvable by construction), and the report says −1.
-#[test]
-fn a_segment_with_swapped_ends_is_imaged_inverted() {
-    let road = Scene::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/road-inferior.toml"),
-    )
-    .unwrap()
-    .solved()
-    .unwrap();
-    let problem = road.problem();
-    let cam = road.camera.position();
-    // Launch elevations below the horizon: where each ray is at 600 m, on its way up out of
-    // the hot layer (the inverted branch: a lower ray sees a higher point).
-    let seen = |e: f64| {
-        let d = Vector3::new(0.0, e.to_radians().sin(), e.to_radians().cos());
-        let path = trace(&problem.field, &road.params, &cam, &d, &road.settings).unwrap();
-        let pts = path.points();
-        let k = pts.iter().position(|p| p.z >= 600.0).unwrap();
-        let (a, b) = (pts[k - 1], pts[k]);
-        a.y + (b.y - a.y) * (600.0 - a.z) / (b.z - a.z)
-    };
-    let (upper, lower) = (-0.2f64, -0.3f64);
-    let (h_upper, h_lower) = (seen(upper), seen(lower));
-    assert!(
-        h_lower > h_upper,
-        "rays {h_lower} {h_upper}: not the inverted branch"
-    );
-    let at = |e: f64| {
-        let d = Vector3::new(0.0, e.to_radians().sin(), e.to_radians().cos());
-        cam + d * (200.0 / d.z)
-    };
-    let p = |v: Vector3<f64>| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z);
-    let text = road.source.split("[[pairs]]").next().unwrap().to_string()
-        + &format!(
-            "[[segments]]\nname = \"car side\"\nsource = [[0.0, {h_upper:?}, 600.0], [0.0, {h_lower:?}, 600.0]]\n\
-             destination = [{}, {}]\nsamples = 2\n",
-            p(at(upper)),
-            p(at(lower))
-        );
-    let mut scene = Scene::parse(&text, "segment.toml", Path::new(".")).unwrap();
-    scene.params = road.params.clone();
-    let solved = mirage_core::report::solve_scene(&scene, "segment", &scene.solver).unwrap();
-    let seg = &solved.report.segments[0];
-    assert!(solved.report.converged, "{:?}", seg);
-    assert_eq!(seg.orientation, -1, "{seg:?}");
-    assert!((seg.scale - 1.0).abs() < 1e-3, "{seg:?}");
 }

@@ -74,6 +74,28 @@ impl Editor {
                 );
             }
         }
+        // Segment pairs: the source and the destination segment, each with its samples.
+        for seg in &self.session.scene.segments {
+            for (ends, colour, show) in [
+                (&seg.source, SOURCE, self.show.sources),
+                (&seg.destination, DESTINATION, self.show.destinations),
+            ] {
+                let (Some(a), Some(b)) = (
+                    to_screen(&Vector3::from(ends[0])),
+                    to_screen(&Vector3::from(ends[1])),
+                ) else {
+                    continue;
+                };
+                if !show {
+                    continue;
+                }
+                painter.line_segment([a, b], Stroke::new(2.0, colour));
+                for k in 0..seg.samples {
+                    let t = k as f32 / (seg.samples - 1) as f32;
+                    painter.circle_filled(a + (b - a) * t, 3.0, colour);
+                }
+            }
+        }
         if let Some(d) = self
             .session
             .pending

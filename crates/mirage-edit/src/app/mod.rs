@@ -70,6 +70,10 @@ pub struct Editor {
     pub playing: bool,
     /// The shimmer's time, s.
     pub time_s: f64,
+    /// The pair the pair list has selected (the timeline keys it).
+    pub selected: Option<usize>,
+    /// The timeline plays the solved sequence, and how far into the current frame it is.
+    pub playback: Option<f64>,
     /// A plate's camera that `world`'s proxy was built for: the horizon sliders move the
     /// scene's, and the world follows.
     plate_camera: Option<Camera>,
@@ -111,6 +115,8 @@ impl Editor {
             mode: ViewMode::Curved,
             playing: false,
             time_s: 0.0,
+            selected: None,
+            playback: None,
             plate_camera,
             show: Markers {
                 destinations: true,
@@ -148,6 +154,10 @@ impl Editor {
             self.time_s += ui.input(|i| i.stable_dt).min(0.1) as f64;
             ui.ctx().request_repaint();
         }
+        self.advance_playback(ui.input(|i| i.stable_dt).min(0.1) as f64);
+        if self.playback.is_some() {
+            ui.ctx().request_repaint();
+        }
         self.keys(ui);
         self.follow_plate_camera();
         if ui.input(|i| i.viewport().close_requested()) && self.session.dirty && !self.quitting {
@@ -161,6 +171,7 @@ impl Editor {
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.side_panel(ui));
             });
+        egui::Panel::bottom("timeline").show(ui, |ui| self.timeline(ui));
         egui::CentralPanel::default().show(ui, |ui| self.draw_viewport(ui));
         self.dialogs(ui);
     }

@@ -142,7 +142,14 @@ impl Editor {
                 let kind = if p.pair.is_anchor() { " (anchor)" } else { "" };
                 let (met, residual) = px.get(i).copied().unwrap_or((true, 0.0));
                 let text = egui::RichText::new(format!("{name}{kind}: {residual:.2} px"));
-                ui.label(if met { text } else { text.color(UNMET) });
+                let text = if met { text } else { text.color(UNMET) };
+                if ui
+                    .selectable_label(self.selected == Some(i), text)
+                    .on_hover_text("Select this pair (the timeline's Key button keys it)")
+                    .clicked()
+                {
+                    self.selected = (self.selected != Some(i)).then_some(i);
+                }
                 if ui
                     .small_button("Delete")
                     .on_hover_text("Delete this pair")
@@ -154,6 +161,7 @@ impl Editor {
         }
         if let Some(i) = delete {
             self.session.delete_pair(i);
+            self.selected = None;
         }
         if let Some(d) = &self.session.diagnosis {
             for m in &d.messages {
@@ -213,6 +221,76 @@ impl Editor {
         ));
         ui.separator();
         self.profile_plot(ui);
+    }
+
+    /// The timeline: the frame shown (a slider over the shot), a tick at every key (bright
+    /// for the selected pair's), Key for the selected pair at this frame, and Play, which
+    /// solves the shot as a sequence and plays it at `[render] fps`.
+    pub(super) fn timeline(&mut self, ui: &mut egui::Ui) {
+        let (a, b) = self.session.shot.range();
+        ui.horizontal(|ui| {
+            let playing = self.playback.is_some();
+            if ui
+                .button(if playing { "Stop" } else { "Play" })
+                .on_hover_text("Solve every frame of the shot and play it")
+                .clicked()
+            {
+                self.toggle_playback();
+            }
+            let key = ui.add_enabled(self.selected.is_some(), egui::Button::new("Key"));
+            if key
+                .on_hover_text("Key the selected pair here, where the view has it")
+                .clicked()
+                && let Some(i) = self.selected
+            {
+                self.session.key_pair(i);
+            }
+            let mut frame = self.session.shot.frame;
+            let width = (ui.available_width() - 110.0).max(120.0);
+            ui.spacing_mut().slider_width = width;
+            let slider = ui.add(egui::Slider::new(&mut frame, a..=b).text("frame"));
+            // The keys as ticks over the slider's track.
+            let rail = slider.rect.with_max_x(slider.rect.min.x + width);
+            for (f, mine) in self.session.shot.key_ticks(self.selected) {
+                let x = rail.min.x + rail.width() * (f - a) as f32 / (b - a).max(1) as f32;
+                let colour = if mine { Color32::YELLOW } else { Color32::GRAY };
+                ui.painter().line_segment(
+                    [egui::pos2(x, rail.min.y), egui::pos2(x, rail.min.y + 5.0)],
+                    egui::Stroke::new(2.0, colour),
+                );
+            }
+            if slider.changed() {
+                self.playback = None;
+                self.session.set_frame(frame);
+            }
+        });
+    }
+
+    /// Starts playback (solving the shot first) or stops it.
+    pub fn toggle_playback(&mut self) {
+        if self.playback.take().is_some() {
+            return;
+        }
+        match self.session.solve_sequence() {
+            Ok(()) => self.playback = Some(0.0),
+            Err(e) => self.error = Some(format!("the shot could not be solved: {e}")),
+        }
+    }
+
+    /// Moves playback on by `dt` seconds at the shot's frame rate, looping over the shot.
+    pub(super) fn advance_playback(&mut self, dt: f64) {
+        let Some(t) = self.playback.as_mut() else {
+            return;
+        };
+        *t += dt * self.session.scene.geometry.fps;
+        let steps = t.floor() as i64;
+        if steps == 0 {
+            return;
+        }
+        *t -= steps as f64;
+        let (a, b) = self.session.shot.range();
+        let next = a + (self.session.shot.frame + steps - a).rem_euclid(b - a + 1);
+        self.session.set_frame(next);
     }
 
     /// `n(h)` (thesis Fig. 4.2) and, for models with one (APM, standard), the temperature.

@@ -47,9 +47,9 @@ fn settle(h: &mut Harness<'static, Editor>) {
 fn clicks_add_a_pair_the_solve_meets_and_undo_redo_work() {
     let mut h = harness(editor("sea"));
     let rect = h.state().viewport_rect().unwrap();
-    // The ship's superstructure face, seen straight, and a point above it in the sky.
+    // The ship's superstructure face, seen straight, and a point 6 m above it in the sky.
     let src = screen(h.state(), rect, [0.0, 8.0, 3000.0]);
-    let dst = src - Vec2::new(0.0, 40.0);
+    let dst = screen(h.state(), rect, [0.0, 14.0, 3000.0]);
     click(&mut h, dst);
     assert!(h.state().session.pending.is_some());
     click(&mut h, src);
@@ -365,4 +365,39 @@ fn a_plate_shows_its_photograph_takes_pixel_pairs_and_its_horizon_moves_the_came
     h.get_by_label("Undo").click();
     h.run_steps(2);
     assert_eq!(h.state().camera, before);
+}
+
+#[test]
+fn the_timeline_keys_the_selected_pair_and_plays_the_solved_shot() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/sea-rising.toml");
+    let scene = mirage_core::scene::Scene::load(&path).unwrap();
+    let mut h = harness(Editor::new(scene, None).unwrap());
+    settle(&mut h);
+    assert_eq!(h.state().session.shot.frame, 1);
+    // Key is for a selected pair: select the ship by its name, key it at frame 1 (the key
+    // there is replaced, not doubled).
+    h.get_by_label_contains("ship rising").click();
+    h.run_steps(2);
+    assert_eq!(h.state().selected, Some(0));
+    h.get_by_label("Key").click();
+    h.run_steps(2);
+    assert_eq!(h.state().session.shot.keyed.motion.pairs[0].keys.len(), 2);
+    assert!(h.state().session.can_undo());
+    // Play solves the shot and the frames advance at its fps, the view showing each frame's
+    // pairs with the sequence's field.
+    h.get_by_label("Play").click();
+    h.run_steps(30);
+    let s = &h.state().session;
+    assert_eq!(s.shot.solved.len(), 48);
+    let frame = s.shot.frame;
+    assert!(frame > 1, "playback did not advance");
+    assert_eq!(
+        s.scene.pairs[0].pair,
+        s.shot.keyed.at_frame(frame).pairs[0].pair
+    );
+    assert_eq!(Some(&s.scene.params), s.shot.solved.get(&frame));
+    h.get_by_label("Stop").click();
+    h.run_steps(2);
+    assert!(h.state().playback.is_none());
 }

@@ -1232,3 +1232,88 @@ fn a_mesh_without_materials_is_shaded_by_the_light_on_each_face() {
         "top {top}, left {left}, right {right}"
     );
 }
+
+/// A segment whose destination's ends are swapped asks for an inverted image: over a hot
+/// road the solved field images a wall 600 m out, bottom to top, upside down on the road.
+/// The destinations are where a known hot-road field shows those points (so the scene is
+/// solvable by construction); the report says −1, and in the render the wall's top shows
+/// below its bottom (the STMap at the lower destination reads a higher point of the
+/// straight view).
+#[test]
+fn a_segment_with_swapped_ends_is_imaged_inverted() {
+    use mirage_core::path::trace;
+    let road = Scene::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/road-inferior.toml"),
+    )
+    .unwrap()
+    .solved()
+    .unwrap();
+    let problem = road.problem();
+    let cam = road.camera.position();
+    // Launch elevations below the horizon: where each ray is at 600 m, on its way up out of
+    // the hot layer (the inverted branch: a lower ray sees a higher point).
+    let seen = |e: f64| {
+        let d = Vector3::new(0.0, e.to_radians().sin(), e.to_radians().cos());
+        let path = trace(&problem.field, &road.params, &cam, &d, &road.settings).unwrap();
+        let pts = path.points();
+        let k = pts.iter().position(|p| p.z >= 600.0).unwrap();
+        let (a, b) = (pts[k - 1], pts[k]);
+        a.y + (b.y - a.y) * (600.0 - a.z) / (b.z - a.z)
+    };
+    let (upper, lower) = (-0.2f64, -0.3f64);
+    let (h_upper, h_lower) = (seen(upper), seen(lower));
+    assert!(
+        h_lower > h_upper,
+        "rays {h_lower} {h_upper}: not the inverted branch"
+    );
+    let at = |e: f64| {
+        let d = Vector3::new(0.0, e.to_radians().sin(), e.to_radians().cos());
+        cam + d * (200.0 / d.z)
+    };
+    let p = |v: Vector3<f64>| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z);
+    let text = road.source.split("[[pairs]]").next().unwrap().to_string()
+        + &format!(
+            "[[segments]]\nname = \"car side\"\nsource = [[0.0, {h_upper:?}, 600.0], [0.0, {h_lower:?}, 600.0]]\n\
+             destination = [{}, {}]\nsamples = 2\n",
+            p(at(upper)),
+            p(at(lower))
+        );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("wall.obj"),
+        "v -30 0 600\nv 30 0 600\nv 30 5 600\nv -30 5 600\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    let text = text + "[[meshes]]\npath = \"wall.obj\"\n";
+    let mut scene = Scene::parse(&text, "segment.toml", dir.path()).unwrap();
+    scene.params = road.params.clone();
+    let solved = mirage_core::report::solve_scene(&scene, "segment", &scene.solver).unwrap();
+    let seg = &solved.report.segments[0];
+    assert!(solved.report.converged, "{:?}", seg);
+    assert_eq!(seg.orientation, -1, "{seg:?}");
+    assert!((seg.scale - 1.0).abs() < 1e-3, "{seg:?}");
+    let camera = small(scene.camera, 320, 180);
+    let w = world(&scene).unwrap();
+    let frame = render(
+        &w,
+        &scene,
+        camera,
+        false,
+        Aovs {
+            depth: false,
+            stmap: true,
+        },
+    );
+    let stmap = frame.stmap.unwrap();
+    let v_at = |d: Vector3<f64>| {
+        let [x, y] = camera.project(&d).unwrap();
+        (y, stmap[y as usize * 320 + x as usize].unwrap()[1])
+    };
+    let (row_bottom, v_bottom) = v_at(at(upper));
+    let (row_top, v_top) = v_at(at(lower));
+    assert!(row_top > row_bottom + 2.0, "rows {row_top} {row_bottom}");
+    assert!(
+        v_top > v_bottom,
+        "the wall's top (v {v_top}) is not above its bottom (v {v_bottom})"
+    );
+}
