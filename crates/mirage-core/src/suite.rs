@@ -111,19 +111,38 @@ impl Case {
     /// (to the same horizontal range as before). `None` where the case has no such pair or the
     /// moved path no longer reaches that range.
     pub fn dragged(&self) -> Option<Problem> {
+        let (i, moved) = self.drifted(1, 0.05)?;
+        let mut problem = self.problem.clone();
+        problem.pairs[i] = moved[1];
+        Some(problem)
+    }
+
+    /// A shot of `frames + 1` frames that stays solvable by construction: the first
+    /// non-anchor pair's destination rises `step_m` a frame and its source follows the
+    /// truth's path (to the same horizontal range). The pair's index and its pair at each
+    /// frame, the first the case's own; `None` where the case has no such pair or a moved
+    /// path no longer reaches that range.
+    pub fn drifted(&self, frames: usize, step_m: f64) -> Option<(usize, Vec<PointPair>)> {
         let i = self.problem.pairs.iter().position(|p| !p.is_anchor())?;
         let pair = self.problem.pairs[i];
-        let mut destination = pair.destination;
-        destination[1] += 0.05;
         let range = (pair.source() - self.problem.camera).xz().norm();
-        let source = path_point_at_range(&self.problem, &self.truth, destination, range)?;
+        let mut out = vec![pair];
         let mut problem = self.problem.clone();
-        problem.pairs[i] = PointPair {
-            source: source.into(),
-            destination,
-        };
-        let d = problem.distances(&self.truth).ok()?;
-        d.iter().all(|&d| d <= ANCHOR_MISS_M).then_some(problem)
+        for f in 1..=frames {
+            let mut destination = pair.destination;
+            destination[1] += step_m * f as f64;
+            let source = path_point_at_range(&self.problem, &self.truth, destination, range)?;
+            problem.pairs[i] = PointPair {
+                source: source.into(),
+                destination,
+            };
+            let d = problem.distances(&self.truth).ok()?;
+            if d.iter().any(|&d| d > ANCHOR_MISS_M) {
+                return None;
+            }
+            out.push(problem.pairs[i]);
+        }
+        Some((i, out))
     }
 
     /// The case as a scene file for `mirage solve` (truth not included).

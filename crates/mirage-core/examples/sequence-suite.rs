@@ -1,0 +1,97 @@
+//! Sequences over the solvability suite: each case becomes a 48-frame shot whose first
+//! non-anchor pair is keyed at every frame, its destination rising 2 cm a frame with its
+//! source on the truth's path (so every frame is solvable by construction,
+//! [`mirage_core::suite::Case::drifted`]), solved by [`mirage_core::sequence::solve_frames`].
+//! Prints how many shots had every frame met, the whole-shot and per-frame solve times
+//! (medians and p95 over the suite), and how evenly the field moves: per shot, the largest
+//! step of the parameters (each scaled by its bound range, the norm over all) over the
+//! median step.
+//!
+//! `cargo run --release -p mirage-core --example sequence-suite -- [--count N] [--seed S]`
+//! (defaults: 100 shots from seed 0).
+
+use mirage_core::scene::Scene;
+use mirage_core::sequence::solve_frames;
+use mirage_core::suite::suite;
+use std::path::Path;
+use std::time::Instant;
+
+fn arg(name: &str, default: u64) -> u64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1)?.parse().ok())
+        .unwrap_or(default)
+}
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+fn main() {
+    let (count, seed) = (arg("--count", 100) as usize, arg("--seed", 0));
+    let (mut shot_ms, mut frame_ms, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut shots, mut all_met) = (0, 0);
+    for case in suite(seed, count) {
+        let Some((i, moved)) = case.drifted(47, 0.02) else {
+            continue;
+        };
+        let Ok(mut scene) = Scene::parse(&case.to_toml(), "case.toml", Path::new(".")) else {
+            continue;
+        };
+        let track = &mut scene.motion.pairs[i];
+        track.keys = moved
+            .iter()
+            .enumerate()
+            .map(|(f, p)| {
+                let mut v = [0.0; 6];
+                v[..3].copy_from_slice(&p.source);
+                v[3..].copy_from_slice(&p.destination);
+                (f as i64 + 1, v)
+            })
+            .collect();
+        shots += 1;
+        let t0 = Instant::now();
+        let Ok(frames) = solve_frames(&scene, "shot", 1..=48) else {
+            continue;
+        };
+        shot_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+        frame_ms.extend(frames.iter().skip(1).map(|f| f.report.solve_ms));
+        all_met += usize::from(frames.iter().all(|f| f.report.converged));
+        let range: Vec<f64> = (0..scene.params.len())
+            .map(|k| scene.upper[k] - scene.lower[k])
+            .collect();
+        let mut steps: Vec<f64> = frames
+            .windows(2)
+            .map(|w| {
+                let d = w[0].params.iter().zip(&w[1].params).zip(&range);
+                d.map(|((a, b), r)| ((b - a) / r).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        let worst = steps.iter().copied().fold(0.0, f64::max);
+        let median = quantile(&mut steps, 0.5);
+        if median > 0.0 {
+            ratios.push(worst / median);
+        }
+    }
+    println!(
+        "{shots} shots of 48 frames (from {count} suite cases, seed {seed}); every frame met in {all_met}"
+    );
+    println!(
+        "whole shot: median {:.1} ms, p95 {:.1} ms; a warm-started frame: median {:.2} ms, p95 {:.2} ms",
+        quantile(&mut shot_ms, 0.5),
+        quantile(&mut shot_ms, 0.95),
+        quantile(&mut frame_ms, 0.5),
+        quantile(&mut frame_ms, 0.95)
+    );
+    let within = ratios.iter().filter(|&&r| r <= 3.0).count();
+    println!(
+        "largest step over median step: median {:.2}, p95 {:.2}; within 3× in {within} of {} shots",
+        quantile(&mut ratios, 0.5),
+        quantile(&mut ratios, 0.95),
+        ratios.len()
+    );
+}
