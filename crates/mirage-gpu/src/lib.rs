@@ -74,6 +74,11 @@ mod tests {
                 super::wgsl::shading(),
                 super::probe::SHADING_BINDINGS,
             ),
+            (
+                "texture probe",
+                super::wgsl::texture_probe(),
+                super::probe::TEXTURE_BINDINGS,
+            ),
         ];
         for (name, source, bindings) in passes {
             let module = naga::front::wgsl::parse_str(&source)

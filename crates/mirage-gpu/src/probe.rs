@@ -202,30 +202,6 @@ pub fn probe_shading(
     shades: &[Shade],
 ) -> Result<Vec<[f32; 3]>, GpuError> {
     let device = &gpu.device;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("shading.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(crate::wgsl::shading().into()),
-    });
-    let layout = bind_group_layout(
-        device,
-        "shading",
-        wgpu::ShaderStages::COMPUTE,
-        SHADING_BINDINGS,
-    );
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("shading"),
-        layout: Some(
-            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("shading"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            }),
-        ),
-        module: &module,
-        entry_point: Some("shade"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
     let v4 = |v: [f32; 3], w: f32| [v[0], v[1], v[2], w];
     let mut rows: Vec<[f32; 4]> = Vec::with_capacity(4 * shades.len());
     for (i, s) in shades.iter().enumerate() {
@@ -263,13 +239,6 @@ pub fn probe_shading(
         ]);
     }
     rows.resize(rows.len().max(4), [0.0; 4]);
-    let size = (shades.len().max(1) * 16) as u64;
-    let results = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("shaded"),
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
     let block = buffer_with(
         device,
         "shading view",
@@ -282,30 +251,130 @@ pub fn probe_shading(
         bytemuck::cast_slice(&rows),
         wgpu::BufferUsages::STORAGE,
     );
-    let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
-    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("shading"),
-        layout: &layout,
-        entries: &[
-            resource(0, block.as_entire_binding()),
-            resource(1, wgpu::BindingResource::TextureView(&view.sky_map)),
-            resource(2, wgpu::BindingResource::Sampler(&view.sampler)),
-            resource(3, points.as_entire_binding()),
-            resource(4, results.as_entire_binding()),
+    let out = run_points(
+        gpu,
+        "shading",
+        crate::wgsl::shading(),
+        "shade",
+        SHADING_BINDINGS,
+        &[
+            (0, block.as_entire_binding()),
+            (1, wgpu::BindingResource::TextureView(&view.sky_map)),
+            (2, wgpu::BindingResource::Sampler(&view.sampler)),
+            (3, points.as_entire_binding()),
         ],
+        shades.len(),
+    )?;
+    Ok(out.iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
+/// `texture_probe.wgsl`'s bindings: the materials, their texels, the points, the results.
+pub(crate) const TEXTURE_BINDINGS: &[(u32, Slot)] = &[
+    (3, Slot::Storage { read_only: true }),
+    (4, Slot::Storage { read_only: true }),
+    (5, Slot::Storage { read_only: true }),
+    (6, Slot::Storage { read_only: false }),
+];
+
+/// Samples `material`'s texture in the shaders (texture.wgsl's `sample`, over the texels
+/// packed as the straight view packs them) at each `(u, v)` of `uvs`.
+pub fn probe_texture(
+    gpu: &Gpu,
+    material: &mirage_render::mesh::Material,
+    uvs: &[[f32; 2]],
+) -> Result<Vec<[f32; 3]>, GpuError> {
+    let (mut materials, mut texels) =
+        crate::straight::pack_materials(std::slice::from_ref(material));
+    // A binding cannot be empty.
+    for b in [&mut materials, &mut texels] {
+        b.resize(b.len().max(32), 0);
+    }
+    let rows: Vec<[f32; 4]> = uvs.iter().map(|uv| [0.0, uv[0], uv[1], 0.0]).collect();
+    let storage =
+        |label, bytes: &[u8]| buffer_with(&gpu.device, label, bytes, wgpu::BufferUsages::STORAGE);
+    let materials = storage("materials", &materials);
+    let texels = storage("texels", &texels);
+    let points = storage("uvs", bytemuck::cast_slice(&rows));
+    let out = run_points(
+        gpu,
+        "texture probe",
+        crate::wgsl::texture_probe(),
+        "sample_points",
+        TEXTURE_BINDINGS,
+        &[
+            (3, materials.as_entire_binding()),
+            (4, texels.as_entire_binding()),
+            (5, points.as_entire_binding()),
+        ],
+        uvs.len(),
+    )?;
+    Ok(out.iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
+/// Runs compute entry `entry` of `source` over `n` points, one thread each: `slots` are its
+/// bindings, the last the `vec4<f32>` per point it writes, bound to `resources` for the rest;
+/// the written rows come back.
+fn run_points(
+    gpu: &Gpu,
+    label: &'static str,
+    source: String,
+    entry: &str,
+    slots: &[(u32, Slot)],
+    resources: &[(u32, wgpu::BindingResource<'_>)],
+    n: usize,
+) -> Result<Vec<[f32; 4]>, GpuError> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let layout = bind_group_layout(device, label, wgpu::ShaderStages::COMPUTE, slots);
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(
+            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            }),
+        ),
+        module: &module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let size = (n.max(1) * 16) as u64;
+    let results = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let out_binding = slots[slots.len() - 1].0;
+    let mut entries: Vec<wgpu::BindGroupEntry> = resources
+        .iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry {
+            binding: *binding,
+            resource: resource.clone(),
+        })
+        .collect();
+    entries.push(wgpu::BindGroupEntry {
+        binding: out_binding,
+        resource: results.as_entire_binding(),
+    });
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &layout,
+        entries: &entries,
     });
     let mut encoder = device.create_command_encoder(&Default::default());
     {
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups((shades.len() as u32).div_ceil(64).max(1), 1, 1);
+        pass.dispatch_workgroups((n as u32).div_ceil(64).max(1), 1, 1);
     }
     gpu.queue.submit([encoder.finish()]);
     let out: Vec<[f32; 4]> = bytemuck::cast_slice(&gpu.read_buffer(&results, size)?).to_vec();
-    Ok(out
-        .iter()
-        .take(shades.len())
-        .map(|r| [r[0], r[1], r[2]])
-        .collect())
+    Ok(out.into_iter().take(n).collect())
 }

@@ -54,6 +54,31 @@ fn f16_pair(a: f32, b: f32) -> [u8; 4] {
     (a as u32 | (b as u32) << 16).to_le_bytes()
 }
 
+/// `materials` as texture.wgsl binds them: the `Material` array and the texels, each as two
+/// packed f16 pairs (rg, b0).
+pub(crate) fn pack_materials(materials: &[mirage_render::mesh::Material]) -> (Vec<u8>, Vec<u8>) {
+    let mut texels = Vec::new();
+    let mut packed = Vec::new();
+    for m in materials {
+        let (first, w, h, has) = match &m.texture {
+            Some(t) => {
+                let first = (texels.len() / 8) as u32;
+                for c in &t.texels {
+                    texels.extend(f16_pair(c[0], c[1]));
+                    texels.extend(f16_pair(c[2], 0.0));
+                }
+                (first, t.width as u32, t.height as u32, 1)
+            }
+            None => (0, 1, 1, 0),
+        };
+        packed.extend(le(&m.base_color));
+        packed.extend(m.roughness.to_le_bytes());
+        packed.extend([first, w, h, has].iter().flat_map(|x| x.to_le_bytes()));
+        packed.extend(le(&[m.metallic, 0.0, 0.0, 0.0]));
+    }
+    (packed, texels)
+}
+
 impl GpuWorld {
     /// The world on `device`, or `None` where its geometry or textures exceed the device's
     /// buffer limits (the viewport then uses the CPU renderer).
@@ -75,25 +100,7 @@ impl GpuWorld {
                 vertices.extend(material.to_le_bytes());
             }
         }
-        let mut texels = Vec::new();
-        let mut materials = Vec::new();
-        for m in &mesh.materials {
-            let (first, w, h, has) = match &m.texture {
-                Some(t) => {
-                    let first = (texels.len() / 8) as u32;
-                    for c in &t.texels {
-                        texels.extend(f16_pair(c[0], c[1]));
-                        texels.extend(f16_pair(c[2], 0.0));
-                    }
-                    (first, t.width as u32, t.height as u32, 1)
-                }
-                None => (0, 1, 1, 0),
-            };
-            materials.extend(le(&m.base_color));
-            materials.extend(m.roughness.to_le_bytes());
-            materials.extend([first, w, h, has].iter().flat_map(|x| x.to_le_bytes()));
-            materials.extend(le(&[m.metallic, 0.0, 0.0, 0.0]));
-        }
+        let (materials, texels) = pack_materials(&mesh.materials);
         let limits = device.limits();
         let binding = limits.max_storage_buffer_binding_size as usize;
         if vertices.len() as u64 > limits.max_buffer_size

@@ -2,23 +2,11 @@
 // `Renderer::shade`, `World::ground_color`, `Sky::lit`): sRGB colour and camera-space depth
 // of meshes (SKY_DEPTH for sky and ground, as the march wants it). A full-screen pass draws
 // sky and ground per pixel (ground.wgsl); the meshes are rasterized over it with reversed
-// depth.
-
-struct Material {
-    // base colour (xyz), roughness (w)
-    color: vec4<f32>,
-    // first texel in `texels`, width, height, has a texture (0/1)
-    texture: vec4<u32>,
-    // metallic (x)
-    params: vec4<f32>,
-};
+// depth. The materials and their texture sampling are texture.wgsl's.
 
 @group(0) @binding(0) var<uniform> straight: StraightView;
 @group(0) @binding(1) var sky_map: texture_2d<f32>;
 @group(0) @binding(2) var sky_sampler: sampler;
-@group(0) @binding(3) var<storage, read> materials: array<Material>;
-// Linear RGB texels as two packed f16 pairs (rg, b0).
-@group(0) @binding(4) var<storage, read> texels: array<vec2<u32>>;
 
 
 struct Out {
@@ -93,27 +81,6 @@ fn mesh_vertex(v: Vertex) -> Varying {
     // depth (near/z) keeps precision over kilometres.
     let clip = vec4<f32>((2.0 * c.focal_x_px * dot(q, c.right.xyz) + (2.0 * c.centre_x - c.width) * z) / c.width, (2.0 * c.focal_px * dot(q, c.up.xyz) + (c.height - 2.0 * c.centre_y) * z) / c.height, NEAR, z);
     return Varying(clip, q, v.normal, v.uv, v.material);
-}
-
-fn texel(m: Material, i: i32, j: i32) -> vec3<f32> {
-    let w = i32(m.texture.y);
-    let h = i32(m.texture.z);
-    let x = ((i % w) + w) % w;
-    let y = ((j % h) + h) % h;
-    let t = texels[m.texture.x + u32(y * w + x)];
-    return vec3<f32>(unpack2x16float(t.x), unpack2x16float(t.y).x);
-}
-
-// Bilinear with wrapping, as `mirage_render::mesh::Texture::sample`.
-fn sample(m: Material, uv: vec2<f32>) -> vec3<f32> {
-    let st = (uv - floor(uv)) * vec2<f32>(f32(m.texture.y), f32(m.texture.z)) - 0.5;
-    let s0 = floor(st);
-    let fr = st - s0;
-    let i = i32(s0.x);
-    let j = i32(s0.y);
-    let top = mix(texel(m, i, j), texel(m, i + 1, j), fr.x);
-    let bottom = mix(texel(m, i, j + 1), texel(m, i + 1, j + 1), fr.x);
-    return mix(top, bottom, fr.y);
 }
 
 // Whether a mesh fragment lies behind the ground along its straight ray (past the horizon

@@ -262,6 +262,7 @@ const FIELD: &str = include_str!("field.wgsl");
 const RAY: &str = include_str!("ray.wgsl");
 const SKY: &str = include_str!("sky.wgsl");
 const GROUND: &str = include_str!("ground.wgsl");
+const TEXTURE: &str = include_str!("texture.wgsl");
 
 /// `march.wgsl` with what it includes.
 pub fn march() -> String {
@@ -270,7 +271,12 @@ pub fn march() -> String {
 
 /// `straight.wgsl` with what it includes.
 pub fn straight() -> String {
-    assemble(&[CAMERA, SKY, GROUND, include_str!("straight.wgsl")])
+    assemble(&[CAMERA, SKY, GROUND, TEXTURE, include_str!("straight.wgsl")])
+}
+
+/// `texture_probe.wgsl` with what it includes.
+pub fn texture_probe() -> String {
+    assemble(&[TEXTURE, include_str!("texture_probe.wgsl")])
 }
 
 /// `shading.wgsl` with what it includes.

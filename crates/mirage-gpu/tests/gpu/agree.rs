@@ -950,3 +950,66 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
         }
     }
 }
+
+/// texture.wgsl's bilinear, wrapping `sample` against `mesh::Texture::sample` at points over
+/// and beyond a 7 × 5 texture of pseudo-random texels (wrapping both ways, texel centres,
+/// edges): with the texels rounded to the f16 the shaders store, within 10⁻⁵ relative; the
+/// f16 storage itself moves a sample by at most 2⁻¹¹ relative.
+#[test]
+fn the_shaders_texture_sampling_is_the_cpus_point_by_point() {
+    use mirage_gpu::probe::probe_texture;
+    use mirage_render::mesh::{Material, Texture};
+    let gpu = gpu();
+    let (w, h) = (7, 5);
+    let mut state = 12345u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let texels: Vec<[f32; 3]> = (0..w * h)
+        .map(|_| [next(), next() * 4.0, next() * 0.01])
+        .collect();
+    let f16 = |x: f32| half::f16::from_f32(x).to_f32();
+    let stored = Texture {
+        width: w,
+        height: h,
+        texels: texels.iter().map(|c| c.map(f16)).collect(),
+    };
+    let material = Material {
+        texture: Some(Texture {
+            width: w,
+            height: h,
+            texels,
+        }),
+        ..Material::color([1.0; 3])
+    };
+    let mut uvs = Vec::new();
+    for i in -8..=22 {
+        for j in -6..=16 {
+            uvs.push([i as f32 / 14.0 + 0.013, j as f32 / 10.0 - 0.007]);
+        }
+    }
+    uvs.extend([[0.5 / 7.0, 0.5 / 5.0], [0.0, 0.0], [1.0, 1.0], [-1.0, 2.0]]);
+    let got = probe_texture(&gpu, &material, &uvs).unwrap();
+    let mut worst = (0.0f32, 0.0f32);
+    for (uv, g) in uvs.iter().zip(&got) {
+        let want = stored.sample(*uv);
+        let exact = material.texture.as_ref().unwrap().sample(*uv);
+        for k in 0..3 {
+            worst.0 = worst
+                .0
+                .max((g[k] - want[k]).abs() / want[k].abs().max(1e-3));
+            worst.1 = worst
+                .1
+                .max((want[k] - exact[k]).abs() / exact[k].abs().max(1e-3));
+        }
+    }
+    eprintln!(
+        "texture sampling: worst relative {:.2e} (f16 storage {:.2e})",
+        worst.0, worst.1
+    );
+    assert!(worst.0 < 1e-5, "{:.2e}", worst.0);
+    assert!(worst.1 < 1.0 / 2048.0, "{:.2e}", worst.1);
+}
