@@ -100,7 +100,7 @@ class MIRAGE_OT_solve(bpy.types.Operator):
         settings = context.scene.mirage
         start = _settings_params(settings)
         try:
-            scene = shot.mirage_scene(context, meshes=False, params=start)
+            scene = shot.mirage_scene(context, params=start)
             if not scene.pairs:
                 self.report({"ERROR"}, "no pairs: add one with Add Pair")
                 return {"CANCELLED"}

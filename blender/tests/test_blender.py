@@ -97,16 +97,33 @@ def red(rgb):
 
 def test_pairs_solve_and_the_compositor_bends_the_render_into_an_inferior_mirage(tmp_path):
     scene = road_scene()
+    # Two pairs added at one point, then their empties moved as an artist drags them.
     # Pair 0: the box 1.1 m up must appear on the road 300 m out, 0.15 m up (a line of sight
     # that would meet the ground short of the box); pair 1: the box at 2.5 m stays (anchor).
-    bpy.ops.mirage.add_pair(source=(0.0, 600.0, 1.1), destination=(0.0, 300.0, 0.15))
-    bpy.ops.mirage.add_pair(source=(0.0, 600.0, 2.5), destination=(0.0, 600.0, 2.5))
+    bpy.ops.mirage.add_pair()
+    bpy.ops.mirage.add_pair()
+    moves = {
+        "Mirage Source": (0.0, 600.0, 1.1),
+        "Mirage Destination": (0.0, 300.0, 0.15),
+        "Mirage Source.001": (0.0, 600.0, 2.5),
+        "Mirage Destination.001": (0.0, 600.0, 2.5),
+    }
+    for name, at in moves.items():
+        bpy.data.objects[name].location = at
+    bpy.context.view_layer.update()
     assert hasattr(bpy.types, "MIRAGE_PT_panel")
     empties = sorted(o.name for o in bpy.data.collections["Mirage Pairs"].objects)
     assert empties == ["Mirage Destination", "Mirage Destination.001", "Mirage Source",
                        "Mirage Source.001"]
     src = bpy.data.objects["Mirage Source.001"]
     assert (src["mirage_pair"], src["mirage_role"]) == (1, "source")
+    # The anchor toggle makes a pair an anchor wherever its destination is.
+    dst = bpy.data.objects["Mirage Destination"]
+    dst["mirage_anchor"] = True
+    pairs = mirage_blender.mirage_scene(bpy.context, meshes=False).pairs
+    assert pairs[0].anchor and tuple(pairs[0].destination) == tuple(pairs[0].source)
+    dst["mirage_anchor"] = False
+    assert not mirage_blender.mirage_scene(bpy.context, meshes=False).pairs[0].anchor
     assert bpy.ops.mirage.solve() == {"FINISHED"}
     settings = scene.mirage
     assert settings.start == "hot" and len(settings.params) == 8
