@@ -44,6 +44,9 @@ class PairResult:
 
 class Solution:
     """A finished solve: the same report as `mirage solve --json`."""
+    @property
+    def frame(self) -> Optional[int]:
+        """The shot's frame (`Scene.solve_frames`), else None."""
 
     @property
     def params(self) -> Dict[str, float]: ...
@@ -107,6 +110,9 @@ class Scene:
     @pairs.setter
     def pairs(self, pairs: Sequence[Pair]) -> None: ...
     def solve(self, solver: str = "lm", time_limit_ms: Optional[float] = None, params: Optional[Mapping[str, float]] = None) -> Solution: ...
+    def solve_frames(self, first: int, last: int) -> List[Solution]:
+        """Frames `first`–`last` of a keyed shot, each from its neighbour's field, as `mirage
+        solve --frames`; each solution's `frame` is set."""
     def trace(self, params: Optional[Mapping[str, float]] = None, rays: int = 0) -> List[Path]: ...
     def render(
         self,

@@ -119,6 +119,12 @@ struct Solution {
 #[pymethods]
 impl Solution {
     /// Effective parameter values by name.
+    /// The frame of a shot this solution is (`Scene.solve_frames`), else `None`.
+    #[getter]
+    fn frame(&self) -> Option<i64> {
+        self.report.frame
+    }
+
     #[getter]
     fn params(&self) -> BTreeMap<String, f64> {
         self.report.params.clone()
@@ -467,6 +473,28 @@ impl Scene {
             py.detach(|| solve_scene(&scene, &name, &options));
         match solved {
             Ok(s) => Ok(Solution { report: s.report }),
+            Err(ReportError::Solve(e)) => Err(PyValueError::new_err(e.to_string())),
+            Err(e) => Err(PyRuntimeError::new_err(e.to_string())),
+        }
+    }
+
+    /// Frames `first`–`last` of a keyed shot solved as `mirage solve --frames` does, each
+    /// from its neighbour's field (`mirage_core::sequence`): one solution a frame, its
+    /// `frame` set; the same fields whatever range is asked.
+    fn solve_frames(&self, py: Python<'_>, first: i64, last: i64) -> PyResult<Vec<Solution>> {
+        if first > last || last - first > 1_000_000 {
+            return Err(PyValueError::new_err(format!(
+                "frames {first}–{last} are not a range: give first ≤ last"
+            )));
+        }
+        let scene = self.inner.clone();
+        let name = self.origin.clone();
+        let solved = py.detach(|| mirage_core::sequence::solve_frames(&scene, &name, first..=last));
+        match solved {
+            Ok(s) => Ok(s
+                .into_iter()
+                .map(|s| Solution { report: s.report })
+                .collect()),
             Err(ReportError::Solve(e)) => Err(PyValueError::new_err(e.to_string())),
             Err(e) => Err(PyRuntimeError::new_err(e.to_string())),
         }

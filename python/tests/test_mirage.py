@@ -138,6 +138,21 @@ def test_projection_at_a_frame_follows_the_camera_path_and_the_lens_shift():
     assert abs(s.project(np.array([[5.0, 2.0, 50.0]]))[0][0] - 100.0) > 1.0
 
 
+def test_a_keyed_shot_solves_frame_by_frame_as_the_command_line_does():
+    s = mirage.Scene.load(EXAMPLES / "sea-rising.toml")
+    frames = s.solve_frames(1, 48)
+    assert [f.frame for f in frames] == list(range(1, 49))
+    assert all(f.converged for f in frames)
+    out = subprocess.run(
+        [cli(), "solve", str(EXAMPLES / "sea-rising.toml"), "--frames", "24-25", "--json"],
+        capture_output=True, check=True,
+    )
+    cli_frames = json.loads(out.stdout)
+    assert [f["params"] for f in cli_frames] == [frames[23].params, frames[24].params]
+    with pytest.raises(ValueError):
+        s.solve_frames(5, 1)
+
+
 def test_traces_are_the_pairs_paths_and_lines_of_sight():
     s = sea()
     sol = s.solve()
