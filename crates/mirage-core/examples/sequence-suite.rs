@@ -44,12 +44,7 @@ fn main() {
         track.keys = moved
             .iter()
             .enumerate()
-            .map(|(f, p)| {
-                let mut v = [0.0; 6];
-                v[..3].copy_from_slice(&p.source);
-                v[3..].copy_from_slice(&p.destination);
-                (f as i64 + 1, v)
-            })
+            .map(|(f, p)| (f as i64 + 1, p.packed()))
             .collect();
         shots += 1;
         let t0 = Instant::now();

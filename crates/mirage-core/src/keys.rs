@@ -41,6 +41,15 @@ impl<const N: usize> Track<N> {
         Some((self.keys.first()?.0, self.keys.last()?.0))
     }
 
+    /// Keys `value` at `frame`, replacing a key there, keeping the frames in order.
+    pub fn set_key(&mut self, frame: i64, value: [f64; N]) {
+        let k = self.keys.partition_point(|(f, _)| *f < frame);
+        match self.keys.get_mut(k) {
+            Some(key) if key.0 == frame => key.1 = value,
+            _ => self.keys.insert(k, (frame, value)),
+        }
+    }
+
     /// The value at `frame`: `own` before the first key (and without keys), the last key's
     /// after the last, interpolated between.
     pub fn at(&self, frame: i64, own: [f64; N]) -> [f64; N] {
@@ -92,6 +101,24 @@ mod tests {
             keys: vec![(10, [0.0]), (20, [10.0]), (40, [0.0])],
             interpolation,
         }
+    }
+
+    #[test]
+    fn a_key_set_at_a_frame_replaces_the_key_there_and_keeps_frames_in_order() {
+        let mut t = track(Interpolation::Linear);
+        t.set_key(20, [3.0]);
+        t.set_key(15, [1.0]);
+        t.set_key(50, [2.0]);
+        assert_eq!(
+            t.keys,
+            vec![
+                (10, [0.0]),
+                (15, [1.0]),
+                (20, [3.0]),
+                (40, [0.0]),
+                (50, [2.0])
+            ]
+        );
     }
 
     #[test]

@@ -32,6 +32,22 @@ impl PointPair {
     pub fn destination(&self) -> Vector3<f64> {
         Vector3::from(self.destination)
     }
+
+    /// Source then destination as six numbers: a pair's keyed value ([`crate::keys::Track`]).
+    pub fn packed(&self) -> [f64; 6] {
+        let mut v = [0.0; 6];
+        v[..3].copy_from_slice(&self.source);
+        v[3..].copy_from_slice(&self.destination);
+        v
+    }
+
+    /// The pair of [`PointPair::packed`]'s six numbers.
+    pub fn unpacked(v: &[f64; 6]) -> PointPair {
+        PointPair {
+            source: [v[0], v[1], v[2]],
+            destination: [v[3], v[4], v[5]],
+        }
+    }
 }
 
 /// The point of a path closest to a target.

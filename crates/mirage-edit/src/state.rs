@@ -323,15 +323,7 @@ impl Session {
     /// solved sequence's field there if it has one, else solving from the current field.
     pub fn set_frame(&mut self, frame: i64) {
         self.shot.frame = frame;
-        let params = self.scene.params.clone();
-        let keyed: Vec<usize> = self
-            .shot
-            .keyed
-            .motion
-            .params
-            .iter()
-            .map(|(i, _)| *i)
-            .collect();
+        let params = std::mem::take(&mut self.scene.params);
         self.scene = self.shot.keyed.at_frame(frame);
         match self.shot.solved.get(&frame) {
             Some(p) => {
@@ -340,11 +332,10 @@ impl Session {
                 self.rediagnose();
             }
             None => {
-                for (i, v) in params.into_iter().enumerate() {
-                    if !keyed.contains(&i) {
-                        self.scene.params[i] = v;
-                    }
-                }
+                self.shot
+                    .keyed
+                    .motion
+                    .copy_unkeyed(&params, &mut self.scene.params);
                 self.solve();
             }
         }
@@ -352,21 +343,12 @@ impl Session {
 
     /// Keys pair `i` at the current frame where the view has it (replacing a key there).
     pub fn key_pair(&mut self, i: usize) {
-        let (Some(p), Some(track)) = (self.scene.pairs.get(i), self.shot.keyed.motion.pairs.get(i))
-        else {
+        let Some(value) = self.scene.pairs.get(i).map(|p| p.pair.packed()) else {
             return;
         };
-        let mut v = [0.0; 6];
-        v[..3].copy_from_slice(&p.pair.source);
-        v[3..].copy_from_slice(&p.pair.destination);
-        let frame = self.shot.frame;
-        let k = track.keys.partition_point(|(f, _)| *f < frame);
-        self.checkpoint();
-        let keys = &mut self.shot.keyed.motion.pairs[i].keys;
-        if keys.get(k).is_some_and(|(f, _)| *f == frame) {
-            keys[k].1 = v;
-        } else {
-            keys.insert(k, (frame, v));
+        if i < self.shot.keyed.motion.pairs.len() {
+            self.checkpoint();
+            self.shot.keyed.motion.pairs[i].set_key(self.shot.frame, value);
         }
     }
 
@@ -390,12 +372,7 @@ impl Session {
     /// parameter keeps the file's value) and the plate's horizon.
     pub fn saved(&self) -> Scene {
         let mut s = self.shot.keyed.clone();
-        let keyed: Vec<usize> = s.motion.params.iter().map(|(i, _)| *i).collect();
-        for (i, v) in self.scene.params.iter().enumerate() {
-            if !keyed.contains(&i) {
-                s.params[i] = *v;
-            }
-        }
+        s.motion.copy_unkeyed(&self.scene.params, &mut s.params);
         s
     }
 

@@ -12,7 +12,7 @@ use mirage_render::overlay::Marker;
 use mirage_render::render::{
     Aovs, DEFAULT_SPP, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels,
 };
-use mirage_render::scene_world::{world, world as world_of};
+use mirage_render::scene_world::world;
 use mirage_render::spectrum;
 use mirage_render::world::World;
 use std::collections::BTreeMap;
@@ -468,7 +468,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
                     p.image = p.image_at(f);
                     p.frame = f;
                 }
-                frame_world = world_of(&at).map_err(input)?;
+                frame_world = mirage_render::scene_world::world(&at).map_err(input)?;
                 &frame_world
             }
             _ => &world,

@@ -63,7 +63,7 @@ impl Ctx<'_> {
         let Some(c) = raw.camera.as_ref().map(|c| c.get_ref()) else {
             return Ok(None);
         };
-        let (file, key) = match (&c.from_gltf, &c.from_chan) {
+        let track = match (&c.from_gltf, &c.from_chan) {
             (Some(_), Some(chan)) => {
                 return Err(self.err(
                     chan.span(),
@@ -71,46 +71,31 @@ impl Ctx<'_> {
                     "give one camera track, from_gltf or from_chan, not both".into(),
                 ));
             }
-            (Some(g), None) => (g, "from_gltf"),
-            (None, Some(ch)) => (ch, "from_chan"),
-            (None, None) => {
-                for (v, k, needs) in [
-                    (&c.gltf_camera, "gltf_camera", "from_gltf"),
-                    (&c.chan_rotation_order, "chan_rotation_order", "from_chan"),
-                ] {
-                    if let Some(v) = v {
-                        return Err(self.err(
-                            v.span(),
-                            &format!("camera.{k}"),
-                            format!("applies only with camera.{needs}"),
-                        ));
-                    }
-                }
-                return Ok(None);
+            (Some(g), None) => Some((g, "from_gltf")),
+            (None, Some(ch)) => Some((ch, "from_chan")),
+            (None, None) => None,
+        };
+        if let Some((_, key)) = track {
+            self.refuse_beside_track(raw, c, key)?;
+        }
+        for (v, k, needs) in [
+            (&c.gltf_camera, "gltf_camera", "from_gltf"),
+            (&c.chan_rotation_order, "chan_rotation_order", "from_chan"),
+        ] {
+            if let Some(v) = v
+                && track.map(|t| t.1) != Some(needs)
+            {
+                return Err(self.err(
+                    v.span(),
+                    &format!("camera.{k}"),
+                    format!("applies only with camera.{needs}"),
+                ));
             }
+        }
+        let Some((file, key)) = track else {
+            return Ok(None);
         };
         let field = format!("camera.{key}");
-        let refused = [
-            (c.position.as_ref().map(|v| v.span()), "position"),
-            (c.look_at.as_ref().map(|v| v.span()), "look_at"),
-            (c.up.as_ref().map(|v| v.span()), "up"),
-        ];
-        if let Some((span, k)) = refused.iter().find_map(|(s, k)| Some((s.clone()?, *k))) {
-            return Err(self.err(
-                span,
-                &format!("camera.{k}"),
-                format!("the camera track ({key}) gives the pose; leave {k} out"),
-            ));
-        }
-        if let Some(k) = raw.camera_path.first() {
-            return Err(self.err(
-                k.get_ref().frame.span(),
-                "camera_path[0].frame",
-                format!(
-                    "the camera track ({key}) gives the camera path; leave [[camera_path]] out"
-                ),
-            ));
-        }
         let path = base_dir.join(file.get_ref());
         let located = |e: TrackError| {
             if e.line == 0 {
@@ -130,13 +115,6 @@ impl Ctx<'_> {
             }
         };
         let poses = if key == "from_gltf" {
-            if let Some(o) = &c.chan_rotation_order {
-                return Err(self.err(
-                    o.span(),
-                    "camera.chan_rotation_order",
-                    "applies only with camera.from_chan".into(),
-                ));
-            }
             let Some(node) = &c.gltf_camera else {
                 return Err(self.err(
                     file.span(),
@@ -147,13 +125,6 @@ impl Ctx<'_> {
             track::gltf_camera(&path, node.get_ref(), self.fps(raw.render.as_ref())?)
                 .map_err(located)?
         } else {
-            if let Some(g) = &c.gltf_camera {
-                return Err(self.err(
-                    g.span(),
-                    "camera.gltf_camera",
-                    "applies only with camera.from_gltf".into(),
-                ));
-            }
             let order = match &c.chan_rotation_order {
                 Some(o) => {
                     self.pick(o, "camera.chan_rotation_order", &RotationOrder::ALL, |o| {
@@ -204,6 +175,38 @@ impl Ctx<'_> {
             })
             .collect();
         Ok(Some(keys))
+    }
+
+    /// What a camera track (`key`) gives and so refuses beside it: `position`, `look_at`,
+    /// `up` and `[[camera_path]]`.
+    fn refuse_beside_track(
+        &self,
+        raw: &RawScene,
+        c: &RawCamera,
+        key: &str,
+    ) -> Result<(), SceneError> {
+        let refused = [
+            (c.position.as_ref().map(|v| v.span()), "position"),
+            (c.look_at.as_ref().map(|v| v.span()), "look_at"),
+            (c.up.as_ref().map(|v| v.span()), "up"),
+        ];
+        if let Some((span, k)) = refused.iter().find_map(|(s, k)| Some((s.clone()?, *k))) {
+            return Err(self.err(
+                span,
+                &format!("camera.{k}"),
+                format!("the camera track ({key}) gives the pose; leave {k} out"),
+            ));
+        }
+        if let Some(k) = raw.camera_path.first() {
+            return Err(self.err(
+                k.get_ref().frame.span(),
+                "camera_path[0].frame",
+                format!(
+                    "the camera track ({key}) gives the camera path; leave [[camera_path]] out"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// A camera table at `at` (`camera`, `cameras[i]`); `size` is the main camera's, which

@@ -2,7 +2,7 @@
 //! with their keys) and keyed fixed parameters (`[[atmosphere.keys]]`), and the scene as it
 //! is at one frame.
 
-use super::raw::{RawAtmosphere, RawPair, RawSegment, S};
+use super::raw::{RawAtmosphere, RawKey, RawPair, RawSegment, S};
 use super::validate::{Ctx, ModelParams};
 use super::{Scene, SceneError};
 use crate::camera::Camera;
@@ -80,6 +80,17 @@ pub struct Motion {
     pub params: Vec<(usize, Track<1>)>,
 }
 
+impl Motion {
+    /// `from` copied into `into`, but for the keyed parameters, which keep `into`'s values.
+    pub fn copy_unkeyed(&self, from: &[f64], into: &mut [f64]) {
+        for (i, (to, v)) in into.iter_mut().zip(from).enumerate() {
+            if !self.params.iter().any(|(k, _)| *k == i) {
+                *to = *v;
+            }
+        }
+    }
+}
+
 impl Scene {
     /// Every frame anything is keyed at — pairs, segments, fixed parameters, the camera
     /// path — in order, each once; empty when nothing moves.
@@ -120,21 +131,7 @@ impl Scene {
         let (camera, time_s) = self.frame_view(self.camera, frame);
         scene.camera = camera;
         for (pair, track) in scene.pairs.iter_mut().zip(&self.motion.pairs) {
-            let p = pair.pair;
-            let v = track.at(
-                frame,
-                std::array::from_fn(|j| {
-                    if j < 3 {
-                        p.source[j]
-                    } else {
-                        p.destination[j - 3]
-                    }
-                }),
-            );
-            pair.pair = PointPair {
-                source: [v[0], v[1], v[2]],
-                destination: [v[3], v[4], v[5]],
-            };
+            pair.pair = PointPair::unpacked(&track.at(frame, pair.pair.packed()));
         }
         for s in &mut scene.segments {
             *s = s.at(frame);
@@ -205,7 +202,7 @@ impl Ctx<'_> {
     }
 
     /// A keyed or segment point: finite, in front of the camera, inside the world.
-    fn placed(
+    pub(super) fn placed(
         &self,
         x: [f64; 3],
         span: Range<usize>,
@@ -235,6 +232,43 @@ impl Ctx<'_> {
         Ok(())
     }
 
+    /// The keys of a pair or segment at `at` (`pairs[2]`): increasing frames, each giving
+    /// source, destination or both (checked by `place`), an end a key leaves out holding its
+    /// last value (from `own` before the first key). Each key's frame and both ends.
+    fn keyed_ends<T: Copy>(
+        &self,
+        raw: &[S<RawKey<T>>],
+        at: &str,
+        own: (T, T),
+        place: impl Fn(&S<T>, &str) -> Result<(), SceneError>,
+    ) -> Result<Vec<(i64, T, T)>, SceneError> {
+        let mut keys: Vec<(i64, T, T)> = Vec::new();
+        let (mut source, mut destination) = own;
+        for (k, key) in raw.iter().enumerate() {
+            let rk = key.get_ref();
+            let field = |f: &str| format!("{at}.keys[{k}].{f}");
+            let frame = self.key_frame(&rk.frame, keys.last().map(|k| k.0), &field("frame"))?;
+            if rk.source.is_none() && rk.destination.is_none() {
+                return Err(self.err(
+                    key.span(),
+                    &field("source"),
+                    "a key gives source, destination or both".into(),
+                ));
+            }
+            for (v, end, name) in [
+                (&rk.source, &mut source, "source"),
+                (&rk.destination, &mut destination, "destination"),
+            ] {
+                if let Some(v) = v {
+                    place(v, &field(name))?;
+                    *end = *v.get_ref();
+                }
+            }
+            keys.push((frame, source, destination));
+        }
+        Ok(keys)
+    }
+
     /// The keys of `[[pairs]]` entry `i` (metres only), an omitted end holding its last value.
     pub(super) fn pair_track(
         &self,
@@ -246,33 +280,28 @@ impl Ctx<'_> {
     ) -> Result<Track<6>, SceneError> {
         let interpolation =
             self.interpolation(&rp.interpolation, &format!("pairs[{i}].interpolation"))?;
-        let mut keys: Vec<(i64, [f64; 6])> = Vec::new();
-        let (mut source, mut destination) = (own.source, own.destination);
-        for (k, key) in rp.keys.iter().enumerate() {
-            let rk = key.get_ref();
-            let at = |f: &str| format!("pairs[{i}].keys[{k}].{f}");
-            let frame = self.key_frame(&rk.frame, keys.last().map(|k| k.0), &at("frame"))?;
-            if rk.source.is_none() && rk.destination.is_none() {
-                return Err(self.err(
-                    key.span(),
-                    &at("source"),
-                    "a key gives source, destination or both".into(),
-                ));
-            }
-            for (v, end, name) in [
-                (&rk.source, &mut source, "source"),
-                (&rk.destination, &mut destination, "destination"),
-            ] {
-                if let Some(v) = v {
-                    self.placed(*v.get_ref(), v.span(), &at(name), camera, inside)?;
-                    *end = *v.get_ref();
-                }
-            }
-            let mut v = [0.0; 6];
-            v[..3].copy_from_slice(&source);
-            v[3..].copy_from_slice(&destination);
-            keys.push((frame, v));
-        }
+        let place = |v: &S<[f64; 3]>, field: &str| {
+            self.placed(*v.get_ref(), v.span(), field, camera, inside)
+        };
+        let keys: Vec<(i64, [f64; 6])> = self
+            .keyed_ends(
+                &rp.keys,
+                &format!("pairs[{i}]"),
+                (own.source, own.destination),
+                place,
+            )?
+            .into_iter()
+            .map(|(f, source, destination)| {
+                (
+                    f,
+                    PointPair {
+                        source,
+                        destination,
+                    }
+                    .packed(),
+                )
+            })
+            .collect();
         if rp.interpolation.is_some() && keys.is_empty() {
             let v = rp.interpolation.as_ref().map_or(0..0, |v| v.span());
             return Err(self.err(
@@ -328,27 +357,17 @@ impl Ctx<'_> {
                 None => DEFAULT_SEGMENT_SAMPLES,
             };
             let interpolation = self.interpolation(&r.interpolation, &at("interpolation"))?;
-            let mut keys: Vec<(i64, [f64; 12])> = Vec::new();
-            let (mut src, mut dst) = (source, destination);
-            for (k, key) in r.keys.iter().enumerate() {
-                let rk = key.get_ref();
-                let kat = |f: &str| format!("segments[{i}].keys[{k}].{f}");
-                let frame = self.key_frame(&rk.frame, keys.last().map(|k| k.0), &kat("frame"))?;
-                if rk.source.is_none() && rk.destination.is_none() {
-                    return Err(self.err(
-                        key.span(),
-                        &kat("source"),
-                        "a key gives source, destination or both".into(),
-                    ));
-                }
-                if let Some(v) = &rk.source {
-                    src = ends(v, &kat("source"))?;
-                }
-                if let Some(v) = &rk.destination {
-                    dst = ends(v, &kat("destination"))?;
-                }
-                keys.push((frame, pack(src, dst)));
-            }
+            let place = |v: &S<[[f64; 3]; 2]>, field: &str| ends(v, field).map(|_| ());
+            let keys = self
+                .keyed_ends(
+                    &r.keys,
+                    &format!("segments[{i}]"),
+                    (source, destination),
+                    place,
+                )?
+                .into_iter()
+                .map(|(f, src, dst)| (f, pack(src, dst)))
+                .collect();
             out.push(Segment {
                 name: r.name.clone(),
                 source,

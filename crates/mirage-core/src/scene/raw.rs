@@ -39,23 +39,16 @@ pub(super) struct RawSegment {
     pub(super) samples: Option<S<i64>>,
     pub(super) interpolation: Option<S<String>>,
     #[serde(default)]
-    pub(super) keys: Vec<S<RawSegmentKey>>,
+    pub(super) keys: Vec<S<RawKey<[[f64; 3]; 2]>>>,
 }
 
+/// A key of a pair (`T` a point) or of a segment (`T` its two points).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(super) struct RawSegmentKey {
+pub(super) struct RawKey<T> {
     pub(super) frame: S<i64>,
-    pub(super) source: Option<S<[[f64; 3]; 2]>>,
-    pub(super) destination: Option<S<[[f64; 3]; 2]>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawPairKey {
-    pub(super) frame: S<i64>,
-    pub(super) source: Option<S<[f64; 3]>>,
-    pub(super) destination: Option<S<[f64; 3]>>,
+    pub(super) source: Option<S<T>>,
+    pub(super) destination: Option<S<T>>,
 }
 
 #[derive(Deserialize)]
@@ -188,7 +181,7 @@ pub(super) struct RawPair {
     pub(super) destination_px: Option<S<[f64; 2]>>,
     pub(super) interpolation: Option<S<String>>,
     #[serde(default)]
-    pub(super) keys: Vec<S<RawPairKey>>,
+    pub(super) keys: Vec<S<RawKey<[f64; 3]>>>,
 }
 
 #[derive(Deserialize)]

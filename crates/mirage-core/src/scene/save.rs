@@ -3,8 +3,6 @@
 use super::{Scene, SceneError};
 use std::collections::BTreeMap;
 
-/// The `params` object of a saved solution's JSON (what `mirage solve --json` writes): the
-/// effective value of each parameter by name. Apply it with [`Scene::set_params`].
 /// Parameter values by name, per frame.
 pub type FrameParams = BTreeMap<i64, BTreeMap<String, f64>>;
 
@@ -27,10 +25,7 @@ pub fn frame_params_from_json(text: &str, file: &str) -> Result<Option<FramePara
             .get("frame")
             .and_then(|f| f.as_i64())
             .ok_or_else(|| bad("missing, or not a whole frame number".into()))?;
-        let params = params_from_json(&item.to_string(), file).map_err(|e| SceneError {
-            field: format!("[{i}].{}", e.field),
-            ..e
-        })?;
+        let params = params_of(item, file, &format!("[{i}]."))?;
         if out.insert(frame, params).is_some() {
             return Err(bad(format!("frame {frame} is given twice")));
         }
@@ -38,30 +33,39 @@ pub fn frame_params_from_json(text: &str, file: &str) -> Result<Option<FramePara
     Ok(Some(out))
 }
 
+/// The `params` object of a saved solution's JSON (what `mirage solve --json` writes): the
+/// effective value of each parameter by name. Apply it with [`Scene::set_params`].
 pub fn params_from_json(text: &str, file: &str) -> Result<BTreeMap<String, f64>, SceneError> {
-    let err = |line: usize, column: usize, field: &str, message: String| SceneError {
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| SceneError {
         file: file.to_string(),
-        line,
-        column,
-        field: field.to_string(),
+        line: e.line(),
+        column: e.column(),
+        field: "params".into(),
+        message: format!("not valid JSON: {e}"),
+    })?;
+    params_of(&value, file, "")
+}
+
+/// The `params` object of one solution, `at` prefixing the fields errors name (`[3].` in a
+/// sequence's array).
+fn params_of(
+    value: &serde_json::Value,
+    file: &str,
+    at: &str,
+) -> Result<BTreeMap<String, f64>, SceneError> {
+    let err = |field: String, message: String| SceneError {
+        file: file.to_string(),
+        line: 1,
+        column: 1,
+        field,
         message,
     };
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-        err(
-            e.line(),
-            e.column(),
-            "params",
-            format!("not valid JSON: {e}"),
-        )
-    })?;
     let params = value
         .get("params")
         .and_then(|p| p.as_object())
         .ok_or_else(|| {
             err(
-                1,
-                1,
-                "params",
+                format!("{at}params"),
                 "missing, or not an object of name → value".into(),
             )
         })?;
@@ -70,9 +74,7 @@ pub fn params_from_json(text: &str, file: &str) -> Result<BTreeMap<String, f64>,
         .map(|(k, v)| match v.as_f64() {
             Some(x) => Ok((k.clone(), x)),
             None => Err(err(
-                1,
-                1,
-                &format!("params.{k}"),
+                format!("{at}params.{k}"),
                 format!("{v} is not a number"),
             )),
         })
@@ -80,6 +82,7 @@ pub fn params_from_json(text: &str, file: &str) -> Result<BTreeMap<String, f64>,
 }
 
 use crate::keys::Interpolation;
+use crate::pairs::PointPair;
 
 impl Scene {
     /// The scene as TOML with its current parameters (as `[atmosphere.params]`) and pairs
@@ -116,10 +119,11 @@ impl Scene {
                 }
                 let mut keys = ArrayOfTables::new();
                 for (frame, v) in &track.keys {
+                    let key = PointPair::unpacked(v);
                     let mut k = Table::new();
                     k.insert("frame", value(*frame));
-                    k.insert("source", arr(&v[..3]));
-                    k.insert("destination", arr(&v[3..]));
+                    k.insert("source", arr(&key.source));
+                    k.insert("destination", arr(&key.destination));
                     keys.push(k);
                 }
                 t.insert("keys", Item::ArrayOfTables(keys));

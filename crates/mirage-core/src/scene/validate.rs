@@ -326,7 +326,6 @@ impl Ctx<'_> {
         proxy: Proxy,
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<(Vec<NamedPair>, Vec<Track<6>>), SceneError> {
-        let (fwd, _, _) = camera.basis();
         let mut pairs = Vec::new();
         let mut tracks = Vec::new();
         for (i, p) in raw.iter().enumerate() {
@@ -368,22 +367,7 @@ impl Ctx<'_> {
                         ));
                     }
                 };
-                if (x - camera.position()).dot(&fwd) <= 0.0 {
-                    return Err(self.err(
-                        span,
-                        &field,
-                        format!("{x:?} is behind the camera (or in its plane)")
-                            .replace("[[", "[")
-                            .replace("]]", "]"),
-                    ));
-                }
-                if !inside(&x) {
-                    return Err(self.err(
-                        span,
-                        &field,
-                        "lies outside the world bounds or below the ground".into(),
-                    ));
-                }
+                self.placed(x.into(), span, &field, camera, inside)?;
                 points[k] = x;
             }
             let pair = PointPair {
