@@ -2,6 +2,9 @@
 
 use wgpu::util::DeviceExt;
 
+/// The format of exposed scene-linear colour: the straight view's and the march's.
+pub const RADIANCE: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 /// A buffer holding `contents` (a uniform block, or rows for storage).
 pub fn buffer_with(
     device: &wgpu::Device,
@@ -54,8 +57,8 @@ pub enum Slot {
     },
     /// A filtering sampler.
     Sampler,
-    /// A write-only `rgba8unorm` storage texture.
-    WriteImage,
+    /// A write-only storage texture of this format.
+    WriteImage(wgpu::TextureFormat),
 }
 
 impl Slot {
@@ -74,9 +77,9 @@ impl Slot {
                 multisampled: false,
             },
             Slot::Sampler => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            Slot::WriteImage => wgpu::BindingType::StorageTexture {
+            Slot::WriteImage(format) => wgpu::BindingType::StorageTexture {
                 access: wgpu::StorageTextureAccess::WriteOnly,
-                format: wgpu::TextureFormat::Rgba8Unorm,
+                format,
                 view_dimension: wgpu::TextureViewDimension::D2,
             },
         }

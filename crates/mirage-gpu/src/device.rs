@@ -78,10 +78,11 @@ impl Gpu {
         self.map(&staging)
     }
 
-    /// The texels of a 4-byte-per-texel 2D `texture` (which needs `COPY_SRC`), rows packed.
+    /// The texels of a 2D `texture` (which needs `COPY_SRC`), rows packed.
     pub fn read_texture(&self, texture: &wgpu::Texture) -> Result<Vec<u8>, GpuError> {
         let (w, h) = (texture.width(), texture.height());
-        let row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        let texel = texture.format().block_copy_size(None).unwrap_or(4);
+        let row = (w * texel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let staging = self.staging(row as u64 * h as u64);
         let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -104,8 +105,21 @@ impl Gpu {
         self.queue.submit([encoder.finish()]);
         let padded = self.map(&staging)?;
         Ok((0..h as usize)
-            .flat_map(|y| &padded[y * row as usize..y * row as usize + w as usize * 4])
+            .flat_map(|y| &padded[y * row as usize..y * row as usize + (w * texel) as usize])
             .copied()
+            .collect())
+    }
+
+    /// The colour of a [`RADIANCE`](crate::RADIANCE) texture (the straight view's,
+    /// the march's): per texel, row-major, exposed scene-linear RGB.
+    pub fn read_radiance(&self, texture: &wgpu::Texture) -> Result<Vec<[f32; 3]>, GpuError> {
+        let bytes = self.read_texture(texture)?;
+        Ok(bytes
+            .chunks_exact(8)
+            .map(|t| {
+                let h = |k: usize| half::f16::from_le_bytes([t[2 * k], t[2 * k + 1]]).to_f32();
+                [h(0), h(1), h(2)]
+            })
             .collect())
     }
 

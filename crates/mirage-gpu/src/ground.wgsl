@@ -267,9 +267,9 @@ fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> 
 }
 
 // The ground at `p` as a pixel sees it, `length_m` along the ray that arrives along the unit
-// `incoming` (as the CPU's `Renderer::shaded`): shaded, hazed, displayed. A pixel's footprint
+// `incoming` (as the CPU's `Renderer::shaded`): shaded and hazed. A pixel's footprint
 // there is drawn out along the view at grazing.
 fn ground_seen(p: vec3<f32>, incoming: vec3<f32>, length_m: f32) -> vec4<f32> {
     let footprint = length_m / straight.camera.focal_px / max(-incoming.y, MIN_GRAZING_SIN);
-    return display(straight.sky.view, hazed(ground_color(p, incoming, footprint), incoming, length_m));
+    return radiance_out(hazed(ground_color(p, incoming, footprint), incoming, length_m));
 }

@@ -11,12 +11,15 @@
 //!   and [`supports`], what it draws as the CPU does.
 //! - [`probe`]: the shaders' `n`, `∇n` and RK4 step at chosen points, and their shading
 //!   (sky, light, haze, ground, view transform), for checking them against the CPU's.
+//! - [`display`]: [`display::Display`], the march's radiance through the view transform into
+//!   the picture the editor shows.
 //! - [`device`]: a windowless [`device::Gpu`] and reading results back.
 //!
 //! The WGSL parts: `camera.wgsl` (the camera), `field.wgsl` (the core's models in f32:
 //! logistic Eq. 4.3, APM Eq. 4.2, gradient, PCHIP profile, layers, bumps), `ray.wgsl` (the
 //! ray equation of thesis §4.2 by RK4, Snell through layers, the step schedule),
-//! `march.wgsl`, `straight.wgsl`, `probe.wgsl`, `shading.wgsl`.
+//! `march.wgsl`, `straight.wgsl`, `probe.wgsl`, `shading.wgsl`, `sky.wgsl`, `view.wgsl` (the
+//! view transforms), `display.wgsl`.
 //!
 //! Crates: `wgpu` 30 (the version egui-wgpu 0.37 uses, so the editor shares one device),
 //! `bytemuck` for the uniform blocks (plain `Pod` structs, no layout macros needed at this
@@ -26,6 +29,7 @@
 pub mod blocks;
 mod common;
 pub mod device;
+pub mod display;
 pub mod march;
 pub mod probe;
 pub mod render;
@@ -33,6 +37,8 @@ pub mod straight;
 pub mod wgsl;
 
 pub use device::{Gpu, GpuError};
+pub use common::RADIANCE;
+pub use display::Display;
 pub use march::{GpuField, Job, March, MarchError};
 pub use render::{GpuRenderer, Unsupported, supports};
 pub use straight::{GpuWorld, Raster, StraightView};
@@ -51,9 +57,13 @@ mod tests {
             _ => match module.types[var.ty].inner {
                 naga::TypeInner::Sampler { .. } => Slot::Sampler,
                 naga::TypeInner::Image {
-                    class: naga::ImageClass::Storage { .. },
+                    class: naga::ImageClass::Storage { format, .. },
                     ..
-                } => Slot::WriteImage,
+                } => Slot::WriteImage(match format {
+                    naga::StorageFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+                    naga::StorageFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+                    other => panic!("no wgpu format named for {other:?}"),
+                }),
                 _ => Slot::Texture { filterable: false },
             },
         }
@@ -68,6 +78,7 @@ mod tests {
                 super::straight::BINDINGS,
             ),
             ("march", super::wgsl::march(), super::march::BINDINGS),
+            ("display", super::wgsl::display(), super::display::BINDINGS),
             ("probe", super::wgsl::probe(), super::probe::BINDINGS),
             (
                 "shading",
@@ -111,6 +122,7 @@ mod tests {
             super::wgsl::straight(),
             super::wgsl::probe(),
             super::wgsl::shading(),
+            super::wgsl::display(),
         ] {
             let module = naga::front::wgsl::parse_str(&source)
                 .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));

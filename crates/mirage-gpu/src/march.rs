@@ -18,7 +18,7 @@
 //! shader does not have; those use the CPU renderer.
 
 use crate::blocks::{CameraBlock, FieldBlock, MarchView};
-use crate::common::{Slot, bind_group_layout, buffer_with, texture_descriptor};
+use crate::common::{RADIANCE, Slot, bind_group_layout, buffer_with, texture_descriptor};
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, SEGMENT, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
@@ -264,7 +264,7 @@ pub(crate) const BINDINGS: &[(u32, Slot)] = &[
     (0, Slot::Uniform),
     (1, Slot::Texture { filterable: true }),
     (2, Slot::Texture { filterable: false }),
-    (3, Slot::WriteImage),
+    (3, Slot::WriteImage(RADIANCE)),
     (4, Slot::Storage { read_only: true }),
     (5, Slot::Storage { read_only: false }),
     (6, Slot::Storage { read_only: false }),
@@ -313,13 +313,14 @@ impl March {
         }
     }
 
-    /// A texture the pass can write and egui can show.
+    /// A texture the pass can write: exposed scene-linear colour in half floats, which
+    /// [`crate::display::Display`] turns into a picture.
     pub fn output(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
         device.create_texture(&texture_descriptor(
             "march output",
             w,
             h,
-            wgpu::TextureFormat::Rgba8Unorm,
+            RADIANCE,
             wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,

@@ -47,7 +47,7 @@ struct View {
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var straight_color: texture_2d<f32>;
 @group(0) @binding(2) var straight_depth: texture_2d<f32>;
-@group(0) @binding(3) var out_color: texture_storage_2d<rgba8unorm, write>;
+@group(0) @binding(3) var out_color: texture_storage_2d<rgba16float, write>;
 // Profile nodes (height, n − 1, dn/dh, the next node's n minus this one's) or layers (base,
 // n − 1, 0, 0), then per bump (centre, radius) and (amplitude, 0, 0, 0).
 @group(0) @binding(4) var<storage, read> data: array<vec4<f32>>;
@@ -400,7 +400,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let p = project(normalize(heading) * 1.0e6);
             shown_depth = SKY_DEPTH;
             shown_px = p.xy;
-            color = display(straight.sky.view, sky(straight.sky, normalize(heading)));
+            color = radiance_out(sky(straight.sky, normalize(heading)));
             if p.z <= 0.0 {
                 shown_px = vec2<f32>(-1.0);
             }

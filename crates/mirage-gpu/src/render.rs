@@ -1,6 +1,7 @@
 //! Whole frames on the GPU for batch use (`mirage render --gpu`): the straight view
 //! rasterized, the curved rays marched over it, read back as the CPU renderer's
-//! [`Frame`] — colour, and where asked the depth and the STMap.
+//! [`Frame`] — exposed scene-linear colour (half floats on the GPU) as the CPU renderer has
+//! it, and where asked the depth and the STMap.
 //!
 //! The march shows only what the straight view holds (thesis ch. 5): a curved ray that meets
 //! a surface hidden from the camera's straight view — the far side of an object, what a
@@ -14,7 +15,6 @@ use crate::straight::{GpuWorld, Raster};
 use mirage_core::camera::Camera;
 use mirage_core::field::{IndexField, Model};
 use mirage_core::scene::{Scene, ViewTransform};
-use mirage_render::mesh::srgb_to_linear;
 use mirage_render::render::{Aovs, Frame};
 use mirage_render::world::World;
 
@@ -58,15 +58,18 @@ pub struct GpuRenderer {
     world: GpuWorld,
     raster: Raster,
     march: March,
+    view: ViewTransform,
 }
 
 impl GpuRenderer {
     /// `world` uploaded to `gpu`.
     pub fn new(gpu: Gpu, world: &World) -> Result<GpuRenderer, GpuError> {
+        let view = world.view;
         let world = GpuWorld::new(&gpu.device, &gpu.queue, world).ok_or(GpuError::WorldTooLarge)?;
         Ok(GpuRenderer {
             raster: Raster::new(&gpu.device),
             march: March::new(&gpu.device),
+            view,
             gpu,
             world,
         })
@@ -113,7 +116,7 @@ impl GpuRenderer {
             },
             &out,
         )?;
-        let rgba = self.gpu.read_texture(&out)?;
+        let color = self.gpu.read_radiance(&out)?;
         let (w, h) = (camera.width as usize, camera.height as usize);
         let aov_buffer = self.march.aov().ok_or(GpuError::Readback(
             "the march kept no per-pixel buffer".into(),
@@ -124,16 +127,11 @@ impl GpuRenderer {
         Ok(Frame {
             width: w,
             height: h,
-            color: rgba
-                .chunks_exact(4)
-                .map(|p| [p[0], p[1], p[2]].map(srgb_to_linear))
-                .collect(),
+            color,
             depth: aovs.depth.then(|| aov.iter().map(|a| a[0]).collect()),
             stmap: aovs.stmap.then(|| aov.iter().copied().map(stmap).collect()),
             hit_geometry: aov.iter().map(|a| a[3] > 0.5).collect(),
-            // The GPU's colour is the picture already through the scene's view transform;
-            // back through the sRGB curve it is written as it was drawn.
-            view: ViewTransform::Standard,
+            view: self.view,
         })
     }
 }

@@ -1,8 +1,7 @@
 // The sky as the CPU's `World::radiance` draws it, for the straight view (its background,
 // what the water mirrors) and for the march (where a curved ray leaves the scene): the
-// tabulated sky and the sun and moon disks, every radiance already exposed; and the view
-// transforms of mirage-render's `view`. The including shader binds `sky_map` and
-// `sky_sampler`.
+// tabulated sky and the sun and moon disks, every radiance already exposed. The including
+// shader binds `sky_map` and `sky_sampler`.
 
 // `SkyBlock` in `blocks.rs`.
 struct Sky {
@@ -53,32 +52,7 @@ fn sky_without_sun(s: Sky, d: vec3<f32>) -> vec3<f32> {
     return textureSampleLevel(sky_map, sky_sampler, uv, 0.0).xyz;
 }
 
-// `view::agx_curve`: the tunable sigmoid through the fulcrum.
-fn agx_curve(x: vec3<f32>) -> vec3<f32> {
-    let w = select(vec3<f32>(AGX_SHOULDER), vec3<f32>(AGX_TOE), x < vec3<f32>(AGX_X0));
-    let d = AGX_SLOPE * (x - vec3<f32>(AGX_X0));
-    return AGX_Y0 + d / pow(1.0 + pow(abs(d / w), vec3<f32>(AGX_POWER)), vec3<f32>(1.0 / AGX_POWER));
-}
-
-// `view::agx`: display values in [0, 1].
-fn agx(c: vec3<f32>) -> vec3<f32> {
-    let inset = AGX_INSET * max(c, vec3<f32>(2e-10));
-    let range = AGX_MAX_STOPS - AGX_MIN_STOPS;
-    let x = clamp((log2(max(inset, vec3<f32>(1e-10)) / MID_GREY) - AGX_MIN_STOPS) / range, vec3<f32>(0.0), vec3<f32>(1.0));
-    let curved = pow(max(agx_curve(x), vec3<f32>(0.0)), vec3<f32>(2.4));
-    return pow(clamp(AGX_OUTSET * curved, vec3<f32>(0.0), vec3<f32>(1.0)), vec3<f32>(1.0 / 2.4));
-}
-
-// The sRGB transfer function (`view::srgb_encode`).
-fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
-    let x = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
-    return select(1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3<f32>(0.0031308));
-}
-
-// An exposed scene-linear colour through the view transform (`view::display`), opaque.
-fn display(view: u32, c: vec3<f32>) -> vec4<f32> {
-    if view == VIEW_STANDARD {
-        return vec4<f32>(srgb_encode(c), 1.0);
-    }
-    return vec4<f32>(agx(c), 1.0);
+// An exposed scene-linear colour as the colour targets hold it: opaque, within half floats.
+fn radiance_out(c: vec3<f32>) -> vec4<f32> {
+    return vec4<f32>(min(max(c, vec3<f32>(0.0)), vec3<f32>(HALF_MAX)), 1.0);
 }

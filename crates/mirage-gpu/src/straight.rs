@@ -8,7 +8,7 @@
 //! pixel as the CPU does.
 
 use crate::blocks::{CameraBlock, SkyBlock, StraightBlock};
-use crate::common::{Slot, bind_group_layout, buffer_with, texture_descriptor};
+use crate::common::{RADIANCE, Slot, bind_group_layout, buffer_with, texture_descriptor};
 use crate::wgsl::{GroundCode, NO_UV, ViewCode};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
@@ -233,7 +233,7 @@ pub struct Raster {
     layout: wgpu::BindGroupLayout,
 }
 
-const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const COLOR: wgpu::TextureFormat = RADIANCE;
 /// `straight.wgsl`'s bindings: the view, the sky table and its sampler, the materials and
 /// their texels.
 pub(crate) const BINDINGS: &[(u32, Slot)] = &[

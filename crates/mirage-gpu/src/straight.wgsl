@@ -1,6 +1,7 @@
 // The straight view on the GPU, shaded as the CPU renderer shades it (mirage-render's
-// `Renderer::shade`, `World::ground_color`, `Sky::lit`): sRGB colour and camera-space depth
-// of meshes (SKY_DEPTH for sky and ground, as the march wants it). A full-screen pass draws
+// `Renderer::shade`, `World::ground_color`, `Sky::lit`): exposed scene-linear colour (half
+// floats) and camera-space depth of meshes (SKY_DEPTH for sky and ground, as the march wants
+// it). A full-screen pass draws
 // sky and ground per pixel (ground.wgsl); the meshes are rasterized over it with reversed
 // depth. The materials and their texture sampling are texture.wgsl's.
 
@@ -51,7 +52,7 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
             return Out(ground_seen(straight.camera.position.xyz + d * t, d, t), SKY_DEPTH);
         }
     }
-    return Out(display(straight.sky.view, sky(straight.sky, d)), SKY_DEPTH);
+    return Out(radiance_out(sky(straight.sky, d)), SKY_DEPTH);
 }
 
 struct Vertex {
@@ -102,7 +103,7 @@ fn shaded(in: Varying) -> Out {
         n = -n;
     }
     let c = hazed(surface(albedo, m.color.w, m.params.x, n, incoming), incoming, length(in.q));
-    return Out(display(straight.sky.view, c), dot(in.q, straight.camera.forward.xyz));
+    return Out(radiance_out(c), dot(in.q, straight.camera.forward.xyz));
 }
 
 // The straight view: behind the ground the background pass's ground shows, as on the CPU.

@@ -225,6 +225,7 @@ pub fn prelude() -> String {
         line(format_args!("const {name}: u32 = {value}u;"));
     }
     line(format_args!("const TILE_REACH: i32 = {TILE_REACH};"));
+    line(format_args!("const HALF_MAX: f32 = {};", float(f64::from(half::f16::MAX))));
     line(format_args!("const SUN_TABLE: i32 = {SUN_TABLE};"));
     line(format_args!("const HAZE_NODES: i32 = {HAZE_NODES};"));
     // WGSL's matrix constructor takes columns; the Rust matrices are rows.
@@ -263,6 +264,7 @@ const RAY: &str = include_str!("ray.wgsl");
 const SKY: &str = include_str!("sky.wgsl");
 const GROUND: &str = include_str!("ground.wgsl");
 const TEXTURE: &str = include_str!("texture.wgsl");
+const VIEW: &str = include_str!("view.wgsl");
 
 /// `march.wgsl` with what it includes.
 pub fn march() -> String {
@@ -281,7 +283,12 @@ pub fn texture_probe() -> String {
 
 /// `shading.wgsl` with what it includes.
 pub fn shading() -> String {
-    assemble(&[CAMERA, SKY, GROUND, include_str!("shading.wgsl")])
+    assemble(&[CAMERA, SKY, VIEW, GROUND, include_str!("shading.wgsl")])
+}
+
+/// `display.wgsl` with what it includes.
+pub fn display() -> String {
+    assemble(&[VIEW, include_str!("display.wgsl")])
 }
 
 /// `probe.wgsl` with what it includes.

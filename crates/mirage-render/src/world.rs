@@ -373,8 +373,13 @@ impl World {
         length_m: f64,
     ) -> bool {
         let start = from + n * SHADOW_BIAS_M;
-        self.intersect_segment(&start, &(start + dir * length_m))
-            .is_some()
+        let Some((bvh, ray)) = self.segment_ray(&start, &(start + dir * length_m)) else {
+            return false;
+        };
+        // Any triangle will do: the traversal stops at the first.
+        !bvh.ray_traverse_miss(ray, |ray, id| {
+            self.tris[bvh.primitive_indices[id] as usize].intersect(ray)
+        })
     }
 
     /// Whether there are triangles to cast shadows.
@@ -403,8 +408,9 @@ impl World {
         })
     }
 
-    /// The first triangle on the segment `a → b` (both ends included).
-    pub fn intersect_segment(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Hit> {
+    /// The BVH and the ray along `a`→`b` over the part of the segment inside the triangles'
+    /// box, if there are triangles and the segment meets their box.
+    fn segment_ray(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<(&CwBvh, Ray)> {
         let bvh = self.bvh.as_ref()?;
         let d = b - a;
         let len = d.norm();
@@ -430,6 +436,13 @@ impl World {
             (t0 * (1.0 - 1e-6)).max(0.0) as f32,
             end as f32,
         );
+        Some((bvh, ray))
+    }
+
+    /// The first triangle on the segment `a → b` (both ends included).
+    pub fn intersect_segment(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Hit> {
+        let (bvh, ray) = self.segment_ray(a, b)?;
+        let dir = (b - a).normalize();
         let mut hit = RayHit::none();
         if bvh.ray_traverse(ray, &mut hit, |ray, id| {
             self.tris[bvh.primitive_indices[id] as usize].intersect(ray)
@@ -446,7 +459,6 @@ impl World {
         }
     }
 
-    /// The geometric normal of a triangle, facing against `incoming`.
     /// The radiance toward the unit `dir` from infinity: the sun's or the moon's disk, else
     /// the background.
     pub fn radiance(&self, dir: &Vector3<f64>) -> [f32; 3] {
@@ -467,6 +479,7 @@ impl World {
             .unwrap_or_else(|| self.background.radiance(dir))
     }
 
+    /// The geometric normal of a triangle, facing against `incoming`.
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
         let n = self.tris[triangle].compute_normal();
         let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);

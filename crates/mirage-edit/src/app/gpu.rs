@@ -1,5 +1,6 @@
 //! The viewport's picture by the GPU (`mirage_gpu`) on eframe's wgpu device: the straight
-//! view rasterized with the renderer's shading, the march bending each pixel's ray over it.
+//! view rasterized with the renderer's shading, the march bending each pixel's ray over it,
+//! the display pass putting its radiance through the scene's view transform.
 
 use super::viewport::pixel_size;
 use super::{Editor, ViewMode};
@@ -8,12 +9,14 @@ use mirage_core::camera::Camera;
 use mirage_render::world::World;
 use std::sync::Arc;
 
-/// The GPU viewport: the march pass, its output registered with egui, and the cached
-/// straight view it reads (which changes only with the camera).
+/// The GPU viewport: the march pass, its output (radiance) and the picture made of it
+/// (registered with egui), and the cached straight view it reads (which changes only with
+/// the camera).
 pub(super) struct GpuView {
     state: egui_wgpu::RenderState,
     march: mirage_gpu::March,
-    output: Option<(egui_wgpu::wgpu::Texture, egui::TextureId, [usize; 2])>,
+    display: mirage_gpu::Display,
+    output: Option<Output>,
     raster: mirage_gpu::Raster,
     /// Which world is on the GPU (held, so that it stays that world), and it there (`None`
     /// where it does not fit).
@@ -22,6 +25,14 @@ pub(super) struct GpuView {
     straight: Option<Camera>,
     /// What the output shows.
     shown: Option<(mirage_gpu::GpuField, ViewMode)>,
+}
+
+/// The march's output, the picture shown of it, its egui id, its size.
+struct Output {
+    radiance: egui_wgpu::wgpu::Texture,
+    picture: egui_wgpu::wgpu::Texture,
+    id: egui::TextureId,
+    size: [usize; 2],
 }
 
 impl GpuView {
@@ -36,9 +47,11 @@ impl Editor {
     pub fn use_gpu(&mut self, state: egui_wgpu::RenderState) {
         let march = mirage_gpu::March::new(&state.device);
         let raster = mirage_gpu::Raster::new(&state.device);
+        let display = mirage_gpu::Display::new(&state.device);
         self.gpu = Some(GpuView {
             state,
             march,
+            display,
             output: None,
             raster,
             world: None,
@@ -101,22 +114,28 @@ impl Editor {
             gpu.shown = None;
         }
         let size = [cam.width as usize, cam.height as usize];
-        if gpu.output.as_ref().is_none_or(|o| o.2 != size) {
-            let texture = mirage_gpu::March::output(device, cam.width, cam.height);
-            let view = texture.create_view(&Default::default());
+        if gpu.output.as_ref().is_none_or(|o| o.size != size) {
+            let radiance = mirage_gpu::March::output(device, cam.width, cam.height);
+            let picture = mirage_gpu::Display::picture(device, cam.width, cam.height);
+            let view = picture.create_view(&Default::default());
             let mut renderer = gpu.state.renderer.write();
-            if let Some((_, old, _)) = gpu.output.take() {
-                renderer.free_texture(&old);
+            if let Some(old) = gpu.output.take() {
+                renderer.free_texture(&old.id);
             }
             let id = renderer.register_native_texture(
                 device,
                 &view,
                 egui_wgpu::wgpu::FilterMode::Linear,
             );
-            gpu.output = Some((texture, id, size));
+            gpu.output = Some(Output {
+                radiance,
+                picture,
+                id,
+                size,
+            });
             gpu.shown = None;
         }
-        let (texture, id, _) = gpu.output.as_ref()?;
+        let output = gpu.output.as_ref()?;
         let key = (field.clone(), self.mode);
         if gpu.shown.as_ref() != Some(&key) {
             let straight_columns = match self.mode {
@@ -135,11 +154,18 @@ impl Editor {
                         straight_columns,
                         write_aov: false,
                     },
-                    texture,
+                    &output.radiance,
                 )
                 .ok()?;
+            gpu.display.run(
+                device,
+                &gpu.state.queue,
+                &output.radiance,
+                self.world.view,
+                &output.picture,
+            );
             gpu.shown = Some(key);
         }
-        Some(*id)
+        Some(output.id)
     }
 }

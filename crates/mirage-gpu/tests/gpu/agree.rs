@@ -6,12 +6,15 @@
 use mirage_core::camera::Camera;
 use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
-use mirage_gpu::{Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView};
+use mirage_gpu::{
+    Display, Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView,
+};
 use mirage_render::image_io::to_display_rgba8;
 use mirage_render::mesh::{Material, Mesh, Texture};
 use mirage_render::render::{Aovs, Frame, Renderer, SKY_DEPTH_M};
 use mirage_render::scene_world::world;
-use mirage_render::view::display8;
+use mirage_render::spectrum::luminance;
+use mirage_render::view::{ViewTransform, display8};
 use mirage_render::world::World;
 
 fn gpu() -> Gpu {
@@ -168,6 +171,12 @@ fn check_share(name: &str, a: &Agreement, share: f64) {
     );
 }
 
+/// A radiance texture of the GPU read back and put through `view` as the CPU's pictures
+/// are (RGBA).
+fn picture(gpu: &Gpu, texture: &wgpu::Texture, view: ViewTransform) -> Vec<u8> {
+    to_display_rgba8(view, &gpu.read_radiance(texture).unwrap())
+}
+
 /// The GPU's straight view of `scene` (in `world`) through `camera`.
 fn gpu_straight(gpu: &Gpu, world: &World, scene: &Scene, camera: &Camera) -> StraightView {
     let (device, queue) = (&gpu.device, &gpu.queue);
@@ -192,7 +201,7 @@ fn straight_check(name: &str, gpu: &Gpu, w: &World, scene: &Scene) {
     };
     let (cpu, _) = cpu_frames(w, scene, camera);
     let view = gpu_straight(gpu, w, scene, &camera);
-    let color = gpu.read_texture(&view.color).unwrap();
+    let color = picture(gpu, &view.color, cpu.view);
     let depth: Vec<f32> = bytemuck::cast_slice(&gpu.read_texture(&view.depth).unwrap()).to_vec();
     let rgba = to_display_rgba8(cpu.view, &cpu.color);
     let (mut close, mut mad, mut depth_ok) = (0, 0.0, 0);
@@ -239,7 +248,7 @@ fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
     let w = world(scene).unwrap();
     let (straight, curved) = cpu_frames(&w, scene, camera);
     let view = gpu_straight(gpu, &w, scene, &camera);
-    let rgba = gpu.read_texture(&view.color).unwrap();
+    let rgba = picture(gpu, &view.color, straight.view);
     let mut march = March::new(device);
     march.set_straight(&view);
     let out = March::output(device, 160, 90);
@@ -252,14 +261,14 @@ fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
         write_aov: false,
     };
     march.run(device, queue, &job, &out).unwrap();
-    let curved_gpu = gpu.read_texture(&out).unwrap();
+    let curved_gpu = picture(gpu, &out, straight.view);
     check(name, &agreement(&curved_gpu, &straight, &curved, 160, 90));
     let split = Job {
         straight_columns: 80,
         ..job
     };
     march.run(device, queue, &split, &out).unwrap();
-    let halves = gpu.read_texture(&out).unwrap();
+    let halves = picture(gpu, &out, straight.view);
     assert!(
         halves.chunks(4).enumerate().all(|(i, px)| {
             let whole = if i % 160 < 80 { &rgba } else { &curved_gpu };
@@ -777,6 +786,65 @@ fn a_hull_beyond_the_straight_horizon_is_met_in_the_hidden_layer() {
 #[test]
 fn the_sunset_demos_sun_is_lifted_on_the_gpu_as_on_the_cpu() {
     sphere_demo_agrees("sunset", 3000, 0.93, 1.0);
+}
+
+/// `render --gpu` frames hold exposed scene-linear radiance as the CPU's do, past the
+/// picture's range: the sunset's flattened sun reads tens of times the display's white on
+/// both, and its brightest pixels agree; the display pass makes of the GPU's radiance the
+/// picture the CPU's view transform makes, level for level.
+#[test]
+fn gpu_frames_carry_the_cpus_hdr_radiance_and_the_display_pass_its_picture() {
+    let scene = solved("sunset");
+    let w = world(&scene).unwrap();
+    let camera = Camera {
+        width: 320,
+        height: 180,
+        ..scene.camera
+    };
+    let gpu = gpu();
+    let frame = GpuRenderer::new(gpu.clone(), &w)
+        .unwrap()
+        .render(&scene, camera, false, Aovs::default())
+        .unwrap();
+    let (_, cpu) = cpu_frames(&w, &scene, camera);
+    assert_eq!(frame.view, cpu.view);
+    let brightest = |f: &Frame| {
+        let mut y: Vec<f64> = f.color.iter().map(|&c| luminance(c)).collect();
+        y.sort_by(f64::total_cmp);
+        y[y.len() - 20]
+    };
+    let (g, c) = (brightest(&frame), brightest(&cpu));
+    eprintln!("sunset: 20th brightest pixel {g:.1} on the GPU, {c:.1} on the CPU");
+    assert!(c > 10.0, "the CPU's sun reads only {c}");
+    assert!((g / c - 1.0).abs() < 0.1, "GPU {g} against CPU {c}");
+    // The display pass over a march's output.
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    let view = gpu_straight(&gpu, &w, &scene, &camera);
+    let mut march = March::new(device);
+    march.set_straight(&view);
+    let out = March::output(device, 320, 180);
+    let field = GpuField::new(&scene.field, &scene.params).unwrap();
+    let job = Job {
+        field: &field,
+        ground: scene.settings.ground,
+        s_max_m: scene.settings.s_max_m,
+        straight_columns: 0,
+        write_aov: false,
+    };
+    march.run(device, queue, &job, &out).unwrap();
+    for transform in [ViewTransform::Agx, ViewTransform::Standard] {
+        let shown = Display::picture(device, 320, 180);
+        Display::new(device).run(device, queue, &out, transform, &shown);
+        let on_gpu = gpu.read_texture(&shown).unwrap();
+        let on_cpu = picture(&gpu, &out, transform);
+        let worst = on_gpu
+            .iter()
+            .zip(&on_cpu)
+            .map(|(a, b)| (*a as i32 - *b as i32).abs())
+            .max()
+            .unwrap();
+        assert!(worst <= 1, "{transform:?}: the display pass is {worst} levels off");
+    }
 }
 
 /// The largest relative difference of `gpu` from `cpu` over channels, against a floor of
