@@ -151,6 +151,24 @@ impl Default for StraightBlock {
     }
 }
 
+/// `Shadows` in `sun_shadow.wgsl`: the sun's shadow maps, one per slice of the camera's
+/// depth ([`crate::shadow`]).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ShadowBlock {
+    /// Per cascade, world to the light's clip space (x, y in [−1, 1], depth in [0, 1]),
+    /// column-major.
+    pub to_light: [[[f32; 4]; 4]; crate::shadow::CASCADES],
+    /// Per cascade, the camera depth it covers up to, m.
+    pub far_m: [f32; 4],
+    /// Per cascade, the width of one texel, m.
+    pub texel_m: [f32; 4],
+    /// Per cascade, the depth its [0, 1] spans, m.
+    pub depth_m: [f32; 4],
+    /// The cascades drawn (0: no shadows), and padding.
+    pub count: [u32; 4],
+}
+
 /// `View` in `probe.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
@@ -237,6 +255,12 @@ mod tests {
                 offsets!(SkyBlock: sun_direction, sun_cos_radius, moon_direction,
                     moon_cos_radius, moon_radiance, view, light_direction, pad, sun_irradiance, sun_mean, sun_disk),
                 size_of::<SkyBlock>(),
+            ),
+            (
+                &march,
+                "Shadows",
+                offsets!(ShadowBlock: to_light, far_m, texel_m, depth_m, count),
+                size_of::<ShadowBlock>(),
             ),
             (
                 &probe,

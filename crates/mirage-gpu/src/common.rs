@@ -57,6 +57,10 @@ pub enum Slot {
     },
     /// A filtering sampler.
     Sampler,
+    /// A 2D array of depth (the shadow maps).
+    DepthArray,
+    /// A comparison sampler (of depth).
+    Comparison,
     /// A write-only storage texture of this format.
     WriteImage(wgpu::TextureFormat),
 }
@@ -77,6 +81,12 @@ impl Slot {
                 multisampled: false,
             },
             Slot::Sampler => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            Slot::DepthArray => wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2Array,
+                multisampled: false,
+            },
+            Slot::Comparison => wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
             Slot::WriteImage(format) => wgpu::BindingType::StorageTexture {
                 access: wgpu::StorageTextureAccess::WriteOnly,
                 format,

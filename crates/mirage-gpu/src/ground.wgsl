@@ -27,9 +27,19 @@ struct StraightView {
     haze: array<array<vec4<f32>, 4>, HAZE_NODES>,
 };
 
-// A diffuse surface, as the CPU's `World::lit`: the light's irradiance (the nine harmonics
-// of `background::sh_basis`) and the direct sun.
+// How much of the sun's disk the point being shaded sees (sun_shadow.wgsl's `sun_seen_at`,
+// set by the straight view and the march before they shade a point; 1 for the probes).
+var<private> sun_seen: f32 = 1.0;
+
+// A diffuse surface, as the CPU's `World::lit_seeing`, in the sun's shadow as `sun_seen`
+// has it.
 fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return lit_seeing(albedo, n, sun_seen);
+}
+
+// A diffuse surface that sees `sun` of the sun's disk: the light's irradiance (the nine
+// harmonics of `background::sh_basis`) and the direct sun.
+fn lit_seeing(albedo: vec3<f32>, n: vec3<f32>, sun: f32) -> vec3<f32> {
     let y = array<f32, 9>(
         0.282095,
         0.488603 * n.y,
@@ -47,7 +57,7 @@ fn lit(albedo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     }
     e = max(e, vec3<f32>(0.0));
     if straight.environment == 0u {
-        e += straight.sky.sun_irradiance.xyz * max(dot(n, straight.sky.light_direction), 0.0);
+        e += straight.sky.sun_irradiance.xyz * (sun * max(dot(n, straight.sky.light_direction), 0.0));
     }
     return albedo * e / PI;
 }
@@ -204,7 +214,8 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
         unresolved += (1.0 - resolved * resolved) * 0.5 * slope * slope;
     }
     let n = normalize(vec3<f32>(-dx, 1.0, -dz));
-    let deep = lit(WATER_ALBEDO, vec3<f32>(0.0, 1.0, 0.0));
+    // The deep water's colour takes the whole light, as the CPU's `deep_water`.
+    let deep = lit_seeing(WATER_ALBEDO, vec3<f32>(0.0, 1.0, 0.0), 1.0);
     let s = sqrt(0.5 * max(unresolved, 0.0));
     var mirror = vec3<f32>(0.0);
     for (var t = 0; t < 4; t++) {
@@ -228,7 +239,7 @@ fn water(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {
             let d = vec2<f32>(-h.x / h.y - dx, -h.z / h.y - dz);
             let density = exp(-dot(d, d) / (2.0 * variance)) / (2.0 * PI * variance);
             let g = fresnel(dot(h, v)) * density * SUN_SOLID_ANGLE / (4.0 * v.y * pow(h.y, 4.0));
-            glint = straight.sky.sun_mean.xyz * g;
+            glint = straight.sky.sun_mean.xyz * (g * sun_seen);
         }
     }
     return mirror + glint;
@@ -240,7 +251,7 @@ fn with_sheen(c: vec3<f32>, incoming: vec3<f32>, asphalt: bool) -> vec3<f32> {
     if !asphalt || straight.environment == 1u {
         return c;
     }
-    return c + straight.sky.sun_mean.xyz * sheen(incoming, straight.sky.light_direction);
+    return c + straight.sky.sun_mean.xyz * (sun_seen * sheen(incoming, straight.sky.light_direction));
 }
 
 fn ground_color(p: vec3<f32>, incoming: vec3<f32>, footprint: f32) -> vec3<f32> {

@@ -6,6 +6,7 @@
 //!   codes [`wgsl::ModelCode`], physical constants, step schedule, tile sizes).
 //! - [`blocks`]: the uniform blocks as `#[repr(C)]` structs, checked against the WGSL layout.
 //! - [`straight`]: [`straight::Raster`] draws a [`straight::GpuWorld`] into colour and depth.
+//! - [`shadow`]: the sun's shadow maps, in cascades along the camera's depth.
 //! - [`march`]: [`march::March`] bends each pixel's ray through a [`march::GpuField`] over it.
 //! - [`render`]: [`render::GpuRenderer`], whole frames read back as the renderer's `Frame`,
 //!   and [`supports`], what it draws as the CPU does.
@@ -19,7 +20,8 @@
 //! logistic Eq. 4.3, APM Eq. 4.2, gradient, PCHIP profile, layers, bumps), `ray.wgsl` (the
 //! ray equation of thesis §4.2 by RK4, Snell through layers, the step schedule),
 //! `march.wgsl`, `straight.wgsl`, `probe.wgsl`, `shading.wgsl`, `sky.wgsl`, `view.wgsl` (the
-//! view transforms), `display.wgsl`.
+//! view transforms), `display.wgsl`, `shadow.wgsl` (the casters) and `sun_shadow.wgsl`
+//! (reading the maps).
 //!
 //! Crates: `wgpu` 30 (the version egui-wgpu 0.37 uses, so the editor shares one device),
 //! `bytemuck` for the uniform blocks (plain `Pod` structs, no layout macros needed at this
@@ -33,11 +35,12 @@ pub mod display;
 pub mod march;
 pub mod probe;
 pub mod render;
+pub mod shadow;
 pub mod straight;
 pub mod wgsl;
 
-pub use device::{Gpu, GpuError};
 pub use common::RADIANCE;
+pub use device::{Gpu, GpuError};
 pub use display::Display;
 pub use march::{GpuField, Job, March, MarchError};
 pub use render::{GpuRenderer, Unsupported, supports};
@@ -55,7 +58,13 @@ mod tests {
                 read_only: !access.contains(naga::StorageAccess::STORE),
             },
             _ => match module.types[var.ty].inner {
+                naga::TypeInner::Sampler { comparison: true } => Slot::Comparison,
                 naga::TypeInner::Sampler { .. } => Slot::Sampler,
+                naga::TypeInner::Image {
+                    class: naga::ImageClass::Depth { .. },
+                    arrayed: true,
+                    ..
+                } => Slot::DepthArray,
                 naga::TypeInner::Image {
                     class: naga::ImageClass::Storage { format, .. },
                     ..

@@ -174,6 +174,7 @@ struct Backdrop {
     block: crate::blocks::StraightBlock,
     sky_map: wgpu::TextureView,
     sampler: wgpu::Sampler,
+    shadows: std::sync::Arc<crate::shadow::SunShadows>,
     farthest_m: f32,
     top_m: f32,
 }
@@ -259,7 +260,7 @@ fn table_rows(e: &LaunchElevations, max_rows: u64) -> LaunchElevations {
 /// `march.wgsl`'s bindings: the view; the straight view's colour and depth; the output;
 /// the field's data; the path samples, ends, velocities and tiles; the per-pixel planes; the
 /// hidden layer's colour and depth; the sky table, its sampler and the straight view's
-/// block; the rays.
+/// block; the rays; the straight view's shadow maps, their sampler and block.
 pub(crate) const BINDINGS: &[(u32, Slot)] = &[
     (0, Slot::Uniform),
     (1, Slot::Texture { filterable: true }),
@@ -277,6 +278,9 @@ pub(crate) const BINDINGS: &[(u32, Slot)] = &[
     (13, Slot::Sampler),
     (14, Slot::Uniform),
     (15, Slot::Storage { read_only: false }),
+    (16, Slot::DepthArray),
+    (17, Slot::Comparison),
+    (18, Slot::Uniform),
 ];
 
 impl March {
@@ -346,6 +350,7 @@ impl March {
             block: view.block,
             sky_map: view.sky_map.clone(),
             sampler: view.sampler.clone(),
+            shadows: view.shadows.clone(),
             farthest_m: view.farthest_m,
             top_m: view.top_m,
         });
@@ -430,6 +435,12 @@ impl March {
             bytemuck::bytes_of(&straight.block),
             wgpu::BufferUsages::UNIFORM,
         );
+        let shadow_block = buffer_with(
+            device,
+            "shadows",
+            bytemuck::bytes_of(&straight.shadows.block),
+            wgpu::BufferUsages::UNIFORM,
+        );
         let data = buffer_with(
             device,
             "data",
@@ -482,6 +493,15 @@ impl March {
                 resource(13, wgpu::BindingResource::Sampler(&straight.sampler)),
                 resource(14, straight_block.as_entire_binding()),
                 resource(15, scratch.rays.as_entire_binding()),
+                resource(
+                    16,
+                    wgpu::BindingResource::TextureView(&straight.shadows.maps),
+                ),
+                resource(
+                    17,
+                    wgpu::BindingResource::Sampler(&straight.shadows.sampler),
+                ),
+                resource(18, shadow_block.as_entire_binding()),
             ],
         });
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -76,6 +76,10 @@ struct View {
 @group(0) @binding(14) var<uniform> straight: StraightView;
 // Per table row, its ray between the segments that trace it (`load_row`).
 @group(0) @binding(15) var<storage, read_write> rays: array<vec4<f32>>;
+// The straight view's shadow maps (sun_shadow.wgsl), for the ground the rays land on.
+@group(0) @binding(16) var shadow_map: texture_depth_2d_array;
+@group(0) @binding(17) var shadow_sampler: sampler_comparison;
+@group(0) @binding(18) var<uniform> shadows: Shadows;
 
 // Where the last `meet` or `color_at` took its colour: straight-view pixel and depth.
 var<private> shown_px: vec2<f32>;
@@ -392,7 +396,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let p = project(last);
             shown_depth = p.z;
             shown_px = p.xy;
-            color = ground_seen(straight.camera.position.xyz + last, normalize(heading), length(last));
+            let landed = straight.camera.position.xyz + last;
+            sun_seen = sun_seen_at(landed, vec3<f32>(0.0, 1.0, 0.0));
+            color = ground_seen(landed, normalize(heading), length(last));
         } else {
             // Left the scene: the sky toward the final direction, as the CPU shades it (the
             // straight view may have the ground or a mesh there: the sun below the horizon

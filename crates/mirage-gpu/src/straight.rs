@@ -7,8 +7,9 @@
 //! bilinear), with the sun and moon disks added exactly; everything else is evaluated per
 //! pixel as the CPU does.
 
-use crate::blocks::{CameraBlock, SkyBlock, StraightBlock};
+use crate::blocks::{CameraBlock, ShadowBlock, SkyBlock, StraightBlock};
 use crate::common::{RADIANCE, Slot, bind_group_layout, buffer_with, texture_descriptor};
+use crate::shadow::{ShadowPass, SunShadows};
 use crate::wgsl::{GroundCode, NO_UV, ViewCode};
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
@@ -21,7 +22,7 @@ use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
 
 /// Bytes per vertex: position, normal, uv, material.
-const VERTEX_BYTES: u64 = 36;
+pub(crate) const VERTEX_BYTES: u64 = 36;
 
 /// A world's geometry, materials, textures and sky on the GPU.
 pub struct GpuWorld {
@@ -221,6 +222,8 @@ pub struct StraightView {
     pub block: StraightBlock,
     pub sky_map: wgpu::TextureView,
     pub sampler: wgpu::Sampler,
+    /// The sun's shadow maps the view was lit with (the march lights the ground with them).
+    pub shadows: std::sync::Arc<SunShadows>,
     pub farthest_m: f32,
     pub top_m: f32,
 }
@@ -231,17 +234,21 @@ pub struct Raster {
     mesh: wgpu::RenderPipeline,
     hidden: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    shadow: ShadowPass,
 }
 
 const COLOR: wgpu::TextureFormat = RADIANCE;
 /// `straight.wgsl`'s bindings: the view, the sky table and its sampler, the materials and
-/// their texels.
+/// their texels, the shadow maps, their sampler and block.
 pub(crate) const BINDINGS: &[(u32, Slot)] = &[
     (0, Slot::Uniform),
     (1, Slot::Texture { filterable: true }),
     (2, Slot::Sampler),
     (3, Slot::Storage { read_only: true }),
     (4, Slot::Storage { read_only: true }),
+    (5, Slot::DepthArray),
+    (6, Slot::Comparison),
+    (7, Slot::Uniform),
 ];
 
 const DEPTH_OUT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -315,6 +322,7 @@ impl Raster {
             mesh: pipeline("mesh", "mesh_vertex", "mesh", &buffers, true),
             hidden: pipeline("hidden", "mesh_vertex", "mesh_hidden", &buffers, true),
             layout,
+            shadow: ShadowPass::new(device),
         }
     }
 
@@ -361,6 +369,30 @@ impl Raster {
             bytemuck::bytes_of(&block),
             wgpu::BufferUsages::UNIFORM,
         );
+        let (farthest_m, top_m) = reach(camera, world.bounds);
+        // The sun's shadows, where the analytic sun lights meshes (a map's sun is in its
+        // harmonics, as on the CPU).
+        let casters = world
+            .vertices
+            .as_ref()
+            .zip(world.bounds)
+            .filter(|_| !world.environment);
+        let light = world.sky.light_direction.map(f64::from);
+        let cascades = casters.map_or(ShadowBlock::default(), |(_, bounds)| {
+            crate::shadow::cascades(camera, bounds, &Vector3::from(light), farthest_m as f64)
+        });
+        let shadows = self.shadow.draw(
+            device,
+            queue,
+            casters.map(|(v, _)| (v, world.vertex_count)),
+            cascades,
+        );
+        let shadow_block = buffer_with(
+            device,
+            "shadows",
+            bytemuck::bytes_of(&shadows.block),
+            wgpu::BufferUsages::UNIFORM,
+        );
         let resource = |binding, resource| wgpu::BindGroupEntry { binding, resource };
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("straight"),
@@ -371,6 +403,9 @@ impl Raster {
                 resource(2, wgpu::BindingResource::Sampler(&world.sampler)),
                 resource(3, world.materials.as_entire_binding()),
                 resource(4, world.texels.as_entire_binding()),
+                resource(5, wgpu::BindingResource::TextureView(&shadows.maps)),
+                resource(6, wgpu::BindingResource::Sampler(&shadows.sampler)),
+                resource(7, shadow_block.as_entire_binding()),
             ],
         });
         let target = |format, usage| {
@@ -450,7 +485,6 @@ impl Raster {
             }
         }
         queue.submit([encoder.finish()]);
-        let (farthest_m, top_m) = reach(camera, world.bounds);
         StraightView {
             camera: *camera,
             color,
@@ -460,6 +494,7 @@ impl Raster {
             block,
             sky_map: world.sky_map.clone(),
             sampler: world.sampler.clone(),
+            shadows: std::sync::Arc::new(shadows),
             farthest_m,
             top_m,
         }

@@ -8,6 +8,9 @@
 @group(0) @binding(0) var<uniform> straight: StraightView;
 @group(0) @binding(1) var sky_map: texture_2d<f32>;
 @group(0) @binding(2) var sky_sampler: sampler;
+@group(0) @binding(5) var shadow_map: texture_depth_2d_array;
+@group(0) @binding(6) var shadow_sampler: sampler_comparison;
+@group(0) @binding(7) var<uniform> shadows: Shadows;
 
 
 struct Out {
@@ -49,7 +52,9 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
     let t = ground_distance(d);
     if straight.ground != GROUND_NONE && t >= 0.0 {
         if t < straight.camera.s_max_m {
-            return Out(ground_seen(straight.camera.position.xyz + d * t, d, t), SKY_DEPTH);
+            let p = straight.camera.position.xyz + d * t;
+            sun_seen = sun_seen_at(p, vec3<f32>(0.0, 1.0, 0.0));
+            return Out(ground_seen(p, d, t), SKY_DEPTH);
         }
     }
     return Out(radiance_out(sky(straight.sky, d)), SKY_DEPTH);
@@ -102,6 +107,7 @@ fn shaded(in: Varying) -> Out {
     if dot(n, incoming) > 0.0 {
         n = -n;
     }
+    sun_seen = sun_seen_at(straight.camera.position.xyz + in.q, n);
     let c = hazed(surface(albedo, m.color.w, m.params.x, n, incoming), incoming, length(in.q));
     return Out(radiance_out(c), dot(in.q, straight.camera.forward.xyz));
 }
@@ -146,7 +152,7 @@ fn surface(albedo: vec3<f32>, roughness: f32, metallic_in: f32, n: vec3<f32>, in
         let h = normalize(straight.sky.light_direction + v);
         let fh = f0 + (vec3<f32>(1.0) - f0) * schlick_weight(dot(h, v));
         let g = ggx(dot(h, n), alpha) * SUN_SOLID_ANGLE / (4.0 * max(dot(v, n), 0.05));
-        c += straight.sky.sun_mean.xyz * fh * g;
+        c += straight.sky.sun_mean.xyz * fh * (g * sun_seen);
     }
     return c;
 }

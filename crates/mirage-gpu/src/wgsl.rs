@@ -187,6 +187,11 @@ pub fn prelude() -> String {
         ("FILTER_FOOTPRINTS", mirage_render::ocean::FILTER_FOOTPRINTS),
         ("MIN_REFLECTED_Y", mirage_render::ocean::MIN_REFLECTED_Y),
         ("SUN_SOLID_ANGLE", sun_solid_angle()),
+        (
+            "TAN_SUN_RADIUS",
+            mirage_render::sky::SUN_RADIUS_DEG.to_radians().tan(),
+        ),
+        ("SHADOW_BIAS_M", crate::shadow::BIAS_M),
         ("AGGREGATE_M", mirage_render::materials::AGGREGATE_M),
         ("WEAR_M", mirage_render::materials::WEAR_M),
         ("GRAIN_M", mirage_render::materials::GRAIN_M),
@@ -225,8 +230,19 @@ pub fn prelude() -> String {
         line(format_args!("const {name}: u32 = {value}u;"));
     }
     line(format_args!("const TILE_REACH: i32 = {TILE_REACH};"));
-    line(format_args!("const HALF_MAX: f32 = {};", float(f64::from(half::f16::MAX))));
+    line(format_args!(
+        "const HALF_MAX: f32 = {};",
+        float(f64::from(half::f16::MAX))
+    ));
     line(format_args!("const SUN_TABLE: i32 = {SUN_TABLE};"));
+    line(format_args!(
+        "const CASCADES: i32 = {};",
+        crate::shadow::CASCADES
+    ));
+    line(format_args!(
+        "const SHADOW_SIZE: i32 = {};",
+        crate::shadow::SHADOW_SIZE
+    ));
     line(format_args!("const HAZE_NODES: i32 = {HAZE_NODES};"));
     // WGSL's matrix constructor takes columns; the Rust matrices are rows.
     for (name, m) in [
@@ -265,15 +281,36 @@ const SKY: &str = include_str!("sky.wgsl");
 const GROUND: &str = include_str!("ground.wgsl");
 const TEXTURE: &str = include_str!("texture.wgsl");
 const VIEW: &str = include_str!("view.wgsl");
+const SUN_SHADOW: &str = include_str!("sun_shadow.wgsl");
 
 /// `march.wgsl` with what it includes.
 pub fn march() -> String {
-    assemble(&[CAMERA, FIELD, RAY, SKY, GROUND, include_str!("march.wgsl")])
+    assemble(&[
+        CAMERA,
+        FIELD,
+        RAY,
+        SKY,
+        GROUND,
+        SUN_SHADOW,
+        include_str!("march.wgsl"),
+    ])
 }
 
 /// `straight.wgsl` with what it includes.
 pub fn straight() -> String {
-    assemble(&[CAMERA, SKY, GROUND, TEXTURE, include_str!("straight.wgsl")])
+    assemble(&[
+        CAMERA,
+        SKY,
+        GROUND,
+        SUN_SHADOW,
+        TEXTURE,
+        include_str!("straight.wgsl"),
+    ])
+}
+
+/// `shadow.wgsl`, the casters' pass.
+pub fn shadow() -> String {
+    assemble(&[include_str!("shadow.wgsl")])
 }
 
 /// `texture_probe.wgsl` with what it includes.

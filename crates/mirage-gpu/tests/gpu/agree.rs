@@ -6,9 +6,7 @@
 use mirage_core::camera::Camera;
 use mirage_core::field::{Bump, IndexField, Layered, Model, Profile};
 use mirage_core::scene::Scene;
-use mirage_gpu::{
-    Display, Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView,
-};
+use mirage_gpu::{Display, Gpu, GpuField, GpuRenderer, GpuWorld, Job, March, Raster, StraightView};
 use mirage_render::image_io::to_display_rgba8;
 use mirage_render::mesh::{Material, Mesh, Texture};
 use mirage_render::render::{Aovs, Frame, Renderer, SKY_DEPTH_M};
@@ -42,9 +40,10 @@ struct Agreement {
     bent_agree: f64,
 }
 
-/// The CPU renderer of `scene` as the GPU draws it: without shadows or sky occlusion.
+/// The CPU renderer of `scene` as the GPU draws it: the sun's shadows without sky
+/// occlusion.
 fn cpu<'a>(w: &'a World, scene: &'a Scene, camera: Camera, straight: bool) -> Renderer<'a> {
-    Renderer::of_scene(w, scene, camera, straight).with_shadows(false)
+    Renderer::of_scene(w, scene, camera, straight).with_sky_occlusion(false)
 }
 
 /// The CPU renderer's straight frame (with depth) and curved frame (with STMap and depth)
@@ -843,8 +842,86 @@ fn gpu_frames_carry_the_cpus_hdr_radiance_and_the_display_pass_its_picture() {
             .map(|(a, b)| (*a as i32 - *b as i32).abs())
             .max()
             .unwrap();
-        assert!(worst <= 1, "{transform:?}: the display pass is {worst} levels off");
+        assert!(
+            worst <= 1,
+            "{transform:?}: the display pass is {worst} levels off"
+        );
     }
+}
+
+/// The sun's shadow on the GPU: a 4 m cube under a 30° sun on grey ground (the CPU's
+/// shadow test) darkens the ground in its shadow to the sky's share of the light, as the
+/// CPU's shadow ray does (without the sky's occlusion, which the GPU does not draw), and
+/// leaves the open ground beside it as lit as ground with no cube at all.
+#[test]
+fn a_cube_casts_its_shadow_on_the_gpu_as_on_the_cpu() {
+    let mut scene = solved("flat");
+    scene.field = IndexField::new(Model::Gradient);
+    scene.params = vec![1.0003, 0.0];
+    let sky = mirage_render::sky::Sky::new(30.0, 0.0, 2.5);
+    let ground = Some(mirage_render::world::Ground::Plain([0.3; 3]));
+    let cube = World::new(
+        Mesh::cuboid([-2.0, 0.0, -2.0], [2.0, 4.0, 2.0], [0.5; 3]),
+        ground,
+        sky.clone(),
+    );
+    // The same light without the cube: a sliver far off casts nothing near.
+    let bare = World::new(
+        Mesh::cuboid([500.0, 0.0, 500.0], [500.1, 0.1, 500.1], [0.5; 3]),
+        ground,
+        sky,
+    );
+    let camera = Camera {
+        position: [9.0, 12.0, -22.0],
+        look_at: [0.0, 0.0, -4.0],
+        fov_y_deg: 40.0,
+        width: 160,
+        height: 120,
+        ..scene.camera
+    };
+    let gpu = gpu();
+    let frame = |w: &World| {
+        GpuRenderer::new(gpu.clone(), w)
+            .unwrap()
+            .render(&scene, camera, true, Aovs::default())
+            .unwrap()
+    };
+    let (with_cube, without) = (frame(&cube), frame(&bare));
+    let cpu = cpu(&cube, &scene, camera, true).render(Aovs::default(), &|_| {});
+    let at = |f: &Frame, p: [f64; 3]| {
+        let [x, y] = camera.project(&p.into()).unwrap();
+        let (x, y) = (x as usize, y as usize);
+        (0..9)
+            .map(|k| luminance(f.color[(y + k / 3 - 1) * 160 + x + k % 3 - 1]))
+            .sum::<f64>()
+            / 9.0
+    };
+    let (shadow, open) = ([0.0, 0.0, -4.5], [7.0, 0.0, -4.5]);
+    let gpu_ratio = at(&with_cube, shadow) / at(&with_cube, open);
+    let cpu_ratio = at(&cpu, shadow) / at(&cpu, open);
+    eprintln!("shadow / open ground: GPU {gpu_ratio:.3}, CPU {cpu_ratio:.3}");
+    assert!(
+        gpu_ratio < 0.6,
+        "the GPU's shadow reads {gpu_ratio} of the open ground"
+    );
+    assert!(
+        (gpu_ratio - cpu_ratio).abs() < 0.03,
+        "GPU {gpu_ratio}, CPU {cpu_ratio}"
+    );
+    let lit = at(&with_cube, open) / at(&without, open);
+    assert!(
+        (lit - 1.0).abs() < 0.01,
+        "the open ground beside the cube: {lit}"
+    );
+    // The cube's lit and shaded faces as the CPU has them.
+    let mad = with_cube
+        .color
+        .iter()
+        .zip(&cpu.color)
+        .map(|(g, c)| (display8(cpu.view, *g)[1] as f64 - display8(cpu.view, *c)[1] as f64).abs())
+        .sum::<f64>()
+        / (160.0 * 120.0);
+    assert!(mad < 1.5, "mean |Δ| {mad:.2} levels over the frame");
 }
 
 /// The largest relative difference of `gpu` from `cpu` over channels, against a floor of

@@ -138,9 +138,9 @@ pub struct Renderer<'a> {
     pub spp: u32,
     /// The time the frame shows, s: the waves' (the shimmer's is its field's own).
     pub time_s: f64,
-    /// Whether surfaces trace shadow and sky-occlusion rays (on unless
-    /// [`Renderer::with_shadows`] turns them off, as the GPU renderer draws none).
-    pub shadows: bool,
+    /// Whether surfaces trace sky-occlusion rays beside their shadow rays (on unless
+    /// [`Renderer::with_sky_occlusion`] turns them off, as the GPU renderer draws none).
+    pub sky_occlusion: bool,
     rays: Rays,
     shimmer: Option<Shimmer>,
     /// Where paths walk several chords in their launch azimuth's vertical plane, or near it
@@ -230,7 +230,7 @@ impl<'a> Renderer<'a> {
             settings,
             camera,
             spp: 1,
-            shadows: true,
+            sky_occlusion: true,
             time_s: 0.0,
             rays,
             shimmer,
@@ -244,10 +244,10 @@ impl<'a> Renderer<'a> {
         self
     }
 
-    /// The same renderer with or without shadows and sky occlusion (without: every surface
-    /// sees the whole sun and sky, as on the GPU).
-    pub fn with_shadows(mut self, shadows: bool) -> Renderer<'a> {
-        self.shadows = shadows;
+    /// The same renderer with or without sky occlusion (without: every surface sees the
+    /// whole sky, as on the GPU; the sun's shadows stay).
+    pub fn with_sky_occlusion(mut self, occlusion: bool) -> Renderer<'a> {
+        self.sky_occlusion = occlusion;
         self
     }
 
@@ -405,7 +405,7 @@ impl<'a> Renderer<'a> {
     /// ray would make noise of).
     fn seen(&self, point: &Vector3<f64>, n: &Vector3<f64>, offset: [f64; 2]) -> Seen {
         let world = self.world;
-        if !self.shadows || !world.casts_shadows() || world.environment || world.plate.is_some() {
+        if !world.casts_shadows() || world.environment || world.plate.is_some() {
             return Seen::ALL;
         }
         let light = &world.sky.light;
@@ -419,7 +419,7 @@ impl<'a> Renderer<'a> {
             };
             (!world.occluded(point, n, &dir, SHADOW_REACH_M)) as u8 as f32
         };
-        let sky = if self.spp > 1 {
+        let sky = if self.spp > 1 && self.sky_occlusion {
             // Another stratum of the same samples: the axes swapped and shifted by the
             // golden ratio's fractions, so the sun's and the sky's rays do not align.
             let u = [
