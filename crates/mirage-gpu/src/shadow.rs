@@ -14,7 +14,7 @@ use nalgebra::{Matrix4, Vector3};
 /// Cascades along the camera's depth.
 pub const CASCADES: usize = 4;
 /// Texels along each side of a cascade's map.
-pub const SHADOW_SIZE: u32 = 2048;
+pub const SHADOW_SIZE: u32 = 1024;
 /// How far a point must lie behind the casters' depth to be in shadow, m.
 pub const BIAS_M: f64 = 0.02;
 /// The nearest camera depth the cascades cover, m.

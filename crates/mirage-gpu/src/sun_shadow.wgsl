@@ -24,9 +24,10 @@ fn tap(k: i32, taps: i32) -> vec2<f32> {
 }
 
 // The share of the sun's disk that the point `p` (normal `n`, facing the sun or not) sees
-// past the meshes.
+// past the meshes (1 where it faces away: the sun's terms are zero there).
 fn sun_seen_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    if shadows.count.x == 0u {
+    // No cascades, or a surface the sun does not light: nothing to shadow.
+    if shadows.count.x == 0u || dot(n, straight.sky.light_direction) <= 0.0 {
         return 1.0;
     }
     let z = dot(p - straight.camera.position.xyz, straight.camera.forward.xyz);
@@ -47,8 +48,8 @@ fn sun_seen_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
     let search = 4.0 / f32(SHADOW_SIZE);
     var blockers = 0.0;
     var sum = 0.0;
-    for (var k = 0; k < 8; k++) {
-        let at = vec2<i32>((uv + search * tap(k, 8)) * f32(SHADOW_SIZE));
+    for (var k = 0; k < 4; k++) {
+        let at = vec2<i32>((uv + search * tap(k, 4)) * f32(SHADOW_SIZE));
         let d = textureLoad(shadow_map, clamp(at, vec2<i32>(0), vec2<i32>(SHADOW_SIZE - 1)), i, 0);
         if d < depth {
             blockers += 1.0;
@@ -61,8 +62,8 @@ fn sun_seen_at(p: vec3<f32>, n: vec3<f32>) -> f32 {
     let distance_m = (depth - sum / blockers) * shadows.depth_m[i];
     let radius = clamp(distance_m * TAN_SUN_RADIUS / texel_m, 1.0, 8.0) / f32(SHADOW_SIZE);
     var seen = 0.0;
-    for (var k = 0; k < 16; k++) {
-        seen += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + radius * tap(k, 16), i, depth);
+    for (var k = 0; k < 8; k++) {
+        seen += textureSampleCompareLevel(shadow_map, shadow_sampler, uv + radius * tap(k, 8), i, depth);
     }
-    return seen / 16.0;
+    return seen / 8.0;
 }

@@ -58,8 +58,8 @@ pub struct RenderArgs {
     #[arg(long)]
     pub frames: Option<String>,
     /// Render on the GPU (the straight view rasterized, the curved rays marched over its
-    /// depth buffer; 8-bit colour): much faster on a real GPU, but a curved ray shows only what
-    /// the straight view also sees.
+    /// depth buffer; shadow maps, no sky occlusion): much faster on a real GPU, but a curved
+    /// ray shows only what the straight view also sees.
     #[arg(long)]
     pub gpu: bool,
     /// Trace red, green and blue at their own wavelengths (612, 550, 465 nm), for the coloured

@@ -863,7 +863,7 @@ fn a_cube_casts_its_shadow_on_the_gpu_as_on_the_cpu() {
     let cube = World::new(
         Mesh::cuboid([-2.0, 0.0, -2.0], [2.0, 4.0, 2.0], [0.5; 3]),
         ground,
-        sky.clone(),
+        sky,
     );
     // The same light without the cube: a sliver far off casts nothing near.
     let bare = World::new(
