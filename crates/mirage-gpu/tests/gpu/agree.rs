@@ -238,7 +238,6 @@ fn straight_check(name: &str, gpu: &Gpu, w: &World, scene: &Scene) {
 /// Marches `scene` at 160×90 over the GPU's straight view and checks it against the CPU, and
 /// that the split view is the straight picture left of the middle and the curved one right.
 fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
-    let (device, queue) = (&gpu.device, &gpu.queue);
     let camera = Camera {
         width: 160,
         height: 90,
@@ -248,26 +247,9 @@ fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
     let (straight, curved) = cpu_frames(&w, scene, camera);
     let view = gpu_straight(gpu, &w, scene, &camera);
     let rgba = picture(gpu, &view.color, straight.view);
-    let mut march = March::new(device);
-    march.set_straight(&view);
-    let out = March::output(device, 160, 90);
-    let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
-    let job = Job {
-        field: &field,
-        ground: scene.settings.ground,
-        s_max_m: scene.settings.s_max_m,
-        straight_columns: 0,
-        write_aov: false,
-    };
-    march.run(device, queue, &job, &out).unwrap();
-    let curved_gpu = picture(gpu, &out, straight.view);
+    let curved_gpu = picture(gpu, &march_over(gpu, scene, &view, 0), straight.view);
     check(name, &agreement(&curved_gpu, &straight, &curved, 160, 90));
-    let split = Job {
-        straight_columns: 80,
-        ..job
-    };
-    march.run(device, queue, &split, &out).unwrap();
-    let halves = picture(gpu, &out, straight.view);
+    let halves = picture(gpu, &march_over(gpu, scene, &view, 80), straight.view);
     assert!(
         halves.chunks(4).enumerate().all(|(i, px)| {
             let whole = if i % 160 < 80 { &rgba } else { &curved_gpu };
@@ -275,6 +257,30 @@ fn march_and_check(name: &str, gpu: &Gpu, scene: &Scene) {
         }),
         "{name}: the split view is not straight | curved"
     );
+}
+
+/// The march of `scene`'s field over `view`, its first `straight_columns` straight, into a
+/// new output of the view's size.
+fn march_over(
+    gpu: &Gpu,
+    scene: &Scene,
+    view: &StraightView,
+    straight_columns: u32,
+) -> wgpu::Texture {
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    let mut march = March::new(device);
+    march.set_straight(view);
+    let out = March::output(device, view.camera.width, view.camera.height);
+    let field = GpuField::new(&scene.field, &scene.params).expect("a GPU field");
+    let job = Job {
+        field: &field,
+        ground: scene.settings.ground,
+        s_max_m: scene.settings.s_max_m,
+        straight_columns,
+        write_aov: false,
+    };
+    march.run(device, queue, &job, &out).unwrap();
+    out
 }
 
 /// The demo solved, without its shimmer (the GPU draws the mean field).
@@ -818,19 +824,7 @@ fn gpu_frames_carry_the_cpus_hdr_radiance_and_the_display_pass_its_picture() {
     assert!((g / c - 1.0).abs() < 0.1, "GPU {g} against CPU {c}");
     // The display pass over a march's output.
     let (device, queue) = (&gpu.device, &gpu.queue);
-    let view = gpu_straight(&gpu, &w, &scene, &camera);
-    let mut march = March::new(device);
-    march.set_straight(&view);
-    let out = March::output(device, 320, 180);
-    let field = GpuField::new(&scene.field, &scene.params).unwrap();
-    let job = Job {
-        field: &field,
-        ground: scene.settings.ground,
-        s_max_m: scene.settings.s_max_m,
-        straight_columns: 0,
-        write_aov: false,
-    };
-    march.run(device, queue, &job, &out).unwrap();
+    let out = march_over(&gpu, &scene, &gpu_straight(&gpu, &w, &scene, &camera), 0);
     for transform in [ViewTransform::Agx, ViewTransform::Standard] {
         let shown = Display::picture(device, 320, 180);
         Display::new(device).run(device, queue, &out, transform, &shown);
