@@ -72,42 +72,65 @@ fn main() {
         );
         if name == "sunset" {
             // The straight sunset: the sun's peak over the sky's median, and blue/red by
-            // height over the sky's rows.
-            let r = Renderer::of_scene(&w, &scene, camera, true);
-            let pinhole = camera.pinhole();
-            let mut sky = Vec::new();
-            let mut peak: f64 = 0.0;
-            let mut by_row = Vec::new();
-            for y in 0..h {
-                let (mut red, mut blue) = (0.0, 0.0);
-                for x in 0..width as usize {
-                    let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
-                    if let Outcome::Sky { direction } = r.trace_direction(&d) {
-                        let c = straight.color[y * width as usize + x];
-                        let l = luminance(c);
-                        if w.light.sun_radiance(&direction).is_some() {
-                            peak = peak.max(l);
-                        } else {
-                            sky.push(l);
-                            red += c[0] as f64;
-                            blue += c[2] as f64;
-                        }
-                    }
-                }
-                if red > 0.0 {
-                    by_row.push((y, blue / red));
-                }
+            // height over the sky's rows, through the demo's camera and its wide one.
+            for (label, view) in [
+                ("sunset", camera),
+                (
+                    "sunset --camera wide",
+                    mirage_core::camera::Camera {
+                        width,
+                        height,
+                        ..scene
+                            .named_camera("wide")
+                            .expect("the sunset's wide camera")
+                    },
+                ),
+            ] {
+                let (peak, sky, by_row) = sky_rows(&w, &scene, view);
+                println!(
+                    "  {label}: sun peak / median sky = {:.0}; blue/red from the top row down: {}",
+                    peak / median(sky),
+                    by_row
+                        .iter()
+                        .step_by((by_row.len() / 6).max(1))
+                        .map(|(y, q)| format!("row {y}: {q:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
             }
-            println!(
-                "  sunset: sun peak / median sky = {:.0}; blue/red from the top row down: {}",
-                peak / median(sky),
-                by_row
-                    .iter()
-                    .step_by((by_row.len() / 6).max(1))
-                    .map(|(y, q)| format!("row {y}: {q:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
         }
     }
+}
+
+/// Through `camera`'s straight view of `scene`: the sun disk's brightest luminance, the
+/// luminance of every other sky pixel, and blue over red per row that shows sky.
+fn sky_rows(
+    w: &mirage_render::world::World,
+    scene: &mirage_core::scene::Scene,
+    camera: mirage_core::camera::Camera,
+) -> (f64, Vec<f64>, Vec<(usize, f64)>) {
+    let r = Renderer::of_scene(w, scene, camera, true);
+    let pinhole = camera.pinhole();
+    let (mut sky, mut peak, mut by_row) = (Vec::new(), 0.0f64, Vec::new());
+    for y in 0..camera.height as usize {
+        let (mut red, mut blue) = (0.0, 0.0);
+        for x in 0..camera.width as usize {
+            let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
+            if let Outcome::Sky { direction } = r.trace_direction(&d) {
+                let c = r.shade(&Outcome::Sky { direction });
+                let l = luminance(c);
+                if w.light.sun_radiance(&direction).is_some() {
+                    peak = peak.max(l);
+                } else {
+                    sky.push(l);
+                    red += c[0] as f64;
+                    blue += c[2] as f64;
+                }
+            }
+        }
+        if red > 0.0 {
+            by_row.push((y, blue / red));
+        }
+    }
+    (peak, sky, by_row)
 }

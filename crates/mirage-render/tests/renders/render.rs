@@ -1057,7 +1057,7 @@ fn a_cube_casts_a_soft_shadow_and_hides_sky_from_the_ground_beside_it() {
 }
 
 #[test]
-fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
+fn the_sea_shows_no_banding_and_the_setting_sun_outshines_an_orange_to_blue_sky() {
     for name in ["sea", "fata-morgana", "hull-down", "sunset"] {
         let mut scene = solved(name);
         scene.field = scene.field.mean();
@@ -1094,6 +1094,36 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_its_sky() {
         assert!(
             peak > 50.0 * median,
             "sun {peak} against the sky's median {median}"
+        );
+        // Its wide camera shows the whole glow: blue over red rising up the sky's rows,
+        // from deep orange at the horizon to blue above.
+        let wide = small(scene.named_camera("wide").unwrap(), 160, 90);
+        let r = Renderer::of_scene(&w, &scene, wide, true);
+        let pinhole = wide.pinhole();
+        let ratios: Vec<f64> = (0..90)
+            .step_by(9)
+            .filter_map(|y| {
+                let (mut red, mut blue) = (0.0, 0.0);
+                for x in 0..160 {
+                    let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
+                    if let Outcome::Sky { direction } = r.trace_direction(&d)
+                        && w.light.sun_radiance(&direction).is_none()
+                    {
+                        let c = r.shade(&Outcome::Sky { direction });
+                        red += c[0] as f64;
+                        blue += c[2] as f64;
+                    }
+                }
+                (red > 0.0).then(|| blue / red)
+            })
+            .collect();
+        assert!(
+            ratios.windows(2).all(|w| w[0] > w[1]),
+            "blue/red from the top row down: {ratios:?}"
+        );
+        assert!(
+            ratios[0] > 1.0 && *ratios.last().unwrap() < 0.1,
+            "{ratios:?}"
         );
     }
 }
