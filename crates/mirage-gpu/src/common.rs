@@ -1,6 +1,23 @@
 //! What the passes share: wgpu descriptors and buffers.
 
+use mirage_core::camera::Camera;
+use nalgebra::Vector3;
 use wgpu::util::DeviceExt;
+
+/// The eight corners of the box `(lo, hi)`.
+pub fn box_corners((lo, hi): ([f32; 3], [f32; 3])) -> [Vector3<f64>; 8] {
+    std::array::from_fn(|k| {
+        let c = |axis: usize, bit: usize| (if k & bit == 0 { lo } else { hi })[axis] as f64;
+        Vector3::new(c(0, 1), c(1, 2), c(2, 4))
+    })
+}
+
+/// The unit directions through the four corners of `camera`'s frame (shifted lens and wide
+/// pixels included).
+pub fn frame_corners(camera: &Camera) -> [Vector3<f64>; 4] {
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)].map(|(x, y)| camera.direction(x, y))
+}
 
 /// The format of exposed scene-linear colour: the straight view's and the march's.
 pub const RADIANCE: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -94,6 +111,38 @@ impl Slot {
             },
         }
     }
+}
+
+/// A compute shader of `source` over one bind group of `slots`: its bind group layout, and
+/// one pipeline per entry point of `entries`.
+pub fn compute_pipelines<const N: usize>(
+    device: &wgpu::Device,
+    label: &'static str,
+    source: String,
+    slots: &[(u32, Slot)],
+    entries: [&'static str; N],
+) -> (wgpu::BindGroupLayout, [wgpu::ComputePipeline; N]) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let layout = bind_group_layout(device, label, wgpu::ShaderStages::COMPUTE, slots);
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipelines = entries.map(|entry_point| {
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry_point),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    });
+    (layout, pipelines)
 }
 
 /// The bind group layout (group 0) of `slots`: binding numbers and what they hold.

@@ -3,7 +3,7 @@
 //! for the editor's viewport, which shows the picture while `render --gpu` reads the
 //! radiance itself.
 
-use crate::common::{RADIANCE, Slot, bind_group_layout, buffer_with, texture_descriptor};
+use crate::common::{RADIANCE, Slot, buffer_with, compute_pipelines, texture_descriptor};
 use crate::wgsl::ViewCode;
 use mirage_render::view::ViewTransform;
 
@@ -24,24 +24,13 @@ pub struct Display {
 
 impl Display {
     pub fn new(device: &wgpu::Device) -> Display {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("display.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::wgsl::display().into()),
-        });
-        let layout = bind_group_layout(device, "display", wgpu::ShaderStages::COMPUTE, BINDINGS);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("display"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("display"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let (layout, [pipeline]) = compute_pipelines(
+            device,
+            "display",
+            crate::wgsl::display(),
+            BINDINGS,
+            ["main"],
+        );
         Display { pipeline, layout }
     }
 

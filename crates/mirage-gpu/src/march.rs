@@ -18,7 +18,9 @@
 //! shader does not have; those use the CPU renderer.
 
 use crate::blocks::{CameraBlock, FieldBlock, MarchView};
-use crate::common::{RADIANCE, Slot, bind_group_layout, buffer_with, texture_descriptor};
+use crate::common::{
+    RADIANCE, Slot, buffer_with, compute_pipelines, frame_corners, texture_descriptor,
+};
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, SEGMENT, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
 use mirage_core::camera::Camera;
@@ -285,32 +287,19 @@ pub(crate) const BINDINGS: &[(u32, Slot)] = &[
 
 impl March {
     pub fn new(device: &wgpu::Device) -> March {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("march.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(crate::wgsl::march().into()),
-        });
-        let layout = bind_group_layout(device, "march", wgpu::ShaderStages::COMPUTE, BINDINGS);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("march"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = |entry_point| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry_point),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
+        let (layout, [nearest, paths_start, paths, paths_end, main]) = compute_pipelines(
+            device,
+            "march",
+            crate::wgsl::march(),
+            BINDINGS,
+            ["nearest", "paths_start", "paths", "paths_end", "main"],
+        );
         March {
-            nearest: pipeline("nearest"),
-            paths_start: pipeline("paths_start"),
-            paths: pipeline("paths"),
-            paths_end: pipeline("paths_end"),
-            main: pipeline("main"),
+            nearest,
+            paths_start,
+            paths,
+            paths_end,
+            main,
             layout,
             straight: None,
             scratch: None,
@@ -382,9 +371,9 @@ impl March {
         // widest corner's, shifted lens and wide pixels included), so past `reach`
         // (horizontal distance) a ray meets nothing the straight view holds.
         let (forward, _, _) = camera.basis();
-        let corner = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+        let corner = frame_corners(camera)
             .iter()
-            .map(|(x, y)| 1.0 / camera.direction(x * w as f64, y * h as f64).dot(&forward))
+            .map(|d| 1.0 / d.dot(&forward))
             .fold(1.0, f64::max);
         let reach = corner * straight.farthest_m as f64;
         let samples = schedule_samples(*s_max_m as f32);

@@ -4,7 +4,7 @@
 //! ground's materials, the view transform) against the CPU renderer's.
 
 use crate::blocks::{CameraBlock, ProbeView};
-use crate::common::{Slot, bind_group_layout, buffer_with};
+use crate::common::{Slot, buffer_with, compute_pipelines};
 use crate::device::{Gpu, GpuError};
 use crate::march::GpuField;
 use crate::straight::StraightView;
@@ -56,25 +56,8 @@ pub fn probe(
     step_m: f32,
 ) -> Result<Vec<Probed>, GpuError> {
     let device = &gpu.device;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("probe.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(crate::wgsl::probe().into()),
-    });
-    let layout = bind_group_layout(device, "probe", wgpu::ShaderStages::COMPUTE, BINDINGS);
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("probe"),
-        layout: Some(
-            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("probe"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            }),
-        ),
-        module: &module,
-        entry_point: Some("probe"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
+    let (layout, [pipeline]) =
+        compute_pipelines(device, "probe", crate::wgsl::probe(), BINDINGS, ["probe"]);
     let block = ProbeView {
         camera: CameraBlock::new(camera, 1e6),
         field: field.block(ground),
@@ -318,31 +301,13 @@ fn run_points(
     gpu: &Gpu,
     label: &'static str,
     source: String,
-    entry: &str,
+    entry: &'static str,
     slots: &[(u32, Slot)],
     resources: &[(u32, wgpu::BindingResource<'_>)],
     n: usize,
 ) -> Result<Vec<[f32; 4]>, GpuError> {
     let device = &gpu.device;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let layout = bind_group_layout(device, label, wgpu::ShaderStages::COMPUTE, slots);
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: Some(
-            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            }),
-        ),
-        module: &module,
-        entry_point: Some(entry),
-        compilation_options: Default::default(),
-        cache: None,
-    });
+    let (layout, [pipeline]) = compute_pipelines(device, label, source, slots, [entry]);
     let size = (n.max(1) * 16) as u64;
     let results = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),

@@ -7,7 +7,7 @@
 //! only.
 
 use crate::blocks::ShadowBlock;
-use crate::common::{Slot, bind_group_layout, buffer_with};
+use crate::common::{Slot, bind_group_layout, box_corners, buffer_with, frame_corners};
 use mirage_core::camera::Camera;
 use nalgebra::{Matrix4, Vector3};
 
@@ -36,6 +36,7 @@ pub struct SunShadows {
 pub struct ShadowPass {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
 }
 
 /// Where each cascade ends along the camera's depth, from [`NEAR_M`] to `far_m`: in equal
@@ -66,14 +67,7 @@ pub fn cascades(
     let right = helper.cross(&toward).normalize();
     let up = toward.cross(&right);
     let across = |p: &Vector3<f64>| [p.dot(&right), p.dot(&up), p.dot(&toward)];
-    let corners: Vec<[f64; 3]> = (0..8)
-        .map(|k| {
-            let c = |axis: usize, bit: usize| {
-                (if k & bit == 0 { bounds.0 } else { bounds.1 })[axis] as f64
-            };
-            across(&Vector3::new(c(0, 1), c(1, 2), c(2, 4)))
-        })
-        .collect();
+    let corners: Vec<[f64; 3]> = box_corners(bounds).iter().map(across).collect();
     let span = |points: &[[f64; 3]], k: usize| {
         points
             .iter()
@@ -81,16 +75,11 @@ pub fn cascades(
                 (lo.min(p[k]), hi.max(p[k]))
             })
     };
+    // The meshes' box across the light and along it.
+    let reach = [0, 1, 2].map(|k| span(&corners, k));
     let (forward, _, _) = camera.basis();
     let eye = camera.position();
-    let (w, h) = (camera.width as f64, camera.height as f64);
-    let rays: Vec<Vector3<f64>> = [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h)]
-        .iter()
-        .map(|&(x, y)| {
-            let d = camera.direction(x, y);
-            d / d.dot(&forward)
-        })
-        .collect();
+    let rays = frame_corners(camera).map(|d| d / d.dot(&forward));
     let ends = splits(far_m);
     let mut block = ShadowBlock {
         count: [CASCADES as u32, 0, 0, 0],
@@ -106,14 +95,14 @@ pub fn cascades(
         // last cascade all of that (it also takes whatever lies beyond its slice).
         let last = i + 1 == CASCADES;
         let [(x0, x1), (y0, y1)] = [0, 1].map(|k| {
-            let m = span(&corners, k);
+            let m = reach[k];
             let s = if last { m } else { span(&slice, k) };
             let lo = s.0.max(m.0);
             (lo, s.1.min(m.1).max(lo + 1e-3))
         });
         // Along it: from the casters nearest the sun to the farthest receiver.
-        let (z0, _) = span(&corners, 2);
-        let z1 = span(&slice, 2).1.max(span(&corners, 2).1);
+        let z0 = reach[2].0;
+        let z1 = span(&slice, 2).1.max(reach[2].1);
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
         let half = 0.5 * (x1 - x0).max(y1 - y0) * 1.02;
         let depth = (z1 - z0).max(1e-3) + 2.0 * BIAS_M;
@@ -189,7 +178,20 @@ impl ShadowPass {
             multiview_mask: None,
             cache: None,
         });
-        ShadowPass { pipeline, layout }
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        ShadowPass {
+            pipeline,
+            layout,
+            sampler,
+        }
     }
 
     /// The maps of `block` drawn from `vertices` (the world's, `count` of them); with no
@@ -266,22 +268,13 @@ impl ShadowPass {
             }
         }
         queue.submit([encoder.finish()]);
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("shadow"),
-            address_mode_u: wgpu::AddressMode::ClampToEdge,
-            address_mode_v: wgpu::AddressMode::ClampToEdge,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            compare: Some(wgpu::CompareFunction::LessEqual),
-            ..Default::default()
-        });
         SunShadows {
             block,
+            sampler: self.sampler.clone(),
             maps: texture.create_view(&wgpu::TextureViewDescriptor {
                 dimension: Some(wgpu::TextureViewDimension::D2Array),
                 ..Default::default()
             }),
-            sampler,
         }
     }
 }

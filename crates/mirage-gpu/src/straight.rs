@@ -8,7 +8,9 @@
 //! pixel as the CPU does.
 
 use crate::blocks::{CameraBlock, ShadowBlock, SkyBlock, StraightBlock};
-use crate::common::{RADIANCE, Slot, bind_group_layout, buffer_with, texture_descriptor};
+use crate::common::{
+    RADIANCE, Slot, bind_group_layout, box_corners, buffer_with, frame_corners, texture_descriptor,
+};
 use crate::shadow::{ShadowPass, SunShadows};
 use crate::wgsl::{GroundCode, NO_UV, ViewCode};
 use mirage_core::camera::Camera;
@@ -508,26 +510,17 @@ fn reach(camera: &Camera, bounds: Option<([f32; 3], [f32; 3])>) -> (f32, f32) {
         return (0.0, -1e6);
     };
     let c = camera.position();
-    let farthest = (0..8)
-        .map(|k| {
-            let corner = Vector3::new(
-                if k & 1 == 0 { lo[0] } else { hi[0] } as f64,
-                if k & 2 == 0 { lo[1] } else { hi[1] } as f64,
-                if k & 4 == 0 { lo[2] } else { hi[2] } as f64,
-            );
-            (corner - c).norm()
-        })
+    let farthest = box_corners((lo, hi))
+        .iter()
+        .map(|corner| (corner - c).norm())
         .fold(0.0, f64::max)
         * 1.05
         + 1.0;
     // Behind a surface the pixel's ray climbs at most its steepest slope over the frame.
     let (f, _, _) = camera.basis();
-    let slope = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+    let slope = frame_corners(camera)
         .iter()
-        .map(|(x, y)| {
-            let d = camera.direction(x * camera.width as f64, y * camera.height as f64);
-            (d.y / d.dot(&f)).abs()
-        })
+        .map(|d| (d.y / d.dot(&f)).abs())
         .fold(0.0, f64::max);
     let top = hi[1] as f64 + slope * (0.05 * farthest + 1.0);
     (farthest as f32, top as f32)
