@@ -7,10 +7,9 @@
 //!
 //! Run: `cargo run --release -p mirage-render --example picture-metrics`.
 
-use mirage_render::picture::{anisotropy, banding, median};
-use mirage_render::render::{Aovs, Outcome, Renderer};
+use mirage_render::picture::{anisotropy, banding, median, sky_rows};
+use mirage_render::render::{Aovs, Renderer};
 use mirage_render::scene_world::world;
-use mirage_render::spectrum::luminance;
 use std::time::Instant;
 
 fn main() {
@@ -86,13 +85,13 @@ fn main() {
                     },
                 ),
             ] {
-                let (peak, sky, by_row) = sky_rows(&w, &scene, view);
+                let rows = sky_rows(&w, &scene, view);
                 println!(
                     "  {label}: sun peak / median sky = {:.0}; blue/red from the top row down: {}",
-                    peak / median(sky),
-                    by_row
+                    rows.sun_peak / median(rows.sky),
+                    rows.blue_over_red
                         .iter()
-                        .step_by((by_row.len() / 6).max(1))
+                        .step_by((rows.blue_over_red.len() / 6).max(1))
                         .map(|(y, q)| format!("row {y}: {q:.3}"))
                         .collect::<Vec<_>>()
                         .join(", ")
@@ -100,37 +99,4 @@ fn main() {
             }
         }
     }
-}
-
-/// Through `camera`'s straight view of `scene`: the sun disk's brightest luminance, the
-/// luminance of every other sky pixel, and blue over red per row that shows sky.
-fn sky_rows(
-    w: &mirage_render::world::World,
-    scene: &mirage_core::scene::Scene,
-    camera: mirage_core::camera::Camera,
-) -> (f64, Vec<f64>, Vec<(usize, f64)>) {
-    let r = Renderer::of_scene(w, scene, camera, true);
-    let pinhole = camera.pinhole();
-    let (mut sky, mut peak, mut by_row) = (Vec::new(), 0.0f64, Vec::new());
-    for y in 0..camera.height as usize {
-        let (mut red, mut blue) = (0.0, 0.0);
-        for x in 0..camera.width as usize {
-            let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
-            if let Outcome::Sky { direction } = r.trace_direction(&d) {
-                let c = r.shade(&Outcome::Sky { direction });
-                let l = luminance(c);
-                if w.light.sun_radiance(&direction).is_some() {
-                    peak = peak.max(l);
-                } else {
-                    sky.push(l);
-                    red += c[0] as f64;
-                    blue += c[2] as f64;
-                }
-            }
-        }
-        if red > 0.0 {
-            by_row.push((y, blue / red));
-        }
-    }
-    (peak, sky, by_row)
 }

@@ -1073,24 +1073,9 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_an_orange_to_blue_sky(
             continue;
         }
         // The sun is the brightest thing by far: its disk over the median sky.
-        let r = Renderer::of_scene(&w, &scene, camera, true);
-        let pinhole = camera.pinhole();
-        let (mut sky, mut peak) = (Vec::new(), 0.0f64);
-        for y in 0..720 {
-            for x in 0..1280 {
-                let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
-                if let Outcome::Sky { direction } = r.trace_direction(&d) {
-                    let l =
-                        mirage_render::spectrum::luminance(r.shade(&Outcome::Sky { direction }));
-                    if w.light.sun_radiance(&direction).is_some() {
-                        peak = peak.max(l);
-                    } else {
-                        sky.push(l);
-                    }
-                }
-            }
-        }
-        let median = mirage_render::picture::median(sky);
+        let rows = mirage_render::picture::sky_rows(&w, &scene, camera);
+        let median = mirage_render::picture::median(rows.sky);
+        let peak = rows.sun_peak;
         assert!(
             peak > 50.0 * median,
             "sun {peak} against the sky's median {median}"
@@ -1098,24 +1083,11 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_an_orange_to_blue_sky(
         // Its wide camera shows the whole glow: blue over red rising up the sky's rows,
         // from deep orange at the horizon to blue above.
         let wide = small(scene.named_camera("wide").unwrap(), 160, 90);
-        let r = Renderer::of_scene(&w, &scene, wide, true);
-        let pinhole = wide.pinhole();
-        let ratios: Vec<f64> = (0..90)
-            .step_by(9)
-            .filter_map(|y| {
-                let (mut red, mut blue) = (0.0, 0.0);
-                for x in 0..160 {
-                    let d = pinhole.direction(x as f64 + 0.5, y as f64 + 0.5);
-                    if let Outcome::Sky { direction } = r.trace_direction(&d)
-                        && w.light.sun_radiance(&direction).is_none()
-                    {
-                        let c = r.shade(&Outcome::Sky { direction });
-                        red += c[0] as f64;
-                        blue += c[2] as f64;
-                    }
-                }
-                (red > 0.0).then(|| blue / red)
-            })
+        let ratios: Vec<f64> = mirage_render::picture::sky_rows(&w, &scene, wide)
+            .blue_over_red
+            .into_iter()
+            .filter(|(y, _)| y % 9 == 0)
+            .map(|(_, q)| q)
             .collect();
         assert!(
             ratios.windows(2).all(|w| w[0] > w[1]),
