@@ -18,7 +18,7 @@ use mirage_core::keys::Track;
 use mirage_core::pairs::{PointPair, closest_point};
 use mirage_core::physical::Reading;
 use mirage_core::scene::{Motion, NamedPair, Scene};
-use mirage_core::solver::{SolveOptions, SolveState, Termination, start};
+use mirage_core::solver::{SolveOptions, SolveState, Termination, settle, start};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -544,6 +544,7 @@ impl Session {
                 let state = solver.state().clone();
                 let sent = match done {
                     Some(t) => {
+                        let state = settle(&problem, &params, state, &options);
                         let (diagnosis, held) =
                             diagnose_held_back(&problem, &camera, &names, &state, &judged);
                         let _ = tx.send(Progress::Done(state, t, diagnosis, held));

@@ -21,11 +21,13 @@
 mod bobyqa;
 mod global;
 mod lm;
+mod nearest;
 mod problem;
 
 pub use self::bobyqa::Bobyqa;
 pub use self::global::{BATCH, Global};
 pub use self::lm::Lm;
+pub use self::nearest::{change, nearest};
 pub use self::problem::{Linearization, Problem};
 
 use crate::camera::Camera;
@@ -295,14 +297,83 @@ pub struct Solution {
     pub termination: Termination,
 }
 
-/// Runs a solver to termination.
+/// Runs a solver to termination, where the least-change rows are on, with the field
+/// nearest the start that meets the pairs ([`nearest`]): a start that nearly meets them (a
+/// frame after its neighbour, a small edit) is projected there at once; otherwise the
+/// solver's field is settled there ([`settle`]).
 pub fn solve(
     problem: Problem,
     start_params: &[f64],
     options: &SolveOptions,
 ) -> Result<Solution, SolveError> {
-    solve_with(start(problem, start_params, options))
+    let mut spent = 0;
+    if let Some(toward) = least_change_from(&problem, start_params)
+        && problem.check_start(start_params).is_ok()
+        && let Some(state) = nearest(
+            &problem,
+            &clamped(&problem, start_params),
+            &toward,
+            options,
+            HALVINGS,
+        )
+    {
+        if state.meets(options.converge_m) {
+            return Ok(Solution {
+                state,
+                termination: Termination::Converged,
+            });
+        }
+        spent = state.evaluations;
+    }
+    let mut solution = solve_with(start(problem.clone(), start_params, options))?;
+    solution.state.evaluations += spent;
+    solution.state = settle(&problem, start_params, solution.state, options);
+    Ok(solution)
 }
+
+/// Where the least change of a solve from `start` is measured, if its rows are on.
+fn least_change_from(problem: &Problem, start: &[f64]) -> Option<Vec<f64>> {
+    (problem.regularization > 0.0 && problem.nothing_to_solve().is_none())
+        .then(|| problem.toward.clone())
+        .map(|t| t.unwrap_or_else(|| clamped(problem, start)))
+}
+
+/// A finished solve's field (`found`, started from `start`) moved, where the least-change
+/// rows are on and it meets the pairs, to the nearest met field ([`nearest`]) — kept where
+/// that is nearer the start than `found` (or meets the pairs to `converge_m` where `found`
+/// does not), misses no pair by more and goes no further beyond the limits.
+pub fn settle(
+    problem: &Problem,
+    start: &[f64],
+    found: SolveState,
+    options: &SolveOptions,
+) -> SolveState {
+    let Some(toward) =
+        least_change_from(problem, start).filter(|_| found.meets(options.tolerance_m))
+    else {
+        return found;
+    };
+    let Some(state) = nearest(problem, &found.params, &toward, options, HALVINGS) else {
+        return found;
+    };
+    let nearer = change(problem, &state.params, &toward) <= change(problem, &found.params, &toward);
+    let as_met = state.max_distance_m() <= found.max_distance_m().max(options.converge_m);
+    if as_met && (nearer || !found.meets(options.converge_m)) && state.violation <= found.violation
+    {
+        SolveState {
+            evaluations: found.evaluations + state.evaluations,
+            iterations: found.iterations + state.iterations,
+            starts: found.starts,
+            ..state
+        }
+    } else {
+        found
+    }
+}
+
+/// Halvings of a projection step from a solver's field ([`nearest`]); a start is projected
+/// without any, as a miss that a full step does not shrink is the solver's to handle.
+const HALVINGS: usize = 4;
 
 /// Runs a solver, if it could start, to termination.
 fn solve_with(solver: Result<impl Solver, SolveError>) -> Result<Solution, SolveError> {

@@ -127,8 +127,10 @@ destination = [0.0, 1.0, 1200.0]
         })
         .collect();
     // No jump: every step is within 3× the median of the seven steps around it. (The
-    // field's speed still varies along the shot — the largest step is 11× the median step
-    // over all 47 — as the nearest met field moves faster while the lift begins.)
+    // field's speed still varies along the shot — the largest step is 15× the median step
+    // over all 47 — as the lift's sensitivity to the field grows along the shot: each frame
+    // is the met field nearest its predecessor, so an even lift needs the field to move
+    // fastest while the lift begins.)
     assert!(
         steps.iter().all(|&s| s > 0.0),
         "the field did not move: {steps:?}"
