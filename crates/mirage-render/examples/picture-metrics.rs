@@ -5,7 +5,7 @@
 //! 4-spp frame time beside the straight one, and the time to build each demo's world (its
 //! sky's tables among it).
 //!
-//! Run: `cargo run --release -p mirage-render --example picture-metrics`.
+//! Run: `cargo run --release -p mirage-render --example picture-metrics [-- --demo NAME]`.
 
 use mirage_render::picture::{anisotropy, banding, median, sky_rows};
 use mirage_render::render::{Aovs, Renderer};
@@ -27,7 +27,11 @@ fn main() {
         "{:<14} {:>26} {:>9} {:>10} {:>10} {:>7} {:>8}",
         "demo", "banding", "vert/hor", "curved s", "straight s", "ratio", "world s"
     );
-    for name in mirage_render::demo::names() {
+    let only = args
+        .iter()
+        .position(|a| a == "--demo")
+        .and_then(|i| args.get(i + 1));
+    for name in mirage_render::demo::names().filter(|n| only.is_none_or(|o| o == n)) {
         let mut scene = mirage_render::demo::scene(name)
             .expect("a demo")
             .solved()
