@@ -398,13 +398,8 @@ impl Solver for Global {
                 let near = state.max_distance_m() <= RESCUE * tolerance;
                 if t.is_some()
                     && near
-                    && let Some(rescued) = super::nearest(
-                        &self.problem,
-                        &state.params,
-                        &state.params,
-                        &self.options,
-                        4,
-                    )
+                    && let Some(rescued) =
+                        super::nearest(&self.problem, &state.params, &state.params, &self.options)
                 {
                     self.spent.0 += rescued.evaluations;
                     self.spent.1 += rescued.iterations;

@@ -309,13 +309,7 @@ pub fn solve(
     let mut spent = 0;
     if let Some(toward) = least_change_from(&problem, start_params)
         && problem.check_start(start_params).is_ok()
-        && let Some(state) = nearest(
-            &problem,
-            &clamped(&problem, start_params),
-            &toward,
-            options,
-            HALVINGS,
-        )
+        && let Some(state) = nearest(&problem, &clamped(&problem, start_params), &toward, options)
     {
         if state.meets(options.converge_m) {
             return Ok(Solution {
@@ -353,7 +347,7 @@ pub fn settle(
     else {
         return found;
     };
-    let Some(state) = nearest(problem, &found.params, &toward, options, HALVINGS) else {
+    let Some(state) = nearest(problem, &found.params, &toward, options) else {
         return found;
     };
     let nearer = change(problem, &state.params, &toward) <= change(problem, &found.params, &toward);
@@ -370,10 +364,6 @@ pub fn settle(
         found
     }
 }
-
-/// Halvings of a projection step from a solver's field ([`nearest`]); a start is projected
-/// without any, as a miss that a full step does not shrink is the solver's to handle.
-const HALVINGS: usize = 4;
 
 /// Runs a solver, if it could start, to termination.
 fn solve_with(solver: Result<impl Solver, SolveError>) -> Result<Solution, SolveError> {

@@ -33,18 +33,21 @@ const SETTLED: f64 = 1e-10;
 /// see (the component of a miss along its path, a layer with no amplitude).
 const RANK_CUTOFF: f64 = 1e-9;
 
+/// Halvings of a step that would miss some pair by more than the field it starts from
+/// (or than `tolerance_m`).
+const HALVINGS: usize = 4;
+
 /// The field nearest `toward` that meets the pairs of `problem` (its least-change rows
 /// not used), projected from `from`: where the projection stops, with its own evaluations
-/// counted; `None` where `from` cannot be traced. A step is halved up to `halvings` times
-/// while it would miss some pair by more than the field it starts from (or than
-/// `options.tolerance_m`) or go further beyond the plausibility limits, and the projection
-/// stops at the first it cannot take.
+/// counted; `None` where `from` cannot be traced. A step is halved up to [`HALVINGS`]
+/// times while it would miss some pair by more than the field it starts from (or than
+/// `options.tolerance_m`) or go further beyond the plausibility limits than `from`, and the
+/// projection stops at the first step it cannot take.
 pub fn nearest(
     problem: &Problem,
     from: &[f64],
     toward: &[f64],
     options: &SolveOptions,
-    halvings: usize,
 ) -> Option<SolveState> {
     let problem = Problem {
         regularization: 0.0,
@@ -76,7 +79,7 @@ pub fn nearest(
         let worst = at.max_distance_m().max(options.tolerance_m);
         let mut step = 1.0;
         let mut next = None;
-        for _ in 0..=halvings {
+        for _ in 0..=HALVINGS {
             let trial: Vec<f64> = u
                 .iter()
                 .zip(&target)
@@ -210,7 +213,7 @@ mod tests {
             .map(|(a, b)| a * b)
             .collect();
         let options = SolveOptions::default();
-        let at = nearest(&problem, &TRUTH, &toward, &options, 4).unwrap();
+        let at = nearest(&problem, &TRUTH, &toward, &options).unwrap();
         assert!(at.max_distance_m() < 1e-7, "{:?}", at.distances_m);
         let lin = problem.residuals_and_jacobian(&at.params).unwrap();
         let jac = lin.jacobian.rows(0, 6).into_owned();
@@ -246,7 +249,7 @@ mod tests {
     #[test]
     fn a_met_field_projected_toward_itself_stays() {
         let problem = problem(&TRUTH);
-        let at = nearest(&problem, &TRUTH, &TRUTH, &SolveOptions::default(), 4).unwrap();
+        let at = nearest(&problem, &TRUTH, &TRUTH, &SolveOptions::default()).unwrap();
         // In the solver's variables: the amplitudes come back in their own scaling.
         let moved = change(&problem, &at.params, &TRUTH).sqrt();
         assert!(moved < 1e-9, "moved by {moved:e}: {:?}", at.params);
