@@ -425,6 +425,29 @@ mod tests {
         vec![1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4]
     }
 
+    /// A start a few per cent off a field that meets the pairs: with the least-change rows
+    /// on, the solve is the projection alone (no search, a handful of traces), meets the
+    /// pairs to the integrator's precision, and is no farther from the start than the
+    /// truth (a met field too) is.
+    #[test]
+    fn a_start_that_nearly_meets_its_pairs_is_projected_without_a_search() {
+        let truth = superior_truth();
+        let mut problem = synthetic(&truth, &[[0.0, 9.0, 2500.0], [0.0, 1.0, 1500.0]]);
+        problem.regularization = REGULARIZATION;
+        let start: Vec<f64> = truth
+            .iter()
+            .zip([1.02, 0.99, 1.01, 1.0, 0.98, 1.01, 1.0, 1.01])
+            .map(|(a, b)| a * b)
+            .collect();
+        let solved = solve(problem.clone(), &start, &SolveOptions::default()).unwrap();
+        let s = &solved.state;
+        assert_eq!(solved.termination, Termination::Converged);
+        assert!(s.max_distance_m() < 1e-8, "{:?}", s.distances_m);
+        assert_eq!(s.starts, 1);
+        assert!(s.evaluations <= 12, "{} evaluations", s.evaluations);
+        assert!(change(&problem, &s.params, &start) <= change(&problem, &truth, &start));
+    }
+
     #[test]
     fn cost_within_stops_at_the_first_pair_that_passes_the_cap() {
         let problem = synthetic(
