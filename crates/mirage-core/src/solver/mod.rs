@@ -402,7 +402,7 @@ mod tests {
 
     /// Pairs that a known parameter vector satisfies exactly: each source is the point of the
     /// true path at the destination's distance.
-    fn synthetic(truth: &[f64], destinations: &[[f64; 3]]) -> Problem {
+    pub(super) fn synthetic(truth: &[f64], destinations: &[[f64; 3]]) -> Problem {
         let camera = Vector3::new(0.0, 2.0, 0.0);
         let mut problem = Problem::new(
             IndexField::new(Model::Logistic),
@@ -421,7 +421,7 @@ mod tests {
         problem
     }
 
-    fn superior_truth() -> Vec<f64> {
+    pub(super) fn superior_truth() -> Vec<f64> {
         vec![1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4]
     }
 

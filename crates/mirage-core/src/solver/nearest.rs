@@ -172,30 +172,12 @@ fn projected(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::field::{IndexField, Model};
-    use crate::pairs::PointPair;
-    use crate::path::TraceSettings;
-    use nalgebra::Vector3;
+    use crate::solver::tests::synthetic;
 
     /// Two pairs met exactly by `truth` (each source on the true path), all eight of the
     /// logistic model's parameters free: a six-dimensional family of fields meets them.
     fn problem(truth: &[f64]) -> Problem {
-        let camera = Vector3::new(0.0, 2.0, 0.0);
-        let mut problem = Problem::new(
-            IndexField::new(Model::Logistic),
-            camera,
-            Vec::new(),
-            TraceSettings::default(),
-        );
-        for d in [[0.0, 7.0, 2500.0], [0.0, 1.0, 1500.0]] {
-            let range = (Vector3::from(d) - camera).xz().norm();
-            let src = crate::suite::path_point_at_range(&problem, truth, d, range).unwrap();
-            problem.pairs.push(PointPair {
-                source: src.into(),
-                destination: d,
-            });
-        }
-        problem
+        synthetic(truth, &[[0.0, 7.0, 2500.0], [0.0, 1.0, 1500.0]])
     }
 
     const TRUTH: [f64; 8] = [1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4];
