@@ -148,3 +148,44 @@ destination = [0.0, 1.0, 1200.0]
     let late = solve_frames(&scene, "looming", 30..=31).unwrap();
     assert_eq!(late[0].params, frames[29].params);
 }
+
+/// A destination that jumps 8 m between two frames: the second frame's field is carried
+/// from the first's through the pairs moved part of the way at a time, so it meets the
+/// second frame's pairs and changes from the first frame's field (in the solver's
+/// variables) no more than a solve of the second frame started from that field does.
+#[test]
+fn a_pair_that_jumps_between_frames_keeps_the_field_on_its_branch() {
+    let scene = parse(&format!(
+        "{SEA}
+[[pairs]]
+name = \"ship\"
+source = [0.0, 6.0, 3000.0]
+destination = [0.0, 6.5, 3000.0]
+[[pairs.keys]]
+frame = 1
+destination = [0.0, 6.5, 3000.0]
+[[pairs.keys]]
+frame = 2
+destination = [0.0, 14.5, 3000.0]
+
+[[pairs]]
+name = \"buoy\"
+source = [0.0, 1.0, 1200.0]
+destination = [0.0, 1.0, 1200.0]
+"
+    ));
+    let frames = solve_frames(&scene, "jump", 1..=2).unwrap();
+    assert!(frames.iter().all(|f| f.report.converged));
+    let mut second = scene.at_frame(2);
+    second.params.clone_from(&frames[0].params);
+    let direct = mirage_core::report::solve_scene(&second, "jump", &scene.solver).unwrap();
+    assert!(direct.report.converged);
+    let problem = second.problem_for(&scene.solver);
+    let change = |p: &[f64]| mirage_core::solver::change(&problem, p, &frames[0].params);
+    assert!(
+        change(&frames[1].params) <= change(&direct.params) * (1.0 + 1e-9),
+        "carried {:.3e}, solved {:.3e}",
+        change(&frames[1].params),
+        change(&direct.params)
+    );
+}
