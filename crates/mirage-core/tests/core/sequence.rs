@@ -82,12 +82,10 @@ destination = [0.0, 6.0, 3000.0]
     assert_eq!(scene.keyed_frames(), Some((10, 40)));
 }
 
-/// "Over 48 frames the ship rises into a looming image": the destination climbs 8 m above
-/// the ship while a buoy stays anchored. Every frame is met, and the field moves without a
-/// jump (steps of the parameters, each scaled by its bound range, as a norm over all).
-#[test]
-fn a_rising_looming_sequence_is_met_every_frame_and_moves_smoothly() {
-    let scene = parse(&format!(
+/// The ship's destination keyed from 0.5 m above it at frame 1 to 8.5 m at frame `last`,
+/// a buoy anchored nearer the camera.
+fn rising(last: i64) -> Scene {
+    parse(&format!(
         "{SEA}
 [[pairs]]
 name = \"ship\"
@@ -97,7 +95,7 @@ destination = [0.0, 6.5, 3000.0]
 frame = 1
 destination = [0.0, 6.5, 3000.0]
 [[pairs.keys]]
-frame = 48
+frame = {last}
 destination = [0.0, 14.5, 3000.0]
 
 [[pairs]]
@@ -105,7 +103,15 @@ name = \"buoy\"
 source = [0.0, 1.0, 1200.0]
 destination = [0.0, 1.0, 1200.0]
 "
-    ));
+    ))
+}
+
+/// "Over 48 frames the ship rises into a looming image": the destination climbs 8 m above
+/// the ship while a buoy stays anchored. Every frame is met, and the field moves without a
+/// jump (steps of the parameters, each scaled by its bound range, as a norm over all).
+#[test]
+fn a_rising_looming_sequence_is_met_every_frame_and_moves_smoothly() {
+    let scene = rising(48);
     let frames = solve_frames(&scene, "looming", 1..=48).unwrap();
     assert_eq!(frames.len(), 48);
     for f in &frames {
@@ -155,25 +161,7 @@ destination = [0.0, 1.0, 1200.0]
 /// variables) no more than a solve of the second frame started from that field does.
 #[test]
 fn a_pair_that_jumps_between_frames_keeps_the_field_on_its_branch() {
-    let scene = parse(&format!(
-        "{SEA}
-[[pairs]]
-name = \"ship\"
-source = [0.0, 6.0, 3000.0]
-destination = [0.0, 6.5, 3000.0]
-[[pairs.keys]]
-frame = 1
-destination = [0.0, 6.5, 3000.0]
-[[pairs.keys]]
-frame = 2
-destination = [0.0, 14.5, 3000.0]
-
-[[pairs]]
-name = \"buoy\"
-source = [0.0, 1.0, 1200.0]
-destination = [0.0, 1.0, 1200.0]
-"
-    ));
+    let scene = rising(2);
     let frames = solve_frames(&scene, "jump", 1..=2).unwrap();
     assert!(frames.iter().all(|f| f.report.converged));
     let mut second = scene.at_frame(2);
