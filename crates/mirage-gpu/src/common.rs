@@ -36,6 +36,25 @@ pub fn buffer_with(
     })
 }
 
+/// A 2D texture a compute pass writes and a later pass samples or the host reads back.
+pub fn storage_texture(
+    device: &wgpu::Device,
+    label: &'static str,
+    w: u32,
+    h: u32,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    device.create_texture(&texture_descriptor(
+        label,
+        w,
+        h,
+        format,
+        wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+    ))
+}
+
 /// A 2D texture of one mip level.
 pub fn texture_descriptor(
     label: &'static str,

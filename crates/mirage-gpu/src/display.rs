@@ -3,7 +3,7 @@
 //! for the editor's viewport, which shows the picture while `render --gpu` reads the
 //! radiance itself.
 
-use crate::common::{RADIANCE, Slot, buffer_with, compute_pipelines, texture_descriptor};
+use crate::common::{RADIANCE, Slot, buffer_with, compute_pipelines, storage_texture};
 use crate::wgsl::ViewCode;
 use mirage_render::view::ViewTransform;
 
@@ -36,15 +36,7 @@ impl Display {
 
     /// An 8-bit picture the pass can write and egui can show.
     pub fn picture(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
-        device.create_texture(&texture_descriptor(
-            "picture",
-            w,
-            h,
-            PICTURE,
-            wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-        ))
+        storage_texture(device, "picture", w, h, PICTURE)
     }
 
     /// `radiance` (of [`RADIANCE`] format) through `view` into `picture` (of its size).

@@ -19,7 +19,7 @@
 
 use crate::blocks::{CameraBlock, FieldBlock, MarchView};
 use crate::common::{
-    RADIANCE, Slot, buffer_with, compute_pipelines, frame_corners, texture_descriptor,
+    RADIANCE, Slot, buffer_with, compute_pipelines, frame_corners, storage_texture,
 };
 use crate::straight::StraightView;
 use crate::wgsl::{ModelCode, SEGMENT, STEP_FRACTION, STEP_MAX_M, STEP_MIN_M, TILE};
@@ -309,15 +309,7 @@ impl March {
     /// A texture the pass can write: exposed scene-linear colour in half floats, which
     /// [`crate::display::Display`] turns into a picture.
     pub fn output(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
-        device.create_texture(&texture_descriptor(
-            "march output",
-            w,
-            h,
-            RADIANCE,
-            wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-        ))
+        storage_texture(device, "march output", w, h, RADIANCE)
     }
 
     /// After a [run](March::run) with `write_aov`: per pixel (row-major) the camera-space depth
