@@ -16,7 +16,7 @@ use glam::Vec3A;
 use nalgebra::Vector3;
 use obvhs::BvhBuildParams;
 use obvhs::cwbvh::{CwBvh, builder::build_cwbvh_from_tris};
-use obvhs::ray::{Ray, RayHit};
+use obvhs::ray::{Ray, RayHit, safe_inverse};
 use obvhs::triangle::Triangle;
 use std::time::Duration;
 
@@ -137,7 +137,10 @@ impl Backdrop {
 /// Geometry, ground and sky.
 pub struct World {
     pub mesh: Mesh,
-    tris: Vec<Triangle>,
+    /// The mesh's triangles in the BVH's leaf order, so that a traversal reads them in
+    /// sequence; `slot[t]` is where the mesh's triangle `t` lies.
+    ordered: Vec<Triangle>,
+    slot: Vec<u32>,
     bvh: Option<CwBvh>,
     pub ground: Option<Ground>,
     pub sky: Sky,
@@ -230,6 +233,12 @@ impl World {
                 &mut Duration::default(),
             )
         });
+        let order: &[u32] = bvh.as_ref().map_or(&[], |b| &b.primitive_indices);
+        let ordered: Vec<Triangle> = order.iter().map(|&t| tris[t as usize]).collect();
+        let mut slot = vec![0; tris.len()];
+        for (k, &t) in order.iter().enumerate() {
+            slot[t as usize] = k as u32;
+        }
         let light = sky.daylight();
         let is_environment = environment.is_some();
         let (background, sh, sun_mean) = match environment {
@@ -253,7 +262,8 @@ impl World {
         };
         let mut world = World {
             mesh,
-            tris,
+            ordered,
+            slot,
             bvh,
             ground,
             background,
@@ -373,13 +383,11 @@ impl World {
         length_m: f64,
     ) -> bool {
         let start = from + n * SHADOW_BIAS_M;
-        let Some((bvh, ray)) = self.segment_ray(&start, &(start + dir * length_m)) else {
+        let Some((bvh, ray)) = self.clipped_ray(&start, dir, length_m) else {
             return false;
         };
         // Any triangle will do: the traversal stops at the first.
-        !bvh.ray_traverse_miss(ray, |ray, id| {
-            self.tris[bvh.primitive_indices[id] as usize].intersect(ray)
-        })
+        !bvh.ray_traverse_miss(ray, |ray, id| self.ordered[id].intersect(ray))
     }
 
     /// Whether there are triangles to cast shadows.
@@ -408,45 +416,49 @@ impl World {
         })
     }
 
-    /// The BVH and the ray along `a`→`b` over the part of the segment inside the triangles'
-    /// box, if there are triangles and the segment meets their box.
-    fn segment_ray(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<(&CwBvh, Ray)> {
+    /// The BVH and the ray from `a` along the unit `dir` for `len` metres, over the part
+    /// inside the triangles' box, if there are triangles and the ray meets their box.
+    fn clipped_ray(&self, a: &Vector3<f64>, dir: &Vector3<f64>, len: f64) -> Option<(&CwBvh, Ray)> {
         let bvh = self.bvh.as_ref()?;
+        let (origin, direction) = (v3a(a), v3a(dir));
+        let inv = Vec3A::new(
+            safe_inverse(direction.x),
+            safe_inverse(direction.y),
+            safe_inverse(direction.z),
+        );
+        // Only the part inside the triangles' box is traversed (a shadow ray toward a high
+        // sun leaves it within metres of the tallest pole).
+        let pad = Vec3A::splat(1e-3);
+        let ta = (bvh.total_aabb.min - pad - origin) * inv;
+        let tb = (bvh.total_aabb.max + pad - origin) * inv;
+        let t0 = ta.min(tb).max_element().max(0.0);
+        let t1 = ta.max(tb).min_element().min(len as f32);
+        if !(t0 <= t1) {
+            return None;
+        }
+        // A hair past the end, so that a triangle exactly at a joint between two segments is
+        // found by one of them.
+        let ray = Ray {
+            origin,
+            direction,
+            inv_direction: inv,
+            tmin: t0 * (1.0 - 1e-6),
+            tmax: t1 * (1.0 + 1e-6) + 1e-4,
+        };
+        Some((bvh, ray))
+    }
+
+    /// The first triangle on the segment `a → b` (both ends included).
+    pub fn intersect_segment(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Hit> {
         let d = b - a;
         let len = d.norm();
         if len == 0.0 {
             return None;
         }
         let dir = d / len;
-        // Only the part of the segment inside the triangles' box is traversed (a shadow ray
-        // toward a high sun leaves it within metres of the tallest pole).
-        let (t0, t1) = segment_meets_box(
-            a,
-            &dir,
-            len,
-            &bvh.total_aabb.min.into(),
-            &bvh.total_aabb.max.into(),
-        )?;
-        // A hair past the end, so that a triangle exactly at a joint between two segments is
-        // found by one of them.
-        let end = (t1 * (1.0 + 1e-6) + 1e-4).min(len * (1.0 + 1e-6) + 1e-4);
-        let ray = Ray::new(
-            v3a(a),
-            v3a(&dir),
-            (t0 * (1.0 - 1e-6)).max(0.0) as f32,
-            end as f32,
-        );
-        Some((bvh, ray))
-    }
-
-    /// The first triangle on the segment `a → b` (both ends included).
-    pub fn intersect_segment(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Hit> {
-        let (bvh, ray) = self.segment_ray(a, b)?;
-        let dir = (b - a).normalize();
+        let (bvh, ray) = self.clipped_ray(a, &dir, len)?;
         let mut hit = RayHit::none();
-        if bvh.ray_traverse(ray, &mut hit, |ray, id| {
-            self.tris[bvh.primitive_indices[id] as usize].intersect(ray)
-        }) {
+        if bvh.ray_traverse(ray, &mut hit, |ray, id| self.ordered[id].intersect(ray)) {
             let triangle = bvh.primitive_indices[hit.primitive_id as usize] as usize;
             let t = hit.t as f64;
             Some(Hit {
@@ -481,7 +493,7 @@ impl World {
 
     /// The geometric normal of a triangle, facing against `incoming`.
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
-        let n = self.tris[triangle].compute_normal();
+        let n = self.ordered[self.slot[triangle] as usize].compute_normal();
         let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);
         if n.dot(incoming) > 0.0 { -n } else { n }
     }
@@ -546,7 +558,7 @@ impl World {
         let (Some(map), Some(uv)) = (&material.normal_map, self.mesh.uvs[triangle]) else {
             return n;
         };
-        let t = &self.tris[triangle];
+        let t = &self.ordered[self.slot[triangle] as usize];
         let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
         let (e1, e2) = (p(t.v1 - t.v0), p(t.v2 - t.v0));
         let (du1, dv1) = ((uv[1][0] - uv[0][0]) as f64, (uv[1][1] - uv[0][1]) as f64);
@@ -578,7 +590,7 @@ impl World {
         let (Some(texture), Some(uv)) = (&material.texture, self.mesh.uvs[triangle]) else {
             return material.base_color;
         };
-        let t = &self.tris[triangle];
+        let t = &self.ordered[self.slot[triangle] as usize];
         let bary = barycentric(t, &v3a(point));
         let st = [0, 1].map(|k| uv[0][k] * bary[0] + uv[1][k] * bary[1] + uv[2][k] * bary[2]);
         let tex = texture.sample(st);
@@ -666,35 +678,4 @@ fn barycentric(t: &Triangle, p: &Vec3A) -> [f32; 3] {
     let v = (d11 * d20 - d01 * d21) / den;
     let w = (d00 * d21 - d01 * d20) / den;
     [1.0 - v - w, v, w]
-}
-
-/// Slab test of the segment `a + dir·[0, len]` against a box (widened by a millimetre): the
-/// part of `[0, len]` inside it, if any.
-fn segment_meets_box(
-    a: &Vector3<f64>,
-    dir: &Vector3<f64>,
-    len: f64,
-    min: &[f32; 3],
-    max: &[f32; 3],
-) -> Option<(f64, f64)> {
-    let (mut t0, mut t1) = (0.0f64, len);
-    for i in 0..3 {
-        let (lo, hi) = (min[i] as f64 - 1e-3, max[i] as f64 + 1e-3);
-        if dir[i].abs() < 1e-300 {
-            if a[i] < lo || a[i] > hi {
-                return None;
-            }
-            continue;
-        }
-        let (mut ta, mut tb) = ((lo - a[i]) / dir[i], (hi - a[i]) / dir[i]);
-        if ta > tb {
-            std::mem::swap(&mut ta, &mut tb);
-        }
-        t0 = t0.max(ta);
-        t1 = t1.min(tb);
-        if t0 > t1 {
-            return None;
-        }
-    }
-    Some((t0, t1))
 }
