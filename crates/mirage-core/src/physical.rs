@@ -19,6 +19,8 @@
 use crate::field::{IndexField, Model};
 use crate::real::Real;
 use serde::Serialize;
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// The air a field without temperatures is read against (`[atmosphere] reference_t_k`,
 /// `reference_p_pa`): its temperature and pressure at the ground.
@@ -110,22 +112,48 @@ const FIRST_M: f64 = 1e-3;
 /// model's jump.
 const GRADIENT_SPAN: usize = 3;
 
-/// The grid from the ground to `top_m`.
-fn grid(top_m: f64) -> Vec<f64> {
-    let top = top_m.max(10.0 * FIRST_M);
-    let ratio = (top / FIRST_M).powf(1.0 / (GRID - 2) as f64);
-    std::iter::once(0.0)
-        .chain((0..GRID - 1).map(|k| FIRST_M * ratio.powi(k as i32)))
-        .collect()
+/// The reading grid from the ground to `top_m`, with reference air's `n − 1` at each height.
+struct Grid {
+    heights: Vec<f64>,
+    reference: Vec<f64>,
 }
 
-/// `T(h)` over the grid, and whether the field's `n − 1` somewhere falls below zero against
-/// reference air (no temperature makes it).
+impl Grid {
+    fn new(air: &ReferenceAir, top_m: f64) -> Grid {
+        let top = top_m.max(10.0 * FIRST_M);
+        let ratio = (top / FIRST_M).powf(1.0 / (GRID - 2) as f64);
+        let heights: Vec<f64> = std::iter::once(0.0)
+            .chain((0..GRID - 1).map(|k| FIRST_M * ratio.powi(k as i32)))
+            .collect();
+        let reference = air.refractivity(&heights);
+        Grid { heights, reference }
+    }
+
+    /// The grid for `air` and `top_m`, made once per thread for the last pair of them (a
+    /// solve reads every field it tries on one grid).
+    fn of(air: &ReferenceAir, top_m: f64) -> Rc<Grid> {
+        type Last = Option<([u64; 3], Rc<Grid>)>;
+        thread_local!(static LAST: RefCell<Last> = const { RefCell::new(None) });
+        let key = [top_m.to_bits(), air.t_k.to_bits(), air.p_pa.to_bits()];
+        LAST.with_borrow_mut(|last| match last {
+            Some((k, grid)) if *k == key => grid.clone(),
+            _ => {
+                let grid = Rc::new(Grid::new(air, top_m));
+                *last = Some((key, grid.clone()));
+                grid
+            }
+        })
+    }
+}
+
+/// `T(h)` at the grid's heights `at`, and whether the field's `n − 1` there falls below zero
+/// against reference air (no temperature makes it).
 fn temperatures<T: Real>(
     field: &IndexField,
     p: &[T],
     air: &ReferenceAir,
-    heights: &[f64],
+    grid: &Grid,
+    at: &[usize],
 ) -> (Vec<T>, bool) {
     let own = |h: f64| -> Option<T> {
         match &field.model {
@@ -135,19 +163,23 @@ fn temperatures<T: Real>(
             _ => None,
         }
     };
-    if let Some(t) = heights.iter().map(|&h| own(h)).collect::<Option<Vec<T>>>() {
+    if let Some(t) = at
+        .iter()
+        .map(|&k| own(grid.heights[k]))
+        .collect::<Option<Vec<T>>>()
+    {
         return (t, false);
     }
     let prepared = field.prepare(p);
-    let reference = air.refractivity(heights);
-    let (top, n_r_top) = (heights[heights.len() - 1], reference[reference.len() - 1]);
+    let last = grid.heights.len() - 1;
+    let (top, n_r_top) = (grid.heights[last], grid.reference[last]);
     let n_top = prepared.altitude_index(T::cst(top)).0;
     let floor = 0.1 * n_r_top;
     let mut beyond = false;
-    let t = heights
+    let t = at
         .iter()
-        .zip(&reference)
-        .map(|(&h, &n_r)| {
+        .map(|&k| {
+            let (h, n_r) = (grid.heights[k], grid.reference[k]);
             let d = prepared.altitude_index(T::cst(h)).0 - n_top + n_r_top;
             beyond |= d.val() <= 0.0;
             // Below a tenth of air's refractivity the reading is beyond any real air; it
@@ -176,6 +208,9 @@ struct Quantities<T> {
     beyond_air: bool,
 }
 
+/// The quantities of the field `p`. Which heights give each one (the steepest gradient's,
+/// the inversion's ends) is found on the values; the solver's scalar (with the parameters'
+/// derivatives) is then evaluated at those heights alone.
 fn quantities<T: Real>(
     field: &IndexField,
     p: &[T],
@@ -183,59 +218,86 @@ fn quantities<T: Real>(
     top_m: f64,
     limits: &Limits,
 ) -> Quantities<T> {
-    let h = grid(top_m);
-    let (t, beyond_air) = temperatures(field, p, air, &h);
+    let grid = Grid::of(air, top_m);
+    let h = &grid.heights;
     let last = h.len() - 1;
-    let gradient = |k: usize| {
-        let (lo, hi) = (
+    let values: Vec<f64> = p.iter().map(|x| x.val()).collect();
+    let all: Vec<usize> = (0..=last).collect();
+    let (t, beyond_air) = temperatures(field, &values, air, &grid, &all);
+    let span_of = |k: usize| {
+        (
             k.saturating_sub(GRADIENT_SPAN),
             (k + GRADIENT_SPAN).min(last),
-        );
+        )
+    };
+    let gradient = |k: usize| {
+        let (lo, hi) = span_of(k);
         (t[hi] - t[lo]) / (h[hi] - h[lo])
     };
-    let mut max_gradient = (T::zero(), 0.0);
-    let mut band_gradients = [T::zero(); 4];
+    let mut max_gradient: Option<usize> = None;
+    let mut band_gradients: [Option<usize>; 4] = [None; 4];
+    let magnitude = |k: Option<usize>| k.map_or(0.0, |k| gradient(k).abs());
     for (k, &height) in h.iter().enumerate() {
-        let g = gradient(k);
-        if g.val().abs() > max_gradient.0.val().abs() {
-            max_gradient = (g, height);
+        let g = gradient(k).abs();
+        if g > magnitude(max_gradient) {
+            max_gradient = Some(k);
         }
         let band = limits
             .gradient_k_per_m
             .iter()
             .rposition(|(bottom, _)| height >= *bottom)
             .unwrap_or(0);
-        if g.val().abs() > band_gradients[band].val() {
-            band_gradients[band] = g.abs();
+        if g > magnitude(band_gradients[band]) {
+            band_gradients[band] = Some(k);
         }
     }
     // The largest rise of T over any interval, from the running minimum below each height.
-    let (mut low, mut inversion, mut span) = (0, T::zero(), (0, 0));
+    let (mut low, mut inversion, mut span) = (0, 0.0, None);
     for j in 0..=last {
-        if t[j].val() < t[low].val() {
+        if t[j] < t[low] {
             low = j;
         }
-        if t[j].val() - t[low].val() > inversion.val() {
+        if t[j] - t[low] > inversion {
             inversion = t[j] - t[low];
-            span = (low, j);
+            span = Some((low, j));
         }
     }
     // Thickness: where the rise passes 10 % and 90 % of itself.
-    let rise = |f: f64| {
-        (span.0..=span.1)
-            .find(|&k| t[k].val() - t[span.0].val() >= f * inversion.val())
-            .map_or(0.0, |k| h[k])
-    };
-    let inversion_thickness_m = if inversion.val() > 0.0 {
+    let inversion_thickness_m = span.map_or(0.0, |(a, b)| {
+        let rise = |f: f64| {
+            (a..=b)
+                .find(|&k| t[k] - t[a] >= f * inversion)
+                .map_or(0.0, |k| h[k])
+        };
         rise(0.9) - rise(0.1)
-    } else {
-        0.0
+    });
+    // The heights the quantities come from, in the solver's scalar.
+    let mut picked: Vec<usize> = [0, last]
+        .into_iter()
+        .chain(span.into_iter().flat_map(|(a, b)| [a, b]))
+        .chain(
+            max_gradient
+                .into_iter()
+                .chain(band_gradients.into_iter().flatten())
+                .flat_map(|k| {
+                    let (lo, hi) = span_of(k);
+                    [lo, hi]
+                }),
+        )
+        .collect();
+    picked.sort_unstable();
+    picked.dedup();
+    let (tp, _) = temperatures(field, p, air, &grid, &picked);
+    let at = |k: usize| tp[picked.binary_search(&k).expect("a picked height")];
+    let gradient_t = |k: usize| {
+        let (lo, hi) = span_of(k);
+        (at(hi) - at(lo)) / (h[hi] - h[lo])
     };
     Quantities {
-        surface_excess: t[0] - t[last],
-        max_gradient,
-        band_gradients,
-        inversion,
+        surface_excess: at(0) - at(last),
+        max_gradient: max_gradient.map_or((T::zero(), 0.0), |k| (gradient_t(k), h[k])),
+        band_gradients: band_gradients.map(|k| k.map_or(T::zero(), |k| gradient_t(k).abs())),
+        inversion: span.map_or(T::zero(), |(a, b)| at(b) - at(a)),
         inversion_thickness_m,
         beyond_air,
     }
