@@ -224,17 +224,19 @@ impl Problem {
     /// trial step or a screened start that is already worse than what it competes with
     /// need not be traced to the end.
     pub fn cost_within(&self, p: &[f64], cap: f64) -> Result<f64, SolveError> {
-        let mut sum = self.extra_cost(p);
+        let mut sum = 0.0;
         for i in 0..self.pairs.len() {
             let d = self
                 .closest_point_of(p, i)?
                 .distance(&self.pairs[i].source());
             sum += d * d;
             if sum > cap {
-                break;
+                return Ok(sum);
             }
         }
-        Ok(sum)
+        // The rows after the pairs' last: reading the field's air is not needed where the
+        // pairs alone are over the cap.
+        Ok(sum + self.extra_cost(p))
     }
 
     /// Residual vectors (closest point minus source, 3 per pair) and the rows after them,
