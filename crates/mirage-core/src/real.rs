@@ -83,10 +83,19 @@ pub fn with_height_slope<T: Real, const N: usize>(
     (y.re, y.eps)
 }
 
+/// Where [`sigmoid`] is taken as saturated.
+const SATURATED: f64 = 40.0;
+
 /// `1 / (1 + e^(-z))`, without overflow for large `|z|` in either the value or its derivatives.
 #[inline]
 pub fn sigmoid<T: Real>(z: T) -> T {
-    if z.val() >= 0.0 {
+    // Past ±40 the logistic is 1 or 0 to within 4·10⁻¹⁸, its slope too: the exponential
+    // (and the derivatives' arithmetic) is skipped.
+    if z.val() > SATURATED {
+        T::one()
+    } else if z.val() < -SATURATED {
+        T::zero()
+    } else if z.val() >= 0.0 {
         (T::one() + (-z).exp()).recip()
     } else {
         let e = z.exp();
