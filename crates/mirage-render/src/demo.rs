@@ -60,29 +60,6 @@ pub fn plate_scene(dir: &std::path::Path) -> Result<Scene, crate::output::FileEr
     Ok(Scene::parse(text, file, dir).expect("the plate example is valid"))
 }
 
-/// A mound: a cone of `radius` and `height`, 96 facets around (fine enough that they do not
-/// read as stripes of light and shade) in 6 rings up its side (so no triangle is a sliver
-/// kilometres long, whose box would hold the whole plain in the BVH).
-fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
-    let mut m = coloured(rgb);
-    let (sides, rings) = (96, 6);
-    let at = |k: usize, ring: usize| {
-        let t = k as f32 / sides as f32 * std::f32::consts::TAU;
-        let f = ring as f32 / rings as f32;
-        let r = radius * (1.0 - f);
-        [center[0] + r * t.cos(), height * f, center[1] + r * t.sin()]
-    };
-    for ring in 0..rings {
-        for k in 0..sides {
-            m.push([at(k, ring), at(k + 1, ring), at(k + 1, ring + 1)], 0);
-            if ring + 1 < rings {
-                m.push([at(k, ring), at(k + 1, ring + 1), at(k, ring + 1)], 0);
-            }
-        }
-    }
-    m
-}
-
 /// One colour's mesh.
 fn coloured(rgb: [f32; 3]) -> Mesh {
     Mesh {
@@ -563,9 +540,19 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                 let z = 30.0 + 1400.0 * h(2);
                 m.append(bush(x, z, 0.4 + 0.8 * h(3), k, [0.22, 0.27, 0.12]));
             }
-            m.append(mound([-900.0, 4500.0], 900.0, 70.0, [0.45, 0.3, 0.18]));
-            m.append(mound([700.0, 5200.0], 1100.0, 110.0, [0.5, 0.34, 0.2]));
-            m.append(mound([0.0, 7000.0], 1500.0, 160.0, [0.42, 0.3, 0.2]));
+            m.append(Mesh::mound(
+                [-900.0, 4500.0],
+                900.0,
+                70.0,
+                [0.45, 0.3, 0.18],
+            ));
+            m.append(Mesh::mound(
+                [700.0, 5200.0],
+                1100.0,
+                110.0,
+                [0.5, 0.34, 0.2],
+            ));
+            m.append(Mesh::mound([0.0, 7000.0], 1500.0, 160.0, [0.42, 0.3, 0.2]));
             Some((m, Some(Ground::Road), Sky::new(50.0, 120.0, 3.0)))
         }
         "sea" => {
@@ -581,7 +568,12 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                 [-59.5, 1.2, 1501.0],
                 [0.8, 0.6, 0.05],
             ));
-            m.append(mound([700.0, 9000.0], 1400.0, 90.0, [0.2, 0.28, 0.16]));
+            m.append(Mesh::mound(
+                [700.0, 9000.0],
+                1400.0,
+                90.0,
+                [0.2, 0.28, 0.16],
+            ));
             Some((m, Some(Ground::Water), Sky::new(35.0, 160.0, 1.8)))
         }
         "hull-down" => {

@@ -4,6 +4,8 @@
 //! - [`mesh`]: [`mesh::Mesh`] — triangles, base colours and textures from glTF 2.0 (`gltf`)
 //!   and OBJ (`tobj`), or boxes and cones generated in code.
 //! - [`world`]: [`world::World`] — the triangles in a BVH (`obvhs`), the ground plane, the sky.
+//! - [`occluders`]: the triangles in their BVH, and the mesh's convex parts, which shadow
+//!   and occlusion rays leaving them skip.
 //! - [`spectrum`]: the bands light is computed in, the sun's spectrum, the CIE colour
 //!   matching, and the renderer's units (linear Rec.709, nits).
 //! - [`atmosphere`]: [`atmosphere::Atmosphere`] — Rayleigh, Mie and ozone over the round
@@ -49,6 +51,7 @@ pub mod export;
 pub mod image_io;
 pub mod materials;
 pub mod mesh;
+pub mod occluders;
 pub mod ocean;
 pub mod output;
 pub mod overlay;

@@ -185,6 +185,33 @@ impl Mesh {
         m
     }
 
+    /// A mound of one colour on the ground (a distant hill; open below): a cone of `radius`
+    /// around `center` (x, z) and `height`, 96 facets around (fine enough that they do not
+    /// read as stripes of light and shade) in 6 rings up its side (so no triangle is a sliver
+    /// kilometres long, whose box would hold the whole plain in the BVH).
+    pub fn mound(center: [f32; 2], radius: f32, height: f32, rgb: [f32; 3]) -> Mesh {
+        let mut m = Mesh {
+            materials: vec![Material::color(rgb)],
+            ..Mesh::default()
+        };
+        let (sides, rings) = (96, 6);
+        let at = |k: usize, ring: usize| {
+            let t = k as f32 / sides as f32 * std::f32::consts::TAU;
+            let f = ring as f32 / rings as f32;
+            let r = radius * (1.0 - f);
+            [center[0] + r * t.cos(), height * f, center[1] + r * t.sin()]
+        };
+        for ring in 0..rings {
+            for k in 0..sides {
+                m.push([at(k, ring), at(k + 1, ring), at(k + 1, ring + 1)], 0);
+                if ring + 1 < rings {
+                    m.push([at(k, ring), at(k + 1, ring + 1), at(k, ring + 1)], 0);
+                }
+            }
+        }
+        m
+    }
+
     /// A triangle with material `material`, no texture coordinates.
     pub fn push(&mut self, tri: [[f32; 3]; 3], material: u32) {
         self.triangles.push(tri);

@@ -9,16 +9,13 @@ use crate::ocean::{self, Ocean};
 /// The wind over the water where the scene sets none, m/s.
 pub const DEFAULT_WIND_M_S: f64 = 5.0;
 use crate::mesh::Mesh;
+use crate::occluders::{ConvexParts, Triangles};
 use crate::sky::{Daylight, Sky, sun_solid_angle};
 use crate::spectrum::luminance;
 use crate::view::{ViewTransform, ev100_of_luminance, exposure_scale, log_average};
 use glam::Vec3A;
 use nalgebra::Vector3;
-use obvhs::BvhBuildParams;
-use obvhs::cwbvh::{CwBvh, builder::build_cwbvh_from_tris};
-use obvhs::ray::{Ray, RayHit, safe_inverse};
 use obvhs::triangle::Triangle;
-use std::time::Duration;
 
 /// How the ground plane looks.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,11 +134,10 @@ impl Backdrop {
 /// Geometry, ground and sky.
 pub struct World {
     pub mesh: Mesh,
-    /// The mesh's triangles in the BVH's leaf order, so that a traversal reads them in
-    /// sequence; `slot[t]` is where the mesh's triangle `t` lies.
-    ordered: Vec<Triangle>,
-    slot: Vec<u32>,
-    bvh: Option<CwBvh>,
+    /// The mesh's triangles in their BVH.
+    triangles: Option<Triangles>,
+    /// Its convex parts, which rays leaving them need not be traced through.
+    parts: ConvexParts,
     pub ground: Option<Ground>,
     pub sky: Sky,
     /// The light of [`World::sky`]: the sun's disk and irradiance, the haze.
@@ -226,19 +222,17 @@ impl World {
                 v2: t[2].into(),
             })
             .collect();
-        let bvh = (!tris.is_empty()).then(|| {
-            build_cwbvh_from_tris(
+        let triangles = Triangles::new(&tris);
+        let parts = triangles.as_ref().map_or_else(ConvexParts::default, |t| {
+            let b = &t.bvh.total_aabb;
+            ConvexParts::new(
                 &tris,
-                BvhBuildParams::medium_build(),
-                &mut Duration::default(),
+                (b.min, b.max),
+                &sky.light,
+                crate::sky::SUN_RADIUS_DEG.to_radians(),
+                crate::render::OCCLUSION_REACH_M,
             )
         });
-        let order: &[u32] = bvh.as_ref().map_or(&[], |b| &b.primitive_indices);
-        let ordered: Vec<Triangle> = order.iter().map(|&t| tris[t as usize]).collect();
-        let mut slot = vec![0; tris.len()];
-        for (k, &t) in order.iter().enumerate() {
-            slot[t as usize] = k as u32;
-        }
         let light = sky.daylight();
         let is_environment = environment.is_some();
         let (background, sh, sun_mean) = match environment {
@@ -262,9 +256,8 @@ impl World {
         };
         let mut world = World {
             mesh,
-            ordered,
-            slot,
-            bvh,
+            triangles,
+            parts,
             ground,
             background,
             environment: is_environment,
@@ -374,33 +367,50 @@ impl World {
     }
 
     /// Whether a triangle lies on the `length_m` from `from` along the unit `dir`, the
-    /// start lifted off the surface it lies on (normal `n`) by [`SHADOW_BIAS_M`].
+    /// start lifted off the surface it lies on (normal `n`; the mesh's triangle `source`, if
+    /// one) by [`SHADOW_BIAS_M`].
     pub fn occluded(
         &self,
         from: &Vector3<f64>,
         n: &Vector3<f64>,
+        source: Option<usize>,
         dir: &Vector3<f64>,
         length_m: f64,
     ) -> bool {
         let start = from + n * SHADOW_BIAS_M;
-        let Some((bvh, ray)) = self.clipped_ray(&start, dir, length_m) else {
+        let Some(all) = &self.triangles else {
             return false;
         };
-        // Any triangle will do: the traversal stops at the first.
-        !bvh.ray_traverse_miss(ray, |ray, id| self.ordered[id].intersect(ray))
+        let Some(ray) = all.clipped_ray(&start, dir, length_m) else {
+            return false;
+        };
+        // A ray leaving a convex part outward meets only the part's neighbours.
+        let end = |t: f32| start + dir * t as f64;
+        let leaving = source.and_then(|t| {
+            let normal = all.ordered[all.slot[t] as usize].compute_normal();
+            self.parts
+                .leaving(t, dir, &end(ray.tmin), &end(ray.tmax), normal)
+        });
+        match leaving {
+            Some(None) => false,
+            Some(Some(near)) => near
+                .clipped_ray(&start, dir, length_m)
+                .is_some_and(|ray| near.any_hit(ray)),
+            None => all.any_hit(ray),
+        }
     }
 
     /// Whether there are triangles to cast shadows.
     pub fn casts_shadows(&self) -> bool {
-        self.bvh.is_some()
+        self.triangles.is_some()
     }
 
     /// The bounding box of the triangles and the backdrop.
     pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
-        let tris = self
-            .bvh
-            .as_ref()
-            .map(|b| (b.total_aabb.min.into(), b.total_aabb.max.into()));
+        let tris = self.triangles.as_ref().map(|t| {
+            let b = &t.bvh.total_aabb;
+            (b.min.into(), b.max.into())
+        });
         let Some(b) = self.backdrop else { return tris };
         let r = b.radius_m;
         let (lo, hi) = (
@@ -416,38 +426,6 @@ impl World {
         })
     }
 
-    /// The BVH and the ray from `a` along the unit `dir` for `len` metres, over the part
-    /// inside the triangles' box, if there are triangles and the ray meets their box.
-    fn clipped_ray(&self, a: &Vector3<f64>, dir: &Vector3<f64>, len: f64) -> Option<(&CwBvh, Ray)> {
-        let bvh = self.bvh.as_ref()?;
-        let (origin, direction) = (v3a(a), v3a(dir));
-        let inv = Vec3A::new(
-            safe_inverse(direction.x),
-            safe_inverse(direction.y),
-            safe_inverse(direction.z),
-        );
-        // Only the part inside the triangles' box is traversed (a shadow ray toward a high
-        // sun leaves it within metres of the tallest pole).
-        let pad = Vec3A::splat(1e-3);
-        let ta = (bvh.total_aabb.min - pad - origin) * inv;
-        let tb = (bvh.total_aabb.max + pad - origin) * inv;
-        let t0 = ta.min(tb).max_element().max(0.0);
-        let t1 = ta.max(tb).min_element().min(len as f32);
-        if !(t0 <= t1) {
-            return None;
-        }
-        // A hair past the end, so that a triangle exactly at a joint between two segments is
-        // found by one of them.
-        let ray = Ray {
-            origin,
-            direction,
-            inv_direction: inv,
-            tmin: t0 * (1.0 - 1e-6),
-            tmax: t1 * (1.0 + 1e-6) + 1e-4,
-        };
-        Some((bvh, ray))
-    }
-
     /// The first triangle on the segment `a → b` (both ends included).
     pub fn intersect_segment(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<Hit> {
         let d = b - a;
@@ -456,19 +434,13 @@ impl World {
             return None;
         }
         let dir = d / len;
-        let (bvh, ray) = self.clipped_ray(a, &dir, len)?;
-        let mut hit = RayHit::none();
-        if bvh.ray_traverse(ray, &mut hit, |ray, id| self.ordered[id].intersect(ray)) {
-            let triangle = bvh.primitive_indices[hit.primitive_id as usize] as usize;
-            let t = hit.t as f64;
-            Some(Hit {
-                t,
-                point: a + dir * t,
-                triangle,
-            })
-        } else {
-            None
-        }
+        let all = self.triangles.as_ref()?;
+        let (triangle, t) = all.first_hit(all.clipped_ray(a, &dir, len)?)?;
+        Some(Hit {
+            t,
+            point: a + dir * t,
+            triangle,
+        })
     }
 
     /// The radiance toward the unit `dir` from infinity: the sun's or the moon's disk, else
@@ -491,9 +463,15 @@ impl World {
             .unwrap_or_else(|| self.background.radiance(dir))
     }
 
+    /// The mesh's triangle `t` (there are triangles wherever one is named).
+    fn triangle(&self, t: usize) -> &Triangle {
+        let all = self.triangles.as_ref().expect("a world with triangles");
+        &all.ordered[all.slot[t] as usize]
+    }
+
     /// The geometric normal of a triangle, facing against `incoming`.
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
-        let n = self.ordered[self.slot[triangle] as usize].compute_normal();
+        let n = self.triangle(triangle).compute_normal();
         let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);
         if n.dot(incoming) > 0.0 { -n } else { n }
     }
@@ -558,7 +536,7 @@ impl World {
         let (Some(map), Some(uv)) = (&material.normal_map, self.mesh.uvs[triangle]) else {
             return n;
         };
-        let t = &self.ordered[self.slot[triangle] as usize];
+        let t = &self.triangle(triangle);
         let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
         let (e1, e2) = (p(t.v1 - t.v0), p(t.v2 - t.v0));
         let (du1, dv1) = ((uv[1][0] - uv[0][0]) as f64, (uv[1][1] - uv[0][1]) as f64);
@@ -590,7 +568,7 @@ impl World {
         let (Some(texture), Some(uv)) = (&material.texture, self.mesh.uvs[triangle]) else {
             return material.base_color;
         };
-        let t = &self.ordered[self.slot[triangle] as usize];
+        let t = &self.triangle(triangle);
         let bary = barycentric(t, &v3a(point));
         let st = [0, 1].map(|k| uv[0][k] * bary[0] + uv[1][k] * bary[1] + uv[2][k] * bary[2]);
         let tex = texture.sample(st);
@@ -678,4 +656,70 @@ fn barycentric(t: &Triangle, p: &Vec3A) -> [f32; 3] {
     let v = (d11 * d20 - d01 * d21) / den;
     let w = (d00 * d21 - d01 * d20) / den;
     [1.0 - v - w, v, w]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{OCCLUSION_REACH_M, SHADOW_REACH_M};
+    use crate::sunlight::{cosine_sample, disk_sample};
+
+    #[test]
+    fn rays_leaving_a_convex_part_meet_what_rays_through_every_triangle_meet() {
+        // A hill, a taller one overlapping it and a wall beside them, under a low sun from
+        // four sides: from points on the first hill, shadow rays to the sun's disk and sky
+        // rays, traced through the hill's neighbours alone and through every triangle.
+        let mut mesh = Mesh::mound([0.0, 0.0], 300.0, 60.0, [0.5; 3]);
+        let first = mesh.triangles.len();
+        mesh.append(Mesh::mound([250.0, 100.0], 250.0, 80.0, [0.5; 3]));
+        mesh.append(Mesh::cuboid(
+            [-60.0, 0.0, -330.0],
+            [60.0, 40.0, -310.0],
+            [0.5; 3],
+        ));
+        let (mut rays, mut occluded, mut shortcuts) = (0, 0, 0);
+        for azimuth in [0.0, 90.0, 180.0, 270.0] {
+            let world = World::new(mesh.clone(), None, Sky::new(12.0, azimuth, 2.0));
+            assert_eq!(world.parts.len(), 2);
+            for t in (0..first).step_by(3) {
+                let tri = world.triangle(t);
+                let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
+                let point = p(tri.v0) * 0.2 + p(tri.v1) * 0.3 + p(tri.v2) * 0.5;
+                // Seen from outside: the normal away from the hill's axis.
+                let n = world.normal(t, &-(point - Vector3::new(0.0, 5.0, 0.0)));
+                for k in 0..4 {
+                    let u = [(k as f64 + 0.5) / 4.0, ((t * 7 + k) % 11) as f64 / 11.0];
+                    let sun = disk_sample(&world.sky.light, u);
+                    let sky = cosine_sample(&n, u);
+                    for (dir, reach) in [(sun, SHADOW_REACH_M), (sky, OCCLUSION_REACH_M)] {
+                        if n.dot(&dir) <= 0.0 {
+                            continue;
+                        }
+                        let shortcut = world.occluded(&point, &n, Some(t), &dir, reach);
+                        let every = world.occluded(&point, &n, None, &dir, reach);
+                        assert_eq!(shortcut, every, "triangle {t}, sun azimuth {azimuth}");
+                        rays += 1;
+                        occluded += every as usize;
+                        // Whether the ray went by the part's neighbours.
+                        let all = world.triangles.as_ref().unwrap();
+                        let start = point + n * SHADOW_BIAS_M;
+                        let ray = all.clipped_ray(&start, &dir, reach).unwrap();
+                        let end = |t: f32| start + dir * t as f64;
+                        let normal = tri.compute_normal();
+                        let by_part = (world.parts)
+                            .leaving(t, &dir, &end(ray.tmin), &end(ray.tmax), normal)
+                            .is_some();
+                        shortcuts += by_part as usize;
+                    }
+                }
+            }
+        }
+        // Both answers occur: the taller hill and the wall shade parts of the first.
+        assert!(
+            rays > 2000 && occluded > 50 && occluded < rays - 50,
+            "{occluded} of {rays}"
+        );
+        // And most rays were traced through the part's neighbours alone.
+        assert!(2 * shortcuts > rays, "{shortcuts} of {rays} by the part");
+    }
 }

@@ -399,11 +399,17 @@ impl<'a> Renderer<'a> {
         self.shade_sample(outcome, [0.5; 2])
     }
 
-    /// How much of the sun and the sky a point with normal `n` sees, from the pixel
-    /// sample `offset`: a shadow ray to a point of the sun's disk, and one cosine-weighted
+    /// How much of the sun and the sky a point with normal `n` (on the mesh's triangle
+    /// `source`, if one) sees, from the pixel sample `offset`: a shadow ray to a point of the sun's disk, and one cosine-weighted
     /// ray of the sky (at one sample per pixel: a hard shadow and no occlusion, which one
     /// ray would make noise of).
-    fn seen(&self, point: &Vector3<f64>, n: &Vector3<f64>, offset: [f64; 2]) -> Seen {
+    fn seen(
+        &self,
+        point: &Vector3<f64>,
+        n: &Vector3<f64>,
+        source: Option<usize>,
+        offset: [f64; 2],
+    ) -> Seen {
         let world = self.world;
         if !world.casts_shadows() || world.environment || world.plate.is_some() {
             return Seen::ALL;
@@ -417,7 +423,7 @@ impl<'a> Renderer<'a> {
             } else {
                 *light
             };
-            (!world.occluded(point, n, &dir, SHADOW_REACH_M)) as u8 as f32
+            (!world.occluded(point, n, source, &dir, SHADOW_REACH_M)) as u8 as f32
         };
         let sky = if self.spp > 1 && self.sky_occlusion {
             // Another stratum of the same samples: the axes swapped and shifted by the
@@ -427,7 +433,7 @@ impl<'a> Renderer<'a> {
                 (offset[0] + 0.414_214).fract(),
             ];
             let dir = sunlight::cosine_sample(n, u);
-            (!world.occluded(point, n, &dir, OCCLUSION_REACH_M)) as u8 as f32
+            (!world.occluded(point, n, source, &dir, OCCLUSION_REACH_M)) as u8 as f32
         } else {
             1.0
         };
@@ -448,7 +454,7 @@ impl<'a> Renderer<'a> {
                 length_m,
             } => {
                 let n = self.world.normal(triangle, &incoming);
-                let seen = self.seen(&point, &n, offset);
+                let seen = self.seen(&point, &n, Some(triangle), offset);
                 (
                     self.world.surface_color(triangle, &point, &incoming, seen),
                     incoming,
@@ -467,7 +473,7 @@ impl<'a> Renderer<'a> {
                 // A pixel's footprint on the ground, drawn out along the view at grazing.
                 let footprint =
                     length_m / self.camera.focal_px() / (-incoming.y).max(MIN_GRAZING_SIN);
-                let seen = self.seen(&point, &Vector3::y(), offset);
+                let seen = self.seen(&point, &Vector3::y(), None, offset);
                 (
                     self.world.ground_color(
                         ground,

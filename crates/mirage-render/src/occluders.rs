@@ -1,0 +1,376 @@
+//! What shadow and sky-occlusion rays are traced against.
+//!
+//! [`Triangles`] is a set of triangles in a BVH (`obvhs`' CWBVH), stored in its leaf order so
+//! that a traversal reads them in sequence, with the segment of a ray inside their box.
+//!
+//! [`ConvexParts`] are the mesh's convex parts: connected sets of triangles (a hill, a dome,
+//! a rock) with every vertex on one side of every face's plane. A ray that leaves such a part
+//! on its outer side cannot meet the part again, so each part keeps the few *other* triangles
+//! a ray leaving it may meet inside its region — its box grown by the sky-occlusion reach
+//! and swept up toward the sun — in a small [`Triangles`] of its own. A shadow or occlusion
+//! ray from the part that stays inside the region is traced against those alone, not through
+//! the part's own hundreds of triangles around its start (on the road demo, every ray from
+//! its hills).
+
+use glam::Vec3A;
+use nalgebra::Vector3;
+use obvhs::BvhBuildParams;
+use obvhs::cwbvh::{CwBvh, builder::build_cwbvh_from_tris};
+use obvhs::ray::{Ray, RayHit, safe_inverse};
+use obvhs::triangle::Triangle;
+use std::collections::HashMap;
+use std::time::Duration;
+
+/// Triangles in a BVH, in its leaf order; `slot[t]` is where triangle `t` of the list they
+/// were made from lies.
+pub struct Triangles {
+    pub bvh: CwBvh,
+    pub ordered: Vec<Triangle>,
+    pub slot: Vec<u32>,
+}
+
+impl Triangles {
+    /// The BVH over `tris`; `None` for none.
+    pub fn new(tris: &[Triangle]) -> Option<Triangles> {
+        if tris.is_empty() {
+            return None;
+        }
+        let bvh = build_cwbvh_from_tris(
+            tris,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let ordered: Vec<Triangle> = bvh
+            .primitive_indices
+            .iter()
+            .map(|&t| tris[t as usize])
+            .collect();
+        let mut slot = vec![0; tris.len()];
+        for (k, &t) in bvh.primitive_indices.iter().enumerate() {
+            slot[t as usize] = k as u32;
+        }
+        Some(Triangles { bvh, ordered, slot })
+    }
+
+    /// The ray from `a` along the unit `dir` for `len` metres, over the part inside the
+    /// triangles' box (widened by a millimetre), if it meets the box.
+    pub fn clipped_ray(&self, a: &Vector3<f64>, dir: &Vector3<f64>, len: f64) -> Option<Ray> {
+        let (origin, direction) = (v3a(a), v3a(dir));
+        let inv = Vec3A::new(
+            safe_inverse(direction.x),
+            safe_inverse(direction.y),
+            safe_inverse(direction.z),
+        );
+        let pad = Vec3A::splat(1e-3);
+        let ta = (self.bvh.total_aabb.min - pad - origin) * inv;
+        let tb = (self.bvh.total_aabb.max + pad - origin) * inv;
+        let t0 = ta.min(tb).max_element().max(0.0);
+        let t1 = ta.max(tb).min_element().min(len as f32);
+        if t0.is_nan() || t1.is_nan() || t0 > t1 {
+            return None;
+        }
+        // A hair past the end, so that a triangle exactly at a joint between two segments is
+        // found by one of them.
+        Some(Ray {
+            origin,
+            direction,
+            inv_direction: inv,
+            tmin: t0 * (1.0 - 1e-6),
+            tmax: t1 * (1.0 + 1e-6) + 1e-4,
+        })
+    }
+
+    /// Whether any triangle lies on `ray` (the traversal stops at the first).
+    pub fn any_hit(&self, ray: Ray) -> bool {
+        !self
+            .bvh
+            .ray_traverse_miss(ray, |ray, id| self.ordered[id].intersect(ray))
+    }
+
+    /// The nearest triangle on `ray` (its index in the list the set was made from) and its
+    /// distance.
+    pub fn first_hit(&self, ray: Ray) -> Option<(usize, f64)> {
+        let mut hit = RayHit::none();
+        self.bvh
+            .ray_traverse(ray, &mut hit, |ray, id| self.ordered[id].intersect(ray))
+            .then(|| {
+                let t = self.bvh.primitive_indices[hit.primitive_id as usize] as usize;
+                (t, hit.t as f64)
+            })
+    }
+}
+
+/// Fewest and most triangles a convex part may have: smaller ones cost a ray little, and the
+/// convexity test of a larger one (every vertex against every face) would cost the build more
+/// than its rays save.
+const PART_TRIANGLES: std::ops::RangeInclusive<usize> = 64..=8192;
+/// Most parts kept (the largest first): each scans the whole mesh for its neighbours.
+const MAX_PARTS: usize = 64;
+/// How far a vertex may lie in front of a face's plane, as a fraction of the part's size,
+/// and the part still count as convex (the single-precision vertices of a kilometre-wide hill
+/// stray from their planes by a fraction of a millimetre).
+const FLATNESS: f64 = 1e-6;
+
+/// A convex part: the region its outward rays are traced in, and the other triangles there.
+struct Part {
+    region: (Vec3A, Vec3A),
+    neighbours: Option<Triangles>,
+}
+
+/// The mesh's convex parts (see the module's notes).
+#[derive(Default)]
+pub struct ConvexParts {
+    /// Per mesh triangle: its part and whether its normal `(v1 − v0) × (v2 − v0)` points out
+    /// of it; `None` off every part.
+    of: Vec<Option<(u32, bool)>>,
+    parts: Vec<Part>,
+}
+
+impl ConvexParts {
+    /// The convex parts of `tris`, whose outward rays are shadow rays toward the unit `sun`
+    /// (within `sun_radius` radians of it) or occlusion rays of up to `reach` metres, inside
+    /// the box `bounds` that holds every triangle.
+    pub fn new(
+        tris: &[Triangle],
+        bounds: (Vec3A, Vec3A),
+        sun: &Vector3<f64>,
+        sun_radius: f64,
+        reach: f64,
+    ) -> ConvexParts {
+        let mut of = vec![None; tris.len()];
+        let mut found: Vec<(Vec<usize>, Vec<bool>)> = components(tris)
+            .into_iter()
+            .filter(|c| PART_TRIANGLES.contains(&c.len()))
+            .filter_map(|c| convex(tris, &c).map(|out| (c, out)))
+            .collect();
+        found.sort_by_key(|(c, _)| std::cmp::Reverse(c.len()));
+        found.truncate(MAX_PARTS);
+        let parts = found
+            .iter()
+            .enumerate()
+            .map(|(k, (members, out))| {
+                for (&t, &o) in members.iter().zip(out) {
+                    of[t] = Some((k as u32, o));
+                }
+                let region = region(tris, members, bounds, sun, sun_radius, reach);
+                let near: Vec<Triangle> = tris
+                    .iter()
+                    .enumerate()
+                    .filter(|&(t, tri)| {
+                        of[t].is_none_or(|(p, _)| p != k as u32) && overlaps(tri, region)
+                    })
+                    .map(|(_, tri)| *tri)
+                    .collect();
+                Part {
+                    region,
+                    neighbours: Triangles::new(&near),
+                }
+            })
+            .collect();
+        ConvexParts { of, parts }
+    }
+
+    /// Whether triangle `source` lies on a part that the segment `a → b` (its ends within the
+    /// triangles' box, the ray along the unit `dir`) leaves outward inside its region; then
+    /// the part's neighbours, the only triangles that segment may meet.
+    pub fn leaving(
+        &self,
+        source: usize,
+        dir: &Vector3<f64>,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        normal: Vec3A,
+    ) -> Option<Option<&Triangles>> {
+        let (part, out) = (*self.of.get(source)?)?;
+        let outward = if out { normal } else { -normal };
+        if outward.dot(v3a(dir)) <= 0.0 {
+            return None;
+        }
+        let part = &self.parts[part as usize];
+        let inside = |p: Vec3A| p.cmpge(part.region.0).all() && p.cmple(part.region.1).all();
+        (inside(v3a(a)) && inside(v3a(b))).then_some(part.neighbours.as_ref())
+    }
+
+    /// How many convex parts were found.
+    pub fn len(&self) -> usize {
+        self.parts.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.parts.is_empty()
+    }
+}
+
+fn v3a(v: &Vector3<f64>) -> Vec3A {
+    Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// The triangles that share vertices (the same position), as lists of triangle indices.
+fn components(tris: &[Triangle]) -> Vec<Vec<usize>> {
+    let mut ids: HashMap<[u32; 3], usize> = HashMap::new();
+    let mut id = |v: Vec3A| {
+        let n = ids.len();
+        *ids.entry(v.to_array().map(f32::to_bits)).or_insert(n)
+    };
+    let vertices: Vec<[usize; 3]> = tris
+        .iter()
+        .map(|t| [t.v0, t.v1, t.v2].map(&mut id))
+        .collect();
+    let mut parent: Vec<usize> = (0..ids.len()).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for [a, b, c] in &vertices {
+        for other in [b, c] {
+            let (ra, ro) = (root(&mut parent, *a), root(&mut parent, *other));
+            parent[ra] = ro;
+        }
+    }
+    let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (t, v) in vertices.iter().enumerate() {
+        groups.entry(root(&mut parent, v[0])).or_default().push(t);
+    }
+    let mut groups: Vec<Vec<usize>> = groups.into_values().collect();
+    groups.sort_by_key(|g| g[0]);
+    groups
+}
+
+/// For a convex set of triangles, whether each one's normal points out of it (away from the
+/// others' vertices); `None` where some vertex lies in front of some face, or all in one
+/// plane.
+fn convex(tris: &[Triangle], members: &[usize]) -> Option<Vec<bool>> {
+    let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
+    let mut vertices: Vec<Vector3<f64>> = members
+        .iter()
+        .flat_map(|&t| [tris[t].v0, tris[t].v1, tris[t].v2].map(p))
+        .collect();
+    vertices.sort_by(|a, b| a.as_slice().partial_cmp(b.as_slice()).expect("finite"));
+    vertices.dedup();
+    let (lo, hi) = vertices
+        .iter()
+        .fold((vertices[0], vertices[0]), |(lo, hi), v| {
+            (lo.inf(v), hi.sup(v))
+        });
+    let slack = FLATNESS * (hi - lo).norm();
+    members
+        .iter()
+        .map(|&t| {
+            let (a, b, c) = (p(tris[t].v0), p(tris[t].v1), p(tris[t].v2));
+            let n = (b - a).cross(&(c - a)).try_normalize(0.0)?;
+            let (mut front, mut behind) = (0.0f64, 0.0f64);
+            for v in &vertices {
+                let d = n.dot(&(v - a));
+                front = front.max(d);
+                behind = behind.max(-d);
+                if front > slack && behind > slack {
+                    return None;
+                }
+            }
+            match (front > slack, behind > slack) {
+                (false, true) => Some(true),
+                (true, false) => Some(false),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+/// The box a ray leaving the part `members` stays in: the part's box grown by `reach` on
+/// every side, and swept up toward the sun to the top of `bounds` (widened by the sun's
+/// disk), where the sun is up.
+fn region(
+    tris: &[Triangle],
+    members: &[usize],
+    bounds: (Vec3A, Vec3A),
+    sun: &Vector3<f64>,
+    sun_radius: f64,
+    reach: f64,
+) -> (Vec3A, Vec3A) {
+    let (lo, hi) = members.iter().fold(
+        (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
+        |(lo, hi), &t| {
+            let tri = &tris[t];
+            (
+                lo.min(tri.v0).min(tri.v1).min(tri.v2),
+                hi.max(tri.v0).max(tri.v1).max(tri.v2),
+            )
+        },
+    );
+    let r = Vec3A::splat(reach as f32);
+    let (mut a, mut b) = (lo - r, hi + r);
+    if sun.y > 0.05 {
+        let rise = (bounds.1.y - lo.y).max(0.0) as f64;
+        let t = rise / (sun.y - sun_radius).max(0.01);
+        let shift = v3a(&(sun * t));
+        let widen = Vec3A::splat((t * sun_radius * 1.5) as f32 + 0.01);
+        a = a.min(lo + shift - widen);
+        b = b.max(hi + shift + widen);
+    }
+    (a, b)
+}
+
+/// Whether a triangle's box meets the box `region`.
+fn overlaps(tri: &Triangle, (lo, hi): (Vec3A, Vec3A)) -> bool {
+    let (a, b) = (
+        tri.v0.min(tri.v1).min(tri.v2),
+        tri.v0.max(tri.v1).max(tri.v2),
+    );
+    a.cmple(hi).all() && b.cmpge(lo).all()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+
+    fn triangles(m: &Mesh) -> Vec<Triangle> {
+        m.triangles
+            .iter()
+            .map(|t| Triangle {
+                v0: t[0].into(),
+                v1: t[1].into(),
+                v2: t[2].into(),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_cone_is_a_convex_part_with_its_normals_out_and_a_dimpled_sheet_is_not() {
+        let cone = triangles(&Mesh::mound([30.0, -20.0], 300.0, 60.0, [0.5; 3]));
+        let parts = components(&cone);
+        assert_eq!(parts.len(), 1);
+        let out = convex(&cone, &parts[0]).expect("a cone is convex");
+        // Outward: away from a point inside the cone, on its axis.
+        let inside = Vec3A::new(30.0, 5.0, -20.0);
+        for (t, o) in cone.iter().zip(&out) {
+            let n = t.compute_normal();
+            let away = n.dot((t.v0 + t.v1 + t.v2) / 3.0 - inside) > 0.0;
+            assert_eq!(*o, away);
+        }
+        // A 12 × 12 sheet with a dimple in the middle: connected, but its faces have
+        // vertices on both sides.
+        let mut sheet = Mesh::default();
+        let at = |i: usize, j: usize| {
+            let (x, z) = (i as f32 - 6.0, j as f32 - 6.0);
+            [x, -(-(x * x + z * z) / 4.0).exp(), z]
+        };
+        for i in 0..12 {
+            for j in 0..12 {
+                sheet.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)], 0);
+                sheet.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)], 0);
+            }
+        }
+        let sheet = triangles(&sheet);
+        let parts = components(&sheet);
+        assert_eq!((parts.len(), parts[0].len()), (1, 288));
+        assert!(convex(&sheet, &parts[0]).is_none());
+        // Two cones apart are two components.
+        let mut two = Mesh::mound([0.0, 0.0], 100.0, 20.0, [0.5; 3]);
+        two.append(Mesh::mound([500.0, 0.0], 100.0, 20.0, [0.5; 3]));
+        assert_eq!(components(&triangles(&two)).len(), 2);
+    }
+}
