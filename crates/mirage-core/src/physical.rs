@@ -234,23 +234,26 @@ fn quantities<T: Real>(
         let (lo, hi) = span_of(k);
         (t[hi] - t[lo]) / (h[hi] - h[lo])
     };
-    let mut max_gradient: Option<usize> = None;
-    let mut band_gradients: [Option<usize>; 4] = [None; 4];
-    let magnitude = |k: Option<usize>| k.map_or(0.0, |k| gradient(k).abs());
+    // The steepest gradient (its height), overall and in each band: the first of equals.
+    let mut max_gradient: Option<(usize, f64)> = None;
+    let mut band_gradients: [Option<(usize, f64)>; 4] = [None; 4];
+    let steeper = |g: f64, best: Option<(usize, f64)>| g > best.map_or(0.0, |(_, b)| b);
     for (k, &height) in h.iter().enumerate() {
         let g = gradient(k).abs();
-        if g > magnitude(max_gradient) {
-            max_gradient = Some(k);
+        if steeper(g, max_gradient) {
+            max_gradient = Some((k, g));
         }
         let band = limits
             .gradient_k_per_m
             .iter()
             .rposition(|(bottom, _)| height >= *bottom)
             .unwrap_or(0);
-        if g > magnitude(band_gradients[band]) {
-            band_gradients[band] = Some(k);
+        if steeper(g, band_gradients[band]) {
+            band_gradients[band] = Some((k, g));
         }
     }
+    let max_gradient = max_gradient.map(|(k, _)| k);
+    let band_gradients = band_gradients.map(|b| b.map(|(k, _)| k));
     // The largest rise of T over any interval, from the running minimum below each height.
     let (mut low, mut inversion, mut span) = (0, 0.0, None);
     for j in 0..=last {
