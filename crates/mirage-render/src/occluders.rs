@@ -106,6 +106,9 @@ impl Triangles {
 const PART_TRIANGLES: std::ops::RangeInclusive<usize> = 64..=8192;
 /// Most parts kept (the largest first): each scans the whole mesh for its neighbours.
 const MAX_PARTS: usize = 64;
+/// Most vertex-against-face tests the convexity checks of one mesh may take (about a tenth
+/// of a second); the largest components are tested first.
+const CONVEXITY_TESTS: usize = 50_000_000;
 /// How far a vertex may lie in front of a face's plane, as a fraction of the part's size,
 /// and the part still count as convex (the single-precision vertices of a kilometre-wide hill
 /// stray from their planes by a fraction of a millimetre).
@@ -138,35 +141,45 @@ impl ConvexParts {
         reach: f64,
     ) -> ConvexParts {
         let mut of = vec![None; tris.len()];
-        let mut found: Vec<(Vec<usize>, Vec<bool>)> = components(tris)
+        let mut candidates: Vec<Vec<usize>> = components(tris)
             .into_iter()
             .filter(|c| PART_TRIANGLES.contains(&c.len()))
-            .filter_map(|c| convex(tris, &c).map(|out| (c, out)))
             .collect();
-        found.sort_by_key(|(c, _)| std::cmp::Reverse(c.len()));
-        found.truncate(MAX_PARTS);
-        let parts = found
-            .iter()
-            .enumerate()
-            .map(|(k, (members, out))| {
-                for (&t, &o) in members.iter().zip(out) {
-                    of[t] = Some((k as u32, o));
-                }
-                let region = region(tris, members, bounds, sun, sun_radius, reach);
-                let near: Vec<Triangle> = tris
-                    .iter()
-                    .enumerate()
-                    .filter(|&(t, tri)| {
-                        of[t].is_none_or(|(p, _)| p != k as u32) && overlaps(tri, region)
-                    })
-                    .map(|(_, tri)| *tri)
-                    .collect();
-                Part {
-                    region,
-                    neighbours: Triangles::new(&near),
-                }
-            })
-            .collect();
+        candidates.sort_by_key(|c| std::cmp::Reverse(c.len()));
+        let (mut tests, mut copies) = (CONVEXITY_TESTS, tris.len());
+        let mut parts = Vec::new();
+        for members in candidates {
+            // A closed mesh has about half as many vertices as faces.
+            let cost = members.len() * members.len() / 2;
+            if parts.len() == MAX_PARTS || cost > tests {
+                continue;
+            }
+            tests -= cost;
+            let Some(out) = convex(tris, &members) else {
+                continue;
+            };
+            let k = parts.len() as u32;
+            for (&t, &o) in members.iter().zip(&out) {
+                of[t] = Some((k, o));
+            }
+            let region = region(tris, &members, bounds, sun, sun_radius, reach);
+            let near: Vec<Triangle> = tris
+                .iter()
+                .enumerate()
+                .filter(|&(t, tri)| of[t].is_none_or(|(p, _)| p != k) && overlaps(tri, region))
+                .map(|(_, tri)| *tri)
+                .collect();
+            // Neighbours are copies: all the parts' together hold at most one more mesh.
+            if near.len() > copies {
+                members.iter().for_each(|&t| of[t] = None);
+                continue;
+            }
+            copies -= near.len();
+            parts.push(Part {
+                region,
+                neighbours: Triangles::new(&near),
+            });
+        }
         ConvexParts { of, parts }
     }
 
