@@ -21,6 +21,8 @@ use obvhs::triangle::Triangle;
 use std::collections::HashMap;
 use std::time::Duration;
 
+use crate::world::SHADOW_BIAS_M;
+
 /// Triangles in a BVH, in its leaf order; `slot[t]` is where triangle `t` of the list they
 /// were made from lies.
 pub struct Triangles {
@@ -66,7 +68,7 @@ impl Triangles {
         let tb = (self.bvh.total_aabb.max + pad - origin) * inv;
         let t0 = ta.min(tb).max_element().max(0.0);
         let t1 = ta.max(tb).min_element().min(len as f32);
-        if t0.is_nan() || t1.is_nan() || t0 > t1 {
+        if t0 > t1 {
             return None;
         }
         // A hair past the end, so that a triangle exactly at a joint between two segments is
@@ -109,10 +111,12 @@ const MAX_PARTS: usize = 64;
 /// Most vertex-against-face tests the convexity checks of one mesh may take (about a tenth
 /// of a second); the largest components are tested first.
 const CONVEXITY_TESTS: usize = 50_000_000;
-/// How far a vertex may lie in front of a face's plane, as a fraction of the part's size,
-/// and the part still count as convex (the single-precision vertices of a kilometre-wide hill
-/// stray from their planes by a fraction of a millimetre).
-const FLATNESS: f64 = 1e-6;
+/// How far a vertex may lie in front of a face's plane, m, and the part still count as
+/// convex: a quarter of the lift a ray's start gets off its surface, so that a ray leaving
+/// the part outward starts in front of every one of its triangles (the single-precision
+/// vertices of the road demo's hills, 4–9 km out, stray from their faces' planes by
+/// 0.15–0.37 mm).
+const SLACK_M: f64 = SHADOW_BIAS_M / 4.0;
 
 /// A convex part: the region its outward rays are traced in, and the other triangles there.
 struct Part {
@@ -123,9 +127,9 @@ struct Part {
 /// The mesh's convex parts (see the module's notes).
 #[derive(Default)]
 pub struct ConvexParts {
-    /// Per mesh triangle: its part and whether its normal `(v1 − v0) × (v2 − v0)` points out
-    /// of it; `None` off every part.
-    of: Vec<Option<(u32, bool)>>,
+    /// Per mesh triangle: its part and its unit normal out of the part; `None` off every
+    /// part.
+    of: Vec<Option<(u32, Vec3A)>>,
     parts: Vec<Part>,
 }
 
@@ -160,7 +164,8 @@ impl ConvexParts {
             };
             let k = parts.len() as u32;
             for (&t, &o) in members.iter().zip(&out) {
-                of[t] = Some((k, o));
+                let n = tris[t].compute_normal();
+                of[t] = Some((k, if o { n } else { -n }));
             }
             let region = region(tris, &members, bounds, sun, sun_radius, reach);
             let near: Vec<Triangle> = tris
@@ -183,20 +188,21 @@ impl ConvexParts {
         ConvexParts { of, parts }
     }
 
-    /// Whether triangle `source` lies on a part that the segment `a → b` (its ends within the
-    /// triangles' box, the ray along the unit `dir`) leaves outward inside its region; then
-    /// the part's neighbours, the only triangles that segment may meet.
+    /// Whether triangle `source` lies on a part that a ray starting off it along `lift` and
+    /// going along the unit `dir` leaves outward, its segment `a → b` (within the triangles'
+    /// box) inside the part's region; then the part's neighbours, the only triangles that
+    /// segment may meet.
     pub fn leaving(
         &self,
         source: usize,
+        lift: &Vector3<f64>,
         dir: &Vector3<f64>,
         a: &Vector3<f64>,
         b: &Vector3<f64>,
-        normal: Vec3A,
     ) -> Option<Option<&Triangles>> {
-        let (part, out) = (*self.of.get(source)?)?;
-        let outward = if out { normal } else { -normal };
-        if outward.dot(v3a(dir)) <= 0.0 {
+        let (part, outward) = (*self.of.get(source)?)?;
+        // Started on the part's outer side, and going away from it.
+        if outward.dot(v3a(lift)) <= 0.0 || outward.dot(v3a(dir)) <= 0.0 {
             return None;
         }
         let part = &self.parts[part as usize];
@@ -205,16 +211,14 @@ impl ConvexParts {
     }
 
     /// How many convex parts were found.
-    pub fn len(&self) -> usize {
+    #[cfg(test)]
+    pub(crate) fn len(&self) -> usize {
         self.parts.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.parts.is_empty()
     }
 }
 
-fn v3a(v: &Vector3<f64>) -> Vec3A {
+/// A point or direction in the BVH's single precision.
+pub(crate) fn v3a(v: &Vector3<f64>) -> Vec3A {
     Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
@@ -253,22 +257,17 @@ fn components(tris: &[Triangle]) -> Vec<Vec<usize>> {
 }
 
 /// For a convex set of triangles, whether each one's normal points out of it (away from the
-/// others' vertices); `None` where some vertex lies in front of some face, or all in one
-/// plane.
+/// others' vertices); `None` where some vertex lies in front of some face, where all lie in
+/// one plane, or where a triangle has no area.
 fn convex(tris: &[Triangle], members: &[usize]) -> Option<Vec<bool>> {
     let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
     let mut vertices: Vec<Vector3<f64>> = members
         .iter()
         .flat_map(|&t| [tris[t].v0, tris[t].v1, tris[t].v2].map(p))
         .collect();
-    vertices.sort_by(|a, b| a.as_slice().partial_cmp(b.as_slice()).expect("finite"));
+    vertices.sort_by_key(|v| [v.x, v.y, v.z].map(f64::to_bits));
     vertices.dedup();
-    let (lo, hi) = vertices
-        .iter()
-        .fold((vertices[0], vertices[0]), |(lo, hi), v| {
-            (lo.inf(v), hi.sup(v))
-        });
-    let slack = FLATNESS * (hi - lo).norm();
+    let slack = SLACK_M;
     members
         .iter()
         .map(|&t| {
@@ -326,13 +325,15 @@ fn region(
     (a, b)
 }
 
-/// Whether a triangle's box meets the box `region`.
+/// Whether a triangle's box meets the box `region` grown by a centimetre (a ray's
+/// single-precision origin is within a millimetre of the point the region check reads).
 fn overlaps(tri: &Triangle, (lo, hi): (Vec3A, Vec3A)) -> bool {
     let (a, b) = (
         tri.v0.min(tri.v1).min(tri.v2),
         tri.v0.max(tri.v1).max(tri.v2),
     );
-    a.cmple(hi).all() && b.cmpge(lo).all()
+    let pad = Vec3A::splat(0.01);
+    a.cmple(hi + pad).all() && b.cmpge(lo - pad).all()
 }
 
 #[cfg(test)]

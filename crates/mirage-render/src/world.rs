@@ -9,7 +9,7 @@ use crate::ocean::{self, Ocean};
 /// The wind over the water where the scene sets none, m/s.
 pub const DEFAULT_WIND_M_S: f64 = 5.0;
 use crate::mesh::Mesh;
-use crate::occluders::{ConvexParts, Triangles};
+use crate::occluders::{ConvexParts, Triangles, v3a};
 use crate::sky::{Daylight, Sky, sun_solid_angle};
 use crate::spectrum::luminance;
 use crate::view::{ViewTransform, ev100_of_luminance, exposure_scale, log_average};
@@ -187,10 +187,6 @@ pub const WATER_ALBEDO: [f32; 3] = [0.01, 0.035, 0.05];
 /// The albedo of ground the scene does not shade (the default sky's).
 pub const DEFAULT_GROUND_ALBEDO: [f32; 3] = [0.2; 3];
 
-fn v3a(v: &Vector3<f64>) -> Vec3A {
-    Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
-}
-
 impl World {
     /// A world under the analytic sky (tabulated once, here).
     pub fn new(mesh: Mesh, ground: Option<Ground>, sky: Sky) -> World {
@@ -223,16 +219,20 @@ impl World {
             })
             .collect();
         let triangles = Triangles::new(&tris);
-        let parts = triangles.as_ref().map_or_else(ConvexParts::default, |t| {
-            let b = &t.bvh.total_aabb;
-            ConvexParts::new(
-                &tris,
-                (b.min, b.max),
-                &sky.light,
-                crate::sky::SUN_RADIUS_DEG.to_radians(),
-                crate::render::OCCLUSION_REACH_M,
-            )
-        });
+        // An environment map lights the scene without shadow rays.
+        let parts = match triangles.as_ref().filter(|_| environment.is_none()) {
+            None => ConvexParts::default(),
+            Some(t) => {
+                let b = &t.bvh.total_aabb;
+                ConvexParts::new(
+                    &tris,
+                    (b.min, b.max),
+                    &sky.light,
+                    crate::sky::SUN_RADIUS_DEG.to_radians(),
+                    crate::render::OCCLUSION_REACH_M,
+                )
+            }
+        };
         let light = sky.daylight();
         let is_environment = environment.is_some();
         let (background, sh, sun_mean) = match environment {
@@ -387,9 +387,8 @@ impl World {
         // A ray leaving a convex part outward meets only the part's neighbours.
         let end = |t: f32| start + dir * t as f64;
         let leaving = source.and_then(|t| {
-            let normal = all.ordered[all.slot[t] as usize].compute_normal();
             self.parts
-                .leaving(t, dir, &end(ray.tmin), &end(ray.tmax), normal)
+                .leaving(t, n, dir, &end(ray.tmin), &end(ray.tmax))
         });
         match leaving {
             Some(None) => false,
@@ -666,60 +665,78 @@ mod tests {
 
     #[test]
     fn rays_leaving_a_convex_part_meet_what_rays_through_every_triangle_meet() {
-        // A hill, a taller one overlapping it and a wall beside them, under a low sun from
-        // four sides: from points on the first hill, shadow rays to the sun's disk and sky
-        // rays, traced through the hill's neighbours alone and through every triangle.
-        let mut mesh = Mesh::mound([0.0, 0.0], 300.0, 60.0, [0.5; 3]);
-        let first = mesh.triangles.len();
-        mesh.append(Mesh::mound([250.0, 100.0], 250.0, 80.0, [0.5; 3]));
-        mesh.append(Mesh::cuboid(
-            [-60.0, 0.0, -330.0],
-            [60.0, 40.0, -310.0],
-            [0.5; 3],
-        ));
-        let (mut rays, mut occluded, mut shortcuts) = (0, 0, 0);
-        for azimuth in [0.0, 90.0, 180.0, 270.0] {
-            let world = World::new(mesh.clone(), None, Sky::new(12.0, azimuth, 2.0));
-            assert_eq!(world.parts.len(), 2);
-            for t in (0..first).step_by(3) {
-                let tri = world.triangle(t);
-                let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
-                let point = p(tri.v0) * 0.2 + p(tri.v1) * 0.3 + p(tri.v2) * 0.5;
-                // Seen from outside: the normal away from the hill's axis.
-                let n = world.normal(t, &-(point - Vector3::new(0.0, 5.0, 0.0)));
-                for k in 0..4 {
-                    let u = [(k as f64 + 0.5) / 4.0, ((t * 7 + k) % 11) as f64 / 11.0];
-                    let sun = disk_sample(&world.sky.light, u);
-                    let sky = cosine_sample(&n, u);
-                    for (dir, reach) in [(sun, SHADOW_REACH_M), (sky, OCCLUSION_REACH_M)] {
-                        if n.dot(&dir) <= 0.0 {
-                            continue;
+        // A hill (one with its winding flipped), a taller one overlapping it and a wall
+        // beside them, under a low sun from four sides: from points on the first hill, seen
+        // from outside and from within, shadow rays to the sun's disk and sky rays, as
+        // `Renderer::seen` casts them, traced through the hill's neighbours alone and
+        // through every triangle.
+        for flipped in [false, true] {
+            let mut mesh = Mesh::mound([0.0, 0.0], 300.0, 60.0, [0.5; 3]);
+            if flipped {
+                mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+            }
+            let first = mesh.triangles.len();
+            mesh.append(Mesh::mound([250.0, 100.0], 250.0, 80.0, [0.5; 3]));
+            mesh.append(Mesh::cuboid(
+                [-60.0, 0.0, -330.0],
+                [60.0, 40.0, -310.0],
+                [0.5; 3],
+            ));
+            let (mut rays, mut occluded, mut shortcuts) = (0, 0, 0);
+            for azimuth in [0.0, 90.0, 180.0, 270.0] {
+                let world = World::new(mesh.clone(), None, Sky::new(12.0, azimuth, 2.0));
+                assert_eq!(world.parts.len(), 2);
+                let all = world.triangles.as_ref().unwrap();
+                for t in (0..first).step_by(3) {
+                    let tri = world.triangle(t);
+                    let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
+                    let point = p(tri.v0) * 0.2 + p(tri.v1) * 0.3 + p(tri.v2) * 0.5;
+                    let away = point - Vector3::new(0.0, 5.0, 0.0);
+                    // Seen from outside (the normal away from the hill's axis), then from
+                    // within it.
+                    for (inside, incoming) in [(false, -away), (true, away)] {
+                        let n = world.normal(t, &incoming);
+                        for k in 0..4 {
+                            let u = [(k as f64 + 0.5) / 4.0, ((t * 7 + k) % 11) as f64 / 11.0];
+                            let sun = disk_sample(&world.sky.light, u);
+                            let sky = cosine_sample(&n, u);
+                            let lit = n.dot(&world.sky.light) > 0.0;
+                            for (dir, reach, cast) in
+                                [(sun, SHADOW_REACH_M, lit), (sky, OCCLUSION_REACH_M, true)]
+                            {
+                                if !cast {
+                                    continue;
+                                }
+                                let shortcut = world.occluded(&point, &n, Some(t), &dir, reach);
+                                let every = world.occluded(&point, &n, None, &dir, reach);
+                                assert_eq!(shortcut, every, "triangle {t}, azimuth {azimuth}");
+                                rays += 1;
+                                occluded += every as usize;
+                                // Whether the ray went by the part's neighbours: only ever
+                                // from outside.
+                                let start = point + n * SHADOW_BIAS_M;
+                                let by_part =
+                                    all.clipped_ray(&start, &dir, reach).is_some_and(|ray| {
+                                        let end = |t: f32| start + dir * t as f64;
+                                        (world.parts)
+                                            .leaving(t, &n, &dir, &end(ray.tmin), &end(ray.tmax))
+                                            .is_some()
+                                    });
+                                assert!(!(inside && by_part), "triangle {t} from within");
+                                shortcuts += by_part as usize;
+                            }
                         }
-                        let shortcut = world.occluded(&point, &n, Some(t), &dir, reach);
-                        let every = world.occluded(&point, &n, None, &dir, reach);
-                        assert_eq!(shortcut, every, "triangle {t}, sun azimuth {azimuth}");
-                        rays += 1;
-                        occluded += every as usize;
-                        // Whether the ray went by the part's neighbours.
-                        let all = world.triangles.as_ref().unwrap();
-                        let start = point + n * SHADOW_BIAS_M;
-                        let ray = all.clipped_ray(&start, &dir, reach).unwrap();
-                        let end = |t: f32| start + dir * t as f64;
-                        let normal = tri.compute_normal();
-                        let by_part = (world.parts)
-                            .leaving(t, &dir, &end(ray.tmin), &end(ray.tmax), normal)
-                            .is_some();
-                        shortcuts += by_part as usize;
                     }
                 }
             }
+            // Both answers occur (the taller hill and the wall shade parts of the first;
+            // from within, the hill hides most of the sky), and most rays from outside went
+            // by the part's neighbours alone.
+            assert!(
+                rays > 4000 && occluded > 500 && occluded < rays - 500,
+                "{occluded} of {rays}"
+            );
+            assert!(4 * shortcuts > rays, "{shortcuts} of {rays} by the part");
         }
-        // Both answers occur: the taller hill and the wall shade parts of the first.
-        assert!(
-            rays > 2000 && occluded > 50 && occluded < rays - 50,
-            "{occluded} of {rays}"
-        );
-        // And most rays were traced through the part's neighbours alone.
-        assert!(2 * shortcuts > rays, "{shortcuts} of {rays} by the part");
     }
 }

@@ -219,8 +219,8 @@ impl Problem {
     }
 
     /// `Σ dist²` over the pairs (plus the rows after them, [`Problem::extra_cost`]), traced
-    /// in turn, but only until the sum passes `cap`: then
-    /// that partial sum (over `cap`) is returned and the remaining pairs are not traced. A
+    /// in turn, but only until the sum passes `cap`: then that partial sum (over `cap`, the
+    /// rows after the pairs left out) is returned and the remaining pairs are not traced. A
     /// trial step or a screened start that is already worse than what it competes with
     /// need not be traced to the end.
     pub fn cost_within(&self, p: &[f64], cap: f64) -> Result<f64, SolveError> {

@@ -400,9 +400,9 @@ impl<'a> Renderer<'a> {
     }
 
     /// How much of the sun and the sky a point with normal `n` (on the mesh's triangle
-    /// `source`, if one) sees, from the pixel sample `offset`: a shadow ray to a point of the sun's disk, and one cosine-weighted
-    /// ray of the sky (at one sample per pixel: a hard shadow and no occlusion, which one
-    /// ray would make noise of).
+    /// `source`, if one) sees, from the pixel sample `offset`: a shadow ray to a point of the
+    /// sun's disk, and one cosine-weighted ray of the sky (at one sample per pixel: a hard
+    /// shadow and no occlusion, which one ray would make noise of).
     fn seen(
         &self,
         point: &Vector3<f64>,
