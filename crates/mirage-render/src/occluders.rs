@@ -15,6 +15,7 @@
 use glam::Vec3A;
 use nalgebra::Vector3;
 use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
 use obvhs::cwbvh::{CwBvh, builder::build_cwbvh_from_tris};
 use obvhs::ray::{Ray, RayHit, safe_inverse};
 use obvhs::triangle::Triangle;
@@ -114,13 +115,13 @@ const CONVEXITY_TESTS: usize = 50_000_000;
 /// How far a vertex may lie in front of a face's plane, m, and the part still count as
 /// convex: a quarter of the lift a ray's start gets off its surface, so that a ray leaving
 /// the part outward starts in front of every one of its triangles (the single-precision
-/// vertices of the road demo's hills, 4–9 km out, stray from their faces' planes by
+/// vertices of the demos' hills, 4–9 km out, stray from their faces' planes by
 /// 0.15–0.37 mm).
 const SLACK_M: f64 = SHADOW_BIAS_M / 4.0;
 
 /// A convex part: the region its outward rays are traced in, and the other triangles there.
 struct Part {
-    region: (Vec3A, Vec3A),
+    region: Aabb,
     neighbours: Option<Triangles>,
 }
 
@@ -139,7 +140,7 @@ impl ConvexParts {
     /// the box `bounds` that holds every triangle.
     pub fn new(
         tris: &[Triangle],
-        bounds: (Vec3A, Vec3A),
+        bounds: &Aabb,
         sun: &Vector3<f64>,
         sun_radius: f64,
         reach: f64,
@@ -168,10 +169,16 @@ impl ConvexParts {
                 of[t] = Some((k, if o { n } else { -n }));
             }
             let region = region(tris, &members, bounds, sun, sun_radius, reach);
+            // Gathered a centimetre wider: a ray's single-precision origin is within a
+            // millimetre of the point the region check reads.
+            let pad = Vec3A::splat(0.01);
+            let gather = Aabb::new(region.min - pad, region.max + pad);
             let near: Vec<Triangle> = tris
                 .iter()
                 .enumerate()
-                .filter(|&(t, tri)| of[t].is_none_or(|(p, _)| p != k) && overlaps(tri, region))
+                .filter(|&(t, tri)| {
+                    of[t].is_none_or(|(p, _)| p != k) && tri.aabb().intersect_aabb(&gather)
+                })
                 .map(|(_, tri)| *tri)
                 .collect();
             // Neighbours are copies: all the parts' together hold at most one more mesh.
@@ -206,8 +213,8 @@ impl ConvexParts {
             return None;
         }
         let part = &self.parts[part as usize];
-        let inside = |p: Vec3A| p.cmpge(part.region.0).all() && p.cmple(part.region.1).all();
-        (inside(v3a(a)) && inside(v3a(b))).then_some(part.neighbours.as_ref())
+        let inside = |p| part.region.contains_point(v3a(p));
+        (inside(a) && inside(b)).then_some(part.neighbours.as_ref())
     }
 
     /// How many convex parts were found.
@@ -220,6 +227,11 @@ impl ConvexParts {
 /// A point or direction in the BVH's single precision.
 pub(crate) fn v3a(v: &Vector3<f64>) -> Vec3A {
     Vec3A::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// A point or direction of the BVH's in double precision.
+pub(crate) fn v3d(v: Vec3A) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
 /// The triangles that share vertices (the same position), as lists of triangle indices.
@@ -260,29 +272,27 @@ fn components(tris: &[Triangle]) -> Vec<Vec<usize>> {
 /// others' vertices); `None` where some vertex lies in front of some face, where all lie in
 /// one plane, or where a triangle has no area.
 fn convex(tris: &[Triangle], members: &[usize]) -> Option<Vec<bool>> {
-    let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
     let mut vertices: Vec<Vector3<f64>> = members
         .iter()
-        .flat_map(|&t| [tris[t].v0, tris[t].v1, tris[t].v2].map(p))
+        .flat_map(|&t| [tris[t].v0, tris[t].v1, tris[t].v2].map(v3d))
         .collect();
     vertices.sort_by_key(|v| [v.x, v.y, v.z].map(f64::to_bits));
     vertices.dedup();
-    let slack = SLACK_M;
     members
         .iter()
         .map(|&t| {
-            let (a, b, c) = (p(tris[t].v0), p(tris[t].v1), p(tris[t].v2));
+            let (a, b, c) = (v3d(tris[t].v0), v3d(tris[t].v1), v3d(tris[t].v2));
             let n = (b - a).cross(&(c - a)).try_normalize(0.0)?;
             let (mut front, mut behind) = (0.0f64, 0.0f64);
             for v in &vertices {
                 let d = n.dot(&(v - a));
                 front = front.max(d);
                 behind = behind.max(-d);
-                if front > slack && behind > slack {
+                if front > SLACK_M && behind > SLACK_M {
                     return None;
                 }
             }
-            match (front > slack, behind > slack) {
+            match (front > SLACK_M, behind > SLACK_M) {
                 (false, true) => Some(true),
                 (true, false) => Some(false),
                 _ => None,
@@ -297,43 +307,27 @@ fn convex(tris: &[Triangle], members: &[usize]) -> Option<Vec<bool>> {
 fn region(
     tris: &[Triangle],
     members: &[usize],
-    bounds: (Vec3A, Vec3A),
+    bounds: &Aabb,
     sun: &Vector3<f64>,
     sun_radius: f64,
     reach: f64,
-) -> (Vec3A, Vec3A) {
-    let (lo, hi) = members.iter().fold(
-        (Vec3A::splat(f32::INFINITY), Vec3A::splat(f32::NEG_INFINITY)),
-        |(lo, hi), &t| {
-            let tri = &tris[t];
-            (
-                lo.min(tri.v0).min(tri.v1).min(tri.v2),
-                hi.max(tri.v0).max(tri.v1).max(tri.v2),
-            )
-        },
-    );
+) -> Aabb {
+    let part = members
+        .iter()
+        .fold(Aabb::empty(), |b, &t| b.union(&tris[t].aabb()));
     let r = Vec3A::splat(reach as f32);
-    let (mut a, mut b) = (lo - r, hi + r);
+    let mut region = Aabb::new(part.min - r, part.max + r);
     if sun.y > 0.05 {
-        let rise = (bounds.1.y - lo.y).max(0.0) as f64;
+        let rise = (bounds.max.y - part.min.y).max(0.0) as f64;
         let t = rise / (sun.y - sun_radius).max(0.01);
         let shift = v3a(&(sun * t));
         let widen = Vec3A::splat((t * sun_radius * 1.5) as f32 + 0.01);
-        a = a.min(lo + shift - widen);
-        b = b.max(hi + shift + widen);
+        region = region.union(&Aabb::new(
+            part.min + shift - widen,
+            part.max + shift + widen,
+        ));
     }
-    (a, b)
-}
-
-/// Whether a triangle's box meets the box `region` grown by a centimetre (a ray's
-/// single-precision origin is within a millimetre of the point the region check reads).
-fn overlaps(tri: &Triangle, (lo, hi): (Vec3A, Vec3A)) -> bool {
-    let (a, b) = (
-        tri.v0.min(tri.v1).min(tri.v2),
-        tri.v0.max(tri.v1).max(tri.v2),
-    );
-    let pad = Vec3A::splat(0.01);
-    a.cmple(hi + pad).all() && b.cmpge(lo - pad).all()
+    region
 }
 
 #[cfg(test)]

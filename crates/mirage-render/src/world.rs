@@ -9,7 +9,7 @@ use crate::ocean::{self, Ocean};
 /// The wind over the water where the scene sets none, m/s.
 pub const DEFAULT_WIND_M_S: f64 = 5.0;
 use crate::mesh::Mesh;
-use crate::occluders::{ConvexParts, Triangles, v3a};
+use crate::occluders::{ConvexParts, Triangles, v3a, v3d};
 use crate::sky::{Daylight, Sky, sun_solid_angle};
 use crate::spectrum::luminance;
 use crate::view::{ViewTransform, ev100_of_luminance, exposure_scale, log_average};
@@ -222,16 +222,13 @@ impl World {
         // An environment map lights the scene without shadow rays.
         let parts = match triangles.as_ref().filter(|_| environment.is_none()) {
             None => ConvexParts::default(),
-            Some(t) => {
-                let b = &t.bvh.total_aabb;
-                ConvexParts::new(
-                    &tris,
-                    (b.min, b.max),
-                    &sky.light,
-                    crate::sky::SUN_RADIUS_DEG.to_radians(),
-                    crate::render::OCCLUSION_REACH_M,
-                )
-            }
+            Some(t) => ConvexParts::new(
+                &tris,
+                &t.bvh.total_aabb,
+                &sky.light,
+                crate::sky::SUN_RADIUS_DEG.to_radians(),
+                crate::render::OCCLUSION_REACH_M,
+            ),
         };
         let light = sky.daylight();
         let is_environment = environment.is_some();
@@ -384,19 +381,28 @@ impl World {
         let Some(ray) = all.clipped_ray(&start, dir, length_m) else {
             return false;
         };
-        // A ray leaving a convex part outward meets only the part's neighbours.
-        let end = |t: f32| start + dir * t as f64;
-        let leaving = source.and_then(|t| {
-            self.parts
-                .leaving(t, n, dir, &end(ray.tmin), &end(ray.tmax))
-        });
-        match leaving {
+        match self.leaving(&start, n, source, dir, &ray) {
             Some(None) => false,
             Some(Some(near)) => near
                 .clipped_ray(&start, dir, length_m)
                 .is_some_and(|ray| near.any_hit(ray)),
             None => all.any_hit(ray),
         }
+    }
+
+    /// Where the ray `ray` from `start` (lifted along `n` off the mesh's triangle `source`)
+    /// along the unit `dir` leaves a convex part outward: the part's neighbours, the only
+    /// triangles it may meet ([`ConvexParts::leaving`]).
+    fn leaving(
+        &self,
+        start: &Vector3<f64>,
+        n: &Vector3<f64>,
+        source: Option<usize>,
+        dir: &Vector3<f64>,
+        ray: &obvhs::ray::Ray,
+    ) -> Option<Option<&Triangles>> {
+        let end = |t: f32| start + dir * t as f64;
+        (self.parts).leaving(source?, n, dir, &end(ray.tmin), &end(ray.tmax))
     }
 
     /// Whether there are triangles to cast shadows.
@@ -470,8 +476,7 @@ impl World {
 
     /// The geometric normal of a triangle, facing against `incoming`.
     pub fn normal(&self, triangle: usize, incoming: &Vector3<f64>) -> Vector3<f64> {
-        let n = self.triangle(triangle).compute_normal();
-        let n = Vector3::new(n.x as f64, n.y as f64, n.z as f64);
+        let n = v3d(self.triangle(triangle).compute_normal());
         if n.dot(incoming) > 0.0 { -n } else { n }
     }
 
@@ -535,9 +540,8 @@ impl World {
         let (Some(map), Some(uv)) = (&material.normal_map, self.mesh.uvs[triangle]) else {
             return n;
         };
-        let t = &self.triangle(triangle);
-        let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
-        let (e1, e2) = (p(t.v1 - t.v0), p(t.v2 - t.v0));
+        let t = self.triangle(triangle);
+        let (e1, e2) = (v3d(t.v1 - t.v0), v3d(t.v2 - t.v0));
         let (du1, dv1) = ((uv[1][0] - uv[0][0]) as f64, (uv[1][1] - uv[0][1]) as f64);
         let (du2, dv2) = ((uv[2][0] - uv[0][0]) as f64, (uv[2][1] - uv[0][1]) as f64);
         let det = du1 * dv2 - du2 * dv1;
@@ -567,7 +571,7 @@ impl World {
         let (Some(texture), Some(uv)) = (&material.texture, self.mesh.uvs[triangle]) else {
             return material.base_color;
         };
-        let t = &self.triangle(triangle);
+        let t = self.triangle(triangle);
         let bary = barycentric(t, &v3a(point));
         let st = [0, 1].map(|k| uv[0][k] * bary[0] + uv[1][k] * bary[1] + uv[2][k] * bary[2]);
         let tex = texture.sample(st);
@@ -689,8 +693,7 @@ mod tests {
                 let all = world.triangles.as_ref().unwrap();
                 for t in (0..first).step_by(3) {
                     let tri = world.triangle(t);
-                    let p = |v: Vec3A| Vector3::new(v.x as f64, v.y as f64, v.z as f64);
-                    let point = p(tri.v0) * 0.2 + p(tri.v1) * 0.3 + p(tri.v2) * 0.5;
+                    let point = v3d(tri.v0) * 0.2 + v3d(tri.v1) * 0.3 + v3d(tri.v2) * 0.5;
                     let away = point - Vector3::new(0.0, 5.0, 0.0);
                     // Seen from outside (the normal away from the hill's axis), then from
                     // within it.
@@ -717,10 +720,7 @@ mod tests {
                                 let start = point + n * SHADOW_BIAS_M;
                                 let by_part =
                                     all.clipped_ray(&start, &dir, reach).is_some_and(|ray| {
-                                        let end = |t: f32| start + dir * t as f64;
-                                        (world.parts)
-                                            .leaving(t, &n, &dir, &end(ray.tmin), &end(ray.tmax))
-                                            .is_some()
+                                        world.leaving(&start, &n, Some(t), &dir, &ray).is_some()
                                     });
                                 assert!(!(inside && by_part), "triangle {t} from within");
                                 shortcuts += by_part as usize;
