@@ -208,6 +208,20 @@ struct Quantities<T> {
     beyond_air: bool,
 }
 
+/// The grid steps a gradient at step `k` of a grid ending at `last` is taken over.
+fn gradient_span(k: usize, last: usize) -> (usize, usize) {
+    (
+        k.saturating_sub(GRADIENT_SPAN),
+        (k + GRADIENT_SPAN).min(last),
+    )
+}
+
+/// `dT/dh` at step `k` of the heights `h`, `t` the temperature at each step.
+fn gradient<T: Real>(t: impl Fn(usize) -> T, h: &[f64], k: usize) -> T {
+    let (lo, hi) = gradient_span(k, h.len() - 1);
+    (t(hi) - t(lo)) / (h[hi] - h[lo])
+}
+
 /// The quantities of the field `p`. Which heights give each one (the steepest gradient's,
 /// the inversion's ends) is found on the values; the solver's scalar (with the parameters'
 /// derivatives) is then evaluated at those heights alone.
@@ -224,22 +238,13 @@ fn quantities<T: Real>(
     let values: Vec<f64> = p.iter().map(|x| x.val()).collect();
     let all: Vec<usize> = (0..=last).collect();
     let (t, beyond_air) = temperatures(field, &values, air, &grid, &all);
-    let span_of = |k: usize| {
-        (
-            k.saturating_sub(GRADIENT_SPAN),
-            (k + GRADIENT_SPAN).min(last),
-        )
-    };
-    let gradient = |k: usize| {
-        let (lo, hi) = span_of(k);
-        (t[hi] - t[lo]) / (h[hi] - h[lo])
-    };
+    let slope = |k: usize| gradient(|j| t[j], h, k);
     // The steepest gradient (its height), overall and in each band: the first of equals.
     let mut max_gradient: Option<(usize, f64)> = None;
     let mut band_gradients: [Option<(usize, f64)>; 4] = [None; 4];
     let steeper = |g: f64, best: Option<(usize, f64)>| g > best.map_or(0.0, |(_, b)| b);
     for (k, &height) in h.iter().enumerate() {
-        let g = gradient(k).abs();
+        let g = slope(k).abs();
         if steeper(g, max_gradient) {
             max_gradient = Some((k, g));
         }
@@ -283,7 +288,7 @@ fn quantities<T: Real>(
                 .into_iter()
                 .chain(band_gradients.into_iter().flatten())
                 .flat_map(|k| {
-                    let (lo, hi) = span_of(k);
+                    let (lo, hi) = gradient_span(k, last);
                     [lo, hi]
                 }),
         )
@@ -292,14 +297,11 @@ fn quantities<T: Real>(
     picked.dedup();
     let (tp, _) = temperatures(field, p, air, &grid, &picked);
     let at = |k: usize| tp[picked.binary_search(&k).expect("a picked height")];
-    let gradient_t = |k: usize| {
-        let (lo, hi) = span_of(k);
-        (at(hi) - at(lo)) / (h[hi] - h[lo])
-    };
+    let slope_t = |k: usize| gradient(at, h, k);
     Quantities {
         surface_excess: at(0) - at(last),
-        max_gradient: max_gradient.map_or((T::zero(), 0.0), |k| (gradient_t(k), h[k])),
-        band_gradients: band_gradients.map(|k| k.map_or(T::zero(), |k| gradient_t(k).abs())),
+        max_gradient: max_gradient.map_or((T::zero(), 0.0), |k| (slope_t(k), h[k])),
+        band_gradients: band_gradients.map(|k| k.map_or(T::zero(), |k| slope_t(k).abs())),
         inversion: span.map_or(T::zero(), |(a, b)| at(b) - at(a)),
         inversion_thickness_m,
         beyond_air,
