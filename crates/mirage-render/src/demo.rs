@@ -540,19 +540,14 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                 let z = 30.0 + 1400.0 * h(2);
                 m.append(bush(x, z, 0.4 + 0.8 * h(3), k, [0.22, 0.27, 0.12]));
             }
-            m.append(Mesh::mound(
-                [-900.0, 4500.0],
-                900.0,
-                70.0,
-                [0.45, 0.3, 0.18],
-            ));
-            m.append(Mesh::mound(
-                [700.0, 5200.0],
-                1100.0,
-                110.0,
-                [0.5, 0.34, 0.2],
-            ));
-            m.append(Mesh::mound([0.0, 7000.0], 1500.0, 160.0, [0.42, 0.3, 0.2]));
+            // Desert hills beyond the road's end.
+            for (centre, radius, height, rgb) in [
+                ([-900.0, 4500.0], 900.0, 70.0, [0.45, 0.3, 0.18]),
+                ([700.0, 5200.0], 1100.0, 110.0, [0.5, 0.34, 0.2]),
+                ([0.0, 7000.0], 1500.0, 160.0, [0.42, 0.3, 0.2]),
+            ] {
+                m.append(Mesh::mound(centre, radius, height, rgb));
+            }
             Some((m, Some(Ground::Road), Sky::new(50.0, 120.0, 3.0)))
         }
         "sea" => {
