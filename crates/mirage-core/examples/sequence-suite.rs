@@ -3,12 +3,18 @@
 //! source on the truth's path (so every frame is solvable by construction,
 //! [`mirage_core::suite::Case::drifted`]), solved by [`mirage_core::sequence::solve_frames`].
 //! Prints how many shots had every frame met, the whole-shot and per-frame solve times
-//! (medians and p95 over the suite), and how evenly the field moves: per shot, the largest
+//! (medians and p95 over the suite), and how evenly the field moves: per shot whose field
+//! moves (median step over a billionth of the bounds), the largest
 //! step of the parameters (each scaled by its bound range, the norm over all) over the
 //! median step.
 //!
-//! `cargo run --release -p mirage-core --example sequence-suite -- [--count N] [--seed S]`
-//! (defaults: 100 shots from seed 0).
+//! With `--keys K` the pair keeps only K of its 48 keys, evenly spaced from the first
+//! frame to the last, and is read linearly between them: the frames between keys are
+//! in-betweens (their sources between the keys' off the truth's path by as much as the path
+//! curves between them).
+//!
+//! `cargo run --release -p mirage-core --example sequence-suite -- [--count N] [--seed S]
+//! [--keys K]` (defaults: 100 shots from seed 0, every frame keyed).
 
 use mirage_core::scene::Scene;
 use mirage_core::sequence::solve_frames;
@@ -24,6 +30,9 @@ fn arg(name: &str, default: u64) -> u64 {
         .unwrap_or(default)
 }
 
+/// The median step below which a shot's field does not move (a fraction of the bounds).
+const STILL: f64 = 1e-9;
+
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * q).round() as usize]
@@ -31,6 +40,8 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 
 fn main() {
     let (count, seed) = (arg("--count", 100) as usize, arg("--seed", 0));
+    let keys = (arg("--keys", 48) as usize).clamp(2, 48);
+    let keyed = |f: usize| (0..keys).any(|k| k * 47 / (keys - 1) == f);
     let (mut shot_ms, mut frame_ms, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     let (mut shots, mut all_met) = (0, 0);
     for case in suite(seed, count) {
@@ -44,6 +55,7 @@ fn main() {
         track.keys = moved
             .iter()
             .enumerate()
+            .filter(|&(f, _)| keyed(f))
             .map(|(f, p)| (f as i64 + 1, p.packed()))
             .collect();
         shots += 1;
@@ -68,12 +80,14 @@ fn main() {
             .collect();
         let worst = steps.iter().copied().fold(0.0, f64::max);
         let median = quantile(&mut steps, 0.5);
-        if median > 0.0 {
+        // A shot whose median step is below a billionth of the bounds meets its frames
+        // with one field (to rounding): no speed to compare.
+        if median > STILL {
             ratios.push(worst / median);
         }
     }
     println!(
-        "{shots} shots of 48 frames (from {count} suite cases, seed {seed}); every frame met in {all_met}"
+        "{shots} shots of 48 frames, {keys} keys each (from {count} suite cases, seed {seed}); every frame met in {all_met}"
     );
     println!(
         "whole shot: median {:.1} ms, p95 {:.1} ms; a warm-started frame: median {:.2} ms, p95 {:.2} ms",

@@ -16,7 +16,7 @@ use std::time::Instant;
 pub const UNMET: u8 = 3;
 
 /// The JSON a solve prints and `--params` reads back.
-#[derive(Serialize)]
+#[derive(Clone, Serialize)]
 pub struct SolutionReport {
     pub scene: String,
     pub model: &'static str,
@@ -70,6 +70,7 @@ pub struct SegmentReport {
 }
 
 /// A finished solve: the full parameter vector and its report.
+#[derive(Clone)]
 pub struct Solved {
     pub params: Vec<f64>,
     pub report: SolutionReport,

@@ -8,16 +8,25 @@
 //!   rows ([`crate::solver::Problem`]) pulling toward it by `[solver] continuity`: the
 //!   nearest field that meets the frame's pairs, carried there from the previous frame's
 //!   by Newton projections ([`carried`]), so the sequence follows one branch of solutions
-//!   without a jump;
+//!   without a jump; the key frames keep the fields this walk reaches;
+//! - a frame between two keys is the straight line (or, where every keyed track is smooth,
+//!   the Catmull–Rom spline) through the key frames' fields, read at the frame and brought
+//!   onto the fields that meet its pairs with the least change ([`in_between`]); so the
+//!   field moves evenly between keys, even where the nearest met field to each predecessor
+//!   would not (a lift whose sensitivity to the field grows along the shot would have the
+//!   walk move fastest where the lift begins). Where that correction does not meet the
+//!   pairs, the walk's own field for the frame stands;
 //! - after the last key, the last key's field holds.
 //!
 //! Frames outside the keys re-solve from the field they share, which meets at once. A scene
 //! with no keys has one field for every frame.
 
+use crate::keys::{Interpolation, Track};
 use crate::pairs::PointPair;
 use crate::report::{ReportError, Solved, solve_scene};
 use crate::scene::Scene;
-use crate::solver::{Problem, nearest};
+use crate::solver::{Problem, SolveState, corrected, nearest};
+use rayon::prelude::*;
 use std::ops::RangeInclusive;
 
 /// Into how many equal parts a frame's pair motion is split, in turn, when carrying the
@@ -69,6 +78,74 @@ fn carried(scene: &Scene, f: i64, previous: &[f64]) -> (Vec<f64>, usize) {
     (previous.to_vec(), evaluations)
 }
 
+/// The field at frame `f` between two key frames, met as the frame's pairs ask: the key
+/// frames' fields of the walk (`walk`, frames from `first`; `keys` the key frames it
+/// reached) read between them as the scene's tracks are ([`Scene::key_interpolation`]),
+/// then brought onto the fields that meet the frame's pairs by [`corrected`] — the least
+/// change of the parameters each scaled by its bound range, the measure a shot's steps are
+/// judged by. Where that fails, or changes the interpolated field by more than the two key
+/// fields around the frame differ (it slid along a parameter whose bounds leave it loose),
+/// [`nearest`] in the solver's variables is tried too and the one that changed the field
+/// less kept. With the evaluations spent and the largest miss; `None` where none meets the
+/// pairs to their tolerance.
+fn in_between(
+    scene: &Scene,
+    keys: &[i64],
+    walk: &[Solved],
+    first: i64,
+    f: i64,
+) -> Option<(Vec<f64>, usize, f64)> {
+    let at = scene.at_frame(f);
+    let problem = at.problem_for(&scene.solver);
+    let interpolation = scene.key_interpolation();
+    let mut prior = at.params.clone();
+    for &i in &problem.free {
+        let track = Track {
+            keys: keys
+                .iter()
+                .map(|&k| (k, [walk[(k - first) as usize].params[i]]))
+                .collect(),
+            interpolation,
+        };
+        prior[i] = track.at(f, [prior[i]])[0];
+    }
+    let weights: Vec<f64> = (scene.lower.iter().zip(&scene.upper))
+        .map(|(lo, hi)| match hi - lo {
+            r if r > 0.0 && r.is_finite() => r.powi(-2),
+            _ => 0.0,
+        })
+        .collect();
+    let working = scene.solver.working(&at.camera, &problem.pairs);
+    let change = |p: &[f64], q: &[f64]| -> f64 {
+        (p.iter().zip(q).zip(&weights))
+            .map(|((a, b), w)| w * (a - b).powi(2))
+            .sum()
+    };
+    // The two key fields around the frame: a correction that changes the interpolated field
+    // by more than they differ has slid along a parameter its bounds leave loose.
+    let k = keys.partition_point(|&k| k <= f);
+    let key = |i: usize| &walk[(keys[i] - first) as usize].params;
+    let span = change(key(k - 1), key(k));
+    let met = |s: SolveState| {
+        s.meets(working.tolerance_m)
+            .then(|| (change(&s.params, &prior), s))
+    };
+    let weighted = corrected(&problem, &prior, &weights, &working);
+    let mut evaluations = weighted.as_ref().map_or(0, |s| s.evaluations);
+    let mut best = weighted.and_then(met);
+    if best.as_ref().is_none_or(|(c, _)| *c > span) {
+        let solver = nearest(&problem, &prior, &prior, &working);
+        evaluations += solver.as_ref().map_or(0, |s| s.evaluations);
+        if let Some((c, s)) = solver.and_then(met)
+            && best.as_ref().is_none_or(|(b, _)| c < *b)
+        {
+            best = Some((c, s));
+        }
+    }
+    best.map(|(_, s)| (s.max_distance_m(), s))
+        .map(|(miss, s)| (s.params, evaluations, miss))
+}
+
 /// Frames `frames` of `scene` (called `name` in each report), each with its solve; every
 /// report carries its frame.
 pub fn solve_frames(
@@ -77,46 +154,103 @@ pub fn solve_frames(
     frames: RangeInclusive<i64>,
 ) -> Result<Vec<Solved>, ReportError> {
     let options = scene.solver;
-    let frame_solve = |f: i64, start: &[f64], weight: f64| {
+    let frame_solve = |f: i64, start: &[f64], weight: f64, converge_m: f64| {
         let mut at = scene.at_frame(f);
         at.params = start.to_vec();
         let mut o = options;
         o.regularization = weight;
+        o.converge_m = converge_m;
         let mut solved = solve_scene(&at, name, &o)?;
         solved.report.frame = Some(f);
         Ok::<Solved, ReportError>(solved)
     };
-    let Some((first, last)) = scene.keyed_frames() else {
+    let keys = scene.key_frames();
+    let (Some(&first), Some(&last)) = (keys.first(), keys.last()) else {
         let one = solve_scene(scene, name, &options)?;
         return frames
-            .map(|f| frame_solve(f, &one.params, options.regularization))
+            .map(|f| frame_solve(f, &one.params, options.regularization, options.converge_m))
             .collect();
     };
-    let before = frame_solve(first - 1, &scene.params, options.regularization)?.params;
+    let before = frame_solve(
+        first - 1,
+        &scene.params,
+        options.regularization,
+        options.converge_m,
+    )?
+    .params;
     let (a, b) = (*frames.start(), *frames.end());
-    // From the first key to the frame asked for (or the last key), each frame in order from
-    // its predecessor's field: one branch of solutions, traced without a jump.
-    let mut out: Vec<Solved> = Vec::new();
+    // From the first key to the key at or after the last frame asked for (one key further
+    // for smooth in-betweens, whose tangent at a key looks at the next), each frame in order
+    // from its predecessor's field: one branch of solutions, traced without a jump.
+    let end = match b < first {
+        true => first - 1,
+        false => {
+            let smooth = scene.key_interpolation() == Interpolation::Smooth;
+            let reach = keys.partition_point(|&k| k < b) + usize::from(smooth);
+            keys[reach.min(keys.len() - 1)]
+        }
+    };
+    let walked_keys = &keys[..keys.partition_point(|&k| k <= end)];
+    let mut walk: Vec<Solved> = Vec::new();
     let mut previous = before.clone();
-    for f in first..=b.min(last) {
+    for f in first..=end {
         let t0 = std::time::Instant::now();
         let (start, evaluations) = carried(scene, f, &previous);
         let carry_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let mut solved = frame_solve(f, &start, options.continuity)?;
+        let mut solved = frame_solve(f, &start, options.continuity, options.converge_m)?;
         // The frame's solve began with the carry.
         solved.report.solve_ms += carry_ms;
         solved.report.evaluations += evaluations;
         previous.clone_from(&solved.params);
-        if f >= a {
-            out.push(solved);
-        }
+        walk.push(solved);
     }
+    // Between keys the field moves evenly from one key frame's field to the next, leaving
+    // that line only as far as the frame's pairs need; each such frame is its own solve
+    // from the walk's key fields, so in parallel.
+    let walked = |f: i64| walk[(f - first) as usize].clone();
+    let mut out: Vec<Solved> = (a.max(first)..=b.min(last))
+        .into_par_iter()
+        .map(|f| {
+            if keys.binary_search(&f).is_ok() {
+                return Ok(walked(f));
+            }
+            let t0 = std::time::Instant::now();
+            let Some((start, evaluations, miss_m)) =
+                in_between(scene, walked_keys, &walk, first, f)
+            else {
+                return Ok(walked(f));
+            };
+            let correction_ms = t0.elapsed().as_secs_f64() * 1e3;
+            // Met as closely as the correction brings the pairs: kept, not solved afresh.
+            let converge_m = options.converge_m.max(miss_m);
+            let mut solved = frame_solve(f, &start, options.continuity, converge_m)?;
+            if !solved.report.converged {
+                return Ok(walked(f));
+            }
+            // The frame's solve began with the walk to it and the correction.
+            let to = &walk[(f - first) as usize].report;
+            solved.report.solve_ms += to.solve_ms + correction_ms;
+            solved.report.evaluations += to.evaluations + evaluations;
+            Ok(solved)
+        })
+        .collect::<Result<_, ReportError>>()?;
     let mut held = Vec::new();
     for f in a..=b.min(first - 1) {
-        held.push(frame_solve(f, &before, options.regularization)?);
+        held.push(frame_solve(
+            f,
+            &before,
+            options.regularization,
+            options.converge_m,
+        )?);
     }
+    let after = walk.last().map_or(&before, |s| &s.params);
     for f in a.max(last + 1)..=b {
-        out.push(frame_solve(f, &previous, options.regularization)?);
+        out.push(frame_solve(
+            f,
+            after,
+            options.regularization,
+            options.converge_m,
+        )?);
     }
     held.append(&mut out);
     Ok(held)

@@ -118,6 +118,26 @@ impl Scene {
         frames
     }
 
+    /// How a shot's field is read between its key frames ([`crate::sequence`]): smooth
+    /// where every keyed pair, segment and parameter track is, linear otherwise (and where
+    /// only the camera is keyed).
+    pub fn key_interpolation(&self) -> Interpolation {
+        let mut keyed = (self
+            .motion
+            .pairs
+            .iter()
+            .map(|t| (t.keys.len(), t.interpolation)))
+        .chain((self.segments.iter()).map(|s| (s.track.keys.len(), s.track.interpolation)))
+        .chain((self.motion.params.iter()).map(|(_, t)| (t.keys.len(), t.interpolation)))
+        .filter(|&(keys, _)| keys > 0)
+        .peekable();
+        if keyed.peek().is_some() && keyed.all(|(_, i)| i == Interpolation::Smooth) {
+            Interpolation::Smooth
+        } else {
+            Interpolation::Linear
+        }
+    }
+
     /// The first and last frame anything is keyed at; `None` when nothing moves.
     pub fn keyed_frames(&self) -> Option<(i64, i64)> {
         let keys = self.key_frames();

@@ -27,7 +27,7 @@ mod problem;
 pub use self::bobyqa::Bobyqa;
 pub use self::global::{BATCH, Global};
 pub use self::lm::Lm;
-pub use self::nearest::{change, nearest};
+pub use self::nearest::{change, corrected, nearest};
 pub use self::problem::{Linearization, Problem};
 
 use crate::camera::Camera;

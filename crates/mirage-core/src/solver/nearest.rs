@@ -16,6 +16,13 @@
 //! converges quadratically there, so a field that meets its pairs stays where it is, and
 //! consecutive frames move by what their pairs ask.
 //!
+//! [`corrected`] takes the same Newton steps without a reference, each the least change of
+//! the scene's own parameters (each weighted) that meets the pairs' linearization where it
+//! stands: it brings a field the pairs nearly meet onto their solution set the shortest
+//! way in the measure a shot's in-between frames are kept even by ([`crate::sequence`]).
+//! In the variables `y = R u`, where `Q R = W^½ ∂p/∂u`, that change is Euclidean to first
+//! order, so a step is the minimum-norm one there.
+//!
 //! # References
 //! - A. Ben-Israel, "A Newton-Raphson method for the solution of systems of equations",
 //!   J. Math. Anal. Appl. 15(2), 1966 (the Moore–Penrose inverse in Newton's method for
@@ -49,13 +56,73 @@ pub fn nearest(
     toward: &[f64],
     options: &SolveOptions,
 ) -> Option<SolveState> {
+    let (lo, hi) = problem.internal_bounds();
+    let reference = problem.to_internal(toward);
+    newton(problem, from, options, |_, u, jac, r| {
+        projected(jac, r, u, &reference, &lo, &hi)
+    })
+}
+
+/// `from` brought onto the fields that meet the pairs of `problem` by Newton steps each of
+/// the least weighted change of the effective parameters (`Σ weights[i]·Δp_i²`) that meets
+/// the pairs' linearization; steps halved and stopped as in [`nearest`].
+pub fn corrected(
+    problem: &Problem,
+    from: &[f64],
+    weights: &[f64],
+    options: &SolveOptions,
+) -> Option<SolveState> {
+    let sqrt_w = DMatrix::from_diagonal(&DVector::from_iterator(
+        weights.len(),
+        weights.iter().map(|w| w.sqrt()),
+    ));
+    newton(problem, from, options, |p, u, jac, r| {
+        // The change in y = R u is |W^½ Δp| to first order. A variable that does not move
+        // the parameters (clamped at a bound) moves neither the pairs and is left where it
+        // is; the effective vector's own clamps are the bounds, so none other is held.
+        let a = &sqrt_w * problem.parameter_jacobian(p);
+        let moving: Vec<usize> = (0..u.len()).filter(|&j| a.column(j).norm() > 0.0).collect();
+        let pick =
+            |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), moving.len(), |i, k| m[(i, moving[k])]);
+        let rm = pick(&a).qr().r();
+        let rm_inv = rm.clone().try_inverse()?;
+        let y = &rm * DVector::from_iterator(moving.len(), moving.iter().map(|&j| u[j]));
+        let free = (
+            vec![f64::NEG_INFINITY; y.len()],
+            vec![f64::INFINITY; y.len()],
+        );
+        let v = projected(
+            &(pick(jac) * &rm_inv),
+            r,
+            y.as_slice(),
+            y.as_slice(),
+            &free.0,
+            &free.1,
+        )?;
+        let mut target = u.to_vec();
+        for (k, x) in (rm_inv * DVector::from_vec(v)).iter().enumerate() {
+            target[moving[k]] = *x;
+        }
+        Some(target)
+    })
+}
+
+/// Newton steps from `from` toward the variables `target(p, u, J, r)` gives at each field
+/// `p` (variables `u`, the pairs' residuals `r` and Jacobian `J` there), each halved up to
+/// [`HALVINGS`] times while it would miss some pair by more than the field it starts from
+/// (or than `options.tolerance_m`) or go further beyond the plausibility limits than
+/// `from`; stopped at the first step it cannot take or too small to take.
+fn newton(
+    problem: &Problem,
+    from: &[f64],
+    options: &SolveOptions,
+    target: impl Fn(&[f64], &[f64], &DMatrix<f64>, &DVector<f64>) -> Option<Vec<f64>>,
+) -> Option<SolveState> {
     let problem = Problem {
         regularization: 0.0,
         ..problem.clone()
     };
     let rows = 3 * problem.pairs.len();
-    let (lo, hi) = problem.internal_bounds();
-    let reference = problem.to_internal(toward);
     let mut lin = problem.residuals_and_jacobian(from).ok()?;
     let mut at = SolveState::initial(from.to_vec(), lin.distances_m.clone(), lin.violation);
     let limit = lin.violation;
@@ -63,7 +130,7 @@ pub fn nearest(
         let u = problem.to_internal(&at.params);
         let r = lin.residuals.rows(0, rows).into_owned();
         let jac = lin.jacobian.rows(0, rows).into_owned();
-        let Some(target) = projected(&jac, &r, &u, &reference, &lo, &hi) else {
+        let Some(target) = target(&at.params, &u, &jac, &r) else {
             break;
         };
         let moved = target
@@ -182,6 +249,22 @@ mod tests {
 
     const TRUTH: [f64; 8] = [1.0, 3.0, 0.2, 8.0, 200.0, 1.5, 0.3, 6e-4];
 
+    /// The fraction of `d` in the row space of `jac` (by an SVD computed here): 1 where `d`
+    /// is normal to the set `jac` linearizes.
+    fn in_row_space(jac: &DMatrix<f64>, d: &DVector<f64>) -> f64 {
+        let svd = jac.clone().svd(false, true);
+        let vt = svd.v_t.unwrap();
+        let big = svd.singular_values.max();
+        let mut in_rows = DVector::zeros(d.len());
+        for (k, &s) in svd.singular_values.iter().enumerate() {
+            if s > RANK_CUTOFF * big {
+                let v = vt.row(k).transpose();
+                in_rows += &v * v.dot(d);
+            }
+        }
+        in_rows.norm() / d.norm()
+    }
+
     /// The projection from a field off the solution set toward another: the pairs met to the
     /// integrator's precision, and the change from the reference normal to the set (in the
     /// row space of the pairs' Jacobian there, Lagrange's condition for the nearest point),
@@ -208,22 +291,56 @@ mod tests {
                 .zip(problem.to_internal(&toward))
                 .map(|(a, b)| a - b),
         );
-        let svd = jac.svd(false, true);
-        let vt = svd.v_t.unwrap();
-        let big = svd.singular_values.max();
-        let mut in_rows = DVector::zeros(n);
-        for (k, &s) in svd.singular_values.iter().enumerate() {
-            if s > RANK_CUTOFF * big {
-                let v = vt.row(k).transpose();
-                in_rows += &v * v.dot(&d);
-            }
-        }
-        let normal = in_rows.norm() / d.norm();
+        let normal = in_row_space(&jac, &d);
         assert!(
             normal > 1.0 - 1e-6,
             "only {normal} of the change is normal to the set"
         );
         assert!(change(&problem, &at.params, &toward) < change(&problem, &TRUTH, &toward));
+    }
+
+    /// A field a little off the solution set, corrected onto it: the pairs met, and the
+    /// weighted change `W (p − from)`, carried to the solver's variables by `(∂p/∂u)ᵀ`, in
+    /// the row space of the pairs' Jacobian there (Lagrange's condition for the nearest
+    /// point in that measure, which the Newton steps reach to second order in the miss),
+    /// checked against an SVD computed here; less weighted change than the projection in
+    /// the solver's variables.
+    #[test]
+    fn a_correction_is_the_least_weighted_change_onto_the_pairs() {
+        let problem = problem(&TRUTH);
+        let off: Vec<f64> = TRUTH
+            .iter()
+            .zip([1.004, 0.997, 1.003, 1.001, 0.998, 1.002, 1.0, 0.999])
+            .map(|(a, b)| a * b)
+            .collect();
+        // The amplitudes as the solver writes them (Σn = 1), the same field.
+        let from = problem.from_internal(&problem.to_internal(&off), &off);
+        let weights: Vec<f64> = (problem.lower.iter().zip(&problem.upper))
+            .map(|(lo, hi)| (hi - lo).powi(-2))
+            .collect();
+        let options = SolveOptions::default();
+        let at = corrected(&problem, &from, &weights, &options).unwrap();
+        assert!(at.max_distance_m() < 1e-7, "{:?}", at.distances_m);
+        let lin = problem.residuals_and_jacobian(&at.params).unwrap();
+        let jac = lin.jacobian.rows(0, 6).into_owned();
+        let d = DVector::from_iterator(
+            from.len(),
+            (at.params.iter().zip(&from).zip(&weights)).map(|((a, b), w)| w * (a - b)),
+        );
+        let g = problem.parameter_jacobian(&at.params).transpose() * d;
+        let normal = in_row_space(&jac, &g);
+        assert!(
+            normal > 1.0 - 1e-4,
+            "only {normal} of the change is normal to the set"
+        );
+        let weighted = |p: &[f64]| -> f64 {
+            (p.iter().zip(&from).zip(&weights))
+                .map(|((a, b), w)| w * (a - b).powi(2))
+                .sum()
+        };
+        let solver = nearest(&problem, &from, &from, &options).unwrap();
+        assert!(solver.max_distance_m() < 1e-7);
+        assert!(weighted(&at.params) < weighted(&solver.params));
     }
 
     /// A field that meets its pairs, projected toward itself, stays where it is: a re-solve

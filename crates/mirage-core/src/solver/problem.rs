@@ -354,6 +354,25 @@ impl Problem {
         self.effective(u, base)
     }
 
+    /// `∂p/∂u`: how the effective vector moves with the solver's variables at `p` (one row a
+    /// parameter, one column a variable; zero rows for fixed parameters and zero columns for
+    /// variables held at a bound).
+    pub fn parameter_jacobian(&self, p: &[f64]) -> DMatrix<f64> {
+        let (ud, pd) = self.seeded(p);
+        DMatrix::from_fn(p.len(), ud.len(), |i, k| pd[i].eps[k])
+    }
+
+    /// The solver's variables at `p`, each a dual number seeded with its own derivative,
+    /// and the effective vector of them (the same field as `p`; amplitudes may come back
+    /// in another, equivalent scaling).
+    fn seeded(&self, p: &[f64]) -> (Vec<Dual>, Vec<Dual>) {
+        let ud: Vec<Dual> = (self.to_internal(p).iter().enumerate())
+            .map(|(k, &v)| Dual::constant(v).derivative(k))
+            .collect();
+        let pd = self.effective(&ud, p);
+        (ud, pd)
+    }
+
     /// Bounds of the solver's variables.
     pub fn internal_bounds(&self) -> (Vec<f64>, Vec<f64>) {
         self.variables()
@@ -417,15 +436,8 @@ impl Problem {
     /// (the envelope theorem), so that part of `∂x/∂k` is not a residual change.
     pub fn residuals_and_jacobian(&self, p: &[f64]) -> Result<Linearization, SolveError> {
         let m = self.pairs.len();
-        let u = self.to_internal(p);
-        let nf = u.len();
-        let ud: Vec<Dual> = u
-            .iter()
-            .enumerate()
-            .map(|(k, &v)| Dual::constant(v).derivative(k))
-            .collect();
-        // The same field as `p` (amplitudes may come back in another, equivalent scaling).
-        let pd = self.effective(&ud, p);
+        let (ud, pd) = self.seeded(p);
+        let nf = ud.len();
         let (extra, violation) = self.extra_rows(&pd, &ud);
         let mut r = DVector::zeros(3 * m + extra.len());
         let mut jac = DMatrix::zeros(3 * m + extra.len(), nf);

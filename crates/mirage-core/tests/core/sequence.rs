@@ -82,28 +82,33 @@ destination = [0.0, 6.0, 3000.0]
     assert_eq!(scene.keyed_frames(), Some((10, 40)));
 }
 
-/// The ship's destination keyed from 0.5 m above it at frame 1 to 8.5 m at frame `last`,
-/// a buoy anchored nearer the camera.
-fn rising(last: i64) -> Scene {
+/// The ship's destination keyed at `(frame, height)`s (read smoothly where `smooth`), a buoy
+/// anchored nearer the camera.
+fn shot(keys: &[(i64, f64)], smooth: bool) -> Scene {
+    let keys: String = keys
+        .iter()
+        .map(|(f, h)| format!("[[pairs.keys]]\nframe = {f}\ndestination = [0.0, {h}, 3000.0]\n"))
+        .collect();
+    let interpolation = if smooth { "smooth" } else { "linear" };
     parse(&format!(
         "{SEA}
 [[pairs]]
 name = \"ship\"
 source = [0.0, 6.0, 3000.0]
 destination = [0.0, 6.5, 3000.0]
-[[pairs.keys]]
-frame = 1
-destination = [0.0, 6.5, 3000.0]
-[[pairs.keys]]
-frame = {last}
-destination = [0.0, 14.5, 3000.0]
-
+interpolation = \"{interpolation}\"
+{keys}
 [[pairs]]
 name = \"buoy\"
 source = [0.0, 1.0, 1200.0]
 destination = [0.0, 1.0, 1200.0]
 "
     ))
+}
+
+/// The ship's destination keyed from 0.5 m above it at frame 1 to 8.5 m at frame `last`.
+fn rising(last: i64) -> Scene {
+    shot(&[(1, 6.5), (last, 14.5)], false)
 }
 
 /// "Over 48 frames the ship rises into a looming image": the destination climbs 8 m above
@@ -132,27 +137,44 @@ fn a_rising_looming_sequence_is_met_every_frame_and_moves_smoothly() {
                 .sqrt()
         })
         .collect();
-    // No jump: every step is within 3× the median of the seven steps around it. (The
-    // field's speed still varies along the shot — the largest step is 15× the median step
-    // over all 47 — as the lift's sensitivity to the field grows along the shot: each frame
-    // is the met field nearest its predecessor, so an even lift needs the field to move
-    // fastest while the lift begins.)
+    // No jump: no step is larger than 3× the median step. (The nearest met field to each
+    // predecessor would move 15× faster as the lift begins than at its end, the lift's
+    // sensitivity to the field growing along the shot; between the keys the field follows
+    // the line from one key's field to the other's instead.)
     assert!(
         steps.iter().all(|&s| s > 0.0),
         "the field did not move: {steps:?}"
     );
-    for (i, &s) in steps.iter().enumerate() {
-        let mut near: Vec<f64> = steps[i.saturating_sub(3)..(i + 4).min(steps.len())].to_vec();
-        near.sort_by(f64::total_cmp);
-        let median = near[near.len() / 2];
-        assert!(
-            s <= 3.0 * median,
-            "step {i}: {s:.3e} over 3 × {median:.3e}: {steps:?}"
-        );
-    }
+    let mut sorted = steps.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let largest = sorted[sorted.len() - 1];
+    assert!(
+        largest <= 3.0 * median,
+        "largest step {largest:.3e} over 3 × the median {median:.3e}: {steps:?}"
+    );
     // The same frames asked from the middle of the shot are the same fields.
     let late = solve_frames(&scene, "looming", 30..=31).unwrap();
     assert_eq!(late[0].params, frames[29].params);
+}
+
+/// Three smooth keys (up 6 m by frame 16, back down by 30): every frame met, and a frame
+/// between keys asked alone (whose walk stops one key past it) is the field the whole shot
+/// gives it — the in-betweens read the key fields' spline, whose tangent at a key looks at
+/// the next key.
+#[test]
+fn smooth_in_betweens_are_the_same_whichever_frames_are_asked() {
+    let scene = shot(&[(1, 6.5), (16, 12.5), (30, 8.5)], true);
+    let frames = solve_frames(&scene, "smooth", 1..=30).unwrap();
+    assert!(frames.iter().all(|f| f.report.converged));
+    for f in [5, 12, 20] {
+        let alone = solve_frames(&scene, "smooth", f..=f).unwrap();
+        assert_eq!(
+            alone[0].params,
+            frames[(f - 1) as usize].params,
+            "frame {f}"
+        );
+    }
 }
 
 /// A destination that jumps 8 m between two frames: the second frame's field is carried
