@@ -17,7 +17,7 @@
 //! [--keys K]` (defaults: 100 shots from seed 0, every frame keyed).
 
 use mirage_core::scene::Scene;
-use mirage_core::sequence::solve_frames;
+use mirage_core::sequence::{solve_frames, unevenness};
 use mirage_core::suite::suite;
 use std::path::Path;
 use std::time::Instant;
@@ -29,9 +29,6 @@ fn arg(name: &str, default: u64) -> u64 {
         .and_then(|i| args.get(i + 1)?.parse().ok())
         .unwrap_or(default)
 }
-
-/// The median step below which a shot's field does not move (a fraction of the bounds).
-const STILL: f64 = 1e-9;
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -66,25 +63,7 @@ fn main() {
         shot_ms.push(t0.elapsed().as_secs_f64() * 1e3);
         frame_ms.extend(frames.iter().skip(1).map(|f| f.report.solve_ms));
         all_met += usize::from(frames.iter().all(|f| f.report.converged));
-        let range: Vec<f64> = (0..scene.params.len())
-            .map(|k| scene.upper[k] - scene.lower[k])
-            .collect();
-        let mut steps: Vec<f64> = frames
-            .windows(2)
-            .map(|w| {
-                let d = w[0].params.iter().zip(&w[1].params).zip(&range);
-                d.map(|((a, b), r)| ((b - a) / r).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
-            .collect();
-        let worst = steps.iter().copied().fold(0.0, f64::max);
-        let median = quantile(&mut steps, 0.5);
-        // A shot whose median step is below a billionth of the bounds meets its frames
-        // with one field (to rounding): no speed to compare.
-        if median > STILL {
-            ratios.push(worst / median);
-        }
+        ratios.extend(unevenness(&scene, &frames));
     }
     println!(
         "{shots} shots of 48 frames, {keys} keys each (from {count} suite cases, seed {seed}); every frame met in {all_met}"

@@ -109,12 +109,7 @@ fn in_between(
         };
         prior[i] = track.at(f, [prior[i]])[0];
     }
-    let weights: Vec<f64> = (scene.lower.iter().zip(&scene.upper))
-        .map(|(lo, hi)| match hi - lo {
-            r if r > 0.0 && r.is_finite() => r.powi(-2),
-            _ => 0.0,
-        })
-        .collect();
+    let weights = range_weights(scene);
     let working = scene.solver.working(&at.camera, &problem.pairs);
     let change = |p: &[f64], q: &[f64]| -> f64 {
         (p.iter().zip(q).zip(&weights))
@@ -144,6 +139,41 @@ fn in_between(
     }
     best.map(|(_, s)| (s.max_distance_m(), s))
         .map(|(miss, s)| (s.params, evaluations, miss))
+}
+
+/// A median step below which a shot's field does not move: a billionth of the bounds.
+pub const STILL: f64 = 1e-9;
+
+/// Each parameter's weight in the measure of a field's change: one over its bound range
+/// squared (0 for a parameter without a finite range).
+fn range_weights(scene: &Scene) -> Vec<f64> {
+    (scene.lower.iter().zip(&scene.upper))
+        .map(|(lo, hi)| match hi - lo {
+            r if r > 0.0 && r.is_finite() => r.powi(-2),
+            _ => 0.0,
+        })
+        .collect()
+}
+
+/// How far the field moves from `a` to `b`: each parameter's change over its bound range,
+/// the norm over all parameters (the measure a shot's evenness is judged by, and its
+/// in-betweens kept even in).
+pub fn step(scene: &Scene, a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).zip(range_weights(scene)))
+        .map(|((x, y), w)| w * (y - x).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// A shot's largest [`step`] from frame to frame over its median step; `None` where the
+/// field does not move (a median step under [`STILL`]) or there are fewer than two steps.
+pub fn unevenness(scene: &Scene, frames: &[Solved]) -> Option<f64> {
+    let mut steps: Vec<f64> = (frames.windows(2))
+        .map(|w| step(scene, &w[0].params, &w[1].params))
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let median = *steps.get(steps.len() / 2)?;
+    (steps.len() >= 2 && median > STILL).then(|| steps[steps.len() - 1] / median)
 }
 
 /// Frames `frames` of `scene` (called `name` in each report), each with its solve; every

@@ -388,9 +388,10 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     // Each frame's parameters where they differ from frame to frame.
     let mut per_frame: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     let met = if let (true, Some((a, b))) = (args.solve, frames) {
-        let reports = solve_sequence(&scene, &name, a, b)?;
-        print_sequence(&name, &reports, &mut std::io::stderr()).map_err(runtime)?;
-        for r in &reports {
+        let sequence = solve_sequence(&scene, &name, a, b)?;
+        print_sequence(&name, &sequence, &mut std::io::stderr()).map_err(runtime)?;
+        let reports = &sequence.reports;
+        for r in reports {
             let mut at = scene.clone();
             at.set_params(&r.params, &name).map_err(input)?;
             per_frame.insert(r.frame.unwrap_or_default(), at.params);

@@ -81,15 +81,16 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
         let (a, b) = parse_frames(spec)?;
         let mut scene = scene;
         scene.solver = options;
-        let reports = solve_sequence(&scene, &name, a, b)?;
-        let json = serde_json::to_string_pretty(&reports).map_err(runtime)?;
+        let sequence = solve_sequence(&scene, &name, a, b)?;
+        let reports = &sequence.reports;
+        let json = serde_json::to_string_pretty(reports).map_err(runtime)?;
         if let Some(out) = &args.out {
             write_atomic(out, format!("{json}\n").as_bytes())?;
         }
         if args.json {
             println!("{json}");
         } else {
-            print_sequence(&name, &reports, &mut std::io::stdout()).map_err(runtime)?;
+            print_sequence(&name, &sequence, &mut std::io::stdout()).map_err(runtime)?;
         }
         return Ok(if reports.iter().all(|r| r.converged) {
             ExitCode::SUCCESS
@@ -114,26 +115,41 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
     })
 }
 
+/// A shot's solves, a report a frame, how evenly its field moves
+/// ([`mirage_core::sequence::unevenness`]) and the wall-clock time the whole took (the
+/// walk from the first key, which a range that starts later still pays, included).
+pub(super) struct Sequence {
+    pub reports: Vec<SolutionReport>,
+    pub unevenness: Option<f64>,
+    pub wall_ms: f64,
+}
+
 /// Frames `a`–`b` of `scene` solved as a sequence ([`mirage_core::sequence`]).
 pub(super) fn solve_sequence(
     scene: &mirage_core::scene::Scene,
     name: &str,
     a: i64,
     b: i64,
-) -> Result<Vec<SolutionReport>, Failure> {
+) -> Result<Sequence, Failure> {
+    let t0 = std::time::Instant::now();
     let solved = mirage_core::sequence::solve_frames(scene, name, a..=b).map_err(|e| match e {
         ReportError::Solve(e) => input(e),
         ReportError::NonFinite => runtime(e),
     })?;
-    Ok(solved.into_iter().map(|s| s.report).collect())
+    Ok(Sequence {
+        wall_ms: t0.elapsed().as_secs_f64() * 1e3,
+        unevenness: mirage_core::sequence::unevenness(scene, &solved),
+        reports: solved.into_iter().map(|s| s.report).collect(),
+    })
 }
 
 /// A sequence's solves, a line a frame and a summary.
 pub(super) fn print_sequence(
     name: &str,
-    reports: &[SolutionReport],
+    sequence: &Sequence,
     out: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
+    let reports = &sequence.reports;
     writeln!(out, "mirage solve: {name}, {} frames", reports.len())?;
     writeln!(
         out,
@@ -159,7 +175,7 @@ pub(super) fn print_sequence(
         )?;
     }
     let unmet = reports.iter().filter(|r| !r.converged).count();
-    let total: f64 = reports.iter().map(|r| r.solve_ms).sum();
+    let total = sequence.wall_ms;
     if unmet == 0 {
         writeln!(out, "  met: every frame, {total:.1} ms in all")?;
     } else {
@@ -169,6 +185,12 @@ pub(super) fn print_sequence(
             reports.len()
         )?;
         writeln!(out, "  exit code {UNMET}: not every frame is met")?;
+    }
+    if let Some(u) = sequence.unevenness {
+        writeln!(
+            out,
+            "  the field's largest step from frame to frame: {u:.2}× its median step"
+        )?;
     }
     Ok(())
 }

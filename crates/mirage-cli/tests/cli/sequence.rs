@@ -47,6 +47,48 @@ fn frames_render_with_their_own_fields_from_the_solve_or_its_saved_solutions() {
     assert_eq!(code(&o), 0);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("met: every frame"), "{text}");
+    // The report's evenness, recomputed from the saved fields with the logistic model's
+    // bounds (docs/scene-file.md): every step's change over the bounds, the norm over all.
+    let printed: f64 = text
+        .split("largest step from frame to frame: ")
+        .nth(1)
+        .and_then(|t| t.split('×').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no evenness in {text}"));
+    let saved: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&sols).unwrap()).unwrap();
+    let bounds = [
+        ("n_bg", 10.0),
+        ("n_inv", 10.0),
+        ("n_hotspot", 10.0),
+        ("h_ciso", 200.0),
+        ("a_bg", 9_999.0),
+        ("a_inv", 99.98),
+        ("a_hotspot", 29.99),
+        ("k_s", 3.0e-3 - 1.0e-7),
+    ];
+    let mut steps: Vec<f64> = saved
+        .windows(2)
+        .map(|w| {
+            let d =
+                |k: &str| w[1]["params"][k].as_f64().unwrap() - w[0]["params"][k].as_f64().unwrap();
+            bounds
+                .iter()
+                .map(|(k, r)| (d(k) / r).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let ratio = steps[steps.len() - 1] / steps[steps.len() / 2];
+    assert!(
+        (printed - ratio).abs() < 0.006,
+        "printed {printed}, from the fields {ratio}"
+    );
+    assert!(
+        ratio <= 3.0,
+        "the field's largest step is {ratio}× its median"
+    );
     for (name, extra) in [
         ("solved", vec!["--solve"]),
         ("saved", vec!["--params", sols.to_str().unwrap()]),
