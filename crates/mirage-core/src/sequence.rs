@@ -10,12 +10,13 @@
 //!   by Newton projections ([`carried`]), so the sequence follows one branch of solutions
 //!   without a jump; the key frames keep the fields this walk reaches;
 //! - a frame between two keys is the straight line (or, where every keyed track is smooth,
-//!   the Catmull–Rom spline) through the key frames' fields, read at the frame and brought
-//!   onto the fields that meet its pairs with the least change ([`in_between`]); so the
-//!   field moves evenly between keys, even where the nearest met field to each predecessor
-//!   would not (a lift whose sensitivity to the field grows along the shot would have the
-//!   walk move fastest where the lift begins). Where that correction does not meet the
-//!   pairs, the walk's own field for the frame stands;
+//!   the Catmull–Rom spline) through the fields known around it, read at the frame and
+//!   brought onto the fields that meet its pairs with the least change ([`in_between`]),
+//!   found by halving the keys' interval ([`between_keys`]); so the field moves evenly
+//!   between keys, even where the nearest met field to each predecessor would not (a lift
+//!   whose sensitivity to the field grows along the shot would have the walk move fastest
+//!   where the lift begins). Where that correction does not meet the pairs, the walk's own
+//!   field for the frame stands;
 //! - after the last key, the last key's field holds.
 //!
 //! Frames outside the keys re-solve from the field they share, which meets at once. A scene
@@ -27,6 +28,7 @@ use crate::report::{ReportError, Solved, solve_scene};
 use crate::scene::Scene;
 use crate::solver::{Problem, SolveState, corrected, nearest};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 use std::ops::RangeInclusive;
 
 /// Into how many equal parts a frame's pair motion is split, in turn, when carrying the
@@ -78,21 +80,19 @@ fn carried(scene: &Scene, f: i64, previous: &[f64]) -> (Vec<f64>, usize) {
     (previous.to_vec(), evaluations)
 }
 
-/// The field at frame `f` between two key frames, met as the frame's pairs ask: the key
-/// frames' fields of the walk (`walk`, frames from `first`; `keys` the key frames it
-/// reached) read between them as the scene's tracks are ([`Scene::key_interpolation`]),
-/// then brought onto the fields that meet the frame's pairs by [`corrected`] — the least
+/// The field at frame `f` between two key frames, met as the frame's pairs ask: the fields
+/// `known` (the key frames', and those found between them so far) read at `f` as the
+/// scene's tracks are ([`Scene::key_interpolation`]), then brought onto the fields that meet
+/// the frame's pairs by [`corrected`] — the least
 /// change of the parameters each scaled by its bound range, the measure a shot's steps are
-/// judged by. Where that fails, or changes the interpolated field by more than the two key
+/// judged by. Where that fails, or changes the interpolated field by more than the two known
 /// fields around the frame differ (it slid along a parameter whose bounds leave it loose),
 /// [`nearest`] in the solver's variables is tried too and the one that changed the field
 /// less kept. With the evaluations spent and the largest miss; `None` where none meets the
 /// pairs to their tolerance.
 fn in_between(
     scene: &Scene,
-    keys: &[i64],
-    walk: &[Solved],
-    first: i64,
+    known: &BTreeMap<i64, Vec<f64>>,
     f: i64,
 ) -> Option<(Vec<f64>, usize, f64)> {
     let at = scene.at_frame(f);
@@ -101,10 +101,7 @@ fn in_between(
     let mut prior = at.params.clone();
     for &i in &problem.free {
         let track = Track {
-            keys: keys
-                .iter()
-                .map(|&k| (k, [walk[(k - first) as usize].params[i]]))
-                .collect(),
+            keys: known.iter().map(|(&k, p)| (k, [p[i]])).collect(),
             interpolation,
         };
         prior[i] = track.at(f, [prior[i]])[0];
@@ -116,11 +113,10 @@ fn in_between(
             .map(|((a, b), w)| w * (a - b).powi(2))
             .sum()
     };
-    // The two key fields around the frame: a correction that changes the interpolated field
-    // by more than they differ has slid along a parameter its bounds leave loose.
-    let k = keys.partition_point(|&k| k <= f);
-    let key = |i: usize| &walk[(keys[i] - first) as usize].params;
-    let span = change(key(k - 1), key(k));
+    // The two known fields around the frame: a correction that changes the interpolated
+    // field by more than they differ has slid along a parameter its bounds leave loose.
+    let (before, after) = (known.range(..f).next_back()?.1, known.range(f..).next()?.1);
+    let span = change(before, after);
     let met = |s: SolveState| {
         s.meets(working.tolerance_m)
             .then(|| (change(&s.params, &prior), s))
@@ -174,6 +170,51 @@ pub fn unevenness(scene: &Scene, frames: &[Solved]) -> Option<f64> {
     steps.sort_by(f64::total_cmp);
     let median = *steps.get(steps.len() / 2)?;
     (steps.len() >= 2 && median > STILL).then(|| steps[steps.len() - 1] / median)
+}
+
+/// A frame's field between keys ([`in_between`]), with the evaluations spent, the largest
+/// miss and the milliseconds the correction took; `None` where it did not meet the pairs.
+type Between = Option<(Vec<f64>, usize, f64, f64)>;
+
+/// The fields of the frames between keys `k0` and `k1`, found by halving: the middle
+/// frame's field is the [`in_between`] of the fields known around it — at first the key
+/// frames' (`keys`, the walk's), then also those found inside `k0`–`k1` — and each half is
+/// halved in turn, the frames of one level in parallel. So each frame's interpolation runs
+/// between fields near it, and the correction onto its pairs stays short even where the
+/// branch of solutions curves away from the straight line between the keys. Where a
+/// correction fails, the walk's field (`walked`) stands in for the frame.
+fn between_keys(
+    scene: &Scene,
+    keys: &BTreeMap<i64, Vec<f64>>,
+    walked: impl Fn(i64) -> Vec<f64> + Sync,
+    (k0, k1): (i64, i64),
+) -> BTreeMap<i64, Between> {
+    let mut known = keys.clone();
+    let mut found = BTreeMap::new();
+    let mut level = vec![(k0, k1)];
+    while !level.is_empty() {
+        let middles: Vec<(i64, i64, i64)> = (level.iter())
+            .filter(|(l, r)| r - l >= 2)
+            .map(|&(l, r)| (l, l + (r - l) / 2, r))
+            .collect();
+        let results: Vec<(i64, Between)> = middles
+            .par_iter()
+            .map(|&(_, m, _)| {
+                let t0 = std::time::Instant::now();
+                let b = in_between(scene, &known, m);
+                let ms = t0.elapsed().as_secs_f64() * 1e3;
+                (m, b.map(|(p, e, miss)| (p, e, miss, ms)))
+            })
+            .collect();
+        for (m, b) in results {
+            known.insert(m, b.as_ref().map_or_else(|| walked(m), |x| x.0.clone()));
+            found.insert(m, b);
+        }
+        level = (middles.iter())
+            .flat_map(|&(l, m, r)| [(l, m), (m, r)])
+            .collect();
+    }
+    found
 }
 
 /// Frames `frames` of `scene` (called `name` in each report), each with its solve; every
@@ -235,25 +276,25 @@ pub fn solve_frames(
         walk.push(solved);
     }
     // Between keys the field moves evenly from one key frame's field to the next, leaving
-    // that line only as far as the frame's pairs need; each such frame is its own solve
-    // from the walk's key fields, so in parallel.
+    // that line only as far as the frames' pairs need.
     let walked = |f: i64| walk[(f - first) as usize].clone();
-    let mut out: Vec<Solved> = (a.max(first)..=b.min(last))
+    let key_fields: BTreeMap<i64, Vec<f64>> = (walked_keys.iter())
+        .map(|&k| (k, walk[(k - first) as usize].params.clone()))
+        .collect();
+    let (lo, hi) = (a.max(first), b.min(last));
+    let found: BTreeMap<i64, Between> = (walked_keys.windows(2))
+        .filter(|w| w[1] - w[0] >= 2 && w[1] > lo && w[0] < hi)
+        .flat_map(|w| between_keys(scene, &key_fields, |f| walked(f).params, (w[0], w[1])))
+        .collect();
+    let mut out: Vec<Solved> = (lo..=hi)
         .into_par_iter()
         .map(|f| {
-            if keys.binary_search(&f).is_ok() {
-                return Ok(walked(f));
-            }
-            let t0 = std::time::Instant::now();
-            let Some((start, evaluations, miss_m)) =
-                in_between(scene, walked_keys, &walk, first, f)
-            else {
+            let Some(Some((start, evaluations, miss_m, correction_ms))) = found.get(&f) else {
                 return Ok(walked(f));
             };
-            let correction_ms = t0.elapsed().as_secs_f64() * 1e3;
             // Met as closely as the correction brings the pairs: kept, not solved afresh.
-            let converge_m = options.converge_m.max(miss_m);
-            let mut solved = frame_solve(f, &start, options.continuity, converge_m)?;
+            let converge_m = options.converge_m.max(*miss_m);
+            let mut solved = frame_solve(f, start, options.continuity, converge_m)?;
             if !solved.report.converged {
                 return Ok(walked(f));
             }
