@@ -54,9 +54,17 @@ pub struct Snapshot {
 pub struct Shot {
     pub frame: i64,
     pub keyed: Scene,
-    /// The fields of the solved sequence by frame ([`Session::solve_sequence`]), until an
-    /// edit changes the shot.
-    pub solved: BTreeMap<i64, Vec<f64>>,
+    /// The solved sequence ([`Session::solve_sequence`]), until an edit changes the shot.
+    pub solved: Option<SolvedShot>,
+}
+
+/// A shot solved as a sequence: its fields by frame, how many frames miss their pairs, and
+/// how evenly the field moves ([`mirage_core::sequence::unevenness`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolvedShot {
+    pub fields: BTreeMap<i64, Vec<f64>>,
+    pub unmet: usize,
+    pub unevenness: Option<f64>,
 }
 
 impl Shot {
@@ -227,7 +235,7 @@ impl Session {
             shot: Shot {
                 frame,
                 keyed,
-                solved: BTreeMap::new(),
+                solved: None,
             },
             placing: Placing::Destination,
             pending: None,
@@ -288,7 +296,7 @@ impl Session {
         self.scene.params = s.params;
         self.shot.keyed.pairs = s.keyed_pairs;
         self.shot.keyed.motion = s.motion;
-        self.shot.solved.clear();
+        self.shot.solved = None;
         self.dirty = true;
         self.cancel_solve();
         self.rediagnose();
@@ -299,7 +307,7 @@ impl Session {
         self.undo.push(self.snapshot());
         self.redo.clear();
         self.dirty = true;
-        self.shot.solved.clear();
+        self.shot.solved = None;
     }
 
     /// Pair `i` of the view made the shot's own where it has no keys.
@@ -325,7 +333,7 @@ impl Session {
         self.shot.frame = frame;
         let params = std::mem::take(&mut self.scene.params);
         self.scene = self.shot.keyed.at_frame(frame);
-        match self.shot.solved.get(&frame) {
+        match (self.shot.solved.as_ref()).and_then(|s| s.fields.get(&frame)) {
             Some(p) => {
                 self.scene.params.clone_from(p);
                 self.cancel_solve();
@@ -360,10 +368,13 @@ impl Session {
         shot.solver.time_limit_ms = shot.solver.time_limit_ms.min(EDITOR_TIME_LIMIT_MS);
         let solved = mirage_core::sequence::solve_frames(&shot, "editor", a..=b)
             .map_err(|e| e.to_string())?;
-        self.shot.solved = solved
-            .into_iter()
-            .filter_map(|s| Some((s.report.frame?, s.params)))
-            .collect();
+        self.shot.solved = Some(SolvedShot {
+            unmet: solved.iter().filter(|s| !s.report.converged).count(),
+            unevenness: mirage_core::sequence::unevenness(&shot, &solved),
+            fields: (solved.into_iter())
+                .filter_map(|s| Some((s.report.frame?, s.params)))
+                .collect(),
+        });
         self.set_frame(self.shot.frame.clamp(a, b));
         Ok(())
     }
@@ -480,7 +491,7 @@ impl Session {
         }
         self.sync_pair(i);
         self.dirty = true;
-        self.shot.solved.clear();
+        self.shot.solved = None;
         self.solve();
     }
 
@@ -749,7 +760,10 @@ mod tests {
         assert_eq!(s.shot.keyed.motion.pairs[0].keys.len(), 3);
         s.wait_rested();
         s.solve_sequence().unwrap();
-        assert_eq!(s.shot.solved.len(), 48);
+        let played = s.shot.solved.clone().unwrap();
+        assert_eq!((played.fields.len(), played.unmet), (48, 0));
+        // The ship's destination keyed up 8 m over the shot: the field moves.
+        assert!(played.unevenness.is_some_and(f64::is_finite), "{played:?}");
         for f in [1, 12, 24, 48] {
             s.set_frame(f);
             assert!(

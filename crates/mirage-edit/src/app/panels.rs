@@ -264,6 +264,16 @@ impl Editor {
                 self.session.set_frame(frame);
             }
         });
+        if let Some(played) = &self.session.shot.solved {
+            let met = match played.unmet {
+                0 => "every frame met".to_string(),
+                n => format!("{n} frames NOT met"),
+            };
+            let evenness = played.unevenness.map_or(String::new(), |u| {
+                format!("; the field's largest step {u:.2}× its median")
+            });
+            ui.label(format!("sequence: {met}{evenness}"));
+        }
     }
 
     /// Starts playback (solving the shot first) or stops it.

@@ -389,14 +389,21 @@ fn the_timeline_keys_the_selected_pair_and_plays_the_solved_shot() {
     h.get_by_label("Play").click();
     h.run_steps(30);
     let s = &h.state().session;
-    assert_eq!(s.shot.solved.len(), 48);
+    let played = s.shot.solved.as_ref().unwrap();
+    assert_eq!(played.fields.len(), 48);
+    // The timeline says how the sequence came out: every frame met, and how evenly the
+    // field moves (the ship's rise moves it).
+    let u = played.unevenness.unwrap();
+    h.get_by_label(&format!(
+        "sequence: every frame met; the field's largest step {u:.2}× its median"
+    ));
     let frame = s.shot.frame;
     assert!(frame > 1, "playback did not advance");
     assert_eq!(
         s.scene.pairs[0].pair,
         s.shot.keyed.at_frame(frame).pairs[0].pair
     );
-    assert_eq!(Some(&s.scene.params), s.shot.solved.get(&frame));
+    assert_eq!(Some(&s.scene.params), played.fields.get(&frame));
     h.get_by_label("Stop").click();
     h.run_steps(2);
     assert!(h.state().playback.is_none());
