@@ -83,18 +83,13 @@ fn carried(scene: &Scene, f: i64, previous: &[f64]) -> (Vec<f64>, usize) {
 /// The field at frame `f` between two key frames, met as the frame's pairs ask: the fields
 /// `known` (the key frames', and those found between them so far) read at `f` as the
 /// scene's tracks are ([`Scene::key_interpolation`]), then brought onto the fields that meet
-/// the frame's pairs by [`corrected`] — the least
-/// change of the parameters each scaled by its bound range, the measure a shot's steps are
-/// judged by. Where that fails, or changes the interpolated field by more than the two known
+/// the frame's pairs by [`corrected`] — the least change of the parameters each scaled by
+/// its bound range, the measure a shot's steps are judged by. Where that fails, or changes the interpolated field by more than the two known
 /// fields around the frame differ (it slid along a parameter whose bounds leave it loose),
 /// [`nearest`] in the solver's variables is tried too and the one that changed the field
-/// less kept. With the evaluations spent and the largest miss; `None` where none meets the
-/// pairs to their tolerance.
-fn in_between(
-    scene: &Scene,
-    known: &BTreeMap<i64, Vec<f64>>,
-    f: i64,
-) -> Option<(Vec<f64>, usize, f64)> {
+/// less kept; `None` where none meets the pairs to their tolerance.
+fn in_between(scene: &Scene, known: &BTreeMap<i64, Vec<f64>>, f: i64) -> Option<InBetween> {
+    let t0 = std::time::Instant::now();
     let at = scene.at_frame(f);
     let problem = at.problem_for(&scene.solver);
     let interpolation = scene.key_interpolation();
@@ -108,11 +103,7 @@ fn in_between(
     }
     let weights = range_weights(scene);
     let working = scene.solver.working(&at.camera, &problem.pairs);
-    let change = |p: &[f64], q: &[f64]| -> f64 {
-        (p.iter().zip(q).zip(&weights))
-            .map(|((a, b), w)| w * (a - b).powi(2))
-            .sum()
-    };
+    let change = |p: &[f64], q: &[f64]| squared_change(&weights, p, q);
     // The two known fields around the frame: a correction that changes the interpolated
     // field by more than they differ has slid along a parameter its bounds leave loose.
     let (before, after) = (known.range(..f).next_back()?.1, known.range(f..).next()?.1);
@@ -133,8 +124,21 @@ fn in_between(
             best = Some((c, s));
         }
     }
-    best.map(|(_, s)| (s.max_distance_m(), s))
-        .map(|(miss, s)| (s.params, evaluations, miss))
+    best.map(|(_, s)| InBetween {
+        miss_m: s.max_distance_m(),
+        params: s.params,
+        evaluations,
+        ms: t0.elapsed().as_secs_f64() * 1e3,
+    })
+}
+
+/// A frame's field between keys ([`in_between`]) with what finding it took.
+struct InBetween {
+    params: Vec<f64>,
+    evaluations: usize,
+    /// The largest miss of the frame's pairs, m.
+    miss_m: f64,
+    ms: f64,
 }
 
 /// A median step below which a shot's field does not move: a billionth of the bounds.
@@ -151,30 +155,31 @@ fn range_weights(scene: &Scene) -> Vec<f64> {
         .collect()
 }
 
+/// `Σ weights[i]·(b_i − a_i)²`.
+fn squared_change(weights: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).zip(weights))
+        .map(|((x, y), w)| w * (y - x).powi(2))
+        .sum()
+}
+
 /// How far the field moves from `a` to `b`: each parameter's change over its bound range,
 /// the norm over all parameters (the measure a shot's evenness is judged by, and its
 /// in-betweens kept even in).
 pub fn step(scene: &Scene, a: &[f64], b: &[f64]) -> f64 {
-    (a.iter().zip(b).zip(range_weights(scene)))
-        .map(|((x, y), w)| w * (y - x).powi(2))
-        .sum::<f64>()
-        .sqrt()
+    squared_change(&range_weights(scene), a, b).sqrt()
 }
 
 /// A shot's largest [`step`] from frame to frame over its median step; `None` where the
 /// field does not move (a median step under [`STILL`]) or there are fewer than two steps.
 pub fn unevenness(scene: &Scene, frames: &[Solved]) -> Option<f64> {
+    let weights = range_weights(scene);
     let mut steps: Vec<f64> = (frames.windows(2))
-        .map(|w| step(scene, &w[0].params, &w[1].params))
+        .map(|w| squared_change(&weights, &w[0].params, &w[1].params).sqrt())
         .collect();
     steps.sort_by(f64::total_cmp);
     let median = *steps.get(steps.len() / 2)?;
     (steps.len() >= 2 && median > STILL).then(|| steps[steps.len() - 1] / median)
 }
-
-/// A frame's field between keys ([`in_between`]), with the evaluations spent, the largest
-/// miss and the milliseconds the correction took; `None` where it did not meet the pairs.
-type Between = Option<(Vec<f64>, usize, f64, f64)>;
 
 /// The fields of the frames between keys `k0` and `k1`, found by halving: the middle
 /// frame's field is the [`in_between`] of the fields known around it — at first the key
@@ -188,7 +193,7 @@ fn between_keys(
     keys: &BTreeMap<i64, Vec<f64>>,
     walked: impl Fn(i64) -> Vec<f64> + Sync,
     (k0, k1): (i64, i64),
-) -> BTreeMap<i64, Between> {
+) -> BTreeMap<i64, Option<InBetween>> {
     let mut known = keys.clone();
     let mut found = BTreeMap::new();
     let mut level = vec![(k0, k1)];
@@ -197,17 +202,12 @@ fn between_keys(
             .filter(|(l, r)| r - l >= 2)
             .map(|&(l, r)| (l, l + (r - l) / 2, r))
             .collect();
-        let results: Vec<(i64, Between)> = middles
-            .par_iter()
-            .map(|&(_, m, _)| {
-                let t0 = std::time::Instant::now();
-                let b = in_between(scene, &known, m);
-                let ms = t0.elapsed().as_secs_f64() * 1e3;
-                (m, b.map(|(p, e, miss)| (p, e, miss, ms)))
-            })
+        let results: Vec<(i64, Option<InBetween>)> = (middles.par_iter())
+            .map(|&(_, m, _)| (m, in_between(scene, &known, m)))
             .collect();
         for (m, b) in results {
-            known.insert(m, b.as_ref().map_or_else(|| walked(m), |x| x.0.clone()));
+            let field = b.as_ref().map_or_else(|| walked(m), |x| x.params.clone());
+            known.insert(m, field);
             found.insert(m, b);
         }
         level = (middles.iter())
@@ -277,31 +277,34 @@ pub fn solve_frames(
     }
     // Between keys the field moves evenly from one key frame's field to the next, leaving
     // that line only as far as the frames' pairs need.
-    let walked = |f: i64| walk[(f - first) as usize].clone();
+    let walked = |f: i64| &walk[(f - first) as usize];
     let key_fields: BTreeMap<i64, Vec<f64>> = (walked_keys.iter())
-        .map(|&k| (k, walk[(k - first) as usize].params.clone()))
+        .map(|&k| (k, walked(k).params.clone()))
         .collect();
     let (lo, hi) = (a.max(first), b.min(last));
-    let found: BTreeMap<i64, Between> = (walked_keys.windows(2))
+    let found: BTreeMap<i64, Option<InBetween>> = (walked_keys.windows(2))
         .filter(|w| w[1] - w[0] >= 2 && w[1] > lo && w[0] < hi)
-        .flat_map(|w| between_keys(scene, &key_fields, |f| walked(f).params, (w[0], w[1])))
+        .flat_map(|w| {
+            let field = |f| walked(f).params.clone();
+            between_keys(scene, &key_fields, field, (w[0], w[1]))
+        })
         .collect();
     let mut out: Vec<Solved> = (lo..=hi)
         .into_par_iter()
         .map(|f| {
-            let Some(Some((start, evaluations, miss_m, correction_ms))) = found.get(&f) else {
-                return Ok(walked(f));
+            let Some(Some(between)) = found.get(&f) else {
+                return Ok(walked(f).clone());
             };
             // Met as closely as the correction brings the pairs: kept, not solved afresh.
-            let converge_m = options.converge_m.max(*miss_m);
-            let mut solved = frame_solve(f, start, options.continuity, converge_m)?;
+            let converge_m = options.converge_m.max(between.miss_m);
+            let mut solved = frame_solve(f, &between.params, options.continuity, converge_m)?;
             if !solved.report.converged {
-                return Ok(walked(f));
+                return Ok(walked(f).clone());
             }
             // The frame's solve began with the walk to it and the correction.
-            let to = &walk[(f - first) as usize].report;
-            solved.report.solve_ms += to.solve_ms + correction_ms;
-            solved.report.evaluations += to.evaluations + evaluations;
+            let to = &walked(f).report;
+            solved.report.solve_ms += to.solve_ms + between.ms;
+            solved.report.evaluations += to.evaluations + between.evaluations;
             Ok(solved)
         })
         .collect::<Result<_, ReportError>>()?;
@@ -314,11 +317,11 @@ pub fn solve_frames(
             options.converge_m,
         )?);
     }
-    let after = walk.last().map_or(&before, |s| &s.params);
+    // After the last key (walked whenever a frame after it is asked), its field holds.
     for f in a.max(last + 1)..=b {
         out.push(frame_solve(
             f,
-            after,
+            &previous,
             options.regularization,
             options.converge_m,
         )?);

@@ -78,8 +78,8 @@ pub fn corrected(
     ));
     newton(problem, from, options, |p, u, jac, r| {
         // The change in y = R u is |W^½ Δp| to first order. A variable that does not move
-        // the parameters (clamped at a bound) moves neither the pairs and is left where it
-        // is; the effective vector's own clamps are the bounds, so none other is held.
+        // the parameters (clamped at a bound) does not move the pairs either and is left
+        // where it is; the effective vector's own clamps are the bounds, so no other is held.
         let a = &sqrt_w * problem.parameter_jacobian(p);
         let moving: Vec<usize> = (0..u.len()).filter(|&j| a.column(j).norm() > 0.0).collect();
         let pick =
