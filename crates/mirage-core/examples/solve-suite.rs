@@ -5,12 +5,15 @@
 //!
 //! `cargo run --release -p mirage-core --example solve-suite -- [--count N] [--seed S]
 //! [--solver lm|bobyqa|both] [--limits on|off|both] [--family NAME] [--write DIR]
-//! [--slowest N]` (defaults: 500 cases from seed 0, `lm`, the plausibility limits on as in a
+//! [--slowest N] [--repeat N]` (defaults: 500 cases from seed 0, `lm`, the plausibility limits on as in a
 //! scene, families drawn from [`Family::ALL`]; `--family standard-sea` draws that family
 //! only). With the limits on, a scene counts as met only where the field found is
 //! plausible too; either way the table counts the plausible solutions.
 //! `--write` also saves every case as a scene file, `DIR/case-SEED.toml`, for `mirage solve`;
-//! `--slowest N` lists the N slowest solves with their starts and evaluations.
+//! `--slowest N` lists the N slowest solves with their starts and evaluations;
+//! `--repeat N` times each solve N times and keeps the fastest (on a shared machine the
+//! other work only ever slows a solve down). The evaluations' line is the same on any
+//! machine: the measure to compare changes by where the timings are noisy.
 
 use mirage_core::diagnostics::diagnose;
 use mirage_core::solver::{Method, SolveOptions, solve};
@@ -32,16 +35,23 @@ struct Outcome {
     evaluations: usize,
 }
 
-fn run(case: &Case, options: &SolveOptions, limits: bool) -> Outcome {
+fn run(case: &Case, options: &SolveOptions, limits: bool, repeat: usize) -> Outcome {
     let mut case = case.clone();
     if !limits {
         case.problem.limits = None;
     }
     let case = &case;
-    let t0 = Instant::now();
-    let sol = solve(case.problem.clone(), &case.start, options);
-    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    // The solve is deterministic: its repeats give the same answer, and the fastest is the
+    // least disturbed by the machine's other work.
+    let mut ms = f64::INFINITY;
+    let mut sol = None;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        sol = Some(solve(case.problem.clone(), &case.start, options));
+        ms = ms.min(t0.elapsed().as_secs_f64() * 1e3);
+    }
     let state = sol
+        .expect("at least one solve")
         .map(|s| s.state)
         .expect("suite cases start from valid parameters");
     let params = state.params.clone();
@@ -118,7 +128,7 @@ fn row(label: &str, outcomes: &[&Outcome]) {
 fn main() {
     let mut args = std::env::args().skip(1);
     let (mut count, mut seed, mut methods, mut write) = (500, 0u64, vec![Method::Lm], None);
-    let (mut family, mut slowest, mut limits) = (None, 0, vec![true]);
+    let (mut family, mut slowest, mut limits, mut repeat) = (None, 0, vec![true], 1);
     while let Some(a) = args.next() {
         let mut value = || args.next().expect("a value after the flag");
         match a.as_str() {
@@ -140,6 +150,7 @@ fn main() {
                     other => panic!("unknown --limits {other}"),
                 }
             }
+            "--repeat" => repeat = value().parse().expect("--repeat N"),
             "--slowest" => slowest = value().parse().expect("--slowest N"),
             "--write" => write = Some(std::path::PathBuf::from(value())),
             "--family" => {
@@ -177,7 +188,10 @@ fn main() {
             plausible: limits,
             ..SolveOptions::default()
         };
-        let outcomes: Vec<Outcome> = cases.iter().map(|c| run(c, &options, limits)).collect();
+        let outcomes: Vec<Outcome> = cases
+            .iter()
+            .map(|c| run(c, &options, limits, repeat))
+            .collect();
         println!(
             "\nsolver {method:?}, limits {}, {} cases from seed {seed}\n",
             if limits { "on" } else { "off" },
@@ -209,6 +223,16 @@ fn main() {
             percentile(&drag, 0.5),
             percentile(&drag, 0.95),
             drag.last().copied().unwrap_or(f64::NAN)
+        );
+        // The machine-independent measure: the same on any machine and under any load.
+        let mut evaluations: Vec<f64> = outcomes.iter().map(|o| o.evaluations as f64).collect();
+        evaluations.sort_by(f64::total_cmp);
+        println!(
+            "evaluations (traces of every pair, by value or with derivatives): median {}, p95 {}, max {}, sum {}",
+            percentile(&evaluations, 0.5),
+            percentile(&evaluations, 0.95),
+            evaluations.last().copied().unwrap_or(f64::NAN),
+            evaluations.iter().sum::<f64>()
         );
         let mut order: Vec<usize> = (0..outcomes.len()).collect();
         order.sort_by(|&a, &b| outcomes[b].ms.total_cmp(&outcomes[a].ms));

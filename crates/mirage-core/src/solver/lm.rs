@@ -42,6 +42,10 @@ const PROGRESS_MIN: f64 = 0.05;
 /// iteration, may stay before it stops: far enough that a run which speeds up as it nears its
 /// valley's floor (Levenberg–Marquardt's usual course) is not cut off.
 const CRAWL_SLACK: f64 = 1e2;
+/// The least-change rows' least share of a stalled run's pair misses (in `|r|²`) for
+/// dropping them to give the run another stage ([`Lm::release_least_change`]): chosen on
+/// the solvability suite, where 0.01 to 1 cut the evaluations' p95 alike (by 30 %).
+const HELD: f64 = 0.1;
 /// Probe length (in steps) and largest accepted `2|a|/|v|` of the geodesic acceleration.
 const GEODESIC_H: f64 = 0.1;
 const GEODESIC_MAX_RATIO: f64 = 0.75;
@@ -71,11 +75,12 @@ impl Lm {
         })
     }
 
-    /// Ends the run with `t` — unless the least-change rows are still on: then the run
-    /// goes on with them a tenth as heavy from where it stands (after three tenths, without
-    /// them), so the pairs come first: the rows have chosen the valley's point nearest the
-    /// start, and each lighter stage moves the misses' balance point a hundred times
-    /// closer to the pairs' own, in a few small steps.
+    /// Ends the run with `t` — unless the least-change rows are still on: then a run that
+    /// meets the pairs goes on with them a tenth as heavy from where it stands (after three
+    /// tenths, without them), so the pairs come first: the rows have chosen the valley's
+    /// point nearest the start, and each lighter stage moves the misses' balance point a
+    /// hundred times closer to the pairs' own, in a few small steps. One short of the pairs
+    /// goes on without them, or ends ([`Lm::release_least_change`]).
     fn finish(&mut self, t: Termination) -> Option<Termination> {
         if t != Termination::MaxEvaluations && self.release_least_change() {
             return None;
@@ -85,13 +90,24 @@ impl Lm {
     }
 
     /// Lightens the least-change rows tenfold (below a thousandth of their first weight,
-    /// drops them) and relinearizes; whether they were on.
+    /// drops them) and relinearizes; whether they were on. A run that has stopped short
+    /// of the pairs drops them at once, and only where they weigh at least [`HELD`] of its
+    /// pairs' misses: lighter rows cannot be what holds it there, and the nearest met field
+    /// is found after the search anyway ([`super::settle`]).
     fn release_least_change(&mut self) -> bool {
         if self.problem.regularization == 0.0 || self.problem.toward.is_none() {
             return false;
         }
-        self.problem.regularization *= 0.1;
-        if self.problem.regularization < 1e-3 * self.first_regularization {
+        if self.state.meets(self.options.tolerance_m) {
+            self.problem.regularization *= 0.1;
+            if self.problem.regularization < 1e-3 * self.first_regularization {
+                self.problem.regularization = 0.0;
+            }
+        } else {
+            let misses = fit(&self.problem, &self.r);
+            if self.r.norm_squared() - misses < HELD * misses {
+                return false;
+            }
             self.problem.regularization = 0.0;
         }
         let Ok(lin) = self.problem.residuals_and_jacobian(&self.state.params) else {
