@@ -901,6 +901,9 @@ mod tests {
     #[test]
     fn a_paused_search_resumes_only_once_the_artist_rests() {
         let mut s = sea();
+        // An unreachable pair, and more starts than any machine tries within the step's
+        // budget: the search cannot end before it.
+        s.scene.solver.starts = 1_000_000;
         s.add_pair([0.0, 6.0, 3000.0], [0.0, 120.0, 3000.0]);
         s.wait();
         assert!(s.paused(), "{:?}", s.status);

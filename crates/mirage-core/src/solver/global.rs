@@ -14,10 +14,13 @@
 //!    many, again, and so on ([`Global::next_start`]).
 //! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
 //!    then the others advance [`BATCH`] at a time, one iteration each per [`Solver::step`],
-//!    in parallel (rayon); when every run of a batch has stopped, the next batch starts. A
-//!    run is polished on the scene's integrator as soon as every pair is within
-//!    `tolerance_m`; if the polish still meets every pair, it wins — the fewest iterations,
-//!    then the lowest start index — and the rest are dropped.
+//!    in parallel (rayon); when every run of a batch has stopped, the next batch starts.
+//!    Levenberg–Marquardt checks its progress every few iterations and, stalled short of the
+//!    pairs, drops its least-change rows at once or ends ([`Lm`]): most starts are in the
+//!    wrong valley, and the next start is cheaper than a plateau. A run is polished on the
+//!    scene's integrator as soon as every pair is within `tolerance_m`; if the polish still
+//!    meets every pair, it wins — the fewest iterations, then the lowest start index — and
+//!    the rest are dropped.
 //! 4. A run that stops short of the targets but within [`RESCUE`] tolerances of them is
 //!    handed to Newton's projection onto the fields that meet the pairs
 //!    ([`super::nearest`], from its own field): Levenberg–Marquardt crawls along the

@@ -36,7 +36,11 @@ pub struct Lm {
 }
 
 /// Iterations between progress checks, and the relative decrease of `|r|²` expected over them.
-const PROGRESS_WINDOW: usize = 15;
+/// Chosen on the solvability suite (seeds 0, 10000, 20000, 30000; 500 each, every scene met
+/// at each): windows of 6 iterations against 15 cut the evaluations' p95 by 16–40 %; 5
+/// gained no more. Keeping 15 and every least-change stage for the caller's start alone
+/// (the generated starts cut short) put the p95 back up by 35–79 %.
+const PROGRESS_WINDOW: usize = 6;
 const PROGRESS_MIN: f64 = 0.05;
 /// How far above the tolerance a run's |r|², extrapolated at its present rate to its last
 /// iteration, may stay before it stops: far enough that a run which speeds up as it nears its
