@@ -2,8 +2,8 @@
 //! deterministic, screened low-discrepancy set.
 //!
 //! 1. The first run starts where the caller says (the scene's parameters, or the current
-//!    solution while a marker is dragged) and runs alone, on the scene's integrator: most
-//!    re-solves end there in a few iterations.
+//!    solution while a marker is dragged) and runs alone: most re-solves end there in a few
+//!    iterations.
 //! 2. If it stops short of the targets, [`FIRST_POOL`] Sobol points are drawn from the
 //!    start box ([`Problem::start_point`]: the free variables' bounds in the solver's
 //!    coordinates — logarithmic widths, layer amplitudes spread over their decades, layer
@@ -12,15 +12,16 @@
 //!    is not traced further), and the best-scored become the starts. After [`WIDEN_AFTER`]
 //!    of them have failed, the screened pool grows [`GROW`]-fold; after `GROW` times as
 //!    many, again, and so on ([`Global::next_start`]).
-//! 3. Those runs use a looser integrator ([`SEARCH_TOLERANCE`]); the best-scored runs alone,
-//!    then the others advance [`BATCH`] at a time, one iteration each per [`Solver::step`],
-//!    in parallel (rayon); when every run of a batch has stopped, the next batch starts.
-//!    Levenberg–Marquardt checks its progress every few iterations and, stalled short of the
-//!    pairs, drops its least-change rows at once or ends ([`Lm`]): most starts are in the
-//!    wrong valley, and the next start is cheaper than a plateau. A run is polished on the
-//!    scene's integrator as soon as every pair is within `tolerance_m`; if the polish still
-//!    meets every pair, it wins — the fewest iterations, then the lowest start index — and
-//!    the rest are dropped.
+//! 3. Every run, the first too, uses a looser integrator ([`SEARCH_TOLERANCE`]); the
+//!    best-scored runs alone, then the others advance [`BATCH`] at a time, one iteration
+//!    each per [`Solver::step`], in parallel (rayon); when every run of a batch has stopped,
+//!    the next batch starts. Levenberg–Marquardt checks its progress every few iterations
+//!    and, stalled short of the pairs, drops its least-change rows at once or ends ([`Lm`]):
+//!    most starts are in the wrong valley, and the next start is cheaper than a plateau. A
+//!    run is polished on the scene's integrator (Newton's projection from its own field,
+//!    then Levenberg–Marquardt where that does not reach `converge_m`) as soon as every pair
+//!    is within `tolerance_m`; if the polish still meets every pair, it wins — the fewest
+//!    iterations, then the lowest start index — and the rest are dropped.
 //! 4. A run that stops short of the targets but within [`RESCUE`] tolerances of them is
 //!    handed to Newton's projection onto the fields that meet the pairs
 //!    ([`super::nearest`], from its own field): Levenberg–Marquardt crawls along the
@@ -53,6 +54,13 @@
 //! stops, and advancing each run several iterations per parallel step (both within noise);
 //! a first pool of 64 or 128 points, widened to 256 after the first failed start (medians
 //! −15 to −35 %, summed time −4 to −14 %, but p95 up to 12 % higher on two of three sets).
+//! The first run on the scene's own integrator, as it was once, took 7–25 % more time at
+//! the median and up to 24 % more at the p95 (fastest of three per scene, three sets side
+//! by side). Also left out: search runs on a looser integrator still (3·10⁻⁶, 10⁻⁵: within
+//! noise), the polish as a Newton projection first (3–4 % fewer evaluations, time within
+//! noise), the rescue within 30, 100 or 300 tolerances (more evaluations on every set), and
+//! the pairs traced in parallel within a run (p95 up 50–90 %: a path is too short for the
+//! thread pool's hand-over).
 //!
 //! # References
 //! - I. M. Sobol', "On the distribution of points in a cube and the approximate evaluation
@@ -137,8 +145,6 @@ fn in_trap(d: &[f64], f: &[f64], tolerance: f64) -> bool {
 
 /// One local run of the search.
 struct Run {
-    /// Its start's index: 0 for the caller's.
-    start: usize,
     solver: Box<dyn Solver>,
     /// Whether it has been polished while it went on.
     polished: bool,
@@ -147,9 +153,8 @@ struct Run {
 }
 
 impl Run {
-    fn new(start: usize, solver: Box<dyn Solver>) -> Run {
+    fn new(solver: Box<dyn Solver>) -> Run {
         Run {
-            start,
             solver,
             polished: false,
             trapped: 0,
@@ -210,21 +215,25 @@ impl Global {
         start: &[f64],
         options: &SolveOptions,
     ) -> Result<Global, SolveError> {
-        let first = Lm::new(problem.clone(), start, options)?;
         let coarse = loosened(&problem, SEARCH_TOLERANCE);
         let search_options = SolveOptions {
             converge_m: options.converge_m.max(0.1 * options.tolerance_m),
             max_iterations: START_ITERATIONS.min(options.max_iterations),
             ..*options
         };
-        let best = first.state().clone();
+        let first = Lm::new(coarse.clone(), start, &search_options)?;
+        // The best so far is judged on the scene's own integrator (see `step`).
+        let best = SolveState {
+            distances_m: problem.distances(&first.state().params)?,
+            ..first.state().clone()
+        };
         let dims = problem.dimension().max(1);
         Ok(Global {
             sobol: Sobol::<f64>::new(dims, &JoeKuoD6::minimal()),
             start: start.to_vec(),
             queue: Vec::new(),
             drawn: 0,
-            runs: vec![Run::new(0, Box::new(first))],
+            runs: vec![Run::new(Box::new(first))],
             tried: 1,
             state: SolveState {
                 starts: 1,
@@ -316,7 +325,7 @@ impl Global {
             let Some(p) = self.next_start() else { return };
             match Lm::new(self.search.clone(), &p, &self.search_options) {
                 Ok(lm) => {
-                    self.runs.push(Run::new(self.tried, Box::new(lm)));
+                    self.runs.push(Run::new(Box::new(lm)));
                     self.tried += 1;
                 }
                 Err(_) => rejected += 1,
@@ -356,7 +365,7 @@ impl Solver for Global {
             // gets on where every Levenberg–Marquardt run stalled against the bounds.
             self.bobyqa_started = true;
             if let Ok(b) = Bobyqa::new(self.problem.clone(), &self.best.params, &self.options) {
-                self.runs.push(Run::new(self.tried, Box::new(b)));
+                self.runs.push(Run::new(Box::new(b)));
             }
         }
         if self.runs.is_empty() {
@@ -374,7 +383,7 @@ impl Solver for Global {
             }
             // A search run's distances come from its looser integrator: the best field is
             // judged on the scene's own, so that it never gets worse there.
-            let exact = if run.start == 0 || self.bobyqa_started {
+            let exact = if self.bobyqa_started {
                 Some(state.clone())
             } else {
                 self.problem
@@ -418,31 +427,40 @@ impl Solver for Global {
                 }
                 continue;
             }
-            if run.start == 0 {
-                let Some(t) = *t else { continue };
-                self.best = run.solver.state().clone();
-                result = Some(t);
-                break;
-            }
             // A search run has met its targets: polish it with the scene's own integrator at
             // once, not after it has crept on to its own stop (the looser search integrator
             // often holds it a little short of `converge_m` for a whole progress window).
-            // Once per run while it goes on; again where it stops.
+            // Once per run while it goes on; again where it stops. First by Newton's
+            // projection from its own field, which converges quadratically where
+            // Levenberg–Marquardt crawls the last decades along a sloppy valley; where that
+            // does not reach `converge_m`, by Levenberg–Marquardt from where it got to.
             if t.is_none() {
                 if run.polished {
                     continue;
                 }
                 run.polished = true;
             }
+            let mut from = run.solver.state().params.clone();
+            if let Some(projected) = super::nearest(&self.problem, &from, &from, &self.options) {
+                self.spent.0 += projected.evaluations;
+                self.spent.1 += projected.iterations;
+                if projected.meets(self.options.converge_m) {
+                    self.best = SolveState {
+                        evaluations: 0,
+                        iterations: 0,
+                        ..projected
+                    };
+                    result = Some(Termination::Converged);
+                    break;
+                }
+                from = projected.params;
+            }
             let polish = SolveOptions {
-                max_iterations: POLISH_ITERATIONS,
+                max_iterations: POLISH_ITERATIONS.min(self.options.max_iterations),
                 ..self.options
             };
-            let Ok(polished) = super::solve_with(Lm::new(
-                self.problem.clone(),
-                &run.solver.state().params,
-                &polish,
-            )) else {
+            let Ok(polished) = super::solve_with(Lm::new(self.problem.clone(), &from, &polish))
+            else {
                 continue;
             };
             self.spent.0 += polished.state.evaluations;

@@ -59,6 +59,16 @@ pub fn nearest(
     let (lo, hi) = problem.internal_bounds();
     let reference = problem.to_internal(toward);
     newton(problem, from, options, |_, u, jac, r| {
+        // Still at the reference and meeting the pairs to `converge_m`: the field is its own
+        // nearest and stays exactly where it is (a saved solution solved again takes no step).
+        let met = || {
+            r.as_slice()
+                .chunks(3)
+                .all(|d| d.iter().map(|x| x * x).sum::<f64>().sqrt() <= options.converge_m)
+        };
+        if u == reference.as_slice() && met() {
+            return None;
+        }
         projected(jac, r, u, &reference, &lo, &hi)
     })
 }
