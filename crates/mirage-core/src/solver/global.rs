@@ -57,7 +57,6 @@
 //! The first run on the scene's own integrator, as it was once, took 7–25 % more time at
 //! the median and up to 24 % more at the p95 (fastest of three per scene, three sets side
 //! by side). Also left out: search runs on a looser integrator still (3·10⁻⁶, 10⁻⁵: within
-//! noise), the polish as a Newton projection first (3–4 % fewer evaluations, time within
 //! noise), the rescue within 30, 100 or 300 tolerances (more evaluations on every set), and
 //! the pairs traced in parallel within a run (p95 up 50–90 %: a path is too short for the
 //! thread pool's hand-over).
@@ -160,6 +159,25 @@ impl Run {
             trapped: 0,
         }
     }
+}
+
+/// Newton's projection of `params` onto the fields that meet the pairs, from and toward
+/// itself ([`super::nearest`]), its evaluations and iterations added to `spent`: a rescued
+/// or polished run's field, its work counted with the search's.
+fn projection(
+    problem: &Problem,
+    params: &[f64],
+    options: &SolveOptions,
+    spent: &mut (usize, usize),
+) -> Option<SolveState> {
+    let p = super::nearest(problem, params, params, options)?;
+    spent.0 += p.evaluations;
+    spent.1 += p.iterations;
+    Some(SolveState {
+        evaluations: 0,
+        iterations: 0,
+        ..p
+    })
 }
 
 /// `problem` traced with a Dormand–Prince tolerance of at least `tolerance` and at most
@@ -411,19 +429,12 @@ impl Solver for Global {
                 if t.is_some()
                     && near
                     && let Some(rescued) =
-                        super::nearest(&self.problem, &state.params, &state.params, &self.options)
+                        projection(&self.problem, &state.params, &self.options, &mut self.spent)
+                    && rescued.meets(tolerance)
                 {
-                    self.spent.0 += rescued.evaluations;
-                    self.spent.1 += rescued.iterations;
-                    if rescued.meets(tolerance) {
-                        self.best = SolveState {
-                            evaluations: 0,
-                            iterations: 0,
-                            ..rescued
-                        };
-                        result = Some(Termination::Converged);
-                        break;
-                    }
+                    self.best = rescued;
+                    result = Some(Termination::Converged);
+                    break;
                 }
                 continue;
             }
@@ -441,15 +452,11 @@ impl Solver for Global {
                 run.polished = true;
             }
             let mut from = run.solver.state().params.clone();
-            if let Some(projected) = super::nearest(&self.problem, &from, &from, &self.options) {
-                self.spent.0 += projected.evaluations;
-                self.spent.1 += projected.iterations;
+            if let Some(projected) =
+                projection(&self.problem, &from, &self.options, &mut self.spent)
+            {
                 if projected.meets(self.options.converge_m) {
-                    self.best = SolveState {
-                        evaluations: 0,
-                        iterations: 0,
-                        ..projected
-                    };
+                    self.best = projected;
                     result = Some(Termination::Converged);
                     break;
                 }

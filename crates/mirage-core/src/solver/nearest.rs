@@ -58,15 +58,10 @@ pub fn nearest(
 ) -> Option<SolveState> {
     let (lo, hi) = problem.internal_bounds();
     let reference = problem.to_internal(toward);
-    newton(problem, from, options, |_, u, jac, r| {
+    newton(problem, from, options, |at, u, jac, r| {
         // Still at the reference and meeting the pairs to `converge_m`: the field is its own
         // nearest and stays exactly where it is (a saved solution solved again takes no step).
-        let met = || {
-            r.as_slice()
-                .chunks(3)
-                .all(|d| d.iter().map(|x| x * x).sum::<f64>().sqrt() <= options.converge_m)
-        };
-        if u == reference.as_slice() && met() {
+        if u == reference.as_slice() && at.max_distance_m() <= options.converge_m {
             return None;
         }
         projected(jac, r, u, &reference, &lo, &hi)
@@ -86,11 +81,11 @@ pub fn corrected(
         weights.len(),
         weights.iter().map(|w| w.sqrt()),
     ));
-    newton(problem, from, options, |p, u, jac, r| {
+    newton(problem, from, options, |at, u, jac, r| {
         // The change in y = R u is |W^½ Δp| to first order. A variable that does not move
         // the parameters (clamped at a bound) does not move the pairs either and is left
         // where it is; the effective vector's own clamps are the bounds, so no other is held.
-        let a = &sqrt_w * problem.parameter_jacobian(p);
+        let a = &sqrt_w * problem.parameter_jacobian(&at.params);
         let moving: Vec<usize> = (0..u.len()).filter(|&j| a.column(j).norm() > 0.0).collect();
         let pick =
             |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), moving.len(), |i, k| m[(i, moving[k])]);
@@ -117,8 +112,8 @@ pub fn corrected(
     })
 }
 
-/// Newton steps from `from` toward the variables `target(p, u, J, r)` gives at each field
-/// `p` (variables `u`, the pairs' residuals `r` and Jacobian `J` there), each halved up to
+/// Newton steps from `from` toward the variables `target(at, u, J, r)` gives at each state
+/// `at` (its field's variables `u`, the pairs' residuals `r` and Jacobian `J` there), each halved up to
 /// [`HALVINGS`] times while it would miss some pair by more than the field it starts from
 /// (or than `options.tolerance_m`) or go further beyond the plausibility limits than
 /// `from`; stopped at the first step it cannot take or too small to take.
@@ -126,7 +121,7 @@ fn newton(
     problem: &Problem,
     from: &[f64],
     options: &SolveOptions,
-    target: impl Fn(&[f64], &[f64], &DMatrix<f64>, &DVector<f64>) -> Option<Vec<f64>>,
+    target: impl Fn(&SolveState, &[f64], &DMatrix<f64>, &DVector<f64>) -> Option<Vec<f64>>,
 ) -> Option<SolveState> {
     let problem = Problem {
         regularization: 0.0,
@@ -140,7 +135,7 @@ fn newton(
         let u = problem.to_internal(&at.params);
         let r = lin.residuals.rows(0, rows).into_owned();
         let jac = lin.jacobian.rows(0, rows).into_owned();
-        let Some(target) = target(&at.params, &u, &jac, &r) else {
+        let Some(target) = target(&at, &u, &jac, &r) else {
             break;
         };
         let moved = target
