@@ -119,13 +119,6 @@ macro_rules! forward {
                 *self = (*self).$f(&o);
             }
         }
-        impl<const N: usize> $op<f64> for Jet<N> {
-            type Output = Jet<N>;
-            #[inline]
-            fn $f(self, o: f64) -> Jet<N> {
-                self.$f(&Jet::constant(o))
-            }
-        }
         impl<const N: usize> $aop<f64> for Jet<N> {
             #[inline]
             fn $af(&mut self, o: f64) {
@@ -141,6 +134,52 @@ forward!(
     Div div DivAssign div_assign,
     Rem rem RemAssign rem_assign
 );
+
+/// With a plain number: its derivative part is zero, so only the value, or a scaling of
+/// the derivatives, is worked out (the integrator's tableau weights and the physics'
+/// constants make most of a dual trace's operations these).
+impl<const N: usize> Add<f64> for Jet<N> {
+    type Output = Jet<N>;
+    #[inline]
+    fn add(self, o: f64) -> Jet<N> {
+        Jet {
+            re: self.re + o,
+            eps: self.eps,
+        }
+    }
+}
+
+impl<const N: usize> Sub<f64> for Jet<N> {
+    type Output = Jet<N>;
+    #[inline]
+    fn sub(self, o: f64) -> Jet<N> {
+        self + -o
+    }
+}
+
+impl<const N: usize> Mul<f64> for Jet<N> {
+    type Output = Jet<N>;
+    #[inline]
+    fn mul(self, o: f64) -> Jet<N> {
+        self.chain(self.re * o, o)
+    }
+}
+
+impl<const N: usize> Div<f64> for Jet<N> {
+    type Output = Jet<N>;
+    #[inline]
+    fn div(self, o: f64) -> Jet<N> {
+        self.chain(self.re / o, o.recip())
+    }
+}
+
+impl<const N: usize> Rem<f64> for Jet<N> {
+    type Output = Jet<N>;
+    #[inline]
+    fn rem(self, o: f64) -> Jet<N> {
+        self % Jet::constant(o)
+    }
+}
 
 impl<const N: usize> Neg for Jet<N> {
     type Output = Jet<N>;
@@ -491,6 +530,17 @@ mod tests {
             same(a / b, p / q, "/");
             same(-a, -p, "neg");
             same(a * 2.5 + 1.0, p * 2.5 + 1.0, "scalar");
+            same((a - 1.5) / 0.8, (p - 1.5) / 0.8, "scalar - /");
+            let (mut c, mut r) = (a, p);
+            c *= 3.0;
+            c += 0.5;
+            c /= -2.0;
+            c -= 4.0;
+            r *= 3.0;
+            r += 0.5;
+            r /= -2.0;
+            r -= 4.0;
+            same(c, r, "scalar assign");
             same(a.mul_add(b, a), p.mul_add(q, p), "mul_add");
             same(a.recip(), p.recip(), "recip");
             same(a.powi(3), p.powi(3), "powi");

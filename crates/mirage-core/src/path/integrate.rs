@@ -50,6 +50,12 @@ const DP_E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
+/// `k·c`: a plain factor scales the derivatives without the products a dual one would add.
+#[inline]
+fn scaled<T: Real, const N: usize>(k: &SVector<T, N>, c: f64) -> SVector<T, N> {
+    k.map(|x| x * c)
+}
+
 /// One step of the chosen scheme from `y` (with rate `k1` there): the new state, the error
 /// norm relative to the tolerance (zero for RK4), and the rate and index at the new state
 /// (Dormand–Prince has them from its last stage; RK4 computes them for the next step).
@@ -62,12 +68,10 @@ fn step<T: Real, const N: usize>(
 ) -> (SVector<T, N>, f64, SVector<T, N>, T) {
     match *integrator {
         Integrator::Rk4 { .. } => {
-            let ht = T::cst(h);
-            let half = T::cst(h / 2.0);
-            let k2 = system.rate(&(y + k1 * half)).0;
-            let k3 = system.rate(&(y + k2 * half)).0;
-            let k4 = system.rate(&(y + k3 * ht)).0;
-            let y1 = y + (k1 + k2 * T::cst(2.0) + k3 * T::cst(2.0) + k4) * T::cst(h / 6.0);
+            let k2 = system.rate(&(y + scaled(k1, h / 2.0))).0;
+            let k3 = system.rate(&(y + scaled(&k2, h / 2.0))).0;
+            let k4 = system.rate(&(y + scaled(&k3, h))).0;
+            let y1 = y + scaled(&(k1 + scaled(&k2, 2.0) + scaled(&k3, 2.0) + k4), h / 6.0);
             let (k_next, n) = system.rate(&y1);
             (y1, 0.0, k_next, n)
         }
@@ -77,7 +81,7 @@ fn step<T: Real, const N: usize>(
                 let mut yi = *y;
                 for (j, kj) in k.iter().enumerate().take(i) {
                     if DP_A[i][j] != 0.0 {
-                        yi += kj * T::cst(h * DP_A[i][j]);
+                        yi += scaled(kj, h * DP_A[i][j]);
                     }
                 }
                 if i == 6 {

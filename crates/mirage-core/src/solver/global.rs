@@ -13,29 +13,32 @@
 //!    of them have failed, the screened pool grows [`GROW`]-fold; after `GROW` times as
 //!    many, again, and so on ([`Global::next_start`]).
 //! 3. Every run, the first too, uses a looser integrator ([`SEARCH_TOLERANCE`]); the
-//!    best-scored runs alone, then the others advance [`BATCH`] at a time, one iteration
-//!    each per [`Solver::step`], in parallel (rayon); when every run of a batch has stopped,
-//!    the next batch starts. Levenberg–Marquardt checks its progress every few iterations
+//!    best-scored runs alone, then the others [`BATCH`] at a time, each batch in one
+//!    [`Solver::step`]: its runs in parallel (rayon), each on its own to its end, so that
+//!    a thread hand-over is paid once per run, not once per iteration; when every run of a
+//!    batch has ended, the next batch starts. Levenberg–Marquardt checks its progress every few iterations
 //!    and, stalled short of the pairs, drops its least-change rows at once or ends ([`Lm`]):
 //!    most starts are in the wrong valley, and the next start is cheaper than a plateau. A
 //!    run is polished on the scene's integrator (Newton's projection from its own field,
 //!    then Levenberg–Marquardt where that does not reach `converge_m`) as soon as every pair
 //!    is within `tolerance_m`; if the polish still meets every pair, it wins — the fewest
-//!    iterations, then the lowest start index — and the rest are dropped.
+//!    iterations, then the lowest start index — and the rest of its batch stop as soon as
+//!    they could no longer win, their work counted only as far as the winner's iteration.
 //! 4. A run that stops short of the targets but within [`RESCUE`] tolerances of them is
 //!    handed to Newton's projection onto the fields that meet the pairs
 //!    ([`super::nearest`], from its own field): Levenberg–Marquardt crawls along the
 //!    logistic model's sloppy valleys where the projection converges quadratically; if it
 //!    meets every pair, the search ends there.
-//! 5. A run that stops short of the targets leaves its pair distances as a trap: another
-//!    run whose every pair misses by the same amount ([`TRAP_BAND`]) for [`TRAPPED_STEPS`]
-//!    steps is in the same local minimum, and stops there.
+//! 5. A run that stops short of the targets leaves its pair distances as a trap: a run of
+//!    a later batch whose every pair misses by the same amount ([`TRAP_BAND`]) for
+//!    [`TRAPPED_STEPS`] iterations is in the same local minimum, and stops there.
 //! 6. When the starts are used up, BOBYQA runs from the best field found: derivative-free
 //!    and bound-aware, it finishes some of the fields where every Levenberg–Marquardt run
 //!    stalled.
 //!
-//! Runs advance in lockstep and each is deterministic, so the same scene gives the same
-//! answer on any number of cores. The search ends when [`SolveOptions::starts`] have been
+//! Each run is deterministic and reads only what its batch began with, and the winner is
+//! chosen by its iterations and index, not by which thread finished first, so the same
+//! scene gives the same answer on any number of cores. The search ends when [`SolveOptions::starts`] have been
 //! tried or [`SolveOptions::time_limit_ms`] has passed, with the best field found.
 //!
 //! Chosen by measurement on the solvability suite (`examples/solve-suite.rs`), not on the
@@ -73,6 +76,7 @@ use crate::path::Integrator;
 use rayon::prelude::*;
 use sobol::Sobol;
 use sobol::params::JoeKuoD6;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Runs advanced side by side once the first has failed. Fixed (not the core count), so the
@@ -355,18 +359,209 @@ impl Global {
         self.done = Some(t);
         Some(t)
     }
+}
 
-    fn totals(&self) -> (usize, usize) {
-        self.runs.iter().fold(self.spent, |(e, i), r| {
-            (
-                e + r.solver.state().evaluations,
-                i + r.solver.state().iterations,
-            )
-        })
+/// What a batch's runs read while they run on their own: the problems, the options and
+/// the traps known when the batch began.
+struct Shared<'a> {
+    problem: &'a Problem,
+    options: &'a SolveOptions,
+    traps: &'a [Vec<f64>],
+    /// Whether the runs are BOBYQA's, on the scene's own integrator and not trapped.
+    closing: bool,
+    deadline: Option<Instant>,
+    /// The least `(steps, index)` of a run that has won so far, packed by [`key`].
+    bound: &'a AtomicU64,
+}
+
+/// A run's `(steps, index)` as one number ordered like the pair: the fewest steps, then the
+/// lowest start index, wins.
+fn key(steps: usize, index: usize) -> u64 {
+    ((steps as u64) << 16) | index as u64
+}
+
+/// How a run of a batch ended.
+struct RunEnd {
+    /// Steps it took.
+    steps: usize,
+    /// Its evaluations and iterations, its polishes and rescues included, after each step.
+    work: Vec<(usize, usize)>,
+    /// The field that met every pair, and how, where it won.
+    won: Option<(SolveState, Termination)>,
+    /// Why it stopped short, where it did on its own (not where another run had won first).
+    stopped: Option<Termination>,
+    /// Its best state, judged on the scene's own integrator.
+    best: SolveState,
+    /// Its pair distances where it ended short of the targets on its own: a trap.
+    trap: Option<Vec<f64>>,
+}
+
+impl RunEnd {
+    /// Its work up to step `steps` (all of it, if it ended before): what it would have
+    /// done had every run of the batch advanced in lockstep and stopped at a winner's step.
+    fn work_until(&self, steps: usize) -> (usize, usize) {
+        match steps.min(self.steps) {
+            0 => (0, 0),
+            k => self.work[k - 1],
+        }
     }
 }
 
+impl Shared<'_> {
+    /// Advances run `index` of the batch until it wins, stops, can no longer win (another
+    /// run won in fewer steps, or as many with a lower index), or the time is up. Each run
+    /// is deterministic and reads only what the batch began with, so the batch's outcome
+    /// does not depend on how its runs are spread over threads.
+    fn run_to_end(&self, mut run: Run, index: usize, best: &SolveState) -> RunEnd {
+        let mut end = RunEnd {
+            steps: 0,
+            work: Vec::new(),
+            won: None,
+            stopped: None,
+            best: best.clone(),
+            trap: None,
+        };
+        let mut spent = (0, 0);
+        loop {
+            if self.bound.load(Ordering::Relaxed) < key(end.steps + 1, index) {
+                return end;
+            }
+            if self.deadline.is_some_and(|d| Instant::now() >= d) {
+                end.stopped = Some(Termination::TimeLimit);
+                return end;
+            }
+            let outcome = self.advance(&mut run, &mut spent);
+            end.steps += 1;
+            let state = run.solver.state();
+            end.work
+                .push((state.evaluations + spent.0, state.iterations + spent.1));
+            self.keep_best(state, &mut end.best);
+            match outcome {
+                Advance::Going => {}
+                Advance::Won(state, how) => {
+                    self.bound
+                        .fetch_min(key(end.steps, index), Ordering::Relaxed);
+                    end.won = Some((state, how));
+                    return end;
+                }
+                Advance::Stopped(t) => {
+                    let state = run.solver.state();
+                    let short =
+                        t != Termination::TimeLimit && !state.meets(self.options.tolerance_m);
+                    end.trap = short.then(|| state.distances_m.clone());
+                    end.stopped = Some(t);
+                    return end;
+                }
+            }
+        }
+    }
+
+    /// `state` kept as `best` where it is better there, judged on the scene's own
+    /// integrator (a search run's distances come from its looser one), so that the best
+    /// field never gets worse there.
+    fn keep_best(&self, state: &SolveState, best: &mut SolveState) {
+        if !better(state, best) {
+            return;
+        }
+        let exact = if self.closing {
+            Some(state.clone())
+        } else {
+            (self.problem.distances(&state.params).ok()).map(|distances_m| SolveState {
+                distances_m,
+                ..state.clone()
+            })
+        };
+        if let Some(exact) = exact.filter(|e| better(e, best)) {
+            *best = exact;
+        }
+    }
+
+    /// One step of `run`, with the rescue or polish it calls for; their work is added to
+    /// `spent`.
+    fn advance(&self, run: &mut Run, spent: &mut (usize, usize)) -> Advance {
+        let t = run.solver.step();
+        let tolerance = self.options.tolerance_m;
+        let state = run.solver.state();
+        if !state.meets(tolerance) {
+            if let Some(t) = t {
+                // A run stopped near the targets, crawling along a sloppy valley: Newton's
+                // projection (which converges quadratically there) may finish it.
+                let near = state.max_distance_m() <= RESCUE * tolerance;
+                if near
+                    && let Some(rescued) =
+                        projection(self.problem, &state.params, self.options, spent)
+                    && rescued.meets(tolerance)
+                {
+                    return Advance::Won(rescued, Termination::Converged);
+                }
+                return Advance::Stopped(t);
+            }
+            // A live run that has sat in a known trap for two steps running stops there too
+            // (BOBYQA starts in the best trap found, to get out of it).
+            let d = &state.distances_m;
+            run.trapped = if !self.closing && self.traps.iter().any(|f| in_trap(d, f, tolerance)) {
+                run.trapped + 1
+            } else {
+                0
+            };
+            return match run.trapped >= TRAPPED_STEPS {
+                true => Advance::Stopped(Termination::Stalled),
+                false => Advance::Going,
+            };
+        }
+        // A search run has met its targets: polish it with the scene's own integrator at
+        // once, not after it has crept on to its own stop (the looser search integrator
+        // often holds it a little short of `converge_m` for a whole progress window).
+        // Once per run while it goes on; again where it stops. First by Newton's
+        // projection from its own field, which converges quadratically where
+        // Levenberg–Marquardt crawls the last decades along a sloppy valley; where that
+        // does not reach `converge_m`, by Levenberg–Marquardt from where it got to.
+        let going = || t.map_or(Advance::Going, Advance::Stopped);
+        if t.is_none() {
+            if run.polished {
+                return Advance::Going;
+            }
+            run.polished = true;
+        }
+        let mut from = state.params.clone();
+        if let Some(projected) = projection(self.problem, &from, self.options, spent) {
+            if projected.meets(self.options.converge_m) {
+                return Advance::Won(projected, Termination::Converged);
+            }
+            from = projected.params;
+        }
+        let polish = SolveOptions {
+            max_iterations: POLISH_ITERATIONS.min(self.options.max_iterations),
+            ..*self.options
+        };
+        let Ok(polished) = super::solve_with(Lm::new(self.problem.clone(), &from, &polish)) else {
+            return going();
+        };
+        spent.0 += polished.state.evaluations;
+        spent.1 += polished.state.iterations;
+        if polished.state.meets(tolerance) {
+            return Advance::Won(polished.state, polished.termination);
+        }
+        going()
+    }
+}
+
+/// What one step of a run came to.
+enum Advance {
+    Going,
+    /// Every pair met on the scene's own integrator, by this field.
+    Won(SolveState, Termination),
+    /// Stopped short of the pairs (or, met only on the search's integrator, unpolished).
+    Stopped(Termination),
+}
+
 impl Solver for Global {
+    /// Runs the current batch — the caller's start, then the best-screened start, then
+    /// [`BATCH`] starts at a time, then BOBYQA — each run on its own to its end, the runs
+    /// of a batch in parallel (rayon): whole runs, not single iterations, so that a thread
+    /// hand-over is paid once per run. A run that wins ends the others once they could no
+    /// longer win in fewer steps, and each run's work is counted as far as it would have
+    /// gone had the batch advanced in lockstep to the winner's step.
     fn step(&mut self) -> Option<Termination> {
         if let Some(t) = self.done {
             return Some(t);
@@ -374,7 +569,6 @@ impl Solver for Global {
         if self.deadline.is_some_and(|d| Instant::now() >= d) {
             return self.finish(Termination::TimeLimit);
         }
-        // The caller's start runs alone; generated ones only after it has failed.
         if self.runs.is_empty() {
             self.refill();
         }
@@ -389,143 +583,66 @@ impl Solver for Global {
         if self.runs.is_empty() {
             return self.finish(self.last);
         }
-        let mut outcomes: Vec<Option<Termination>> = if self.runs.len() == 1 {
-            vec![self.runs[0].solver.step()]
-        } else {
-            self.runs.par_iter_mut().map(|r| r.solver.step()).collect()
+        let bound = AtomicU64::new(u64::MAX);
+        let shared = Shared {
+            problem: &self.problem,
+            options: &self.options,
+            traps: &self.traps,
+            closing: self.bobyqa_started,
+            deadline: self.deadline,
+            bound: &bound,
         };
-        for run in &self.runs {
-            let state = run.solver.state();
-            if !better(state, &self.best) {
-                continue;
-            }
-            // A search run's distances come from its looser integrator: the best field is
-            // judged on the scene's own, so that it never gets worse there.
-            let exact = if self.bobyqa_started {
-                Some(state.clone())
-            } else {
-                self.problem
-                    .distances(&state.params)
-                    .ok()
-                    .map(|distances_m| SolveState {
-                        distances_m,
-                        ..state.clone()
-                    })
-            };
-            if let Some(exact) = exact.filter(|e| better(e, &self.best)) {
-                self.best = exact;
-            }
-        }
-        // A run that has stopped with every pair met ends the search (a run stalled within
-        // the tolerance, as where the targets are met only to 0.1 mm, is as good as converged).
-        let tolerance = self.options.tolerance_m;
-        let mut result = None;
-        for (run, t) in self.runs.iter_mut().zip(&outcomes) {
-            if !run.solver.state().meets(tolerance) {
-                // A run stopped near the targets, crawling along a sloppy valley: Newton's
-                // projection (which converges quadratically there) may finish it.
-                let state = run.solver.state();
-                let near = state.max_distance_m() <= RESCUE * tolerance;
-                if t.is_some()
-                    && near
-                    && let Some(rescued) =
-                        projection(&self.problem, &state.params, &self.options, &mut self.spent)
-                    && rescued.meets(tolerance)
-                {
-                    self.best = rescued;
-                    result = Some(Termination::Converged);
-                    break;
-                }
-                continue;
-            }
-            // A search run has met its targets: polish it with the scene's own integrator at
-            // once, not after it has crept on to its own stop (the looser search integrator
-            // often holds it a little short of `converge_m` for a whole progress window).
-            // Once per run while it goes on; again where it stops. First by Newton's
-            // projection from its own field, which converges quadratically where
-            // Levenberg–Marquardt crawls the last decades along a sloppy valley; where that
-            // does not reach `converge_m`, by Levenberg–Marquardt from where it got to.
-            if t.is_none() {
-                if run.polished {
-                    continue;
-                }
-                run.polished = true;
-            }
-            let mut from = run.solver.state().params.clone();
-            if let Some(projected) =
-                projection(&self.problem, &from, &self.options, &mut self.spent)
-            {
-                if projected.meets(self.options.converge_m) {
-                    self.best = projected;
-                    result = Some(Termination::Converged);
-                    break;
-                }
-                from = projected.params;
-            }
-            let polish = SolveOptions {
-                max_iterations: POLISH_ITERATIONS.min(self.options.max_iterations),
-                ..self.options
-            };
-            let Ok(polished) = super::solve_with(Lm::new(self.problem.clone(), &from, &polish))
-            else {
-                continue;
-            };
-            self.spent.0 += polished.state.evaluations;
-            self.spent.1 += polished.state.iterations;
-            if polished.state.meets(tolerance) {
-                self.best = polished.state;
-                result = Some(polished.termination);
-                break;
+        let best = &self.best;
+        let mut runs = std::mem::take(&mut self.runs);
+        let ends: Vec<RunEnd> = match runs.len() {
+            1 => vec![shared.run_to_end(runs.remove(0), 0, best)],
+            _ => (runs.into_par_iter().enumerate())
+                .map(|(k, run)| shared.run_to_end(run, k, best))
+                .collect(),
+        };
+        let won = bound.into_inner();
+        let winner_steps = match won {
+            u64::MAX => usize::MAX,
+            k => (k >> 16) as usize,
+        };
+        for end in &ends {
+            let (e, i) = end.work_until(winner_steps);
+            self.spent.0 += e;
+            self.spent.1 += i;
+            if better(&end.best, &self.best) {
+                self.best = end.best.clone();
             }
         }
-        let (evaluations, iterations) = self.totals();
+        let winner = (ends.iter().enumerate())
+            .filter(|&(k, e)| e.won.is_some() && key(e.steps, k) == won)
+            .find_map(|(_, e)| e.won.clone());
+        let result = match winner {
+            Some((state, how)) => {
+                self.best = state;
+                Some(how)
+            }
+            None => {
+                self.traps
+                    .extend(ends.iter().filter_map(|e| e.trap.clone()));
+                let stops = || ends.iter().filter_map(|e| e.stopped);
+                if let Some(t) = stops().next() {
+                    self.last = t;
+                }
+                [Termination::NothingToSolve, Termination::TimeLimit]
+                    .into_iter()
+                    .find(|t| stops().any(|s| s == *t))
+            }
+        };
         self.state = SolveState {
-            evaluations,
-            iterations,
+            evaluations: self.spent.0,
+            iterations: self.spent.1,
             starts: self.tried,
             ..self.best.clone()
         };
-        if let Some(t) = result {
-            return self.finish(t);
+        match result {
+            Some(t) => self.finish(t),
+            None => None,
         }
-        if outcomes.contains(&Some(Termination::NothingToSolve)) {
-            return self.finish(Termination::NothingToSolve);
-        }
-        // A live run that has sat in a known trap for two steps running stops there too.
-        for (run, t) in self.runs.iter_mut().zip(outcomes.iter_mut()) {
-            let d = &run.solver.state().distances_m;
-            if t.is_some() {
-                if !run.solver.state().meets(tolerance) {
-                    self.traps.push(d.clone());
-                }
-                continue;
-            }
-            // BOBYQA starts in the best trap found, to get out of it.
-            run.trapped =
-                if !self.bobyqa_started && self.traps.iter().any(|f| in_trap(d, f, tolerance)) {
-                    run.trapped + 1
-                } else {
-                    0
-                };
-            if run.trapped >= TRAPPED_STEPS {
-                *t = Some(Termination::Stalled);
-            }
-        }
-        let mut outcome = outcomes.iter();
-        let mut spent = self.spent;
-        self.runs.retain(|r| {
-            let keep = outcome.next().is_some_and(|t| t.is_none());
-            if !keep {
-                spent.0 += r.solver.state().evaluations;
-                spent.1 += r.solver.state().iterations;
-            }
-            keep
-        });
-        self.spent = spent;
-        if let Some(t) = outcomes.iter().flatten().next() {
-            self.last = *t;
-        }
-        None
     }
 
     fn state(&self) -> &SolveState {
