@@ -158,15 +158,21 @@ fn newton(
                 .map(|(a, b)| a + step * (b - a))
                 .collect();
             let p = problem.from_internal(&trial, &at.params);
+            // A trial is judged on plain values; only the step taken pays for the traced
+            // Jacobian (several times a plain trace) that the next step needs.
             at.evaluations += 1;
-            if let Ok(l) = problem
-                .check_start(&p)
-                .and_then(|()| problem.residuals_and_jacobian(&p))
-                && l.distances_m.iter().all(|&d| d <= worst)
-                && l.violation <= limit
-            {
-                next = Some((p, l));
-                break;
+            let within =
+                |d: &[f64], violation: f64| d.iter().all(|&d| d <= worst) && violation <= limit;
+            let takes = problem.check_start(&p).is_ok()
+                && problem
+                    .distances(&p)
+                    .is_ok_and(|d| within(&d, problem.violation(&p)));
+            if takes && let Ok(l) = problem.residuals_and_jacobian(&p) {
+                at.evaluations += 1;
+                if within(&l.distances_m, l.violation) {
+                    next = Some((p, l));
+                    break;
+                }
             }
             step *= 0.5;
         }
