@@ -158,15 +158,16 @@ fn newton(
                 .map(|(a, b)| a + step * (b - a))
                 .collect();
             let p = problem.from_internal(&trial, &at.params);
-            // A trial is judged on plain values; only the step taken pays for the traced
+            // The full step, most often taken, is traced with its Jacobian at once; a halved
+            // one is judged on plain values first, and only if taken pays for the traced
             // Jacobian (several times a plain trace) that the next step needs.
-            at.evaluations += 1;
             let within =
                 |d: &[f64], violation: f64| d.iter().all(|&d| d <= worst) && violation <= limit;
+            let halved = step < 1.0;
+            at.evaluations += usize::from(halved);
             let takes = problem.check_start(&p).is_ok()
-                && problem
-                    .distances(&p)
-                    .is_ok_and(|d| within(&d, problem.violation(&p)));
+                && (!halved
+                    || (problem.distances(&p)).is_ok_and(|d| within(&d, problem.violation(&p))));
             if takes && let Ok(l) = problem.residuals_and_jacobian(&p) {
                 at.evaluations += 1;
                 if within(&l.distances_m, l.violation) {
