@@ -422,38 +422,43 @@ impl Shared<'_> {
             trap: None,
         };
         let mut spent = (0, 0);
+        // The run's best state on its own integrator; judged on the scene's once it ends.
+        let mut own = run.solver.state().clone();
         loop {
             if self.bound.load(Ordering::Relaxed) < key(end.steps + 1, index) {
-                return end;
+                break;
             }
             if self.deadline.is_some_and(|d| Instant::now() >= d) {
                 end.stopped = Some(Termination::TimeLimit);
-                return end;
+                break;
             }
             let outcome = self.advance(&mut run, &mut spent);
             end.steps += 1;
             let state = run.solver.state();
             end.work
                 .push((state.evaluations + spent.0, state.iterations + spent.1));
-            self.keep_best(state, &mut end.best);
+            if better(state, &own) {
+                own.clone_from(state);
+            }
             match outcome {
                 Advance::Going => {}
                 Advance::Won(state, how) => {
                     self.bound
                         .fetch_min(key(end.steps, index), Ordering::Relaxed);
                     end.won = Some((state, how));
-                    return end;
+                    break;
                 }
                 Advance::Stopped(t) => {
-                    let state = run.solver.state();
                     let short =
                         t != Termination::TimeLimit && !state.meets(self.options.tolerance_m);
                     end.trap = short.then(|| state.distances_m.clone());
                     end.stopped = Some(t);
-                    return end;
+                    break;
                 }
             }
         }
+        self.keep_best(&own, &mut end.best);
+        end
     }
 
     /// `state` kept as `best` where it is better there, judged on the scene's own
