@@ -425,7 +425,10 @@ impl Shared<'_> {
         // The run's best state on its own integrator; judged on the scene's once it ends.
         let mut own = run.solver.state().clone();
         loop {
-            if self.bound.load(Ordering::Relaxed) < key(end.steps + 1, index) {
+            // Past a winner's step it cannot win; up to it, it goes on (even where it could
+            // only tie, with a higher index), so that its work counted to that step is the
+            // same however the batch's runs were spread over threads.
+            if self.bound.load(Ordering::Relaxed) < key(end.steps + 1, 0) {
                 break;
             }
             if self.deadline.is_some_and(|d| Instant::now() >= d) {

@@ -77,20 +77,41 @@ fn misses(cases: &[Case]) -> Vec<(u64, f64)> {
 }
 
 #[test]
-fn the_same_scene_gives_the_same_answer() {
+fn the_same_scene_gives_the_same_answer_on_any_number_of_threads() {
     let options = SolveOptions::default();
-    // A case the caller's start does not solve, so the parallel multi-start decides it.
-    for case in suite(FIRST_SEED, 20) {
-        let a = solve(case.problem.clone(), &case.start, &options).expect("valid start");
-        if a.state.starts < 3 {
+    let on = |threads: usize, case: &Case| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        pool.install(|| solve(case.problem.clone(), &case.start, &options))
+            .expect("valid start")
+    };
+    // Cases whose batches of generated starts decide them, their runs in parallel: the
+    // field, and the work counted to find it, do not depend on the threads they ran on.
+    let mut checked = 0;
+    for case in suite(FIRST_SEED, 100) {
+        let a = on(1, &case);
+        if a.state.starts < 2 + mirage_core::solver::BATCH {
             continue;
         }
-        let b = solve(case.problem.clone(), &case.start, &options).expect("valid start");
-        assert_eq!(a.state.params, b.state.params, "seed {}", case.seed);
-        assert_eq!(a.state.starts, b.state.starts);
-        return;
+        for threads in [2, 5] {
+            let b = on(threads, &case);
+            assert_eq!(a.state.params, b.state.params, "seed {}", case.seed);
+            assert_eq!(a.state.distances_m, b.state.distances_m);
+            assert_eq!(
+                (a.state.starts, a.state.evaluations, a.state.iterations),
+                (b.state.starts, b.state.evaluations, b.state.iterations),
+                "seed {} on {threads} threads",
+                case.seed
+            );
+        }
+        checked += 1;
     }
-    panic!("no case among the first 20 needed the multi-start");
+    assert!(
+        checked >= 3,
+        "{checked} of 100 cases needed a batch of generated starts"
+    );
 }
 
 #[test]
