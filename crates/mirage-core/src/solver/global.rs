@@ -571,6 +571,23 @@ impl Solver for Global {
     /// longer win in fewer steps, and each run's work is counted as far as it would have
     /// gone had the batch advanced in lockstep to the winner's step.
     fn step(&mut self) -> Option<Termination> {
+        // The caller's start runs alone, here. Later steps screen and run batches in
+        // parallel: inside the thread pool, where that work is split among its threads by
+        // work stealing, not handed in from outside it (a wake-up and a wait) each time.
+        match self.tried == 1 && !self.runs.is_empty() {
+            true => self.next_batch(),
+            false => rayon::scope(|_| self.next_batch()),
+        }
+    }
+
+    fn state(&self) -> &SolveState {
+        &self.state
+    }
+}
+
+impl Global {
+    /// The step of [`Solver::step`].
+    fn next_batch(&mut self) -> Option<Termination> {
         if let Some(t) = self.done {
             return Some(t);
         }
@@ -651,10 +668,6 @@ impl Solver for Global {
             Some(t) => self.finish(t),
             None => None,
         }
-    }
-
-    fn state(&self) -> &SolveState {
-        &self.state
     }
 }
 

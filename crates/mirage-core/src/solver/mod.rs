@@ -319,9 +319,7 @@ pub fn solve(
         }
         spent = state.evaluations;
     }
-    // Inside the thread pool, the search's batches and screenings are split among its
-    // threads by work stealing, not handed in from outside it (a wake-up and a wait) each time.
-    let mut solution = rayon::scope(|_| solve_with(start(problem.clone(), start_params, options)))?;
+    let mut solution = solve_with(start(problem.clone(), start_params, options))?;
     solution.state.evaluations += spent;
     solution.state = settle(&problem, start_params, solution.state, options);
     Ok(solution)
