@@ -119,9 +119,9 @@ const SEARCH_TOLERANCE: f64 = 1e-6;
 /// already, so this only tightens them (a Levenberg–Marquardt state never gets worse).
 const POLISH_ITERATIONS: usize = 10;
 
-/// Most integrator steps of a search run's path. Runs advance in lockstep, so one start
-/// whose field is extreme (a centimetre-thin, strong layer the integrator crawls through)
-/// would hold back the whole batch; its paths end short instead, and it loses.
+/// Most integrator steps of a search run's path. A batch ends when its last run does, so
+/// one start whose field is extreme (a centimetre-thin, strong layer the integrator crawls
+/// through) would hold back the whole batch; its paths end short instead, and it loses.
 const SEARCH_MAX_STEPS: usize = 2000;
 
 /// How many tolerances a stopped run may miss by and still be handed to Newton's
