@@ -390,8 +390,9 @@ struct RunEnd {
     won: Option<(SolveState, Termination)>,
     /// Why it stopped short, where it did on its own (not where another run had won first).
     stopped: Option<Termination>,
-    /// Its best state, judged on the scene's own integrator.
-    best: SolveState,
+    /// Its best state, judged on the scene's own integrator, where it betters the best the
+    /// batch began with.
+    best: Option<SolveState>,
     /// Its pair distances where it ended short of the targets on its own: a trap.
     trap: Option<Vec<f64>>,
 }
@@ -409,7 +410,7 @@ impl RunEnd {
 
 impl Shared<'_> {
     /// Advances run `index` of the batch until it wins, stops, can no longer win (another
-    /// run won in fewer steps, or as many with a lower index), or the time is up. Each run
+    /// run won in fewer steps), or the time is up; `best` is the best the batch began with. Each run
     /// is deterministic and reads only what the batch began with, so the batch's outcome
     /// does not depend on how its runs are spread over threads.
     fn run_to_end(&self, mut run: Run, index: usize, best: &SolveState) -> RunEnd {
@@ -418,7 +419,7 @@ impl Shared<'_> {
             work: Vec::new(),
             won: None,
             stopped: None,
-            best: best.clone(),
+            best: None,
             trap: None,
         };
         let mut spent = (0, 0);
@@ -460,28 +461,25 @@ impl Shared<'_> {
                 }
             }
         }
-        self.keep_best(&own, &mut end.best);
+        end.best = self.bettering(own, best);
         end
     }
 
-    /// `state` kept as `best` where it is better there, judged on the scene's own
-    /// integrator (a search run's distances come from its looser one), so that the best
-    /// field never gets worse there.
-    fn keep_best(&self, state: &SolveState, best: &mut SolveState) {
-        if !better(state, best) {
-            return;
+    /// `state` judged on the scene's own integrator (a search run's distances come from
+    /// its looser one), where it is better than `best` there: so that the best field never
+    /// gets worse there.
+    fn bettering(&self, state: SolveState, best: &SolveState) -> Option<SolveState> {
+        if !better(&state, best) {
+            return None;
         }
-        let exact = if self.closing {
-            Some(state.clone())
-        } else {
-            (self.problem.distances(&state.params).ok()).map(|distances_m| SolveState {
-                distances_m,
-                ..state.clone()
-            })
+        let exact = match self.closing {
+            true => state,
+            false => SolveState {
+                distances_m: self.problem.distances(&state.params).ok()?,
+                ..state
+            },
         };
-        if let Some(exact) = exact.filter(|e| better(e, best)) {
-            *best = exact;
-        }
+        better(&exact, best).then_some(exact)
     }
 
     /// One step of `run`, with the rescue or polish it calls for; their work is added to
@@ -634,8 +632,8 @@ impl Global {
             let (e, i) = end.work_until(winner_steps);
             self.spent.0 += e;
             self.spent.1 += i;
-            if better(&end.best, &self.best) {
-                self.best = end.best.clone();
+            if let Some(b) = end.best.as_ref().filter(|b| better(b, &self.best)) {
+                self.best = b.clone();
             }
         }
         let winner = (ends.iter().enumerate())

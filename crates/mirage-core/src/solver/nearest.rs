@@ -149,6 +149,8 @@ fn newton(
             break;
         }
         let worst = at.max_distance_m().max(options.tolerance_m);
+        let within =
+            |d: &[f64], violation: f64| d.iter().all(|&d| d <= worst) && violation <= limit;
         let mut step = 1.0;
         let mut next = None;
         for _ in 0..=HALVINGS {
@@ -161,8 +163,6 @@ fn newton(
             // The full step, most often taken, is traced with its Jacobian at once; a halved
             // one is judged on plain values first, and only if taken pays for the traced
             // Jacobian (several times a plain trace) that the next step needs.
-            let within =
-                |d: &[f64], violation: f64| d.iter().all(|&d| d <= worst) && violation <= limit;
             let halved = step < 1.0;
             at.evaluations += usize::from(halved);
             let takes = problem.check_start(&p).is_ok()
