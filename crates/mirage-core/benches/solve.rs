@@ -79,10 +79,11 @@ fn bench_drag(c: &mut Criterion) {
     let mut group = c.benchmark_group("resolve_after_drag");
     for (label, scene) in scenes() {
         let problem = scene.problem();
-        let solved = solve(problem.clone(), &scene.params, &scene.solver).expect("solvable");
+        let solved = solve(problem.clone(), &scene.params, &scene.working()).expect("solvable");
         let mut dragged = problem.clone();
         dragged.pairs[0].destination[1] += 0.05;
-        let check = solve(dragged.clone(), &solved.state.params, &scene.solver).expect("solvable");
+        let check =
+            solve(dragged.clone(), &solved.state.params, &scene.working()).expect("solvable");
         eprintln!(
             "drag {label}: max residual {:.2e} m after {} evaluations",
             check.state.max_distance_m(),
@@ -106,7 +107,7 @@ fn bench_trace(c: &mut Criterion) {
     let mut group = c.benchmark_group("trace_path");
     for (label, scene) in scenes() {
         let problem = scene.problem();
-        let params = solve(problem.clone(), &scene.params, &scene.solver)
+        let params = solve(problem.clone(), &scene.params, &scene.working())
             .expect("solvable")
             .state
             .params;
@@ -257,7 +258,7 @@ fn bench_solve_earth(c: &mut Criterion) {
     };
     for (label, scene) in [("flat", &flat), ("sphere", &round)] {
         let problem = scene.problem();
-        let check = solve(problem.clone(), &scene.params, &scene.solver).expect("solvable");
+        let check = solve(problem.clone(), &scene.params, &scene.working()).expect("solvable");
         eprintln!(
             "{label}: max residual {:.2e} m after {} evaluations, {} iterations, {} starts",
             check.state.max_distance_m(),
@@ -266,7 +267,7 @@ fn bench_solve_earth(c: &mut Criterion) {
             check.state.starts
         );
         group.bench_function(label, |b| {
-            b.iter(|| solve(black_box(problem.clone()), &scene.params, &scene.solver))
+            b.iter(|| solve(black_box(problem.clone()), &scene.params, &scene.working()))
         });
         // The same work over both Earths: one Levenberg–Marquardt run of ten iterations from
         // the scene's start (the whole solves above differ in their starts and screening).

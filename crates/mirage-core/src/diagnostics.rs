@@ -17,7 +17,6 @@ use crate::camera::Camera;
 use crate::pairs::closest_point;
 use crate::solver::{Problem, SolveOptions, SolveState, solve};
 use serde::Serialize;
-use std::time::Instant;
 
 /// One pair's outcome.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -156,9 +155,16 @@ pub fn pair_reports(
         .collect()
 }
 
+/// The starts of one of the diagnosis's searches (a subset of the pairs, or the pairs
+/// without the limits): a quarter of the solve's.
+fn subset_starts(options: &SolveOptions) -> usize {
+    (options.starts / 4).max(1)
+}
+
 /// Residuals of the solve's `state` and, for unmet pairs, what is established about them
 /// and which sets the search could not meet. The subset searches share one budget of
-/// `options.time_limit_ms`.
+/// `options.starts` starts (each at most a quarter of it), and the solve's safety net
+/// (`options.until`, where the caller fixed it).
 pub fn diagnose(
     problem: &Problem,
     camera: &Camera,
@@ -240,19 +246,19 @@ fn unresolved_messages(
     label: &dyn Fn(usize) -> String,
     model: &str,
 ) -> Vec<String> {
-    let deadline = options.deadline();
+    // One work budget for all the searches, in starts: the same scene gets the same
+    // findings at any load. The safety net (`options.until`) still ends them.
+    let left = std::cell::Cell::new(options.starts);
     let search = |which: &[usize]| -> Option<(bool, usize, f64)> {
-        let left = deadline.map_or(options.time_limit_ms, |d| {
-            d.saturating_duration_since(Instant::now()).as_secs_f64() * 1e3
-        });
-        if left <= 0.0 {
+        if left.get() == 0 || options.past_deadline() {
             return None;
         }
         let options = SolveOptions {
-            time_limit_ms: left.min(options.time_limit_ms / 4.0),
+            starts: left.get().min(subset_starts(options)),
             ..*options
         };
         let s = solve(problem.with_pairs(which), &state.params, &options).ok()?;
+        left.set(left.get().saturating_sub(s.state.starts));
         let miss_px = which
             .iter()
             .zip(&s.state.distances_m)
@@ -339,7 +345,7 @@ pub fn diagnose_held_back(
 }
 
 /// What the plausibility limits cost an unmet solve: a search without them, from the field
-/// found and on a quarter of the budget, gives the limits its own field exceeds (those that
+/// found and with a quarter of its starts, gives the limits its own field exceeds (those that
 /// hold the solve back) and its worst miss in pixels. `None` where the solve kept to no
 /// limits, or the search without them did not halve the worst miss.
 fn limits_holding_back(
@@ -353,8 +359,11 @@ fn limits_holding_back(
         limits: None,
         ..problem.clone()
     };
+    if options.past_deadline() {
+        return None;
+    }
     let options = SolveOptions {
-        time_limit_ms: options.time_limit_ms / 4.0,
+        starts: subset_starts(options),
         ..*options
     };
     let s = solve(free.clone(), &state.params, &options).ok()?;

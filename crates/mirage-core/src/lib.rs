@@ -33,6 +33,9 @@
 //!   shared by the command line and the Python package.
 //! - [`suite`]: scenes solvable by construction from random truth fields, for measuring the
 //!   solver (`examples/solve-suite.rs`, `tests/core/suite.rs`).
+//! - [`directives`]: the iconic mirages (Fata Morgana, looming, towering, stooping, sinking,
+//!   hull-down restored, the road's double image) as an artist writes them, from known
+//!   plausible fields (`examples/directives-suite.rs`).
 //! - [`plate`]: a photograph as the scene: its camera from the horizon row, and the proxy
 //!   (ground, backdrop, cards) that places pairs given in pixels.
 //! - [`camera`], [`scene`]: the pinhole camera and the TOML scene format.
@@ -94,6 +97,7 @@
 pub mod air;
 pub mod camera;
 pub mod diagnostics;
+pub mod directives;
 pub mod earth;
 pub mod field;
 pub mod jet;

@@ -43,6 +43,10 @@ pub struct SolutionReport {
     pub iterations: usize,
     /// Starts the global strategy tried.
     pub starts: usize,
+    /// What ended the work: every pair met (`"met"`), the work budget (`"work"`: starts,
+    /// iterations, evaluations; the same on any machine), or the wall-clock safety net
+    /// (`"time"`: the answer then depends on the machine's speed and load).
+    pub stopped_by: StoppedBy,
     pub solve_ms: f64,
     #[serde(flatten)]
     pub diagnosis: Diagnosis,
@@ -52,6 +56,15 @@ pub struct SolutionReport {
     /// The frame of a sequence this solve is (`solve --frames`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame: Option<i64>,
+}
+
+/// What ended a solve's work ([`SolutionReport::stopped_by`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StoppedBy {
+    Met,
+    Work,
+    Time,
 }
 
 /// How a segment pair came out: its worst sample's miss, and how the field really images
@@ -95,6 +108,8 @@ pub fn solve_scene(
     options: &SolveOptions,
 ) -> Result<Solved, ReportError> {
     let t0 = Instant::now();
+    // One safety net for the solve and its diagnosis.
+    let options = &options.until_deadline();
     let problem = scene.problem_for(options);
     let working = options.working(&scene.camera, &problem.pairs);
     let solution = solve(problem.clone(), &scene.params, &working)?;
@@ -132,6 +147,13 @@ pub fn solve_scene(
         evaluations: solution.state.evaluations,
         iterations: solution.state.iterations,
         starts: solution.state.starts,
+        stopped_by: if solution.termination == Termination::TimeLimit || options.past_deadline() {
+            StoppedBy::Time
+        } else if diagnosis.all_met() {
+            StoppedBy::Met
+        } else {
+            StoppedBy::Work
+        },
         solve_ms,
         diagnosis,
         segments,
@@ -246,7 +268,7 @@ fn stopped(t: Termination) -> &'static str {
         Termination::MaxEvaluations => "it reached its evaluation limit",
         Termination::NothingToSolve => "there is nothing free to solve for",
         Termination::ModelDegenerate => "BOBYQA's interpolation model degenerated",
-        Termination::TimeLimit => "its time limit ran out (--time-limit-ms)",
+        Termination::TimeLimit => "its wall-clock safety net fired (time_limit_ms)",
     }
 }
 
@@ -301,6 +323,12 @@ pub fn print_report(r: &SolutionReport, out: &mut dyn Write) -> std::io::Result<
         r.solve_ms,
         r.cost_m
     )?;
+    if r.stopped_by == StoppedBy::Time {
+        writeln!(
+            out,
+            "  ! the wall-clock safety net ended the work before its budget: this field depends on the machine's speed and load; raise `[solver] time_limit_ms` (or `--time-limit-ms`), or lower `[solver] starts`, for an answer that does not"
+        )?;
+    }
     writeln!(
         out,
         "  {:>4}  {:>12}  {:>11}  {:<4} name",

@@ -177,7 +177,7 @@ fn log_uniform(rng: &mut Pcg64, lo: f64, hi: f64) -> f64 {
 }
 
 /// Logistic parameters (Eq. 4.3) from the three layer amplitudes `A_i = k_s·n_i/Σn`.
-fn logistic(amp: [f64; 3], h_ciso: f64, widths: [f64; 3]) -> Vec<f64> {
+pub(crate) fn logistic(amp: [f64; 3], h_ciso: f64, widths: [f64; 3]) -> Vec<f64> {
     let k_s: f64 = amp.iter().sum();
     let top = amp.iter().copied().fold(0.0, f64::max);
     let [a_bg, a_inv, a_hs] = widths;

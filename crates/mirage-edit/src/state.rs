@@ -18,7 +18,7 @@ use mirage_core::keys::Track;
 use mirage_core::pairs::{PointPair, closest_point};
 use mirage_core::physical::Reading;
 use mirage_core::scene::{Motion, NamedPair, Scene};
-use mirage_core::solver::{SolveOptions, SolveState, Termination, settle, start};
+use mirage_core::solver::{SolveOptions, SolveState, Termination, settle, solve, start};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -364,8 +364,7 @@ impl Session {
     /// current field, for playback; the view shows the current frame's.
     pub fn solve_sequence(&mut self) -> Result<(), String> {
         let (a, b) = self.shot.range();
-        let mut shot = self.saved();
-        shot.solver.time_limit_ms = shot.solver.time_limit_ms.min(EDITOR_TIME_LIMIT_MS);
+        let shot = self.saved();
         let solved = mirage_core::sequence::solve_frames(&shot, "editor", a..=b)
             .map_err(|e| e.to_string())?;
         self.shot.solved = Some(SolvedShot {
@@ -516,9 +515,16 @@ impl Session {
     }
 
     /// Starts a solve from the current parameters, superseding any running one, within the
-    /// step budget ([`STEP_BUDGET_MS`]).
+    /// step budget ([`STEP_BUDGET_MS`]): what each edit runs, live.
     pub fn solve(&mut self) {
         self.solve_within(STEP_BUDGET_MS);
+    }
+
+    /// The Solve button: the command line's solve of the scene as it stands
+    /// ([`mirage_core::solver::solve`] under the scene's own work budget and safety net), so
+    /// that the field it gives is the one `mirage solve` gives the saved scene.
+    pub fn solve_in_full(&mut self) {
+        self.solve_within(f64::INFINITY);
     }
 
     /// Starts a solve from the current parameters within `budget_ms` (at most the scene's
@@ -538,11 +544,25 @@ impl Session {
         let judged = SolveOptions {
             time_limit_ms: self.scene.solver.time_limit_ms.min(budget_ms),
             ..self.scene.solver
-        };
+        }
+        .until_deadline();
         let options = judged.working(&self.scene.camera, &problem.pairs);
         let camera = self.scene.camera;
         let names: Vec<Option<String>> = self.scene.pairs.iter().map(|p| p.name.clone()).collect();
+        let in_full = budget_ms.is_infinite();
         std::thread::spawn(move || {
+            if in_full {
+                let sent = match solve(problem.clone(), &params, &options) {
+                    Ok(s) => {
+                        let (diagnosis, held) =
+                            diagnose_held_back(&problem, &camera, &names, &s.state, &judged);
+                        Progress::Done(s.state, s.termination, diagnosis, held)
+                    }
+                    Err(e) => Progress::Failed(e.to_string()),
+                };
+                let _ = tx.send(sent);
+                return;
+            }
             let mut solver = match start(problem.clone(), &params, &options) {
                 Ok(s) => s,
                 Err(e) => {

@@ -308,7 +308,7 @@ mod tests {
                 .iter()
                 .map(|s| s.default)
                 .collect();
-            let solution = solve(scene.problem(), &start, &scene.solver).unwrap();
+            let solution = solve(scene.problem(), &start, &scene.working()).unwrap();
             assert!(
                 solution.state.max_distance_m() < 1e-3,
                 "{world}: worst pair {} m with {:?}",

@@ -299,9 +299,16 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The options a solve of this scene works to: its `[solver]`'s, with `tolerance_m` the
+    /// smallest its pairs' tolerances give ([`SolveOptions::working`]; a scene's tolerance is
+    /// in pixels unless its file says metres).
+    pub fn working(&self) -> SolveOptions {
+        self.solver.working(&self.camera, &self.solved_pairs())
+    }
+
     /// This scene with its parameters solved from its own as the start.
     pub fn solved(mut self) -> Result<Scene, SolveError> {
-        let options = self.solver.working(&self.camera, &self.problem().pairs);
+        let options = self.working();
         self.params = solve(self.problem(), &self.params, &options)?.state.params;
         Ok(self)
     }

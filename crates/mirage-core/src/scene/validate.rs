@@ -11,7 +11,7 @@ use crate::keys::Track;
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
 use crate::physical::ReferenceAir;
-use crate::solver::{Cost, Method, SolveOptions};
+use crate::solver::{Cost, Method, SolveOptions, TOLERANCE_PX};
 use nalgebra::Vector3;
 use std::ops::Range;
 use std::path::Path;
@@ -405,7 +405,13 @@ impl Ctx<'_> {
 
     /// `[solver]`'s method, cost and limits.
     fn solver_options(&self, raw: Option<&RawSolver>) -> Result<SolveOptions, SceneError> {
-        let mut solver = SolveOptions::default();
+        // "Met" in the camera's pixels unless the file says otherwise: a millimetre is a
+        // hundredth of a pixel 10 km out and several pixels a metre away.
+        let mut solver = SolveOptions {
+            tolerance_m: f64::INFINITY,
+            tolerance_px: Some(TOLERANCE_PX),
+            ..SolveOptions::default()
+        };
         let Some(s) = raw else { return Ok(solver) };
         if let Some(m) = &s.method {
             solver.method = match self.choice(m, "solver.method", &["lm", "bobyqa"])? {
@@ -422,12 +428,11 @@ impl Ctx<'_> {
         if let Some(v) = &s.converge_m {
             solver.converge_m = self.positive(v, "solver.converge_m")?;
         }
-        // Both tolerances must hold where both are given; `tolerance_px` alone sets none in
-        // metres.
-        match (&s.tolerance_m, &s.tolerance_px) {
-            (Some(v), _) => solver.tolerance_m = self.positive(v, "solver.tolerance_m")?,
-            (None, Some(_)) => solver.tolerance_m = f64::INFINITY,
-            (None, None) => {}
+        // Both tolerances must hold where both are given; `tolerance_m` alone sets none in
+        // pixels.
+        if let Some(v) = &s.tolerance_m {
+            solver.tolerance_m = self.positive(v, "solver.tolerance_m")?;
+            solver.tolerance_px = None;
         }
         if let Some(v) = &s.tolerance_px {
             solver.tolerance_px = Some(self.positive(v, "solver.tolerance_px")?);

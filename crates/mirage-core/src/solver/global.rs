@@ -39,7 +39,10 @@
 //! Each run is deterministic and reads only what its batch began with, and the winner is
 //! chosen by its iterations and index, not by which thread finished first, so the same
 //! scene gives the same answer on any number of cores. The search ends when [`SolveOptions::starts`] have been
-//! tried or [`SolveOptions::time_limit_ms`] has passed, with the best field found.
+//! tried, with the best field found: a budget of work, so the answer does not depend on the
+//! machine's speed or load either. [`SolveOptions::time_limit_ms`] is only a safety net,
+//! checked before every step of every run and every chunk of the screening, so that when it
+//! fires the solve ends within a step of it.
 //!
 //! Chosen by measurement on the solvability suite (`examples/solve-suite.rs`), not on the
 //! examples. Also tried there and left out because they did not pay: continuation (targets
@@ -315,6 +318,9 @@ impl Global {
         self.drawn += candidates.len();
         let search = &self.search;
         for (c, chunk) in candidates.chunks(SCREEN_CHUNK).enumerate() {
+            if self.deadline.is_some_and(|d| Instant::now() >= d) {
+                break;
+            }
             // The score to beat: the KEEP-th best so far. Fixed per chunk, so the scores, and
             // the order of the starts, do not depend on the number of cores.
             let mut scores: Vec<f64> = self.queue.iter().map(|q| q.0).collect();

@@ -71,9 +71,17 @@ pub struct SolveOptions {
     /// Per run: the caller's start and each generated start are runs of their own.
     pub max_iterations: usize,
     pub max_evaluations: usize,
-    /// Wall-clock budget of a whole solve; when it runs out the best field found is
-    /// returned with [`Termination::TimeLimit`].
+    /// The wall-clock safety net of a whole solve, its diagnosis included: far above a
+    /// normal solve, which its work budget ([`SolveOptions::starts`], `max_iterations`,
+    /// `max_evaluations`) ends, so that the same scene gives the same field at any load.
+    /// When it fires the best field found is returned with [`Termination::TimeLimit`], and
+    /// the report says so.
     pub time_limit_ms: f64,
+    /// The instant the safety net fires, where a caller has fixed it for a solve and
+    /// everything after it ([`SolveOptions::until_deadline`]): the diagnosis's searches then
+    /// share the solve's one net rather than each starting its own.
+    #[serde(skip)]
+    pub until: Option<std::time::Instant>,
     /// Most starts the global strategy tries, the caller's included ([`Global`]).
     pub starts: usize,
     /// A pair counts as met only when its miss is also at most this many pixels; the
@@ -121,11 +129,29 @@ impl SolveOptions {
         }
     }
 
-    /// When [`SolveOptions::time_limit_ms`] from now runs out; `None` where that is beyond
-    /// what the clock can represent (an effectively unlimited budget).
+    /// When the safety net fires: [`SolveOptions::until`] where fixed, else
+    /// [`SolveOptions::time_limit_ms`] from now; `None` where that is beyond what the clock
+    /// can represent (an effectively unlimited budget).
     pub fn deadline(&self) -> Option<std::time::Instant> {
+        if self.until.is_some() {
+            return self.until;
+        }
         let budget = std::time::Duration::try_from_secs_f64(self.time_limit_ms / 1e3).ok()?;
         std::time::Instant::now().checked_add(budget)
+    }
+
+    /// These options with the safety net fixed from now ([`SolveOptions::until`]), for a
+    /// solve and the searches that follow it.
+    pub fn until_deadline(&self) -> SolveOptions {
+        SolveOptions {
+            until: self.deadline(),
+            ..*self
+        }
+    }
+
+    /// Whether the safety net has fired.
+    pub fn past_deadline(&self) -> bool {
+        self.until.is_some_and(|d| std::time::Instant::now() >= d)
     }
 }
 
@@ -133,6 +159,17 @@ impl SolveOptions {
 /// solver's variables (a decade of a width or `k_s` is 2.3 units; a logistic amplitude's
 /// unit is 10⁻⁴). Measured on the solvability suite (docs/solver.md, "Least change").
 pub const REGULARIZATION: f64 = 1e-3;
+
+/// The miss, in the camera's pixels, within which a scene's pair is met unless its file
+/// sets `tolerance_m` or `tolerance_px`: a quarter pixel, below what a viewer sees and what
+/// the editor shows. (A scene always has a camera; a [`Problem`] built without one, as the
+/// solve suite's, is judged by [`SolveOptions::default`]'s `tolerance_m`.)
+pub const TOLERANCE_PX: f64 = 0.25;
+
+/// The default wall-clock safety net of a solve: 30 times the longest a default solve's
+/// work budget took on the solve suite and the directives (docs/solver.md), so that it fires
+/// only on a scene whose every trace is slow (tiny integrator steps), never as the budget.
+pub const TIME_LIMIT_MS: f64 = 60_000.0;
 
 impl Default for SolveOptions {
     fn default() -> Self {
@@ -143,7 +180,8 @@ impl Default for SolveOptions {
             tolerance_m: 1e-3,
             max_iterations: 200,
             max_evaluations: 4000,
-            time_limit_ms: 2000.0,
+            time_limit_ms: TIME_LIMIT_MS,
+            until: None,
             starts: 256,
             tolerance_px: None,
             plausible: true,

@@ -84,7 +84,7 @@ destination_px = [200.0, 160.0]
     let (_, on) = scene.plate_point([200.0, 160.0]).unwrap();
     assert_eq!(on, ProxySurface::Backdrop);
 
-    let solution = solve(scene.problem(), &scene.params, &scene.solver).unwrap();
+    let solution = solve(scene.problem(), &scene.params, &scene.working()).unwrap();
     let names: Vec<_> = scene.pairs.iter().map(|p| p.name.clone()).collect();
     let reports = pair_reports(
         &scene.problem(),

@@ -81,7 +81,7 @@ impl Editor {
             }
             ui.separator();
             if ui.button("Solve").clicked() {
-                self.session.solve();
+                self.session.solve_in_full();
             }
             let status = match &self.session.status {
                 SolveStatus::Idle => "idle".to_string(),
