@@ -4,6 +4,7 @@
 
 mod basics;
 mod common;
+mod determinism;
 #[cfg(feature = "edit")]
 mod edit_smoke;
 mod exits;
