@@ -4,19 +4,20 @@
 //! - the frames before the first key share one solve (from the scene's start values) of the
 //!   scene as it is before its keys;
 //! - from the first key (of any pair, segment, fixed parameter or the camera path) to the
-//!   last, every frame is solved in order from the previous frame's field, the least-change
-//!   rows ([`crate::solver::Problem`]) pulling toward it by `[solver] continuity`: the
-//!   nearest field that meets the frame's pairs, carried there from the previous frame's
-//!   by Newton projections ([`carried`]), so the sequence follows one branch of solutions
-//!   without a jump; the key frames keep the fields this walk reaches;
+//!   last, each key frame is solved from the previous key's field (the first from the
+//!   field before the keys), the least-change rows ([`crate::solver::Problem`]) pulling
+//!   toward it by `[solver] continuity`: the nearest field that meets the key's pairs,
+//!   carried there by Newton projections ([`carried`]) through the frames between only
+//!   where a direct carry leaves the branch ([`walk`]), so the sequence follows one branch
+//!   of solutions without a jump and a key costs the frames its branch needs;
 //! - a frame between two keys is the straight line (or, where every keyed track is smooth,
 //!   the Catmull–Rom spline) through the fields known around it, read at the frame and
 //!   brought onto the fields that meet its pairs with the least change ([`in_between`]),
 //!   found by halving the keys' interval ([`between_keys`]); so the field moves evenly
 //!   between keys, even where the nearest met field to each predecessor would not (a lift
 //!   whose sensitivity to the field grows along the shot would have the walk move fastest
-//!   where the lift begins). Where that correction does not meet the pairs, the walk's own
-//!   field for the frame stands;
+//!   where the lift begins). Where that correction does not meet the pairs, the frame is
+//!   solved from the straight line between the key fields around it;
 //! - after the last key, the last key's field holds.
 //!
 //! Frames outside the keys re-solve from the field they share, which meets at once. A scene
@@ -31,25 +32,25 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::ops::RangeInclusive;
 
-/// Into how many equal parts a frame's pair motion is split, in turn, when carrying the
-/// previous frame's field to it ([`carried`]).
-const CARRY_STAGES: [usize; 2] = [1, 4];
+/// Into how many equal parts the pairs' motion from one frame to another is split, in
+/// turn, when carrying the first frame's field to the second ([`carried`]).
+const CARRY_STAGES: [usize; 3] = [1, 4, 16];
 
-/// Frame `f − 1`'s field `previous` carried to frame `f`: projected ([`nearest`], the
-/// least change measured from `previous`) onto the fields that meet frame `f`'s pairs —
-/// where one projection does not get there, through the pairs moved a quarter of the way
-/// at a time, so that the field stays on its branch of solutions rather than
-/// leave the solver to find the frame's pairs met on another. `previous` itself where
-/// none gets there, or where the camera or the pairs' count changes between the frames;
-/// with the evaluations the projections spent.
-fn carried(scene: &Scene, f: i64, previous: &[f64]) -> (Vec<f64>, usize) {
+/// Frame `a`'s field `previous` carried to frame `b`: projected ([`nearest`], the least
+/// change measured from `previous`) onto the fields that meet frame `b`'s pairs — where one
+/// projection does not get there, through the pairs moved a quarter (then a sixteenth) of
+/// the way at a time, so that the field stays on its branch of solutions rather than leave
+/// the solver to find the frame's pairs met on another. `None` where none gets there, or
+/// where the camera or the pairs' count changes between the frames; with the evaluations
+/// the projections spent either way.
+fn carried(scene: &Scene, a: i64, b: i64, previous: &[f64]) -> (Option<Vec<f64>>, usize) {
     let options = scene.solver;
-    let (a, b) = (scene.at_frame(f - 1), scene.at_frame(f));
-    let (from, to) = (a.problem_for(&options), b.problem_for(&options));
+    let (sa, sb) = (scene.at_frame(a), scene.at_frame(b));
+    let (from, to) = (sa.problem_for(&options), sb.problem_for(&options));
     if from.pairs.len() != to.pairs.len() || from.camera != to.camera {
-        return (previous.to_vec(), 0);
+        return (None, 0);
     }
-    let working = options.working(&b.camera, &to.pairs);
+    let working = options.working(&sb.camera, &to.pairs);
     let lerp = |x: [f64; 3], y: [f64; 3], t: f64| std::array::from_fn(|k| x[k] + t * (y[k] - x[k]));
     let mut evaluations = 0;
     for stages in CARRY_STAGES {
@@ -74,10 +75,41 @@ fn carried(scene: &Scene, f: i64, previous: &[f64]) -> (Vec<f64>, usize) {
             met
         });
         if reached {
-            return (p, evaluations);
+            return (Some(p), evaluations);
         }
     }
-    (previous.to_vec(), evaluations)
+    (None, evaluations)
+}
+
+/// Key frame `b`'s solve, reached from frame `a`'s field `from`: carried there at once
+/// where the carry stays on the branch ([`carried`]); otherwise through the frame halfway,
+/// and so on down to neighbouring frames, where the frame is solved from its
+/// predecessor's field as it stands (the solver may then find another branch). So a key
+/// costs the frames its branch needs, not every frame before it, and depends only on the
+/// scene. The report's time and evaluations are the whole walk's from `a`.
+fn walk(
+    scene: &Scene,
+    solve_at: &dyn Fn(i64, &[f64]) -> Result<Solved, ReportError>,
+    (a, b): (i64, i64),
+    from: &[f64],
+) -> Result<Solved, ReportError> {
+    let t0 = std::time::Instant::now();
+    let (start, evaluations) = carried(scene, a, b, from);
+    let (mut solved, before) = match start {
+        Some(start) => (solve_at(b, &start)?, None),
+        None if b - a >= 2 => {
+            let m = a + (b - a) / 2;
+            let half = walk(scene, solve_at, (a, m), from)?;
+            (
+                walk(scene, solve_at, (m, b), &half.params)?,
+                Some(half.report),
+            )
+        }
+        None => (solve_at(b, from)?, None),
+    };
+    solved.report.evaluations += evaluations + before.map_or(0, |r| r.evaluations);
+    solved.report.solve_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(solved)
 }
 
 /// The field at frame `f` between two key frames, met as the frame's pairs ask: the fields
@@ -187,11 +219,11 @@ pub fn unevenness(scene: &Scene, frames: &[Solved]) -> Option<f64> {
 /// halved in turn, the frames of one level in parallel. So each frame's interpolation runs
 /// between fields near it, and the correction onto its pairs stays short even where the
 /// branch of solutions curves away from the straight line between the keys. Where a
-/// correction fails, the walk's field (`walked`) stands in for the frame.
+/// correction fails, `stand_in` gives the frame's field for the halving.
 fn between_keys(
     scene: &Scene,
     keys: &BTreeMap<i64, Vec<f64>>,
-    walked: impl Fn(i64) -> Vec<f64> + Sync,
+    stand_in: impl Fn(i64) -> Vec<f64> + Sync,
     (k0, k1): (i64, i64),
 ) -> BTreeMap<i64, Option<InBetween>> {
     let mut known = keys.clone();
@@ -206,7 +238,7 @@ fn between_keys(
             .map(|&(_, m, _)| (m, in_between(scene, &known, m)))
             .collect();
         for (m, b) in results {
-            let field = b.as_ref().map_or_else(|| walked(m), |x| x.params.clone());
+            let field = b.as_ref().map_or_else(|| stand_in(m), |x| x.params.clone());
             known.insert(m, field);
             found.insert(m, b);
         }
@@ -250,9 +282,8 @@ pub fn solve_frames(
     )?
     .params;
     let (a, b) = (*frames.start(), *frames.end());
-    // From the first key to the key at or after the last frame asked for (one key further
-    // for smooth in-betweens, whose tangent at a key looks at the next), each frame in order
-    // from its predecessor's field: one branch of solutions, traced without a jump.
+    // The keys from the first to the one at or after the last frame asked for (one key
+    // further for smooth in-betweens, whose tangent at a key looks at the next).
     let end = match b < first {
         true => first - 1,
         false => {
@@ -262,52 +293,63 @@ pub fn solve_frames(
         }
     };
     let walked_keys = &keys[..keys.partition_point(|&k| k <= end)];
-    let mut walk: Vec<Solved> = Vec::new();
-    let mut previous = before.clone();
-    for f in first..=end {
-        let t0 = std::time::Instant::now();
-        let (start, evaluations) = carried(scene, f, &previous);
-        let carry_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let mut solved = frame_solve(f, &start, options.continuity, options.converge_m)?;
-        // The frame's solve began with the carry.
-        solved.report.solve_ms += carry_ms;
-        solved.report.evaluations += evaluations;
-        previous.clone_from(&solved.params);
-        walk.push(solved);
+    // Key to key: each key's field carried from the one before, through as few frames
+    // between them as keep it on one branch.
+    let solve_at =
+        |f: i64, start: &[f64]| frame_solve(f, start, options.continuity, options.converge_m);
+    let mut key_solves: BTreeMap<i64, Solved> = BTreeMap::new();
+    let mut previous = (first - 1, before.clone());
+    for &k in walked_keys {
+        let solved = walk(scene, &solve_at, (previous.0, k), &previous.1)?;
+        previous = (k, solved.params.clone());
+        key_solves.insert(k, solved);
     }
-    // Between keys the field moves evenly from one key frame's field to the next, leaving
-    // that line only as far as the frames' pairs need.
-    let walked = |f: i64| &walk[(f - first) as usize];
-    let key_fields: BTreeMap<i64, Vec<f64>> = (walked_keys.iter())
-        .map(|&k| (k, walked(k).params.clone()))
+    let key_fields: BTreeMap<i64, Vec<f64>> = (key_solves.iter())
+        .map(|(&k, s)| (k, s.params.clone()))
         .collect();
+    // Between keys the field moves evenly from one key frame's field to the next, leaving
+    // that line only as far as the frames' pairs need; a frame whose correction fails
+    // stands in with the straight line between the key fields around it.
+    let stand_in = |f: i64| {
+        let (l, lp) = key_fields
+            .range(..=f)
+            .next_back()
+            .expect("a key at or before f");
+        let (r, rp) = key_fields.range(f..).next().unwrap_or((l, lp));
+        let t = if r > l {
+            (f - l) as f64 / (r - l) as f64
+        } else {
+            0.0
+        };
+        (lp.iter().zip(rp))
+            .map(|(x, y)| x + t * (y - x))
+            .collect::<Vec<f64>>()
+    };
     let (lo, hi) = (a.max(first), b.min(last));
     let found: BTreeMap<i64, Option<InBetween>> = (walked_keys.windows(2))
         .filter(|w| w[1] - w[0] >= 2 && w[1] > lo && w[0] < hi)
-        .flat_map(|w| {
-            let field = |f| walked(f).params.clone();
-            between_keys(scene, &key_fields, field, (w[0], w[1]))
-        })
+        .flat_map(|w| between_keys(scene, &key_fields, stand_in, (w[0], w[1])))
         .collect();
     let mut out: Vec<Solved> = (lo..=hi)
         .into_par_iter()
         .map(|f| {
-            let Some(Some(between)) = found.get(&f) else {
-                return Ok(walked(f).clone());
-            };
-            // Met as closely as the correction brings the pairs: kept, not solved afresh.
-            let converge_m = options.converge_m.max(between.miss_m);
-            let mut solved = frame_solve(f, &between.params, options.continuity, converge_m)?;
-            if !solved.report.converged {
-                return Ok(walked(f).clone());
+            if let Some(key) = key_solves.get(&f) {
+                return Ok(key.clone());
             }
-            // The frame's solve began with the walk to it and the correction.
-            let to = &walked(f).report;
-            solved.report.solve_ms += to.solve_ms + between.ms;
-            solved.report.evaluations += to.evaluations + between.evaluations;
-            Ok(solved)
+            if let Some(Some(between)) = found.get(&f) {
+                // Met as closely as the correction brings the pairs: kept, not solved afresh.
+                let converge_m = options.converge_m.max(between.miss_m);
+                let mut solved = frame_solve(f, &between.params, options.continuity, converge_m)?;
+                if solved.report.converged {
+                    solved.report.solve_ms += between.ms;
+                    solved.report.evaluations += between.evaluations;
+                    return Ok(solved);
+                }
+            }
+            frame_solve(f, &stand_in(f), options.continuity, options.converge_m)
         })
         .collect::<Result<_, ReportError>>()?;
+    let previous = previous.1;
     let mut held = Vec::new();
     for f in a..=b.min(first - 1) {
         held.push(frame_solve(
@@ -327,5 +369,13 @@ pub fn solve_frames(
         )?);
     }
     held.append(&mut out);
+    // The keys walked that no frame asked for reports (before the range, or past it for a
+    // smooth in-between's tangent) were spent for it: their work is the first frame's.
+    if let Some(first_report) = held.first_mut().map(|s| &mut s.report) {
+        for (_, key) in key_solves.iter().filter(|(k, _)| !(a..=b).contains(*k)) {
+            first_report.solve_ms += key.report.solve_ms;
+            first_report.evaluations += key.report.evaluations;
+        }
+    }
     Ok(held)
 }

@@ -199,3 +199,25 @@ fn a_pair_that_jumps_between_frames_keeps_the_field_on_its_branch() {
         change(&direct.params)
     );
 }
+
+/// "A frame costs a frame": frame 40 of a shot keyed at 1, 16, 32 and 48 costs the key walk
+/// to 48 and its own correction, not a walk through every frame before it, and is the field
+/// the whole shot gives it. Evaluations (traces of every pair), the figure that is the same
+/// on any machine; the reports' evaluations are all the work spent.
+#[test]
+fn one_frame_of_a_keyed_shot_costs_its_keys_not_every_frame_before_it() {
+    let scene = shot(&[(1, 6.5), (16, 9.5), (32, 12.5), (48, 14.5)], false);
+    let all = solve_frames(&scene, "keys", 1..=48).unwrap();
+    assert!(all.iter().all(|f| f.report.converged));
+    let one = solve_frames(&scene, "keys", 40..=40).unwrap();
+    assert_eq!(one[0].params, all[39].params);
+    let spent = |frames: &[mirage_core::report::Solved]| -> usize {
+        frames.iter().map(|f| f.report.evaluations).sum()
+    };
+    let (one, all) = (spent(&one), spent(&all));
+    // The four keys' walks and one in-between, against the same plus 43 more in-betweens.
+    assert!(
+        4 * one < all,
+        "frame 40 alone: {one} evaluations; frames 1-48: {all}"
+    );
+}
