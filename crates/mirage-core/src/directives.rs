@@ -19,7 +19,7 @@ use crate::pairs::PointPair;
 use crate::path::TraceSettings;
 use crate::physical::Limits;
 use crate::solver::{Problem, REGULARIZATION};
-use crate::suite::{logistic, path_point_at_range};
+use crate::suite::{at, log_uniform, logistic, path_point_at_range};
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -117,10 +117,6 @@ const MIN_RAYS: usize = 6;
 /// How many tries a kind gets before [`directive`] gives up on a seed.
 const TRIES: usize = 40;
 
-fn log_uniform(rng: &mut Pcg64, lo: f64, hi: f64) -> f64 {
-    (rng.random_range(lo.ln()..hi.ln())).exp()
-}
-
 /// A truth field, camera height, object range and object for `kind`.
 fn draw(rng: &mut Pcg64, kind: Kind) -> (IndexField, Vec<f64>, f64, f64, [f64; 2]) {
     let weak_bg = |rng: &mut Pcg64| log_uniform(rng, 1e-7, 1e-5);
@@ -197,16 +193,6 @@ fn draw(rng: &mut Pcg64, kind: Kind) -> (IndexField, Vec<f64>, f64, f64, [f64; 2
     }
 }
 
-/// A point at horizontal range `range` and altitude `h` on the +z axis (azimuth `az`).
-fn at(earth: Earth, cam: &Vector3<f64>, range: f64, h: f64, az: f64) -> Vector3<f64> {
-    let (x, z) = (cam.x + range * az.sin(), cam.z + range * az.cos());
-    let y = match earth {
-        Earth::Flat => h,
-        Earth::Sphere { radius_m: r } => ((r + h).powi(2) - x * x - z * z).sqrt() - r,
-    };
-    Vector3::new(x, y, z)
-}
-
 /// The altitude of `x` over `earth`.
 fn altitude(earth: Earth, x: &Vector3<f64>) -> f64 {
     match earth {
@@ -225,6 +211,9 @@ fn sight(cam: &Vector3<f64>, range: f64, e: f64, az: f64) -> [f64; 3] {
     ]
 }
 
+/// A ray of the fan: its elevation (radians) and where it lands on the object.
+type Landing = (f64, Vector3<f64>);
+
 /// The images of the object (altitudes `object` at range `range`, azimuth `az`) the truth
 /// shows: the fan's runs of rays landing on it, each monotonic in height, with the point
 /// where each ray of the run lands.
@@ -234,11 +223,11 @@ fn images(
     range: f64,
     az: f64,
     object: [f64; 2],
-) -> Vec<(Image, Vec<(f64, Vector3<f64>)>)> {
+) -> Vec<(Image, Vec<Landing>)> {
     let cam = problem.camera;
     let earth = problem.field.earth;
     let elevation = |h: f64| {
-        let x = at(earth, &cam, range, h, az);
+        let x = Vector3::from(at(earth, &cam, range, h, az));
         (x.y - cam.y).atan2((x - cam).xz().norm())
     };
     let (lo, hi) = (elevation(object[0]), elevation(object[1]));
@@ -252,8 +241,8 @@ fn images(
         })
         .collect();
     let mut out = Vec::new();
-    let mut run: Vec<(f64, Vector3<f64>)> = Vec::new();
-    let mut close = |run: &mut Vec<(f64, Vector3<f64>)>| {
+    let mut run: Vec<Landing> = Vec::new();
+    let mut close = |run: &mut Vec<Landing>| {
         if run.len() >= MIN_RAYS {
             let (first, last) = (run[0], run[run.len() - 1]);
             out.push((
@@ -361,8 +350,8 @@ fn build(rng: &mut Pcg64, seed: u64, kind: Kind) -> Option<Directive> {
     let found = images(&problem, &truth, range, az, object);
     let earth = problem.field.earth;
     let elevation = |x: Vector3<f64>| (x.y - cam.y).atan2((x - cam).xz().norm());
-    let foot = at(earth, &cam, range, object[0], az);
-    let top = at(earth, &cam, range, object[1], az);
+    let foot = Vector3::from(at(earth, &cam, range, object[0], az));
+    let top = Vector3::from(at(earth, &cam, range, object[1], az));
     // The straight view hides the foot where its line of sight dips below the horizon
     // before it.
     let hidden_foot = match earth {

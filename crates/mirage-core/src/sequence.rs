@@ -81,6 +81,9 @@ fn carried(scene: &Scene, a: i64, b: i64, previous: &[f64]) -> (Option<Vec<f64>>
     (None, evaluations)
 }
 
+/// A frame's solve from a start: `(frame, start) -> Solved`.
+type FrameSolve<'a> = dyn Fn(i64, &[f64]) -> Result<Solved, ReportError> + 'a;
+
 /// Key frame `b`'s solve, reached from frame `a`'s field `from`: carried there at once
 /// where the carry stays on the branch ([`carried`]); otherwise through the frame halfway,
 /// and so on down to neighbouring frames, where the frame is solved from its
@@ -89,7 +92,7 @@ fn carried(scene: &Scene, a: i64, b: i64, previous: &[f64]) -> (Option<Vec<f64>>
 /// scene. The report's time and evaluations are the whole walk's from `a`.
 fn walk(
     scene: &Scene,
-    solve_at: &dyn Fn(i64, &[f64]) -> Result<Solved, ReportError>,
+    solve_at: &FrameSolve,
     (a, b): (i64, i64),
     from: &[f64],
 ) -> Result<Solved, ReportError> {

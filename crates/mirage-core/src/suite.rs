@@ -172,7 +172,7 @@ impl Case {
     }
 }
 
-fn log_uniform(rng: &mut Pcg64, lo: f64, hi: f64) -> f64 {
+pub(crate) fn log_uniform(rng: &mut Pcg64, lo: f64, hi: f64) -> f64 {
     (rng.random_range(lo.ln()..hi.ln())).exp()
 }
 
@@ -322,7 +322,7 @@ pub(crate) fn path_point_at_range(
 
 /// A point at horizontal range `range`, altitude `h` over `earth` and azimuth `az`
 /// (radians, about +z).
-fn at(earth: Earth, camera: &Vector3<f64>, range: f64, h: f64, az: f64) -> [f64; 3] {
+pub(crate) fn at(earth: Earth, camera: &Vector3<f64>, range: f64, h: f64, az: f64) -> [f64; 3] {
     let (x, z) = (camera.x + range * az.sin(), camera.z + range * az.cos());
     let y = match earth {
         Earth::Flat => h,

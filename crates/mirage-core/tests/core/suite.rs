@@ -165,3 +165,32 @@ fn least_change_moves_a_dragged_field_less_than_a_free_solve() {
         "regularized re-solves moved {with:.3} in all, free ones {without:.3}, over {compared} cases"
     );
 }
+
+/// The iconic mirages ([`mirage_core::directives`]), two of every kind from seed 100 (not
+/// the seeds of docs/solver.md's table), each met within a quarter pixel of its camera in
+/// plausible air by a default solve from the model's defaults, judged by a retrace.
+#[test]
+fn every_kind_of_directive_is_met_within_a_quarter_pixel() {
+    use mirage_core::directives::suite as directives;
+    use mirage_core::solver::TOLERANCE_PX;
+    let all = directives(100, 2);
+    assert_eq!(all.len(), 2 * mirage_core::directives::Kind::ALL.len());
+    let mut missed = Vec::new();
+    for d in &all {
+        let options = SolveOptions {
+            tolerance_m: f64::INFINITY,
+            tolerance_px: Some(TOLERANCE_PX),
+            ..SolveOptions::default()
+        }
+        .working(&d.camera, &d.problem.pairs);
+        let s = solve(d.problem.clone(), &d.start, &options).unwrap().state;
+        let dist = d.problem.distances(&s.params).unwrap();
+        let worst_px = (dist.iter().zip(&d.problem.pairs))
+            .map(|(m, p)| d.camera.focal_px() * m / (p.source() - d.problem.camera).norm())
+            .fold(0.0, f64::max);
+        if worst_px > TOLERANCE_PX || d.problem.violation(&s.params) > 0.0 {
+            missed.push((d.kind.name(), d.seed, worst_px));
+        }
+    }
+    assert!(missed.is_empty(), "{missed:?}");
+}
