@@ -221,3 +221,32 @@ fn one_frame_of_a_keyed_shot_costs_its_keys_not_every_frame_before_it() {
         "frame 40 alone: {one} evaluations; frames 1-48: {all}"
     );
 }
+
+/// "Met" is in the camera's pixels unless the file says metres: a default scene is judged
+/// within a quarter pixel, so a far wish missed by a few hundredths of a pixel is met and a
+/// near one missed by a millimetre at a metre is not; `tolerance_m` alone judges in metres.
+#[test]
+fn a_scene_is_met_in_pixels_unless_its_file_sets_metres() {
+    let scene = rising(2);
+    assert_eq!(scene.solver.tolerance_px, Some(0.25));
+    assert!(scene.solver.tolerance_m.is_infinite());
+    let near = mirage_core::pairs::PointPair {
+        source: [0.0, 2.0, 1.0],
+        destination: [0.0, 2.0, 1.0],
+    };
+    let far = mirage_core::pairs::PointPair {
+        source: [0.0, 6.0, 16_000.0],
+        destination: [0.0, 6.0, 16_000.0],
+    };
+    let t = scene.solver.pair_tolerances_m(&scene.camera, &[near, far]);
+    // 0.25 px of a 720-row, 3° frame: 0.25 · d / (360 / tan 1.5°).
+    let px_m = |d: f64| 0.25 * d * 1.5f64.to_radians().tan() / 360.0;
+    assert!((t[0] - px_m(1.0)).abs() < 1e-9 * px_m(1.0) + 1e-12, "{t:?}");
+    assert!((t[1] - px_m(16_000.0)).abs() < 1e-9 * px_m(16_000.0), "{t:?}");
+    assert!(t[0] < 1e-3 && t[1] > 1e-3, "{t:?}");
+    let metres = parse(&format!("{SEA}\n[solver]\ntolerance_m = 0.002\n"));
+    assert_eq!(metres.solver.tolerance_px, None);
+    assert_eq!(metres.solver.tolerance_m, 0.002);
+    let both = parse(&format!("{SEA}\n[solver]\ntolerance_m = 0.002\ntolerance_px = 0.5\n"));
+    assert_eq!((both.solver.tolerance_m, both.solver.tolerance_px), (0.002, Some(0.5)));
+}
