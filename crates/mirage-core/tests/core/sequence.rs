@@ -242,11 +242,19 @@ fn a_scene_is_met_in_pixels_unless_its_file_sets_metres() {
     // 0.25 px of a 720-row, 3° frame: 0.25 · d / (360 / tan 1.5°).
     let px_m = |d: f64| 0.25 * d * 1.5f64.to_radians().tan() / 360.0;
     assert!((t[0] - px_m(1.0)).abs() < 1e-9 * px_m(1.0) + 1e-12, "{t:?}");
-    assert!((t[1] - px_m(16_000.0)).abs() < 1e-9 * px_m(16_000.0), "{t:?}");
+    assert!(
+        (t[1] - px_m(16_000.0)).abs() < 1e-9 * px_m(16_000.0),
+        "{t:?}"
+    );
     assert!(t[0] < 1e-3 && t[1] > 1e-3, "{t:?}");
     let metres = parse(&format!("{SEA}\n[solver]\ntolerance_m = 0.002\n"));
     assert_eq!(metres.solver.tolerance_px, None);
     assert_eq!(metres.solver.tolerance_m, 0.002);
-    let both = parse(&format!("{SEA}\n[solver]\ntolerance_m = 0.002\ntolerance_px = 0.5\n"));
-    assert_eq!((both.solver.tolerance_m, both.solver.tolerance_px), (0.002, Some(0.5)));
+    let both = parse(&format!(
+        "{SEA}\n[solver]\ntolerance_m = 0.002\ntolerance_px = 0.5\n"
+    ));
+    assert_eq!(
+        (both.solver.tolerance_m, both.solver.tolerance_px),
+        (0.002, Some(0.5))
+    );
 }
