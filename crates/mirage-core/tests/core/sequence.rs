@@ -243,7 +243,7 @@ fn a_scene_is_met_in_pixels_unless_its_file_sets_metres() {
     let px_m = |d: f64| 0.25 * d * 1.5f64.to_radians().tan() / 360.0;
     assert!((t[0] - px_m(1.0)).abs() < 1e-9 * px_m(1.0) + 1e-12, "{t:?}");
     assert!(
-        (t[1] - px_m(16_000.0)).abs() < 1e-9 * px_m(16_000.0),
+        (t[1] - px_m(16_000f64.hypot(4.0))).abs() < 1e-9 * px_m(16_000.0),
         "{t:?}"
     );
     assert!(t[0] < 1e-3 && t[1] > 1e-3, "{t:?}");
