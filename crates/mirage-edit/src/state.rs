@@ -576,6 +576,13 @@ impl Session {
                 let sent = match done {
                     Some(t) => {
                         let state = settle(&problem, &params, state, &options);
+                        // A live search spends its whole budget; its diagnosis gets one of
+                        // its own, or a search that ran out of time could never say why.
+                        let judged = SolveOptions {
+                            until: None,
+                            ..judged
+                        }
+                        .until_deadline();
                         let (diagnosis, held) =
                             diagnose_held_back(&problem, &camera, &names, &state, &judged);
                         let _ = tx.send(Progress::Done(state, t, diagnosis, held));
