@@ -180,6 +180,20 @@ impl Solution {
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         Ok(v.as_str().unwrap_or_default().to_string())
     }
+    /// What ended the work: `"met"`, `"work"` (the budget: the same on any machine) or
+    /// `"time"` (the wall-clock safety net: the field then depends on the machine).
+    #[getter]
+    fn stopped_by(&self) -> PyResult<String> {
+        let v = serde_json::to_value(self.report.stopped_by)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(v.as_str().unwrap_or_default().to_string())
+    }
+    /// The field model solved for (under `model = "auto"`, the one it chose:
+    /// `"standard, 2 inversions"`).
+    #[getter]
+    fn model(&self) -> String {
+        self.report.model_label()
+    }
     /// The field read as temperatures (`surface_excess_k`, …, `plausible`, `binding`).
     #[getter]
     fn physical<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -45,6 +45,7 @@ def test_the_solution_is_the_command_lines_json_but_for_its_time():
     s = sea()
     sol = s.solve()
     assert sol.converged and sol.termination == "converged"
+    assert sol.stopped_by == "met" and sol.model == "logistic"
     assert sol.max_residual_m < 1e-3
     assert all(p.met for p in sol.pairs)
     assert sol.physical["plausible"] is True

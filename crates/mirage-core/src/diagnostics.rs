@@ -181,7 +181,7 @@ pub fn diagnose(
         Some(n) => format!("pair {i} ({n})"),
         None => format!("pair {i}"),
     };
-    let model = problem.field.model.name();
+    let model = problem.field.model.label();
     let (mut unreachable, mut conflicts, mut messages) = (Vec::new(), Vec::new(), Vec::new());
     for &i in &unmet {
         if let Some(why) = impossible_alone(problem, i, options.tolerance_m) {
@@ -220,7 +220,7 @@ pub fn diagnose(
             state,
             options,
             &label,
-            model,
+            &model,
         ));
     }
     Diagnosis {
@@ -335,7 +335,7 @@ pub fn diagnose_held_back(
         Some((exceeded, px)) if !exceeded.is_empty() => {
             diagnosis.messages.push(format!(
                 "without the plausibility limits a `{}` field misses by at most {px:.2} px, but it exceeds {}: the pairs ask for air no real air makes",
-                problem.field.model.name(),
+                problem.field.model.label(),
                 exceeded.join(", ")
             ));
             (diagnosis, exceeded)

@@ -61,7 +61,8 @@ const R_DRY: f64 = 287.05;
 pub struct Limits {
     /// Largest temperature excess of the air at the ground over the air above, K.
     pub surface_excess_k: f64,
-    /// Largest rise of temperature with height (an inversion, or a cold surface), K.
+    /// Largest rise of temperature with height of one inversion (or a cold surface), K;
+    /// inversions with air more than 1 K cooler between them are limited each on its own.
     pub inversion_k: f64,
     /// Largest `|dT/dh|` per height band: `(bottom of the band m, limit K/m)`, ascending; a
     /// band reaches to the next one's bottom.
@@ -103,6 +104,10 @@ const MARGIN: f64 = 0.99;
 
 /// A limit within this fraction of its value holds the solve back ([`Reading::binding`]).
 const BINDING: f64 = 0.98;
+
+/// How far the air must cool between two inversions for each to be limited on its own, K:
+/// the cooling of 150 m of the standard lapse rate.
+const SEPARATE_K: f64 = 1.0;
 
 /// Heights of the reading grid: the ground, then geometric from a millimetre.
 const GRID: usize = 256;
@@ -259,11 +264,17 @@ fn quantities<T: Real>(
     }
     let max_gradient = max_gradient.map(|(k, _)| k);
     let band_gradients = band_gradients.map(|b| b.map(|(k, _)| k));
-    // The largest rise of T over any interval, from the running minimum below each height.
-    let (mut low, mut inversion, mut span) = (0, 0.0, None);
+    // The largest rise of one inversion: from the running minimum below each height, the
+    // minimum starting again where the air cools by more than [`SEPARATE_K`] above a rise
+    // (inversions apart are each limited on their own).
+    let (mut low, mut high, mut inversion, mut span) = (0, 0, 0.0, None);
     for j in 0..=last {
-        if t[j] < t[low] {
+        if t[j] < t[low] || t[high] - t[j] > SEPARATE_K {
             low = j;
+            high = j;
+        }
+        if t[j] > t[high] {
+            high = j;
         }
         if t[j] - t[low] > inversion {
             inversion = t[j] - t[low];
@@ -576,6 +587,36 @@ mod tests {
             r.inversion_k > 1.0 && r.inversion_thickness_m > 10.0,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn inversions_apart_are_each_limited_on_their_own_and_stacked_ones_together() {
+        let field = IndexField::new(Model::Standard(Standard {
+            inversions: 2,
+            ..Standard::default()
+        }));
+        let read_at = |h2: f64| {
+            let p = [
+                288.15, 101_325.0, 0.0, 0.0, 0.5, 20.0, 100.0, 10.0, 20.0, h2, 10.0,
+            ];
+            read(
+                &field,
+                &p,
+                &ReferenceAir::default(),
+                2000.0,
+                &Limits::default(),
+                true,
+            )
+        };
+        // 1.4 km apart, the standard lapse cools the air 9 K between them: each is 20 K
+        // (less the lapse across its own 10 m) and each holds the 30 K limit.
+        let apart = read_at(1500.0);
+        assert!((19.5..20.0).contains(&apart.inversion_k), "{apart:?}");
+        assert!(apart.plausible, "{apart:?}");
+        // 30 m apart, the air between them barely cools: one inversion of 40 K, beyond it.
+        let stacked = read_at(130.0);
+        assert!((39.0..40.0).contains(&stacked.inversion_k), "{stacked:?}");
+        assert_eq!(stacked.exceeded, ["inversion_k"], "{stacked:?}");
     }
 
     #[test]

@@ -72,13 +72,16 @@ pub fn cst3<T: Real>(v: &Vector3<f64>) -> Vector3<T> {
 /// `f(p, h)` and its derivative in the height `h`, exactly: `h` enters as a dual over `T`,
 /// so the parameters' own derivatives ride inside. For models whose `n` comes through
 /// formulas too tangled to differentiate by hand (the index of real air); `f` gets the
-/// model's first `N` parameters, lifted (in an array: this runs at every evaluation).
+/// model's first `N` parameters, lifted (in an array: this runs at every evaluation),
+/// zeros past the end of `p`.
 pub fn with_height_slope<T: Real, const N: usize>(
     p: &[T],
     h: T,
     f: impl Fn(&[num_dual::Dual<T>; N], num_dual::Dual<T>) -> num_dual::Dual<T>,
 ) -> (T, T) {
-    let q = std::array::from_fn(|i| num_dual::Dual::new(p[i], T::zero()));
+    let q = std::array::from_fn(|i| {
+        num_dual::Dual::new(p.get(i).copied().unwrap_or_else(T::zero), T::zero())
+    });
     let y = f(&q, num_dual::Dual::new(h, T::one()));
     (y.re, y.eps)
 }

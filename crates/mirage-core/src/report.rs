@@ -56,6 +56,34 @@ pub struct SolutionReport {
     /// The frame of a sequence this solve is (`solve --frames`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame: Option<i64>,
+    /// Under `model = "auto"`: each model tried, in order, the one reported marked `chosen`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub auto: Vec<ModelTried>,
+}
+
+/// One model a `model = "auto"` solve tried ([`SolutionReport::auto`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelTried {
+    /// `logistic`, `standard`, `standard, 2 inversions`.
+    pub model: String,
+    /// Whether it met every pair within the plausibility limits.
+    pub converged: bool,
+    pub max_residual_px: f64,
+    pub evaluations: usize,
+    pub solve_ms: f64,
+    /// Whether this is the model the report is of.
+    pub chosen: bool,
+}
+
+impl SolutionReport {
+    /// The model solved for: under `model = "auto"` the one chosen
+    /// (`standard, 2 inversions`), else the scene's.
+    pub fn model_label(&self) -> String {
+        self.auto
+            .iter()
+            .find(|m| m.chosen)
+            .map_or(self.model.to_string(), |m| m.model.clone())
+    }
 }
 
 /// What ended a solve's work ([`SolutionReport::stopped_by`]).
@@ -87,6 +115,19 @@ pub struct SegmentReport {
 pub struct Solved {
     pub params: Vec<f64>,
     pub report: SolutionReport,
+    /// Under `model = "auto"`: which of [`Scene::auto`] the parameters are for.
+    pub chosen: Option<usize>,
+}
+
+impl Solved {
+    /// `scene` (the one solved) with the solved field: its parameters, and under
+    /// `model = "auto"` the model chosen.
+    pub fn apply(&self, scene: &mut Scene) {
+        if let Some(c) = self.chosen.and_then(|k| scene.auto.get(k)) {
+            *scene = scene.trying(c);
+        }
+        scene.params.clone_from(&self.params);
+    }
 }
 
 /// Why a solve gave no report.
@@ -101,15 +142,136 @@ pub enum ReportError {
 
 /// Solves `scene` (called `name` in the report) with `options`: the working tolerance over
 /// its pairs, the diagnosis of unmet pairs, and the physical reading with the limits that
-/// hold the solve back.
+/// hold the solve back. Under `model = "auto"` each of [`Scene::auto`] is solved in turn
+/// until one meets the wish, each under the whole work budget; the report is the first
+/// that meets it, else the one that comes closest (plausible first, then the smallest miss
+/// in pixels), and lists what was tried.
 pub fn solve_scene(
     scene: &Scene,
     name: &str,
     options: &SolveOptions,
 ) -> Result<Solved, ReportError> {
-    let t0 = Instant::now();
-    // One safety net for the solve and its diagnosis.
+    // One safety net for the solves and their diagnoses.
     let options = &options.until_deadline();
+    let mut solved = if scene.auto.is_empty() {
+        solve_model(scene, name, options)?
+    } else {
+        solve_auto(scene, name, options)?
+    };
+    if !solved.report.converged {
+        let mut chosen = scene.clone();
+        solved.apply(&mut chosen);
+        let lacks = what_the_field_lacks(&chosen, name, options, &solved)?;
+        solved.report.diagnosis.messages.extend(lacks);
+    }
+    Ok(solved)
+}
+
+/// For an unmet solve, what the field lacks and what to try, each from a solve: the
+/// segments' ends and middles alone met (so the images asked are more even than the model
+/// makes them), or, for a named model, the fields with more layers `model = "auto"` goes on
+/// to.
+fn what_the_field_lacks(
+    scene: &Scene,
+    name: &str,
+    options: &SolveOptions,
+    solved: &Solved,
+) -> Result<Vec<String>, ReportError> {
+    let mut found = Vec::new();
+    let model = scene.field.model.label();
+    let diagnosis = &solved.report.diagnosis;
+    let unexplained = !diagnosis.unresolved.is_empty()
+        && diagnosis.unreachable.is_empty()
+        && diagnosis.conflicts.is_empty();
+    if unexplained && scene.segments.iter().any(|s| s.samples > 3) && !options.past_deadline() {
+        let mut thinned = scene.clone();
+        thinned.params.clone_from(&solved.params);
+        let mut samples = Vec::new();
+        for s in &mut thinned.segments {
+            samples.push(s.samples);
+            s.samples = s.samples.min(3);
+        }
+        let quarter = SolveOptions {
+            starts: options.starts.div_ceil(4),
+            ..*options
+        };
+        let loose = solve_model(&thinned, name, &quarter)?;
+        if loose.report.converged {
+            let most = samples.iter().max().copied().unwrap_or(3);
+            found.push(format!(
+                "a `{model}` field meets each segment's ends and middle ({} evaluations) but none found meets all {most} samples: the images asked are more even along their length than this field makes them; ask for the ends and middle alone (`samples = 3`) or let the images stretch",
+                loose.report.evaluations
+            ));
+        }
+    }
+    let more_layers = match &scene.field.model {
+        crate::field::Model::Logistic => true,
+        crate::field::Model::Standard(s) => s.inversions < crate::field::MAX_INVERSIONS,
+        _ => false,
+    };
+    if unexplained && scene.auto.is_empty() && more_layers {
+        found.push(format!(
+            "`model = \"auto\"` goes on from `{model}` to fields with more layers (the standard atmosphere's surface layer under one and two inversions)"
+        ));
+    }
+    Ok(found)
+}
+
+/// [`solve_scene`] under `model = "auto"`.
+fn solve_auto(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solved, ReportError> {
+    let t0 = Instant::now();
+    let mut tried = Vec::new();
+    let mut best: Option<(usize, Solved)> = None;
+    for (k, candidate) in scene.auto.iter().enumerate() {
+        let solved = solve_model(&scene.trying(candidate), name, options)?;
+        let r = &solved.report;
+        let worst_px = r
+            .diagnosis
+            .pairs
+            .iter()
+            .map(|p| p.residual_px)
+            .fold(0.0, f64::max);
+        tried.push(ModelTried {
+            model: candidate.field.model.label(),
+            converged: r.converged,
+            max_residual_px: worst_px,
+            evaluations: r.evaluations,
+            solve_ms: r.solve_ms,
+            chosen: false,
+        });
+        let standing = |r: &SolutionReport, px: f64| (!r.converged, !r.physical.plausible, px);
+        let better = best.as_ref().is_none_or(|(_, b)| {
+            let b_px = b
+                .report
+                .diagnosis
+                .pairs
+                .iter()
+                .map(|p| p.residual_px)
+                .fold(0.0, f64::max);
+            standing(r, worst_px) < standing(&b.report, b_px)
+        });
+        let met = r.converged;
+        if better {
+            best = Some((k, solved));
+        }
+        if met || options.past_deadline() {
+            break;
+        }
+    }
+    let (k, mut solved) = best.expect("auto tries at least one model");
+    solved.chosen = Some(k);
+    tried[k].chosen = true;
+    let r = &mut solved.report;
+    // The whole search's cost: every model tried.
+    r.evaluations = tried.iter().map(|t| t.evaluations).sum();
+    r.solve_ms = t0.elapsed().as_secs_f64() * 1e3;
+    r.auto = tried;
+    Ok(solved)
+}
+
+/// [`solve_scene`] of the scene's own model.
+fn solve_model(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solved, ReportError> {
+    let t0 = Instant::now();
     let problem = scene.problem_for(options);
     let working = options.working(&scene.camera, &problem.pairs);
     let solution = solve(problem.clone(), &scene.params, &working)?;
@@ -158,8 +320,13 @@ pub fn solve_scene(
         diagnosis,
         segments,
         frame: None,
+        auto: Vec::new(),
     };
-    Ok(Solved { params, report })
+    Ok(Solved {
+        params,
+        report,
+        chosen: None,
+    })
 }
 
 /// The segments' outcomes: their samples follow the scene's pairs in `diagnosis`.
@@ -277,8 +444,25 @@ pub fn print_report(r: &SolutionReport, out: &mut dyn Write) -> std::io::Result<
     writeln!(
         out,
         "mirage solve: {} (model {}, solver {:?})",
-        r.scene, r.model, r.solver
+        r.scene,
+        r.model_label(),
+        r.solver
     )?;
+    if !r.auto.is_empty() {
+        let tried: Vec<String> = r
+            .auto
+            .iter()
+            .map(|m| {
+                let how = if m.converged {
+                    "met".to_string()
+                } else {
+                    format!("{:.2} px", m.max_residual_px)
+                };
+                format!("{} ({how}, {} evaluations)", m.model, m.evaluations)
+            })
+            .collect();
+        writeln!(out, "  model auto tried: {}", tried.join(", then "))?;
+    }
     let unmet = r.diagnosis.pairs.iter().filter(|p| !p.met).count();
     let within = match (r.tolerance_m, r.tolerance_px) {
         (Some(m), Some(px)) => format!("{m} m and {px} px"),

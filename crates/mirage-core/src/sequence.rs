@@ -207,7 +207,9 @@ pub fn step(scene: &Scene, a: &[f64], b: &[f64]) -> f64 {
 /// A shot's largest [`step`] from frame to frame over its median step; `None` where the
 /// field does not move (a median step under [`STILL`]) or there are fewer than two steps.
 pub fn unevenness(scene: &Scene, frames: &[Solved]) -> Option<f64> {
-    let weights = range_weights(scene);
+    let mut scene = scene.clone();
+    frames.first()?.apply(&mut scene);
+    let weights = range_weights(&scene);
     let mut steps: Vec<f64> = (frames.windows(2))
         .map(|w| squared_change(&weights, &w[0].params, &w[1].params).sqrt())
         .collect();
@@ -260,6 +262,23 @@ pub fn solve_frames(
     frames: RangeInclusive<i64>,
 ) -> Result<Vec<Solved>, ReportError> {
     let options = scene.solver;
+    if !scene.auto.is_empty() {
+        // One model for the whole shot (a model a frame would flicker between them),
+        // chosen where the shot starts.
+        let at = scene
+            .key_frames()
+            .first()
+            .map_or(scene.clone(), |&k| scene.at_frame(k));
+        let pick = solve_scene(&at, name, &options)?;
+        let mut one = scene.clone();
+        pick.apply(&mut one);
+        one.auto.clear();
+        let mut solved = solve_frames(&one, name, frames)?;
+        for s in &mut solved {
+            s.chosen = pick.chosen;
+        }
+        return Ok(solved);
+    }
     let frame_solve = |f: i64, start: &[f64], weight: f64, converge_m: f64| {
         let mut at = scene.at_frame(f);
         at.params = start.to_vec();

@@ -172,7 +172,7 @@ fn demo_entry(
     let solved = solve_scene(&scene, name, &scene.solver)?;
     let solve_ms = solved.report.solve_ms;
     let residual = solved.report.max_residual_m;
-    scene.params = solved.params;
+    solved.apply(&mut scene);
     let world = world(&scene).map_err(input)?;
     let camera = scene.camera.sized(args.width, args.height);
     let marks = markers(&scene);

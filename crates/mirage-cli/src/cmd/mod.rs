@@ -134,7 +134,7 @@ pub fn solve_scene(scene: &Scene, name: &str, options: &SolveOptions) -> Result<
 pub fn solve_for_output(scene: &mut Scene, name: &str) -> Result<bool, Failure> {
     let solved = solve_scene(scene, name, &scene.solver)?;
     print_report(&solved.report, &mut std::io::stderr()).map_err(runtime)?;
-    scene.params = solved.params;
+    solved.apply(scene);
     Ok(solved.report.converged)
 }
 

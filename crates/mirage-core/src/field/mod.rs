@@ -24,7 +24,7 @@ pub use apm::{Apm, Pressure};
 pub use bump::Bump;
 pub use layered::Layered;
 pub use profile::{Profile, ProfileError};
-pub use standard::Standard;
+pub use standard::{MAX_INVERSIONS, Standard};
 pub use turbulence::Turbulence;
 
 use crate::air::{IndexFormula, Light};
@@ -118,6 +118,17 @@ impl Model {
             Model::Standard(_) => "standard",
         }
     }
+
+    /// The model as a report names it: its name, and a standard atmosphere's inversions
+    /// beyond the first (`standard, 2 inversions`).
+    pub fn label(&self) -> String {
+        match self {
+            Model::Standard(s) if s.inversions > 1 => {
+                format!("standard, {} inversions", s.inversions)
+            }
+            m => m.name().to_string(),
+        }
+    }
 }
 
 /// A refractive-index field: an altitude model plus localized 3D terms.
@@ -168,7 +179,7 @@ impl IndexField {
             Model::Profile(_) => Vec::new(),
             Model::Layered(l) => l.specs(),
             Model::Gradient => gradient::specs(),
-            Model::Standard(_) => standard::specs(),
+            Model::Standard(s) => s.specs(),
         };
         specs.extend(self.bumps.iter().enumerate().map(|(i, b)| b.spec(i)));
         specs

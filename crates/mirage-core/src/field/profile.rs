@@ -581,9 +581,7 @@ mod tests {
     #[test]
     fn a_tabulated_standard_atmosphere_is_the_model_to_a_ten_millionth() {
         use super::super::Standard;
-        let field = IndexField::new(Model::Standard(Standard {
-            light: Default::default(),
-        }));
+        let field = IndexField::new(Model::Standard(Standard::default()));
         // A warm, humid day with a cool surface layer and an inversion 18 m up.
         let p = [295.0, 100_800.0, 0.5, 18.0, 0.25, 6.0, 3.0, 2.0];
         let nodes = tabulate(&field, &p);

@@ -6,6 +6,7 @@
 //! T(h) = T76(h; t0_k)                          the standard layers, shifted by t0_k − 288.15
 //!      + dt_surface_k · e^(−h / d_surface_m)    a hot road or a cold sea (h ≥ 0)
 //!      + dt_inv_k · σ(4 (h − h_inv_m) / w_inv_m) an inversion: 12 % to 88 % of the step in w
+//!      + dt_inv2_k · σ(4 (h − h_inv2_m) / w_inv2_m) a second one (`inversions = 2`)
 //! P(h) = P76(h; t0_k, p0_pa)                   hydrostatic through the shifted layers
 //! n(h) = 1 + N(T, P, rh; λ, CO₂)               Ciddor 1996 by default
 //! ```
@@ -39,23 +40,63 @@ const LAYERS: [(f64, f64); 8] = [
 /// Coldest temperature accepted anywhere in the scene.
 const T_MIN_K: f64 = 100.0;
 
-pub(super) fn specs() -> Vec<ParamSpec> {
-    vec![
-        ParamSpec::new("t0_k", 288.15, 200.0, 340.0, 10.0).fixed(),
-        ParamSpec::new("p0_pa", 101_325.0, 30_000.0, 120_000.0, 1000.0).fixed(),
-        ParamSpec::new("rh", 0.0, 0.0, 1.0, 0.1).fixed(),
-        ParamSpec::new("dt_surface_k", 0.0, -30.0, 60.0, 1.0),
-        ParamSpec::new("d_surface_m", 0.5, 0.01, 100.0, 1.0),
-        ParamSpec::new("dt_inv_k", 0.0, -40.0, 40.0, 1.0),
-        ParamSpec::new("h_inv_m", 100.0, -10.0, 20_000.0, 10.0).height(),
-        ParamSpec::new("w_inv_m", 20.0, 0.1, 2000.0, 1.0),
-    ]
-}
+/// Most inversions a standard atmosphere takes: with the surface layer, two inversions are
+/// the [`crate::real::MAX_FREE`] parameters a solve differentiates at once.
+pub const MAX_INVERSIONS: usize = 2;
 
-/// The standard atmosphere with the light its index is taken for.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// Parameters before the inversions', and each inversion's (`dt`, `h`, `w`).
+const GROUND_PARAMS: usize = 5;
+const INVERSION_PARAMS: usize = 3;
+
+/// The standard atmosphere with the light its index is taken for and its number of
+/// inversions (`[atmosphere] inversions`, 1 or 2).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Standard {
     pub light: Light,
+    pub inversions: usize,
+}
+
+impl Default for Standard {
+    fn default() -> Standard {
+        Standard {
+            light: Light::default(),
+            inversions: 1,
+        }
+    }
+}
+
+impl Standard {
+    /// The ground state (given), the surface layer and each inversion (solved for); the
+    /// second inversion starts above the first, at 300 m.
+    pub(super) fn specs(&self) -> Vec<ParamSpec> {
+        let mut specs = vec![
+            ParamSpec::new("t0_k", 288.15, 200.0, 340.0, 10.0).fixed(),
+            ParamSpec::new("p0_pa", 101_325.0, 30_000.0, 120_000.0, 1000.0).fixed(),
+            ParamSpec::new("rh", 0.0, 0.0, 1.0, 0.1).fixed(),
+            ParamSpec::new("dt_surface_k", 0.0, -30.0, 60.0, 1.0),
+            ParamSpec::new("d_surface_m", 0.5, 0.01, 100.0, 1.0),
+        ];
+        for k in 0..self.inversions {
+            let at = if k == 0 {
+                String::new()
+            } else {
+                format!("{}", k + 1)
+            };
+            specs.extend([
+                ParamSpec::new(&format!("dt_inv{at}_k"), 0.0, -40.0, 40.0, 1.0),
+                ParamSpec::new(
+                    &format!("h_inv{at}_m"),
+                    100.0 + 200.0 * k as f64,
+                    -10.0,
+                    20_000.0,
+                    10.0,
+                )
+                .height(),
+                ParamSpec::new(&format!("w_inv{at}_m"), 20.0, 0.1, 2000.0, 1.0),
+            ]);
+        }
+        specs
+    }
 }
 
 /// Geopotential height (km) of geometric height `z` (m).
@@ -116,7 +157,12 @@ impl Standard {
     /// `T(h)` (K) of the parameters.
     pub fn temperature<T: Real>(&self, p: &[T], h: T) -> T {
         let (t76, _) = ussa76(p[0], p[1], h);
-        t76 + mirage_terms(p, h)
+        t76 + mirage_terms(&p[..self.param_count()], h)
+    }
+
+    /// How many parameters the model has: the ground's five, three an inversion.
+    pub fn param_count(&self) -> usize {
+        GROUND_PARAMS + INVERSION_PARAMS * self.inversions
     }
 
     /// `n(h)` and `dn/dh` (exact, through a dual in the height), over the [`Bases`] of `p`'s
@@ -128,13 +174,14 @@ impl Standard {
         p: &[T],
         h: T,
     ) -> (T, T) {
-        let (dn, slope) = with_height_slope::<T, 8>(p, h, |q, h| {
+        let own = self.param_count();
+        let (dn, slope) = with_height_slope::<T, PARAMS>(&p[..own], h, |q, h| {
             let c = |x: T| Dual::new(x, T::zero());
             let lifted = Bases {
                 base: bases.base.map(|(t, pr)| (c(t), c(pr))),
             };
             let (t76, p76) = lifted.at(h);
-            formula.refractivity(t76 + mirage_terms(q, h), p76, q[2])
+            formula.refractivity(t76 + mirage_terms(&q[..own], h), p76, q[2])
         });
         (dn + 1.0, slope)
     }
@@ -152,7 +199,13 @@ impl Standard {
             .chain(breaks)
             .map(|z| ussa76(p[0], p[1], z).0)
             .fold(f64::INFINITY, f64::min);
-        let bound = coldest + p[3].min(0.0) + p[5].min(0.0);
+        let bound = coldest
+            + p[3].min(0.0)
+            + p[GROUND_PARAMS..self.param_count()]
+                .iter()
+                .step_by(INVERSION_PARAMS)
+                .map(|dt| dt.min(0.0))
+                .sum::<f64>();
         if bound.is_nan() || bound < T_MIN_K {
             return Err(FieldError {
                 param: Some("t0_k".into()),
@@ -166,12 +219,20 @@ impl Standard {
     }
 }
 
-/// The surface layer and the inversion, K. Below the surface (a scene without ground) the
+/// Parameters of the largest standard atmosphere ([`MAX_INVERSIONS`]).
+const PARAMS: usize = GROUND_PARAMS + INVERSION_PARAMS * MAX_INVERSIONS;
+
+/// The surface layer and the inversions, K. Below the surface (a scene without ground) the
 /// surface layer keeps its surface value rather than growing without bound.
 fn mirage_terms<T: Real>(p: &[T], h: T) -> T {
-    let [dt_s, d_s, dt_i, h_i, w_i] = [p[3], p[4], p[5], p[6], p[7]];
+    let [dt_s, d_s] = [p[3], p[4]];
     let above = if h.val() < 0.0 { h * 0.0 } else { h };
-    dt_s * (-above / d_s).exp() + dt_i * sigmoid((h - h_i) * 4.0 / w_i)
+    let inversions = p[GROUND_PARAMS..]
+        .chunks_exact(INVERSION_PARAMS)
+        .fold(T::zero(), |sum, q| {
+            sum + q[0] * sigmoid((h - q[1]) * 4.0 / q[2])
+        });
+    dt_s * (-above / d_s).exp() + inversions
 }
 
 #[cfg(test)]
@@ -203,9 +264,7 @@ mod tests {
     }
 
     fn field(p: &[f64]) -> (IndexField, Vec<f64>) {
-        let field = IndexField::new(Model::Standard(Standard {
-            light: Light::default(),
-        }));
+        let field = IndexField::new(Model::Standard(Standard::default()));
         (field, p.to_vec())
     }
 
@@ -223,6 +282,18 @@ mod tests {
         // Hotter air is thinner: n falls toward the road.
         let n = |h: f64| f.index(&p, &Vector3::new(0.0, h, 0.0));
         assert!(n(0.01) < n(1.0) && n(1.0) > n(100.0));
+        // A second inversion, 5 K at 300 m: exact derivatives still, and T rises by both.
+        let two = IndexField::new(Model::Standard(Standard {
+            inversions: 2,
+            ..Standard::default()
+        }));
+        let q = [p.as_slice(), &[5.0, 300.0, 12.0]].concat();
+        check_gradient(&two, &q, &points);
+        check_param_derivatives(&two, &q, &points);
+        let rise = |f: &IndexField, p: &[f64]| {
+            f.temperature(p, 400.0).unwrap() - f.temperature(p, 200.0).unwrap()
+        };
+        assert!((rise(&two, &q) - rise(&f, &p) - 5.0).abs() < 1e-6);
         // At the standard sea level, dry, n − 1 is Ciddor's at 15 °C and 101 325 Pa.
         let (f0, p0) = field(&[288.15, 101_325.0, 0.0, 0.0, 0.5, 0.0, 100.0, 20.0]);
         let want = Light::default()
@@ -248,9 +319,7 @@ mod tests {
 
     #[test]
     fn a_cold_profile_is_rejected_naming_t0() {
-        let std = Standard {
-            light: Light::default(),
-        };
+        let std = Standard::default();
         let p = [200.0, 101_325.0, 0.0, -30.0, 0.5, 0.0, 100.0, 20.0];
         let e = std.validate(&p, 0.0, 20_000.0).unwrap_err();
         assert_eq!(e.param.as_deref(), Some("t0_k"));

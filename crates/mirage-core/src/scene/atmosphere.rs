@@ -5,7 +5,7 @@ use super::raw::{RawAtmosphere, RawBump, RawTurbulence, S};
 use super::validate::Ctx;
 use crate::air::{IndexFormula, Light, WAVELENGTH_RANGE_NM};
 use crate::field::{
-    Apm, Bump, IndexField, Layered, Model, Pressure, Profile, Standard, Turbulence,
+    Apm, Bump, IndexField, Layered, MAX_INVERSIONS, Model, Pressure, Profile, Standard, Turbulence,
 };
 use std::path::Path;
 
@@ -47,18 +47,55 @@ const MODELS: &[ModelEntry] = &[
     },
     ModelEntry {
         name: "standard",
-        keys: &["index", "wavelength_nm", "co2_ppm"],
+        keys: &["index", "wavelength_nm", "co2_ppm", "inversions"],
         build: |ctx, atm, _| ctx.standard(atm),
+    },
+    ModelEntry {
+        name: AUTO,
+        keys: &["index", "wavelength_nm", "co2_ppm"],
+        // The first of the models it tries ([`Ctx::fields`] gives them all).
+        build: |_, _, _| Ok(Model::Logistic),
     },
 ];
 
+/// The model name that tries [`auto_models`] in turn.
+pub(super) const AUTO: &str = "auto";
+
+/// The models `model = "auto"` tries, in order of the layers they bend light with: the
+/// thesis's logistic field, then the standard atmosphere's surface layer under one inversion
+/// and under two.
+fn auto_models(light: Light) -> Vec<Model> {
+    std::iter::once(Model::Logistic)
+        .chain(
+            (1..=MAX_INVERSIONS).map(|inversions| Model::Standard(Standard { light, inversions })),
+        )
+        .collect()
+}
+
 impl Ctx<'_> {
-    /// The field `[atmosphere]` describes; `base_dir` resolves a profile's path.
-    pub(super) fn field(
+    /// The fields `[atmosphere]` describes: its model's, or with `model = "auto"` each of
+    /// [`auto_models`]; `base_dir` resolves a profile's path.
+    pub(super) fn fields(
         &self,
         atm: &RawAtmosphere,
         base_dir: &Path,
-    ) -> Result<IndexField, SceneError> {
+    ) -> Result<Vec<IndexField>, SceneError> {
+        let field = self.field(atm, base_dir)?;
+        if atm.model.get_ref() != AUTO {
+            return Ok(vec![field]);
+        }
+        let light = self.light(atm, Light::default())?;
+        Ok(auto_models(light)
+            .into_iter()
+            .map(|model| IndexField {
+                model,
+                ..field.clone()
+            })
+            .collect())
+    }
+
+    /// The field `[atmosphere]` describes; `base_dir` resolves a profile's path.
+    fn field(&self, atm: &RawAtmosphere, base_dir: &Path) -> Result<IndexField, SceneError> {
         let model = self.pick(&atm.model, "atmosphere.model", MODELS, |m| m.name)?;
         for (key, span) in [
             ("profile", atm.profile.as_ref().map(|p| p.span())),
@@ -70,6 +107,7 @@ impl Ctx<'_> {
                 atm.wavelength_nm.as_ref().map(|p| p.span()),
             ),
             ("co2_ppm", atm.co2_ppm.as_ref().map(|p| p.span())),
+            ("inversions", atm.inversions.as_ref().map(|p| p.span())),
         ] {
             if let Some(span) = span
                 && !model.keys.contains(&key)
@@ -151,7 +189,11 @@ impl Ctx<'_> {
 
     fn standard(&self, atm: &RawAtmosphere) -> Result<Model, SceneError> {
         let light = self.light(atm, Light::default())?;
-        Ok(Model::Standard(Standard { light }))
+        let inversions = match &atm.inversions {
+            Some(v) => self.count(v, "atmosphere.inversions", MAX_INVERSIONS as i64)? as usize,
+            None => 1,
+        };
+        Ok(Model::Standard(Standard { light, inversions }))
     }
 
     /// `index`, `wavelength_nm` and `co2_ppm` over `light`.
@@ -286,7 +328,14 @@ mod tests {
                 m.name
             );
             let scene = Scene::parse(&text, "models.toml", examples).unwrap();
-            assert_eq!(scene.field.model.name(), m.name);
+            if m.name == super::AUTO {
+                let tried: Vec<String> = scene.auto.iter().map(|c| c.field.model.label()).collect();
+                assert_eq!(tried, ["logistic", "standard", "standard, 2 inversions"]);
+                assert_eq!(scene.field.model.name(), "logistic");
+            } else {
+                assert_eq!(scene.field.model.name(), m.name);
+                assert!(scene.auto.is_empty());
+            }
         }
     }
 

@@ -103,8 +103,22 @@ pub struct Scene {
     pub segments: Vec<Segment>,
     /// The keys of pairs, segments' and fixed parameters (the camera's are in `geometry`).
     pub motion: Motion,
+    /// The models `model = "auto"` tries, simplest first, the scene's own among them
+    /// (the one its `[atmosphere.params]` belong to); empty for a named model.
+    pub auto: Vec<Candidate>,
     /// The text the scene was parsed from, so that saving keeps its comments and layout.
     pub source: String,
+}
+
+/// One model `model = "auto"` tries: its field, its start and what the solver may change
+/// ([`Scene::trying`]).
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub field: IndexField,
+    pub params: Vec<f64>,
+    pub free: Vec<usize>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
 }
 
 /// The renderer's part of a scene; the core validates it but loads nothing.
@@ -306,6 +320,18 @@ impl Scene {
         self.solver.working(&self.camera, &self.solved_pairs())
     }
 
+    /// This scene with the field of `candidate`, one of [`Scene::auto`], from its start.
+    pub fn trying(&self, candidate: &Candidate) -> Scene {
+        Scene {
+            field: candidate.field.clone(),
+            params: candidate.params.clone(),
+            free: candidate.free.clone(),
+            lower: candidate.lower.clone(),
+            upper: candidate.upper.clone(),
+            ..self.clone()
+        }
+    }
+
     /// This scene with its parameters solved from its own as the start.
     pub fn solved(mut self) -> Result<Scene, SolveError> {
         let options = self.working();
@@ -417,6 +443,16 @@ impl Scene {
         values: &BTreeMap<String, f64>,
         file: &str,
     ) -> Result<(), SceneError> {
+        // Under `model = "auto"`, a saved solution names the model it chose by its names.
+        let knows = |f: &IndexField| {
+            let specs = f.param_specs();
+            values.keys().all(|k| specs.iter().any(|s| &s.name == k))
+        };
+        if !knows(&self.field)
+            && let Some(c) = self.auto.iter().find(|c| knows(&c.field))
+        {
+            *self = self.trying(c);
+        }
         let names = self.param_names();
         let err = |field: &str, message: String| SceneError {
             file: file.to_string(),

@@ -137,6 +137,7 @@ pub(super) struct RawAtmosphere {
     pub(super) index: Option<S<String>>,
     pub(super) wavelength_nm: Option<S<f64>>,
     pub(super) co2_ppm: Option<S<f64>>,
+    pub(super) inversions: Option<S<i64>>,
     pub(super) reference_t_k: Option<S<f64>>,
     pub(super) reference_p_pa: Option<S<f64>>,
     #[serde(default)]

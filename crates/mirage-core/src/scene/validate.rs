@@ -3,10 +3,10 @@
 
 use super::plate::Proxy;
 use super::raw::{RawAtmosphere, RawIntegrator, RawPair, RawScene, RawSolver, RawWorld, S};
-use super::{Motion, NamedPair, Scene, SceneError};
+use super::{Candidate, Motion, NamedPair, Scene, SceneError};
 use crate::camera::Camera;
 use crate::earth::{EARTH_RADIUS_M, Earth, RADIUS_RANGE_M};
-use crate::field::ParamSpec;
+use crate::field::{IndexField, ParamSpec};
 use crate::keys::Track;
 use crate::pairs::PointPair;
 use crate::path::{Bounds, Integrator, TraceSettings};
@@ -158,39 +158,129 @@ impl Ctx<'_> {
         )?;
         let segments = self.segments(&raw.segments, &camera, &inside)?;
         let atm = raw.atmosphere.get_ref();
-        let mut field = self.field(atm, base_dir)?;
-        field.earth = earth;
-        let known = ModelParams {
-            model: field.model.name(),
-            specs: field.param_specs(),
-        };
+        let mut fields = self.fields(atm, base_dir)?;
+        for field in &mut fields {
+            field.earth = earth;
+        }
         let solver = self.solver_options(raw.solver.as_ref())?;
         let air = self.reference_air(atm)?;
-        let limits = self.limits(raw.solver.as_ref(), &known, raw.atmosphere.span())?;
-        let params = self.param_values(atm, &known, &limits)?;
-        let motion = Motion {
-            pairs: pair_tracks,
-            params: self.param_tracks(atm, &known, &limits.free, &limits.lower, &limits.upper)?,
-        };
+        let auto = fields.len() > 1;
+        if auto {
+            self.auto_takes_no_choices(atm, raw.solver.as_ref())?;
+        }
+        let owner = self.owner(atm, &fields)?;
+        let mut candidates = Vec::new();
+        let mut param_tracks = Vec::new();
+        for (k, field) in fields.into_iter().enumerate() {
+            let known = ModelParams {
+                model: field.model.name(),
+                specs: field.param_specs(),
+            };
+            let limits = self.limits(raw.solver.as_ref(), &known, raw.atmosphere.span())?;
+            let params = if k == owner {
+                param_tracks =
+                    self.param_tracks(atm, &known, &limits.free, &limits.lower, &limits.upper)?;
+                self.param_values(atm, &known, &limits)?
+            } else {
+                field.default_params()
+            };
+            candidates.push(Candidate {
+                field,
+                params,
+                free: limits.free,
+                lower: limits.lower,
+                upper: limits.upper,
+            });
+        }
+        let own = candidates[owner].clone();
         let scene = Scene {
             camera,
-            field,
-            params,
+            field: own.field,
+            params: own.params,
             pairs,
             settings,
             solver,
             air,
-            free: limits.free,
-            lower: limits.lower,
-            upper: limits.upper,
+            free: own.free,
+            lower: own.lower,
+            upper: own.upper,
             geometry,
             plate,
             segments,
-            motion,
+            motion: Motion {
+                pairs: pair_tracks,
+                params: param_tracks,
+            },
+            auto: if auto { candidates } else { Vec::new() },
             source: String::new(),
         };
         self.check_field(&scene, atm)?;
         Ok(scene)
+    }
+
+    /// `model = "auto"` chooses the model, so what only one model's parameters can say
+    /// (which are free, their bounds and keys) is an error naming the key.
+    fn auto_takes_no_choices(
+        &self,
+        atm: &RawAtmosphere,
+        solver: Option<&RawSolver>,
+    ) -> Result<(), SceneError> {
+        let spans = [
+            (
+                "solver.free",
+                solver.and_then(|s| s.free.as_ref()).map(|f| f.span()),
+            ),
+            (
+                "solver.bounds",
+                solver
+                    .and_then(|s| s.bounds.as_ref())
+                    .and_then(|b| b.values().next())
+                    .map(|b| b.span()),
+            ),
+            ("atmosphere.keys", atm.keys.first().map(|k| k.span())),
+        ];
+        match spans.into_iter().find_map(|(k, s)| Some((k, s?))) {
+            Some((key, span)) => Err(self.err(
+                span,
+                key,
+                "does not apply to model `auto`, which chooses the model: name the model \
+                 (`logistic` or `standard`) to free, bound or key its parameters"
+                    .into(),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// Which of `fields` the file's `[atmosphere.params]` belong to: the first that knows
+    /// every name given (the only one without `model = "auto"`).
+    fn owner(&self, atm: &RawAtmosphere, fields: &[IndexField]) -> Result<usize, SceneError> {
+        let given: Vec<(&String, &S<f64>)> = atm.params.iter().flatten().collect();
+        let knows = |f: &IndexField, name: &str| f.param_specs().iter().any(|s| s.name == name);
+        if fields.len() == 1 {
+            return Ok(0);
+        }
+        if let Some(k) = fields
+            .iter()
+            .position(|f| given.iter().all(|(name, _)| knows(f, name)))
+        {
+            return Ok(k);
+        }
+        let models: Vec<String> = fields.iter().map(|f| f.model.label()).collect();
+        let models = models.join("; ");
+        let ((name, v), why) = match given
+            .iter()
+            .find(|(name, _)| !fields.iter().any(|f| knows(f, name)))
+        {
+            Some(unknown) => (
+                unknown,
+                format!("not a parameter of any model `auto` tries ({models})"),
+            ),
+            None => (
+                &given[0],
+                format!("no one model `auto` tries ({models}) has all of the parameters given"),
+            ),
+        };
+        Err(self.err(v.span(), &format!("atmosphere.params.{name}"), why))
     }
 
     /// The default trace settings with `[world]`'s ground and bounds.

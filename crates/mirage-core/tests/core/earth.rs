@@ -36,6 +36,7 @@ fn standard(formula: IndexFormula, nm: f64, t0: f64) -> (IndexField, Vec<f64>) {
             wavelength_nm: nm,
             co2_ppm: 450.0,
         },
+        ..Default::default()
     }));
     field.earth = SPHERE;
     (field, vec![t0, 101_325.0, 0.0, 0.0, 0.5, 0.0, 100.0, 20.0])

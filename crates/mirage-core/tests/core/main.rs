@@ -1,8 +1,10 @@
-//! The core end to end, in one test binary: the round Earth (`earth`), the equation table
+//! The core end to end, in one test binary: `model = "auto"` (`auto`), the round Earth
+//! (`earth`), the equation table
 //! (`equations`), plates (`plate`), the shimmer (`shimmer`), the generated suite
 //! (`suite`) and camera tracks with plate sequences (`tracks`).
 #![allow(clippy::unwrap_used)]
 
+mod auto;
 mod earth;
 mod equations;
 mod plate;

@@ -1,7 +1,8 @@
 //! Every field model on the GPU against the core: `n − 1`, `∇n` and the change of (x, v)
 //! over one RK4 step, evaluated by the shaders' own functions (`probe.wgsl` runs the
 //! `field.wgsl` and `ray.wgsl` that the march runs) at sample points, on whatever adapter
-//! there is (lavapipe in CI). Relative error below 10⁻⁵ in f32 against the core in f64.
+//! there is (lavapipe in CI). Relative error below 10⁻⁵ in f32 against the core in f64
+//! (against 10⁻¹² /m where the gradient is smaller: [`NEGLIGIBLE_GRADIENT`]).
 #![allow(clippy::unwrap_used)]
 
 use mirage_core::camera::Camera;
@@ -39,14 +40,14 @@ fn v3(a: [f32; 3]) -> Vector3<f64> {
     Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64)
 }
 
-/// |gpu − cpu| / |cpu|, or |gpu| where the core has exactly zero.
-fn relative(gpu: Vector3<f64>, cpu: Vector3<f64>) -> f64 {
-    let scale = cpu.norm();
-    if scale == 0.0 {
-        gpu.norm()
-    } else {
-        (gpu - cpu).norm() / scale
-    }
+/// A gradient this small bends a ray by under 0.1 mm over 10 km (`|∇n|·L²/2`): below it
+/// errors count against it rather than against the core's value (the tail of a hot layer
+/// centimetres thin is 10⁻²⁰ /m a metre up, beyond f32's relative precision and any use).
+const NEGLIGIBLE_GRADIENT: f64 = 1e-12;
+
+/// |gpu − cpu| / |cpu|, where `|cpu|` is at least `floor`.
+fn relative(gpu: Vector3<f64>, cpu: Vector3<f64>, floor: f64) -> f64 {
+    (gpu - cpu).norm() / cpu.norm().max(floor)
 }
 
 /// Points over the heights `heights` at ranges out to 400 m, with rays a little up or down.
@@ -89,9 +90,9 @@ fn check(gpu: &Gpu, name: &str, field: &IndexField, p: &[f64], heights: &[f64]) 
         let [dx, dv] = rk4(field, p, x, v, STEP_M);
         let errors = [
             ((g.n_minus_1 as f64 - (n - 1.0)) / (n - 1.0)).abs(),
-            relative(v3(g.gradient), grad),
-            relative(v3(g.dx), dx),
-            relative(v3(g.dv), dv),
+            relative(v3(g.gradient), grad, NEGLIGIBLE_GRADIENT),
+            relative(v3(g.dx), dx, f64::MIN_POSITIVE),
+            relative(v3(g.dv), dv, NEGLIGIBLE_GRADIENT * STEP_M),
         ];
         for (w, e) in worst.iter_mut().zip(errors) {
             *w = w.max(e);
@@ -240,6 +241,7 @@ fn the_standard_atmosphere_on_the_gpu_is_the_cores() {
                 formula,
                 ..Light::default()
             },
+            ..Default::default()
         }));
         check(
             &gpu,
@@ -272,9 +274,7 @@ fn models_over_the_round_earth_on_the_gpu_are_the_cores() {
         &road.params,
         &ROAD_HEIGHTS,
     );
-    let mut standard = IndexField::new(Model::Standard(mirage_core::field::Standard {
-        light: Default::default(),
-    }));
+    let mut standard = IndexField::new(Model::Standard(mirage_core::field::Standard::default()));
     standard.earth = sphere;
     let p = [295.0, 100_800.0, 0.5, 18.0, 0.25, 6.0, 3.0, 2.0];
     check(
