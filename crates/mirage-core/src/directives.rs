@@ -211,6 +211,28 @@ fn sight(cam: &Vector3<f64>, range: f64, e: f64, az: f64) -> [f64; 3] {
     ]
 }
 
+/// [`sight`] as an artist places it: a line of sight that meets the ground before `range`
+/// (an inferior image, seen on the road) has its point pulled in along it to 1 cm above the
+/// ground, where a scene file takes it; the line of sight, all a destination says, is kept.
+fn destination(earth: Earth, cam: &Vector3<f64>, range: f64, e: f64, az: f64) -> [f64; 3] {
+    const ABOVE_M: f64 = 0.01;
+    let at = |r: f64| Vector3::from(sight(cam, r, e, az));
+    if altitude(earth, &at(range)) >= ABOVE_M {
+        return sight(cam, range, e, az);
+    }
+    // The camera is above the ground: bisect for the range where the sight is ABOVE_M up.
+    let (mut lo, mut hi) = (0.0, range);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if altitude(earth, &at(mid)) >= ABOVE_M {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    sight(cam, lo, e, az)
+}
+
 /// A ray of the fan: its elevation (radians) and where it lands on the object.
 type Landing = (f64, Vector3<f64>);
 
@@ -378,7 +400,7 @@ fn build(rng: &mut Pcg64, seed: u64, kind: Kind) -> Option<Directive> {
         for (e, x) in [rays[0], rays[rays.len() - 1], mid] {
             problem.pairs.push(PointPair {
                 source: x.into(),
-                destination: sight(&cam, range, e, az),
+                destination: destination(earth, &cam, range, e, az),
             });
         }
     }

@@ -5,6 +5,7 @@
 use mirage_core::diagnostics::diagnose;
 use mirage_core::solver::{SolveOptions, Termination, solve};
 use mirage_core::suite::{Case, Family, suite, suite_of};
+use std::path::Path;
 
 /// Seeds 1000…: not the seeds the benchmark's table starts from.
 const FIRST_SEED: u64 = 1000;
@@ -177,20 +178,26 @@ fn every_kind_of_directive_is_met_within_a_quarter_pixel() {
     assert_eq!(all.len(), 2 * mirage_core::directives::Kind::ALL.len());
     let mut missed = Vec::new();
     for d in &all {
-        let options = SolveOptions {
-            tolerance_m: f64::INFINITY,
-            tolerance_px: Some(TOLERANCE_PX),
-            ..SolveOptions::default()
-        }
-        .working(&d.camera, &d.problem.pairs);
-        let s = solve(d.problem.clone(), &d.start, &options).unwrap().state;
-        let dist = d.problem.distances(&s.params).unwrap();
-        let worst_px = (dist.iter().zip(&d.problem.pairs))
-            .map(|(m, p)| d.camera.focal_px() * m / (p.source() - d.problem.camera).norm())
+        // As an artist has it: the directive's scene file, solved as `mirage solve` does.
+        let text = d.to_toml();
+        let scene = mirage_core::scene::Scene::parse(&text, "directive.toml", Path::new("."))
+            .unwrap_or_else(|e| panic!("{} seed {}: {e}\n{text}", d.kind.name(), d.seed));
+        assert_eq!(scene.solved_pairs().len(), d.problem.pairs.len());
+        let solved = mirage_core::report::solve_scene(&scene, "directive", &scene.solver).unwrap();
+        // Judged again on the file's own problem, by the pairs' light paths.
+        let problem = scene.problem();
+        let dist = problem.distances(&solved.params).unwrap();
+        let worst_px = (dist.iter().zip(&problem.pairs))
+            .map(|(m, p)| d.camera.focal_px() * m / (p.source() - problem.camera).norm())
             .fold(0.0, f64::max);
-        if worst_px > TOLERANCE_PX || d.problem.violation(&s.params) > 0.0 {
+        let met = worst_px <= TOLERANCE_PX && problem.violation(&solved.params) <= 0.0;
+        if !met {
             missed.push((d.kind.name(), d.seed, worst_px));
         }
+        assert_eq!(
+            solved.report.converged, met,
+            "the report against the retrace"
+        );
     }
     assert!(missed.is_empty(), "{missed:?}");
 }
