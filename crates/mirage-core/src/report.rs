@@ -223,7 +223,13 @@ fn solve_auto(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solve
     let mut tried = Vec::new();
     let mut best: Option<(usize, Solved)> = None;
     for (k, candidate) in scene.auto.iter().enumerate() {
-        let solved = solve_model(&scene.trying(candidate), name, options)?;
+        let mut trying = scene.trying(candidate);
+        // The scene's own model starts where the scene is (its parameters may have moved
+        // since it was read: a saved solution, the editor).
+        if candidate.field.model.label() == scene.field.model.label() {
+            trying.params.clone_from(&scene.params);
+        }
+        let solved = solve_model(&trying, name, options)?;
         let r = &solved.report;
         let worst_px = r
             .diagnosis

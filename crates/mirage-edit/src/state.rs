@@ -17,8 +17,9 @@ use mirage_core::diagnostics::{Diagnosis, PairReport, diagnose_held_back, pair_r
 use mirage_core::keys::Track;
 use mirage_core::pairs::{PointPair, closest_point};
 use mirage_core::physical::Reading;
+use mirage_core::report::{Solved, solve_scene};
 use mirage_core::scene::{Motion, NamedPair, Scene};
-use mirage_core::solver::{SolveOptions, SolveState, Termination, settle, solve, start};
+use mirage_core::solver::{SolveOptions, SolveState, Termination, settle, start};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -40,6 +41,8 @@ pub enum Placing {
 pub struct Snapshot {
     pub pairs: Vec<NamedPair>,
     pub params: Vec<f64>,
+    /// The model the parameters are for (`model = "auto"` may have changed it since).
+    pub model: String,
     /// A plate's horizon row and camera height, where the plate gives the camera.
     pub horizon: Option<(f64, f64)>,
     /// The shot's own pairs and keys ([`Shot`]).
@@ -88,13 +91,58 @@ impl Shot {
 }
 
 /// A message from the solver thread.
-#[derive(Clone, Debug)]
 enum Progress {
     Step(SolveState),
-    /// The final state, why it stopped, what is known about unmet pairs, and the limits
-    /// that held it back (where the search without them did better).
-    Done(SolveState, Termination, Diagnosis, Vec<String>),
+    Done(Finished),
     Failed(String),
+}
+
+/// A finished solve as the editor takes it.
+struct Finished {
+    params: Vec<f64>,
+    termination: Termination,
+    /// What is known about unmet pairs.
+    diagnosis: Diagnosis,
+    /// The limits that held it back (where the search without them did better).
+    held: Vec<String>,
+    /// Every pair met within the plausibility limits.
+    met: bool,
+    worst_m: f64,
+    /// Under `model = "auto"`, the model the parameters are for ([`Solved::apply`]).
+    solved: Option<Solved>,
+}
+
+impl Finished {
+    /// A live search's end: its state, judged as the command line judges one.
+    fn of_state(
+        state: SolveState,
+        termination: Termination,
+        (diagnosis, held): (Diagnosis, Vec<String>),
+    ) -> Finished {
+        Finished {
+            met: diagnosis.all_met() && state.violation <= 0.0,
+            worst_m: state.max_distance_m(),
+            params: state.params,
+            termination,
+            diagnosis,
+            held,
+            solved: None,
+        }
+    }
+
+    /// The command line's solve ([`solve_scene`]), its model choice included.
+    fn of_solved(solved: Solved) -> Finished {
+        let r = &solved.report;
+        Finished {
+            params: solved.params.clone(),
+            termination: r.termination,
+            diagnosis: r.diagnosis.clone(),
+            held: r.physical.binding.clone(),
+            met: r.converged,
+            worst_m: r.max_residual_m,
+            solved: Some(solved),
+        }
+    }
 }
 
 /// The budget of a search resumed while the artist rests (the scene's `[solver]
@@ -260,6 +308,7 @@ impl Session {
         Snapshot {
             pairs: self.scene.pairs.clone(),
             params: self.scene.params.clone(),
+            model: self.scene.field.model.label(),
             horizon: self.horizon(),
             keyed_pairs: self.shot.keyed.pairs.clone(),
             motion: self.shot.keyed.motion.clone(),
@@ -291,6 +340,11 @@ impl Session {
         if let Some((row, height)) = s.horizon {
             self.scene.set_horizon(row, height);
             self.shot.keyed.set_horizon(row, height);
+        }
+        if let Some(c) = (self.scene.auto.iter()).find(|c| c.field.model.label() == s.model) {
+            let c = c.clone();
+            self.scene = self.scene.trying(&c);
+            self.shot.keyed = self.shot.keyed.trying(&c);
         }
         self.scene.pairs = s.pairs;
         self.scene.params = s.params;
@@ -531,7 +585,7 @@ impl Session {
     /// own time limit).
     fn solve_within(&mut self, budget_ms: f64) {
         self.cancel_solve();
-        if self.scene.pairs.is_empty() {
+        if self.scene.solved_pairs().is_empty() {
             self.rediagnose();
             return;
         }
@@ -548,16 +602,13 @@ impl Session {
         .until_deadline();
         let options = judged.working(&self.scene.camera, &problem.pairs);
         let camera = self.scene.camera;
-        let names: Vec<Option<String>> = self.scene.pairs.iter().map(|p| p.name.clone()).collect();
+        let names = self.scene.solved_pair_names();
         let in_full = budget_ms.is_infinite();
+        let whole = self.scene.clone();
         std::thread::spawn(move || {
             if in_full {
-                let sent = match solve(problem.clone(), &params, &options) {
-                    Ok(s) => {
-                        let (diagnosis, held) =
-                            diagnose_held_back(&problem, &camera, &names, &s.state, &judged);
-                        Progress::Done(s.state, s.termination, diagnosis, held)
-                    }
+                let sent = match solve_scene(&whole, "editor", &whole.solver) {
+                    Ok(s) => Progress::Done(Finished::of_solved(s)),
                     Err(e) => Progress::Failed(e.to_string()),
                 };
                 let _ = tx.send(sent);
@@ -583,9 +634,9 @@ impl Session {
                             ..judged
                         }
                         .until_deadline();
-                        let (diagnosis, held) =
+                        let judgement =
                             diagnose_held_back(&problem, &camera, &names, &state, &judged);
-                        let _ = tx.send(Progress::Done(state, t, diagnosis, held));
+                        let _ = tx.send(Progress::Done(Finished::of_state(state, t, judgement)));
                         return;
                     }
                     None => tx.send(Progress::Step(state)),
@@ -632,10 +683,21 @@ impl Session {
                     };
                     self.scene.params = state.params;
                 }
-                Progress::Done(state, t, diagnosis, held) => {
-                    let met = diagnosis.all_met() && state.violation <= 0.0;
-                    let worst_m = state.max_distance_m();
-                    self.scene.params = state.params;
+                Progress::Done(done) => {
+                    let Finished {
+                        params,
+                        termination: t,
+                        diagnosis,
+                        held,
+                        met,
+                        worst_m,
+                        solved,
+                    } = done;
+                    if let Some(solved) = &solved {
+                        solved.apply(&mut self.scene);
+                        solved.apply(&mut self.shot.keyed);
+                    }
+                    self.scene.params = params;
                     if met {
                         self.last_met = Some(self.scene.params.clone());
                     } else if let Some(last) = self.last_met.clone()
@@ -727,7 +789,7 @@ impl Session {
     }
 
     fn rediagnose(&mut self) {
-        let names: Vec<Option<String>> = self.scene.pairs.iter().map(|p| p.name.clone()).collect();
+        let names = self.scene.solved_pair_names();
         self.reports = pair_reports(
             &self.scene.problem(),
             &self.scene.camera,
@@ -806,6 +868,26 @@ mod tests {
         assert!((s.scene.pairs[0].pair.destination[1] - 14.5).abs() < 1e-12);
         let back = Scene::parse(&s.saved().to_toml(), "saved", std::path::Path::new(".")).unwrap();
         assert_eq!(back.motion, s.shot.keyed.motion);
+    }
+
+    /// A scene of `model = "auto"`: Solve takes the command line's choice of model, and the
+    /// saved scene reads back as that model.
+    #[test]
+    fn solve_under_auto_takes_the_model_the_command_line_takes() {
+        let text = include_str!("../../../examples/sea-lighthouse.toml")
+            .replace("model = \"logistic\"", "model = \"auto\"")
+            .replace("\nsource = ", "\nsamples = 3\nsource = ");
+        let scene = Scene::parse(&text, "lighthouse.toml", std::path::Path::new(".")).unwrap();
+        let cli = solve_scene(&scene, "lighthouse", &scene.solver).unwrap();
+        let mut s = Session::new(scene);
+        s.wait_rested();
+        s.solve_in_full();
+        s.wait_rested();
+        assert_eq!(s.scene.field.model.label(), "standard, 2 inversions");
+        assert_eq!(s.scene.params, cli.params);
+        let back = Scene::parse(&s.saved().to_toml(), "saved", std::path::Path::new(".")).unwrap();
+        assert_eq!(back.field.model.label(), "standard, 2 inversions");
+        assert_eq!(back.params, cli.params);
     }
 
     fn sea() -> Session {
