@@ -38,6 +38,24 @@ cargo test --workspace --release --all-features
 # The default build (no editor, no GPU) for render-farm nodes, as README's first command
 # builds it: it links no GUI or GPU crate, and its `edit` says so with exit code 2.
 cargo build --release -p mirage-cli
+# README's first command, `cargo run --release -- demo`, builds what a plain `cargo build` in
+# the root builds: nothing outside the command line's own tree (no editor, no GPU stack).
+cargo build --release --message-format=json 2>/dev/null > "${TMPDIR:-/tmp}/mirage-default-build.json"
+cargo tree -p mirage-cli -e normal,build --prefix none --format '{p}' | awk '{print $1}' | sort -u \
+  > "${TMPDIR:-/tmp}/mirage-cli-tree.txt"
+python3 - "${TMPDIR:-/tmp}/mirage-default-build.json" "${TMPDIR:-/tmp}/mirage-cli-tree.txt" <<'PY'
+import json, sys
+def name(package_id):  # registry+…#name@1.2.3, or path+file:///…/name#0.1.0
+    source, _, tail = package_id.partition("#")
+    return tail.split("@")[0] if "@" in tail else source.rstrip("/").rsplit("/", 1)[-1]
+built = {name(m["package_id"]) for m in map(json.loads, open(sys.argv[1]))
+         if m.get("reason") == "compiler-artifact"}
+tree = set(open(sys.argv[2]).read().split())
+extra = sorted(built - tree)
+if extra or "mirage-cli" not in built:
+    sys.exit(f"scripts/test.sh: README's `cargo run --release -- demo` builds {extra} beyond mirage-cli's tree")
+print(f"scripts/test.sh: the default build compiles {len(built)} crates, all in mirage-cli's tree")
+PY
 if cargo tree -p mirage-cli -e normal | grep -qE "(^|[^a-z_-])(eframe|egui|wgpu|winit) v"; then
   echo "scripts/test.sh: the default mirage links GUI or GPU crates" >&2
   exit 1
