@@ -26,6 +26,9 @@
 //!   triangles, so that paths launched elsewhere skip the BVH.
 //! - [`render`]: [`render::Renderer`] — rays through the index field until they meet
 //!   something; per-frame path tables for altitude-only fields; depth and STMap planes.
+//! - [`shot`]: [`shot::Shot`] and its [`shot::FrameJob`]s — frame f of a shot (camera, time,
+//!   field, plate photograph, size, samples, planes) worked out once for every front-end,
+//!   and the one CPU render of a frame.
 //! - [`picture`]: measures of a rendered picture (banding, the sky's colour by height).
 //! - [`plate`]: a photograph's world: the proxy's triangles, the plate projected onto them.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
@@ -58,6 +61,7 @@ pub mod overlay;
 pub mod picture;
 pub mod plate;
 pub mod render;
+pub mod shot;
 pub mod sky;
 pub mod spectrum;
 pub mod sunlight;

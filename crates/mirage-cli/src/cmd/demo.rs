@@ -1,13 +1,12 @@
 //! `mirage demo`: every built-in demo solved and rendered (straight, curved, with markers, the
 //! shimmer animated), the rising ship's keyed sequence animated, with an index page.
 
-use super::render::{DEFAULT_TIME_LIMIT_S, View, check_size, markers, render_view};
+use super::render::{DEFAULT_TIME_LIMIT_S, check_size, markers, refused, render_job};
 use super::{Failure, input, runtime, solve_scene};
-use mirage_core::camera::Camera;
 use mirage_core::scene::Scene;
 use mirage_render::output::{FrameFiles, ImageFormat, write_atomic, write_frame};
-use mirage_render::render::{Aovs, DEFAULT_SPP};
 use mirage_render::scene_world::world;
+use mirage_render::shot::{Request, Shot};
 use mirage_render::world::World;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -27,36 +26,17 @@ fn rising_animation(size: (Option<u32>, Option<u32>), out: &Path) -> Result<Stri
         mirage_core::sequence::solve_frames(&scene, "sea-rising", 1..=48).map_err(runtime)?;
     let solve_ms = t0.elapsed().as_secs_f64() * 1e3;
     let world = world(&scene).map_err(input)?;
-    let full = scene.camera.sized(size.0, size.1);
-    let small = Camera {
-        width: (full.width / 4).max(1),
-        height: (full.height / 4).max(1),
-        ..full
-    };
+    let mut shot = quarter_shot(scene, size, 1)?;
+    shot.fields = (solved.iter())
+        .filter_map(|s| Some((s.report.frame?, s.params.clone())))
+        .collect();
     let mut frames = Vec::new();
-    for s in solved.iter().step_by(2) {
-        let f = s.report.frame.unwrap_or_default();
-        let mut at = scene.at_frame(f);
-        at.params.clone_from(&s.params);
-        let time_s = f as f64 / scene.geometry.fps;
-        frames.push(
-            render_view(
-                &world,
-                &at,
-                View {
-                    camera: small,
-                    straight: false,
-                    dispersion: false,
-                    aovs: Aovs::default(),
-                    spp: 1,
-                    time_s,
-                    label: "rising",
-                    limit_s: DEFAULT_TIME_LIMIT_S,
-                },
-            )?
-            .color,
-        );
+    for f in (1..=48).step_by(2) {
+        let job = shot.frame(Some(f));
+        frames.push(render_job(&world, &job, "rising", DEFAULT_TIME_LIMIT_S)?.color);
     }
+    let small = shot.frame(None).camera;
+    let scene = &shot.scene;
     mirage_render::image_io::write_apng(
         out,
         small.width as usize,
@@ -72,43 +52,21 @@ fn rising_animation(size: (Option<u32>, Option<u32>), out: &Path) -> Result<Stri
 }
 
 /// The curved view of `scene`'s shimmer over [`ANIMATION_FRAMES`] frames at its fps, at a
-/// quarter of `camera`'s size and two samples a pixel, as an animated PNG.
+/// quarter of the size `size` gives the main camera and two samples a pixel, as an animated
+/// PNG.
 fn shimmer_animation(
     world: &World,
     scene: &Scene,
-    camera: Camera,
+    size: (Option<u32>, Option<u32>),
     out: &Path,
 ) -> Result<(), Failure> {
-    let small = Camera {
-        width: (camera.width / 4).max(1),
-        height: (camera.height / 4).max(1),
-        ..camera
-    };
-    let mut seen = scene.clone();
+    let shot = quarter_shot(scene.clone(), size, 2)?;
     let mut frames = Vec::new();
     for f in 0..ANIMATION_FRAMES {
-        let time_s = f as f64 / scene.geometry.fps;
-        if let Some(t) = &mut seen.field.turbulence {
-            t.time_s = time_s;
-        }
-        frames.push(
-            render_view(
-                world,
-                &seen,
-                View {
-                    camera: small,
-                    straight: false,
-                    dispersion: false,
-                    aovs: Aovs::default(),
-                    spp: 2,
-                    time_s,
-                    label: "shimmer",
-                    limit_s: DEFAULT_TIME_LIMIT_S,
-                },
-            )?
-            .color,
-        );
+        let job = shot.frame(Some(f));
+        frames.push(render_job(world, &job, "shimmer", DEFAULT_TIME_LIMIT_S)?.color);
     }
+    let small = shot.frame(None).camera;
     Ok(mirage_render::image_io::write_apng(
         out,
         small.width as usize,
@@ -117,6 +75,18 @@ fn shimmer_animation(
         scene.geometry.fps,
         world.view,
     )?)
+}
+
+/// `scene` at a quarter of the size `size` gives its main camera, `spp` samples a pixel.
+fn quarter_shot(scene: Scene, size: (Option<u32>, Option<u32>), spp: u32) -> Result<Shot, Failure> {
+    let full = scene.camera.sized(size.0, size.1);
+    let request = Request {
+        width: Some((full.width / 4).max(1)),
+        height: Some((full.height / 4).max(1)),
+        spp: Some(spp),
+        ..Request::default()
+    };
+    Shot::new(scene, &request).map_err(refused)
 }
 
 #[derive(clap::Args)]
@@ -174,35 +144,30 @@ fn demo_entry(
     let residual = solved.report.max_residual_m;
     solved.apply(&mut scene);
     let world = world(&scene).map_err(input)?;
-    let camera = scene.camera.sized(args.width, args.height);
+    let look = |straight: bool| {
+        let request = Request {
+            width: args.width,
+            height: args.height,
+            straight,
+            ..Request::default()
+        };
+        Shot::new(scene.clone(), &request).map_err(refused)
+    };
+    let straight_shot = look(true)?.frame(None);
+    let camera = straight_shot.camera;
     let marks = markers(&scene);
-    let straight = render_view(
+    let straight = render_job(
         &world,
-        &scene,
-        View {
-            camera,
-            straight: true,
-            dispersion: false,
-            aovs: Aovs::default(),
-            spp: DEFAULT_SPP,
-            time_s: 0.0,
-            label: &format!("{name} straight"),
-            limit_s: DEFAULT_TIME_LIMIT_S,
-        },
+        &straight_shot,
+        &format!("{name} straight"),
+        DEFAULT_TIME_LIMIT_S,
     )?;
-    let curved = render_view(
+    let curved_shot = look(false)?.frame(None);
+    let curved = render_job(
         &world,
-        &scene,
-        View {
-            camera,
-            straight: false,
-            dispersion: false,
-            aovs: Aovs::default(),
-            spp: DEFAULT_SPP,
-            time_s: 0.0,
-            label: &format!("{name} curved"),
-            limit_s: DEFAULT_TIME_LIMIT_S,
-        },
+        &curved_shot,
+        &format!("{name} curved"),
+        DEFAULT_TIME_LIMIT_S,
     )?;
     let mut files = vec![
         format!("{name}-straight.png"),
@@ -211,7 +176,12 @@ fn demo_entry(
     ];
     if scene.field.turbulence.is_some() {
         files.push(format!("{name}-shimmer.png"));
-        shimmer_animation(&world, &scene, camera, &args.out.join(&files[3]))?;
+        shimmer_animation(
+            &world,
+            &scene,
+            (args.width, args.height),
+            &args.out.join(&files[3]),
+        )?;
     }
     let png = FrameFiles::plain(ImageFormat::Png);
     write_frame(&straight, &args.out.join(&files[0]), png, None)?;

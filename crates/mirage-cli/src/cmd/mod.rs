@@ -123,10 +123,15 @@ pub fn load_scene(
 /// ([`mirage_core::report::solve_scene`]): a solve that cannot start is bad input, a
 /// non-finite result a runtime failure.
 pub fn solve_scene(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solved, Failure> {
-    mirage_core::report::solve_scene(scene, name, options).map_err(|e| match e {
+    mirage_core::report::solve_scene(scene, name, options).map_err(unsolved)
+}
+
+/// A solve that gave no report: bad input where it could not start, else a runtime failure.
+pub fn unsolved(e: ReportError) -> Failure {
+    match e {
         ReportError::Solve(e) => input(e),
         ReportError::NonFinite => runtime(e),
-    })
+    }
 }
 
 /// Solves `scene` for a command that then draws it (`trace --solve`, `render --solve`): the

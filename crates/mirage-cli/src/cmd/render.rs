@@ -1,21 +1,21 @@
 //! `mirage render`: the scene's view with curved (or straight) rays to PNG or EXR, with its
 //! planes, over frame ranges, on the CPU or the GPU.
 
-use super::solve::{print_sequence, solve_sequence};
-use super::{Failure, SceneArg, UNMET, input, load_scene, parse_frames, runtime, solve_for_output};
+use super::solve::{print_sequence, sequence};
+use super::{
+    Failure, SceneArg, UNMET, input, load_scene, parse_frames, runtime, solve_for_output, unsolved,
+};
 use indicatif::{ProgressBar, ProgressStyle};
-use mirage_core::camera::{Camera, MAX_SIZE_PX};
+use mirage_core::camera::Camera;
 use mirage_core::scene::{MAX_SPP, Scene};
 use mirage_render::image_io::ExrOptions;
 use mirage_render::output::{FrameFiles, ImageFormat, frame_path, write_frame};
 use mirage_render::overlay::Marker;
-use mirage_render::render::{
-    Aovs, DEFAULT_SPP, Frame, RGB_WAVELENGTHS_NM, Renderer, combine_channels,
-};
+use mirage_render::render::{Aovs, Frame};
 use mirage_render::scene_world::world;
+use mirage_render::shot::{FrameJob, Request, Shot, ShotError, render_frame};
 use mirage_render::spectrum;
 use mirage_render::world::World;
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -144,12 +144,18 @@ impl Backend {
         }
     }
 
-    fn render(&mut self, world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
+    fn render(
+        &mut self,
+        world: &World,
+        job: &FrameJob,
+        label: &str,
+        limit_s: f64,
+    ) -> Result<Frame, Failure> {
         match self {
-            Backend::Cpu => render_view(world, scene, view),
+            Backend::Cpu => render_job(world, job, label, limit_s),
             #[cfg(feature = "gpu")]
             Backend::Gpu(r) => r
-                .render(scene, view.camera, view.straight, view.aovs)
+                .render(&job.scene, job.camera, job.look.straight, job.look.planes)
                 .map_err(|e| match e {
                     mirage_gpu::GpuError::Unsupported(e) => gpu_refuses(e),
                     e => runtime(e),
@@ -201,62 +207,20 @@ fn progress_bar(len: u64, label: &str) -> ProgressBar {
     bar
 }
 
-/// One frame to render: through `camera`, curved or `straight`, with its planes; `label`
-/// names it in the progress bar, and `limit_s` is its time limit.
-pub(super) struct View<'a> {
-    pub camera: Camera,
-    pub straight: bool,
-    /// Red, green and blue at their own wavelengths.
-    pub dispersion: bool,
-    pub aovs: Aovs,
-    /// Samples per pixel (the CPU renderer's; the GPU takes one).
-    pub spp: u32,
-    /// The time shown, s (the waves'; the shimmer's is the scene's field's own).
-    pub time_s: f64,
-    pub label: &'a str,
-    pub limit_s: f64,
-}
-
-/// Renders one view on the CPU, with a progress bar, giving up after its time limit.
-pub(super) fn render_view(world: &World, scene: &Scene, view: View) -> Result<Frame, Failure> {
-    if view.dispersion && !view.straight {
-        let mut frames = Vec::new();
-        for nm in RGB_WAVELENGTHS_NM {
-            let mut seen = scene.clone();
-            seen.field = scene.field.at_wavelength(nm).ok_or_else(|| {
-                input(format!(
-                    "field `--dispersion`: model `{}` has no wavelength; use model \"standard\", or an index of real air (ciddor, edlen)",
-                    scene.field.model.name()
-                ))
-            })?;
-            let label = format!("{} {nm} nm", view.label);
-            frames.push(render_view(
-                world,
-                &seen,
-                View {
-                    dispersion: false,
-                    label: &label,
-                    ..view
-                },
-            )?);
-        }
-        let [r, g, b]: [Frame; 3] = frames.try_into().map_err(|_| runtime("three channels"))?;
-        return Ok(combine_channels([r, g, b]));
-    }
-    let View {
-        camera,
-        straight,
-        aovs,
-        spp,
-        time_s,
-        label,
-        limit_s,
-        ..
-    } = view;
-    let renderer = Renderer::of_scene(world, scene, camera, straight)
-        .with_spp(spp)
-        .with_time(time_s);
-    let bar = progress_bar(camera.height as u64, label);
+/// Renders one frame on the CPU ([`render_frame`]), with a progress bar labelled `label`,
+/// giving up after `limit_s` seconds.
+pub(super) fn render_job(
+    world: &World,
+    job: &FrameJob,
+    label: &str,
+    limit_s: f64,
+) -> Result<Frame, Failure> {
+    let passes = if job.look.dispersion && !job.look.straight {
+        3
+    } else {
+        1
+    };
+    let bar = progress_bar(passes * job.camera.height as u64, label);
     let (cancel, done) = (AtomicBool::new(false), AtomicBool::new(false));
     let frame = std::thread::scope(|scope| {
         let watchdog = scope.spawn(|| {
@@ -270,7 +234,12 @@ pub(super) fn render_view(world: &World, scene: &Scene, view: View) -> Result<Fr
                 std::thread::park_timeout(deadline - now);
             }
         });
-        let frame = renderer.render_unless(aovs, &|rows| bar.set_position(rows as u64), &cancel);
+        let frame = render_frame(
+            job,
+            world,
+            &|rows, _| bar.set_position(rows as u64),
+            &cancel,
+        );
         done.store(true, Ordering::Relaxed);
         watchdog.thread().unpark();
         frame
@@ -280,9 +249,18 @@ pub(super) fn render_view(world: &World, scene: &Scene, view: View) -> Result<Fr
         input(format!(
             "field `--time-limit-s`: the {}×{} render of {label} ran past {limit_s} s; \
              give more with --time-limit-s, or render smaller",
-            camera.width, camera.height
+            job.camera.width, job.camera.height
         ))
     })
+}
+
+/// A request the shot refuses, as the command line's flag.
+pub(super) fn refused(e: ShotError) -> Failure {
+    input(format!(
+        "field `--{}`: {}",
+        e.key.replace('_', "-"),
+        e.message
+    ))
 }
 
 pub(super) fn markers(scene: &Scene) -> Vec<Marker> {
@@ -312,30 +290,18 @@ pub(super) fn markers(scene: &Scene) -> Vec<Marker> {
 }
 
 pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
-    let format = ImageFormat::of(&args.out, "--out")?;
-    let mut aovs = Aovs {
-        depth: args.aov.contains(&AovArg::Depth),
-        stmap: args.aov.contains(&AovArg::Stmap),
-    };
-    if args.overlay && format != ImageFormat::Png {
-        return Err(input(
-            "field `--overlay`: markers are drawn into 8-bit images; use a .png output",
-        ));
-    }
-    for (set, name) in [(args.exr_layers, "--exr-layers"), (args.half, "--half")] {
-        if set && format != ImageFormat::Exr {
-            return Err(input(format!(
-                "field `{name}`: applies to OpenEXR output; use a .exr output"
-            )));
-        }
-    }
-    if args.exr_layers {
-        (aovs.depth, aovs.stmap) = (true, true);
-    }
-    let files = FrameFiles {
-        format,
-        exr: ExrOptions { half: args.half },
-        layers: args.exr_layers,
+    let files = frame_files(&args)?;
+    let request = Request {
+        camera: args.camera.clone(),
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        straight: args.straight,
+        dispersion: args.dispersion,
+        planes: Aovs {
+            depth: args.exr_layers || args.aov.contains(&AovArg::Depth),
+            stmap: args.exr_layers || args.aov.contains(&AovArg::Stmap),
+        },
     };
     check_size(args.width, args.height)?;
     let frames = args.frames.as_deref().map(parse_frames).transpose()?;
@@ -350,29 +316,16 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
         None => None,
     };
     let one_params = args.params.as_deref().filter(|_| sequence_params.is_none());
-    let (mut scene, name) = load_scene(Some(&args.scene), one_params)?;
+    let (scene, name) = load_scene(Some(&args.scene), one_params)?;
     if args.gpu && args.spp.is_some_and(|n| n > 1) {
         return Err(input(
             "field `--spp`: the GPU renderer takes one sample per pixel; render without --gpu",
         ));
     }
-    let spp = args.spp.or(scene.geometry.spp).unwrap_or(DEFAULT_SPP);
-    let base_camera = match &args.camera {
-        Some(name) => scene.named_camera(name).ok_or_else(|| {
-            let names: Vec<&str> = std::iter::once("main")
-                .chain(scene.geometry.cameras.iter().map(|c| c.name.as_str()))
-                .collect();
-            input(format!(
-                "field `--camera`: no camera `{name}` in the scene; it has {}",
-                names.join(", ")
-            ))
-        })?,
-        None => scene.camera,
-    };
-    // Every frame has the size of the first (`--width`, `--height` or the scene's).
+    let mut shot = Shot::new(scene, &request).map_err(refused)?;
     let limit_gb = args.memory_limit_gb.unwrap_or_else(default_memory_limit_gb);
-    let first = base_camera.sized(args.width, args.height);
-    let estimate = estimated_peak_gib(&first, aovs, args.dispersion);
+    let first = shot.frame(frames.map(|(a, _)| a)).camera;
+    let estimate = estimated_peak_gib(&first, shot.look.planes, args.dispersion);
     if estimate > limit_gb {
         return Err(input(format!(
             "field `--width`/`--height`: a {}×{} render needs about {estimate:.1} GiB, over the \
@@ -380,130 +333,47 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
             first.width, first.height
         )));
     }
+    if let Some(missing) = frames.and_then(|(a, b)| shot.missing_plate(a..=b)) {
+        return Err(input(missing));
+    }
     if args.gpu {
-        for_gpu(&mut scene)?;
+        for_gpu(&mut shot.scene)?;
     }
-    let world = world(&scene).map_err(input)?;
+    let met = solve_shot(&args, &mut shot, &name, frames, sequence_params.as_ref())?;
+    let world = world(&shot.scene).map_err(input)?;
     let mut backend = Backend::new(args.gpu, &world)?;
-    // Each frame's parameters where they differ from frame to frame.
-    let mut per_frame: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
-    let met = if let (true, Some((a, b))) = (args.solve, frames) {
-        let sequence = solve_sequence(&scene, &name, a, b)?;
-        print_sequence(&name, &sequence, &mut std::io::stderr()).map_err(runtime)?;
-        let reports = &sequence.reports;
-        for r in reports {
-            let mut at = scene.clone();
-            at.set_params(&r.params, &name).map_err(input)?;
-            per_frame.insert(r.frame.unwrap_or_default(), at.params);
-        }
-        reports.iter().all(|r| r.converged)
-    } else if args.solve {
-        solve_for_output(&mut scene, &name)?
-    } else if let Some(seq) = &sequence_params {
-        let (a, b) = frames.ok_or_else(|| {
-            input("field `--params`: a sequence's solutions render with --frames")
-        })?;
-        let file = args
-            .params
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default();
-        for f in a..=b {
-            let values = seq.get(&f).ok_or_else(|| {
-                input(format!("{file}: `frame`: the solutions have no frame {f}"))
-            })?;
-            let mut at = scene.at_frame(f);
-            at.set_params(values, &file).map_err(input)?;
-            per_frame.insert(f, at.params);
-        }
-        true
-    } else {
-        if args.params.is_none() && !args.straight && scene.problem().nothing_to_solve().is_none() {
-            eprintln!(
-                "mirage: note: rendering the scene's start values; its pairs are solved with --solve (or give a solution with --params)"
-            );
-        }
-        true
-    };
-    let at_size = |c: Camera| c.sized(args.width, args.height);
-    let marks = markers(&scene);
-    // Frame f is seen at f / fps seconds (the shimmer's time); without keyframes the camera
-    // stands still (`Scene::frame_view`).
-    let jobs: Vec<(Camera, PathBuf, f64, Option<i64>)> = match frames {
+    let jobs: Vec<(Option<i64>, PathBuf)> = match frames {
         Some((a, b)) => (a..=b)
-            .map(|f| {
-                let (camera, time_s) = scene.frame_view(base_camera, f);
-                (at_size(camera), frame_path(&args.out, f), time_s, Some(f))
-            })
+            .map(|f| (Some(f), frame_path(&args.out, f)))
             .collect(),
-        None => vec![(at_size(base_camera), args.out.clone(), 0.0, None)],
+        None => vec![(None, args.out.clone())],
     };
-    // A plate that is a sequence, or seen by a moving camera, is each frame's own photograph
-    // projected from that frame's camera.
-    if let (Some(p), Some((a, b))) = (&scene.plate, frames)
-        && p.sequence.is_some()
-        && let Some(f) = (a..=b).find(|&f| !p.image_at(f).is_file())
-    {
-        return Err(input(format!(
-            "{} frame {f} of the plate sequence is missing: {}",
-            p.origin,
-            p.image_at(f).display()
-        )));
-    }
-    let plate_per_frame = scene.plate.as_ref().is_some_and(|p| {
-        frames.is_some() && (p.sequence.is_some() || !scene.geometry.camera_path.is_empty())
-    });
-    for (camera, out, time_s, frame) in jobs {
-        if let Some(t) = &mut scene.field.turbulence {
-            t.time_s = time_s;
-        }
-        if let Some(p) = frame.and_then(|f| per_frame.get(&f)) {
-            scene.params.clone_from(p);
-        }
-        let frame_world;
-        let world = match (plate_per_frame, frame) {
-            (true, Some(f)) => {
-                let mut at = scene.clone();
-                at.camera = scene.frame_view(base_camera, f).0;
-                if let Some(p) = at.plate.as_mut() {
-                    p.image = p.image_at(f);
-                    p.frame = f;
-                }
-                frame_world = mirage_render::scene_world::world(&at).map_err(input)?;
-                &frame_world
-            }
-            _ => &world,
+    for (frame, out) in jobs {
+        let job = shot.frame(frame);
+        let own;
+        let world = if job.own_world {
+            own = mirage_render::scene_world::world(&job.scene).map_err(input)?;
+            &own
+        } else {
+            &world
         };
         let t0 = Instant::now();
         let label = out
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let view = View {
-            camera,
-            straight: args.straight,
-            dispersion: args.dispersion,
-            aovs,
-            spp,
-            time_s,
-            label: &label,
-            limit_s: args.time_limit_s,
-        };
-        let frame = backend.render(world, &scene, view)?;
-        if let Some(warning) = one_colour(&frame) {
+        let image = backend.render(world, &job, &label, args.time_limit_s)?;
+        if let Some(warning) = one_colour(&image) {
             eprintln!("mirage: warning: {}: {warning}", out.display());
         }
-        write_frame(
-            &frame,
-            &out,
-            files,
-            args.overlay.then_some((&camera, &marks[..])),
-        )?;
+        let marks = args.overlay.then(|| markers(&job.scene));
+        let overlay = marks.as_deref().map(|m| (&job.camera, m));
+        write_frame(&image, &out, files, overlay)?;
         eprintln!(
             "mirage: wrote {} ({}×{}, {:.2} s)",
             out.display(),
-            camera.width,
-            camera.height,
+            job.camera.width,
+            job.camera.height,
             t0.elapsed().as_secs_f64()
         );
     }
@@ -514,18 +384,73 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     })
 }
 
-/// Rejects a `--width` or `--height` outside `1..=MAX_SIZE_PX`.
-pub(super) fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), Failure> {
-    for (v, name) in [(width, "--width"), (height, "--height")] {
-        if let Some(v) = v
-            && !(1..=MAX_SIZE_PX).contains(&v)
-        {
+/// How `--out` and its flags write each frame, refusing flags its format does not take.
+fn frame_files(args: &RenderArgs) -> Result<FrameFiles, Failure> {
+    let format = ImageFormat::of(&args.out, "--out")?;
+    if args.overlay && format != ImageFormat::Png {
+        return Err(input(
+            "field `--overlay`: markers are drawn into 8-bit images; use a .png output",
+        ));
+    }
+    for (set, name) in [(args.exr_layers, "--exr-layers"), (args.half, "--half")] {
+        if set && format != ImageFormat::Exr {
             return Err(input(format!(
-                "field `{name}`: {v} is not a usable image size (1..={MAX_SIZE_PX})"
+                "field `{name}`: applies to OpenEXR output; use a .exr output"
             )));
         }
     }
-    Ok(())
+    Ok(FrameFiles {
+        format,
+        exr: ExrOptions { half: args.half },
+        layers: args.exr_layers,
+    })
+}
+
+/// The field each frame is rendered with: solved (`--solve`, a sequence with `--frames`),
+/// a sequence's saved solutions (`--params` of `solve --frames --json`), or the scene's
+/// own (with a note where it has pairs to solve); whether every pair is met.
+fn solve_shot(
+    args: &RenderArgs,
+    shot: &mut Shot,
+    name: &str,
+    frames: Option<(i64, i64)>,
+    sequence_params: Option<&mirage_core::scene::FrameParams>,
+) -> Result<bool, Failure> {
+    if let (true, Some((a, b))) = (args.solve, frames) {
+        let t0 = Instant::now();
+        let unsolved_scene = shot.scene.clone();
+        let solved = shot.solve_frames(name, a..=b).map_err(unsolved)?;
+        let sequence = sequence(&unsolved_scene, solved, t0);
+        print_sequence(name, &sequence, &mut std::io::stderr()).map_err(runtime)?;
+        return Ok(sequence.reports.iter().all(|r| r.converged));
+    }
+    if args.solve {
+        return solve_for_output(&mut shot.scene, name);
+    }
+    if let Some(saved) = sequence_params {
+        let (a, b) = frames.ok_or_else(|| {
+            input("field `--params`: a sequence's solutions render with --frames")
+        })?;
+        let file = args
+            .params
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        shot.take_fields(saved, a..=b, &file).map_err(input)?;
+        return Ok(true);
+    }
+    if args.params.is_none() && !args.straight && shot.scene.problem().nothing_to_solve().is_none()
+    {
+        eprintln!(
+            "mirage: note: rendering the scene's start values; its pairs are solved with --solve (or give a solution with --params)"
+        );
+    }
+    Ok(true)
+}
+
+/// Refuses a `--width` or `--height` outside the sizes a shot takes.
+pub(super) fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), Failure> {
+    mirage_render::shot::check_size(width, height).map_err(refused)
 }
 
 /// Peak memory of a render beside its pixels, GiB: the world, its tables and the program.

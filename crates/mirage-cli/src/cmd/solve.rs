@@ -2,9 +2,9 @@
 //! source, with the per-pair report.
 
 use super::{
-    Failure, SceneArg, UNMET, input, load_scene, parse_frames, print_report, runtime, solve_scene,
+    Failure, SceneArg, UNMET, load_scene, parse_frames, print_report, runtime, solve_scene,
 };
-use mirage_core::report::{ReportError, SolutionReport};
+use mirage_core::report::SolutionReport;
 use mirage_core::solver::{Cost, Method};
 use mirage_render::output::write_atomic;
 use std::path::PathBuf;
@@ -132,15 +132,22 @@ pub(super) fn solve_sequence(
     b: i64,
 ) -> Result<Sequence, Failure> {
     let t0 = std::time::Instant::now();
-    let solved = mirage_core::sequence::solve_frames(scene, name, a..=b).map_err(|e| match e {
-        ReportError::Solve(e) => input(e),
-        ReportError::NonFinite => runtime(e),
-    })?;
-    Ok(Sequence {
+    let solved =
+        mirage_core::sequence::solve_frames(scene, name, a..=b).map_err(super::unsolved)?;
+    Ok(sequence(scene, solved, t0))
+}
+
+/// A sequence's solutions as its report: `t0` when the solve began.
+pub(super) fn sequence(
+    scene: &mirage_core::scene::Scene,
+    solved: Vec<mirage_core::report::Solved>,
+    t0: std::time::Instant,
+) -> Sequence {
+    Sequence {
         wall_ms: t0.elapsed().as_secs_f64() * 1e3,
         unevenness: mirage_core::sequence::unevenness(scene, &solved),
         reports: solved.into_iter().map(|s| s.report).collect(),
-    })
+    }
 }
 
 /// A sequence's solves, a line a frame and a summary.
