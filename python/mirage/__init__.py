@@ -16,6 +16,7 @@ from ._mirage import (
     read_exr,
     read_image,
     refractive_index,
+    render_frame_files,
     warp,
     write_exr,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "read_exr",
     "read_image",
     "refractive_index",
+    "render_frame_files",
     "warp",
     "write_exr",
 ]

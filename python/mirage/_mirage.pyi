@@ -125,10 +125,14 @@ class Scene:
         frame: Optional[int] = None,
         camera: Optional[str] = None,
         progress: Optional[Callable[[int, int], Any]] = None,
+        dispersion: bool = False,
     ) -> Dict[str, npt.NDArray[np.float32]]:
         """`"rgba"` float32 `(H, W, 4)` scene-linear (linear Rec.709), and with
         `aovs=("depth", "stmap")` `"depth"` `(H, W)` metres and `"stmap"` `(H, W, 4)`: the
-        values of the command line's EXR planes. `progress(done, total)` gets rows."""
+        values of the command line's EXR planes. `progress(done, total)` gets rows.
+        `frame` is that frame of the shot as `mirage render --frames` draws it (its camera,
+        time, keyed parameters and plate photograph); `dispersion` traces red, green and blue
+        at their own wavelengths."""
     def project(self, points: npt.NDArray[np.float64], frame: Optional[int] = None) -> npt.NDArray[np.float64]:
         """Straight pinhole pixel coordinates `(N, 2)` (x right, y down, pixel centres at
         +0.5) in the camera (at `frame` of its camera path or track); NaN behind the camera."""
@@ -144,3 +148,19 @@ def read_exr(path: StrPath) -> Dict[str, npt.NDArray[np.float32]]:
     """Every channel of an OpenEXR file as float32 `(H, W)` by name (`R`, `depth.Z`, …)."""
 def read_image(path: StrPath) -> npt.NDArray[np.float32]:
     """OpenEXR, PNG, JPEG or Radiance HDR as float32 linear RGB `(H, W, 3)`."""
+def render_frame_files(
+    scene_path: StrPath,
+    frames: Sequence[int],
+    out: StrPath,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    spp: Optional[int] = None,
+    straight: bool = False,
+    aovs: Sequence[str] = (),
+    dispersion: bool = False,
+    solve: bool = False,
+    params: Optional[StrPath] = None,
+) -> List[str]:
+    """Frames of a scene file into the files `mirage render --frames … --out OUT` writes,
+    through the same code: `solve=True` as `--solve`, `params=` as `--params` (a solution, or
+    a sequence's solutions from `mirage solve --frames --json`). The images' paths."""

@@ -15,7 +15,9 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Iterable, List, Optional, Sequence, Union
 
-from ._mirage import render_frame_file
+from concurrent.futures.process import BrokenProcessPool
+
+from ._mirage import render_frame_files
 
 Frames = Union[str, Iterable[int]]
 
@@ -41,7 +43,11 @@ def parse_frames(frames: Frames) -> List[int]:
 def _render_chunk(scene_path: str, frames: Sequence[int], out_pattern: str,
                   options: dict) -> List[str]:
     """One task: the chunk's frames in turn, as ``mirage render --frames`` writes them."""
-    return [render_frame_file(scene_path, f, out_pattern, **options) for f in frames]
+    return render_frame_files(scene_path, list(frames), out_pattern, **options)
+
+
+_MAIN_GUARD = ("render_frames starts worker processes, which import the calling script again: "
+               "put the call under `if __name__ == \"__main__\":`")
 
 
 def render_frames(scene_path: Union[str, os.PathLike], frames: Frames, out_pattern: Union[str, os.PathLike],
@@ -49,8 +55,13 @@ def render_frames(scene_path: Union[str, os.PathLike], frames: Frames, out_patte
     """Renders ``frames`` of the scene file at ``scene_path`` to ``out_pattern`` (``####``
     is the frame number; planes go beside each image, as the command line writes them) and
     returns the images' paths in frame order. ``render_options`` are ``scene.render``'s
-    ``width``, ``height``, ``spp``, ``straight`` and ``aovs``."""
-    allowed = {"width", "height", "spp", "straight", "aovs"}
+    ``width``, ``height``, ``spp``, ``straight``, ``aovs`` and ``dispersion``, and the
+    command line's ``solve=True`` (``--solve``: each chunk solves the frames it renders as
+    a sequence, the same field per frame whatever the chunking) or ``params=PATH``
+    (``--params``: a solution, or ``mirage solve --frames --json``'s, solved once)."""
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise RuntimeError(_MAIN_GUARD)
+    allowed = {"width", "height", "spp", "straight", "aovs", "dispersion", "solve", "params"}
     unknown = set(render_options) - allowed
     if unknown:
         raise TypeError(f"render_frames: unknown options {sorted(unknown)}; takes {sorted(allowed)}")
@@ -58,6 +69,8 @@ def render_frames(scene_path: Union[str, os.PathLike], frames: Frames, out_patte
         raise ValueError("chunk must be at least 1")
     if "aovs" in render_options:
         render_options["aovs"] = list(render_options["aovs"])
+    if render_options.get("params") is not None:
+        render_options["params"] = os.fspath(render_options["params"])
     numbers = parse_frames(frames)
     chunks = [numbers[i:i + chunk] for i in range(0, len(numbers), chunk)]
     scene, out = os.fspath(scene_path), os.fspath(out_pattern)
@@ -70,7 +83,11 @@ def render_frames(scene_path: Union[str, os.PathLike], frames: Frames, out_patte
         # Spawned, not forked: a fork would copy this process's renderer threads' locks
         # without the threads.
         spawn = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=spawn) as pool:
-            results = list(pool.map(_render_chunk, [scene] * len(chunks), chunks,
-                                    [out] * len(chunks), [render_options] * len(chunks)))
+        try:
+            with ProcessPoolExecutor(max_workers=workers, mp_context=spawn) as pool:
+                results = list(pool.map(_render_chunk, [scene] * len(chunks), chunks,
+                                        [out] * len(chunks), [render_options] * len(chunks)))
+        except BrokenProcessPool as e:
+            raise RuntimeError(f"a render worker died ({e}); if the script calls render_frames "
+                               f"outside `if __name__ == \"__main__\":`, {_MAIN_GUARD[_MAIN_GUARD.index('put'):]}") from e
     return [path for paths in results for path in paths]

@@ -5,7 +5,6 @@
 //!
 //! Crates: `pyo3` (the bindings, abi3 for CPython ≥ 3.9), `numpy`.
 
-use mirage_core::camera::{Camera, MAX_SIZE_PX};
 use mirage_core::pairs::PointPair;
 use mirage_core::report::{ReportError, SolutionReport, Solved, solve_scene};
 use mirage_core::scene::{NamedPair, Scene as CoreScene, SceneError as CoreSceneError};
@@ -13,7 +12,8 @@ use mirage_core::sightlines::{fan_settings, sightlines};
 use mirage_core::solver::Method;
 use mirage_render::image_io::{self, Channel, ExrOptions, Rgb, StMap};
 use mirage_render::output::{FrameFiles, ImageFormat, frame_path, write_frame};
-use mirage_render::render::{Aovs, DEFAULT_SPP, Frame, Renderer};
+use mirage_render::render::{Aovs, Frame};
+use mirage_render::shot::{FrameJob, Request, Shot, ShotError, render_frame};
 use nalgebra::Vector3;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyReadonlyArray3};
@@ -295,63 +295,14 @@ impl Scene {
     /// `frame` of its path) at `size`, the frame's time, samples and planes — checked as the
     /// command line checks its flags.
     #[allow(clippy::too_many_arguments)]
-    fn job(
+    /// The shot `request` asks of the scene at `params` (default: the scene's).
+    fn shot(
         &self,
         py: Python<'_>,
         params: Option<BTreeMap<String, f64>>,
-        (width, height): (Option<u32>, Option<u32>),
-        spp: Option<u32>,
-        aovs: &[String],
-        frame: Option<i64>,
-        camera: Option<&str>,
-    ) -> PyResult<Job> {
-        let mut scene = self.at(py, params)?;
-        let mut planes = Aovs {
-            depth: false,
-            stmap: false,
-        };
-        for a in aovs {
-            match a.as_str() {
-                "depth" => planes.depth = true,
-                "stmap" => planes.stmap = true,
-                other => {
-                    return Err(PyValueError::new_err(format!(
-                        "aov `{other}` is not one of depth, stmap"
-                    )));
-                }
-            }
-        }
-        for (v, name) in [(width, "width"), (height, "height")] {
-            if v.is_some_and(|v| !(1..=MAX_SIZE_PX).contains(&v)) {
-                return Err(PyValueError::new_err(format!(
-                    "{name} must be in 1..={MAX_SIZE_PX}"
-                )));
-            }
-        }
-        let spp = spp.or(scene.geometry.spp).unwrap_or(DEFAULT_SPP);
-        if !(1..=256).contains(&spp) {
-            return Err(PyValueError::new_err("spp must be in 1..=256"));
-        }
-        let base = match camera {
-            Some(name) => scene
-                .named_camera(name)
-                .ok_or_else(|| PyValueError::new_err(format!("no camera `{name}` in the scene")))?,
-            None => scene.camera,
-        };
-        let (camera, time_s) = match frame {
-            Some(f) => scene.frame_view(base, f),
-            None => (base, 0.0),
-        };
-        if let Some(t) = &mut scene.field.turbulence {
-            t.time_s = time_s;
-        }
-        Ok(Job {
-            scene,
-            camera: camera.sized(width, height),
-            time_s,
-            spp,
-            planes,
-        })
+        request: &Request,
+    ) -> PyResult<Shot> {
+        Shot::new(self.at(py, params)?, request).map_err(refused)
     }
 
     /// A copy of the scene at parameters `params`.
@@ -487,8 +438,7 @@ impl Scene {
             py.detach(|| solve_scene(&scene, &name, &options));
         match solved {
             Ok(s) => Ok(Solution { report: s.report }),
-            Err(ReportError::Solve(e)) => Err(PyValueError::new_err(e.to_string())),
-            Err(e) => Err(PyRuntimeError::new_err(e.to_string())),
+            Err(e) => Err(unsolved(e)),
         }
     }
 
@@ -509,8 +459,7 @@ impl Scene {
                 .into_iter()
                 .map(|s| Solution { report: s.report })
                 .collect()),
-            Err(ReportError::Solve(e)) => Err(PyValueError::new_err(e.to_string())),
-            Err(e) => Err(PyRuntimeError::new_err(e.to_string())),
+            Err(e) => Err(unsolved(e)),
         }
     }
 
@@ -530,7 +479,7 @@ impl Scene {
     /// Renders the view through the air at `params` (default: the scene's): `"rgba"`
     /// float32 `(H, W, 4)` scene-linear, and with `aovs=("depth", "stmap")` `"depth"`
     /// `(H, W)` and `"stmap"` `(H, W, 4)`, the values the command line's EXR planes hold.
-    #[pyo3(signature = (width=None, height=None, spp=None, straight=false, aovs=Vec::new(), params=None, frame=None, camera=None, progress=None))]
+    #[pyo3(signature = (width=None, height=None, spp=None, straight=false, aovs=Vec::new(), params=None, frame=None, camera=None, progress=None, dispersion=false))]
     #[allow(clippy::too_many_arguments)]
     fn render<'py>(
         &self,
@@ -544,17 +493,19 @@ impl Scene {
         frame: Option<i64>,
         camera: Option<String>,
         progress: Option<Py<PyAny>>,
+        dispersion: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let job = self.job(
-            py,
-            params,
-            (width, height),
+        let request = Request {
+            camera,
+            width,
+            height,
             spp,
-            &aovs,
-            frame,
-            camera.as_deref(),
-        )?;
-        let frame = job.render(py, straight, progress)?;
+            straight,
+            dispersion,
+            planes: planes(&aovs)?,
+        };
+        let job = self.shot(py, params, &request)?.frame(frame);
+        let frame = render(py, &job, progress)?;
         let out = PyDict::new(py);
         let (w, h) = (frame.width, frame.height);
         let mut rgba = image_io::rgb_channels("", &frame.color);
@@ -607,42 +558,52 @@ impl Scene {
     }
 }
 
-/// One render asked for ([`Scene::job`]).
-struct Job {
-    scene: CoreScene,
-    camera: Camera,
-    time_s: f64,
-    spp: u32,
-    planes: Aovs,
+/// `aovs=` as the planes a render writes.
+fn planes(aovs: &[String]) -> PyResult<Aovs> {
+    let mut planes = Aovs::default();
+    for a in aovs {
+        match a.as_str() {
+            "depth" => planes.depth = true,
+            "stmap" => planes.stmap = true,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "aov `{other}` is not one of depth, stmap"
+                )));
+            }
+        }
+    }
+    Ok(planes)
 }
 
-impl Job {
-    /// Renders it off the GIL: `progress(done, total)` gets rows, and Ctrl-C (a pending
-    /// `KeyboardInterrupt`) stops the render within a few rows and is raised.
-    fn render(
-        &self,
-        py: Python<'_>,
-        straight: bool,
-        progress: Option<Py<PyAny>>,
-    ) -> PyResult<Frame> {
-        let world = mirage_render::scene_world::world(&self.scene).map_err(render_error)?;
-        let rows = self.camera.height as usize;
-        let cancel = AtomicBool::new(false);
-        let frame = interruptible(py, &cancel, || {
-            let renderer = Renderer::of_scene(&world, &self.scene, self.camera, straight)
-                .with_spp(self.spp)
-                .with_time(self.time_s);
-            let report = |done: usize| {
-                if let Some(cb) = &progress {
-                    Python::attach(|py| {
-                        let _ = cb.call1(py, (done, rows));
-                    });
-                }
-            };
-            renderer.render_unless(self.planes, &report, &cancel)
-        })?;
-        frame.ok_or_else(|| render_error("the render was cancelled"))
+/// A solve that gave no report: a `ValueError` where it could not start.
+fn unsolved(e: ReportError) -> PyErr {
+    match e {
+        ReportError::Solve(e) => PyValueError::new_err(e.to_string()),
+        e => PyRuntimeError::new_err(e.to_string()),
     }
+}
+
+/// A request a shot refuses, naming the keyword argument.
+fn refused(e: ShotError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// Renders `job` ([`render_frame`]) off the GIL: `progress(done, total)` gets rows, and
+/// Ctrl-C (a pending `KeyboardInterrupt`) stops the render within a few rows and is raised.
+fn render(py: Python<'_>, job: &FrameJob, progress: Option<Py<PyAny>>) -> PyResult<Frame> {
+    let world = mirage_render::scene_world::world(&job.scene).map_err(render_error)?;
+    let cancel = AtomicBool::new(false);
+    let frame = interruptible(py, &cancel, || {
+        let report = |done: usize, rows: usize| {
+            if let Some(cb) = &progress {
+                Python::attach(|py| {
+                    let _ = cb.call1(py, (done, rows));
+                });
+            }
+        };
+        render_frame(job, &world, &report, &cancel)
+    })?;
+    frame.ok_or_else(|| render_error("the render was cancelled"))
 }
 
 /// Runs `job` off the GIL on a thread of its own while this one looks for Ctrl-C every
@@ -678,30 +639,82 @@ fn interruptible<T: Send>(
     out.map_err(|_| PyRuntimeError::new_err("the render panicked"))
 }
 
-/// Renders frame `frame` of the scene file `scene_path` into the files `mirage render
-/// --frames F-F --out OUT` writes (`OUT`'s `####` or a `.NNNN` before the extension names
-/// the frame, planes beside it), through the same code; returns the image's path.
+/// Renders frames `frames` of the scene file `scene_path` into the files `mirage render
+/// --frames A-B --out OUT` writes (`OUT`'s `####` or a `.NNNN` before the extension names
+/// the frame, planes beside it), through the same code: with `solve=True` the frames solved
+/// as a sequence (`--solve`), with `params=` a saved solution or a sequence's solutions
+/// (`--params`); returns the images' paths.
 #[pyfunction]
-#[pyo3(signature = (scene_path, frame, out, width=None, height=None, spp=None, straight=false, aovs=Vec::new()))]
+#[pyo3(signature = (scene_path, frames, out, width=None, height=None, spp=None, straight=false, aovs=Vec::new(), dispersion=false, solve=false, params=None))]
 #[allow(clippy::too_many_arguments)]
-fn render_frame_file(
+fn render_frame_files(
     py: Python<'_>,
     scene_path: PathBuf,
-    frame: i64,
+    frames: Vec<i64>,
     out: PathBuf,
     width: Option<u32>,
     height: Option<u32>,
     spp: Option<u32>,
     straight: bool,
     aovs: Vec<String>,
-) -> PyResult<String> {
+    dispersion: bool,
+    solve: bool,
+    params: Option<PathBuf>,
+) -> PyResult<Vec<String>> {
+    let (Some(&a), Some(&b)) = (frames.iter().min(), frames.iter().max()) else {
+        return Ok(Vec::new());
+    };
+    if solve && params.is_some() {
+        return Err(PyValueError::new_err(
+            "solve and params: give one (solve=True solves the frames, params= reads them)",
+        ));
+    }
     let scene = Scene::load(py, scene_path)?;
     let format = ImageFormat::of(&out, "out").map_err(render_error)?;
-    let job = scene.job(py, None, (width, height), spp, &aovs, Some(frame), None)?;
-    let image = job.render(py, straight, None)?;
-    let path = frame_path(&out, frame);
-    write_frame(&image, &path, FrameFiles::plain(format), None).map_err(render_error)?;
-    Ok(path.display().to_string())
+    let request = Request {
+        width,
+        height,
+        spp,
+        straight,
+        dispersion,
+        planes: planes(&aovs)?,
+        ..Request::default()
+    };
+    let mut shot = Shot::new(scene.inner.clone(), &request).map_err(refused)?;
+    if let Some(file) = &params {
+        let name = file.display().to_string();
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| render_error(format!("{name}: cannot read: {e}")))?;
+        match mirage_core::scene::frame_params_from_json(&text, &name)
+            .map_err(|e| scene_error(py, e))?
+        {
+            Some(saved) => shot
+                .take_fields(&saved, frames.iter().copied(), &name)
+                .map_err(|e| scene_error(py, e))?,
+            None => {
+                let values = mirage_core::scene::params_from_json(&text, &name)
+                    .map_err(|e| scene_error(py, e))?;
+                shot.scene
+                    .set_params(&values, &name)
+                    .map_err(|e| scene_error(py, e))?;
+            }
+        }
+    } else if solve {
+        let name = scene.origin.clone();
+        py.detach(|| shot.solve_frames(&name, a..=b))
+            .map_err(unsolved)?;
+    }
+    if let Some(missing) = shot.missing_plate(frames.iter().copied()) {
+        return Err(render_error(missing));
+    }
+    let mut paths = Vec::new();
+    for f in frames {
+        let image = render(py, &shot.frame(Some(f)), None)?;
+        let path = frame_path(&out, f);
+        write_frame(&image, &path, FrameFiles::plain(format), None).map_err(render_error)?;
+        paths.push(path.display().to_string());
+    }
+    Ok(paths)
 }
 
 /// Every pair's light path and line of sight, and `rays` rays fanned over the view's height
@@ -943,6 +956,6 @@ fn _mirage(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(write_exr, m)?)?;
     m.add_function(wrap_pyfunction!(read_image, m)?)?;
     m.add_function(wrap_pyfunction!(read_exr, m)?)?;
-    m.add_function(wrap_pyfunction!(render_frame_file, m)?)?;
+    m.add_function(wrap_pyfunction!(render_frame_files, m)?)?;
     Ok(())
 }

@@ -59,7 +59,9 @@ pub struct ShotError {
     pub message: String,
 }
 
-/// One frame, everything it needs resolved: [`render_frame`] draws it.
+/// One frame, everything it needs resolved: [`render_frame`] draws it in the world of its
+/// own scene (`scene_world::world(&job.scene)`: the sun as this frame's field bends it
+/// toward this frame's camera, this frame's plate photograph).
 #[derive(Clone, Debug)]
 pub struct FrameJob {
     /// The scene at this frame: its pairs and keyed parameters, this frame's field, the
@@ -71,9 +73,6 @@ pub struct FrameJob {
     pub time_s: f64,
     pub frame: Option<i64>,
     pub look: Look,
-    /// Whether the frame's world is its own (a plate that changes from frame to frame),
-    /// not the shot's first.
-    pub own_world: bool,
 }
 
 impl Shot {
@@ -149,7 +148,6 @@ impl Shot {
                 time_s: 0.0,
                 frame: None,
                 look: self.look,
-                own_world: false,
             };
         };
         let mut scene = self.scene.at_frame(f);
@@ -158,8 +156,9 @@ impl Shot {
         }
         let (camera, time_s) = self.scene.frame_view(self.camera, f);
         scene.camera = camera;
-        let own_world = self.plate_per_frame();
-        if own_world && let Some(p) = scene.plate.as_mut() {
+        if self.plate_per_frame()
+            && let Some(p) = scene.plate.as_mut()
+        {
             p.image = p.image_at(f);
             p.frame = f;
         }
@@ -169,7 +168,6 @@ impl Shot {
             time_s,
             frame: Some(f),
             look: self.look,
-            own_world,
         }
     }
 
@@ -251,7 +249,7 @@ pub fn check_size(width: Option<u32>, height: Option<u32>) -> Result<(), ShotErr
     Ok(())
 }
 
-/// Draws `job` on the CPU in `world` (the job's own where [`FrameJob::own_world`]):
+/// Draws `job` on the CPU in `world` (its scene's):
 /// `progress(rows done, rows in all)` as it goes, `None` once `cancel` is set.
 pub fn render_frame(
     job: &FrameJob,

@@ -340,23 +340,20 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
         for_gpu(&mut shot.scene)?;
     }
     let met = solve_shot(&args, &mut shot, &name, frames, sequence_params.as_ref())?;
-    let world = world(&shot.scene).map_err(input)?;
-    let mut backend = Backend::new(args.gpu, &world)?;
     let jobs: Vec<(Option<i64>, PathBuf)> = match frames {
         Some((a, b)) => (a..=b)
             .map(|f| (Some(f), frame_path(&args.out, f)))
             .collect(),
         None => vec![(None, args.out.clone())],
     };
+    // Each frame in its own scene's world; a frame whose world is the one before's (the
+    // same field, camera and plate photograph) keeps it.
+    let mut worlds = Worlds::default();
+    let first = shot.frame(jobs[0].0);
+    let mut backend = Backend::new(args.gpu, worlds.of(&first.scene)?)?;
     for (frame, out) in jobs {
         let job = shot.frame(frame);
-        let own;
-        let world = if job.own_world {
-            own = mirage_render::scene_world::world(&job.scene).map_err(input)?;
-            &own
-        } else {
-            &world
-        };
+        let world = worlds.of(&job.scene)?;
         let t0 = Instant::now();
         let label = out
             .file_name()
@@ -382,6 +379,33 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     } else {
         ExitCode::from(UNMET)
     })
+}
+
+/// The last world built, with what it was built from.
+#[derive(Default)]
+struct Worlds {
+    last: Option<(WorldKey, World)>,
+}
+
+/// What a scene's world depends on that a frame changes: the field's parameters, the
+/// camera (the sun is bent toward its feet; a plate is projected from it) and the plate's
+/// photograph.
+type WorldKey = (Vec<f64>, Camera, Option<(PathBuf, i64)>);
+
+impl Worlds {
+    /// The world of `scene`, built unless it is the last one's.
+    fn of(&mut self, scene: &Scene) -> Result<&World, Failure> {
+        let key: WorldKey = (
+            scene.params.clone(),
+            scene.camera,
+            scene.plate.as_ref().map(|p| (p.image.clone(), p.frame)),
+        );
+        let last = match self.last.take() {
+            Some((k, w)) if k == key => (k, w),
+            _ => (key, world(scene).map_err(input)?),
+        };
+        Ok(&self.last.insert(last).1)
+    }
 }
 
 /// How `--out` and its flags write each frame, refusing flags its format does not take.
