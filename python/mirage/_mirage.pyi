@@ -139,8 +139,9 @@ class Scene:
 
 def refractive_index(scene: Scene, points: npt.NDArray[np.float64], params: Optional[Mapping[str, float]] = None) -> npt.NDArray[np.float64]: ...
 def index_gradient(scene: Scene, points: npt.NDArray[np.float64], params: Optional[Mapping[str, float]] = None) -> npt.NDArray[np.float64]: ...
-def warp(image: npt.NDArray[np.float32], stmap: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
-    """Bilinear, as `mirage warp`: RGBA float32, alpha 0 where the map is undefined."""
+def warp(image: npt.NDArray[np.float32], stmap: npt.NDArray[np.float32], resample: bool = False) -> npt.NDArray[np.float32]:
+    """Bilinear, as `mirage warp`: RGBA float32, alpha 0 where the map is undefined; a map
+    of another size than the image is refused (`ValueError`) unless `resample`."""
 def write_exr(path: StrPath, planes: Mapping[str, npt.NDArray[np.float32]], half: bool = False) -> None:
     """`rgba`/`rgb` `(H, W, 3|4)`, `depth` `(H, W)`, `stmap` `(H, W, 4)` into one OpenEXR
     file, atomically; NaN or infinity refused."""

@@ -814,11 +814,14 @@ fn rgb_of(image: &PyReadonlyArray3<'_, f32>) -> PyResult<Rgb> {
 
 /// `image` `(H, W, 3|4)` float32 warped by `stmap` `(H, W, 4)` (R = u, G = v, A = where
 /// defined), bilinear, as `mirage warp`: RGBA float32, alpha 0 where the map is undefined.
+/// A map of another size than the image is refused unless `resample`.
 #[pyfunction]
+#[pyo3(signature = (image, stmap, resample=false))]
 fn warp<'py>(
     py: Python<'py>,
     image: PyReadonlyArray3<'_, f32>,
     stmap: PyReadonlyArray3<'_, f32>,
+    resample: bool,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
     let plate = rgb_of(&image)?;
     let m = stmap.as_array();
@@ -833,14 +836,17 @@ fn warp<'py>(
             defined.then(|| [m[[y, x, 0]], m[[y, x, 1]]])
         })
         .collect();
-    let (out, inside) = mirage_render::warp::warp(
-        &plate,
-        &StMap {
-            width: w,
-            height: h,
-            uv,
-        },
-    );
+    let map = StMap {
+        width: w,
+        height: h,
+        uv,
+    };
+    if let Some(why) = mirage_render::warp::size_mismatch(&plate, &map).filter(|_| !resample) {
+        return Err(PyValueError::new_err(format!(
+            "stmap: {why} (resample=True)"
+        )));
+    }
+    let (out, inside) = mirage_render::warp::warp(&plate, &map);
     let mut channels = image_io::rgb_channels("", &out.pixels);
     channels.push(Channel::new(
         "A",

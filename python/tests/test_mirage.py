@@ -221,6 +221,11 @@ def test_warping_by_the_identity_stmap_gives_the_image_back():
     assert out.shape == (h, w, 4)
     np.testing.assert_allclose(out[..., :3], image, atol=1e-5)
     assert np.all(out[..., 3] == 1.0)
+    # A map of another size is refused, as `mirage warp` refuses it, unless resampling.
+    big = np.repeat(np.repeat(image, 2, axis=0), 2, axis=1)
+    with pytest.raises(ValueError, match="16×9 but the plate is 32×18"):
+        mirage.warp(big, stmap)
+    assert mirage.warp(big, stmap, resample=True).shape == (h, w, 4)
 
 
 def test_writing_a_nan_is_refused_and_writes_nothing(tmp_path):

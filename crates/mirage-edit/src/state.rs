@@ -93,7 +93,7 @@ impl Shot {
 /// A message from the solver thread.
 enum Progress {
     Step(SolveState),
-    Done(Finished),
+    Done(Box<Finished>),
     Failed(String),
 }
 
@@ -608,7 +608,7 @@ impl Session {
         std::thread::spawn(move || {
             if in_full {
                 let sent = match solve_scene(&whole, "editor", &whole.solver) {
-                    Ok(s) => Progress::Done(Finished::of_solved(s)),
+                    Ok(s) => Progress::Done(Box::new(Finished::of_solved(s))),
                     Err(e) => Progress::Failed(e.to_string()),
                 };
                 let _ = tx.send(sent);
@@ -636,7 +636,9 @@ impl Session {
                         .until_deadline();
                         let judgement =
                             diagnose_held_back(&problem, &camera, &names, &state, &judged);
-                        let _ = tx.send(Progress::Done(Finished::of_state(state, t, judgement)));
+                        let _ = tx.send(Progress::Done(Box::new(Finished::of_state(
+                            state, t, judgement,
+                        ))));
                         return;
                     }
                     None => tx.send(Progress::Step(state)),
@@ -692,7 +694,7 @@ impl Session {
                         met,
                         worst_m,
                         solved,
-                    } = done;
+                    } = *done;
                     if let Some(solved) = &solved {
                         solved.apply(&mut self.scene);
                         solved.apply(&mut self.shot.keyed);

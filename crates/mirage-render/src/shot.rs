@@ -135,17 +135,20 @@ impl Shot {
             .is_some_and(|p| p.sequence.is_some() || !self.scene.geometry.camera_path.is_empty())
     }
 
-    /// Frame `frame` of the shot (`None`: the scene itself, at time 0).
+    /// Frame `frame` of the shot (`None`: the scene as it stands, at its shimmer's time:
+    /// a scene file's is 0).
     pub fn frame(&self, frame: Option<i64>) -> FrameJob {
         let Some(f) = frame else {
-            let mut scene = self.scene.clone();
-            if let Some(t) = &mut scene.field.turbulence {
-                t.time_s = 0.0;
-            }
+            let time_s = self
+                .scene
+                .field
+                .turbulence
+                .as_ref()
+                .map_or(0.0, |t| t.time_s);
             return FrameJob {
-                scene,
+                scene: self.scene.clone(),
                 camera: self.camera.sized(self.width, self.height),
-                time_s: 0.0,
+                time_s,
                 frame: None,
                 look: self.look,
             };

@@ -26,6 +26,18 @@ pub fn sample_bilinear(img: &Rgb, x: f32, y: f32) -> [f32; 3] {
     })
 }
 
+/// Why an STMap of another size than its plate is refused (unless the caller asks to
+/// resample): almost always the wrong file, a map rendered at another size or the beauty
+/// pass beside it. `None` where the sizes agree.
+pub fn size_mismatch(plate: &Rgb, map: &StMap) -> Option<String> {
+    ((map.width, map.height) != (plate.width, plate.height)).then(|| {
+        format!(
+            "the STMap is {}×{} but the plate is {}×{}; render the STMap at the plate's size, or resample",
+            map.width, map.height, plate.width, plate.height
+        )
+    })
+}
+
 /// Applies an STMap to `plate`, which may have any resolution. Undefined or out-of-frame
 /// positions give black and `false` in the mask.
 pub fn warp(plate: &Rgb, map: &StMap) -> (Rgb, Vec<bool>) {

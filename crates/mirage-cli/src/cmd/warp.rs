@@ -28,16 +28,11 @@ pub fn run(args: WarpArgs) -> Result<ExitCode, Failure> {
     ImageFormat::of(&args.out, "--out")?;
     let plate = image_io::read_image(&args.plate)?;
     let map = image_io::read_stmap(&args.stmap)?;
-    if !args.resample && (map.width, map.height) != (plate.width, plate.height) {
+    if let Some(why) = mirage_render::warp::size_mismatch(&plate, &map).filter(|_| !args.resample) {
         return Err(input(format!(
-            "{}: field `--stmap`: the STMap is {}×{} but the plate {} is {}×{}; \
-             render the STMap at the plate's size, or pass --resample",
+            "{}: field `--stmap`: {why} (--resample; the plate is {})",
             args.stmap.display(),
-            map.width,
-            map.height,
             args.plate.display(),
-            plate.width,
-            plate.height
         )));
     }
     let (warped, _) = mirage_render::warp::warp(&plate, &map);

@@ -4,7 +4,7 @@ use super::{Editor, Pending, ViewMode};
 use crate::state::Session;
 use mirage_core::camera::Camera;
 use mirage_core::scene::Scene;
-use mirage_render::render::{Aovs, Renderer};
+use mirage_render::render::Aovs;
 use mirage_render::scene_world::world;
 use mirage_render::world::World;
 use std::path::{Path, PathBuf};
@@ -112,22 +112,34 @@ impl Editor {
     /// straight ones in the Straight mode) to `path` (.png or .exr), with its STMap beside it.
     pub fn export(&mut self, path: PathBuf) {
         use mirage_render::output::{FrameFiles, ImageFormat, write_frame};
-        use mirage_render::render::DEFAULT_SPP;
+        use mirage_render::shot::{Request, Shot, render_frame};
         let s = &self.session.scene;
-        let cam = Camera {
+        let request = Request {
+            straight: self.mode == ViewMode::Straight,
+            planes: Aovs {
+                depth: false,
+                stmap: true,
+            },
+            ..Request::default()
+        };
+        // The scene as the session has it (at the timeline's frame), seen from the view's
+        // camera at the scene camera's size.
+        let mut job = match Shot::new(s.clone(), &request) {
+            Ok(shot) => shot.frame(None),
+            Err(e) => {
+                self.error = Some(e.to_string());
+                return;
+            }
+        };
+        job.camera = Camera {
             width: s.camera.width,
             height: s.camera.height,
             ..self.camera
         };
-        let frame = Renderer::of_scene(&self.world, s, cam, self.mode == ViewMode::Straight)
-            .with_spp(s.geometry.spp.unwrap_or(DEFAULT_SPP))
-            .render(
-                Aovs {
-                    depth: false,
-                    stmap: true,
-                },
-                &|_| {},
-            );
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let Some(frame) = render_frame(&job, &self.world, &|_, _| {}, &cancel) else {
+            return;
+        };
         let written = ImageFormat::of(&path, "export")
             .and_then(|format| write_frame(&frame, &path, FrameFiles::plain(format), None));
         if let Err(e) = written {
