@@ -90,14 +90,27 @@ impl Scene {
     pub fn to_toml(&self) -> String {
         use toml_edit::{ArrayOfTables, DocumentMut, Item, Table, value};
         let mut doc: DocumentMut = self.source.parse().unwrap_or_default();
-        let mut params = Table::new();
-        for (name, v) in self.param_names().iter().zip(&self.params) {
-            params.insert(name, value(*v));
-        }
+        let names = self.param_names();
         if let Some(atm) = doc.get_mut("atmosphere").and_then(Item::as_table_mut) {
-            atm.insert("params", Item::Table(params));
+            let params = atm
+                .entry("params")
+                .or_insert_with(|| Item::Table(Table::new()));
+            if let Some(params) = params.as_table_mut() {
+                // Names of another model (`model = "auto"` may have chosen one) go.
+                params.retain(|k, _| names.iter().any(|n| n == k));
+                for (name, v) in names.iter().zip(&self.params) {
+                    set_keeping_comment(params, name, (*v).into());
+                }
+            }
         }
-        let mut pairs = ArrayOfTables::new();
+        let written: Option<&mut ArrayOfTables> =
+            doc.get_mut("pairs").and_then(Item::as_array_of_tables_mut);
+        let mut pairs = match written {
+            // The same pairs as the file's: each table keeps its comments.
+            Some(a) if a.len() == self.pairs.len() => std::mem::take(a),
+            _ => ArrayOfTables::new(),
+        };
+        let fresh = pairs.is_empty();
         for (i, p) in self.pairs.iter().enumerate() {
             let mut t = Table::new();
             if let Some(n) = &p.name {
@@ -128,7 +141,20 @@ impl Scene {
                 }
                 t.insert("keys", Item::ArrayOfTables(keys));
             }
-            pairs.push(t);
+            match pairs.get_mut(i).filter(|_| !fresh) {
+                Some(old) => {
+                    old.retain(|k, _| t.contains_key(k));
+                    for (k, item) in t.iter() {
+                        match item.as_value() {
+                            Some(v) => set_keeping_comment(old, k, v.clone()),
+                            None => {
+                                old.insert(k, item.clone());
+                            }
+                        }
+                    }
+                }
+                None => pairs.push(t),
+            }
         }
         doc.insert("pairs", Item::ArrayOfTables(pairs));
         if let Some(h) = self.plate.as_ref().and_then(|p| p.horizon)
@@ -138,6 +164,20 @@ impl Scene {
             plate.insert("camera_height_m", value(h.camera_height_m));
         }
         doc.to_string()
+    }
+}
+
+/// Sets `key` of `table` to `v`, keeping the comment and spacing around the value it
+/// replaces.
+fn set_keeping_comment(table: &mut toml_edit::Table, key: &str, mut v: toml_edit::Value) {
+    match table.get_mut(key) {
+        Some(toml_edit::Item::Value(old)) => {
+            *v.decor_mut() = old.decor().clone();
+            *old = v;
+        }
+        _ => {
+            table.insert(key, toml_edit::Item::Value(v));
+        }
     }
 }
 
@@ -163,6 +203,30 @@ mod tests {
         assert_eq!(back.pairs, scene.pairs);
         assert_eq!(back.geometry, scene.geometry);
         assert_eq!(back.camera, scene.camera);
+    }
+
+    #[test]
+    fn comments_inside_params_and_pairs_survive_a_save() {
+        let text = "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 1000.0]\n\
+                    fov_y_deg = 2.0\nwidth = 64\nheight = 32\n\
+                    [atmosphere]\nmodel = \"logistic\"\n\
+                    [atmosphere.params]\n# the layer's height\nh_ciso = 8.0  # metres\n\
+                    [[pairs]]\n# the ship\nname = \"ship\"\nsource = [0.0, 2.0, 1000.0]\n\
+                    destination = [0.0, 2.5, 1000.0]  # half a metre up\n";
+        let mut scene = Scene::parse(text, "c.toml", Path::new(".")).unwrap();
+        scene.params[3] = 9.5;
+        scene.pairs[0].pair.destination = [0.0, 3.0, 1000.0];
+        let saved = scene.to_toml();
+        for comment in [
+            "# the layer's height",
+            "# metres",
+            "# the ship",
+            "# half a metre up",
+        ] {
+            assert!(saved.contains(comment), "{comment} lost:\n{saved}");
+        }
+        let back = Scene::parse(&saved, "saved.toml", Path::new(".")).unwrap();
+        assert_eq!((back.params, back.pairs), (scene.params, scene.pairs));
     }
 
     #[test]
