@@ -41,7 +41,13 @@ pyo3::create_exception!(
 /// A [`CoreSceneError`] as `mirage.SceneError`, with its location as attributes and the
 /// command line's message as `str(e)`.
 fn scene_error(py: Python<'_>, e: CoreSceneError) -> PyErr {
-    let err = SceneError::new_err(e.to_string());
+    // A value set from Python has no line in the file: the field says where.
+    let text = if e.line == 0 {
+        format!("{}: `{}`: {}", e.file, e.field, e.message)
+    } else {
+        e.to_string()
+    };
+    let err = SceneError::new_err(text);
     let value = err.value(py);
     let line = (e.line > 0).then_some(e.line);
     let column = (e.column > 0).then_some(e.column);
@@ -396,9 +402,19 @@ impl Scene {
                 )
             })
             .collect();
-        // The file's own checks, on the scene as it would be saved.
-        let checked = CoreScene::parse(&scene.to_toml(), &self.origin, &self.base_dir)
-            .map_err(|e| scene_error(py, e))?;
+        // The file's own checks, on the scene as it would be saved; an error names the
+        // pair's field, not a line of that text (the file on disk has no such line).
+        let checked =
+            CoreScene::parse(&scene.to_toml(), &self.origin, &self.base_dir).map_err(|e| {
+                scene_error(
+                    py,
+                    CoreSceneError {
+                        line: 0,
+                        column: 0,
+                        ..e
+                    },
+                )
+            })?;
         self.inner.pairs = checked.pairs;
         self.inner.source = checked.source;
         Ok(())

@@ -87,6 +87,8 @@ def test_bad_input_raises_scene_error_with_its_location(tmp_path):
     with pytest.raises(mirage.SceneError) as e:
         s.pairs = [mirage.Pair([0.0, -5.0, 100.0], [0.0, 1.0, 100.0])]
     assert "pairs[0].source" in e.value.field
+    # A pair set from Python has no line in the file: the error names the field alone.
+    assert e.value.line is None and ":0:" not in str(e.value), str(e.value)
     with pytest.raises(mirage.SceneError):
         s.params = {"k_s": 1.0}
 
