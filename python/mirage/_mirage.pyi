@@ -109,6 +109,10 @@ class Scene:
         """A copy; set a list to replace them (checked as the file's are)."""
     @pairs.setter
     def pairs(self, pairs: Sequence[Pair]) -> None: ...
+    @property
+    def segments(self) -> List[Dict[str, Any]]:
+        """The segment pairs (`[[segments]]`): `name`, `source` and `destination` (each its
+        two ends), `samples`; their samples are solved with the pairs."""
     def solve(self, solver: str = "lm", time_limit_ms: Optional[float] = None, params: Optional[Mapping[str, float]] = None) -> Solution: ...
     def solve_frames(self, first: int, last: int) -> List[Solution]:
         """Frames `first`–`last` of a keyed shot, each from its neighbour's field, as `mirage

@@ -385,6 +385,24 @@ impl Scene {
             .collect()
     }
 
+    /// The scene's segment pairs (`[[segments]]`), each a dict: `name`, `source` and
+    /// `destination` (each its two ends, metres) and `samples`.
+    #[getter]
+    fn segments<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .segments
+            .iter()
+            .map(|g| {
+                let d = PyDict::new(py);
+                d.set_item("name", g.name.clone())?;
+                d.set_item("source", g.source.to_vec())?;
+                d.set_item("destination", g.destination.to_vec())?;
+                d.set_item("samples", g.samples)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
     /// Replaces the pairs, checked as the scene file's are (inside the world, above the
     /// ground, in front of the camera).
     #[setter]

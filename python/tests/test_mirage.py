@@ -331,3 +331,13 @@ def test_ctrl_c_stops_a_long_render_soon():
     assert "finished" not in out
     # The whole 4K frame takes minutes here; the interrupt stops it at once.
     assert stopped_after < 5.0, stopped_after
+
+
+def test_a_scene_of_segments_lists_them():
+    s = mirage.Scene.load(EXAMPLES / "sea-lighthouse.toml")
+    assert s.pairs == []
+    names = [g["name"] for g in s.segments]
+    assert names == ["tower lifted", "inverted copy"]
+    inverted = s.segments[1]
+    assert inverted["destination"] == [[0.0, 75.0, 12000.0], [0.0, 41.5, 12000.0]]
+    assert inverted["samples"] == 5
