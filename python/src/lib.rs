@@ -4,6 +4,7 @@
 //! PyO3 project's bindings of the NumPy C-API).
 //!
 //! Crates: `pyo3` (the bindings, abi3 for CPython ≥ 3.9), `numpy`.
+#![warn(clippy::too_many_lines)]
 
 use mirage_core::pairs::PointPair;
 use mirage_core::report::{ReportError, SolutionReport, Solved, solve_scene};

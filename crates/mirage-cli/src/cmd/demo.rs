@@ -200,6 +200,12 @@ fn demo_entry(
         "{name}: {} pairs, worst residual {residual:.1e} m, solved in {solve_ms:.1} ms",
         scene.pairs.len()
     );
+    index_section(&caption, &files, (html, md));
+    Ok(())
+}
+
+/// A demo's section of the index pages: its caption over its pictures `files`.
+fn index_section(caption: &str, files: &[String], (html, md): (&mut String, &mut String)) {
     *html += &format!(
         "<h2>{caption}</h2><p>straight · curved · curved with markers{}</p><p>{}</p>\n",
         if files.len() > 3 {
@@ -222,5 +228,4 @@ fn demo_entry(
             .collect::<Vec<_>>()
             .join(" | ")
     );
-    Ok(())
 }

@@ -1,5 +1,7 @@
 //! The subcommands, one module each, and what they share: the scene argument, failures with
-//! their exit codes, and the solve with its per-pair report.
+//! their exit codes, and the solve with its per-pair report. A command is thin over the
+//! libraries: no function here is longer than a screen (`clippy::too_many_lines`, 80).
+#![warn(clippy::too_many_lines)]
 
 pub mod demo;
 pub mod edit;

@@ -346,10 +346,25 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
             .collect(),
         None => vec![(None, args.out.clone())],
     };
-    // Each frame in its own scene's world; a frame whose world is the one before's (the
-    // same field, camera and plate photograph) keeps it.
+    render_frames(&args, &shot, jobs, files)?;
+    Ok(if met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(UNMET)
+    })
+}
+
+/// Renders and writes each of `jobs` (a frame of the shot and its file), each in its own
+/// scene's world; a frame whose world is the one before's (the same field, camera and
+/// plate photograph) keeps it.
+fn render_frames(
+    args: &RenderArgs,
+    shot: &Shot,
+    jobs: Vec<(Option<i64>, PathBuf)>,
+    files: FrameFiles,
+) -> Result<(), Failure> {
     let mut worlds = Worlds::default();
-    let first = shot.frame(jobs[0].0);
+    let first = shot.frame(jobs.first().and_then(|j| j.0));
     let mut backend = Backend::new(args.gpu, worlds.of(&first.scene)?)?;
     for (frame, out) in jobs {
         let job = shot.frame(frame);
@@ -374,11 +389,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
             t0.elapsed().as_secs_f64()
         );
     }
-    Ok(if met {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(UNMET)
-    })
+    Ok(())
 }
 
 /// The last world built, with what it was built from.

@@ -106,24 +106,7 @@ pub fn run(args: TraceArgs) -> Result<ExitCode, Failure> {
     let format = args.out.as_deref().map(TraceFormat::of).transpose()?;
     let met = !args.solve || solve_for_output(&mut scene, &name)?;
     let fan_settings = if args.to_space {
-        let reach = TO_SPACE_M * 3.0;
-        mirage_core::path::TraceSettings {
-            s_max_m: TO_SPACE_M,
-            // Adaptive steps whatever the scene integrates with: in thin air they grow long.
-            integrator: mirage_core::path::Integrator::DormandPrince {
-                tolerance: match scene.settings.integrator {
-                    mirage_core::path::Integrator::DormandPrince { tolerance, .. } => tolerance,
-                    mirage_core::path::Integrator::Rk4 { .. } => 1e-8,
-                },
-                max_step_m: TO_SPACE_M / 10.0,
-                max_steps: 1_000_000,
-            },
-            bounds: mirage_core::path::Bounds {
-                min: [-reach; 3],
-                max: [reach; 3],
-            },
-            ..scene.settings
-        }
+        to_space(&scene)
     } else {
         fan_settings(&scene)
     };
@@ -138,32 +121,7 @@ pub fn run(args: TraceArgs) -> Result<ExitCode, Failure> {
             bend_arcmin: s.fan.map(|f| f.1),
         })
         .collect();
-    let earth = scene.field.earth;
-    let heights: Vec<f64> = paths
-        .iter()
-        .flat_map(|p| p.points.iter().map(|q| earth.altitude(&Vector3::from(*q))))
-        .collect();
-    let (hmin, hmax) = heights.iter().fold(
-        (
-            if scene.settings.ground {
-                0.0
-            } else {
-                f64::INFINITY
-            },
-            f64::NEG_INFINITY,
-        ),
-        |a, &h| (a.0.min(h), a.1.max(h)),
-    );
-    let profile: Vec<[f64; 2]> = (0..=200)
-        .map(|i| {
-            let h = hmin + (hmax - hmin) * i as f64 / 200.0;
-            [h, scene.field.altitude_index(&scene.params, h).0]
-        })
-        .collect();
-    let temperature = profile
-        .iter()
-        .filter_map(|&[h, _]| Some([h, scene.field.temperature(&scene.params, h)?]))
-        .collect();
+    let (profile, temperature) = profiles(&scene, &paths);
     let data = TraceJson {
         scene: &name,
         params: named_params(&scene, &scene.params),
@@ -189,12 +147,62 @@ pub fn run(args: TraceArgs) -> Result<ExitCode, Failure> {
             }
         };
         write_atomic(out, &bytes)?;
+        eprintln!("mirage: wrote {}", out.display());
     }
     Ok(if met {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(UNMET)
     })
+}
+
+/// The fan's settings for `--to-space`: out to [`TO_SPACE_M`] with adaptive steps whatever
+/// the scene integrates with (in thin air they grow long).
+fn to_space(scene: &Scene) -> mirage_core::path::TraceSettings {
+    use mirage_core::path::{Bounds, Integrator, TraceSettings};
+    let reach = TO_SPACE_M * 3.0;
+    TraceSettings {
+        s_max_m: TO_SPACE_M,
+        integrator: Integrator::DormandPrince {
+            tolerance: match scene.settings.integrator {
+                Integrator::DormandPrince { tolerance, .. } => tolerance,
+                Integrator::Rk4 { .. } => 1e-8,
+            },
+            max_step_m: TO_SPACE_M / 10.0,
+            max_steps: 1_000_000,
+        },
+        bounds: Bounds {
+            min: [-reach; 3],
+            max: [reach; 3],
+        },
+        ..scene.settings
+    }
+}
+
+/// `n(h)` and, where the model has one, `T(h)` over the heights the paths span (from the
+/// ground where it stops light), at 201 heights.
+fn profiles(scene: &Scene, paths: &[PathJson]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let earth = scene.field.earth;
+    let heights = paths
+        .iter()
+        .flat_map(|p| p.points.iter().map(|q| earth.altitude(&Vector3::from(*q))));
+    let floor = if scene.settings.ground {
+        0.0
+    } else {
+        f64::INFINITY
+    };
+    let (hmin, hmax) = heights.fold((floor, f64::NEG_INFINITY), |a, h| (a.0.min(h), a.1.max(h)));
+    let profile: Vec<[f64; 2]> = (0..=200)
+        .map(|i| {
+            let h = hmin + (hmax - hmin) * i as f64 / 200.0;
+            [h, scene.field.altitude_index(&scene.params, h).0]
+        })
+        .collect();
+    let temperature = profile
+        .iter()
+        .filter_map(|&[h, _]| Some([h, scene.field.temperature(&scene.params, h)?]))
+        .collect();
+    (profile, temperature)
 }
 
 fn side_view(data: &TraceJson, scene: &Scene, name: &str, frame_fan: bool) -> plot::View {
