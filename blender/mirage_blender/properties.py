@@ -41,11 +41,9 @@ def model_defaults(model):
     """The start parameters mirage gives `model`, by name."""
     import mirage
 
-    text = (
-        "[camera]\nposition = [0.0, 1.5, 0.0]\nlook_at = [0.0, 1.5, 100.0]\n"
-        f'fov_y_deg = 10.0\nwidth = 16\nheight = 16\n[atmosphere]\nmodel = "{model}"\n'
-    )
-    return mirage.Scene.from_toml(text).params
+    camera = {"position": [0.0, 1.5, 0.0], "look_at": [0.0, 1.5, 100.0], "fov_y_deg": 10.0,
+              "width": 16, "height": 16}
+    return mirage.Scene.from_dict({"camera": camera, "atmosphere": {"model": model}}).params
 
 
 def reset_params(settings):

@@ -8,21 +8,6 @@ from .camera import camera_keys, to_mirage
 PAIRS_COLLECTION = "Mirage Pairs"
 
 
-def _toml_value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    return "[" + ", ".join(repr(float(x)) for x in v) + "]"
-
-
-def _table(name, keys):
-    lines = [f"[{name}]"] + [f"{k} = {_toml_value(v)}" for k, v in keys.items()]
-    return "\n".join(lines) + "\n"
-
-
 def pairs(scene):
     """The scene's pairs as `(number, source, destination)` empties, by pair number; a pair
     missing one of its empties is left out."""
@@ -98,39 +83,39 @@ def _export(path):
     )
 
 
-def scene_toml(context, mesh_path=None, params=None):
-    """The mirage scene file of the Blender scene: camera, atmosphere, pairs and meshes."""
+def scene_data(context, mesh_path=None, params=None):
+    """The mirage scene of the Blender scene as the scene file's tables (a dict):
+    camera, atmosphere, pairs and meshes."""
     scene = context.scene
     settings = scene.mirage
     if scene.camera is None:
         raise ValueError("the scene has no active camera")
-    parts = [_table("camera", camera_keys(scene.camera, scene.render))]
-    parts.append(_table("world", {"earth": settings.earth}))
-    parts.append(_table("atmosphere", {"model": settings.model}))
+    atmosphere = {"model": settings.model}
     values = dict(params if params is not None else {p.name: p.value for p in settings.params})
     if values:
-        parts.append(_table("atmosphere.params", values))
+        atmosphere["params"] = values
     if settings.turbulence > 0.0:
-        parts.append(
-            _table(
-                "atmosphere.turbulence",
-                {
-                    "strength": settings.turbulence,
-                    "scale_m": settings.turbulence_scale_m,
-                    "wind_m_s": to_mirage(settings.turbulence_wind),
-                },
-            )
-        )
-    parts.append(_table("render", {"fps": scene.render.fps / scene.render.fps_base}))
+        atmosphere["turbulence"] = {
+            "strength": settings.turbulence,
+            "scale_m": settings.turbulence_scale_m,
+            "wind_m_s": list(to_mirage(settings.turbulence_wind)),
+        }
+    data = {
+        "camera": camera_keys(scene.camera, scene.render),
+        "world": {"earth": settings.earth},
+        "atmosphere": atmosphere,
+        "render": {"fps": scene.render.fps / scene.render.fps_base},
+        "pairs": [],
+    }
     for number, source, destination in pairs(scene):
         src, dst = pair_points(source, destination)
-        parts.append(
-            f'[[pairs]]\nname = "pair {number}"\nsource = {_toml_value(src)}\n'
-            f"destination = {_toml_value(dst)}\n"
-        )
+        data["pairs"].append({"name": f"pair {number}", "source": list(src),
+                              "destination": list(dst)})
+    if not data["pairs"]:
+        del data["pairs"]
     if mesh_path is not None:
-        parts.append(f"[[meshes]]\npath = {_toml_value(mesh_path)}\n")
-    return "\n".join(parts)
+        data["meshes"] = [{"path": mesh_path}]
+    return data
 
 
 def mirage_scene(context, meshes=True, params=None):
@@ -141,7 +126,7 @@ def mirage_scene(context, meshes=True, params=None):
 
     folder = _session_folder()
     mesh_path = export_meshes(context, folder) if meshes else None
-    return mirage.Scene.from_toml(scene_toml(context, mesh_path, params), base_dir=folder)
+    return mirage.Scene.from_dict(scene_data(context, mesh_path, params), base_dir=folder)
 
 
 _FOLDER = []

@@ -11,7 +11,8 @@
 //! - `images`: numpy arrays of frames, `warp`, EXR and image files.
 //! - here: the errors Python sees, and the module.
 //!
-//! Crates: `pyo3` (the bindings, abi3 for CPython ≥ 3.9), `numpy`.
+//! Crates: `pyo3` (the bindings, abi3 for CPython ≥ 3.9), `numpy`; `serde_json` and `toml`
+//! carry a dict to a scene as the file's tables.
 #![warn(clippy::too_many_lines)]
 
 use mirage_core::pairs::PointPair;

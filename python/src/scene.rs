@@ -169,6 +169,32 @@ impl Scene {
         })
     }
 
+    /// A scene from a dict of the scene file's tables and keys (`{"camera": {...},
+    /// "atmosphere": {"model": "logistic"}, "pairs": [{...}]}`), checked as a file is: a
+    /// bad value gets the file's field and message, without a line.
+    #[staticmethod]
+    #[pyo3(signature = (data, base_dir=None))]
+    fn from_dict(
+        py: Python<'_>,
+        data: &Bound<'_, PyDict>,
+        base_dir: Option<PathBuf>,
+    ) -> PyResult<Scene> {
+        let base_dir = base_dir.unwrap_or_else(|| PathBuf::from("."));
+        let json: String = py
+            .import("json")?
+            .call_method1("dumps", (data,))?
+            .extract()?;
+        let table: toml::Table = serde_json::from_str(&json)
+            .map_err(|e| PyValueError::new_err(format!("not a scene: {e}")))?;
+        let inner =
+            CoreScene::from_data(&table, "<dict>", &base_dir).map_err(|e| scene_error(py, e))?;
+        Ok(Scene {
+            inner,
+            origin: "<dict>".into(),
+            base_dir,
+        })
+    }
+
     /// The scene as TOML, with its current parameters and pairs.
     fn to_toml(&self) -> String {
         self.inner.to_toml()

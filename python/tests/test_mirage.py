@@ -341,3 +341,28 @@ def test_a_scene_of_segments_lists_them():
     inverted = s.segments[1]
     assert inverted["destination"] == [[0.0, 75.0, 12000.0], [0.0, 41.5, 12000.0]]
     assert inverted["samples"] == 5
+
+
+def test_a_scene_built_from_a_dict_is_the_scene_of_its_file():
+    import tomllib
+    text = (EXAMPLES / "sea-superior.toml").read_text()
+    data = tomllib.loads(text)
+    from_dict = mirage.Scene.from_dict(data, base_dir=str(EXAMPLES))
+    from_file = mirage.Scene.load(EXAMPLES / "sea-superior.toml")
+    wishes = lambda s: [(p.source, p.destination, p.name) for p in s.pairs]  # noqa: E731
+    assert from_dict.params == from_file.params and wishes(from_dict) == wishes(from_file)
+    assert from_dict.solve().params == from_file.solve().params
+    a = from_dict.render(width=24, height=16, spp=1)["rgba"]
+    b = from_file.render(width=24, height=16, spp=1)["rgba"]
+    assert np.array_equal(a, b)
+    # A bad value: the file's field and message, without a line.
+    data["camera"]["fov_y_deg"] = -3.0
+    bad_text = text.replace("fov_y_deg = ", "fov_y_deg = -3.0 #", 1)
+    with pytest.raises(mirage.SceneError) as from_data:
+        mirage.Scene.from_dict(data)
+    with pytest.raises(mirage.SceneError) as from_text:
+        mirage.Scene.from_toml(bad_text)
+    assert from_data.value.field == from_text.value.field == "camera.fov_y_deg"
+    assert from_data.value.line is None and from_text.value.line is not None
+    message = str(from_text.value).split("`camera.fov_y_deg`: ")[1]
+    assert str(from_data.value).endswith(message), (str(from_data.value), message)

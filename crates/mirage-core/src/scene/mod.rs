@@ -313,6 +313,28 @@ impl Scene {
         Ok(scene)
     }
 
+    /// A scene from data (a table of the scene file's keys, as a program builds it), checked
+    /// as a file is: an error names the field as the file's does, without a line (`line` 0);
+    /// `origin` names the data in errors. TOML is written here, and only here, for it.
+    pub fn from_data(
+        data: &toml::Table,
+        origin: &str,
+        base_dir: &Path,
+    ) -> Result<Scene, SceneError> {
+        let text = toml::to_string(data).map_err(|e| SceneError {
+            file: origin.to_string(),
+            line: 0,
+            column: 0,
+            field: String::new(),
+            message: format!("not a scene: {e}"),
+        })?;
+        Scene::parse(&text, origin, base_dir).map_err(|e| SceneError {
+            line: 0,
+            column: 0,
+            ..e
+        })
+    }
+
     /// The options a solve of this scene works to: its `[solver]`'s, with `tolerance_m` the
     /// smallest its pairs' tolerances give ([`SolveOptions::working`]; a scene's tolerance is
     /// in pixels unless its file says metres).
