@@ -298,15 +298,8 @@ impl Scene {
     ) -> PyResult<Solution> {
         let scene = self.at(py, params)?;
         let mut options = scene.solver;
-        options.method = match solver {
-            "lm" => Method::Lm,
-            "bobyqa" => Method::Bobyqa,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "solver `{other}` is not one of lm, bobyqa"
-                )));
-            }
-        };
+        options.method = mirage_core::solver::named(&Method::NAMES, "solver", solver)
+            .map_err(PyValueError::new_err)?;
         if let Some(ms) = time_limit_ms {
             if !(ms.is_finite() && ms > 0.0) {
                 return Err(PyValueError::new_err(format!(

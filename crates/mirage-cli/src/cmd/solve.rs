@@ -10,28 +10,26 @@ use mirage_render::output::write_atomic;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum SolverArg {
-    Lm,
-    Bobyqa,
+/// `--solver`'s value, by [`Method::NAMES`].
+fn method(s: &str) -> Result<Method, String> {
+    mirage_core::solver::named(&Method::NAMES, "solver", s)
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum CostArg {
-    LeastSquares,
-    Thesis,
+/// `--cost`'s value, by [`Cost::NAMES`].
+fn cost(s: &str) -> Result<Cost, String> {
+    mirage_core::solver::named(&Cost::NAMES, "cost", s)
 }
 
 #[derive(clap::Args)]
 pub struct SolveArgs {
     /// Scene file (TOML) or `builtin:NAME`; the built-in default scene when omitted.
     pub scene: Option<SceneArg>,
-    /// Solver (default: the scene's `[solver] method`, else lm).
-    #[arg(long)]
-    pub solver: Option<SolverArg>,
-    /// What BOBYQA minimizes.
-    #[arg(long)]
-    pub cost: Option<CostArg>,
+    /// Solver: lm or bobyqa (default: the scene's `[solver] method`, else lm).
+    #[arg(long, value_parser = method)]
+    pub solver: Option<Method>,
+    /// What BOBYQA minimizes: least_squares or thesis.
+    #[arg(long, value_parser = cost)]
+    pub cost: Option<Cost>,
     /// Start from a saved solution (the JSON `mirage solve --json` prints).
     #[arg(long)]
     pub params: Option<PathBuf>,
@@ -62,18 +60,8 @@ fn positive_ms(s: &str) -> Result<f64, String> {
 pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
     let (scene, name) = load_scene(args.scene.as_ref(), args.params.as_deref())?;
     let mut options = scene.solver;
-    if let Some(m) = args.solver {
-        options.method = match m {
-            SolverArg::Lm => Method::Lm,
-            SolverArg::Bobyqa => Method::Bobyqa,
-        };
-    }
-    if let Some(c) = args.cost {
-        options.cost = match c {
-            CostArg::LeastSquares => Cost::LeastSquares,
-            CostArg::Thesis => Cost::Thesis,
-        };
-    }
+    options.method = args.solver.unwrap_or(options.method);
+    options.cost = args.cost.unwrap_or(options.cost);
     if let Some(ms) = args.time_limit_ms {
         options.time_limit_ms = ms;
     }

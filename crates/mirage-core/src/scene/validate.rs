@@ -504,16 +504,10 @@ impl Ctx<'_> {
         };
         let Some(s) = raw else { return Ok(solver) };
         if let Some(m) = &s.method {
-            solver.method = match self.choice(m, "solver.method", &["lm", "bobyqa"])? {
-                "lm" => Method::Lm,
-                _ => Method::Bobyqa,
-            };
+            solver.method = self.pick(m, "solver.method", &Method::NAMES, |n| n.0)?.1;
         }
         if let Some(c) = &s.cost {
-            solver.cost = match self.choice(c, "solver.cost", &["least_squares", "thesis"])? {
-                "least_squares" => Cost::LeastSquares,
-                _ => Cost::Thesis,
-            };
+            solver.cost = self.pick(c, "solver.cost", &Cost::NAMES, |n| n.0)?.1;
         }
         if let Some(v) = &s.converge_m {
             solver.converge_m = self.positive(v, "solver.converge_m")?;

@@ -48,6 +48,34 @@ pub enum Method {
     Bobyqa,
 }
 
+impl Method {
+    /// Every method by the name scene files (`[solver] method`), `--solver` and Python's
+    /// `solver=` give it.
+    pub const NAMES: [(&'static str, Method); 2] = [("lm", Method::Lm), ("bobyqa", Method::Bobyqa)];
+}
+
+impl Cost {
+    /// Every cost by the name scene files (`[solver] cost`) and `--cost` give it.
+    pub const NAMES: [(&'static str, Cost); 2] = [
+        ("least_squares", Cost::LeastSquares),
+        ("thesis", Cost::Thesis),
+    ];
+}
+
+/// The entry of `names` called `name` (a `-` read as `_`), else an error naming `what` and
+/// listing the names: the one reading of a closed set's names outside scene files.
+pub fn named<T: Copy>(names: &[(&str, T)], what: &str, name: &str) -> Result<T, String> {
+    let wanted = name.replace('-', "_");
+    names
+        .iter()
+        .find(|(n, _)| *n == wanted)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let all: Vec<&str> = names.iter().map(|(n, _)| *n).collect();
+            format!("{what} `{name}` is not one of {}", all.join(", "))
+        })
+}
+
 /// What BOBYQA minimizes (Levenberg–Marquardt always minimizes `Σ |r_i|²`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
