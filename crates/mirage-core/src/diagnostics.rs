@@ -268,6 +268,8 @@ fn unresolved_messages(
     };
     let mut messages = Vec::new();
     let mut named: Vec<usize> = Vec::new();
+    // Two pairs found unmet together are one finding, whichever of them it was sought from.
+    let mut found: Vec<[usize; 2]> = Vec::new();
     for &i in unresolved {
         match search(&[i]) {
             Some((false, starts, px)) => {
@@ -282,9 +284,15 @@ fn unresolved_messages(
             _ => {}
         }
         for j in (0..problem.pairs.len()).filter(|&j| j != i && !unreachable.contains(&j)) {
-            match search(&[i.min(j), i.max(j)]) {
+            let both = [i.min(j), i.max(j)];
+            if found.contains(&both) {
+                named.push(i);
+                break;
+            }
+            match search(&both) {
                 Some((false, starts, px)) => {
                     named.push(i);
+                    found.push(both);
                     messages.push(format!(
                         "no `{model}` field found meeting {} and {} together after {starts} starts; best miss {px:.2} px",
                         label(i.min(j)),

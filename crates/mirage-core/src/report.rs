@@ -479,13 +479,22 @@ pub fn print_report(r: &SolutionReport, out: &mut dyn Write) -> std::io::Result<
     let physical = &r.physical;
     let held = if physical.binding.is_empty() {
         String::new()
+    } else if !physical.plausible {
+        // The search pressed against the limits and still ended beyond one: say both.
+        format!(
+            "; held back by the plausibility limit on {}, and the field found still goes beyond {}",
+            physical.binding.join(", "),
+            physical.exceeded.join(", ")
+        )
     } else {
         format!(
             "; held back by the plausibility limit on {} (the best plausible field is returned; `[solver] plausible = false` goes beyond physics)",
             physical.binding.join(", ")
         )
     };
-    let verdict = if unmet > 0 {
+    let verdict = if r.diagnosis.pairs.is_empty() {
+        "nothing to meet: the scene has no pairs".to_string()
+    } else if unmet > 0 {
         format!(
             "NOT MET: {unmet} of {} pairs miss by more than {within}{held}",
             r.diagnosis.pairs.len(),

@@ -24,6 +24,13 @@ pub enum FileError {
     /// An output that cannot be written.
     #[error("{}: {message}", path.display())]
     Write { path: PathBuf, message: String },
+    /// An output whose folder is missing or cannot take a new file: found before the work.
+    #[error("{}: field `{field}`: {message}", path.display())]
+    Unwritable {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
     /// Pixels that are not numbers, which no output may carry.
     #[error("{}: refusing to write an image with NaN values", path.display())]
     NotANumber { path: PathBuf },
@@ -46,8 +53,42 @@ impl FileError {
 
     /// Whether the error is in what the user gave (exit code 2) rather than in writing.
     pub fn is_input(&self) -> bool {
-        matches!(self, FileError::Read { .. } | FileError::Format { .. })
+        matches!(
+            self,
+            FileError::Read { .. } | FileError::Format { .. } | FileError::Unwritable { .. }
+        )
     }
+}
+
+/// The folder an output goes to (`.` for a bare file name).
+fn folder(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// Checks, before any work, that `path` (given as `field`) can be written: its folder exists
+/// and takes a new file (one is made there and removed), so that a render or solve is not
+/// thrown away at its end.
+pub fn check_writable(path: &Path, field: &str) -> Result<(), FileError> {
+    let dir = folder(path);
+    let unwritable = |message: String| FileError::Unwritable {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        message,
+    };
+    if !dir.is_dir() {
+        return Err(unwritable(format!(
+            "the folder {} does not exist; create it first",
+            dir.display()
+        )));
+    }
+    tempfile::Builder::new()
+        .prefix(".mirage-check-")
+        .tempfile_in(dir)
+        .map(drop)
+        .map_err(|e| unwritable(format!("no file can be made in {}: {e}", dir.display())))
 }
 
 /// Writes `path` by `write`, which fills the temp file whose path it is given (named
@@ -56,10 +97,7 @@ pub fn atomically(
     path: &Path,
     write: impl FnOnce(&Path) -> Result<(), FileError>,
 ) -> Result<(), FileError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
+    let dir = folder(path);
     let suffix = path
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
@@ -185,13 +223,14 @@ pub fn frame_path(out: &Path, frame: i64) -> PathBuf {
 }
 
 /// Writes a rendered frame to `out` in `format`, with the pair markers drawn in where
-/// `overlay` gives them (PNG only), and its depth and STMap planes where it has them.
+/// `overlay` gives them (PNG only), and its depth and STMap planes where it has them; the
+/// files written come back, the image first.
 pub fn write_frame(
     frame: &Frame,
     out: &Path,
     files: FrameFiles,
     overlay: Option<(&Camera, &[Marker])>,
-) -> Result<(), FileError> {
+) -> Result<Vec<PathBuf>, FileError> {
     let (w, h) = (frame.width, frame.height);
     if files.layers {
         let mut channels = image_io::rgb_channels("", &frame.color);
@@ -202,7 +241,8 @@ pub fn write_frame(
         if let Some(stmap) = &frame.stmap {
             channels.extend(image_io::stmap_channels("stmap.", stmap));
         }
-        return image_io::write_exr_channels(out, w, h, channels, files.exr);
+        image_io::write_exr_channels(out, w, h, channels, files.exr)?;
+        return Ok(vec![out.to_path_buf()]);
     }
     let image = Rgb {
         width: w,
@@ -220,13 +260,18 @@ pub fn write_frame(
             image_io::write_png8(out, frame.width, frame.height, img.as_raw())?;
         }
     }
+    let mut written = vec![out.to_path_buf()];
     if let Some(depth) = &frame.depth {
-        image_io::write_depth_exr(&plane_path(out, "depth"), w, h, depth, files.exr)?;
+        let path = plane_path(out, "depth");
+        image_io::write_depth_exr(&path, w, h, depth, files.exr)?;
+        written.push(path);
     }
     if let Some(stmap) = &frame.stmap {
-        image_io::write_stmap_exr(&plane_path(out, "stmap"), w, h, stmap, files.exr)?;
+        let path = plane_path(out, "stmap");
+        image_io::write_stmap_exr(&path, w, h, stmap, files.exr)?;
+        written.push(path);
     }
-    Ok(())
+    Ok(written)
 }
 
 #[cfg(test)]

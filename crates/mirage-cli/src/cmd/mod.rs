@@ -128,6 +128,18 @@ pub fn solve_scene(scene: &Scene, name: &str, options: &SolveOptions) -> Result<
     mirage_core::report::solve_scene(scene, name, options).map_err(unsolved)
 }
 
+/// Writes to stdout by `write`; a reader that has gone (`mirage solve --json | head`) ends
+/// the output quietly rather than as a failure.
+pub fn to_stdout(
+    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    match write(&mut out).and_then(|()| std::io::Write::flush(&mut out)) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(runtime(e)),
+        _ => Ok(()),
+    }
+}
+
 /// A solve that gave no report: bad input where it could not start, else a runtime failure.
 pub fn unsolved(e: ReportError) -> Failure {
     match e {

@@ -291,6 +291,7 @@ pub(super) fn markers(scene: &Scene) -> Vec<Marker> {
 
 pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     let files = frame_files(&args)?;
+    mirage_render::output::check_writable(&args.out, "--out")?;
     let request = Request {
         camera: args.camera.clone(),
         width: args.width,
@@ -380,10 +381,19 @@ fn render_frames(
         }
         let marks = args.overlay.then(|| markers(&job.scene));
         let overlay = marks.as_deref().map(|m| (&job.camera, m));
-        write_frame(&image, &out, files, overlay)?;
+        let written = write_frame(&image, &out, files, overlay)?;
+        let planes: Vec<String> = written[1..]
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
         eprintln!(
-            "mirage: wrote {} ({}×{}, {:.2} s)",
+            "mirage: wrote {}{} ({}×{}, {:.2} s)",
             out.display(),
+            if planes.is_empty() {
+                String::new()
+            } else {
+                format!(" and {}", planes.join(", "))
+            },
             job.camera.width,
             job.camera.height,
             t0.elapsed().as_secs_f64()

@@ -3,10 +3,11 @@
 
 use super::{
     Failure, SceneArg, UNMET, load_scene, parse_frames, print_report, runtime, solve_scene,
+    to_stdout,
 };
 use mirage_core::report::SolutionReport;
 use mirage_core::solver::{Cost, Method};
-use mirage_render::output::write_atomic;
+use mirage_render::output::{check_writable, write_atomic};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -58,6 +59,9 @@ fn positive_ms(s: &str) -> Result<f64, String> {
 }
 
 pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
+    if let Some(out) = &args.out {
+        check_writable(out, "--out")?;
+    }
     let (scene, name) = load_scene(args.scene.as_ref(), args.params.as_deref())?;
     let mut options = scene.solver;
     options.method = args.solver.unwrap_or(options.method);
@@ -76,9 +80,9 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
             write_atomic(out, format!("{json}\n").as_bytes())?;
         }
         if args.json {
-            println!("{json}");
+            to_stdout(|out| writeln!(out, "{json}"))?;
         } else {
-            print_sequence(&name, &sequence, &mut std::io::stdout()).map_err(runtime)?;
+            to_stdout(|out| print_sequence(&name, &sequence, out))?;
         }
         return Ok(if reports.iter().all(|r| r.converged) {
             ExitCode::SUCCESS
@@ -92,9 +96,9 @@ pub fn run(args: SolveArgs) -> Result<ExitCode, Failure> {
         write_atomic(out, format!("{json}\n").as_bytes())?;
     }
     if args.json {
-        println!("{json}");
+        to_stdout(|out| writeln!(out, "{json}"))?;
     } else {
-        print_report(&solved.report, &mut std::io::stdout()).map_err(runtime)?;
+        to_stdout(|out| print_report(&solved.report, out))?;
     }
     Ok(if solved.report.converged {
         ExitCode::SUCCESS

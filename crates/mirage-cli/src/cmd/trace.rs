@@ -104,6 +104,9 @@ pub fn run(args: TraceArgs) -> Result<ExitCode, Failure> {
         return Err(input("trace needs --out FILE.svg|png|json or --json"));
     }
     let format = args.out.as_deref().map(TraceFormat::of).transpose()?;
+    if let Some(out) = &args.out {
+        mirage_render::output::check_writable(out, "--out")?;
+    }
     let met = !args.solve || solve_for_output(&mut scene, &name)?;
     let fan_settings = if args.to_space {
         to_space(&scene)
@@ -132,7 +135,8 @@ pub fn run(args: TraceArgs) -> Result<ExitCode, Failure> {
     };
     let json = || serde_json::to_string_pretty(&data).map_err(runtime);
     if args.json {
-        println!("{}", json()?);
+        let text = json()?;
+        super::to_stdout(|out| writeln!(out, "{text}"))?;
     }
     if let (Some(out), Some(format)) = (&args.out, format) {
         let bytes = match format {

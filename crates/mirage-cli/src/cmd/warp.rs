@@ -26,6 +26,7 @@ pub struct WarpArgs {
 
 pub fn run(args: WarpArgs) -> Result<ExitCode, Failure> {
     ImageFormat::of(&args.out, "--out")?;
+    mirage_render::output::check_writable(&args.out, "--out")?;
     let plate = image_io::read_image(&args.plate)?;
     let map = image_io::read_stmap(&args.stmap)?;
     if let Some(why) = mirage_render::warp::size_mismatch(&plate, &map).filter(|_| !args.resample) {
@@ -38,5 +39,6 @@ pub fn run(args: WarpArgs) -> Result<ExitCode, Failure> {
     let (warped, _) = mirage_render::warp::warp(&plate, &map);
     // A plate goes out as it came in: no view transform.
     write_image(&args.out, &warped, "--out", ViewTransform::Standard)?;
+    eprintln!("mirage: wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -12,3 +12,4 @@ mod mutations;
 mod physical;
 mod plate;
 mod sequence;
+mod silent;

@@ -215,7 +215,45 @@ impl Ctx<'_> {
             source: String::new(),
         };
         self.check_field(&scene, atm)?;
+        self.check_reach(&scene, raw.integrator.as_ref())?;
         Ok(scene)
+    }
+
+    /// Refuses an integrator whose paths end (`max_steps` steps of at most `step_m` or
+    /// `max_step_m`) before the farthest pair point: its light paths could never reach
+    /// their sources, and a solve would blame the field.
+    fn check_reach(&self, scene: &Scene, raw: Option<&RawIntegrator>) -> Result<(), SceneError> {
+        let (step_m, max_steps, step_key) = match scene.settings.integrator {
+            Integrator::Rk4 { step_m, max_steps } => (step_m, max_steps, "step_m"),
+            Integrator::DormandPrince {
+                max_step_m,
+                max_steps,
+                ..
+            } => (max_step_m, max_steps, "max_step_m"),
+        };
+        let reach = step_m * max_steps as f64;
+        let camera = scene.camera.position();
+        let farthest = (scene.solved_pairs().iter())
+            .flat_map(|p| [p.source(), p.destination()])
+            .map(|x| (x - camera).norm())
+            .fold(0.0, f64::max);
+        if farthest <= reach {
+            return Ok(());
+        }
+        let Some(r) = raw else { return Ok(()) };
+        let (key, span) = match (&r.max_steps, r.step_m.as_ref().or(r.max_step_m.as_ref())) {
+            (Some(v), _) => ("max_steps", v.span()),
+            (None, Some(v)) => (step_key, v.span()),
+            (None, None) => ("method", r.method.as_ref().map_or(0..0, |m| m.span())),
+        };
+        Err(self.err(
+            span,
+            &format!("integrator.{key}"),
+            format!(
+                "light paths end after {max_steps} steps of at most {step_m} m ({reach:.0} m), short of a pair point {farthest:.0} m from the camera: raise max_steps to at least {} or lengthen the steps",
+                (farthest / step_m).ceil() as u64
+            ),
+        ))
     }
 
     /// `model = "auto"` chooses the model, so what only one model's parameters can say

@@ -142,7 +142,7 @@ impl Editor {
         };
         let written = ImageFormat::of(&path, "export")
             .and_then(|format| write_frame(&frame, &path, FrameFiles::plain(format), None));
-        if let Err(e) = written {
+        if let Err(e) = written.map(drop) {
             self.error = Some(e.to_string());
         }
     }

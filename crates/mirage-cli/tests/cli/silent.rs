@@ -1,0 +1,174 @@
+//! Nothing silent, nothing wasted: mistakes caught before the work, reports that do not
+//! contradict themselves, and every file announced.
+
+use crate::common::{code, examples, mirage};
+use std::io::Read;
+use std::process::{Command, Stdio};
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn an_output_folder_that_is_missing_is_refused_before_the_work_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nodir");
+    for args in [
+        vec!["render", "builtin:sea", "--width", "32", "--out"],
+        vec!["solve", "--out"],
+        vec!["trace", "--out"],
+        vec!["export", "builtin:road", "--out"],
+    ] {
+        let ext = match args[0] {
+            "solve" => "json",
+            "trace" => "svg",
+            "export" => "glb",
+            _ => "png",
+        };
+        let out = missing.join(format!("x.{ext}"));
+        let mut all = args.clone();
+        all.push(out.to_str().unwrap());
+        let o = mirage(&all);
+        let e = stderr(&o);
+        assert_eq!(code(&o), 2, "{args:?}: {e}");
+        assert!(
+            e.contains("field `--out`") && e.contains("does not exist"),
+            "{args:?}: {e}"
+        );
+        // Refused before the work: no solve report, no render.
+        assert!(!e.contains("met:") && !e.contains("wrote"), "{args:?}: {e}");
+    }
+    assert!(!missing.exists());
+}
+
+#[test]
+fn paths_an_integrator_ends_short_of_the_pairs_are_refused_naming_its_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(examples().join("sea-lighthouse.toml")).unwrap()
+        + "\n[integrator]\nmethod = \"rk4\"\nstep_m = 0.01\n";
+    let scene = dir.path().join("rk4.toml");
+    std::fs::write(&scene, text).unwrap();
+    let o = mirage(&["solve", scene.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(code(&o), 2, "{e}");
+    assert!(
+        e.contains("rk4.toml:") && e.contains("`integrator.step_m`") && e.contains("1000 m"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_reader_that_stops_early_ends_the_output_quietly() {
+    // 48 frames' reports: more than a pipe holds, so the writer meets the closed pipe.
+    let rising = examples().join("sea-rising.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args([
+            "solve",
+            rising.to_str().unwrap(),
+            "--frames",
+            "1-48",
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // `| head -c 1`: one byte read, then the pipe closed.
+    let mut first = [0u8; 1];
+    let mut pipe = child.stdout.take().unwrap();
+    pipe.read_exact(&mut first).unwrap();
+    drop(pipe);
+    let o = child.wait_with_output().unwrap();
+    let e = stderr(&o);
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(code(&o), 0, "{e}");
+}
+
+#[test]
+fn a_scene_without_pairs_has_nothing_to_meet() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("empty.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 100.0]\n\
+         fov_y_deg = 3.0\nwidth = 64\nheight = 32\n[atmosphere]\nmodel = \"logistic\"\n",
+    )
+    .unwrap();
+    let o = mirage(&["solve", scene.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("nothing to meet: the scene has no pairs"),
+        "{text}"
+    );
+    assert!(!text.contains("met: every pair"), "{text}");
+}
+
+#[test]
+fn two_pairs_unmet_together_are_one_finding() {
+    let o = mirage(&[
+        "solve",
+        examples().join("sea-lighthouse.toml").to_str().unwrap(),
+        "--json",
+    ]);
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let messages: Vec<&str> = report["messages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|m| m.as_str())
+        .collect();
+    // Each finding's pairs, without its counts: no two findings name the same pairs.
+    let pairs_named: Vec<&str> = messages
+        .iter()
+        .filter_map(|m| m.split(" after ").next())
+        .collect();
+    let mut unique = pairs_named.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), pairs_named.len(), "{messages:#?}");
+}
+
+#[test]
+fn every_file_a_command_writes_is_announced() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("road.exr");
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--width",
+        "24",
+        "--spp",
+        "1",
+        "--aov",
+        "stmap,depth",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert_eq!(code(&o), 0, "{e}");
+    for name in ["road.exr", "road.stmap.exr", "road.depth.exr"] {
+        assert!(dir.path().join(name).is_file(), "{name}");
+        assert!(e.contains(name), "{name} written unannounced: {e}");
+    }
+    let warped = dir.path().join("warped.exr");
+    let o = mirage(&[
+        "warp",
+        out.to_str().unwrap(),
+        "--stmap",
+        dir.path().join("road.stmap.exr").to_str().unwrap(),
+        "--out",
+        warped.to_str().unwrap(),
+    ]);
+    assert!(
+        stderr(&o).contains("wrote") && warped.is_file(),
+        "{}",
+        stderr(&o)
+    );
+    let svg = dir.path().join("road.svg");
+    let o = mirage(&["trace", "builtin:road", "--out", svg.to_str().unwrap()]);
+    assert!(
+        stderr(&o).contains("wrote") && svg.is_file(),
+        "{}",
+        stderr(&o)
+    );
+}
