@@ -68,6 +68,9 @@ pub(crate) fn warp<'py>(
         height: h,
         uv,
     };
+    if let Some(why) = mirage_render::warp::not_an_stmap(&map) {
+        return Err(PyValueError::new_err(format!("stmap: not an STMap: {why}")));
+    }
     if let Some(why) = mirage_render::warp::size_mismatch(&plate, &map).filter(|_| !resample) {
         return Err(PyValueError::new_err(format!(
             "stmap: {why} (resample=True)"

@@ -228,6 +228,9 @@ def test_warping_by_the_identity_stmap_gives_the_image_back():
     with pytest.raises(ValueError, match="16×9 but the plate is 32×18"):
         mirage.warp(big, stmap)
     assert mirage.warp(big, stmap, resample=True).shape == (h, w, 4)
+    # A picture passed as the map is refused: its red does not grow along rows.
+    with pytest.raises(ValueError, match="not an STMap"):
+        mirage.warp(image, np.concatenate([image, np.ones((h, w, 1), np.float32)], axis=2))
 
 
 def test_writing_a_nan_is_refused_and_writes_nothing(tmp_path):

@@ -38,6 +38,43 @@ pub fn size_mismatch(plate: &Rgb, map: &StMap) -> Option<String> {
     })
 }
 
+/// Why `map` is not an STMap (a beauty pass or depth chosen by mistake), where it is not:
+/// an STMap's defined positions lie within the frame (R and G in [0, 1], 95 % of them within
+/// a twentieth of it), and `u` grows along rows (90 % of the steps between defined
+/// neighbours), which a picture's red channel does not. `None` for an STMap.
+pub fn not_an_stmap(map: &StMap) -> Option<String> {
+    let defined: Vec<[f32; 2]> = map.uv.iter().flatten().copied().collect();
+    if defined.is_empty() {
+        return Some("no pixel of it is defined (its alpha is 0 everywhere)".into());
+    }
+    let inside = |x: f32| (-0.05..=1.05).contains(&x);
+    let within = defined
+        .iter()
+        .filter(|p| inside(p[0]) && inside(p[1]))
+        .count();
+    if (within as f64) < 0.95 * defined.len() as f64 {
+        return Some(format!(
+            "{:.0} % of its R and G values lie outside [0, 1]; an STMap's are positions in the frame (a beauty pass or depth?)",
+            100.0 * (1.0 - within as f64 / defined.len() as f64)
+        ));
+    }
+    let (mut steps, mut growing) = (0usize, 0usize);
+    for row in map.uv.chunks(map.width.max(1)) {
+        for w in row.windows(2) {
+            if let [Some(a), Some(b)] = w {
+                steps += 1;
+                growing += usize::from(b[0] > a[0]);
+            }
+        }
+    }
+    (steps > 0 && (growing as f64) < 0.9 * steps as f64).then(|| {
+        format!(
+            "its R does not grow along rows ({:.0} % of steps do); an STMap's u grows from the frame's left to its right (a beauty pass?)",
+            100.0 * growing as f64 / steps as f64
+        )
+    })
+}
+
 /// Applies an STMap to `plate`, which may have any resolution. Undefined or out-of-frame
 /// positions give black and `false` in the mask.
 pub fn warp(plate: &Rgb, map: &StMap) -> (Rgb, Vec<bool>) {

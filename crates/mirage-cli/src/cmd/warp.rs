@@ -29,6 +29,12 @@ pub fn run(args: WarpArgs) -> Result<ExitCode, Failure> {
     mirage_render::output::check_writable(&args.out, "--out")?;
     let plate = image_io::read_image(&args.plate)?;
     let map = image_io::read_stmap(&args.stmap)?;
+    if let Some(why) = mirage_render::warp::not_an_stmap(&map) {
+        return Err(input(format!(
+            "{}: field `--stmap`: not an STMap: {why}",
+            args.stmap.display()
+        )));
+    }
     if let Some(why) = mirage_render::warp::size_mismatch(&plate, &map).filter(|_| !args.resample) {
         return Err(input(format!(
             "{}: field `--stmap`: {why} (--resample; the plate is {})",

@@ -497,7 +497,8 @@ fn failed_runs_leave_no_output_file() {
     assert!(!out.exists());
     let nowhere = dir.path().join("no/such/dir/sol.json");
     let o = mirage(&["solve", "--out", nowhere.to_str().unwrap()]);
-    assert_eq!(code(&o), 1);
+    // A folder that is not there is the user's to make: refused before the solve.
+    assert_eq!(code(&o), 2);
     assert!(!nowhere.exists());
     let o = mirage(&["trace", "--out", dir.path().join("t.bmp").to_str().unwrap()]);
     assert_eq!(code(&o), 2);
