@@ -164,7 +164,13 @@ pub(super) fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
             "field `--frames`: `{s}` {why}; write A-B with A ≤ B, e.g. 1-48"
         ))
     };
-    let (a, b) = match s.split_once('-') {
+    // A leading `-` is a negative first frame (`--frames=-3-2`), not the separator.
+    let split = s
+        .char_indices()
+        .skip(1)
+        .find(|&(_, c)| c == '-')
+        .map(|(i, _)| (&s[..i], &s[i + 1..]));
+    let (a, b) = match split {
         Some((a, b)) => (
             a.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,
             b.trim().parse::<i64>().map_err(|_| bad("is not a range"))?,

@@ -54,8 +54,9 @@ pub struct RenderArgs {
     /// Render from the named camera (`main` is [camera]).
     #[arg(long)]
     pub camera: Option<String>,
-    /// Render frames A-B of the scene's camera path, one file per frame.
-    #[arg(long)]
+    /// Render frames A-B of the scene's camera path, one file per frame (A may be negative:
+    /// `-3-2`).
+    #[arg(long, allow_hyphen_values = true)]
     pub frames: Option<String>,
     /// Render on the GPU (the straight view rasterized, the curved rays marched over its
     /// depth buffer; shadow maps, no sky occlusion): much faster on a real GPU, but a curved

@@ -46,7 +46,7 @@ pub struct SolveArgs {
     pub out: Option<PathBuf>,
     /// Solve frames A-B of a keyed scene, each from its neighbour's field; with --json one
     /// array of solutions, each with its `frame` (what `render --frames --params` reads).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub frames: Option<String>,
 }
 

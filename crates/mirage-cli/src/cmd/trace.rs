@@ -243,12 +243,13 @@ fn side_view(data: &TraceJson, scene: &Scene, name: &str, frame_fan: bool) -> pl
             data.physical.summary()
         ),
         series,
-        destinations: scene
-            .pairs
-            .iter()
-            .map(|p| flat(&p.pair.destination))
+        // Every wish the solve meets: the pairs, then each segment's samples.
+        destinations: (scene.solved_pairs().iter())
+            .map(|p| flat(&p.destination))
             .collect(),
-        sources: scene.pairs.iter().map(|p| flat(&p.pair.source)).collect(),
+        sources: (scene.solved_pairs().iter())
+            .map(|p| flat(&p.source))
+            .collect(),
         profile: if scene.field.is_stratified() || !data.profile.is_empty() {
             data.profile.clone()
         } else {

@@ -172,3 +172,33 @@ fn every_file_a_command_writes_is_announced() {
         stderr(&o)
     );
 }
+
+#[test]
+fn trace_marks_a_segments_samples_as_it_marks_pairs() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("lighthouse.svg");
+    let scene = examples().join("sea-lighthouse.toml");
+    let o = mirage(&[
+        "trace",
+        scene.to_str().unwrap(),
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    // Two segments of five samples: ten source squares (and the legend's); the segments'
+    // ends meet at the seam, so a source square for every sample, as for pairs.
+    let sources = text.matches(r#"height="10" fill="none""#).count();
+    assert_eq!(sources, 10 + 1, "source markers");
+}
+
+#[test]
+fn a_negative_first_frame_is_a_frame_not_a_flag() {
+    let rising = examples().join("sea-rising.toml");
+    for frames in [["--frames", "-3-2"], ["--frames=-3-2", "--json"]] {
+        let o = mirage(&["solve", rising.to_str().unwrap(), frames[0], frames[1]]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(code(&o), 0, "{frames:?}: {}", stderr(&o));
+        assert!(out.contains("-3") && out.contains("frame"), "{out}");
+    }
+}
