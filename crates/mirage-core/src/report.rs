@@ -437,7 +437,10 @@ fn stopped(t: Termination) -> &'static str {
     match t {
         Termination::Converged => "it converged",
         Termination::Stalled => "no step improved the fit",
-        Termination::MaxIterations => "it reached its iteration limit",
+        Termination::MaxIterations => "it reached its iteration limit (`max_iterations`)",
+        Termination::Polished => {
+            "every pair was met and its closing polish reached its own iteration limit"
+        }
         Termination::MaxEvaluations => "it reached its evaluation limit",
         Termination::NothingToSolve => "there is nothing free to solve for",
         Termination::ModelDegenerate => "BOBYQA's interpolation model degenerated",

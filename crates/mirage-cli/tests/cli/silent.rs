@@ -202,3 +202,17 @@ fn a_negative_first_frame_is_a_frame_not_a_flag() {
         assert!(out.contains("-3") && out.contains("frame"), "{out}");
     }
 }
+
+#[test]
+fn a_limit_the_report_names_is_the_one_that_stopped_the_search() {
+    // The road meets its pairs in a dozen iterations, then its closing polish uses its own
+    // few: not the solve's `max_iterations` (200), which the report must not name.
+    let o = mirage(&["solve", "builtin:road"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("met: every pair"), "{text}");
+    assert!(!text.contains("(`max_iterations`)"), "{text}");
+    let o = mirage(&["solve", "builtin:road", "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(report["iterations"].as_u64().unwrap() < 200);
+    assert_ne!(report["termination"], "max_iterations", "{report}");
+}

@@ -552,7 +552,12 @@ impl Shared<'_> {
         spent.0 += polished.state.evaluations;
         spent.1 += polished.state.iterations;
         if polished.state.meets(tolerance) {
-            return Advance::Won(polished.state, polished.termination);
+            // Its cap is the polish's, not the solve's `max_iterations`: say so.
+            let t = match polished.termination {
+                Termination::MaxIterations => Termination::Polished,
+                t => t,
+            };
+            return Advance::Won(polished.state, t);
         }
         going()
     }

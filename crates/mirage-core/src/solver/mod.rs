@@ -228,6 +228,9 @@ pub enum Termination {
     /// No further progress is possible from here: a (local) best fit that misses some pair.
     Stalled,
     MaxIterations,
+    /// Every pair met; the closing polish on the scene's own integrator reached its few
+    /// iterations before `converge_m` (not the solve's `max_iterations`).
+    Polished,
     MaxEvaluations,
     /// There are no free parameters or no pairs.
     NothingToSolve,
