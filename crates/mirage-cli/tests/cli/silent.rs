@@ -216,3 +216,36 @@ fn a_limit_the_report_names_is_the_one_that_stopped_the_search() {
     assert!(report["iterations"].as_u64().unwrap() < 200);
     assert_ne!(report["termination"], "max_iterations", "{report}");
 }
+
+#[test]
+fn small_messages_name_the_key_and_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let camera = "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 100.0]\n\
+                  fov_y_deg = 3.0\nheight = 32\n";
+    let scene = dir.path().join("w.toml");
+    std::fs::write(
+        &scene,
+        format!("{camera}width = 1e10\n[atmosphere]\nmodel = \"logistic\"\n"),
+    )
+    .unwrap();
+    let e = stderr(&mirage(&["solve", scene.to_str().unwrap()]));
+    assert!(
+        e.contains(":6:9: `camera.width`:"),
+        "the key, not the value: {e}"
+    );
+    // A plate whose file is empty says so.
+    let empty = dir.path().join("empty.png");
+    std::fs::write(&empty, b"").unwrap();
+    let text = std::fs::read_to_string(examples().join("plate-road.toml"))
+        .unwrap()
+        .replace("plate-road.jpg", empty.to_str().unwrap());
+    let plate = dir.path().join("plate.toml");
+    std::fs::write(&plate, text).unwrap();
+    let o = mirage(&["solve", plate.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(code(&o), 2, "{e}");
+    assert!(
+        e.contains("`plate.image`") && e.contains("empty (0 bytes)"),
+        "{e}"
+    );
+}

@@ -73,10 +73,19 @@ impl Ctx<'_> {
             None => named,
         };
         let size = imagesize::size(&image).map_err(|e| {
+            // A decoder's "failed to fill whole buffer" says only that the file ended early.
+            let why = match std::fs::metadata(&image).map(|m| m.len()) {
+                Ok(0) => "the file is empty (0 bytes)".to_string(),
+                Ok(_) if e.to_string().contains("fill whole buffer") => {
+                    "the file ends before its image header does (cut short, or not an image)"
+                        .to_string()
+                }
+                _ => e.to_string(),
+            };
             self.err(
                 p.image.span(),
                 "plate.image",
-                format!("cannot read the image {}: {e}", image.display()),
+                format!("cannot read the image {}: {why}", image.display()),
             )
         })?;
         if size.width == 0 || size.height == 0 || size.width.max(size.height) > MAX_SIDE {

@@ -746,20 +746,28 @@ impl Ctx<'_> {
 pub(super) fn key_at(text: &str, span: Range<usize>) -> String {
     let is_key =
         |k: &str| !k.is_empty() && k.chars().all(|c| c.is_alphanumeric() || "_-.".contains(c));
+    let at = span.start.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    // The table the line is in (`[camera]`, `[[pairs]]`), which qualifies its key.
+    let table = text[..start]
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('['))
+        .map(|l| l.trim().trim_matches(|c| c == '[' || c == ']').to_string());
+    let qualified = |key: &str| match &table {
+        Some(t) if !key.contains('.') => format!("{t}.{key}"),
+        _ => key.to_string(),
+    };
     let spanned = text.get(span.clone()).unwrap_or("").trim();
-    if is_key(spanned) {
-        return spanned.to_string();
+    // A key is what an `=` follows; a value (`width = 1e10`) is named by its line's key.
+    let after = text.get(span.end.min(text.len())..).unwrap_or("");
+    if is_key(spanned) && after.trim_start().starts_with('=') {
+        return qualified(spanned);
     }
-    let start = text[..span.start.min(text.len())]
-        .rfind('\n')
-        .map_or(0, |i| i + 1);
     let line = text[start..].lines().next().unwrap_or("");
     match line.split_once('=') {
-        Some((k, _)) if is_key(k.trim()) => k.trim().to_string(),
-        _ => text[..start]
-            .lines()
-            .rev()
-            .find(|l| l.trim_start().starts_with('['))
-            .map_or("scene".into(), |l| l.trim().to_string()),
+        Some((k, _)) if is_key(k.trim()) => qualified(k.trim()),
+        _ if is_key(spanned) => qualified(spanned),
+        _ => table.unwrap_or_else(|| "scene".into()),
     }
 }
