@@ -291,7 +291,33 @@ impl Mesh {
     }
 }
 
+/// The first file a glTF names beside itself (a buffer's `.bin`, an image) that is not
+/// there: `gltf::import` reports only the system's "No such file".
+fn missing_beside(path: &Path) -> Option<std::path::PathBuf> {
+    let g = gltf::Gltf::open(path).ok()?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let buffers = g.buffers().filter_map(|b| match b.source() {
+        gltf::buffer::Source::Uri(uri) => Some(uri.to_string()),
+        gltf::buffer::Source::Bin => None,
+    });
+    let images = g.images().filter_map(|i| match i.source() {
+        gltf::image::Source::Uri { uri, .. } => Some(uri.to_string()),
+        gltf::image::Source::View { .. } => None,
+    });
+    buffers
+        .chain(images)
+        .filter(|uri| !uri.starts_with("data:"))
+        .map(|uri| dir.join(uri.replace("%20", " ")))
+        .find(|f| !f.is_file())
+}
+
 fn load_gltf(path: &Path) -> Result<Mesh, LoadError> {
+    if let Some(missing) = missing_beside(path) {
+        return Err(LoadError::Gltf(format!(
+            "the file it names beside it, {}, is missing",
+            missing.display()
+        )));
+    }
     let (doc, buffers, images) = gltf::import(path).map_err(|e| LoadError::Gltf(e.to_string()))?;
     let mut mesh = Mesh::default();
     for m in doc.materials() {

@@ -249,3 +249,36 @@ fn small_messages_name_the_key_and_the_reason() {
         "{e}"
     );
 }
+
+#[test]
+fn a_gltf_whose_buffer_is_missing_names_the_buffer() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("tri.gltf"),
+        r#"{"asset": {"version": "2.0"}, "buffers": [{"uri": "tri.bin", "byteLength": 36}],
+            "bufferViews": [{"buffer": 0, "byteLength": 36}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                           "min": [0, 0, 0], "max": [1, 1, 0]}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}"#,
+    )
+    .unwrap();
+    let scene = dir.path().join("m.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0.0, 2.0, -10.0]\nlook_at = [0.0, 2.0, 100.0]\n\
+         fov_y_deg = 30.0\nwidth = 32\nheight = 16\n[atmosphere]\nmodel = \"logistic\"\n\
+         [[meshes]]\npath = \"tri.gltf\"\n",
+    )
+    .unwrap();
+    let out = dir.path().join("m.png");
+    let o = mirage(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert_eq!(code(&o), 2, "{e}");
+    assert!(e.contains("tri.bin") && e.contains("missing"), "{e}");
+}
