@@ -76,8 +76,9 @@ pub fn write_png8(path: &Path, width: usize, height: usize, bytes: &[u8]) -> Res
 }
 
 /// How OpenEXR files are written. Every file is ZIP-compressed (16 scanlines a block, as
-/// Nuke and the OpenEXR tools write it); `half` stores 16-bit floats instead of 32-bit,
-/// clamped to half's ±65 504 (so the sky's depth reads 65 504 m).
+/// Nuke and the OpenEXR tools write it); `half` stores the picture's channels (those of no
+/// layer: `R`, `G`, `B`, `A`) as 16-bit floats instead of 32-bit, clamped to half's ±65 504;
+/// a rendered frame's planes are written with it off ([`crate::output::write_frame`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ExrOptions {
     pub half: bool,
@@ -140,7 +141,8 @@ pub fn write_exr_channels(
     let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
         .into_iter()
         .map(|c| {
-            let samples = if options.half {
+            // Half is for the picture; a layer's planes (`depth.Z`, `stmap.R`) stay float.
+            let samples = if options.half && !c.name.contains('.') {
                 // Beyond half's range (the sky's depth), its largest finite value, not ∞.
                 let max = f16::MAX.to_f32();
                 FlatSamples::F16(

@@ -250,7 +250,12 @@ pub fn write_frame(
         pixels: frame.color.clone(),
     };
     match (files.format, overlay) {
-        (ImageFormat::Exr, _) => image_io::write_exr(out, &image, files.exr)?,
+        (ImageFormat::Exr, _) => {
+            // The same channels as a layered file's beauty: RGB and an opaque alpha.
+            let mut channels = image_io::rgb_channels("", &frame.color);
+            channels.push(Channel::new("A", vec![1.0; w * h]));
+            image_io::write_exr_channels(out, w, h, channels, files.exr)?;
+        }
         (ImageFormat::Png, None) => image_io::write_png(out, &image, frame.view)?,
         (ImageFormat::Png, Some((camera, markers))) => {
             let bytes = image_io::to_display_rgb8(frame.view, &frame.color);
@@ -260,15 +265,18 @@ pub fn write_frame(
             image_io::write_png8(out, frame.width, frame.height, img.as_raw())?;
         }
     }
+    // `--half` is the picture's: the planes keep float (an STMap's positions to a pixel's
+    // fraction at any size, depth past half's 65 504 m).
+    let planes = ExrOptions { half: false };
     let mut written = vec![out.to_path_buf()];
     if let Some(depth) = &frame.depth {
         let path = plane_path(out, "depth");
-        image_io::write_depth_exr(&path, w, h, depth, files.exr)?;
+        image_io::write_depth_exr(&path, w, h, depth, planes)?;
         written.push(path);
     }
     if let Some(stmap) = &frame.stmap {
         let path = plane_path(out, "stmap");
-        image_io::write_stmap_exr(&path, w, h, stmap, files.exr)?;
+        image_io::write_stmap_exr(&path, w, h, stmap, planes)?;
         written.push(path);
     }
     Ok(written)

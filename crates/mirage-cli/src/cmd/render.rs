@@ -76,7 +76,8 @@ pub struct RenderArgs {
     /// separate plane files; implies `--aov depth,stmap`. EXR output only.
     #[arg(long)]
     pub exr_layers: bool,
-    /// Store EXR channels as 16-bit half floats (EXR output only).
+    /// Store the picture's EXR channels as 16-bit half floats (EXR output only); the depth
+    /// and STMap planes stay 32-bit float.
     #[arg(long)]
     pub half: bool,
     /// Refuse a render whose estimated peak memory exceeds this many GiB (default: three

@@ -1209,16 +1209,22 @@ fn outputs_follow_the_process_umask() {
     }
 }
 
-/// The channels of an EXR file as `(name, samples)`, with whether every channel is half.
+/// The channels of an EXR file as `(name, samples)`, with whether every picture channel (of
+/// no layer) is half, and the file's compression; a layer's planes (`depth.Z`) are float.
 fn exr_channels(path: &Path) -> (Vec<(String, Vec<f32>)>, bool, exr::prelude::Compression) {
     use exr::prelude::*;
     let image = read_all_flat_layers_from_file(path).unwrap();
     let layer = &image.layer_data[0];
-    let half = layer
-        .channel_data
-        .list
-        .iter()
+    let list = &layer.channel_data.list;
+    let half = (list.iter())
+        .filter(|c| !c.name.to_string().contains('.'))
         .all(|c| matches!(c.sample_data, FlatSamples::F16(_)));
+    assert!(
+        (list.iter())
+            .filter(|c| c.name.to_string().contains('.'))
+            .all(|c| matches!(c.sample_data, FlatSamples::F32(_))),
+        "a layer's planes are float"
+    );
     let channels = layer
         .channel_data
         .list
@@ -1280,8 +1286,10 @@ fn exr_layers_put_beauty_depth_and_stmap_in_one_zip_file_half_or_full() {
         ] {
             let (a, b) = (get(&channels, layer), get(from, plane));
             for (x, y) in a.iter().zip(&b) {
-                let y = if half { y.min(65504.0) } else { *y };
-                let tolerance = if half { 1e-3 * y.abs().max(1.0) } else { 0.0 };
+                // Half for the picture alone; the planes keep the separate files' floats.
+                let halved = half && !layer.contains('.');
+                let y = if halved { y.min(65504.0) } else { *y };
+                let tolerance = if halved { 1e-3 * y.abs().max(1.0) } else { 0.0 };
                 assert!((x - y).abs() <= tolerance, "{layer}: {x} against {y}");
             }
         }
@@ -1294,11 +1302,8 @@ fn exr_layers_put_beauty_depth_and_stmap_in_one_zip_file_half_or_full() {
                 for n in &names {
                     assert!(text.contains(&format!("    {n}, ")), "{n} in {text}");
                 }
-                assert!(text.contains(if half {
-                    "16-bit floating-point"
-                } else {
-                    "32-bit floating-point"
-                }));
+                assert!(text.contains("32-bit floating-point"), "the planes: {text}");
+                assert_eq!(text.contains("16-bit floating-point"), half, "{text}");
                 assert!(text.contains("compression (type compression): zip"));
             }
             Err(_) => assert!(

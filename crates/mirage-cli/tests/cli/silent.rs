@@ -282,3 +282,40 @@ fn a_gltf_whose_buffer_is_missing_names_the_buffer() {
     assert_eq!(code(&o), 2, "{e}");
     assert!(e.contains("tri.bin") && e.contains("missing"), "{e}");
 }
+
+#[test]
+fn half_is_the_pictures_and_every_beauty_has_alpha() {
+    use exr::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("road.exr");
+    let o = mirage(&[
+        "render",
+        "builtin:road",
+        "--width",
+        "32",
+        "--spp",
+        "1",
+        "--aov",
+        "stmap,depth",
+        "--half",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let kinds = |name: &str| {
+        let image = read_all_flat_layers_from_file(dir.path().join(name)).unwrap();
+        (image.layer_data[0].channel_data.list.iter())
+            .map(|c| {
+                let half = matches!(c.sample_data, FlatSamples::F16(_));
+                (c.name.to_string(), half)
+            })
+            .collect::<Vec<_>>()
+    };
+    let beauty = kinds("road.exr");
+    let names: Vec<&str> = beauty.iter().map(|c| c.0.as_str()).collect();
+    assert_eq!(names, ["A", "B", "G", "R"]);
+    assert!(beauty.iter().all(|c| c.1), "the picture in half");
+    for plane in ["road.stmap.exr", "road.depth.exr"] {
+        assert!(kinds(plane).iter().all(|c| !c.1), "{plane} stays float");
+    }
+}
