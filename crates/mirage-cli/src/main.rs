@@ -37,7 +37,9 @@ enum Command {
     Solve(cmd::solve::SolveArgs),
     /// Draw the light paths: side view with markers and the n(h) profile.
     Trace(cmd::trace::TraceArgs),
-    /// Render the scene's view with curved (or straight) rays to PNG or EXR.
+    /// Render the scene's view with curved (or straight) rays to PNG or EXR. Coordinates:
+    /// right-handed, y up; +x is image-left for a camera looking down +z (docs/scene-file.md,
+    /// "Coordinates").
     Render(cmd::render::RenderArgs),
     /// Open the interactive editor on a scene (a built-in demo when omitted).
     Edit(cmd::edit::EditArgs),
