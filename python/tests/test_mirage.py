@@ -80,7 +80,7 @@ def test_bad_input_raises_scene_error_with_its_location(tmp_path):
     assert isinstance(e.value, ValueError)
     assert e.value.path == str(bad)
     assert e.value.line == 2
-    assert e.value.field == "position"
+    assert e.value.field == "camera.position"  # table and key, as every other error names it
     assert e.value.column == 12
     assert str(bad) in str(e.value)
     s = sea()
