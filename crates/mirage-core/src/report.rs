@@ -246,15 +246,9 @@ fn solve_auto(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solve
             chosen: false,
         });
         let standing = |r: &SolutionReport, px: f64| (!r.converged, !r.physical.plausible, px);
-        let better = best.as_ref().is_none_or(|(_, b)| {
-            let b_px = b
-                .report
-                .diagnosis
-                .pairs
-                .iter()
-                .map(|p| p.residual_px)
-                .fold(0.0, f64::max);
-            standing(r, worst_px) < standing(&b.report, b_px)
+        // The best so far's worst miss is the one recorded when it was tried.
+        let better = best.as_ref().is_none_or(|(kb, b)| {
+            standing(r, worst_px) < standing(&b.report, tried[*kb].max_residual_px)
         });
         let met = r.converged;
         if better {

@@ -341,11 +341,8 @@ impl Session {
             self.scene.set_horizon(row, height);
             self.shot.keyed.set_horizon(row, height);
         }
-        if let Some(c) = (self.scene.auto.iter()).find(|c| c.field.model.label() == s.model) {
-            let c = c.clone();
-            self.scene = self.scene.trying(&c);
-            self.shot.keyed = self.shot.keyed.trying(&c);
-        }
+        self.scene.take_model(&s.model);
+        self.shot.keyed.take_model(&s.model);
         self.scene.pairs = s.pairs;
         self.scene.params = s.params;
         self.shot.keyed.pairs = s.keyed_pairs;

@@ -200,13 +200,7 @@ impl Shot {
     /// Takes frame `f`'s field from `at`, and its model where that is another of the
     /// scene's `model = "auto"` (a solution names the model it chose).
     fn take(&mut self, f: i64, at: Scene) {
-        let label = at.field.model.label();
-        if label != self.scene.field.model.label()
-            && let Some(c) = (self.scene.auto.iter()).find(|c| c.field.model.label() == label)
-        {
-            let c = c.clone();
-            self.scene = self.scene.trying(&c);
-        }
+        self.scene.take_model(&at.field.model.label());
         self.fields.insert(f, at.params);
     }
 

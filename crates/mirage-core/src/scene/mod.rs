@@ -354,6 +354,16 @@ impl Scene {
         }
     }
 
+    /// Switches to the model labelled `label` (`standard, 2 inversions`) where it is another
+    /// of [`Scene::auto`], from that model's start; otherwise leaves the scene as it is.
+    pub fn take_model(&mut self, label: &str) {
+        if label != self.field.model.label()
+            && let Some(c) = self.auto.iter().find(|c| c.field.model.label() == label)
+        {
+            *self = self.trying(&c.clone());
+        }
+    }
+
     /// This scene with its parameters solved from its own as the start.
     pub fn solved(mut self) -> Result<Scene, SolveError> {
         let options = self.working();
