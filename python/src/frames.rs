@@ -5,19 +5,7 @@ use super::*;
 
 /// `aovs=` as the planes a render writes.
 pub(crate) fn planes(aovs: &[String]) -> PyResult<Aovs> {
-    let mut planes = Aovs::default();
-    for a in aovs {
-        match a.as_str() {
-            "depth" => planes.depth = true,
-            "stmap" => planes.stmap = true,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "aov `{other}` is not one of depth, stmap"
-                )));
-            }
-        }
-    }
-    Ok(planes)
+    Aovs::named(aovs).map_err(PyValueError::new_err)
 }
 
 /// Renders `job` ([`render_frame`]) off the GIL: `progress(done, total)` gets rows, and

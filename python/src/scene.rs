@@ -298,7 +298,7 @@ impl Scene {
     ) -> PyResult<Solution> {
         let scene = self.at(py, params)?;
         let mut options = scene.solver;
-        options.method = mirage_core::solver::named(&Method::NAMES, "solver", solver)
+        options.method = mirage_core::names::named(&Method::NAMES, "solver", solver)
             .map_err(PyValueError::new_err)?;
         if let Some(ms) = time_limit_ms {
             if !(ms.is_finite() && ms > 0.0) {

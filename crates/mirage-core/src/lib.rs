@@ -102,6 +102,7 @@ pub mod earth;
 pub mod field;
 pub mod jet;
 pub mod keys;
+pub mod names;
 pub mod pairs;
 pub mod path;
 pub mod physical;

@@ -140,6 +140,13 @@ pub enum ReportError {
     NonFinite,
 }
 
+/// Whether a solve met its wish: every pair within its tolerance, and the field plausible
+/// where the solve keeps to the limits. The one rule the report, the editor's live search and
+/// every front-end judge by.
+pub fn met(diagnosis: &Diagnosis, plausible: bool, options: &SolveOptions) -> bool {
+    diagnosis.all_met() && (plausible || !options.plausible)
+}
+
 /// Solves `scene` (called `name` in the report) with `options`: the working tolerance over
 /// its pairs, the diagnosis of unmet pairs, and the physical reading with the limits that
 /// hold the solve back. Under `model = "auto"` each of [`Scene::auto`] is solved in turn
@@ -297,7 +304,7 @@ fn solve_model(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solv
         params: named_params(scene, &params),
         cost_m: residuals().sum(),
         max_residual_m: residuals().fold(0.0, f64::max),
-        converged: diagnosis.all_met() && (physical.plausible || !options.plausible),
+        converged: met(&diagnosis, physical.plausible, options),
         termination: solution.termination,
         tolerance_m: options
             .tolerance_m

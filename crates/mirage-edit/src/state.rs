@@ -17,7 +17,7 @@ use mirage_core::diagnostics::{Diagnosis, PairReport, diagnose_held_back, pair_r
 use mirage_core::keys::Track;
 use mirage_core::pairs::{PointPair, closest_point};
 use mirage_core::physical::Reading;
-use mirage_core::report::{Solved, solve_scene};
+use mirage_core::report::{self, Solved, solve_scene};
 use mirage_core::scene::{Motion, NamedPair, Scene};
 use mirage_core::solver::{SolveOptions, SolveState, Termination, settle, start};
 use nalgebra::Vector3;
@@ -113,14 +113,17 @@ struct Finished {
 }
 
 impl Finished {
-    /// A live search's end: its state, judged as the command line judges one.
+    /// A live search's end: its state, judged as the command line judges one
+    /// ([`report::met`], with the field's physical reading).
     fn of_state(
         state: SolveState,
         termination: Termination,
         (diagnosis, held): (Diagnosis, Vec<String>),
+        (scene, options): (&Scene, &SolveOptions),
     ) -> Finished {
+        let plausible = scene.physical(&state.params, options).plausible;
         Finished {
-            met: diagnosis.all_met() && state.violation <= 0.0,
+            met: report::met(&diagnosis, plausible, options),
             worst_m: state.max_distance_m(),
             params: state.params,
             termination,
@@ -634,7 +637,10 @@ impl Session {
                         let judgement =
                             diagnose_held_back(&problem, &camera, &names, &state, &judged);
                         let _ = tx.send(Progress::Done(Box::new(Finished::of_state(
-                            state, t, judgement,
+                            state,
+                            t,
+                            judgement,
+                            (&whole, &judged),
                         ))));
                         return;
                     }

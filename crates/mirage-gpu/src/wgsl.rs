@@ -189,7 +189,7 @@ pub fn prelude() -> String {
         ("SUN_SOLID_ANGLE", sun_solid_angle()),
         (
             "TAN_SUN_RADIUS",
-            mirage_render::sky::SUN_RADIUS_DEG.to_radians().tan(),
+            mirage_render::sunlight::SUN_RADIUS_DEG.to_radians().tan(),
         ),
         ("SHADOW_BIAS_M", crate::shadow::BIAS_M),
         ("AGGREGATE_M", mirage_render::materials::AGGREGATE_M),

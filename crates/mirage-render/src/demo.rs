@@ -7,7 +7,7 @@
 use crate::mesh::Mesh;
 use crate::sky::Sky;
 use crate::world::Ground;
-use mirage_core::scene::Scene;
+use mirage_core::scene::{Builtin, Scene};
 
 /// The demos, as `(name, scene text)`.
 pub const DEMOS: [(&str, &str); 6] = [
@@ -52,9 +52,9 @@ pub const PLATE: (&str, &[u8]) = (
 
 /// The plate example as a scene whose photograph is written into `dir` (where it is read
 /// from, as a user's plate would be).
-pub fn plate_scene(dir: &std::path::Path) -> Result<Scene, crate::output::FileError> {
+pub fn plate_scene(dir: &std::path::Path) -> Result<Scene, crate::files::FileError> {
     let (text, jpeg) = PLATE;
-    crate::output::write_atomic(&dir.join("plate-road.jpg"), jpeg)?;
+    crate::files::write_atomic(&dir.join("plate-road.jpg"), jpeg)?;
     let file = "<built-in plate-road.toml>";
     // The example parses: the CLI's tests solve and render it.
     Ok(Scene::parse(text, file, dir).expect("the plate example is valid"))
@@ -505,11 +505,11 @@ fn flat_polygon(z: f32, points: &[[f32; 2]], rgb: [f32; 3]) -> Mesh {
     m
 }
 
-/// The geometry, ground and sky of a built-in scene (see [`mirage_core::scene::BUILTIN_GEOMETRY`]).
-pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
+/// The geometry, ground and sky of a built-in scene.
+pub fn builtin(name: Builtin) -> (Mesh, Option<Ground>, Sky) {
     let mut m = Mesh::default();
     match name {
-        "road" => {
+        Builtin::Road => {
             m.append(car(0.0, 600.0, [0.6, 0.05, 0.04]));
             m.append(car(-1.75, 350.0, [0.05, 0.12, 0.5]));
             m.append(car(1.75, 900.0, [0.75, 0.75, 0.72]));
@@ -548,9 +548,9 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
             ] {
                 m.append(Mesh::mound(centre, radius, height, rgb));
             }
-            Some((m, Some(Ground::Road), Sky::new(50.0, 120.0, 3.0)))
+            (m, Some(Ground::Road), Sky::new(50.0, 120.0, 3.0))
         }
-        "sea" => {
+        Builtin::Sea => {
             m.append(ship(0.0, 3000.0, 60.0, 9.0, 5.0, 12.0));
             m.append(Mesh::cuboid(
                 [-0.5, 0.0, 1200.0],
@@ -569,17 +569,17 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                 90.0,
                 [0.2, 0.28, 0.16],
             ));
-            Some((m, Some(Ground::Water), Sky::new(35.0, 160.0, 1.8)))
+            (m, Some(Ground::Water), Sky::new(35.0, 160.0, 1.8))
         }
-        "hull-down" => {
+        Builtin::HullDown => {
             m.append(ship_on_sphere(0.0, 16_000.0, 150.0, 10.0));
-            Some((m, Some(Ground::Water), Sky::new(25.0, 200.0, 1.8)))
+            (m, Some(Ground::Water), Sky::new(25.0, 200.0, 1.8))
         }
-        "sunset" => {
+        Builtin::Sunset => {
             m.append(ship_on_sphere(-250.0, 30_000.0, 180.0, 12.0));
-            Some((m, Some(Ground::Water), Sky::new(0.0, 0.0, 1.8)))
+            (m, Some(Ground::Water), Sky::new(0.0, 0.0, 1.8))
         }
-        "flat" => {
+        Builtin::Flat => {
             let z = 2000.0;
             m.append(flat_polygon(
                 z,
@@ -606,12 +606,11 @@ pub fn builtin(name: &str) -> Option<(Mesh, Option<Ground>, Sky)> {
                 &[[50.0, 0.0], [50.0, 12.0], [90.0, 12.0], [90.0, 0.0]],
                 [0.25, 0.5, 0.3],
             ));
-            Some((
+            (
                 m,
                 Some(Ground::Plain([0.3, 0.42, 0.22])),
                 Sky::new(40.0, 180.0, 2.5),
-            ))
+            )
         }
-        _ => None,
     }
 }

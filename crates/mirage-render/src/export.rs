@@ -15,7 +15,7 @@
 //! - The Khronos Group, "glTF 2.0 Specification" (GLB container, §4.4; cameras, §3.10) and
 //!   "KHR_lights_punctual".
 
-use crate::output::{FileError, write_atomic};
+use crate::files::{FileError, write_atomic};
 use crate::spectrum::luminance;
 use crate::world::{DEFAULT_GROUND_ALBEDO, Ground, World};
 use mirage_core::camera::Camera;

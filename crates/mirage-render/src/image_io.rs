@@ -2,9 +2,8 @@
 //! planes, and reading plates and STMaps back. Every write goes to a temporary file in the
 //! target's folder that is renamed into place, so no half-written image is ever left.
 
-use crate::mesh::srgb_to_linear;
-use crate::output::{FileError, atomically};
-use crate::view::{ViewTransform, display8};
+use crate::files::{FileError, atomically};
+use crate::view::{ViewTransform, display8, srgb_to_linear};
 use std::path::Path;
 
 /// An image in memory: linear RGB, row-major from the top-left.

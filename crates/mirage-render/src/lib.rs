@@ -32,7 +32,10 @@
 //! - [`picture`]: measures of a rendered picture (banding, the sky's colour by height).
 //! - [`plate`]: a photograph's world: the proxy's triangles, the plate projected onto them.
 //! - [`warp`]: applying an STMap to a plate; the STMap convention.
-//! - [`output`]: atomic writes (temp file, then rename) for every output file.
+//! - [`output`]: a frame's files: format by extension, plane and frame names, the frame with
+//!   its planes.
+//! - [`files`]: atomic writes (temp file, then rename) for every output file, the writable
+//!   check before the work, the typed `FileError`.
 //! - [`overlay`]: the thesis's Table 6.1 markers drawn into an image, and the one definition
 //!   of their colours (`overlay::legend`).
 //! - [`image_io`]: PNG (`image`) and OpenEXR (`exr`) files, written atomically.
@@ -51,6 +54,7 @@ pub mod azimuths;
 pub mod background;
 pub mod demo;
 pub mod export;
+pub mod files;
 pub mod image_io;
 pub mod materials;
 pub mod mesh;
@@ -74,11 +78,12 @@ pub mod scene_world {
     //! Building the renderable world a scene describes.
     use crate::background::Background;
     use crate::demo::builtin;
+    use crate::files::FileError;
     use crate::image_io::{Rgb, read_image};
     use crate::mesh::{Mesh, MeshError};
-    use crate::output::FileError;
-    use crate::plate::{PlateImage, backdrop, card_mesh};
+    use crate::plate::{backdrop, card_mesh};
     use crate::sky::{self, Sky};
+    use crate::world::PlateImage;
     use crate::world::{Ground, World};
     use mirage_core::plate::Plate;
     use mirage_core::scene::Scene;
@@ -97,7 +102,7 @@ pub mod scene_world {
             )),
             Sky::new(45.0, 135.0, 3.0),
         );
-        if let Some((m, g, s)) = scene.geometry.builtin.as_deref().and_then(builtin) {
+        if let Some((m, g, s)) = scene.geometry.builtin.map(builtin) {
             (mesh, ground, sky) = (m, g, s);
         }
         for r in &scene.geometry.meshes {

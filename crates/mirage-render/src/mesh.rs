@@ -1,6 +1,7 @@
 //! Triangle meshes with base colours and textures, from glTF 2.0 (`gltf`) and Wavefront OBJ
 //! (`tobj`), or generated in code for the built-in scenes.
 
+use crate::view::srgb_to_linear;
 use mirage_core::scene::MeshRef;
 use std::path::Path;
 
@@ -60,16 +61,6 @@ impl Texture {
             height,
             texels,
         }
-    }
-}
-
-/// sRGB-encoded byte to linear.
-pub fn srgb_to_linear(v: u8) -> f32 {
-    let c = v as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
     }
 }
 

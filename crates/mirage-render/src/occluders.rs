@@ -22,7 +22,12 @@ use obvhs::triangle::Triangle;
 use std::collections::HashMap;
 use std::time::Duration;
 
-use crate::world::SHADOW_BIAS_M;
+/// How far off its surface a shadow ray starts, m (the triangles are single precision).
+pub const SHADOW_BIAS_M: f64 = 2e-3;
+/// How far a shadow ray looks for what hides the sun, m.
+pub const SHADOW_REACH_M: f64 = 20_000.0;
+/// How far a sky-occlusion ray looks, m: what is farther hides too little sky to matter.
+pub const OCCLUSION_REACH_M: f64 = 30.0;
 
 /// Triangles in a BVH, in its leaf order; `slot[t]` is where triangle `t` of the list they
 /// were made from lies.

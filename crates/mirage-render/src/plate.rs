@@ -8,10 +8,8 @@
 //! in the plate's space: an sRGB PNG or JPEG is linearized when read, an EXR is taken as
 //! linear, and outputs are linear EXR or sRGB PNG as for every render.
 
-use crate::image_io::Rgb;
 use crate::mesh::{Material, Mesh};
-use crate::render::{Outcome, elevation_span};
-use crate::warp::sample_bilinear;
+use crate::render::elevation_span;
 use crate::world::Backdrop;
 use mirage_core::camera::Camera;
 use mirage_core::earth::Earth;
@@ -23,30 +21,6 @@ const CARD_SINK_M: f64 = 5.0;
 /// How far above the image's top the backdrop reaches, degrees: rays that a mirage lifts
 /// still find it.
 const CEILING_MARGIN_DEG: f64 = 5.0;
-
-/// The photograph and the camera that took it.
-pub struct PlateImage {
-    pub image: Rgb,
-    pub camera: Camera,
-}
-
-impl PlateImage {
-    /// The plate's colour for what a ray met, looked up `shift` plate pixels back from where
-    /// the straight line of sight sees it: a sample `shift` off its pixel's centre reads the
-    /// plate at that pixel's centre wherever the view is not bent, so an unbent plate comes
-    /// out exactly as it went in (its pixels are already filtered), while a bent one is still
-    /// sampled over the stretch of plate its pixel covers.
-    pub fn sample(&self, outcome: &Outcome, shift: [f64; 2]) -> [f32; 3] {
-        let target = outcome.target(&self.camera.position());
-        match self.camera.project(&target) {
-            Some([x, y]) => {
-                sample_bilinear(&self.image, (x - shift[0]) as f32, (y - shift[1]) as f32)
-            }
-            // A ray turned back behind the camera: nothing of the plate shows there.
-            None => [0.0; 3],
-        }
-    }
-}
 
 /// The proxy's backdrop for `plate` seen by `camera`: a cylinder about the camera's vertical
 /// from below the ground at its distance (the sphere's drop there included) to past the

@@ -15,10 +15,9 @@
 //!   radius and its linear limb-darkening coefficient in the visible.
 
 use crate::atmosphere::{Atmosphere, BOTTOM_M, Haze, SkyView, VIEW_HEIGHT_M};
+use crate::sunlight::SUN_RADIUS_DEG;
 use nalgebra::Vector3;
 
-/// Angular radius of the sun disk, degrees.
-pub const SUN_RADIUS_DEG: f64 = 0.2666;
 /// The sun disk's solid angle, sr.
 pub fn sun_solid_angle() -> f64 {
     std::f64::consts::TAU * (1.0 - SUN_RADIUS_DEG.to_radians().cos())

@@ -14,10 +14,12 @@
 //! - M. Pharr, W. Jakob, G. Humphreys, "Physically Based Rendering", 4th ed., §A.5:
 //!   uniform disk and cosine-weighted hemisphere sampling (Malley's method).
 
-use crate::sky::SUN_RADIUS_DEG;
 use mirage_core::field::IndexField;
 use mirage_core::path::{Stop, TraceSettings, trace};
 use nalgebra::Vector3;
+
+/// Angular radius of the sun disk, degrees.
+pub const SUN_RADIUS_DEG: f64 = 0.2666;
 
 /// Bisection steps for the launch elevation (to 90°/2²⁰, a hundredth of an arcsecond).
 const BISECTIONS: usize = 20;

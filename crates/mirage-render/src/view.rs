@@ -167,6 +167,16 @@ pub fn display8(view: ViewTransform, c: [f32; 3]) -> [u8; 3] {
     display(view, c).map(|v| (v * 255.0 + 0.5) as u8)
 }
 
+/// sRGB-encoded byte to linear.
+pub fn srgb_to_linear(v: u8) -> f32 {
+    let c = v as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,12 +8,14 @@ use crate::ocean::{self, Ocean};
 
 /// The wind over the water where the scene sets none, m/s.
 pub const DEFAULT_WIND_M_S: f64 = 5.0;
+use crate::image_io::Rgb;
 use crate::mesh::Mesh;
-use crate::occluders::{ConvexParts, Triangles, v3a, v3d};
+use crate::occluders::{ConvexParts, SHADOW_BIAS_M, Triangles, v3a, v3d};
 use crate::sky::{Daylight, Sky, sun_solid_angle};
 use crate::spectrum::luminance;
 use crate::view::{ViewTransform, ev100_of_luminance, exposure_scale, log_average};
 use glam::Vec3A;
+use mirage_core::camera::Camera;
 use nalgebra::Vector3;
 use obvhs::triangle::Triangle;
 
@@ -162,7 +164,7 @@ pub struct World {
     pub ocean: Ocean,
     /// A plate's photograph, which colours everything in place of the shading
     /// ([`crate::plate`]).
-    pub plate: Option<crate::plate::PlateImage>,
+    pub plate: Option<PlateImage>,
     /// A plate's backdrop, met after the triangles.
     pub backdrop: Option<Backdrop>,
     /// The sun disk's mean radiance (zero under an environment map), and the deep water's
@@ -178,9 +180,6 @@ pub struct World {
 const METER_SAMPLES: usize = 512;
 /// The grid of a camera's view the meter samples (columns, rows).
 pub const METER_GRID: (usize, usize) = (32, 18);
-
-/// How far off its surface a shadow ray starts, m (the triangles are single precision).
-pub const SHADOW_BIAS_M: f64 = 2e-3;
 
 /// The water's own colour under the light (what Fresnel leaves to it).
 pub const WATER_ALBEDO: [f32; 3] = [0.01, 0.035, 0.05];
@@ -226,8 +225,8 @@ impl World {
                 &tris,
                 &t.bvh.total_aabb,
                 &sky.light,
-                crate::sky::SUN_RADIUS_DEG.to_radians(),
-                crate::render::OCCLUSION_REACH_M,
+                crate::sunlight::SUN_RADIUS_DEG.to_radians(),
+                crate::occluders::OCCLUSION_REACH_M,
             ),
         };
         let light = sky.daylight();
@@ -307,7 +306,7 @@ impl World {
 
     /// The exposure metered over the view of `camera` ([`World::meter`] on a grid of its
     /// pixels' directions).
-    pub fn meter_view(&self, camera: &mirage_core::camera::Camera) -> f32 {
+    pub fn meter_view(&self, camera: &Camera) -> f32 {
         let pinhole = camera.pinhole();
         let (w, h) = (camera.width as f64, camera.height as f64);
         self.meter((0..METER_GRID.0 * METER_GRID.1).map(|k| {
@@ -661,10 +660,36 @@ fn barycentric(t: &Triangle, p: &Vec3A) -> [f32; 3] {
     [1.0 - v - w, v, w]
 }
 
+/// The photograph and the camera that took it.
+pub struct PlateImage {
+    pub image: Rgb,
+    pub camera: Camera,
+}
+
+impl PlateImage {
+    /// The plate's colour for what a ray met, looked up `shift` plate pixels back from where
+    /// the straight line of sight sees it: a sample `shift` off its pixel's centre reads the
+    /// plate at that pixel's centre wherever the view is not bent, so an unbent plate comes
+    /// out exactly as it went in (its pixels are already filtered), while a bent one is still
+    /// sampled over the stretch of plate its pixel covers.
+    /// `target` is the point a ray met, or a far point along the direction it left in.
+    pub fn sample(&self, target: &Vector3<f64>, shift: [f64; 2]) -> [f32; 3] {
+        match self.camera.project(target) {
+            Some([x, y]) => crate::warp::sample_bilinear(
+                &self.image,
+                (x - shift[0]) as f32,
+                (y - shift[1]) as f32,
+            ),
+            // A ray turned back behind the camera: nothing of the plate shows there.
+            None => [0.0; 3],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::{OCCLUSION_REACH_M, SHADOW_REACH_M};
+    use crate::occluders::{OCCLUSION_REACH_M, SHADOW_REACH_M};
     use crate::sunlight::{cosine_sample, disk_sample};
 
     #[test]

@@ -4,7 +4,8 @@
 use super::render::{DEFAULT_TIME_LIMIT_S, check_size, markers, refused, render_job};
 use super::{Failure, input, runtime, solve_scene};
 use mirage_core::scene::Scene;
-use mirage_render::output::{FrameFiles, ImageFormat, write_atomic, write_frame};
+use mirage_render::files::write_atomic;
+use mirage_render::output::{FrameFiles, ImageFormat, write_frame};
 use mirage_render::scene_world::world;
 use mirage_render::shot::{Request, Shot};
 use mirage_render::world::World;

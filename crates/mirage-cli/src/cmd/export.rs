@@ -16,7 +16,7 @@ pub struct ExportArgs {
 
 pub fn run(args: ExportArgs) -> Result<ExitCode, Failure> {
     let out = &args.out;
-    mirage_render::output::check_writable(out, "--out")?;
+    mirage_render::files::check_writable(out, "--out")?;
     let is_glb = out
         .extension()
         .and_then(|e| e.to_str())

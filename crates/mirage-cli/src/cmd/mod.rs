@@ -27,9 +27,9 @@ pub struct Failure {
     pub message: String,
 }
 
-impl From<mirage_render::output::FileError> for Failure {
+impl From<mirage_render::files::FileError> for Failure {
     /// A bad input file exits 2, a failed write 1.
-    fn from(e: mirage_render::output::FileError) -> Failure {
+    fn from(e: mirage_render::files::FileError) -> Failure {
         if e.is_input() { input(e) } else { runtime(e) }
     }
 }

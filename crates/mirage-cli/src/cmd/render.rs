@@ -11,7 +11,7 @@ use mirage_core::scene::{MAX_SPP, Scene};
 use mirage_render::image_io::ExrOptions;
 use mirage_render::output::{FrameFiles, ImageFormat, frame_path, write_frame};
 use mirage_render::overlay::Marker;
-use mirage_render::render::{Aovs, Frame};
+use mirage_render::render::{Aovs, Frame, Plane};
 use mirage_render::scene_world::world;
 use mirage_render::shot::{FrameJob, Request, Shot, ShotError, render_frame};
 use mirage_render::spectrum;
@@ -45,9 +45,11 @@ pub struct RenderArgs {
     /// Straight rays (no refraction), for comparison.
     #[arg(long)]
     pub straight: bool,
-    /// Extra planes, comma-separated (written as NAME.depth.exr, NAME.stmap.exr).
-    #[arg(long, value_delimiter = ',')]
-    pub aov: Vec<AovArg>,
+    /// Extra planes, comma-separated: `depth` (camera-space depth, metres) and `stmap` (where
+    /// each pixel's point lies in the straight view, a Nuke/Fusion STMap), written as
+    /// NAME.depth.exr, NAME.stmap.exr.
+    #[arg(long, value_delimiter = ',', value_parser = plane)]
+    pub aov: Vec<Plane>,
     /// Draw the pair markers (thesis Table 6.1) into the image (PNG only).
     #[arg(long)]
     pub overlay: bool,
@@ -89,13 +91,9 @@ pub struct RenderArgs {
     pub spp: Option<u32>,
 }
 
-/// An extra image plane.
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum AovArg {
-    /// Camera-space depth, metres.
-    Depth,
-    /// Where each pixel's point lies in the straight view (a Nuke/Fusion STMap).
-    Stmap,
+/// An extra image plane by its name.
+fn plane(s: &str) -> Result<Plane, String> {
+    mirage_core::names::named(&Plane::NAMES, "plane", s)
 }
 
 /// How long one frame may take by default, seconds.
@@ -293,7 +291,7 @@ pub(super) fn markers(scene: &Scene) -> Vec<Marker> {
 
 pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
     let files = frame_files(&args)?;
-    mirage_render::output::check_writable(&args.out, "--out")?;
+    mirage_render::files::check_writable(&args.out, "--out")?;
     let request = Request {
         camera: args.camera.clone(),
         width: args.width,
@@ -302,8 +300,8 @@ pub fn run(args: RenderArgs) -> Result<ExitCode, Failure> {
         straight: args.straight,
         dispersion: args.dispersion,
         planes: Aovs {
-            depth: args.exr_layers || args.aov.contains(&AovArg::Depth),
-            stmap: args.exr_layers || args.aov.contains(&AovArg::Stmap),
+            depth: args.exr_layers || args.aov.contains(&Plane::Depth),
+            stmap: args.exr_layers || args.aov.contains(&Plane::Stmap),
         },
     };
     check_size(args.width, args.height)?;

@@ -7,18 +7,18 @@ use super::{
 };
 use mirage_core::report::SolutionReport;
 use mirage_core::solver::{Cost, Method};
-use mirage_render::output::{check_writable, write_atomic};
+use mirage_render::files::{check_writable, write_atomic};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// `--solver`'s value, by [`Method::NAMES`].
 fn method(s: &str) -> Result<Method, String> {
-    mirage_core::solver::named(&Method::NAMES, "solver", s)
+    mirage_core::names::named(&Method::NAMES, "solver", s)
 }
 
 /// `--cost`'s value, by [`Cost::NAMES`].
 fn cost(s: &str) -> Result<Cost, String> {
-    mirage_core::solver::named(&Cost::NAMES, "cost", s)
+    mirage_core::names::named(&Cost::NAMES, "cost", s)
 }
 
 #[derive(clap::Args)]

@@ -6,7 +6,7 @@ use crate::plot;
 use mirage_core::earth::Earth;
 use mirage_core::scene::Scene;
 use mirage_core::sightlines::{fan_settings, sightlines};
-use mirage_render::output::write_atomic;
+use mirage_render::files::write_atomic;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -105,7 +105,7 @@ pub fn run(args: TraceArgs) -> Result<ExitCode, Failure> {
     }
     let format = args.out.as_deref().map(TraceFormat::of).transpose()?;
     if let Some(out) = &args.out {
-        mirage_render::output::check_writable(out, "--out")?;
+        mirage_render::files::check_writable(out, "--out")?;
     }
     let met = !args.solve || solve_for_output(&mut scene, &name)?;
     let fan_settings = if args.to_space {

@@ -26,7 +26,7 @@ pub struct WarpArgs {
 
 pub fn run(args: WarpArgs) -> Result<ExitCode, Failure> {
     ImageFormat::of(&args.out, "--out")?;
-    mirage_render::output::check_writable(&args.out, "--out")?;
+    mirage_render::files::check_writable(&args.out, "--out")?;
     let plate = image_io::read_image(&args.plate)?;
     let map = image_io::read_stmap(&args.stmap)?;
     if let Some(why) = mirage_render::warp::not_an_stmap(&map) {

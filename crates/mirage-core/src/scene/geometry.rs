@@ -4,8 +4,8 @@
 use super::raw::{RawCamera, RawCameraKey, RawMesh, RawRender, RawScale, RawScene, S};
 use super::validate::Ctx;
 use super::{
-    BUILTIN_GEOMETRY, CameraKey, EnvironmentRef, Geometry, GroundChoice, GroundMaterial, MAX_SPP,
-    MeshRef, NamedCamera, SceneError, ViewTransform,
+    Builtin, CameraKey, EnvironmentRef, Geometry, GroundChoice, GroundMaterial, MAX_SPP, MeshRef,
+    NamedCamera, SceneError, ViewTransform,
 };
 use crate::camera::Camera;
 use crate::track::{self, RotationOrder, TrackError};
@@ -437,10 +437,7 @@ impl Ctx<'_> {
         inside: &dyn Fn(&Vector3<f64>) -> bool,
     ) -> Result<Geometry, SceneError> {
         let builtin = match raw.render.as_ref().and_then(|r| r.builtin.as_ref()) {
-            Some(b) => Some(
-                self.choice(b, "render.builtin", BUILTIN_GEOMETRY)?
-                    .to_string(),
-            ),
+            Some(b) => Some(self.pick(b, "render.builtin", &Builtin::NAMES, |o| o.0)?.1),
             None => None,
         };
         let render = raw.render.as_ref();

@@ -125,7 +125,7 @@ pub struct Candidate {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Geometry {
     /// A built-in scene's generated geometry (`[render] builtin`).
-    pub builtin: Option<String>,
+    pub builtin: Option<Builtin>,
     pub meshes: Vec<MeshRef>,
     /// Further cameras, selectable by name.
     pub cameras: Vec<NamedCamera>,
@@ -609,5 +609,29 @@ impl Scene {
 /// The most samples per pixel a scene or a render may ask for.
 pub const MAX_SPP: u32 = 256;
 
-/// Names of the built-in geometries a scene may ask for in `[render] builtin`.
-pub const BUILTIN_GEOMETRY: &[&str] = &["road", "sea", "flat", "hull-down", "sunset"];
+/// A built-in geometry a scene may ask for in `[render] builtin`, generated in code by the
+/// renderer (`mirage_render::demo`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Builtin {
+    /// A desert road with cars, posts, bushes and hills.
+    Road,
+    /// Ships, buoys and an island over a flat sea.
+    Sea,
+    /// The thesis's flat backdrop of polygons (Fig. 6.6).
+    Flat,
+    /// A ship beyond the round Earth's horizon.
+    HullDown,
+    /// A far ship under the setting sun.
+    Sunset,
+}
+
+impl Builtin {
+    /// Every built-in geometry by its name in `[render] builtin`.
+    pub const NAMES: [(&'static str, Builtin); 5] = [
+        ("road", Builtin::Road),
+        ("sea", Builtin::Sea),
+        ("flat", Builtin::Flat),
+        ("hull-down", Builtin::HullDown),
+        ("sunset", Builtin::Sunset),
+    ];
+}

@@ -97,7 +97,7 @@ impl Editor {
     /// Saves the scene (pairs and current parameters) to `path`, atomically.
     pub fn save(&mut self, path: PathBuf) {
         let text = self.session.saved().to_toml();
-        match mirage_render::output::write_atomic(&path, text.as_bytes()) {
+        match mirage_render::files::write_atomic(&path, text.as_bytes()) {
             Ok(_) => {
                 self.note_recent(&path);
                 self.session.dirty = false;

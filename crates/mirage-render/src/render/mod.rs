@@ -14,6 +14,7 @@
 //! or [`SAGITTA_M`], whichever is larger.
 
 use crate::azimuths::Azimuths;
+use crate::occluders::{OCCLUSION_REACH_M, SHADOW_REACH_M};
 use crate::sunlight;
 use crate::view::ViewTransform;
 use crate::world::{Ground, Seen, World};
@@ -41,10 +42,6 @@ pub const SAGITTA_M: f64 = 0.005;
 /// The sine of the shallowest grazing angle a pixel's footprint on the ground is drawn out
 /// for (at 0.006° the footprint is 10⁴ times the pixel's width: every pattern is its mean).
 pub const MIN_GRAZING_SIN: f64 = 1e-4;
-/// How far a shadow ray looks for what hides the sun, m.
-pub const SHADOW_REACH_M: f64 = 20_000.0;
-/// How far a sky-occlusion ray looks, m: what is farther hides too little sky to matter.
-pub const OCCLUSION_REACH_M: f64 = 30.0;
 /// Depth written where a ray sees sky, metres.
 pub const SKY_DEPTH_M: f32 = 1e10;
 
@@ -53,6 +50,41 @@ pub const SKY_DEPTH_M: f32 = 1e10;
 pub struct Aovs {
     pub depth: bool,
     pub stmap: bool,
+}
+
+/// An optional image plane beside the picture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Plane {
+    /// Camera-space depth, metres.
+    Depth,
+    /// Where each pixel's point lies in the straight view (a Nuke/Fusion STMap).
+    Stmap,
+}
+
+impl Plane {
+    /// Every plane by the name `--aov`, Python's `aovs=` and its file (`NAME.depth.exr`)
+    /// give it.
+    pub const NAMES: [(&'static str, Plane); 2] =
+        [("depth", Plane::Depth), ("stmap", Plane::Stmap)];
+
+    /// The plane's name.
+    pub fn name(self) -> &'static str {
+        Self::NAMES.iter().find(|n| n.1 == self).map_or("", |n| n.0)
+    }
+}
+
+impl Aovs {
+    /// The planes named `names` (see [`Plane::NAMES`]), else an error listing the names.
+    pub fn named<S: AsRef<str>>(names: &[S]) -> Result<Aovs, String> {
+        let mut planes = Aovs::default();
+        for n in names {
+            match mirage_core::names::named(&Plane::NAMES, "plane", n.as_ref())? {
+                Plane::Depth => planes.depth = true,
+                Plane::Stmap => planes.stmap = true,
+            }
+        }
+        Ok(planes)
+    }
 }
 
 /// What one camera ray met.
@@ -377,7 +409,7 @@ impl<'a> Renderer<'a> {
     }
 
     /// The colour an outcome shows to a sample at `offset` in its pixel (`[0.5, 0.5]` its
-    /// centre): a plate's where the world is one (see [`crate::plate::PlateImage::sample`]),
+    /// centre): a plate's where the world is one (see [`crate::world::PlateImage::sample`]),
     /// else its shading.
     fn shade_sample(&self, outcome: &Outcome, offset: [f64; 2]) -> [f32; 3] {
         match &self.world.plate {
@@ -386,7 +418,8 @@ impl<'a> Renderer<'a> {
                     plate.camera.width as f64 / self.camera.width as f64,
                     plate.camera.height as f64 / self.camera.height as f64,
                 ];
-                plate.sample(outcome, [0, 1].map(|k| (offset[k] - 0.5) * scale[k]))
+                let target = outcome.target(&plate.camera.position());
+                plate.sample(&target, [0, 1].map(|k| (offset[k] - 0.5) * scale[k]))
             }
             None => self
                 .shaded(outcome, offset)

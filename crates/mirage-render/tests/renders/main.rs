@@ -1,5 +1,6 @@
 //! The CPU renderer end to end, in one test binary: frames against independent expectations
-//! (`render`) and plates (`plate`).
+//! (`render`), plates (`plate`), and the crate's import structure (`modules`).
 
+mod modules;
 mod plate;
 mod render;

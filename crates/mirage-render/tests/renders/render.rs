@@ -974,7 +974,7 @@ fn a_low_sun_is_lifted_most_in_blue_and_least_in_red_by_the_ratio_of_the_refract
         let r = 1.0 / (h + 7.31 / (h + 4.4)).to_radians().tan();
         r * (1013.25 / 1010.0) * (283.15 / 288.15) / 60.0
     };
-    let limb = 3.0 + mirage_render::sky::SUN_RADIUS_DEG;
+    let limb = 3.0 + mirage_render::sunlight::SUN_RADIUS_DEG;
     let apparent = (0..20).fold(limb, |h, _| limb + bennett(h));
     let refraction = apparent - limb;
     assert!(
