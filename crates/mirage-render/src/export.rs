@@ -19,7 +19,7 @@ use crate::files::{FileError, write_atomic};
 use crate::spectrum::luminance;
 use crate::world::{DEFAULT_GROUND_ALBEDO, Ground, World};
 use mirage_core::camera::Camera;
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -112,7 +112,11 @@ pub fn glb(world: &World, camera: &Camera) -> Vec<u8> {
     }
     // The camera node: its rotation takes −z to the view and +y to the camera's up.
     let (forward, right, up) = camera.basis();
-    let rotation = UnitQuaternion::from_matrix(&Matrix3::from_columns(&[right, up, -forward]));
+    // Shepperd's method, exact for any rotation: nalgebra's iterative `from_matrix` starts
+    // from the identity and stays there for a half turn (a camera looking up along +z).
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[right, up, -forward]),
+    ));
     let q = rotation.coords;
     let p = camera.position();
     // glTF's aspect is the picture's (wide pixels widen it); it has no lens shift.
@@ -283,5 +287,31 @@ mod tests {
             .expect("the sun's node");
         let shines = minus_z(sun_node);
         assert!((shines + world.sky.sun).norm() < 1e-5, "{shines:?}");
+        // The camera node for views in every direction, half turns from glTF's −z among
+        // them: its −z along the view and its +y the camera's up.
+        for look_at in [
+            [0.0, 502.0, 866.0],
+            [0.0, 2.0, 100.0],
+            [0.0, -40.0, 10.0],
+            [100.0, 2.0, 0.0],
+            [-3.0, 2.5, -100.0],
+        ] {
+            let camera = Camera {
+                position: [0.0, 2.0, 0.0],
+                look_at,
+                ..camera
+            };
+            let (doc, _, _) = gltf::import_slice(&glb(&world, &camera)).expect("a valid glb");
+            let node = doc
+                .nodes()
+                .find(|n| n.camera().is_some())
+                .expect("a camera");
+            let (f, _, u) = camera.basis();
+            let (_, r, _) = node.transform().decomposed();
+            let [x, y, z, w] = r.map(|c| c as f64);
+            let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+            assert!((q * -Vector3::z() - f).norm() < 1e-5, "{look_at:?}: {q:?}");
+            assert!((q * Vector3::y() - u).norm() < 1e-5, "{look_at:?}: {q:?}");
+        }
     }
 }
