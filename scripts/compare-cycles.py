@@ -12,7 +12,7 @@ luminance over the sunlit ground's, for mirage and for Cycles, and their ratio: 
     python scripts/compare-cycles.py --mirage target/release/mirage --scene builtin:road
 
 With `--sky-table` it makes its own scenes instead: a matte ground of albedo 0.3 and a
-4 m block beside the view, seen from 2 m toward the sun and away from it, for each sun
+5 m block beside the view, seen from 2 m toward the sun and away from it, for each sun
 elevation of `--suns`; it prints, for both renderers, the sky's luminance over the sunlit
 ground's and its blue/red at 2°, 10°, 30° and 60° elevation, the sun disc's blue/red and
 green/red, and the shadowed ground over the sunlit, as a Markdown table (`--csv PATH` also
@@ -41,7 +41,7 @@ def load_exr(path, width, height):
     return pixels[::-1, :, :3]
 
 
-def cycles_render(glb, out, width, height, samples):
+def cycles_render(glb, out, width, height, samples, lambertian=False):
     """Renders the exported world `glb` in Cycles under Blender 5.0's multiple-scattering sky
     at the exported sun, at its default densities, to the EXR `out`. Returns Blender's scene,
     the direction toward the sun and its elevation (radians)."""
@@ -58,6 +58,10 @@ def cycles_render(glb, out, width, height, samples):
             scene.camera = obj
     if sun is None or scene.camera is None:
         sys.exit("the export has no sun or no camera")
+    for material in bpy.data.materials if lambertian else []:
+        for node in material.node_tree.nodes if material.node_tree else []:
+            if node.type == "BSDF_PRINCIPLED":
+                node.inputs["Specular IOR Level"].default_value = 0.0
     world = bpy.data.worlds.new("sky")
     scene.world = world
     world.use_nodes = True
@@ -77,6 +81,8 @@ def cycles_render(glb, out, width, height, samples):
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = samples
+    # A narrow pixel filter: the sun disc's light stays in its own pixels.
+    scene.cycles.filter_width = 0.01
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
     scene.view_settings.view_transform = "Standard"
@@ -105,9 +111,9 @@ def pixel_rays(scene, width, height):
 SKY_ELEVATIONS = (2, 10, 30, 60)
 # The views of the sky table: from 2 m, 20° up, 110° tall.
 VIEW_PITCH_DEG, VIEW_FOV_DEG = 20.0, 110.0
-# A 6 × 4 × 6 m block ahead and to the side of the view away from the sun, whose shadow falls
-# on the ground in view (mirage's axes: y up, the sun toward +z).
-BLOCK = ((3.0, 0.0, -20.0), (9.0, 4.0, -14.0))
+# A 6 × 5 × 3 m block ahead and to the side of the view toward the sun, whose shadow falls
+# toward the camera (mirage's axes: y up, the sun toward +z).
+BLOCK = ((4.0, 0.0, 10.0), (10.0, 5.0, 13.0))
 
 
 def write_block(path):
@@ -146,7 +152,7 @@ def both_renders(args, folder, name, *scene_args):
     run = lambda *a: subprocess.run([args.mirage, *a], check=True, capture_output=True)
     run("export", toml, "--out", glb)
     run("render", toml, "--straight", "--out", ours)
-    scene, sun, _ = cycles_render(glb, theirs, width, height, args.samples)
+    scene, sun, _ = cycles_render(glb, theirs, width, height, args.samples, lambertian=True)
     origin, rays = pixel_rays(scene, width, height)
     return scene, sun, load_exr(ours, width, height), load_exr(theirs, width, height), origin, rays
 
@@ -157,7 +163,7 @@ def sky_rows(args, folder, sun_deg, toward):
     name = f"sun{sun_deg}-{'toward' if toward else 'away'}"
     scene, sun, a, b, origin, rays = both_renders(
         args, folder, name, sun_deg, 0.0 if toward else 180.0, VIEW_PITCH_DEG, VIEW_FOV_DEG,
-        w, h, not toward)
+        w, h, toward)
     graph = bpy.context.evaluated_depsgraph_get()
     region = np.full((h, w), "", dtype=object)
     for y in range(h):
@@ -175,20 +181,24 @@ def sky_rows(args, folder, sun_deg, toward):
         (rays[..., :2] @ forward[:2]) / np.linalg.norm(rays[..., :2], axis=2)
         / np.linalg.norm(forward[:2]), -1, 1)))
     lit = region == "lit"
+    near_sun = np.degrees(np.arccos(np.clip(rays @ np.array(sun), -1, 1))) < 3.0
     rows = []
-    for img in (a, b):
-        if lit.sum() == 0:
-            sys.exit(f"{name}: no sunlit ground in view")
-    base = [img[lit] @ LUMA for img in (a, b)]
-    base = [v.mean() for v in base]
+    if lit.sum() == 0:
+        sys.exit(f"{name}: no sunlit ground in view")
+    base = [(img[lit] @ LUMA).mean() for img in (a, b)]
     for e in SKY_ELEVATIONS:
-        window = (region == "sky") & (abs(elevation - e) < 1.5) & (across < 10)
+        window = (region == "sky") & (abs(elevation - e) < 1.5) & (across < 10) & ~near_sun
         if window.sum() == 0:
             continue
         m = [img[window].mean(axis=0) for img in (a, b)]
         rows.append((f"sky {e}°", *[(c @ LUMA) / g for c, g in zip(m, base)]))
         rows.append((f"sky {e}° blue/red", *[c[2] / c[0] for c in m]))
-    shadow = region == "shadow"
+    # The shadow's inside: its pixels whose eight neighbours are shadow too.
+    inside = region == "shadow"
+    shadow = inside.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            shadow &= np.roll(np.roll(inside, dy, 0), dx, 1)
     if shadow.sum() > 0:
         rows.append(("shadow / lit ground", *[(img[shadow] @ LUMA).mean() / g for img, g in zip((a, b), base)]))
     return rows

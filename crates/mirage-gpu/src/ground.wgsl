@@ -62,14 +62,14 @@ fn lit_seeing(albedo: vec3<f32>, n: vec3<f32>, sun: f32) -> vec3<f32> {
     return albedo * e / PI;
 }
 
-// Rayleigh's and Cornette–Shanks' phase functions (atmosphere::rayleigh_phase, mie_phase).
+// Rayleigh's and Henyey–Greenstein's phase functions (atmosphere::rayleigh_phase, mie_phase).
 fn rayleigh_phase(c: f32) -> f32 {
     return 3.0 / (16.0 * PI) * (1.0 + c * c);
 }
 
 fn mie_phase(c: f32) -> f32 {
     let g2 = MIE_G * MIE_G;
-    return 3.0 / (8.0 * PI) * (1.0 - g2) * (1.0 + c * c) / ((2.0 + g2) * pow(1.0 + g2 - 2.0 * MIE_G * c, 1.5));
+    return (1.0 - g2) / (4.0 * PI * pow(1.0 + g2 - 2.0 * MIE_G * c, 1.5));
 }
 
 // Aerial perspective over `length` metres toward `incoming` (World::hazed, Haze::apply).

@@ -22,9 +22,13 @@
 //!   EGSR 2020 (the multiple-scattering table and the sky-view parametrization).
 //! - E. Bruneton, F. Neyret, "Precomputed atmospheric scattering", EGSR 2008; E. Bruneton,
 //!   "precomputed_atmospheric_scattering" (2017): the transmittance parametrization, the
-//!   ozone profile, the Cornette–Shanks phase function and its `g`.
+//!   ozone profile.
+//! - L. G. Henyey, J. L. Greenstein, ApJ 93 (1941): the aerosols' phase function.
 //! - J. E. Hansen, L. D. Travis, Space Sci. Rev. 16 (1974): Rayleigh optical depth.
 //! - A. J. Preetham et al. (1999): aerosol optical depth from turbidity (Ångström's law).
+//! - Blender 5.0, `intern/sky/source/sky_multiple_scattering.cpp`: the aerosols' and the
+//!   ozone's amounts at density 1 and the aerosols' scale height, so that a sky of
+//!   Blender's densities is mirage's of the same [`Densities`].
 
 use crate::spectrum::{self, BANDS, Spectrum};
 use rayon::prelude::*;
@@ -36,16 +40,21 @@ pub const BOTTOM_M: f64 = 6_360_000.0;
 pub const TOP_M: f64 = 6_460_000.0;
 /// Scale height of the molecules, m.
 pub const RAYLEIGH_SCALE_M: f64 = 8_000.0;
-/// Scale height of the aerosols, m.
-pub const MIE_SCALE_M: f64 = 1_200.0;
-/// The aerosols' asymmetry parameter (Cornette–Shanks `g`).
+/// Scale height of the aerosols, m (Blender's multiple-scattering sky's).
+pub const MIE_SCALE_M: f64 = 730.0;
+/// The aerosols' asymmetry parameter (Henyey–Greenstein's `g`).
 pub const MIE_G: f64 = 0.8;
-/// The aerosols' single-scattering albedo.
-pub const MIE_ALBEDO: f64 = 0.9;
-/// Ångström's exponent of the aerosol optical depth.
-pub const ANGSTROM_ALPHA: f64 = 1.3;
-/// The ozone column, Dobson units.
-pub const OZONE_DU: f64 = 300.0;
+/// The aerosols' scattering and absorption per metre at the ground at 560 nm, at aerosol
+/// density 1: Blender 5.0's multiple-scattering sky's (its cross sections times its base
+/// density, 1.3681·10²⁰ m⁻³; vertical optical depth 0.018, a very clear day).
+pub const MIE_SCATTERING_560: f64 = 2.423e-5;
+pub const MIE_ABSORPTION_560: f64 = 6.32e-7;
+/// Ångström's exponents of the aerosols' scattering and absorption (fitted to Blender's
+/// cross sections at 430 and 630 nm).
+pub const ANGSTROM_SCATTERING: f64 = 1.08;
+pub const ANGSTROM_ABSORPTION: f64 = 4.07;
+/// The ozone column at ozone density 1, Dobson units (Blender's mean column).
+pub const OZONE_DU: f64 = 334.5;
 /// Molecules per m² in one Dobson unit.
 pub const DOBSON_M2: f64 = 2.687e20;
 /// The distant ground's albedo, for the light it sends back up into the air.
@@ -56,11 +65,11 @@ pub const VIEW_HEIGHT_M: f64 = 2.0;
 /// Angular radius of the sun disk, radians (0.2666°, its mean).
 pub const SUN_RADIUS_RAD: f64 = 4.653e-3;
 
-/// Cornette–Shanks' phase function at `cos` of the scattering angle, sr⁻¹.
+/// Henyey–Greenstein's phase function at `cos` of the scattering angle, sr⁻¹: the aerosols'
+/// in Blender's multiple-scattering sky, so that the glow about the sun is the same.
 pub fn mie_phase(cos: f64) -> f64 {
     let g2 = MIE_G * MIE_G;
-    3.0 / (8.0 * PI) * (1.0 - g2) * (1.0 + cos * cos)
-        / ((2.0 + g2) * (1.0 + g2 - 2.0 * MIE_G * cos).powf(1.5))
+    (1.0 - g2) / (4.0 * PI * (1.0 + g2 - 2.0 * MIE_G * cos).powf(1.5))
 }
 
 /// Rayleigh's phase function at `cos` of the scattering angle, sr⁻¹.
@@ -86,27 +95,63 @@ pub fn rayleigh_optical_depth(nm: f64) -> f64 {
     0.008_569 / (l2 * l2) * (1.0 + 0.0113 / l2 + 0.000_13 / (l2 * l2))
 }
 
-/// The vertical optical depth of aerosols at `nm` for Preetham's `turbidity`:
-/// `β·λ^−α` with `β = 0.04608·T − 0.04586` and λ in µm.
-pub fn aerosol_optical_depth(nm: f64, turbidity: f64) -> f64 {
-    let beta = (0.046_083_65 * turbidity - 0.045_860_25).max(0.0);
-    beta * (nm * 1e-3).powf(-ANGSTROM_ALPHA)
+/// How much of each constituent the air holds, as multiples of Blender 5.0's
+/// multiple-scattering sky's defaults (its `air_density`, `aerosol_density` and
+/// `ozone_density`, whose 1 is a very clear day): `[render] air_density`, `aerosol_density`
+/// and `ozone_density`, carried to DCCs in the exported glTF's `extras`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Densities {
+    pub air: f64,
+    pub aerosol: f64,
+    pub ozone: f64,
+}
+
+impl Default for Densities {
+    fn default() -> Densities {
+        Densities {
+            air: 1.0,
+            aerosol: 1.0,
+            ozone: 1.0,
+        }
+    }
+}
+
+impl Densities {
+    /// The aerosol density whose vertical optical depth at 550 nm is Preetham's for Linke's
+    /// `turbidity` (`β·0.55^−1.3`, `β = 0.04608·T − 0.04586`: 2 very clear, 3 a clear day,
+    /// 6 hazy), the rest at their defaults.
+    pub fn of_turbidity(turbidity: f64) -> Densities {
+        let beta = (0.046_083_65 * turbidity - 0.045_860_25).max(0.0);
+        Densities {
+            aerosol: beta * 0.55f64.powf(-1.3) / aerosol_optical_depth(550.0, 1.0),
+            ..Densities::default()
+        }
+    }
+}
+
+/// The aerosols' vertical optical depth at `nm` at aerosol density `density`.
+pub fn aerosol_optical_depth(nm: f64, density: f64) -> f64 {
+    let x = nm / 560.0;
+    density
+        * MIE_SCALE_M
+        * (MIE_SCATTERING_560 * x.powf(-ANGSTROM_SCATTERING)
+            + MIE_ABSORPTION_560 * x.powf(-ANGSTROM_ABSORPTION))
 }
 
 impl Air {
-    /// Clear air whose aerosols make `turbidity` (Linke's, as Preetham uses it: 2 is very
-    /// clear, 3 a clear day, 6 hazy).
-    pub fn new(turbidity: f64) -> Air {
+    /// Air holding `d` of each constituent ([`Densities`]).
+    pub fn new(d: &Densities) -> Air {
         let band = |f: &dyn Fn(f64) -> f64| std::array::from_fn(|i| f(spectrum::band_centre_nm(i)));
-        let mie_extinction = band(&|nm| aerosol_optical_depth(nm, turbidity) / MIE_SCALE_M);
+        let mie_scattering =
+            band(&|nm| d.aerosol * MIE_SCATTERING_560 * (nm / 560.0).powf(-ANGSTROM_SCATTERING));
         Air {
-            rayleigh: band(&|nm| rayleigh_optical_depth(nm) / RAYLEIGH_SCALE_M),
-            mie_scattering: mie_extinction.map(|e| e * MIE_ALBEDO),
-            mie_extinction,
+            rayleigh: band(&|nm| d.air * rayleigh_optical_depth(nm) / RAYLEIGH_SCALE_M),
+            mie_scattering,
+            mie_extinction: band(&|nm| aerosol_optical_depth(nm, d.aerosol) / MIE_SCALE_M),
             ozone: band(&|nm| {
                 // A tent from 10 to 40 km holding the column: its peak density is the
                 // column over its 15 km mean width.
-                spectrum::ozone_cross_section(nm) * OZONE_DU * DOBSON_M2 / 15_000.0
+                d.ozone * spectrum::ozone_cross_section(nm) * OZONE_DU * DOBSON_M2 / 15_000.0
             }),
         }
     }
@@ -271,9 +316,9 @@ pub struct Atmosphere {
 }
 
 impl Atmosphere {
-    /// The atmosphere of `turbidity` (see [`Air::new`]) and its tables.
-    pub fn new(turbidity: f64) -> Atmosphere {
-        let air = Air::new(turbidity);
+    /// The atmosphere of `densities` (see [`Air::new`]) and its tables.
+    pub fn new(densities: &Densities) -> Atmosphere {
+        let air = Air::new(densities);
         let columns = Columns::new();
         let multiple = MultipleScattering::new(&air, &columns);
         Atmosphere {
@@ -617,7 +662,7 @@ mod tests {
 
     #[test]
     fn transmittance_matches_the_optical_depths() {
-        let atmosphere = Atmosphere::new(3.0);
+        let atmosphere = Atmosphere::new(&Densities::of_turbidity(3.0));
         let r = BOTTOM_M;
         // Straight up: the columns are the scale heights (less what lies above the top).
         let c = atmosphere.columns.at(r, 1.0);
@@ -629,13 +674,14 @@ mod tests {
         assert!((c[1] / MIE_SCALE_M - 1.0).abs() < 2e-3, "{c:?}");
         // The ozone tent holds its 15 km.
         assert!((c[2] / 15_000.0 - 1.0).abs() < 2e-3, "{c:?}");
-        // At 550 nm: Rayleigh τ ≈ 0.097, aerosols (T = 3) β·0.55^-1.3, ozone 300 DU × σ.
+        // At 550 nm: Rayleigh τ ≈ 0.097, aerosols (T = 3) β·0.55^-1.3 = 0.201, ozone
+        // 334.5 DU × σ.
         let i = (0..BANDS)
             .min_by_key(|&i| (spectrum::band_centre_nm(i) - 550.0).abs() as i64)
             .unwrap_or(0);
         let nm = spectrum::band_centre_nm(i);
         let want = rayleigh_optical_depth(nm)
-            + aerosol_optical_depth(nm, 3.0)
+            + (0.046_083_65 * 3.0 - 0.045_860_25) * (nm * 1e-3).powf(-1.3)
             + spectrum::ozone_cross_section(nm) * OZONE_DU * DOBSON_M2;
         let got = -atmosphere.to_space(r, 1.0)[i].ln();
         assert!((got / want - 1.0).abs() < 5e-3, "{got} {want}");
@@ -654,7 +700,7 @@ mod tests {
         // In the optically thin limit, looking straight up with the sun overhead, the
         // single-scattered radiance is τ_s·P(1)·E (multiple scattering aside, which is
         // second order in τ). The bluest band has the thickest air, so test a red one.
-        let atmosphere = Atmosphere::new(2.0);
+        let atmosphere = Atmosphere::new(&Densities::of_turbidity(2.0));
         let i = BANDS - 1;
         let r = BOTTOM_M + 1.0;
         let l = atmosphere.in_scattered(r, 1.0, 1.0, 1.0, None, 200)[i];
@@ -678,7 +724,7 @@ mod tests {
 
     #[test]
     fn the_sky_is_blue_above_reddens_at_sunset_and_glows_in_twilight() {
-        let atmosphere = Atmosphere::new(2.5);
+        let atmosphere = Atmosphere::new(&Densities::of_turbidity(2.5));
         let deg = |d: f64| d.to_radians();
         // A high sun: the zenith is blue, the horizon opposite the sun paler and brighter.
         let zenith = atmosphere.sky_radiance(deg(90.0), deg(45.0), PI);
@@ -710,7 +756,7 @@ mod tests {
 
     #[test]
     fn haze_fades_toward_the_horizon_sky() {
-        let atmosphere = Atmosphere::new(3.0);
+        let atmosphere = Atmosphere::new(&Densities::of_turbidity(3.0));
         let haze = atmosphere.haze(deg_sin(30.0));
         // No path, no haze.
         let c = haze.apply([0.2, 0.3, 0.4], 0.0, 0.5);

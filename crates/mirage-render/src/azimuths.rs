@@ -188,7 +188,7 @@ mod tests {
     use crate::sky::Sky;
 
     fn around(mesh: Mesh) -> Azimuths {
-        let world = World::new(mesh, None, Sky::new(45.0, 0.0, 3.0));
+        let world = World::new(mesh, None, Sky::new(45.0, 0.0));
         let frame = Upright::of(
             &mirage_core::earth::Earth::Flat,
             &Vector3::new(0.0, 1.5, 0.0),

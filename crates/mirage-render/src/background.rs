@@ -277,7 +277,7 @@ mod tests {
 
     #[test]
     fn the_table_is_the_sky_within_a_texel_and_wraps_in_longitude() {
-        let sky = crate::sky::Sky::new(30.0, 40.0, 3.0).daylight();
+        let sky = crate::sky::Sky::new(30.0, 40.0).daylight();
         let table = Background::of_daylight(&sky);
         // Texel centres are the sky exactly.
         let d = texel_direction(300, 100, table.width, table.height);

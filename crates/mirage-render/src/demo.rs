@@ -548,7 +548,7 @@ pub fn builtin(name: Builtin) -> (Mesh, Option<Ground>, Sky) {
             ] {
                 m.append(Mesh::mound(centre, radius, height, rgb));
             }
-            (m, Some(Ground::Road), Sky::new(50.0, 120.0, 3.0))
+            (m, Some(Ground::Road), Sky::new(50.0, 120.0))
         }
         Builtin::Sea => {
             m.append(ship(0.0, 3000.0, 60.0, 9.0, 5.0, 12.0));
@@ -569,15 +569,15 @@ pub fn builtin(name: Builtin) -> (Mesh, Option<Ground>, Sky) {
                 90.0,
                 [0.2, 0.28, 0.16],
             ));
-            (m, Some(Ground::Water), Sky::new(35.0, 160.0, 1.8))
+            (m, Some(Ground::Water), Sky::new(35.0, 160.0))
         }
         Builtin::HullDown => {
             m.append(ship_on_sphere(0.0, 16_000.0, 150.0, 10.0));
-            (m, Some(Ground::Water), Sky::new(25.0, 200.0, 1.8))
+            (m, Some(Ground::Water), Sky::new(25.0, 200.0))
         }
         Builtin::Sunset => {
             m.append(ship_on_sphere(-250.0, 30_000.0, 180.0, 12.0));
-            (m, Some(Ground::Water), Sky::new(0.0, 0.0, 1.8))
+            (m, Some(Ground::Water), Sky::new(0.0, 0.0))
         }
         Builtin::Flat => {
             let z = 2000.0;
@@ -609,7 +609,7 @@ pub fn builtin(name: Builtin) -> (Mesh, Option<Ground>, Sky) {
             (
                 m,
                 Some(Ground::Plain([0.3, 0.42, 0.22])),
-                Sky::new(40.0, 180.0, 2.5),
+                Sky::new(40.0, 180.0),
             )
         }
     }

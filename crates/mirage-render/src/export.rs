@@ -222,11 +222,7 @@ mod tests {
             [6.0, 1.0, 1.0],
             [0.1, 0.5, 0.2],
         ));
-        let world = World::new(
-            mesh,
-            Some(Ground::Plain([0.3; 3])),
-            Sky::new(30.0, 45.0, 2.5),
-        );
+        let world = World::new(mesh, Some(Ground::Plain([0.3; 3])), Sky::new(30.0, 45.0));
         let camera = Camera {
             position: [0.0, 2.0, -20.0],
             look_at: [0.0, 1.0, 0.0],

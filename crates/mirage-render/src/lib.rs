@@ -76,6 +76,7 @@ pub mod world;
 
 pub mod scene_world {
     //! Building the renderable world a scene describes.
+    use crate::atmosphere::Densities;
     use crate::background::Background;
     use crate::demo::builtin;
     use crate::files::FileError;
@@ -100,7 +101,7 @@ pub mod scene_world {
                 Ground::Plain(crate::world::DEFAULT_GROUND_COLOR),
                 Ground::of_choice,
             )),
-            Sky::new(45.0, 135.0, 3.0),
+            Sky::new(45.0, 135.0),
         );
         if let Some((m, g, s)) = scene.geometry.builtin.map(builtin) {
             (mesh, ground, sky) = (m, g, s);
@@ -112,11 +113,20 @@ pub mod scene_world {
             ground = None;
         }
         if let Some((elevation, azimuth)) = scene.geometry.sun_deg {
-            sky = Sky::new(elevation, azimuth, sky.turbidity);
+            sky = Sky {
+                air: sky.air,
+                ..Sky::new(elevation, azimuth)
+            };
         }
         if let Some(t) = scene.geometry.turbidity {
-            sky.turbidity = t;
+            sky.air = Densities::of_turbidity(t);
         }
+        let [air, aerosol, ozone] = scene.geometry.densities;
+        sky.air = Densities {
+            air: air.unwrap_or(sky.air.air),
+            aerosol: aerosol.unwrap_or(sky.air.aerosol),
+            ozone: ozone.unwrap_or(sky.air.ozone),
+        };
         // The light as the scene's (mean) air bends it on its way down to the camera's feet.
         let c = scene.camera.position();
         sky.light = crate::sunlight::light_direction(
@@ -201,7 +211,7 @@ pub mod scene_world {
             height: 1,
             texels: vec![[0.0; 3]; 2],
         };
-        let sky = Sky::new(45.0, 135.0, 3.0);
+        let sky = Sky::new(45.0, 135.0);
         let mut world = World::with_environment(mesh, ground, sky, background);
         // The photograph is shown as it is: no exposure (and the standard view).
         world.exposure = 1.0;

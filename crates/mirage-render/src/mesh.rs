@@ -581,7 +581,7 @@ mod tests {
         let world = crate::world::World::new(
             Mesh::load(&r).unwrap(),
             None,
-            crate::sky::Sky::new(40.0, 0.0, 3.0),
+            crate::sky::Sky::new(40.0, 0.0),
         );
         // OBJ's v = 0 is the bottom edge: the quad's bottom-left quarter shows the bottom-left
         // texel (blue), its top-right quarter the top-right one (green).

@@ -14,7 +14,7 @@
 //! - A. N. Cox (ed.), "Allen's Astrophysical Quantities", 4th ed., 2000: the sun's angular
 //!   radius and its linear limb-darkening coefficient in the visible.
 
-use crate::atmosphere::{Atmosphere, BOTTOM_M, Haze, SkyView, VIEW_HEIGHT_M};
+use crate::atmosphere::{Atmosphere, BOTTOM_M, Densities, Haze, SkyView, VIEW_HEIGHT_M};
 use crate::sunlight::SUN_RADIUS_DEG;
 use nalgebra::Vector3;
 
@@ -55,7 +55,7 @@ pub fn direction(elevation_deg: f64, azimuth_deg: f64) -> Vector3<f64> {
     Vector3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos())
 }
 
-/// Where the sun and the moon are, and the air's turbidity.
+/// Where the sun and the moon are, and what the air holds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sky {
     /// Unit vector toward the sun.
@@ -66,19 +66,20 @@ pub struct Sky {
     /// Unit vector toward the moon, if the scene has one (in front of the sky, behind the
     /// sun).
     pub moon: Option<Vector3<f64>>,
-    /// Linke's turbidity of the aerosols ([`crate::atmosphere::Air::new`]).
-    pub turbidity: f64,
+    /// The air's molecules, aerosols and ozone ([`Densities`]).
+    pub air: Densities,
 }
 
 impl Sky {
-    /// A sun at `elevation_deg` above the horizon and `azimuth_deg` from `+z` toward `+x`.
-    pub fn new(elevation_deg: f64, azimuth_deg: f64, turbidity: f64) -> Sky {
+    /// A sun at `elevation_deg` above the horizon and `azimuth_deg` from `+z` toward `+x`, in
+    /// the air of a very clear day ([`Densities::default`]).
+    pub fn new(elevation_deg: f64, azimuth_deg: f64) -> Sky {
         let sun = direction(elevation_deg, azimuth_deg);
         Sky {
             sun,
             light: sun,
             moon: None,
-            turbidity,
+            air: Densities::default(),
         }
     }
 
@@ -106,7 +107,7 @@ pub struct Daylight {
 impl Daylight {
     /// Tabulates the light of `sky`.
     pub fn new(sky: &Sky) -> Daylight {
-        let air = Atmosphere::new(sky.turbidity);
+        let air = Atmosphere::new(&sky.air);
         // The air is lit by the light as it arrives near the ground.
         let mu_s = sky.light.y.clamp(-1.0, 1.0);
         let r = BOTTOM_M + VIEW_HEIGHT_M;
@@ -182,7 +183,7 @@ mod tests {
     fn a_sunset_sky_turns_from_red_at_the_horizon_to_blue_overhead() {
         // The sunset demo's sky: the sun 0.3° below the horizon, clear air. Blue over red by
         // elevation, at the sun's azimuth and opposite it.
-        let daylight = Sky::new(-0.3, 0.0, 1.8).daylight();
+        let daylight = Sky::new(-0.3, 0.0).daylight();
         let ratios = |azimuth: f64| -> Vec<f64> {
             [1.0, 4.0, 10.0, 25.0, 50.0, 89.0]
                 .iter()
@@ -223,7 +224,7 @@ mod tests {
 
     #[test]
     fn the_disk_carries_the_suns_irradiance_and_reddens_low() {
-        let light = Sky::new(60.0, 30.0, 3.0).daylight();
+        let light = Sky::new(60.0, 30.0).daylight();
         // The disk integrated over its solid angle is the direct irradiance (the sun's at
         // 60° seen along its own direction).
         let n = 400;
@@ -244,7 +245,7 @@ mod tests {
         // A clear day's direct sun: 70–110 klx at 60° elevation.
         assert!((7e4..1.1e5).contains(&direct), "{direct}");
         // A disk seen low is redder and fainter; its light crossed more air.
-        let low = Sky::new(0.5, 30.0, 3.0).daylight();
+        let low = Sky::new(0.5, 30.0).daylight();
         let (h, l) = (
             light.sun_radiance(&light.sky.sun).unwrap(),
             low.sun_radiance(&low.sky.sun).unwrap(),
@@ -260,7 +261,7 @@ mod tests {
 
     #[test]
     fn a_setting_sun_outshines_its_sky() {
-        let light = Sky::new(1.0, 0.0, 2.5).daylight();
+        let light = Sky::new(1.0, 0.0).daylight();
         let sun = luminance(light.sun_radiance(&light.sky.sun).unwrap());
         let beside = luminance(light.radiance_without_sun(&direction(1.0, 3.0)));
         assert!(sun > 200.0 * beside, "{sun} {beside}");

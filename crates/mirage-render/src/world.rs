@@ -713,7 +713,7 @@ mod tests {
             ));
             let (mut rays, mut occluded, mut shortcuts) = (0, 0, 0);
             for azimuth in [0.0, 90.0, 180.0, 270.0] {
-                let world = World::new(mesh.clone(), None, Sky::new(12.0, azimuth, 2.0));
+                let world = World::new(mesh.clone(), None, Sky::new(12.0, azimuth));
                 assert_eq!(world.parts.len(), 2);
                 let all = world.triangles.as_ref().unwrap();
                 for t in (0..first).step_by(3) {

@@ -427,6 +427,36 @@ impl Ctx<'_> {
         Ok(Some(GroundChoice { material, color }))
     }
 
+    /// `[render] air_density`, `aerosol_density` and `ozone_density`, each 0–100 times
+    /// Blender's sky's default; `aerosol_density` and `turbidity` are two ways to say one
+    /// thing, so not both.
+    fn densities(&self, render: Option<&RawRender>) -> Result<[Option<f64>; 3], SceneError> {
+        let Some(r) = render else {
+            return Ok([None; 3]);
+        };
+        if let (Some(_), Some(t)) = (&r.aerosol_density, &r.turbidity) {
+            return Err(self.err(
+                t.span(),
+                "render.turbidity",
+                "`turbidity` and `aerosol_density` both give the aerosols; keep one".into(),
+            ));
+        }
+        let keys = [
+            (&r.air_density, "render.air_density"),
+            (&r.aerosol_density, "render.aerosol_density"),
+            (&r.ozone_density, "render.ozone_density"),
+        ];
+        let mut out = [None; 3];
+        for (slot, (v, field)) in out.iter_mut().zip(keys) {
+            if let Some(v) = v {
+                *slot = Some(self.bounded(v, field, (0.0, 100.0), |x| {
+                    format!("{x} is outside 0 to 100 times Blender's default air")
+                })?);
+            }
+        }
+        Ok(out)
+    }
+
     /// The renderer's part of the scene; `main` is the `[camera]` the others default to.
     pub(super) fn geometry(
         &self,
@@ -532,8 +562,10 @@ impl Ctx<'_> {
             })?),
             None => None,
         };
+        let densities = self.densities(render)?;
         let ground = self.ground_choice(render, builtin.is_some())?;
         Ok(Geometry {
+            densities,
             ground,
             exposure_ev,
             view_transform,

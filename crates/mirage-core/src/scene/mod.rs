@@ -156,9 +156,13 @@ pub struct Geometry {
     pub exposure_ev: Option<f64>,
     /// How a PNG shows the scene-linear image (`[render] view_transform`).
     pub view_transform: ViewTransform,
-    /// The aerosols' turbidity (`[render] turbidity`, 1.7–10: very clear to hazy); `None`:
-    /// the built-in scene's or the default sky's.
+    /// The aerosols' turbidity (`[render] turbidity`, 1.7–10: very clear to hazy), another
+    /// way to give the aerosol density; `None`: the built-in scene's or the default sky's.
     pub turbidity: Option<f64>,
+    /// The air's molecules, aerosols and ozone as multiples of Blender's sky's defaults
+    /// (`[render] air_density`, `aerosol_density`, `ozone_density`); `None`: the built-in
+    /// scene's or 1.
+    pub densities: [Option<f64>; 3],
     /// The ground of a scene without built-in geometry (`[render] ground_material`, with
     /// `ground_color`); `None`: plain grey-brown earth.
     pub ground: Option<GroundChoice>,

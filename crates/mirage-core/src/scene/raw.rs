@@ -76,6 +76,9 @@ pub(super) struct RawRender {
     pub(super) exposure_ev: Option<S<f64>>,
     pub(super) view_transform: Option<S<String>>,
     pub(super) turbidity: Option<S<f64>>,
+    pub(super) air_density: Option<S<f64>>,
+    pub(super) aerosol_density: Option<S<f64>>,
+    pub(super) ozone_density: Option<S<f64>>,
     pub(super) ground_material: Option<S<String>>,
     pub(super) ground_color: Option<S<[f64; 3]>>,
 }

@@ -852,7 +852,7 @@ fn a_cube_casts_its_shadow_on_the_gpu_as_on_the_cpu() {
     let mut scene = solved("flat");
     scene.field = IndexField::new(Model::Gradient);
     scene.params = vec![1.0003, 0.0];
-    let sky = mirage_render::sky::Sky::new(30.0, 0.0, 2.5);
+    let sky = mirage_render::sky::Sky::new(30.0, 0.0);
     let ground = Some(mirage_render::world::Ground::Plain([0.3; 3]));
     let cube = World::new(
         Mesh::cuboid([-2.0, 0.0, -2.0], [2.0, 4.0, 2.0], [0.5; 3]),

@@ -129,7 +129,7 @@ fn a_plate_of_a_ground_and_backdrop_scene_warps_into_that_scenes_curved_render()
     let original = World::new(
         tiled_backdrop(backdrop_m),
         Some(Ground::Road),
-        Sky::new(30.0, 135.0, 3.0),
+        Sky::new(30.0, 135.0),
     );
     let straight = render(&original, &road, road.camera, true, 4);
     let curved = render(&original, &road, road.camera, false, 4);

@@ -247,7 +247,7 @@ fn a_curved_path_does_not_step_over_thin_plates() {
             p[1] += y - 0.5;
             p[2] = z as f32;
         });
-        let world = World::new(mesh, None, Sky::new(40.0, 0.0, 3.0));
+        let world = World::new(mesh, None, Sky::new(40.0, 0.0));
         let renderer = Renderer::new(&world, &field, &params, settings, camera, false);
         let outcome = renderer.trace_direction(&Vector3::z());
         let Outcome::Surface { point, .. } = outcome else {
@@ -856,7 +856,7 @@ fn gltf_metallic_roughness_materials_shade_with_ggx_and_their_normal_maps() {
         Some((2, 2))
     );
     // A sun 30° up toward +z over the quad.
-    let sky = Sky::new(30.0, 0.0, 3.0);
+    let sky = Sky::new(30.0, 0.0);
     let world_of = |mesh: Mesh| World::new(mesh, None, sky);
     let w = world_of(mesh);
     let at = Vector3::new(0.1, 0.0, 0.2);
@@ -1002,7 +1002,7 @@ fn a_cube_casts_a_soft_shadow_and_hides_sky_from_the_ground_beside_it() {
     let w = World::new(
         mesh,
         Some(mirage_render::world::Ground::Plain([0.3; 3])),
-        Sky::new(30.0, 0.0, 2.5),
+        Sky::new(30.0, 0.0),
     );
     let camera = Camera {
         position: [9.0, 12.0, -22.0],
