@@ -48,11 +48,14 @@ def cycles_render(glb, out, width, height, samples, lambertian=False):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.ops.import_scene.gltf(filepath=glb)
     scene = bpy.context.scene
-    sun = None
+    sun, densities = None, {}
     for obj in list(scene.objects):
         if obj.type == "LIGHT":
             # A directional light shines down its local −z: the sun lies along +z.
             sun = (obj.matrix_world.to_3x3() @ Vector((0.0, 0.0, 1.0))).normalized()
+            # mirage's air densities, carried in the sun's glTF extras.
+            densities = {k: float(obj[k]) for k in ("air_density", "aerosol_density",
+                                                     "ozone_density") if k in obj}
             bpy.data.objects.remove(obj)
         elif obj.type == "CAMERA":
             scene.camera = obj
@@ -70,6 +73,8 @@ def cycles_render(glb, out, width, height, samples, lambertian=False):
     sky.sky_type = "MULTIPLE_SCATTERING"
     sky.sun_disc = True
     sky.altitude = 2.0
+    for name, value in densities.items():
+        setattr(sky, name, value)
     # Blender 5.0's sky puts its sun at (cos e·sin r, cos e·cos r, sin e): rotation 0 is
     # toward +y, 90° toward +x (read off the shadow of a pole in a Cycles render).
     sky.sun_elevation = math.asin(max(-1.0, min(1.0, sun.z)))

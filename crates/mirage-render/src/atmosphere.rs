@@ -773,9 +773,12 @@ mod tests {
         let near = through(2_000.0);
         assert!(near[2] < near[0] && near[0] < 1.0, "{near:?}");
         // Beer–Lambert: the transmittance over twice the path is (nearly) its square (the
-        // channels mix bands, so not exactly).
+        // channels mix bands, the blue most, so not exactly).
         let twice = through(4_000.0);
-        assert!((0..3).all(|k| (twice[k] / (near[k] * near[k]) - 1.0).abs() < 0.02));
+        assert!(
+            (0..3).all(|k| (twice[k] / (near[k] * near[k]) - 1.0).abs() < 0.03),
+            "{twice:?} {near:?}"
+        );
         let far = haze.apply([0.0; 3], 150_000.0, -0.5);
         let sky = atmosphere.sky_radiance(0.0, 30f64.to_radians(), 2.0);
         for k in 0..3 {

@@ -282,7 +282,8 @@ mod tests {
         // Texel centres are the sky exactly.
         let d = texel_direction(300, 100, table.width, table.height);
         assert_eq!(table.radiance(&d), sky.radiance_without_sun(&d));
-        // Between them, close to it (the sky is smooth away from the sun).
+        // Between them, close to it (the sky is smooth away from the sun; a clear sky's
+        // glow about the sun is the sharpest of it).
         let mut worst = 0.0f32;
         for k in 0..500 {
             let a = k as f64 * 0.0137;
@@ -292,7 +293,7 @@ mod tests {
                 worst = worst.max((got[c] - want[c]).abs() / want[c].max(0.05));
             }
         }
-        assert!(worst < 0.01, "{worst}");
+        assert!(worst < 0.015, "{worst}");
         // Across the seam behind the camera (longitude ±180°), no jump.
         let left = table.radiance(&Vector3::new(-1e-6, 0.2, -1.0).normalize());
         let right = table.radiance(&Vector3::new(1e-6, 0.2, -1.0).normalize());

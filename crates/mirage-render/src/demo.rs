@@ -540,11 +540,13 @@ pub fn builtin(name: Builtin) -> (Mesh, Option<Ground>, Sky) {
                 let z = 30.0 + 1400.0 * h(2);
                 m.append(bush(x, z, 0.4 + 0.8 * h(3), k, [0.22, 0.27, 0.12]));
             }
-            // Desert hills beyond the road's end.
+            // Low desert hills far beyond the road's end, under a fifth of a degree high
+            // from the camera: the rays the hot road turns up pass over them to the sky,
+            // so the pool below the cars shows the sky's bright horizon.
             for (centre, radius, height, rgb) in [
-                ([-900.0, 4500.0], 900.0, 70.0, [0.45, 0.3, 0.18]),
-                ([700.0, 5200.0], 1100.0, 110.0, [0.5, 0.34, 0.2]),
-                ([0.0, 7000.0], 1500.0, 160.0, [0.42, 0.3, 0.2]),
+                ([-2500.0, 9000.0], 1600.0, 22.0, [0.45, 0.3, 0.18]),
+                ([2200.0, 11000.0], 2000.0, 30.0, [0.5, 0.34, 0.2]),
+                ([0.0, 13000.0], 2600.0, 38.0, [0.42, 0.3, 0.2]),
             ] {
                 m.append(Mesh::mound(centre, radius, height, rgb));
             }

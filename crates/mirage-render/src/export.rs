@@ -143,8 +143,13 @@ pub fn glb(world: &World, camera: &Camera) -> Vec<u8> {
     let mut extensions = json!({});
     let mut used = Vec::new();
     if !world.environment {
+        // The air's densities ride on the sun (Blender's importer makes a node's extras its
+        // object's custom properties): a DCC's sky of the same densities is the same air.
+        let air = world.sky.air;
         nodes.push(json!({"name": "sun", "rotation": [s.x, s.y, s.z, s.w],
-            "extensions": {"KHR_lights_punctual": {"light": 0}}}));
+            "extensions": {"KHR_lights_punctual": {"light": 0}},
+            "extras": {"air_density": air.air, "aerosol_density": air.aerosol,
+                "ozone_density": air.ozone}}));
         extensions = json!({"KHR_lights_punctual": {"lights": [{"name": "sun",
             "type": "directional", "color": colour, "intensity": lux}]}});
         used.push("KHR_lights_punctual");
@@ -281,8 +286,17 @@ mod tests {
             .nodes()
             .find(|n| n.light().is_some())
             .expect("the sun's node");
+        let sun_index = sun_node.index();
         let shines = minus_z(sun_node);
         assert!((shines + world.sky.sun).norm() < 1e-5, "{shines:?}");
+        // The air's densities in its extras (the GLB's JSON chunk, §4.4: its length at byte
+        // 12, its text from byte 20).
+        let len = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+        let json: serde_json::Value =
+            serde_json::from_slice(&bytes[20..20 + len]).expect("the JSON chunk");
+        let extras = &json["nodes"][sun_index]["extras"];
+        assert_eq!(extras["aerosol_density"], world.sky.air.aerosol);
+        assert_eq!(extras["ozone_density"], world.sky.air.ozone);
         // The camera node for views in every direction, half turns from glTF's −z among
         // them: its −z along the view and its +y the camera's up.
         for look_at in [
@@ -297,7 +311,7 @@ mod tests {
                 look_at,
                 ..camera
             };
-            let (doc, _, _) = gltf::import_slice(&glb(&world, &camera)).expect("a valid glb");
+            let (doc, _, _) = gltf::import_slice(glb(&world, &camera)).expect("a valid glb");
             let node = doc
                 .nodes()
                 .find(|n| n.camera().is_some())

@@ -242,8 +242,9 @@ mod tests {
         }
         let direct = luminance(light.sun_irradiance);
         assert!((e / direct - 1.0).abs() < 0.03, "{e} {direct}");
-        // A clear day's direct sun: 70–110 klx at 60° elevation.
-        assert!((7e4..1.1e5).contains(&direct), "{direct}");
+        // A clear day's direct sun: 70–120 klx at 60° elevation (the default air is very
+        // clear: Blender's density 1, aerosol optical depth 0.018).
+        assert!((7e4..1.2e5).contains(&direct), "{direct}");
         // A disk seen low is redder and fainter; its light crossed more air.
         let low = Sky::new(0.5, 30.0).daylight();
         let (h, l) = (

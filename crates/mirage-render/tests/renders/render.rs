@@ -1050,8 +1050,9 @@ fn a_cube_casts_a_soft_shadow_and_hides_sky_from_the_ground_beside_it() {
         "{} against sky / (sun + sky) = {want}",
         shadow / open
     );
-    // Near the cube's foot the sky is hidden too: darker than the shadow's far end.
-    let foot = at(Vector3::new(0.0, 0.0, -2.3));
+    // Near the cube's foot the sky is hidden too: darker than the shadow's far end (0.8 m
+    // off the face, the 3×3 window clear of the face's own pixels).
+    let foot = at(Vector3::new(0.0, 0.0, -2.8));
     let far = at(Vector3::new(0.0, 0.0, -6.0));
     assert!(foot < far, "foot {foot} far end {far}");
 }
