@@ -550,7 +550,7 @@ pub fn builtin(name: Builtin) -> (Mesh, Option<Ground>, Sky) {
             ] {
                 m.append(Mesh::mound(centre, radius, height, rgb));
             }
-            (m, Some(Ground::Road), Sky::new(50.0, 120.0))
+            (m, Some(Ground::Road), Sky::new(35.0, 120.0))
         }
         Builtin::Sea => {
             m.append(ship(0.0, 3000.0, 60.0, 9.0, 5.0, 12.0));

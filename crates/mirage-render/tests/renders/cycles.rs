@@ -163,6 +163,15 @@ fn disc_rows(sun_deg: f64) -> Vec<(String, f64)> {
         .copied()
         .collect();
     let m = mean(&disc);
+    if sun_deg >= 30.0 {
+        // A high sun, far past the view's white, shows white-yellow.
+        let c = m.map(|x| x as f32);
+        let shown = mirage_render::view::display(mirage_render::view::ViewTransform::Agx, c);
+        assert!(
+            shown[1] / shown[0] > 0.9 && shown[2] / shown[0] > 0.75,
+            "the {sun_deg}° disc shows {shown:?}"
+        );
+    }
     vec![
         ("disc blue/red".into(), m[2] / m[0]),
         ("disc green/red".into(), m[1] / m[0]),

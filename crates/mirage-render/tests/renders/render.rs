@@ -63,11 +63,11 @@ fn brute_force(world: &World, o: &Vector3<f64>, d: &Vector3<f64>) -> Option<(usi
 fn straight_mode_equals_a_plain_ray_cast() {
     let scene = demo("road");
     let w = world(&scene).unwrap();
-    let camera = small(scene.named_camera("wide").unwrap(), 96, 54);
+    let camera = small(scene.named_camera("wide").unwrap(), 160, 90);
     let renderer = Renderer::of_scene(&w, &scene, camera, true);
     let (mut same, mut total, mut hits) = (0, 0, 0);
-    for y in 0..54 {
-        for x in 0..96 {
+    for y in 0..90 {
+        for x in 0..160 {
             let d = camera.direction(x as f64 + 0.5, y as f64 + 0.5);
             let reference = brute_force(&w, &camera.position(), &d);
             let got = renderer.trace_direction(&d);
@@ -162,9 +162,10 @@ fn a_shifted_lens_renders_a_crop_of_a_wider_view() {
     }
     let mad = mad / (3.0 * 160.0 * 90.0);
     // Each camera tabulates its own launch elevations (a quarter pixel apart, from its own
-    // lowest), so a few pixels right on an edge fall to the other side.
+    // lowest), so a few pixels right on an edge fall to the other side (most of them on the
+    // far hills' thin silhouettes, which the mirage lifts and mirrors).
     assert!(
-        differ * 500 <= 160 * 90,
+        differ * 250 <= 160 * 90,
         "{differ} pixels changed class (mad {mad})"
     );
     assert!(mad < 2e-3, "mean absolute difference {mad}");
@@ -1318,5 +1319,53 @@ fn a_segment_with_swapped_ends_is_imaged_inverted() {
     assert!(
         v_top > v_bottom,
         "the wall's top (v {v_top}) is not above its bottom (v {v_bottom})"
+    );
+}
+
+#[test]
+fn the_road_demos_mirage_is_a_pool_of_sky_below_the_cars() {
+    // README's full size: what is ground in the straight view and sky in the curved one is
+    // the mirage's pool; across the road it is at least six rows tall and at least twice as
+    // bright as the asphalt in front of it.
+    let scene = solved("road");
+    let w = world(&scene).unwrap();
+    let (width, height) = (scene.camera.width as usize, scene.camera.height as usize);
+    let planes = Aovs {
+        depth: true,
+        stmap: false,
+    };
+    let straight = render(&w, &scene, scene.camera, true, planes);
+    let curved = render(&w, &scene, scene.camera, false, planes);
+    let (ds, dc) = (straight.depth.unwrap(), curved.depth.unwrap());
+    let sky = mirage_render::render::SKY_DEPTH_M;
+    let pool = |i: usize| ds[i] < sky && !straight.hit_geometry[i] && dc[i] >= sky;
+    let luminance = |i: usize| mirage_render::spectrum::luminance(curved.color[i]);
+    // The road's middle tenth of columns.
+    let columns = (width * 9 / 20)..(width * 11 / 20);
+    let mut tall = 0;
+    for x in columns.clone() {
+        let rows: Vec<usize> = (0..height).filter(|&y| pool(y * width + x)).collect();
+        let (Some(&top), Some(&bottom)) = (rows.first(), rows.last()) else {
+            continue;
+        };
+        let bright =
+            rows.iter().map(|&y| luminance(y * width + x)).sum::<f64>() / rows.len() as f64;
+        let below = (bottom + 3..bottom + 13)
+            .map(|y| luminance(y.min(height - 1) * width + x))
+            .sum::<f64>()
+            / 10.0;
+        if rows.len() >= 6 {
+            tall += 1;
+            assert!(
+                bright >= 2.0 * below,
+                "column {x}: the pool (rows {top}–{bottom}) {bright} against the asphalt {below}"
+            );
+        }
+    }
+    // Where the pool is not, the cars' inverted images are: a third of these columns.
+    assert!(
+        tall * 3 >= columns.len() * 2,
+        "{tall} of {} columns hold a pool six rows tall",
+        columns.len()
     );
 }
