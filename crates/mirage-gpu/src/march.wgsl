@@ -388,6 +388,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         ground = r.ground;
     }
     let met = color.x >= 0.0;
+    let down = normalize(heading);
+    if !met && !ground && down.y < 0.0 && view.field.radius_m == 0.0 && view.field.ground == 1u
+        && straight.ground != GROUND_NONE {
+        // Left the traced box heading down: it still meets the flat Earth's plane beyond,
+        // straight on (the CPU's `Renderer::trace`).
+        let y = straight.camera.position.y + last.y;
+        if y > 0.0 {
+            last += down * (y / -down.y);
+            ground = true;
+        }
+    }
     if !met {
         if ground {
             // Shaded where it lands, seen along the ray's final direction, as the CPU's

@@ -51,7 +51,8 @@ fn background(@builtin(position) pixel: vec4<f32>) -> Out {
     let d = pixel_direction(straight.camera, pixel.xy);
     let t = ground_distance(d);
     if straight.ground != GROUND_NONE && t >= 0.0 {
-        if t < straight.camera.s_max_m {
+        // The flat Earth's plane reaches the horizon (the CPU's `Renderer::trace`).
+        if t < straight.camera.s_max_m || straight.radius_m == 0.0 {
             let p = straight.camera.position.xyz + d * t;
             sun_seen = sun_seen_at(p, vec3<f32>(0.0, 1.0, 0.0));
             return Out(ground_seen(p, d, t), SKY_DEPTH);

@@ -23,10 +23,23 @@ fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
     return select(1.055 * pow(x, vec3<f32>(1.0 / 2.4)) - 0.055, 12.92 * x, x <= vec3<f32>(0.0031308));
 }
 
+// AgX, except past its white, where a highlight shows its hue (`view::agx_keeping_hue`).
+fn agx_keeping_hue(c: vec3<f32>) -> vec3<f32> {
+    let plain = agx(c);
+    let m = max(c.x, max(c.y, c.z));
+    let over = clamp(log2(max(m / AGX_WHITE, 1e-12)) / HUE_STOPS, 0.0, 1.0);
+    if over <= 0.0 {
+        return plain;
+    }
+    let hue = agx(c * (HUE_LEVEL / m));
+    let top = max(max(hue.x, max(hue.y, hue.z)), 1e-6);
+    return plain + (hue / top - plain) * over;
+}
+
 // An exposed scene-linear colour through the view transform (`view::display`), opaque.
 fn display(view: u32, c: vec3<f32>) -> vec4<f32> {
     if view == VIEW_STANDARD {
         return vec4<f32>(srgb_encode(c), 1.0);
     }
-    return vec4<f32>(agx(c), 1.0);
+    return vec4<f32>(agx_keeping_hue(c), 1.0);
 }

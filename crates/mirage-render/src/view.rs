@@ -20,7 +20,9 @@
 //! `(10/16.5, 0.18^(1/2.4))` of slope 2.4 with toe and shoulder powers 1.5 that meets 0 and
 //! 1 at the ends, the inverse of the 2.4 power, the outset back to Rec.709, and the display's
 //! 2.4 power encoding. Mid grey 0.18 shows as `0.18^(1/2.4)` = 0.4894; 16.3 and above as
-//! white.
+//! white — where mirage departs from it: past 16.3 a highlight shows its own hue at full
+//! brightness, fully from a stop over ([`agx_keeping_hue`]), so that a low sun is
+//! orange-red and a high one white-yellow rather than both white.
 //!
 //! # References
 //! - S. Lagarde, C. de Rousiers, "Moving Frostbite to physically based rendering", 2014
@@ -154,10 +156,39 @@ pub fn agx(c: [f32; 3]) -> [f32; 3] {
     mul(&AGX_OUTSET, curved).map(|v| v.clamp(0.0, 1.0).powf(1.0 / 2.4) as f32)
 }
 
+/// The brightest channel past which AgX shows white: 6.5 stops over mid grey (16.3).
+pub fn agx_white() -> f64 {
+    MID_GREY * 2f64.powf(AGX_MAX_STOPS)
+}
+
+/// How many stops past AgX's white a highlight takes to show its own hue
+/// ([`agx_keeping_hue`]).
+pub const HUE_STOPS: f64 = 1.0;
+/// The exposed value of a highlight's brightest channel whose AgX gives the hue it shows:
+/// low enough that AgX still tells an orange from a yellow (at 0.7 its display is 0.72).
+pub const HUE_LEVEL: f64 = 0.7;
+
+/// AgX, except past its white: there a highlight shows its hue at full brightness — AgX of
+/// its colour at a brightest channel of [`HUE_LEVEL`], scaled so that its brightest display
+/// channel is 1 — blended in over [`HUE_STOPS`]. AgX alone turns everything past its white to white,
+/// so a setting sun, orange-red in the scene and a thousand times its exposure's grey,
+/// would show as a white disc; only suns, their glints and the like are that bright.
+pub fn agx_keeping_hue(c: [f32; 3]) -> [f32; 3] {
+    let plain = agx(c);
+    let m = c.into_iter().fold(0.0f32, f32::max) as f64;
+    let over = ((m / agx_white()).max(1e-12).log2() / HUE_STOPS).clamp(0.0, 1.0) as f32;
+    if over <= 0.0 {
+        return plain;
+    }
+    let hue = agx(c.map(|v| (v as f64 * HUE_LEVEL / m) as f32));
+    let top = hue.into_iter().fold(1e-6f32, f32::max);
+    std::array::from_fn(|k| plain[k] + (hue[k] / top - plain[k]) * over)
+}
+
 /// A scene-linear colour as display values in `[0, 1]` through `view`.
 pub fn display(view: ViewTransform, c: [f32; 3]) -> [f32; 3] {
     match view {
-        ViewTransform::Agx => agx(c),
+        ViewTransform::Agx => agx_keeping_hue(c),
         ViewTransform::Standard => c.map(srgb_encode),
     }
 }
@@ -208,6 +239,38 @@ mod tests {
         // Bright saturated colours are rolled toward white (film's highlight desaturation).
         let red = agx([8.0, 0.5, 0.5]);
         assert!(red[0] > red[1] && red[1] > 0.4, "{red:?}");
+    }
+
+    #[test]
+    fn past_agx_white_a_highlight_keeps_its_hue() {
+        let view = ViewTransform::Agx;
+        // Below AgX's white, AgX itself.
+        let c = [8.0, 0.5, 0.5];
+        assert_eq!(display(view, c), agx(c));
+        // A setting sun's disc, a thousand times grey: AgX alone shows it white, mirage
+        // orange-red at full brightness.
+        let sun = [1000.0, 250.0, 5.0];
+        assert!(agx(sun).iter().all(|&v| v > 0.99), "{:?}", agx(sun));
+        let shown = display(view, sun);
+        assert!((shown[0] - 1.0).abs() < 1e-6, "{shown:?}");
+        assert!(
+            shown[1] / shown[0] < 0.75 && shown[2] / shown[0] < 0.45,
+            "{shown:?}"
+        );
+        // A high sun's disc, white-yellow; white stays white.
+        let high = display(view, [1e5, 0.83e5, 0.65e5]);
+        assert!(
+            high[1] > 0.95 && high[2] > 0.9 && high[2] < high[1],
+            "{high:?}"
+        );
+        assert!(display(view, [1e4; 3]).iter().all(|&v| v > 0.999));
+        // Continuous at the white and monotonic in the blend: halfway there, between the two.
+        let w = agx_white() as f32;
+        let at = [w, 0.25 * w, 0.005 * w];
+        let d = display(view, at);
+        assert!((0..3).all(|k| (d[k] - agx(at)[k]).abs() < 1e-5), "{d:?}");
+        let half = display(view, at.map(|v| v * 2.0));
+        assert!(half[1] < agx(at.map(|v| v * 2.0))[1], "{half:?}");
     }
 
     #[test]

@@ -1014,14 +1014,21 @@ fn the_shaders_shading_is_the_cpus_point_by_point() {
             // The sea mirrors the half-float sky; the patterns' noise hashes are exact, their
             // cells' fractions and the sheen's GGX single precision.
             bounds.push(("ground", if ground == Ground::Water { 5e-3 } else { 5e-4 }));
+            // Up to AgX's white and, for the upper half, past it, where highlights keep
+            // their hue.
+            let over = if d.y > 0.0 {
+                1.0 + 60.0 * d.y as f32
+            } else {
+                1.0
+            };
             let c = [
-                4.0 * (1.0 + d.x) as f32,
-                2.0 * (1.0 + d.y) as f32,
-                0.3 * (1.0 + d.z) as f32,
+                4.0 * (1.0 + d.x) as f32 * over,
+                2.0 * (1.0 + d.y) as f32 * over,
+                0.3 * (1.0 + d.z) as f32 * over,
             ];
             shades.push(Shade::Display { c });
             want.push(mirage_render::view::display(w.view, c));
-            bounds.push(("display", 1e-5));
+            bounds.push(("display", 3e-5));
             // The material functions alone, over their arguments' ranges.
             let t = (1.0 + d.z) / 2.0;
             let (x, z) = (300.0 * d.x, 300.0 * d.z + 50.0 * d.y);

@@ -19,6 +19,7 @@ use crate::sunlight;
 use crate::view::ViewTransform;
 use crate::world::{Ground, Seen, World};
 use mirage_core::camera::{Camera, Pinhole};
+use mirage_core::earth::Earth;
 use mirage_core::field::IndexField;
 use mirage_core::path::{Stop, TraceSettings, trace};
 use mirage_core::scene::{MAX_SPP, Scene};
@@ -402,6 +403,20 @@ impl<'a> Renderer<'a> {
                 point: end,
                 incoming: last,
                 length_m,
+            }
+        } else if last.y < 0.0
+            && end.y > 0.0
+            && self.settings.ground
+            && self.world.ground.is_some()
+            && matches!(self.field.earth, Earth::Flat)
+        {
+            // A path that leaves the traced box heading down still meets the flat Earth's
+            // plane beyond it, straight on: the ground and the sea reach the horizon.
+            let t = end.y / -last.y;
+            Outcome::Ground {
+                point: end + last * t,
+                incoming: last,
+                length_m: length_m + t,
             }
         } else {
             Outcome::Sky { direction: last }

@@ -1082,6 +1082,23 @@ fn the_sea_shows_no_banding_and_the_setting_sun_outshines_an_orange_to_blue_sky(
             peak > 50.0 * median,
             "sun {peak} against the sky's median {median}"
         );
+        // And it shows its colour: the disc's pixels (20 times the frame's median) after
+        // the view transform are orange-red, not white.
+        let luminance = mirage_render::spectrum::luminance;
+        let mut l: Vec<f64> = frame.color.iter().map(|c| luminance(*c)).collect();
+        l.sort_by(f64::total_cmp);
+        let bright = 20.0 * l[l.len() / 2];
+        let disc: Vec<[f32; 3]> = (frame.color.iter())
+            .filter(|c| luminance(**c) > bright)
+            .map(|c| mirage_render::view::display(frame.view, *c))
+            .collect();
+        assert!(disc.len() > 50, "{} disc pixels", disc.len());
+        let n = disc.len() as f32;
+        let m: [f32; 3] = std::array::from_fn(|k| disc.iter().map(|c| c[k]).sum::<f32>() / n);
+        assert!(
+            m[1] / m[0] <= 0.75 && m[2] / m[0] <= 0.45,
+            "the setting disc's display RGB {m:?}"
+        );
         // Its wide camera shows the whole glow: blue over red rising up the sky's rows,
         // from deep orange at the horizon to blue above.
         let wide = small(scene.named_camera("wide").unwrap(), 160, 90);
@@ -1368,4 +1385,39 @@ fn the_road_demos_mirage_is_a_pool_of_sky_below_the_cars() {
         "{tall} of {} columns hold a pool six rows tall",
         columns.len()
     );
+}
+
+#[test]
+fn over_the_flat_earth_the_sea_reaches_the_horizon() {
+    // From 2 m the plane lies 20 km off (the traced box's edge) at 0.0057° below the
+    // horizon; a ray below the horizon but above that still meets the sea, curved (through
+    // uniform air) or straight, and one above the horizon the sky.
+    let text = "[camera]\nposition = [0.0, 2.0, 0.0]\nlook_at = [0.0, 2.0, 1000.0]\n\
+                fov_y_deg = 1.0\nwidth = 64\nheight = 64\n[atmosphere]\nmodel = \"logistic\"\n\
+                [atmosphere.params]\nk_s = 1e-7\n[render]\nground_material = \"water\"\n";
+    let scene = Scene::parse(text, "flat-sea.toml", Path::new(".")).unwrap();
+    let w = world(&scene).unwrap();
+    for straight in [true, false] {
+        let r = Renderer::of_scene(&w, &scene, scene.camera, straight);
+        for e_deg in [-0.005f64, -0.004, -0.0025] {
+            let e = e_deg.to_radians();
+            let d = Vector3::new(0.0, e.sin(), e.cos());
+            let Outcome::Ground { point, .. } = r.trace_direction(&d) else {
+                panic!("straight {straight}: {e_deg}° shows sky");
+            };
+            // Straight, where the plane lies; curved, beyond the box (the path table's rows
+            // lie a quarter pixel, 0.004°, apart, so its distance is the nearest row's).
+            let want = 2.0 / -e.tan();
+            assert!(
+                if straight {
+                    (point.z / want - 1.0).abs() < 0.02
+                } else {
+                    point.z > 19_000.0 && point.z < 1e6
+                },
+                "straight {straight}, {e_deg}°: {point:?} against {want} m"
+            );
+        }
+        let up = Vector3::new(0.0, 0.0002f64.to_radians().sin(), 1.0).normalize();
+        assert!(matches!(r.trace_direction(&up), Outcome::Sky { .. }));
+    }
 }
