@@ -187,6 +187,17 @@ fn what_the_field_lacks(
     let mut found = Vec::new();
     let model = scene.field.model.label();
     let diagnosis = &solved.report.diagnosis;
+    // Paths that stop short of their sources say nothing of what the field lacks.
+    if !cut_short(
+        scene,
+        &scene.problem_for(options),
+        &solved.params,
+        diagnosis,
+    )
+    .is_empty()
+    {
+        return Ok(found);
+    }
     let unexplained = !diagnosis.unresolved.is_empty()
         && diagnosis.unreachable.is_empty()
         && diagnosis.conflicts.is_empty();
@@ -222,6 +233,38 @@ fn what_the_field_lacks(
         ));
     }
     Ok(found)
+}
+
+/// For each unmet pair whose light path took the integrator's whole `max_steps` before it
+/// came as far out as its source, a finding that says so: the field is not to blame.
+fn cut_short(
+    scene: &Scene,
+    problem: &Problem,
+    params: &[f64],
+    diagnosis: &Diagnosis,
+) -> Vec<String> {
+    let max_steps = match scene.settings.integrator {
+        crate::path::Integrator::Rk4 { max_steps, .. }
+        | crate::path::Integrator::DormandPrince { max_steps, .. } => max_steps,
+    };
+    let camera = scene.camera.position();
+    let pairs = diagnosis.pairs.iter().filter(|r| !r.met);
+    pairs
+        .filter_map(|r| {
+            let path = problem.trace_pair(params, r.index).ok()?;
+            let end = path.samples.last()?.x;
+            let (reached, wanted) = (
+                (end - camera).norm(),
+                (problem.pairs[r.index].source() - camera).norm(),
+            );
+            (path.stop == crate::path::Stop::StepLimit && reached < wanted).then(|| {
+                let name = r.name.clone().unwrap_or_else(|| format!("pair {}", r.index));
+                format!(
+                    "{name}: its light path stops after the integrator's max_steps ({max_steps}) {reached:.0} m out, short of its source {wanted:.0} m out; raise `[integrator] max_steps` (or its step)"
+                )
+            })
+        })
+        .collect()
 }
 
 /// [`solve_scene`] under `model = "auto"`.
@@ -288,8 +331,11 @@ fn solve_model(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solv
         return Err(ReportError::NonFinite);
     }
     let names = scene.solved_pair_names();
-    let (diagnosis, held) =
+    let (mut diagnosis, held) =
         diagnose_held_back(&problem, &scene.camera, &names, &solution.state, options);
+    // A path cut short is the first thing to know: the field is not to blame.
+    let cut = cut_short(scene, &problem, &params, &diagnosis);
+    diagnosis.messages.splice(0..0, cut);
     let mut physical = scene.physical(&params, options);
     if !held.is_empty() {
         physical.binding = held;

@@ -366,6 +366,11 @@ fn render_frames(
 ) -> Result<(), Failure> {
     let mut worlds = Worlds::default();
     let first = shot.frame(jobs.first().and_then(|j| j.0));
+    if !first.look.straight
+        && let Some(warning) = paths_cut_short(&first.scene, &first.camera)
+    {
+        eprintln!("mirage: warning: {warning}");
+    }
     let mut backend = Backend::new(args.gpu, worlds.of(&first.scene)?)?;
     for (frame, out) in jobs {
         let job = shot.frame(frame);
@@ -553,6 +558,35 @@ fn one_colour(frame: &Frame) -> Option<String> {
         format!(
             "the whole view is one colour{}; check the scene's units (metres: a [[meshes]] translate or scale in kilometres fills the view) and where the camera stands",
             if all_geometry { " of one surface" } else { "" }
+        )
+    })
+}
+
+/// Whether the light paths through a 3×3 grid of `camera`'s image stop on the integrator's
+/// `max_steps` inside the traced box: then whatever lies beyond them shows as sky.
+fn paths_cut_short(scene: &mirage_core::scene::Scene, camera: &Camera) -> Option<String> {
+    use mirage_core::path::{Integrator, Stop, trace};
+    let max_steps = match scene.settings.integrator {
+        Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => {
+            max_steps
+        }
+    };
+    let o = camera.position();
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let nearest = (0..9)
+        .filter_map(|k| {
+            let d = camera.direction(
+                (0.05 + 0.45 * (k % 3) as f64) * w,
+                (0.05 + 0.45 * (k / 3) as f64) * h,
+            );
+            let path = trace::<f64>(&scene.field, &scene.params, &o, &d, &scene.settings).ok()?;
+            let end = path.samples.last()?.x;
+            (path.stop == Stop::StepLimit).then(|| (end - o).norm())
+        })
+        .fold(f64::INFINITY, f64::min);
+    nearest.is_finite().then(|| {
+        format!(
+            "light paths stop after the integrator's max_steps ({max_steps}) {nearest:.0} m out, inside the scene: what lies beyond them shows as sky; raise `[integrator] max_steps` (or its step)"
         )
     })
 }

@@ -319,3 +319,59 @@ fn half_is_the_pictures_and_every_beauty_has_alpha() {
         assert!(kinds(plane).iter().all(|c| !c.1), "{plane} stays float");
     }
 }
+
+#[test]
+fn paths_cut_by_max_steps_are_named_not_blamed_on_the_field() {
+    // Steps the reach check lets through (40 × 500 m), which the adaptive integrator, held
+    // to a tiny error, spends in the first few hundred metres.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(examples().join("road-inferior.toml")).unwrap()
+        + "\n[integrator]\nmethod = \"dormand_prince\"\ntolerance = 1e-14\nmax_step_m = 500.0\nmax_steps = 40\n";
+    let scene = dir.path().join("cut.toml");
+    std::fs::write(&scene, text).unwrap();
+    let s = scene.to_str().unwrap();
+    let o = mirage(&["solve", s, "--time-limit-ms", "2000"]);
+    let e = String::from_utf8_lossy(&o.stdout).into_owned() + &stderr(&o);
+    assert_eq!(code(&o), 3, "{e}");
+    let first = e
+        .lines()
+        .find(|l| l.trim_start().starts_with('!'))
+        .unwrap_or("");
+    assert!(
+        first.contains(
+            "car on the road: its light path stops after the integrator's max_steps (40)"
+        ) && first.contains("short of its source 600 m out"),
+        "{e}"
+    );
+    assert!(!e.contains("model = \"auto\"` goes on"), "{e}");
+    let out = dir.path().join("cut.png");
+    let o = mirage(&[
+        "render",
+        s,
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert!(
+        code(&o) == 0
+            && e.contains("warning: light paths stop after the integrator's max_steps (40)"),
+        "{e}"
+    );
+    // The example itself: no such warning, no such finding.
+    let good = examples().join("road-inferior.toml");
+    let o = mirage(&[
+        "render",
+        good.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!stderr(&o).contains("max_steps"), "{}", stderr(&o));
+}
