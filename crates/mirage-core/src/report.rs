@@ -243,10 +243,7 @@ fn cut_short(
     params: &[f64],
     diagnosis: &Diagnosis,
 ) -> Vec<String> {
-    let max_steps = match scene.settings.integrator {
-        crate::path::Integrator::Rk4 { max_steps, .. }
-        | crate::path::Integrator::DormandPrince { max_steps, .. } => max_steps,
-    };
+    let max_steps = scene.settings.integrator.max_steps();
     let camera = scene.camera.position();
     let pairs = diagnosis.pairs.iter().filter(|r| !r.met);
     pairs

@@ -31,6 +31,7 @@
 //!   Blender's densities is mirage's of the same [`Densities`].
 
 use crate::spectrum::{self, BANDS, Spectrum};
+use crate::sunlight::SUN_RADIUS_DEG;
 use rayon::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -61,9 +62,6 @@ pub const DOBSON_M2: f64 = 2.687e20;
 pub const EARTH_ALBEDO: f64 = 0.3;
 /// The viewer's height above the ground for the sky and the haze, m.
 pub const VIEW_HEIGHT_M: f64 = 2.0;
-
-/// Angular radius of the sun disk, radians (0.2666°, its mean).
-pub const SUN_RADIUS_RAD: f64 = 4.653e-3;
 
 /// Henyey–Greenstein's phase function at `cos` of the scattering angle, sr⁻¹: the aerosols'
 /// in Blender's multiple-scattering sky, so that the glow about the sun is the same.
@@ -346,8 +344,8 @@ impl Atmosphere {
         let sin_h = BOTTOM_M / r;
         let cos_h = -(1.0 - sin_h * sin_h).max(0.0).sqrt();
         let seen = smoothstep(
-            -sin_h * SUN_RADIUS_RAD,
-            sin_h * SUN_RADIUS_RAD,
+            -sin_h * SUN_RADIUS_DEG.to_radians(),
+            sin_h * SUN_RADIUS_DEG.to_radians(),
             mu_s - cos_h,
         );
         let t = self.air.optical_depth(self.columns.at(r, mu_s));

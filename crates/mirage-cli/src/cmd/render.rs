@@ -565,12 +565,8 @@ fn one_colour(frame: &Frame) -> Option<String> {
 /// Whether the light paths through a 3×3 grid of `camera`'s image stop on the integrator's
 /// `max_steps` inside the traced box: then whatever lies beyond them shows as sky.
 fn paths_cut_short(scene: &mirage_core::scene::Scene, camera: &Camera) -> Option<String> {
-    use mirage_core::path::{Integrator, Stop, trace};
-    let max_steps = match scene.settings.integrator {
-        Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => {
-            max_steps
-        }
-    };
+    use mirage_core::path::{Stop, trace};
+    let max_steps = scene.settings.integrator.max_steps();
     let o = camera.position();
     let (w, h) = (camera.width as f64, camera.height as f64);
     let nearest = (0..9)

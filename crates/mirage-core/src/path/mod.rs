@@ -73,6 +73,17 @@ pub enum Integrator {
     },
 }
 
+impl Integrator {
+    /// The most steps one path may take.
+    pub fn max_steps(&self) -> usize {
+        match *self {
+            Integrator::Rk4 { max_steps, .. } | Integrator::DormandPrince { max_steps, .. } => {
+                max_steps
+            }
+        }
+    }
+}
+
 impl Default for Integrator {
     fn default() -> Self {
         Integrator::DormandPrince {
