@@ -113,6 +113,27 @@ def pixel_rays(scene, width, height):
     return origin, rays
 
 
+def regions(scene, origin, rays, name_of):
+    """Each pixel's region: `name_of(point, normal, sees_sun)` for what its camera ray meets in
+    Blender (the normal turned toward the ray; `sees_sun(toward)` casts a ray from the point),
+    "sky" where it meets nothing."""
+    graph = bpy.context.evaluated_depsgraph_get()
+    h, w = rays.shape[:2]
+    region = np.full((h, w), "", dtype=object)
+    for y in range(h):
+        for x in range(w):
+            d = Vector(rays[y, x])
+            hit, p, n, *_ = scene.ray_cast(graph, origin, d)
+            if not hit:
+                region[y, x] = "sky"
+                continue
+            if n.dot(d) > 0:
+                n = -n
+            sees_sun = lambda toward, p=p, n=n: not scene.ray_cast(graph, p + n * 1e-3, toward)[0]
+            region[y, x] = name_of(p, n, sees_sun)
+    return region
+
+
 SKY_ELEVATIONS = (2, 10, 30, 60)
 # The views of the sky table: from 2 m, 20° up, 110° tall.
 VIEW_PITCH_DEG, VIEW_FOV_DEG = 20.0, 110.0
@@ -169,17 +190,11 @@ def sky_rows(args, folder, sun_deg, toward):
     scene, sun, a, b, origin, rays = both_renders(
         args, folder, name, sun_deg, 0.0 if toward else 180.0, VIEW_PITCH_DEG, VIEW_FOV_DEG,
         w, h, toward)
-    graph = bpy.context.evaluated_depsgraph_get()
-    region = np.full((h, w), "", dtype=object)
-    for y in range(h):
-        for x in range(w):
-            d = Vector(rays[y, x])
-            hit, p, n, *_ = scene.ray_cast(graph, origin, d)
-            if not hit:
-                region[y, x] = "sky"
-            elif n.z > 0.999 and abs(p.z) < 0.05:
-                lit = not scene.ray_cast(graph, p + n * 1e-3, sun)[0]
-                region[y, x] = "lit" if lit else "shadow"
+    def ground(p, n, sees_sun):
+        if n.z > 0.999 and abs(p.z) < 0.05:
+            return "lit" if sees_sun(sun) else "shadow"
+        return ""
+    region = regions(scene, origin, rays, ground)
     elevation = np.degrees(np.arcsin(np.clip(rays[..., 2], -1, 1)))
     forward = rays[h // 2, w // 2]
     across = np.degrees(np.arccos(np.clip(
@@ -279,25 +294,18 @@ def main():
     # Each pixel's camera ray, cast in Blender: what it meets and whether the sun sees it.
     w, h = args.width, args.height
     origin, rays = pixel_rays(scene, w, h)
-    graph = bpy.context.evaluated_depsgraph_get()
-    region = np.full((h, w), "", dtype=object)
-    for y in range(h):
-        for x in range(w):
-            d = Vector(rays[y, x])
-            hit, p, n, *_ = scene.ray_cast(graph, origin, d)
-            if not hit:
-                region[y, x] = "sky"
-                continue
-            if n.dot(d) > 0:
-                n = -n
-            lit = n.dot(sun) > 0.05 and not scene.ray_cast(graph, p + n * 1e-3, sun)[0]
-            if n.z > 0.999 and abs(p.z) < 0.05 and abs(p.x) > 4.0:
-                region[y, x] = "sunlit ground" if lit else "shadowed ground"
-            elif abs(n.z) < 0.2:
-                if lit:
-                    region[y, x] = "sunlit faces"
-                elif n.dot(sun) < -0.05:
-                    region[y, x] = "shaded faces"
+
+    def kind(p, n, sees_sun):
+        lit = n.dot(sun) > 0.05 and sees_sun(sun)
+        if n.z > 0.999 and abs(p.z) < 0.05 and abs(p.x) > 4.0:
+            return "sunlit ground" if lit else "shadowed ground"
+        if abs(n.z) < 0.2:
+            if lit:
+                return "sunlit faces"
+            if n.dot(sun) < -0.05:
+                return "shaded faces"
+        return ""
+    region = regions(scene, origin, rays, kind)
     a = load_exr(ours, w, h) @ LUMA
     b = load_exr(theirs, w, h) @ LUMA
     names = ["sunlit ground", "shadowed ground", "sunlit faces", "shaded faces", "sky"]
