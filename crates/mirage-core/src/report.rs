@@ -117,6 +117,9 @@ pub struct Solved {
     pub report: SolutionReport,
     /// Under `model = "auto"`: which of [`Scene::auto`] the parameters are for.
     pub chosen: Option<usize>,
+    /// Whether some unmet pair's light path stops on the integrator's `max_steps` short of
+    /// its source ([`cut_short`]).
+    pub cut_short: bool,
 }
 
 impl Solved {
@@ -188,14 +191,7 @@ fn what_the_field_lacks(
     let model = scene.field.model.label();
     let diagnosis = &solved.report.diagnosis;
     // Paths that stop short of their sources say nothing of what the field lacks.
-    if !cut_short(
-        scene,
-        &scene.problem_for(options),
-        &solved.params,
-        diagnosis,
-    )
-    .is_empty()
-    {
+    if solved.cut_short {
         return Ok(found);
     }
     let unexplained = !diagnosis.unresolved.is_empty()
@@ -332,6 +328,7 @@ fn solve_model(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solv
         diagnose_held_back(&problem, &scene.camera, &names, &solution.state, options);
     // A path cut short is the first thing to know: the field is not to blame.
     let cut = cut_short(scene, &problem, &params, &diagnosis);
+    let cut_short = !cut.is_empty();
     diagnosis.messages.splice(0..0, cut);
     let mut physical = scene.physical(&params, options);
     if !held.is_empty() {
@@ -376,6 +373,7 @@ fn solve_model(scene: &Scene, name: &str, options: &SolveOptions) -> Result<Solv
         params,
         report,
         chosen: None,
+        cut_short,
     })
 }
 

@@ -333,9 +333,11 @@ fn paths_cut_by_max_steps_are_named_not_blamed_on_the_field() {
     let o = mirage(&["solve", s, "--time-limit-ms", "2000"]);
     let e = String::from_utf8_lossy(&o.stdout).into_owned() + &stderr(&o);
     assert_eq!(code(&o), 3, "{e}");
+    // The first finding about the pairs (on a loaded machine the wall-clock safety net's
+    // note, which is about the search, may come before it).
     let first = e
         .lines()
-        .find(|l| l.trim_start().starts_with('!'))
+        .find(|l| l.trim_start().starts_with('!') && !l.contains("wall-clock safety net"))
         .unwrap_or("");
     assert!(
         first.contains(
